@@ -1,0 +1,81 @@
+"""`collision-course run SCENARIO --out DIR`: one scenario headless, to files (and a GIF)."""
+from __future__ import annotations
+
+import argparse
+
+from ..runner import run_to_folder
+from ..scenario import load_scenario
+from ..scenario.schema import PluginSpec
+from .common import interruptible
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("run", help="run a scenario headless and write events, trajectory, metrics")
+    p.add_argument("scenario", metavar="SCENARIO.yaml")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument("--force", action="store_true", help="write into a non-empty foreign folder")
+    p.add_argument("--seed", type=int, help="replace the scenario's seed")
+    p.add_argument("--predictor", metavar="KIND", help="replace the scenario's predictor kind")
+    p.add_argument("--avoidance", metavar="KIND", help="replace the scenario's avoidance kind")
+    p.add_argument("--trajectory-every", type=int, default=1, metavar="K",
+                   help="write every K-th control step to trajectory.csv")
+    add_render_arguments(p)
+    p.set_defaults(func=main)
+
+
+def add_render_arguments(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("rendering")
+    g.add_argument("--gif", metavar="FILE", help="write an animated GIF")
+    g.add_argument("--mp4", metavar="FILE", help="write an MP4 video")
+    g.add_argument("--frames", metavar="DIR", help="write a PNG per drawn frame")
+    g.add_argument("--fps", type=float, default=None, help="frames per second (default: real time)")
+    g.add_argument("--every", type=int, default=1, metavar="K", help="draw every K-th control step")
+    g.add_argument("--size", default="640x640", metavar="WxH", help="frame size in pixels")
+    g.add_argument("--plots", action="store_true", help="also write PNG plots")
+
+
+def apply_overrides(sc, args):
+    changes = {}
+    if args.seed is not None:
+        changes["seed"] = args.seed
+    if args.predictor:
+        changes["predictor"] = PluginSpec(kind=args.predictor, **sc.predictor.options)
+    if args.avoidance:
+        changes["avoidance"] = PluginSpec(kind=args.avoidance)
+    if not changes:
+        return sc
+    from ..scenario.loader import scenario_from_data
+    data = sc.model_dump(mode="python", exclude_none=True)
+    data.update({k: (v.model_dump() if hasattr(v, "model_dump") else v) for k, v in changes.items()})
+    return scenario_from_data(data, f"{args.scenario} (with command-line overrides)")
+
+
+def render_listeners(args) -> list:
+    if not (args.gif or args.mp4 or args.frames):
+        return []
+    from ..render.output import frame_listeners
+    return frame_listeners(args)
+
+
+def main(args) -> int:
+    sc = apply_overrides(load_scenario(args.scenario), args)
+    listeners = render_listeners(args)
+    with interruptible():
+        summary = run_to_folder(sc, args.out, force=args.force, listeners=listeners,
+                                trajectory_every=args.trajectory_every)
+    if args.plots:
+        from ..plots import plot_run
+        plot_run(args.out)
+    print(describe(summary))
+    return 0
+
+
+def describe(m: dict) -> str:
+    first = f", first at t={m['first_contact_t']:g} s" if m["first_contact_t"] is not None else ""
+    sep = m["min_separation"]
+    return (f"{m['scenario']}: {m['robots']} robots, {m['steps']} steps ({m['t_reached']:g} s simulated "
+            f"in {m['wall_time_s']:.2f} s), predictor {m['predictor']}, avoidance {m['avoidance']}\n"
+            f"  contacts {m['contacts']}{first}; wall contacts {m['wall_contacts']}; "
+            f"min separation {'n/a' if sep is None else f'{sep:.3f} m'}\n"
+            f"  warnings {m['warnings']}, maneuvers {m['maneuvers']}, goals {m['goals_reached']}/{m['goals']}\n"
+            f"  outputs in {m['out']}")

@@ -1,0 +1,101 @@
+"""Run metrics, accumulated step by step so memory stays flat however long the run."""
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+
+def min_gap(pos: np.ndarray, radius: np.ndarray, n_robots: int) -> float:
+    """Smallest surface-to-surface gap over pairs involving a robot (negative: overlap)."""
+    n = len(pos)
+    if n < 2 or n_robots == 0:
+        return math.inf
+    tree = cKDTree(pos)
+    d, nn = tree.query(pos[:n_robots], k=2)
+    upper = float(np.min(d[:, 1] - radius[:n_robots] - radius[nn[:, 1]]))
+    pairs = tree.query_pairs(max(upper, 0.0) + 2.0 * float(radius.max()) + 1e-9, output_type="ndarray")
+    pairs = pairs[pairs.min(axis=1) < n_robots] if len(pairs) else pairs
+    if len(pairs) == 0:
+        return upper
+    gaps = np.hypot(*(pos[pairs[:, 0]] - pos[pairs[:, 1]]).T) - radius[pairs[:, 0]] - radius[pairs[:, 1]]
+    return float(min(upper, gaps.min()))
+
+
+def finite_or_none(x: float) -> float | None:
+    return float(x) if x is not None and math.isfinite(x) else None
+
+
+class MetricsCollector:
+    """A simulation listener that counts contacts, warnings, maneuvers and goals."""
+
+    def __init__(self):
+        self.started = time.perf_counter()
+        self.contacts = self.robot_robot = self.robot_obstacle = 0
+        self.obstacle_obstacle = self.wall_contacts = 0
+        self.first_contact_t: float | None = None
+        self.min_separation = math.inf
+        self.warnings = self.maneuvers = self.goals_reached = 0
+        self.steps = 0
+        self.t_reached = 0.0
+        self.complete = False
+        self.extra: dict[str, Any] = {}
+
+    def on_step(self, sim, record) -> None:
+        self.steps += 1
+        self.t_reached = sim.t
+        self.min_separation = min(self.min_separation, min_gap(record.pos, sim.table.radius, sim.nr))
+        nr = sim.nr
+        index = {i: k for k, i in enumerate(sim.table.ids)}
+        for ev in record.events:
+            kind = ev["type"]
+            if kind == "contact":
+                self._count_contact(ev, index, nr)
+            elif kind == "warning":
+                self.warnings += 1
+            elif kind == "maneuver" and ev["action"] != "restore":
+                self.maneuvers += 1
+            elif kind == "goal_reached":
+                self.goals_reached += 1
+
+    def _count_contact(self, ev: dict, index: dict, nr: int) -> None:
+        if ev["b"] == "wall":
+            self.wall_contacts += 1
+            return
+        robots = (index[ev["a"]] < nr) + (index[ev["b"]] < nr)
+        if robots == 0:
+            self.obstacle_obstacle += 1
+            return
+        self.contacts += 1
+        if robots == 2:
+            self.robot_robot += 1
+        else:
+            self.robot_obstacle += 1
+        if self.first_contact_t is None:
+            self.first_contact_t = ev["t"]
+
+    def on_finish(self, sim, complete: bool) -> None:
+        self.complete = complete
+        pos, _ = sim.world.state()
+        self.min_separation = min(self.min_separation, min_gap(pos, sim.table.radius, sim.nr))
+
+    def summary(self, sim) -> dict[str, Any]:
+        out = {
+            "scenario": sim.scenario.name, "seed": sim.scenario.seed, "complete": self.complete,
+            "t_reached": round(self.t_reached, 9), "duration": sim.scenario.world.duration,
+            "predictor": sim.predictor_spec.kind, "avoidance": sim.avoidance_spec.kind,
+            "robots": sim.nr, "obstacles": sim.table.n - sim.nr, "steps": self.steps,
+            "substeps": sim.world.substeps, "contacts": self.contacts,
+            "robot_robot_contacts": self.robot_robot, "robot_obstacle_contacts": self.robot_obstacle,
+            "obstacle_obstacle_contacts": self.obstacle_obstacle, "wall_contacts": self.wall_contacts,
+            "first_contact_t": self.first_contact_t,
+            "min_separation": finite_or_none(self.min_separation),
+            "warnings": self.warnings, "maneuvers": self.maneuvers,
+            "goals_reached": self.goals_reached, "goals": int(sim.steering.has_goal.sum()),
+            "wall_time_s": round(time.perf_counter() - self.started, 4),
+        }
+        out.update(self.extra)
+        return out

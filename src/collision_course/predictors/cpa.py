@@ -1,0 +1,28 @@
+"""`cpa`: the exact constant-velocity answer (closest point of approach).
+
+Warns when two circles moving at their current velocities would touch within the horizon.
+Candidates come from the broad phase with a radius no touching pair can exceed.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .base import PREDICTORS, Forecast, Options, contact_time
+
+
+@PREDICTORS.register("cpa")
+class CPAPredictor:
+    Options = Options
+
+    def __init__(self, options, table):
+        self.options = options
+        self.table = table
+
+    def predict(self, obs) -> Forecast:
+        i, j = obs.pairs_within(obs.candidate_radius(self.options.horizon))
+        if len(i) == 0:
+            return Forecast.empty(self.name)
+        R = self.table.radius[i] + self.table.radius[j]
+        t = contact_time(obs.pos[j] - obs.pos[i], obs.vel[j] - obs.vel[i], R)
+        hit = t <= self.options.horizon
+        return Forecast(self.name, i[hit], j[hit], t[hit])

@@ -1,0 +1,73 @@
+"""`los`: the thesis's line-of-sight test (Pancholi 2011, section 3.1), done for every pair.
+
+For each pair it remembers the previous LOS angle lambda and distance D. The pair is on
+collision course when the new angle lies within lambda_prev +/- E, E = asin(R / D_prev), and D
+decreases; D <= R counts as overlapping (ttc 0). Time to contact is (D - R) / (-dD/dt).
+
+Unlike the thesis's MATLAB, every pair in range is examined (not one fixed partner), angles are
+compared modulo 2 pi, and E is taken from the earlier sample, the one the window is built on.
+"""
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+from pydantic import Field
+
+from .base import PREDICTORS, Forecast, Options
+
+
+class LOSOptions(Options):
+    range: Optional[float] = Field(None, gt=0, description="only pairs closer than this (m); "
+                                   "default: the farthest a pair can be and touch within the horizon")
+
+
+def wrap(angle: np.ndarray) -> np.ndarray:
+    """Angle difference into [-pi, pi)."""
+    return (angle + np.pi) % (2.0 * np.pi) - np.pi
+
+
+@PREDICTORS.register("los")
+class LOSPredictor:
+    Options = LOSOptions
+
+    def __init__(self, options, table):
+        self.options = options
+        self.table = table
+        self._keys = np.empty(0, np.int64)
+        self._lam = np.empty(0)
+        self._dist = np.empty(0)
+        self._t: float | None = None
+
+    def _range(self, obs) -> float:
+        return self.options.range or obs.candidate_radius(self.options.horizon)
+
+    def predict(self, obs) -> Forecast:
+        i, j = obs.pairs_within(self._range(obs))
+        d = obs.pos[j] - obs.pos[i]
+        lam = np.arctan2(d[:, 1], d[:, 0])
+        dist = np.hypot(d[:, 0], d[:, 1])
+        R = self.table.radius[i] + self.table.radius[j]
+        keys = i * self.table.n + j
+        warn, ttc = self._test(keys, lam, dist, R, obs.t)
+        self._keys, self._lam, self._dist, self._t = keys, lam, dist, obs.t
+        return Forecast(self.name, i[warn], j[warn], ttc[warn])
+
+    def _test(self, keys, lam, dist, R, t):
+        overlap = dist <= R
+        ttc = np.where(overlap, 0.0, np.inf)
+        if self._t is None or len(self._keys) == 0 or t <= self._t:
+            return overlap, ttc
+        pos = np.searchsorted(self._keys, keys)
+        pos = np.minimum(pos, len(self._keys) - 1)
+        known = self._keys[pos] == keys
+        lam0, d0 = self._lam[pos], self._dist[pos]
+        E = np.arcsin(np.clip(R / np.maximum(d0, 1e-300), 0.0, 1.0))
+        closing = known & (dist < d0)
+        on_course = closing & (np.abs(wrap(lam - lam0)) <= E)
+        rate = (d0 - dist) / (t - self._t)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            est = np.where(on_course, (dist - R) / np.where(on_course, rate, 1.0), np.inf)
+        ttc = np.where(overlap, 0.0, np.maximum(est, 0.0))
+        warn = overlap | (on_course & (ttc <= self.options.horizon))
+        return warn, ttc

@@ -1,0 +1,15 @@
+"""`none`: never warns. The passive baseline for measuring what prediction buys."""
+from __future__ import annotations
+
+from .base import PREDICTORS, Forecast, Options
+
+
+@PREDICTORS.register("none")
+class NoPredictor:
+    Options = Options
+
+    def __init__(self, options, table):
+        self.options = options
+
+    def predict(self, obs) -> Forecast:
+        return Forecast.empty(self.name)

@@ -1,0 +1,136 @@
+"""Output files, written so that an interruption never leaves a broken one.
+
+events.jsonl and trajectory.csv are streamed whole lines at a time and flushed every step, so
+they stay parseable line by line at any moment; metrics.json is replaced atomically (write a
+temporary file, fsync, rename), first with "complete": false, at the end with the totals.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import UserError
+
+MARKER = ".collision-course"
+
+
+def _clean(obj: Any) -> Any:
+    """NaN and inf never reach a file: they become null."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, np.generic):
+        return _clean(obj.item())
+    return obj
+
+
+def write_atomic(path: str | Path, data: bytes | str) -> None:
+    path = Path(path)
+    raw = data.encode() if isinstance(data, str) else data
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(raw)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_json(path: str | Path, obj: Any) -> None:
+    write_atomic(path, json.dumps(_clean(obj), indent=2, allow_nan=False) + "\n")
+
+
+def prepare_out_dir(out: str | Path, force: bool = False) -> Path:
+    """Create the output folder; refuse a non-empty one that is not ours unless forced."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out}: exists and is not a directory")
+    if out.is_dir() and any(out.iterdir()) and not (out / MARKER).exists() and not force:
+        raise UserError(f"--out {out}: directory is not empty and is not a collision-course output "
+                        f"(use --force to write into it anyway)")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / MARKER).write_text("collision-course output folder\n")
+    return out
+
+
+def event_line(ev: dict) -> str:
+    return json.dumps(_clean(ev), allow_nan=False, separators=(", ", ": "))
+
+
+class EventLog:
+    """Streams events.jsonl: one JSON object a line, flushed after every step."""
+
+    def __init__(self, path: str | Path):
+        self.fh = open(path, "w", encoding="utf-8", newline="\n")
+
+    def on_step(self, sim, record) -> None:
+        if record.events:
+            self.fh.write("".join(event_line(ev) + "\n" for ev in record.events))
+            self.fh.flush()
+
+    def on_finish(self, sim, complete: bool) -> None:
+        self.fh.close()
+
+
+class TrajectoryLog:
+    """Streams trajectory.csv: t, id, x, y, heading (deg), speed for every body at every step."""
+
+    HEADER = "t,id,x,y,heading,speed\n"
+
+    def __init__(self, path: str | Path, every: int = 1):
+        self.fh = open(path, "w", encoding="utf-8", newline="\n")
+        self.fh.write(self.HEADER)
+        self.every = max(1, every)
+        self._ids: list[str] | None = None
+
+    def _rows(self, t: float, ids, pos, heading, speed) -> str:
+        deg = (np.degrees(heading) + 180.0) % 360.0 - 180.0
+        cols = np.column_stack((pos, deg, speed)).round(6).tolist()
+        ts = f"{t:.6f}"
+        return "".join(f"{ts},{i},{r[0]!r},{r[1]!r},{r[2]!r},{r[3]!r}\n" for i, r in zip(ids, cols))
+
+    def on_step(self, sim, record) -> None:
+        if record.step % self.every:
+            return
+        speed = np.hypot(record.vel[:, 0], record.vel[:, 1])
+        self.fh.write(self._rows(record.t, sim.table.ids, record.pos, record.heading, speed))
+        self.fh.flush()
+
+    def on_finish(self, sim, complete: bool) -> None:
+        st = sim.state()
+        speed = np.hypot(st["vel"][:, 0], st["vel"][:, 1])
+        self.fh.write(self._rows(sim.t, st["ids"], st["pos"], st["heading"], speed))
+        self.fh.close()
+
+
+class MetricsFile:
+    """Keeps metrics.json valid at all times: incomplete at start, totals at the end."""
+
+    def __init__(self, path: str | Path, collector, extra_hooks=()):
+        self.path = Path(path)
+        self.collector = collector
+        self.extra_hooks = list(extra_hooks)
+
+    def start(self, sim) -> None:
+        write_json(self.path, self.collector.summary(sim))
+
+    def on_step(self, sim, record) -> None:
+        pass
+
+    def on_finish(self, sim, complete: bool) -> None:
+        summary = self.collector.summary(sim)
+        for hook in self.extra_hooks:
+            summary.update(hook(sim, summary))
+        write_json(self.path, summary)

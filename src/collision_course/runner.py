@@ -1,0 +1,41 @@
+"""Run one scenario to an output folder: the shared path of `run`, sweeps and the API.
+
+Listener order matters: metrics are totalled before metrics.json is written.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Callable, Iterable
+
+from .metrics import MetricsCollector
+from .recording import EventLog, MetricsFile, TrajectoryLog, prepare_out_dir
+from .scenario.schema import Scenario
+from .simulation import Listener, Simulation
+
+# Extra metrics providers: (sim, summary) -> dict, added by other modules (e.g. scoring).
+METRIC_HOOKS: list[Callable] = []
+
+
+def run_to_folder(scenario: Scenario, out: str | Path, *, force: bool = False,
+                  listeners: Iterable[Listener] = (), trajectory_every: int = 1,
+                  on_start: Callable[[Simulation], None] | None = None) -> dict:
+    """Run `scenario`, writing events.jsonl, trajectory.csv and metrics.json into `out`.
+
+    On an exception (including an interrupt) the files written so far are closed valid, with
+    metrics.json saying "complete": false, and the exception propagates.
+    """
+    out = prepare_out_dir(out, force)
+    collector = MetricsCollector()
+    metrics = MetricsFile(out / "metrics.json", collector, METRIC_HOOKS)
+    sim = Simulation(scenario, keep_events=False)
+    sim.listeners = [collector, EventLog(out / "events.jsonl"),
+                     TrajectoryLog(out / "trajectory.csv", trajectory_every), *listeners, metrics]
+    metrics.start(sim)
+    if on_start:
+        on_start(sim)
+    try:
+        sim.run()
+    except BaseException:
+        sim.finish(False)
+        raise
+    return collector.summary(sim) | {"out": str(out)}

@@ -1,0 +1,194 @@
+"""Read a scenario file into a validated `Scenario`, or fail with one precise message.
+
+Every failure becomes a `ScenarioError` naming the file, the line where we can find it, the
+field path (`robots[2].radius`) and what was expected. YAML is read with the safe loader only,
+so a tag that would construct a Python object is an error and is never executed.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Callable
+
+import yaml
+from pydantic import BaseModel, ValidationError
+
+from ..errors import ScenarioError
+from ..registry import UnknownName, did_you_mean
+from .schema import FieldProblem, Scenario
+
+MAX_BYTES = 50 * 1024 * 1024
+
+
+def format_path(loc: tuple) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
+def read_yaml(path: str | Path) -> tuple[Any, yaml.Node | None, str]:
+    """Parse a YAML file safely; returns the data, its node tree (for line numbers) and the name."""
+    src = str(path)
+    p = Path(path)
+    if p.is_dir():
+        raise ScenarioError(src, "", "is a directory, expected a YAML file")
+    try:
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise ScenarioError(src, "", f"cannot read: {exc.strerror or exc}") from None
+    if len(raw) > MAX_BYTES:
+        raise ScenarioError(src, "", f"file is {len(raw)} bytes, more than the {MAX_BYTES} allowed")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(src, "", f"not UTF-8 text (byte {exc.start}), expected a YAML file") from None
+    return parse_yaml_text(text, src)
+
+
+def parse_yaml_text(text: str, src: str) -> tuple[Any, yaml.Node | None, str]:
+    try:
+        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        data = yaml.load(text, Loader=yaml.SafeLoader)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        line = mark.line + 1 if mark else None
+        what = exc.problem or exc.context or "malformed YAML"
+        if "could not determine a constructor" in str(exc):
+            what = f"tag not allowed (safe loading only): {exc.problem}"
+        raise ScenarioError(src, "", f"malformed YAML: {what}", line) from None
+    except yaml.YAMLError as exc:
+        raise ScenarioError(src, "", f"malformed YAML: {exc}") from None
+    except RecursionError:
+        raise ScenarioError(src, "", "YAML nested too deeply") from None
+    return data, node, src
+
+
+def line_of(node: yaml.Node | None, loc: tuple) -> int | None:
+    """Best-effort line of the element at `loc`, for messages a user can jump to."""
+    best = node.start_mark.line + 1 if node is not None else None
+    for part in loc:
+        if isinstance(node, yaml.MappingNode):
+            node = next((v for k, v in node.value if getattr(k, "value", None) == part), None)
+        elif isinstance(node, yaml.SequenceNode) and isinstance(part, int) and part < len(node.value):
+            node = node.value[part]
+        else:
+            node = None
+        if node is None:
+            break
+        best = node.start_mark.line + 1
+    return best
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _describe(err: dict, model: type[BaseModel] | None, data: Any) -> str:
+    kind, loc = err["type"], err["loc"]
+    if kind == "missing":
+        return "required field is missing"
+    if kind == "extra_forbidden":
+        allowed = _allowed_keys(model, loc[:-1], data)
+        hint = did_you_mean(loc[-1], allowed)
+        return f"unknown key {loc[-1]!r}{hint}; expected one of: {', '.join(sorted(allowed))}"
+    msg = err["msg"].removeprefix("Value error, ")
+    value = err.get("input")
+    if isinstance(value, float) and not math.isfinite(value):
+        return f"expected a finite number, got {value}"
+    if kind in ("model_type", "dict_type"):
+        return f"expected a mapping, got {type(value).__name__} {_short(value)}"
+    if kind == "list_type":
+        return f"expected a list, got {type(value).__name__} {_short(value)}"
+    return f"{msg[0].lower()}{msg[1:]}, got {_short(value)}"
+
+
+def _allowed_keys(model: type[BaseModel] | None, loc: tuple, data: Any) -> list[str]:
+    """The field names of the sub-model at `loc`, for 'did you mean'."""
+    sub = model
+    for part in loc:
+        if sub is None or isinstance(part, int):
+            continue
+        field = sub.model_fields.get(part)
+        sub = _model_in(field.annotation) if field else None
+    return sorted(sub.model_fields) if sub else []
+
+
+def _model_in(annotation) -> type[BaseModel] | None:
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    for arg in getattr(annotation, "__args__", ()) or ():
+        found = _model_in(arg)
+        if found:
+            return found
+    return None
+
+
+def validate_model(model: type[BaseModel], data: Any, src: str, node=None, prefix: tuple = ()) -> Any:
+    """Validate `data` against `model`, turning the first problem into a ScenarioError."""
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        errs = exc.errors(include_url=False)
+        err = _first(errs)
+        loc = prefix + tuple(err["loc"])
+        more = f" (and {len(errs) - 1} more problem{'s' if len(errs) > 2 else ''})" if len(errs) > 1 else ""
+        raise ScenarioError(src, format_path(loc), _describe(err, model, data) + more,
+                            line_of(node, loc)) from None
+    except FieldProblem as exc:
+        loc = prefix + exc.loc
+        raise ScenarioError(src, format_path(loc), exc.message, line_of(node, loc)) from None
+
+
+def _first(errs: list[dict]) -> dict:
+    """Prefer the error a person should fix first: unknown keys hide typos of required ones."""
+    for wanted in ("extra_forbidden",):
+        for e in errs:
+            if e["type"] == wanted:
+                return e
+    return errs[0]
+
+
+def check_plugin(spec, registry, field: str, src: str, node=None) -> BaseModel:
+    """Check a `{kind: ..., options}` block against the plug-in it names."""
+    try:
+        cls = registry.get(spec.kind)
+    except UnknownName as exc:
+        raise ScenarioError(src, f"{field}.kind", str(exc), line_of(node, (field, "kind"))) from None
+    return validate_model(cls.Options, spec.options, src, node, (field,))
+
+
+ExpandHook = Callable[[dict, str, Any], dict]
+_expanders: list[ExpandHook] = []
+
+
+def add_expander(hook: ExpandHook) -> None:
+    """Let another module rewrite the raw document before validation (e.g. generators)."""
+    _expanders.append(hook)
+
+
+def scenario_from_data(data: Any, src: str = "<scenario>", node=None) -> Scenario:
+    if data is None:
+        raise ScenarioError(src, "", "the file is empty, expected a scenario mapping")
+    if not isinstance(data, dict):
+        raise ScenarioError(src, "", f"expected a mapping at the top level, got {type(data).__name__}",
+                            line_of(node, ()))
+    for hook in _expanders:
+        data = hook(data, src, node)
+    scenario = validate_model(Scenario, data, src, node)
+    from ..policies import POLICIES
+    from ..predictors import PREDICTORS
+
+    check_plugin(scenario.predictor, PREDICTORS, "predictor", src, node)
+    check_plugin(scenario.avoidance, POLICIES, "avoidance", src, node)
+    return scenario
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Load and fully validate a scenario file (schema, cross-field rules and plug-in options)."""
+    data, node, src = read_yaml(path)
+    return scenario_from_data(data, src, node)

@@ -1,0 +1,187 @@
+"""The scenario schema: what a YAML scenario may say, with its defaults.
+
+Pydantic does the type and range checks so every error carries a field path; the cross-field
+rules (unique ids, bodies inside the bounds and apart at start) are validators below that
+report the path of the offending element, not of the whole document.
+"""
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any, Literal, Optional
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic_core import PydanticCustomError
+
+Num = Annotated[float, Field(strict=True, allow_inf_nan=False)]
+Pos = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0)]
+NonNeg = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0)]
+Vec2 = tuple[Num, Num]
+Id = Annotated[str, Field(strict=True, min_length=1, max_length=200)]
+
+
+class Strict(BaseModel):
+    """Unknown keys are errors (a typo must never be silently ignored)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class World(Strict):
+    bounds: tuple[Num, Num, Num, Num]
+    dt: Pos
+    duration: Pos
+    contact: Literal["physical", "ghost"] = "physical"
+    substeps: Optional[Annotated[int, Field(strict=True, ge=1, le=100_000)]] = None
+
+    @field_validator("bounds")
+    @classmethod
+    def _ordered(cls, b):
+        if not (b[0] < b[2] and b[1] < b[3]):
+            raise PydanticCustomError("bounds", "expected xmin < xmax and ymin < ymax, got {b}", {"b": list(b)})
+        return b
+
+
+class Body(Strict):
+    id: Id
+    position: Vec2
+    heading: Num
+    speed: NonNeg
+    radius: Pos
+
+
+class Robot(Body):
+    priority: Num = 0.0
+    goal: Optional[Vec2] = None
+    max_speed: Optional[Pos] = None          # default: twice the nominal speed
+    goal_tolerance: Optional[Pos] = None     # default: the robot's radius
+
+    @property
+    def top_speed(self) -> float:
+        return self.max_speed if self.max_speed is not None else max(2.0 * self.speed, 1e-9)
+
+
+class Obstacle(Body):
+    turn_rate: Num = 0.0
+
+
+class Wall(Strict):
+    """A static obstacle: a segment (with thickness) or a convex polygon."""
+
+    id: Optional[Id] = None
+    kind: Literal["segment", "polygon"]
+    points: list[Vec2] = Field(min_length=2, max_length=64)
+    thickness: NonNeg = 0.0
+
+    @model_validator(mode="after")
+    def _shape(self):
+        if self.kind == "segment" and len(self.points) != 2:
+            raise PydanticCustomError("wall", "a segment needs exactly 2 points, got {n}", {"n": len(self.points)})
+        if self.kind == "polygon" and len(self.points) < 3:
+            raise PydanticCustomError("wall", "a polygon needs at least 3 points, got {n}", {"n": len(self.points)})
+        return self
+
+
+class Sensing(Strict):
+    """What robots perceive; noise never touches the physics."""
+
+    range: Optional[Pos] = None
+    position_noise: NonNeg = 0.0
+    velocity_noise: NonNeg = 0.0
+
+
+class PluginSpec(BaseModel):
+    """`{kind: name, ...options}`: the options are checked by the plug-in named by kind."""
+
+    model_config = ConfigDict(extra="allow", frozen=True)
+    kind: Id
+
+    @property
+    def options(self) -> dict[str, Any]:
+        return dict(self.model_extra or {})
+
+
+class Scenario(Strict):
+    name: Id
+    seed: Annotated[int, Field(strict=True, ge=0, le=2**63 - 1)] = 0
+    world: World
+    robots: list[Robot] = Field(min_length=1)
+    obstacles: list[Obstacle] = []
+    walls: list[Wall] = []
+    sensing: Sensing = Sensing()
+    predictor: PluginSpec = PluginSpec(kind="los", horizon=3.0)
+    avoidance: PluginSpec = PluginSpec(kind="priority")
+
+    @model_validator(mode="after")
+    def _cross_checks(self):
+        _check_ids(self)
+        _check_inside(self)
+        _check_apart(self)
+        return self
+
+    def bodies(self) -> list[Body]:
+        return [*self.robots, *self.obstacles]
+
+
+class FieldProblem(Exception):
+    """A cross-field error that knows the exact path of the element at fault.
+
+    Not a ValueError on purpose: pydantic lets it through instead of re-wrapping it at the
+    document root, so the loader can report the element's own path.
+    """
+
+    def __init__(self, loc: tuple, message: str):
+        self.loc, self.message = loc, message
+        super().__init__(message)
+
+
+def _loc(body_index: int, n_robots: int, field: str) -> tuple:
+    if body_index < n_robots:
+        return ("robots", body_index, field)
+    return ("obstacles", body_index - n_robots, field)
+
+
+def _check_ids(sc: Scenario) -> None:
+    seen: dict[str, int] = {}
+    for k, body in enumerate(sc.bodies()):
+        if body.id == "wall":
+            raise FieldProblem(_loc(k, len(sc.robots), "id"), "'wall' is reserved for static walls")
+        if body.id in seen:
+            raise FieldProblem(_loc(k, len(sc.robots), "id"), f"duplicate id {body.id!r}")
+        seen[body.id] = k
+
+
+def _check_inside(sc: Scenario) -> None:
+    xmin, ymin, xmax, ymax = sc.world.bounds
+    for k, body in enumerate(sc.bodies()):
+        x, y = body.position
+        r = body.radius
+        if not (xmin + r <= x <= xmax - r and ymin + r <= y <= ymax - r):
+            raise FieldProblem(_loc(k, len(sc.robots), "position"),
+                               f"body {body.id!r} (radius {r:g}) at ({x:g}, {y:g}) is not inside "
+                               f"world.bounds {list(sc.world.bounds)}")
+    for k, robot in enumerate(sc.robots):
+        if robot.goal is not None:
+            gx, gy = robot.goal
+            if not (xmin <= gx <= xmax and ymin <= gy <= ymax):
+                raise FieldProblem(("robots", k, "goal"), f"goal ({gx:g}, {gy:g}) is outside world.bounds")
+
+
+def _check_apart(sc: Scenario) -> None:
+    """Bodies touching at start would be a contact at t=0 that no predictor could foresee."""
+    from scipy.spatial import cKDTree
+
+    bodies = sc.bodies()
+    if len(bodies) < 2:
+        return
+    pos = np.array([b.position for b in bodies], dtype=float)
+    rad = np.array([b.radius for b in bodies], dtype=float)
+    pairs = cKDTree(pos).query_pairs(2.0 * rad.max(), output_type="ndarray")
+    if len(pairs):
+        gap = np.hypot(*(pos[pairs[:, 1]] - pos[pairs[:, 0]]).T) - rad[pairs[:, 0]] - rad[pairs[:, 1]]
+        bad = np.flatnonzero(gap <= 0)
+        if len(bad):
+            i, j = sorted(pairs[bad[0]])
+            raise FieldProblem(_loc(int(j), len(sc.robots), "position"),
+                               f"body {bodies[j].id!r} overlaps {bodies[i].id!r} at start "
+                               f"(centres {math.dist(pos[i], pos[j]):.4g} m apart, radii sum "
+                               f"{rad[i] + rad[j]:.4g} m)")

@@ -1,0 +1,212 @@
+"""The control loop: observe -> predict -> avoid -> steer -> physics substeps -> record.
+
+Every robot is observed before any acts, so results never depend on list order. The loop does
+no I/O: listeners (file writers, metrics, renderers) receive one `StepRecord` per step.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Iterable, Protocol
+
+import numpy as np
+
+from .errors import PluginError
+from .policies import ACTIONS, POLICIES, Command, Context
+from .predictors import PREDICTORS, Forecast
+from .scenario.schema import PluginSpec, Scenario
+from .state import BodyTable, Observation
+from .steering import Steering
+from .world import WALL, Contact, World
+
+
+@dataclass
+class StepRecord:
+    """One control step: the state it started from, what was predicted and decided, what happened."""
+
+    step: int
+    t: float                    # start of the step (observation time)
+    pos: np.ndarray             # (N, 2) true positions at t
+    vel: np.ndarray             # (N, 2) true velocities at t
+    heading: np.ndarray         # (N,) rad: robots' commanded heading, obstacles' course
+    command: Command            # robots' commands for this step
+    forecast: Forecast
+    flags: np.ndarray           # (n_robots,) maneuver flags
+    done: np.ndarray            # (n_robots,) arrived robots
+    events: list[dict] = field(default_factory=list)
+
+
+class Listener(Protocol):
+    def on_step(self, sim: "Simulation", record: StepRecord) -> None: ...
+
+    def on_finish(self, sim: "Simulation", complete: bool) -> None: ...
+
+
+def n_steps(duration: float, dt: float) -> int:
+    """Control steps to cover the duration; at least one, even when duration < dt."""
+    return max(1, math.ceil(duration / dt - 1e-9))
+
+
+def _t(x: float) -> float:
+    """Event times rounded to a nanosecond: no 2.6300000000000003 in the logs."""
+    return round(float(x), 9)
+
+
+class Simulation:
+    def __init__(self, scenario: Scenario, *, predictor: PluginSpec | None = None,
+                 avoidance: PluginSpec | None = None, listeners: Iterable[Listener] = (),
+                 keep_events: bool = True):
+        self.scenario = scenario
+        self.dt = scenario.world.dt
+        self.table = BodyTable.from_scenario(scenario)
+        self.nr = self.table.n_robots
+        self.predictor_spec = predictor or scenario.predictor
+        self.avoidance_spec = avoidance or scenario.avoidance
+        self.predictor = _build(PREDICTORS, self.predictor_spec, self.table)
+        self.policy = _build(POLICIES, self.avoidance_spec, self.table, scenario)
+        self.steering = Steering(scenario, self.dt)
+        self.rng = np.random.default_rng(scenario.seed)
+        obstacles = scenario.obstacles
+        self.obstacle_heading = np.radians([o.heading for o in obstacles]).astype(float)
+        self.obstacle_turn = np.radians([o.turn_rate for o in obstacles]).astype(float)
+        self.obstacle_speed = np.array([o.speed for o in obstacles], dtype=float)
+        pos0 = np.array([b.position for b in scenario.bodies()], dtype=float)
+        self.done = self.steering.arrived(pos0[: self.nr])
+        first = self.steering.preferred(pos0[: self.nr], self.done)
+        self.heading = first.heading.copy()
+        self.world = World(scenario, np.vstack([first.velocity, self._obstacle_velocity()]))
+        self.listeners = list(listeners)
+        self.keep_events = keep_events
+        self.events: list[dict] = []
+        self.step_index = 0
+        self.n_steps = n_steps(scenario.world.duration, self.dt)
+        self._warn_keys = np.empty(0, np.int64)
+        self._flags = np.zeros(self.nr, dtype=np.int8)
+        self._initial_goals = [{"t": 0.0, "type": "goal_reached", "robot": self.table.ids[k]}
+                               for k in np.flatnonzero(self.done)]
+
+    # --- public API -----------------------------------------------------------------------
+    @property
+    def t(self) -> float:
+        return self.step_index * self.dt
+
+    @property
+    def finished(self) -> bool:
+        return self.step_index >= self.n_steps
+
+    def state(self) -> dict[str, Any]:
+        """The true state now, as numpy arrays indexed like `ids`."""
+        pos, vel = self.world.state()
+        return {"t": self.t, "ids": list(self.table.ids), "pos": pos, "vel": vel,
+                "heading": np.concatenate([self.heading, self.obstacle_heading]),
+                "radius": self.table.radius.copy(), "done": self.done.copy()}
+
+    def run(self, steps: int | None = None) -> "Simulation":
+        """Run to the end (or `steps` more steps), then tell the listeners it is complete."""
+        stop = self.n_steps if steps is None else min(self.n_steps, self.step_index + steps)
+        while self.step_index < stop:
+            self.step()
+        if self.finished:
+            self.finish(True)
+        return self
+
+    def finish(self, complete: bool) -> None:
+        for listener in self.listeners:
+            listener.on_finish(self, complete)
+
+    def step(self) -> StepRecord:
+        t, k = self.t, self.step_index
+        pos, vel = self.world.state()
+        obs = self._observe(t, k, pos, vel)
+        forecast = self._call(self.predictor_spec.kind, k, t, self.predictor.predict, obs)
+        preferred = self.steering.preferred(pos[: self.nr], self.done)
+        ctx = Context(self.table, self.done, self.dt)
+        command, flags = self._call(self.avoidance_spec.kind, k, t, self.policy.adjust,
+                                    obs, preferred, forecast, ctx)
+        self.heading = np.where(self.done, self.heading, command.heading)
+        events = self._initial_goals if k == 0 else []
+        events = events + self._warning_events(t, forecast) + self._maneuver_events(t, flags)
+        velocity = np.vstack([command.velocity, self._obstacle_velocity()])
+        contacts = self.world.step(velocity, t)
+        events += [self._contact_event(c) for c in contacts]
+        self.step_index += 1
+        self.obstacle_heading = self.obstacle_heading + self.obstacle_turn * self.dt
+        events += self._goal_events()
+        record = StepRecord(k, t, pos, vel, np.concatenate([self.heading, self.obstacle_heading]),
+                            command, forecast, flags, self.done.copy(), events)
+        if self.keep_events:
+            self.events.extend(events)
+        for listener in self.listeners:
+            listener.on_step(self, record)
+        return record
+
+    # --- the parts of a step --------------------------------------------------------------
+    def _observe(self, t, k, pos, vel) -> Observation:
+        s = self.scenario.sensing
+        if s.position_noise > 0:
+            pos = pos + self.rng.normal(0.0, s.position_noise, pos.shape)
+        if s.velocity_noise > 0:
+            vel = vel + self.rng.normal(0.0, s.velocity_noise, vel.shape)
+        return Observation(t, k, pos, vel, self.table, s.range)
+
+    def _obstacle_velocity(self) -> np.ndarray:
+        h = self.obstacle_heading
+        return self.obstacle_speed[:, None] * np.column_stack((np.cos(h), np.sin(h)))
+
+    def _call(self, plugin: str, k: int, t: float, fn, *args):
+        try:
+            return fn(*args)
+        except Exception as exc:  # a plug-in bug must name itself and the step
+            raise PluginError(plugin, k, t, exc) from exc
+
+    def _warning_events(self, t: float, fc: Forecast) -> list[dict]:
+        n = self.table.n
+        keys = fc.keys(n)
+        order = np.argsort(keys, kind="stable")
+        keys = keys[order]
+        new = ~np.isin(keys, self._warn_keys)
+        gone = self._warn_keys[~np.isin(self._warn_keys, keys)]
+        ids, name = self.table.ids, fc.predictor
+        out = [{"t": _t(t), "type": "warning_end", "a": ids[key // n], "b": ids[key % n], "predictor": name}
+               for key in gone.tolist()]
+        for idx in np.flatnonzero(new):
+            m = order[idx]
+            ttc = float(fc.ttc[m])
+            out.append({"t": _t(t), "type": "warning", "a": ids[int(fc.i[m])], "b": ids[int(fc.j[m])],
+                        "predictor": name, "ttc": round(ttc, 6) if math.isfinite(ttc) else None})
+        self._warn_keys = keys
+        return out
+
+    def _maneuver_events(self, t: float, flags: np.ndarray) -> list[dict]:
+        flags = np.asarray(flags, dtype=np.int8)
+        started = flags & ~self._flags
+        ended = (self._flags != 0) & (flags == 0)
+        out = []
+        for r in np.flatnonzero((started != 0) | ended):
+            if ended[r]:
+                out.append({"t": _t(t), "type": "maneuver", "robot": self.table.ids[r], "action": "restore"})
+            for bit, action in ACTIONS:
+                if started[r] & bit:
+                    out.append({"t": _t(t), "type": "maneuver", "robot": self.table.ids[r], "action": action})
+        self._flags = flags
+        return out
+
+    def _contact_event(self, c: Contact) -> dict:
+        ev = {"t": _t(c.t), "type": "contact_end" if c.end else "contact", "a": self.table.ids[c.a],
+              "b": "wall" if c.b == WALL else self.table.ids[c.b],
+              "point": [round(c.point[0], 6), round(c.point[1], 6)]}
+        if c.b == WALL:
+            ev["wall"] = c.wall
+        return ev
+
+    def _goal_events(self) -> list[dict]:
+        pos, _ = self.world.state()
+        arrived = self.steering.arrived(pos[: self.nr]) & ~self.done
+        self.done = self.done | arrived
+        return [{"t": _t(self.t), "type": "goal_reached", "robot": self.table.ids[r]}
+                for r in np.flatnonzero(arrived)]
+
+
+def _build(registry, spec: PluginSpec, *args):
+    cls = registry.get(spec.kind)
+    return cls(cls.Options.model_validate(spec.options), *args)

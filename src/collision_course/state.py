@@ -1,0 +1,82 @@
+"""What one control step sees: a table of fixed body facts and an observation per step.
+
+Arrays of bodies, not lists of body objects: index k is the k-th body, robots first, then
+obstacles, so every predictor and policy is numpy over the same indices.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .scenario.schema import Scenario
+
+
+@dataclass(frozen=True)
+class BodyTable:
+    ids: tuple[str, ...]
+    n_robots: int
+    radius: np.ndarray          # (N,)
+    priority: np.ndarray        # (N,) obstacles and walls are +inf: they never give way
+    nominal_speed: np.ndarray   # (N,)
+    top_speed: np.ndarray       # (N,)
+    id_rank: np.ndarray         # (N,) rank of each id in sorted order ("lower id" rules)
+
+    @property
+    def n(self) -> int:
+        return len(self.ids)
+
+    @property
+    def is_robot(self) -> np.ndarray:
+        return np.arange(self.n) < self.n_robots
+
+    @classmethod
+    def from_scenario(cls, sc: Scenario) -> "BodyTable":
+        bodies = sc.bodies()
+        ids = tuple(b.id for b in bodies)
+        rank = np.empty(len(ids), dtype=np.int64)
+        rank[np.argsort(np.array(ids, dtype=object), kind="stable")] = np.arange(len(ids))
+        nominal = np.array([b.speed for b in bodies], dtype=float)
+        top = np.array([r.top_speed for r in sc.robots] + [o.speed for o in sc.obstacles], dtype=float)
+        prio = np.array([r.priority for r in sc.robots] + [np.inf] * len(sc.obstacles), dtype=float)
+        return cls(ids, len(sc.robots), np.array([b.radius for b in bodies], dtype=float),
+                   prio, nominal, top, rank)
+
+
+@dataclass
+class Observation:
+    """Positions and velocities as the robots perceive them at time t (noisy if sensing says so)."""
+
+    t: float
+    step: int
+    pos: np.ndarray             # (N, 2)
+    vel: np.ndarray             # (N, 2)
+    table: BodyTable
+    sensing_range: float | None = None
+    _tree: cKDTree | None = field(default=None, repr=False)
+
+    @property
+    def tree(self) -> cKDTree:
+        if self._tree is None:
+            self._tree = cKDTree(self.pos)
+        return self._tree
+
+    def pairs_within(self, r: float) -> tuple[np.ndarray, np.ndarray]:
+        """Broad phase: pairs (i < j) closer than r that involve at least one robot, sorted."""
+        if self.sensing_range is not None:
+            r = min(r, self.sensing_range)
+        if self.table.n < 2 or not np.isfinite(r) or r <= 0:
+            return np.empty(0, np.int64), np.empty(0, np.int64)
+        pairs = self.tree.query_pairs(r, output_type="ndarray").astype(np.int64)
+        if len(pairs) == 0:
+            return np.empty(0, np.int64), np.empty(0, np.int64)
+        pairs.sort(axis=1)
+        pairs = pairs[pairs[:, 0] < self.table.n_robots]
+        order = np.lexsort((pairs[:, 1], pairs[:, 0]))
+        return pairs[order, 0], pairs[order, 1]
+
+    def candidate_radius(self, horizon: float) -> float:
+        """No pair farther apart than this can touch within `horizon` at current speeds."""
+        vmax = float(np.sqrt((self.vel ** 2).sum(axis=1).max())) if self.table.n else 0.0
+        return 2.0 * vmax * horizon + 2.0 * float(self.table.radius.max()) + 1e-9

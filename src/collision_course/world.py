@@ -1,0 +1,197 @@
+"""The physical world: the only module that imports pymunk.
+
+Every robot and obstacle is a dynamic circle. It is driven by a velocity servo (a kinematic
+control body joined by a PivotJoint whose force is capped, the pymunk top-down idiom), so in
+`physical` mode contacts, whose force is not capped, really push bodies apart instead of
+being overwritten by the next velocity command. In `ghost` mode a begin handler marks each
+body-body contact as not processed: the shapes pass through each other, the contact is still
+reported, and the walls stay solid.
+
+Contacts are ground truth: the begin and separate callbacks of Chipmunk itself, stamped with
+the end of the substep in which the shapes first (or no longer) overlap. Chipmunk has no
+continuous collision detection, so the substep count is chosen so that no body moves more than
+a quarter of the smallest radius per substep.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pymunk
+import pymunk.batch as pb
+
+from .scenario.schema import Scenario
+
+WALL = -1
+DRIVE_ACCEL = 100.0   # m/s^2 the velocity servo may apply; contacts are not capped
+MAX_SUBSTEPS = 100_000
+
+
+@dataclass(frozen=True)
+class Contact:
+    """One begin (`end=False`) or separate (`end=True`) of a body pair, a wall being WALL."""
+
+    t: float
+    a: int
+    b: int
+    end: bool
+    point: tuple[float, float]
+    wall: str | None = None
+
+
+def substeps_for(scenario: Scenario) -> int:
+    """The fewest substeps that keep every body's travel per substep <= r_min / 4."""
+    if scenario.world.substeps is not None:
+        return scenario.world.substeps
+    fastest = max([r.top_speed for r in scenario.robots] + [o.speed for o in scenario.obstacles])
+    smallest = min(b.radius for b in scenario.bodies())
+    need = math.ceil(fastest * scenario.world.dt / (0.25 * smallest) - 1e-9)
+    return int(min(max(1, need), MAX_SUBSTEPS))
+
+
+class World:
+    """Bodies in scenario order: robots first, then obstacles (index k is body k)."""
+
+    def __init__(self, scenario: Scenario, initial_velocity: np.ndarray | None = None):
+        self.scenario = scenario
+        bodies = scenario.bodies()
+        self.n = len(bodies)
+        self.ids = [b.id for b in bodies]
+        self.radius = np.array([b.radius for b in bodies], dtype=float)
+        self.substeps = substeps_for(scenario)
+        self.dt_sub = scenario.world.dt / self.substeps
+        self.ghost = scenario.world.contact == "ghost"
+        self.space = pymunk.Space()
+        self.space.iterations = 10
+        self.space.collision_slop = min(0.01, 0.05 * float(self.radius.min()))
+        self._use_spatial_hash()
+        self._index: dict[pymunk.Shape, int] = {}
+        self._wall_name: dict[pymunk.Shape, str] = {}
+        v0 = np.zeros((self.n, 2)) if initial_velocity is None else np.asarray(initial_velocity, float)
+        self._dyn, self._ctrl = self._add_bodies(bodies, v0)
+        self._add_walls()
+        self._pending: list[Contact] = []
+        self._t_sub = 0.0
+        self.space.on_collision(None, None, begin=self._begin, separate=self._separate)
+        self._buf = pb.Buffer()
+        self._wbuf = pb.Buffer()
+        self._layout_order()
+
+    # --- building -------------------------------------------------------------------------
+    def _use_spatial_hash(self) -> None:
+        """The spatial hash beat the default tree by 15-30% on crowds of similar circles."""
+        if self.n < 64:
+            return
+        xmin, ymin, xmax, ymax = self.scenario.world.bounds
+        spacing = math.sqrt((xmax - xmin) * (ymax - ymin) / self.n)
+        cell = max(2.0 * float(self.radius.mean()), spacing)
+        self.space.use_spatial_hash(cell, 2 * self.n)
+
+    def _add_bodies(self, bodies, v0):
+        dyn, ctrl = [], []
+        for k, spec in enumerate(bodies):
+            mass = math.pi * spec.radius ** 2          # unit areal density: big obstacles shove
+            body = pymunk.Body(mass, math.inf)         # no spin: heading is a control state
+            body.position = tuple(spec.position)
+            body.velocity = tuple(v0[k])
+            shape = pymunk.Circle(body, spec.radius)
+            shape.friction = 0.0
+            shape.elasticity = 0.0
+            control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+            control.velocity = tuple(v0[k])
+            servo = pymunk.PivotJoint(control, body, (0, 0), (0, 0))
+            servo.max_bias = 0.0                       # track velocity only, never position
+            servo.max_force = mass * DRIVE_ACCEL
+            self.space.add(body, shape, control, servo)
+            self._index[shape] = k
+            dyn.append(body)
+            ctrl.append(control)
+        return dyn, ctrl
+
+    def _add_walls(self) -> None:
+        xmin, ymin, xmax, ymax = self.scenario.world.bounds
+        corners = [(xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)]
+        static = self.space.static_body
+        for k in range(4):
+            seg = pymunk.Segment(static, corners[k], corners[(k + 1) % 4], 0.0)
+            self._add_static(seg, "bounds")
+        for k, wall in enumerate(self.scenario.walls):
+            name = wall.id or f"walls[{k}]"
+            pts = [tuple(p) for p in wall.points]
+            if wall.kind == "segment":
+                shape = pymunk.Segment(static, pts[0], pts[1], wall.thickness / 2)
+            else:
+                shape = pymunk.Poly(static, pts, radius=wall.thickness / 2)
+            self._add_static(shape, name)
+
+    def _add_static(self, shape: pymunk.Shape, name: str) -> None:
+        shape.friction = 0.0
+        shape.elasticity = 0.0
+        self.space.add(shape)
+        self._wall_name[shape] = name
+
+    def _layout_order(self) -> None:
+        """Where each body's record sits in pymunk.batch's buffers (Chipmunk's own order)."""
+        self._buf.clear()
+        pb.get_space_bodies(self.space, pb.BodyFields.BODY_ID, self._buf)
+        order = np.frombuffer(self._buf.int_buf(), dtype=np.int64)
+        slot = {int(b): s for s, b in enumerate(order)}
+        self._n_records = len(order)
+        self._dyn_slot = np.array([slot[b.id] for b in self._dyn], dtype=np.int64)
+        self._ctrl_slot = np.array([slot[b.id] for b in self._ctrl], dtype=np.int64)
+
+    # --- state ----------------------------------------------------------------------------
+    def _records(self, fields) -> np.ndarray:
+        self._buf.clear()
+        pb.get_space_bodies(self.space, fields, self._buf)
+        return np.frombuffer(self._buf.float_buf()).reshape(self._n_records, -1)
+
+    def state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Positions and velocities (N, 2) of all bodies, read in bulk."""
+        rec = self._records(pb.BodyFields.POSITION | pb.BodyFields.VELOCITY)[self._dyn_slot]
+        return rec[:, 0:2].copy(), rec[:, 2:4].copy()
+
+    def _command(self, velocity: np.ndarray) -> None:
+        """Set the servo targets; every other body keeps the velocity it has."""
+        rec = self._records(pb.BodyFields.VELOCITY).copy()
+        rec[self._ctrl_slot] = velocity
+        self._wbuf.set_float_buf(rec.tobytes())   # a write-only buffer: pymunk cannot append
+        pb.set_space_bodies(self.space, pb.BodyFields.VELOCITY, self._wbuf)
+
+    # --- stepping -------------------------------------------------------------------------
+    def step(self, velocity: np.ndarray, t0: float) -> list[Contact]:
+        """Advance one control period under `velocity` (N, 2); return its contacts in order."""
+        self._command(np.asarray(velocity, dtype=float))
+        self._pending = []
+        for k in range(self.substeps):
+            self._t_sub = t0 + (k + 1) * self.dt_sub
+            self.space.step(self.dt_sub)
+        return self._pending
+
+    def _pair(self, arbiter: pymunk.Arbiter) -> tuple[int, int, str | None]:
+        sa, sb = arbiter.shapes
+        ia, ib = self._index.get(sa, WALL), self._index.get(sb, WALL)
+        wall = self._wall_name.get(sa) or self._wall_name.get(sb)
+        if ia == WALL:
+            ia, ib = ib, ia
+        elif ib != WALL and ib < ia:
+            ia, ib = ib, ia
+        return ia, ib, wall
+
+    def _begin(self, arbiter: pymunk.Arbiter, space, data) -> None:
+        a, b, wall = self._pair(arbiter)
+        if self.ghost and b != WALL:
+            arbiter.process_collision = False
+        pts = arbiter.contact_point_set.points
+        if pts:
+            p = (pts[0].point_a + pts[0].point_b) / 2
+            point = (float(p.x), float(p.y))
+        else:
+            point = tuple(float(c) for c in self._dyn[a].position)
+        self._pending.append(Contact(self._t_sub, a, b, False, point, wall))
+
+    def _separate(self, arbiter: pymunk.Arbiter, space, data) -> None:
+        a, b, wall = self._pair(arbiter)
+        point = tuple(float(c) for c in self._dyn[a].position)
+        self._pending.append(Contact(self._t_sub, a, b, True, point, wall))
