@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -29,10 +29,26 @@ def finite_or_none(x: float) -> float | None:
     return float(x) if x is not None and math.isfinite(x) else None
 
 
+# Factories of further metric listeners (each with on_step, on_finish and metrics(sim) -> dict).
+# A module adds one with `METRIC_EXTENSIONS.append(Factory)` and lists itself in
+# EXTENSION_MODULES, so that every run, from the CLI or the API, reports it.
+METRIC_EXTENSIONS: list[Callable[[], Any]] = []
+EXTENSION_MODULES: list[str] = []
+
+
+def _load_extensions() -> None:
+    import importlib
+
+    for name in EXTENSION_MODULES:
+        importlib.import_module(name)
+
+
 class MetricsCollector:
     """A simulation listener that counts contacts, warnings, maneuvers and goals."""
 
-    def __init__(self):
+    def __init__(self, extensions: list | None = None):
+        _load_extensions()
+        self.extensions = [make() for make in METRIC_EXTENSIONS] if extensions is None else extensions
         self.started = time.perf_counter()
         self.contacts = self.robot_robot = self.robot_obstacle = 0
         self.obstacle_obstacle = self.wall_contacts = 0
@@ -47,6 +63,8 @@ class MetricsCollector:
     def on_step(self, sim, record) -> None:
         self.steps += 1
         self.t_reached = sim.t
+        for ext in self.extensions:
+            ext.on_step(sim, record)
         self.min_separation = min(self.min_separation, min_gap(record.pos, sim.table.radius, sim.nr))
         nr = sim.nr
         index = {i: k for k, i in enumerate(sim.table.ids)}
@@ -79,6 +97,8 @@ class MetricsCollector:
 
     def on_finish(self, sim, complete: bool) -> None:
         self.complete = complete
+        for ext in self.extensions:
+            ext.on_finish(sim, complete)
         pos, _ = sim.world.state()
         self.min_separation = min(self.min_separation, min_gap(pos, sim.table.radius, sim.nr))
 
@@ -98,4 +118,6 @@ class MetricsCollector:
             "wall_time_s": round(time.perf_counter() - self.started, 4),
         }
         out.update(self.extra)
+        for ext in self.extensions:
+            out.update(ext.metrics(sim))
         return out

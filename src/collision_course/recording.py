@@ -118,10 +118,9 @@ class TrajectoryLog:
 class MetricsFile:
     """Keeps metrics.json valid at all times: incomplete at start, totals at the end."""
 
-    def __init__(self, path: str | Path, collector, extra_hooks=()):
+    def __init__(self, path: str | Path, collector):
         self.path = Path(path)
         self.collector = collector
-        self.extra_hooks = list(extra_hooks)
 
     def start(self, sim) -> None:
         write_json(self.path, self.collector.summary(sim))
@@ -130,7 +129,4 @@ class MetricsFile:
         pass
 
     def on_finish(self, sim, complete: bool) -> None:
-        summary = self.collector.summary(sim)
-        for hook in self.extra_hooks:
-            summary.update(hook(sim, summary))
-        write_json(self.path, summary)
+        write_json(self.path, self.collector.summary(sim))

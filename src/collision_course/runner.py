@@ -12,10 +12,6 @@ from .recording import EventLog, MetricsFile, TrajectoryLog, prepare_out_dir
 from .scenario.schema import Scenario
 from .simulation import Listener, Simulation
 
-# Extra metrics providers: (sim, summary) -> dict, added by other modules (e.g. scoring).
-METRIC_HOOKS: list[Callable] = []
-
-
 def run_to_folder(scenario: Scenario, out: str | Path, *, force: bool = False,
                   listeners: Iterable[Listener] = (), trajectory_every: int = 1,
                   on_start: Callable[[Simulation], None] | None = None) -> dict:
@@ -26,7 +22,7 @@ def run_to_folder(scenario: Scenario, out: str | Path, *, force: bool = False,
     """
     out = prepare_out_dir(out, force)
     collector = MetricsCollector()
-    metrics = MetricsFile(out / "metrics.json", collector, METRIC_HOOKS)
+    metrics = MetricsFile(out / "metrics.json", collector)
     sim = Simulation(scenario, keep_events=False)
     sim.listeners = [collector, EventLog(out / "events.jsonl"),
                      TrajectoryLog(out / "trajectory.csv", trajectory_every), *listeners, metrics]
