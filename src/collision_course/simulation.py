@@ -101,6 +101,16 @@ class Simulation:
                 "heading": np.concatenate([self.heading, self.obstacle_heading]),
                 "radius": self.table.radius.copy(), "done": self.done.copy()}
 
+    def replace_plugins(self, predictor: PluginSpec | None = None,
+                        avoidance: PluginSpec | None = None) -> None:
+        """Swap the predictor or the policy between steps (the live viewer's p and a keys)."""
+        if predictor is not None:
+            self.predictor = _build(PREDICTORS, predictor, self.table)
+            self.predictor_spec = predictor
+        if avoidance is not None:
+            self.policy = _build(POLICIES, avoidance, self.table, self.scenario)
+            self.avoidance_spec = avoidance
+
     def run(self, steps: int | None = None) -> "Simulation":
         """Run to the end (or `steps` more steps), then tell the listeners it is complete."""
         stop = self.n_steps if steps is None else min(self.n_steps, self.step_index + steps)
