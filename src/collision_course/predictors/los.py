@@ -40,7 +40,12 @@ class LOSPredictor:
         self._t: float | None = None
 
     def _range(self, obs) -> float:
-        return self.options.range or obs.candidate_radius(self.options.horizon)
+        """Default: the farthest two bodies at their top speeds can be and still touch within
+        the horizon. Speed bounds, not measured velocities: this predictor sees positions only."""
+        if self.options.range:
+            return self.options.range
+        vmax = float(self.table.top_speed.max())
+        return 2.0 * vmax * self.options.horizon + 2.0 * float(self.table.radius.max())
 
     def predict(self, obs) -> Forecast:
         i, j = obs.pairs_within(self._range(obs))

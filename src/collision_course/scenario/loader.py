@@ -104,7 +104,23 @@ def _describe(err: dict, model: type[BaseModel] | None, data: Any) -> str:
         return f"expected a mapping, got {type(value).__name__} {_short(value)}"
     if kind == "list_type":
         return f"expected a list, got {type(value).__name__} {_short(value)}"
+    if kind in ("too_long", "too_short", "tuple_type"):
+        return _shape_message(err, value)
+    if kind in ("bounds", "wall"):          # our own messages already say what came
+        return msg
     return f"{msg[0].lower()}{msg[1:]}, got {_short(value)}"
+
+
+def _shape_message(err: dict, value: Any) -> str:
+    ctx = err.get("ctx") or {}
+    lo, hi = ctx.get("min_length"), ctx.get("max_length")
+    want = f"{hi} items" if lo == hi or lo is None and err["type"] == "too_long" else None
+    if want is None:
+        want = f"at least {lo} items" if err["type"] == "too_short" else f"at most {hi} items"
+    if err["type"] == "tuple_type":
+        want = "a list of numbers"
+    got = f"{len(value)} items {_short(value)}" if isinstance(value, (list, tuple)) else _short(value)
+    return f"expected {want}, got {got}"
 
 
 def _allowed_keys(model: type[BaseModel] | None, loc: tuple, data: Any) -> list[str]:

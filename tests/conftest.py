@@ -1,0 +1,58 @@
+"""Shared test helpers: scenario dicts built in code, and the CLI run in-process."""
+from __future__ import annotations
+
+import copy
+import os
+from pathlib import Path
+
+import pytest
+
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIOS = ROOT / "scenarios"
+
+BASE = {
+    "name": "test",
+    "seed": 0,
+    "world": {"bounds": [-10, -10, 10, 10], "dt": 0.1, "duration": 5.0},
+    "robots": [
+        {"id": "a", "position": [-3.0, 0.0], "heading": 0, "speed": 1.0, "radius": 0.2},
+        {"id": "b", "position": [3.0, 0.0], "heading": 180, "speed": 1.0, "radius": 0.2},
+    ],
+    "predictor": {"kind": "cpa", "horizon": 3.0},
+    "avoidance": {"kind": "none"},
+}
+
+
+def scenario_dict(**changes) -> dict:
+    """A valid two-robot head-on scenario, with top-level keys replaced by `changes`."""
+    doc = copy.deepcopy(BASE)
+    doc.update(copy.deepcopy(changes))
+    return doc
+
+
+def make(doc: dict):
+    from collision_course.scenario import scenario_from_data
+    return scenario_from_data(doc, "<test>")
+
+
+@pytest.fixture
+def cli(capsys):
+    """Run the CLI in-process; returns (exit code, stdout, stderr)."""
+    from collision_course.cli.main import main
+
+    def run(*argv):
+        code = main([str(a) for a in argv])
+        out = capsys.readouterr()
+        return code, out.out, out.err
+    return run
+
+
+def write_yaml(tmp_path: Path, doc, name: str = "s.yaml") -> Path:
+    import yaml
+    path = tmp_path / name
+    path.write_text(doc if isinstance(doc, str) else yaml.safe_dump(doc, sort_keys=False))
+    return path
