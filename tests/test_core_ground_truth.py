@@ -50,7 +50,9 @@ def test_contact_time_matches_closed_form(p, v, r):
         if expected == math.inf or expected > 6.0 + dt_sub:
             assert not found
         return
-    if abs(float(np.linalg.norm(np.cross(pb - pa, vb - va))) / max(np.linalg.norm(vb - va), 1e-12) - R) < 1e-3:
+    r, w = pb - pa, vb - va
+    miss = abs(r[0] * w[1] - r[1] * w[0]) / max(float(np.linalg.norm(w)), 1e-12)
+    if abs(miss - R) < 1e-3:
         return  # grazing: the overlap may last less than a substep
     assert found, f"missed contact expected at t={expected}"
     t = found[0]["t"]
