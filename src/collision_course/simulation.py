@@ -5,6 +5,7 @@ no I/O: listeners (file writers, metrics, renderers) receive one `StepRecord` pe
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Protocol
@@ -17,6 +18,7 @@ from .predictors import PREDICTORS, Forecast
 from .scenario.schema import PluginSpec, Scenario
 from .state import BodyTable, Observation
 from .steering import Steering
+from .walls import Walls, WallWarnings
 from .world import WALL, Contact, World
 
 
@@ -75,6 +77,8 @@ class Simulation:
         first = self.steering.preferred(pos0[: self.nr], self.done)
         self.heading = first.heading.copy()
         self.world = World(scenario, np.vstack([first.velocity, self._obstacle_velocity()]))
+        self.walls = Walls.from_scenario(scenario)
+        self._wall_warnings = WallWarnings(self.walls, self.table.n)
         self.listeners = list(listeners)
         self.keep_events = keep_events
         self.events: list[dict] = []
@@ -129,6 +133,7 @@ class Simulation:
         pos, vel = self.world.state()
         obs = self._observe(t, k, pos, vel)
         forecast = self._call(self.predictor_spec.kind, k, t, self.predictor.predict, obs)
+        forecast = self._with_walls(obs, forecast)
         preferred = self.steering.preferred(pos[: self.nr], self.done)
         ctx = Context(self.table, self.done, self.dt)
         command, flags = self._call(self.avoidance_spec.kind, k, t, self.policy.adjust,
@@ -136,6 +141,7 @@ class Simulation:
         self.heading = np.where(self.done, self.heading, command.heading)
         events = self._initial_goals if k == 0 else []
         events = events + self._warning_events(t, forecast) + self._maneuver_events(t, flags)
+        events += self._wall_warnings.events(_t(t), forecast, self.table.ids)
         velocity = np.vstack([command.velocity, self._obstacle_velocity()])
         contacts = self.world.step(velocity, t)
         events += [self._contact_event(c) for c in contacts]
@@ -168,6 +174,17 @@ class Simulation:
             return fn(*args)
         except Exception as exc:  # a plug-in bug must name itself and the step
             raise PluginError(plugin, k, t, exc) from exc
+
+    def _with_walls(self, obs: Observation, fc: Forecast) -> Forecast:
+        """Robot-wall warnings (constant-velocity time to contact, walls.py) within the horizon.
+
+        Added for every predictor with a horizon unless it reported walls itself; `none` predicts nothing.
+        """
+        horizon = getattr(self.predictor.options, "horizon", None)
+        if not len(self.walls) or horizon is None or len(fc.wall_i) or self.predictor_spec.kind == "none":
+            return fc
+        i, w, ttc = self.walls.forecast(obs.pos, obs.vel, self.table.radius, horizon, self.nr)
+        return dataclasses.replace(fc, wall_i=i, wall=w, wall_ttc=ttc)
 
     def _warning_events(self, t: float, fc: Forecast) -> list[dict]:
         n = self.table.n

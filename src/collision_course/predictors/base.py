@@ -18,6 +18,9 @@ class Options(BaseModel):
     horizon: float = Field(3.0, gt=0, strict=False, description="look-ahead, s")
 
 
+from dataclasses import field as _field  # noqa: E402  (wall fields below)
+
+
 @dataclass(frozen=True)
 class Forecast:
     """Pairs (i < j) on collision course with their estimated time to contact (s)."""
@@ -26,6 +29,11 @@ class Forecast:
     i: np.ndarray
     j: np.ndarray
     ttc: np.ndarray
+    # Robots on course for a static wall (optional, empty by default; see walls.py):
+    # robot index, wall index (into the scenario's walls) and time to contact.
+    wall_i: np.ndarray = _field(default_factory=lambda: np.empty(0, np.int64))
+    wall: np.ndarray = _field(default_factory=lambda: np.empty(0, np.int64))
+    wall_ttc: np.ndarray = _field(default_factory=lambda: np.empty(0, float))
 
     @classmethod
     def empty(cls, predictor: str) -> "Forecast":
