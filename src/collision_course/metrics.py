@@ -9,11 +9,25 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 
-def min_gap(pos: np.ndarray, radius: np.ndarray, n_robots: int) -> float:
-    """Smallest surface-to-surface gap over pairs involving a robot (negative: overlap)."""
+GAP_REACH = 1.0   # m: gaps up to this are found in the shared neighbour list, no tree needed
+
+
+def min_gap(pos: np.ndarray, radius: np.ndarray, n_robots: int, neighbours=None) -> float:
+    """Smallest surface-to-surface gap over pairs involving a robot (negative: overlap).
+
+    With the simulation's `NeighbourCache`, the pairs within 2 r_max + GAP_REACH come from its
+    list (no KD-tree of its own each step); when the smallest gap among them is within reach,
+    no pair outside can be smaller, so the answer is exact. Otherwise it falls back to a tree.
+    """
     n = len(pos)
     if n < 2 or n_robots == 0:
         return math.inf
+    if neighbours is not None:
+        i, j = neighbours.pairs_within(pos, 2.0 * float(radius.max()) + GAP_REACH, n_robots)
+        if len(i):
+            gap = float((np.hypot(*(pos[i] - pos[j]).T) - radius[i] - radius[j]).min())
+            if gap <= GAP_REACH:
+                return gap
     tree = cKDTree(pos)
     d, nn = tree.query(pos[:n_robots], k=2)
     upper = float(np.min(d[:, 1] - radius[:n_robots] - radius[nn[:, 1]]))
@@ -59,15 +73,19 @@ class MetricsCollector:
         self.t_reached = 0.0
         self.complete = False
         self.extra: dict[str, Any] = {}
+        self._index: dict[str, int] | None = None
 
     def on_step(self, sim, record) -> None:
         self.steps += 1
         self.t_reached = sim.t
         for ext in self.extensions:
             ext.on_step(sim, record)
-        self.min_separation = min(self.min_separation, min_gap(record.pos, sim.table.radius, sim.nr))
+        gap = min_gap(record.pos, sim.table.radius, sim.nr, getattr(sim, "neighbours", None))
+        self.min_separation = min(self.min_separation, gap)
         nr = sim.nr
-        index = {i: k for k, i in enumerate(sim.table.ids)}
+        if self._index is None:                  # ids never change during a run
+            self._index = {i: k for k, i in enumerate(sim.table.ids)}
+        index = self._index
         for ev in record.events:
             kind = ev["type"]
             if kind == "contact":

@@ -65,8 +65,17 @@ def prepare_out_dir(out: str | Path, force: bool = False) -> Path:
     return out
 
 
+_ENCODER = json.JSONEncoder(allow_nan=False, separators=(", ", ": "))
+
+
 def event_line(ev: dict) -> str:
-    return json.dumps(_clean(ev), allow_nan=False, separators=(", ", ": "))
+    """One event as JSON. Events are nearly always plain and finite, so they are encoded as they
+    are (a reused C encoder, about 2x faster than json.dumps); only one that the encoder refuses
+    (NaN, inf, a numpy integer) takes the slow path through `_clean`, giving the same text."""
+    try:
+        return _ENCODER.encode(ev)
+    except (ValueError, TypeError):
+        return _ENCODER.encode(_clean(ev))
 
 
 class EventLog:

@@ -44,6 +44,56 @@ class BodyTable:
                    prio, nominal, top, rank)
 
 
+def _robot_pairs(tree: cKDTree, r: float, n_robots: int) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs (i < j, i a robot) with |p_i - p_j| <= r, sorted by (i, j): one cKDTree query."""
+    pairs = tree.query_pairs(r, output_type="ndarray").astype(np.int64)
+    if len(pairs) == 0:
+        return np.empty(0, np.int64), np.empty(0, np.int64)
+    pairs.sort(axis=1)
+    pairs = pairs[pairs[:, 0] < n_robots]
+    order = np.lexsort((pairs[:, 1], pairs[:, 0]))
+    return pairs[order, 0], pairs[order, 1]
+
+
+class NeighbourCache:
+    """A Verlet list: the pairs within r + skin, reused until some body has moved skin / 2.
+
+    Building the pair list is the dearest part of a step (a KD-tree and its pair query), yet
+    bodies move a few centimetres per step. A pair closer than r now was closer than
+    r + 2 * (largest displacement since the build) then, so while that stays within the built
+    radius, filtering the cached list by the exact distance gives exactly the pairs a fresh
+    query would, in the same order. Any position jump (sensing noise, a teleport) only makes
+    it rebuild sooner; it is never wrong.
+    """
+
+    SKIN = 0.25   # extra radius, as a fraction of the radius asked for
+
+    def __init__(self) -> None:
+        self._pos0: np.ndarray | None = None
+        self._built_r = -1.0
+        self._n_robots = -1
+        self._i = self._j = np.empty(0, np.int64)
+        self.builds = 0
+
+    def _valid_for(self, pos: np.ndarray, r: float, n_robots: int) -> bool:
+        if self._pos0 is None or self._pos0.shape != pos.shape or n_robots != self._n_robots:
+            return False
+        moved = pos - self._pos0
+        max_disp = float(np.sqrt((moved * moved).sum(axis=1).max()))
+        return r + 2.0 * max_disp <= self._built_r
+
+    def pairs_within(self, pos: np.ndarray, r: float, n_robots: int) -> tuple[np.ndarray, np.ndarray]:
+        """Pairs (i < j, i a robot) with |p_i - p_j| <= r now, sorted by (i, j)."""
+        if not self._valid_for(pos, r, n_robots):
+            built = r * (1.0 + self.SKIN)
+            self._i, self._j = _robot_pairs(cKDTree(pos), built, n_robots)
+            self._pos0, self._built_r, self._n_robots = pos.copy(), built, n_robots
+            self.builds += 1
+        d = pos[self._j] - pos[self._i]
+        near = (d * d).sum(axis=1) <= r * r
+        return self._i[near], self._j[near]
+
+
 @dataclass
 class Observation:
     """Positions and velocities as the robots perceive them at time t (noisy if sensing says so)."""
@@ -55,6 +105,7 @@ class Observation:
     table: BodyTable
     sensing_range: float | None = None
     _tree: cKDTree | None = field(default=None, repr=False)
+    neighbours: NeighbourCache | None = field(default=None, repr=False)   # kept across steps
 
     @property
     def tree(self) -> cKDTree:
@@ -68,13 +119,9 @@ class Observation:
             r = min(r, self.sensing_range)
         if self.table.n < 2 or not np.isfinite(r) or r <= 0:
             return np.empty(0, np.int64), np.empty(0, np.int64)
-        pairs = self.tree.query_pairs(r, output_type="ndarray").astype(np.int64)
-        if len(pairs) == 0:
-            return np.empty(0, np.int64), np.empty(0, np.int64)
-        pairs.sort(axis=1)
-        pairs = pairs[pairs[:, 0] < self.table.n_robots]
-        order = np.lexsort((pairs[:, 1], pairs[:, 0]))
-        return pairs[order, 0], pairs[order, 1]
+        if self.neighbours is not None:
+            return self.neighbours.pairs_within(self.pos, r, self.table.n_robots)
+        return _robot_pairs(self.tree, r, self.table.n_robots)
 
     def candidate_radius(self, horizon: float) -> float:
         """No pair farther apart than this can touch within `horizon` at current speeds."""

@@ -76,6 +76,7 @@ class World:
         self.space.on_collision(None, None, begin=self._begin, separate=self._separate)
         self._buf = pb.Buffer()
         self._wbuf = pb.Buffer()
+        self._snap: np.ndarray | None = None
         self._layout_order()
 
     # --- building -------------------------------------------------------------------------
@@ -147,14 +148,24 @@ class World:
         pb.get_space_bodies(self.space, fields, self._buf)
         return np.frombuffer(self._buf.float_buf()).reshape(self._n_records, -1)
 
+    def _snapshot(self) -> np.ndarray:
+        """Every record's position and velocity, read once per physics state.
+
+        Only `step` changes the space, so one bulk read serves the end-of-step goal check, the
+        next step's observation and its velocity command (one read a step instead of three).
+        """
+        if self._snap is None:
+            self._snap = self._records(pb.BodyFields.POSITION | pb.BodyFields.VELOCITY).copy()
+        return self._snap
+
     def state(self) -> tuple[np.ndarray, np.ndarray]:
-        """Positions and velocities (N, 2) of all bodies, read in bulk."""
-        rec = self._records(pb.BodyFields.POSITION | pb.BodyFields.VELOCITY)[self._dyn_slot]
+        """Positions and velocities (N, 2) of all bodies, read in bulk (fresh arrays)."""
+        rec = self._snapshot()[self._dyn_slot]
         return rec[:, 0:2].copy(), rec[:, 2:4].copy()
 
     def _command(self, velocity: np.ndarray) -> None:
         """Set the servo targets; every other body keeps the velocity it has."""
-        rec = self._records(pb.BodyFields.VELOCITY).copy()
+        rec = self._snapshot()[:, 2:4].copy()
         rec[self._ctrl_slot] = velocity
         self._wbuf.set_float_buf(rec.tobytes())   # a write-only buffer: pymunk cannot append
         pb.set_space_bodies(self.space, pb.BodyFields.VELOCITY, self._wbuf)
@@ -164,6 +175,7 @@ class World:
         """Advance one control period under `velocity` (N, 2); return its contacts in order."""
         self._command(np.asarray(velocity, dtype=float))
         self._pending = []
+        self._snap = None
         for k in range(self.substeps):
             self._t_sub = t0 + (k + 1) * self.dt_sub
             self.space.step(self.dt_sub)
