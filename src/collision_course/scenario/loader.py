@@ -7,6 +7,7 @@ so a tag that would construct a Python object is an error and is never executed.
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from typing import Any, Callable
 
@@ -18,6 +19,17 @@ from ..registry import UnknownName, did_you_mean
 from .schema import FieldProblem, Scenario
 
 MAX_BYTES = 50 * 1024 * 1024
+
+
+class SafeLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, also reading `1e9` and `2E-3` as numbers (YAML 1.1 wants a dot,
+    which surprises everyone who writes scientific notation)."""
+
+
+SafeLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"))
 
 
 def format_path(loc: tuple) -> str:
@@ -51,8 +63,8 @@ def read_yaml(path: str | Path) -> tuple[Any, yaml.Node | None, str]:
 
 def parse_yaml_text(text: str, src: str) -> tuple[Any, yaml.Node | None, str]:
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
-        data = yaml.load(text, Loader=yaml.SafeLoader)
+        node = yaml.compose(text, Loader=SafeLoader)
+        data = yaml.load(text, Loader=SafeLoader)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark else None

@@ -13,10 +13,18 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
-Num = Annotated[float, Field(strict=True, allow_inf_nan=False)]
-Pos = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0)]
-NonNeg = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0)]
-Vec2 = tuple[Num, Num]
+# Limits keep arithmetic far from overflow (squared distances of 1e9 m are still exact
+# enough) and runs finite; they are far beyond any robot scene.
+COORD_LIMIT = 1e9
+MAX_STEPS = 100_000_000
+MAX_SUBSTEPS = 100_000
+
+Num = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=-1e12, le=1e12)]
+Coord = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=-COORD_LIMIT, le=COORD_LIMIT)]
+Pos = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=1e9)]
+NonNeg = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0, le=1e9)]
+Speed = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0, le=1e5)]
+Vec2 = tuple[Coord, Coord]
 Id = Annotated[str, Field(strict=True, min_length=1, max_length=200)]
 
 
@@ -27,8 +35,8 @@ class Strict(BaseModel):
 
 
 class World(Strict):
-    bounds: tuple[Num, Num, Num, Num]
-    dt: Pos
+    bounds: tuple[Coord, Coord, Coord, Coord]
+    dt: Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=1e4)]
     duration: Pos
     contact: Literal["physical", "ghost"] = "physical"
     substeps: Optional[Annotated[int, Field(strict=True, ge=1, le=100_000)]] = None
@@ -40,19 +48,26 @@ class World(Strict):
             raise PydanticCustomError("bounds", "expected xmin < xmax and ymin < ymax, got {b}", {"b": list(b)})
         return b
 
+    @model_validator(mode="after")
+    def _finite_run(self):
+        if self.duration / self.dt > MAX_STEPS:
+            raise FieldProblem(("world", "duration"), f"duration / dt = {self.duration / self.dt:.3g} "
+                               f"control steps, more than the {MAX_STEPS:,} allowed")
+        return self
+
 
 class Body(Strict):
     id: Id
     position: Vec2
     heading: Num
-    speed: NonNeg
-    radius: Pos
+    speed: Speed
+    radius: Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=1e6)]
 
 
 class Robot(Body):
     priority: Num = 0.0
     goal: Optional[Vec2] = None
-    max_speed: Optional[Pos] = None          # default: twice the nominal speed
+    max_speed: Optional[Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=1e5)]] = None
     goal_tolerance: Optional[Pos] = None     # default: the robot's radius
 
     @property
@@ -116,6 +131,7 @@ class Scenario(Strict):
         _check_ids(self)
         _check_inside(self)
         _check_apart(self)
+        _check_substeps(self)
         return self
 
     def bodies(self) -> list[Body]:
@@ -129,7 +145,7 @@ class FieldProblem(Exception):
     document root, so the loader can report the element's own path.
     """
 
-    def __init__(self, loc: tuple, message: str):
+    def __init__(self, loc: tuple, message: str):  # noqa: D107
         self.loc, self.message = loc, message
         super().__init__(message)
 
@@ -164,6 +180,28 @@ def _check_inside(sc: Scenario) -> None:
             gx, gy = robot.goal
             if not (xmin <= gx <= xmax and ymin <= gy <= ymax):
                 raise FieldProblem(("robots", k, "goal"), f"goal ({gx:g}, {gy:g}) is outside world.bounds")
+
+
+def auto_substeps(sc: Scenario) -> int:
+    """The fewest substeps that keep every body's travel per substep <= r_min / 4.
+
+    Chipmunk has no continuous collision detection: this is what keeps fast small bodies from
+    tunnelling through each other.
+    """
+    if sc.world.substeps is not None:
+        return sc.world.substeps
+    fastest = max([r.top_speed for r in sc.robots] + [o.speed for o in sc.obstacles])
+    smallest = min(b.radius for b in sc.bodies())
+    return max(1, math.ceil(fastest * sc.world.dt / (0.25 * smallest) - 1e-9))
+
+
+def _check_substeps(sc: Scenario) -> None:
+    need = auto_substeps(sc)
+    if need > MAX_SUBSTEPS:
+        raise FieldProblem(("world", "dt"), f"the fastest body would need {need:,} physics substeps per "
+                           f"control step (no body may move more than a quarter of the smallest radius "
+                           f"per substep), more than {MAX_SUBSTEPS:,}: lower dt or the speeds, or set "
+                           f"world.substeps")
 
 
 def _check_apart(sc: Scenario) -> None:
