@@ -1,8 +1,8 @@
 """The predictor interface: observe pairs, say which are on collision course and how soon."""
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import ClassVar, Protocol
+from dataclasses import dataclass, replace
+from typing import ClassVar, Literal, Protocol
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -16,6 +16,9 @@ class Options(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
     horizon: float = Field(3.0, gt=0, strict=False, description="look-ahead, s")
+    velocity: Literal["measured", "estimated"] = Field(
+        "measured", description="measured: the sensed velocities; estimated: finite differences "
+                                "of the observed positions only (all the thesis's robot has)")
 
 
 from dataclasses import field as _field  # noqa: E402  (wall fields below)
@@ -75,3 +78,28 @@ def contact_time(dp: np.ndarray, dv: np.ndarray, R: np.ndarray) -> np.ndarray:
         root = (-b - np.sqrt(np.where(closing, disc, 0.0))) / np.where(closing, 2.0 * a, 1.0)
     t = np.where(closing, np.maximum(root, 0.0), t)
     return np.where(c <= 0, 0.0, t)
+
+
+class VelocitySource:
+    """Gives a predictor the velocities its `velocity` option allows it to use.
+
+    `measured` passes the observation through. `estimated` replaces every velocity with
+    (p_now - p_prev) / (t_now - t_prev) of the *observed* positions, so sensing noise is
+    differentiated too, as it would be on a real robot. With no earlier sample (the first
+    step, or a repeated time) the estimate is zero: nothing is known to move yet.
+    One instance per predictor instance: the previous sample is private state.
+    """
+
+    def __init__(self, mode: str):
+        self.mode = mode
+        self._pos: np.ndarray | None = None
+        self._t: float | None = None
+
+    def __call__(self, obs: Observation) -> Observation:
+        if self.mode == "measured":
+            return obs
+        vel = np.zeros_like(obs.pos)
+        if self._pos is not None and self._pos.shape == obs.pos.shape and obs.t > self._t:
+            vel = (obs.pos - self._pos) / (obs.t - self._t)
+        self._pos, self._t = obs.pos.copy(), obs.t
+        return replace(obs, vel=vel)

@@ -1,13 +1,14 @@
 """`cpa`: the exact constant-velocity answer (closest point of approach).
 
 Warns when two circles moving at their current velocities would touch within the horizon.
-Candidates come from the broad phase with a radius no touching pair can exceed.
+Candidates come from the broad phase with a radius no touching pair can exceed. With
+`velocity: estimated` the velocities are finite differences of observed positions.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .base import PREDICTORS, Forecast, Options, contact_time
+from .base import PREDICTORS, Forecast, Options, VelocitySource, contact_time
 
 
 @PREDICTORS.register("cpa")
@@ -17,8 +18,10 @@ class CPAPredictor:
     def __init__(self, options, table):
         self.options = options
         self.table = table
+        self.velocity = VelocitySource(options.velocity)
 
     def predict(self, obs) -> Forecast:
+        obs = self.velocity(obs)
         i, j = obs.pairs_within(obs.candidate_radius(self.options.horizon))
         if len(i) == 0:
             return Forecast.empty(self.name)
