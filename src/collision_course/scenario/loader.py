@@ -33,12 +33,15 @@ SafeLoader.add_implicit_resolver(
 
 
 def format_path(loc: tuple) -> str:
+    """('robots', 2, 'radius') -> robots[2].radius; odd keys are quoted so a message stays one line."""
     out = ""
     for part in loc:
         if isinstance(part, int):
             out += f"[{part}]"
+        elif isinstance(part, str) and part.isidentifier():
+            out += ("." if out else "") + part
         else:
-            out += ("." if out else "") + str(part)
+            out += f"[{str(part)!r}]"
     return out
 
 
@@ -68,12 +71,13 @@ def parse_yaml_text(text: str, src: str) -> tuple[Any, yaml.Node | None, str]:
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark else None
-        what = exc.problem or exc.context or "malformed YAML"
+        what = " ".join(str(exc.problem or exc.context or "malformed YAML").split())
         if "could not determine a constructor" in str(exc):
-            what = f"tag not allowed (safe loading only): {exc.problem}"
+            what = f"tag not allowed (safe loading only): {what}"
         raise ScenarioError(src, "", f"malformed YAML: {what}", line) from None
     except yaml.YAMLError as exc:
-        raise ScenarioError(src, "", f"malformed YAML: {exc}") from None
+        problem = getattr(exc, "reason", None) or " ".join(str(exc).split())
+        raise ScenarioError(src, "", f"not valid YAML text: {problem}") from None
     except RecursionError:
         raise ScenarioError(src, "", "YAML nested too deeply") from None
     return data, node, src
