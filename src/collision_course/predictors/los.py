@@ -7,9 +7,8 @@ decreases; D <= R counts as overlapping (ttc 0). Time to contact is (D - R) / (-
 Unlike the thesis's MATLAB, every pair in range is examined (not one fixed partner), angles are
 compared modulo 2 pi, and E is taken from the earlier sample, the one the window is built on.
 
-The test uses positions only, so `velocity: measured | estimated` is accepted (every predictor
-takes it) and changes nothing. Only the default `range` of the broad phase is derived from the
-observed speeds; set `range` to make the predictor independent of velocities altogether.
+The test uses positions only (even its default range comes from speed bounds), so
+`velocity: measured | estimated` is accepted, as every predictor takes it, and changes nothing.
 """
 from __future__ import annotations
 
