@@ -78,8 +78,8 @@ class NeighbourCache:
     def _valid_for(self, pos: np.ndarray, r: float, n_robots: int) -> bool:
         if self._pos0 is None or self._pos0.shape != pos.shape or n_robots != self._n_robots:
             return False
-        moved = pos - self._pos0
-        max_disp = float(np.sqrt((moved * moved).sum(axis=1).max()))
+        dx, dy = pos[:, 0] - self._pos0[:, 0], pos[:, 1] - self._pos0[:, 1]
+        max_disp = float(np.sqrt((dx * dx + dy * dy).max()))
         return r + 2.0 * max_disp <= self._built_r
 
     def pairs_within(self, pos: np.ndarray, r: float, n_robots: int) -> tuple[np.ndarray, np.ndarray]:
@@ -89,8 +89,9 @@ class NeighbourCache:
             self._i, self._j = _robot_pairs(cKDTree(pos), built, n_robots)
             self._pos0, self._built_r, self._n_robots = pos.copy(), built, n_robots
             self.builds += 1
-        d = pos[self._j] - pos[self._i]
-        near = (d * d).sum(axis=1) <= r * r
+        x, y = pos[:, 0], pos[:, 1]          # per column: (M, 2).sum(axis=1) is 3x slower
+        dx, dy = x[self._j] - x[self._i], y[self._j] - y[self._i]
+        near = dx * dx + dy * dy <= r * r
         return self._i[near], self._j[near]
 
 
