@@ -1,0 +1,220 @@
+"""Run a sweep: every run of a spec on local processes or a Dask cluster, one row each.
+
+Rows are streamed to results.jsonl as runs finish (in whatever order the workers finish
+them), so an interrupted sweep keeps its work and `resume` skips what is done. At the end the
+rows are written to results.csv sorted by run index: the table never depends on the number
+of workers or the order of completion. A run that raises is a row with its error; the sweep
+goes on.
+"""
+from __future__ import annotations
+
+import json
+import os
+import time
+import traceback
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Callable, Iterable
+
+from .errors import UserError
+from .recording import _clean, prepare_out_dir
+
+RESULTS = "results.jsonl"
+
+
+@dataclass(frozen=True)
+class Task:
+    """What a worker needs: plain data only, so it pickles to any process or machine."""
+
+    index: int
+    run_id: str
+    scenario: str
+    seed: int
+    params: dict
+    data: dict
+    plugins: tuple[str, ...] = ()
+    out: str | None = None      # write this run's files here (run_to_folder), or keep in memory
+
+
+def execute(task: Task) -> dict:
+    """Run one task and return its row; an exception becomes the row's `error`."""
+    started = time.perf_counter()
+    row = {"run": task.index, "run_id": task.run_id, "scenario": task.scenario, "seed": task.seed,
+           **{f"param.{k}": v for k, v in task.params.items()}}
+    try:
+        metrics = _simulate(task)
+        row.update(flatten({k: v for k, v in metrics.items() if k != "out"}))
+        row["error"] = ""
+    except Exception as exc:  # recorded, never fatal: the sweep must go on
+        row["error"] = f"{type(exc).__name__}: {exc}"
+        row["traceback"] = traceback.format_exc(limit=5)
+    row["wall_time_s"] = round(time.perf_counter() - started, 4)
+    return _clean(row)
+
+
+def flatten(d: dict, prefix: str = "") -> dict:
+    """Nested metrics ({"prediction": {"f1": ...}}) as flat columns ("prediction.f1")."""
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(flatten(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def _simulate(task: Task) -> dict:
+    from .metrics import MetricsCollector
+    from .runner import run_to_folder
+    from .scenario import scenario_from_data
+    from .simulation import Simulation
+    from .sweep_spec import import_plugins
+
+    import_plugins(list(task.plugins))
+    sc = scenario_from_data(task.data, f"{task.scenario} (run {task.index})")
+    if task.out:
+        return run_to_folder(sc, task.out, force=True)
+    collector = MetricsCollector()
+    sim = Simulation(sc, keep_events=False, listeners=[collector]).run()
+    return collector.summary(sim)
+
+
+def read_rows(path: Path) -> dict[str, dict]:
+    """Rows already recorded, by run_id (a torn last line from a crash is ignored)."""
+    rows: dict[str, dict] = {}
+    if not path.exists():
+        return rows
+    for line in path.read_text(encoding="utf-8").splitlines():
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError:
+            continue
+        rows[row["run_id"]] = row
+    return rows
+
+
+class Backend:
+    """Where tasks run: `submit(task) -> future`, `close()`. Futures are concurrent.futures-like."""
+
+    def __init__(self, workers: int | None = None, scheduler: str | None = None):
+        self.client = self.pool = None
+        self._own_client = isinstance(scheduler, str)
+        if scheduler:
+            from distributed import Client
+            self.client = Client(scheduler) if self._own_client else scheduler
+            self.workers = max(1, len(self.client.scheduler_info().get("workers", {})))
+        else:
+            self.workers = workers or os.cpu_count() or 1
+            # spawn, not fork: the parent may hold threads (progress bar) and open pymunk spaces
+            self.pool = ProcessPoolExecutor(self.workers, mp_context=get_context("spawn"))
+
+    def submit(self, task: Task):
+        if self.client is not None:
+            return self.client.submit(execute, task, pure=False)
+        return self.pool.submit(execute, task)
+
+    def wait_some(self, futures: set) -> tuple[set, set]:
+        if self.client is not None:
+            from distributed import wait as dwait
+            res = dwait(list(futures), return_when="FIRST_COMPLETED")
+            return set(res.done), set(res.not_done)
+        done, pending = wait(futures, return_when=FIRST_COMPLETED)
+        return done, pending
+
+    def close(self, cancel: bool = False) -> None:
+        if self.pool is not None:
+            self.pool.shutdown(wait=not cancel, cancel_futures=cancel)
+        if self.client is not None and self._own_client:
+            self.client.close()
+
+
+def _result(future, task: Task) -> dict:
+    """A worker that died (not the run raising) still gives a row, with the failure."""
+    try:
+        return future.result()
+    except Exception as exc:
+        return _clean({"run": task.index, "run_id": task.run_id, "scenario": task.scenario,
+                       "seed": task.seed, **{f"param.{k}": v for k, v in task.params.items()},
+                       "error": f"worker failed: {type(exc).__name__}: {exc}", "wall_time_s": None})
+
+
+def run_tasks(tasks: list[Task], backend: Backend, results: Path,
+              on_row: Callable[[dict], None] = lambda row: None) -> None:
+    """Run `tasks`, appending each row to `results` the moment it arrives."""
+    if not tasks:
+        return
+    by_future: dict = {}
+    queue = iter(tasks)
+    limit = 2 * backend.workers + 2          # a bounded window: memory stays flat for big sweeps
+    with open(results, "a", encoding="utf-8") as fh:
+        try:
+            _fill(by_future, queue, backend, limit)
+            while by_future:
+                done, _ = backend.wait_some(set(by_future))
+                for fut in done:
+                    row = _result(fut, by_future.pop(fut))
+                    fh.write(json.dumps(row, allow_nan=False) + "\n")
+                    fh.flush()
+                    on_row(row)
+                _fill(by_future, queue, backend, limit)
+        except BaseException:
+            for fut in by_future:
+                fut.cancel()
+            backend.close(cancel=True)
+            raise
+
+
+def _fill(by_future: dict, queue: Iterable[Task], backend: Backend, limit: int) -> None:
+    while len(by_future) < limit:
+        task = next(queue, None)
+        if task is None:
+            return
+        by_future[backend.submit(task)] = task
+
+
+def plan(runs, plugins: list[str], out: Path, resume: bool, keep_outputs: bool) -> tuple[list[Task], dict]:
+    """The tasks still to do, and the rows already done (with --resume)."""
+    results = out / RESULTS
+    if results.exists() and not resume:
+        raise UserError(f"--out {out}: it already holds sweep results; use --resume to continue "
+                        f"them, or choose another folder")
+    done = {k: r for k, r in read_rows(results).items() if not r.get("error")} if resume else {}
+    tasks = [Task(r.index, r.run_id, r.scenario, r.seed, r.params, r.data, tuple(plugins),
+                  str(out / "runs" / f"{r.index:05d}-{r.run_id}") if keep_outputs else None)
+             for r in runs if r.run_id not in done]
+    return tasks, done
+
+
+def sweep(spec_path: str | Path, out: str | Path, *, workers: int | None = None,
+          scheduler=None, resume: bool = False, keep_outputs: bool = False,
+          progress: Callable[[int, int], None] | None = None, force: bool = False) -> list[dict]:
+    """Validate the spec, run what is left, and write results.csv and the summary; the rows."""
+    from .sweep_report import write_reports
+    from .sweep_spec import load_spec
+
+    spec, runs = load_spec(spec_path)
+    out = prepare_out_dir(out, force)
+    tasks, done = plan(runs, spec.plugins, out, resume, keep_outputs)
+    count = [len(runs) - len(tasks)]
+    if progress:
+        progress(count[0], len(runs))
+
+    def on_row(row):
+        count[0] += 1
+        if progress:
+            progress(count[0], len(runs))
+
+    if tasks:
+        backend = Backend(workers, scheduler)
+        try:
+            run_tasks(tasks, backend, out / RESULTS, on_row)
+        finally:
+            backend.close()
+    index = {r.run_id: r.index for r in runs}       # the current spec's order, even on resume
+    rows = [dict(r, run=index[r["run_id"]]) for r in read_rows(out / RESULTS).values()
+            if r["run_id"] in index]
+    rows.sort(key=lambda r: r["run"])
+    write_reports(rows, list(spec.grid), out)
+    return rows
