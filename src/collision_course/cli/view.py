@@ -1,0 +1,26 @@
+"""`collision-course view SCENARIO.yaml`: watch a scenario live in a pygame window."""
+from __future__ import annotations
+
+from ..scenario import load_scenario
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("view", help="watch a scenario live in a window (h shows the keys)")
+    p.add_argument("scenario", metavar="SCENARIO.yaml")
+    p.add_argument("--size", default="900x900", metavar="WxH", help="initial window size")
+    p.add_argument("--seed", type=int, help="replace the scenario's seed")
+    p.add_argument("--predictor", metavar="KIND", help="start with this predictor")
+    p.add_argument("--avoidance", metavar="KIND", help="start with this avoidance policy")
+    p.add_argument("--out-dir", default=".", metavar="DIR", help="where s (screenshot) and g (GIF) write")
+    p.add_argument("--paused", action="store_true", help="start paused")
+    p.set_defaults(func=main)
+
+
+def main(args) -> int:
+    from ..render.output import parse_size
+    from ..render.viewer import Viewer
+    from .run import apply_overrides
+
+    scenario = apply_overrides(load_scenario(args.scenario), args)
+    Viewer(scenario, parse_size(args.size), out_dir=args.out_dir, paused=args.paused).run()
+    return 0

@@ -1,0 +1,286 @@
+"""Thesis-style PNG plots of a run's output folder: `collision-course plot DIR` or `run --plots`.
+
+Reads only the files a run writes (trajectory.csv, events.jsonl, metrics.json), so any run,
+old or new, can be plotted. Radii (the contact threshold) and goals are not in those files; they
+come from the scenario when one is given or a `scenario.yaml` sits in the folder.
+
+Figures are made with `matplotlib.figure.Figure` on the Agg canvas, never pyplot, so plotting
+changes no global backend and leaks no open figures.
+"""
+from __future__ import annotations
+
+import json
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from .errors import UserError
+
+MAX_PAIRS = 4
+MAX_SPEED_ROBOTS = 12
+MARKS = {"slow": ("v", "tab:orange"), "speed_up": ("^", "tab:green"), "turn": ("D", "tab:purple"),
+         "restore": ("o", "0.5")}
+
+
+@dataclass
+class RunData:
+    """A run's trajectories as (T, N) arrays, its events, metrics and (if known) scenario facts."""
+
+    ids: list[str]
+    n_robots: int
+    t: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    speed: np.ndarray
+    events: list[dict]
+    metrics: dict
+    radius: np.ndarray | None = None
+    bounds: tuple | None = None
+    goals: dict = field(default_factory=dict)
+
+    def index(self, name: str) -> int:
+        try:
+            return self.ids.index(name)
+        except ValueError:
+            raise UserError(f"--pairs: no body {name!r} in this run (ids: {', '.join(self.ids[:8])}...)") from None
+
+    @property
+    def dt(self) -> float:
+        steps = self.metrics.get("steps") or 0
+        return self.metrics["t_reached"] / steps if steps else float(np.diff(self.t[:2])[0] if len(self.t) > 1 else 1.0)
+
+
+def load_run(folder: str | Path, scenario=None) -> RunData:
+    folder = Path(folder)
+    for name in ("trajectory.csv", "events.jsonl", "metrics.json"):
+        if not (folder / name).is_file():
+            raise UserError(f"{folder}: no {name}; expected the output folder of `collision-course run`")
+    metrics = json.loads((folder / "metrics.json").read_text())
+    events = [json.loads(line) for line in (folder / "events.jsonl").read_text().splitlines() if line.strip()]
+    t, ids, cols = _read_trajectory(folder / "trajectory.csv")
+    run = RunData(ids, int(metrics.get("robots", len(ids))), t, cols[0], cols[1], cols[3], events, metrics)
+    _add_scenario(run, scenario if scenario is not None else _scenario_beside(folder))
+    return run
+
+
+def _read_trajectory(path: Path):
+    """Rows come in blocks of one row per body at each time, bodies in the same order."""
+    data = np.loadtxt(path, delimiter=",", skiprows=1, usecols=(0, 2, 3, 4, 5), ndmin=2)
+    names = np.loadtxt(path, delimiter=",", skiprows=1, usecols=1, dtype=str, ndmin=1)
+    if len(data) == 0:
+        raise UserError(f"{path}: no rows")
+    n = int(np.argmax(data[:, 0] != data[0, 0])) or len(data)
+    if len(data) % n:
+        raise UserError(f"{path}: {len(data)} rows are not whole blocks of {n} bodies")
+    steps = len(data) // n
+    cols = [data[:, c].reshape(steps, n) for c in (1, 2, 3, 4)]
+    return data[::n, 0], [str(s) for s in names[:n]], cols
+
+
+def _scenario_beside(folder: Path):
+    path = folder / "scenario.yaml"
+    return path if path.is_file() else None
+
+
+def _add_scenario(run: RunData, scenario) -> None:
+    if scenario is None:
+        return
+    if not hasattr(scenario, "bodies"):
+        from .scenario import load_scenario
+        scenario = load_scenario(scenario)
+    radius = {b.id: b.radius for b in scenario.bodies()}
+    if set(run.ids) <= set(radius):
+        run.radius = np.array([radius[i] for i in run.ids])
+    run.bounds = tuple(scenario.world.bounds)
+    run.goals = {r.id: tuple(r.goal) for r in scenario.robots if r.goal is not None}
+
+
+def parse_pairs(text: str | None) -> list[tuple[str, str]] | None:
+    if not text:
+        return None
+    pairs = []
+    for item in text.split(","):
+        a, sep, b = item.strip().partition(":")
+        if not sep or not a or not b:
+            raise UserError(f"--pairs {text!r}: expected A:B[,C:D...], e.g. r1:r2")
+        pairs.append((a, b))
+    return pairs
+
+
+def choose_pairs(run: RunData, k: int = MAX_PAIRS) -> list[tuple[str, str]]:
+    """Pairs that touched first, then the most warned, else the closest approaches among robots."""
+    robots = set(run.ids[: run.n_robots])
+    touched = Counter((e["a"], e["b"]) for e in run.events if e["type"] == "contact" and e["b"] != "wall")
+    warned = Counter((e["a"], e["b"]) for e in run.events if e["type"] == "warning")
+    chosen: list[tuple[str, str]] = []
+    for pair, _ in touched.most_common() + warned.most_common():
+        if pair not in chosen and (pair[0] in robots or pair[1] in robots):
+            chosen.append(pair)
+        if len(chosen) == k:
+            return chosen
+    return chosen or _closest_pairs(run, k)
+
+
+def _closest_pairs(run: RunData, k: int) -> list[tuple[str, str]]:
+    n = min(run.n_robots, 100)
+    if n < 2:
+        return []
+    dx = run.x[:, :n, None] - run.x[:, None, :n]
+    dy = run.y[:, :n, None] - run.y[:, None, :n]
+    closest = np.hypot(dx, dy).min(axis=0)
+    i, j = np.triu_indices(n, 1)
+    order = np.argsort(closest[i, j])[:k]
+    return [(run.ids[i[m]], run.ids[j[m]]) for m in order]
+
+
+def plot_run(folder: str | Path, scenario=None, pairs=None, out: str | Path | None = None) -> list[Path]:
+    """Write trajectories.png, los_angle.png, distance.png and speed.png; return their paths."""
+    run = load_run(folder, scenario)
+    out = Path(out) if out else Path(folder) / "plots"
+    out.mkdir(parents=True, exist_ok=True)
+    chosen = pairs or choose_pairs(run)
+    for a, b in chosen:
+        run.index(a), run.index(b)
+    written = [plot_trajectories(run, out / "trajectories.png")]
+    if chosen:
+        written += [plot_los_angles(run, chosen, out / "los_angle.png"),
+                    plot_distances(run, chosen, out / "distance.png")]
+    written.append(plot_speeds(run, out / "speed.png"))
+    return written
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def _contacts(run: RunData) -> list[dict]:
+    return [e for e in run.events if e["type"] == "contact"]
+
+
+def plot_trajectories(run: RunData, path: Path) -> Path:
+    """Paths in the plane (the thesis's Figure 12): start o, end s, goals *, contacts x."""
+    fig = Figure(figsize=(6.4, 6.4))
+    ax = fig.add_subplot()
+    colors = _robot_colors(run.n_robots)
+    for k, name in enumerate(run.ids):
+        robot = k < run.n_robots
+        style = dict(color=colors[k], lw=1.6) if robot else dict(color="0.45", lw=1.2, ls="--")
+        ax.plot(run.x[:, k], run.y[:, k], label=name if robot and run.n_robots <= 12 else None, **style)
+        ax.plot(run.x[0, k], run.y[0, k], "o", color=style["color"], ms=6)
+        ax.plot(run.x[-1, k], run.y[-1, k], "s", color=style["color"], ms=5)
+        if name in run.goals:
+            ax.plot(*run.goals[name], "*", color=style["color"], ms=11, mec="k", mew=0.5)
+    hits = _contacts(run)
+    if hits:
+        pts = np.array([e["point"] for e in hits])
+        ax.plot(pts[:, 0], pts[:, 1], "x", color="red", ms=8, mew=2, label=f"contact ({len(hits)})")
+    if run.bounds:
+        xmin, ymin, xmax, ymax = run.bounds
+        ax.plot([xmin, xmax, xmax, xmin, xmin], [ymin, ymin, ymax, ymax, ymin], color="0.3", lw=1)
+    ax.plot([], [], "ko", ms=5, label="start")
+    ax.plot([], [], "ks", ms=5, label="end")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set(xlabel="x (m)", ylabel="y (m)",
+           title=f"{run.metrics.get('scenario', '')}: trajectories ({run.metrics.get('predictor')}, "
+                 f"{run.metrics.get('avoidance')})")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="best", ncol=2 if run.n_robots > 6 else 1)
+    return _save(fig, path)
+
+
+def _robot_colors(n: int) -> list:
+    from matplotlib import colormaps
+
+    cmap = colormaps["tab10" if n <= 10 else "tab20"]
+    return [cmap(k % cmap.N) for k in range(n)]
+
+
+def _pair_series(run: RunData, a: str, b: str):
+    i, j = run.index(a), run.index(b)
+    return run.x[:, j] - run.x[:, i], run.y[:, j] - run.y[:, i]
+
+
+def _warning_spans(run: RunData, a: str, b: str) -> list[tuple[float, float]]:
+    spans, start = [], None
+    for e in run.events:
+        if {e.get("a"), e.get("b")} != {a, b}:
+            continue
+        if e["type"] == "warning" and start is None:
+            start = e["t"]
+        elif e["type"] == "warning_end" and start is not None:
+            spans.append((start, e["t"]))
+            start = None
+    if start is not None:
+        spans.append((start, float(run.t[-1])))
+    return spans
+
+
+def plot_los_angles(run: RunData, pairs, path: Path) -> Path:
+    """The line-of-sight angle of each pair per control step (the thesis's Figure 13)."""
+    fig = Figure(figsize=(7.5, 4.2))
+    ax = fig.add_subplot()
+    step = run.t / run.dt
+    for k, (a, b) in enumerate(pairs):
+        dx, dy = _pair_series(run, a, b)
+        angle = np.degrees(np.unwrap(np.arctan2(dy, dx)))
+        line, = ax.plot(step, angle, lw=1.6, label=f"{a}-{b}")
+        for s0, s1 in _warning_spans(run, a, b):
+            ax.axvspan(s0 / run.dt, s1 / run.dt, color=line.get_color(), alpha=0.12, lw=0)
+    ax.set(xlabel="control step", ylabel="LOS angle (deg)", title="Line-of-sight angle (shaded: warned)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def plot_distances(run: RunData, pairs, path: Path) -> Path:
+    """Centre distance of each pair over time, with its contact threshold (sum of radii)."""
+    fig = Figure(figsize=(7.5, 4.2))
+    ax = fig.add_subplot()
+    for a, b in pairs:
+        dx, dy = _pair_series(run, a, b)
+        line, = ax.plot(run.t, np.hypot(dx, dy), lw=1.6, label=f"{a}-{b}")
+        if run.radius is not None:
+            touch = run.radius[run.index(a)] + run.radius[run.index(b)]
+            ax.axhline(touch, color=line.get_color(), ls="--", lw=1, label=f"contact at {touch:g} m")
+        hits = [e["t"] for e in _contacts(run) if {e["a"], e["b"]} == {a, b}]
+        if hits:
+            d = np.interp(hits, run.t, np.hypot(dx, dy))
+            ax.plot(hits, d, "x", color="red", ms=8, mew=2)
+    title = "Distance between pairs"
+    if run.radius is None:
+        title += " (contact threshold unknown: pass --scenario)"
+    ax.set(xlabel="t (s)", ylabel="centre distance (m)", title=title)
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, ncol=2)
+    return _save(fig, path)
+
+
+def plot_speeds(run: RunData, path: Path) -> Path:
+    """Speed of each robot over time, with its maneuvers marked where they began."""
+    fig = Figure(figsize=(7.5, 4.2))
+    ax = fig.add_subplot()
+    moves = [e for e in run.events if e["type"] == "maneuver"]
+    busy = [name for name, _ in Counter(e["robot"] for e in moves).most_common()]
+    shown = (busy + [n for n in run.ids[: run.n_robots] if n not in busy])[:MAX_SPEED_ROBOTS]
+    colors = _robot_colors(run.n_robots)
+    for name in shown:
+        k = run.index(name)
+        ax.plot(run.t, run.speed[:, k], color=colors[k], lw=1.4, label=name)
+        for e in moves:
+            if e["robot"] == name:
+                marker, color = MARKS.get(e["action"], ("o", "k"))
+                ax.plot(e["t"], np.interp(e["t"], run.t, run.speed[:, k]), marker, color=color, ms=6, mec="k", mew=0.4)
+    for action, (marker, color) in MARKS.items():
+        if any(e["action"] == action for e in moves):
+            ax.plot([], [], marker, color=color, mec="k", mew=0.4, ls="none", label=action)
+    more = "" if len(shown) == run.n_robots else f" ({len(shown)} of {run.n_robots} robots, busiest first)"
+    ax.set(xlabel="t (s)", ylabel="speed (m/s)", title="Speed profiles, maneuvers marked" + more)
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, ncol=2)
+    return _save(fig, path)

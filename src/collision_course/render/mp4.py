@@ -1,0 +1,52 @@
+"""MP4 through the ffmpeg binary that imageio-ffmpeg ships (no system ffmpeg needed).
+
+Frames are piped to ffmpeg as they are drawn, so memory stays at one frame. The file is
+written under a temporary name and renamed on close, so a half-written video never carries
+the final name.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import imageio_ffmpeg
+
+from ..errors import UserError
+from .pygame_canvas import surface_bytes
+
+PIX_FMT = {"BGRX": "bgr0", "RGBX": "rgb0"}
+
+
+class Mp4Writer:
+    def __init__(self, path: str | Path, size: tuple[int, int], fps: float):
+        if size[0] % 2 or size[1] % 2:
+            raise UserError(f"--mp4 needs an even width and height, got --size {size[0]}x{size[1]}")
+        self.path = Path(path)
+        self.size, self.fps = size, fps
+        self.frames = 0
+        self._tmp = self.path.with_name(f".{self.path.stem}.part{self.path.suffix or '.mp4'}")
+        self._gen = None
+        self._layout: str | None = None
+
+    def _start(self, layout: str) -> None:
+        self._layout = layout
+        self._gen = imageio_ffmpeg.write_frames(
+            str(self._tmp), self.size, fps=self.fps, pix_fmt_in=PIX_FMT[layout], pix_fmt_out="yuv420p",
+            codec="libx264", macro_block_size=1, ffmpeg_log_level="error", quality=7)
+        self._gen.send(None)
+
+    def add(self, surface) -> None:
+        raw, layout = surface_bytes(surface)
+        if self._gen is None:
+            self._start(layout)
+        elif layout != self._layout:
+            raise ValueError("frames changed pixel layout mid-video")
+        self._gen.send(raw)
+        self.frames += 1
+
+    def close(self) -> None:
+        if self._gen is None:
+            return
+        gen, self._gen = self._gen, None
+        gen.close()
+        os.replace(self._tmp, self.path)
