@@ -79,6 +79,7 @@ class Simulation:
         first = self.steering.preferred(pos0[: self.nr], self.done)
         self.heading = first.heading.copy()
         self.world = World(scenario, np.vstack([first.velocity, self._obstacle_velocity()]))
+        _attach(self.predictor, self)
         self.walls = Walls.from_scenario(scenario)
         self._wall_warnings = WallWarnings(self.walls, self.table.n)
         self.listeners = list(listeners)
@@ -114,6 +115,7 @@ class Simulation:
         if predictor is not None:
             self.predictor = _build(PREDICTORS, predictor, self.table)
             self.predictor_spec = predictor
+            _attach(self.predictor, self)
         if avoidance is not None:
             self.policy = _build(POLICIES, avoidance, self.table, self.scenario)
             self.avoidance_spec = avoidance
@@ -261,6 +263,13 @@ def frozen_gc():
         yield
     finally:
         gc.unfreeze()
+
+
+def _attach(plugin, sim: Simulation) -> None:
+    """A plug-in that looks ahead in the physics (rollout) is handed the simulation once built."""
+    hook = getattr(plugin, "attach", None)
+    if hook is not None:
+        hook(sim)
 
 
 def _build(registry, spec: PluginSpec, *args):

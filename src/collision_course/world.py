@@ -170,6 +170,24 @@ class World:
         self._wbuf.set_float_buf(rec.tobytes())   # a write-only buffer: pymunk cannot append
         pb.set_space_bodies(self.space, pb.BodyFields.VELOCITY, self._wbuf)
 
+    def fork(self, pos: np.ndarray, vel: np.ndarray) -> "World":
+        """A fresh world with this one's bodies, walls and settings, at the state given.
+
+        For look-ahead (the `rollout` predictor): bodies start at `pos` moving at `vel`, which
+        is also their servo target. A fresh space has no contact history, so its begin callbacks
+        are exactly the contacts of the look-ahead; a reused space would remember arbiters.
+        Overlapping starts are allowed here (sensing noise, bodies in contact).
+        """
+        bodies = self.scenario.bodies()
+        moved = [b.model_copy(update={"position": (float(p[0]), float(p[1]))}) for b, p in zip(bodies, pos)]
+        nr = len(self.scenario.robots)
+        shadow = self.scenario.model_copy(update={"robots": moved[:nr], "obstacles": moved[nr:]})
+        return World(shadow, np.asarray(vel, dtype=float))
+
+    def commands(self) -> np.ndarray:
+        """The servo targets (N, 2) now: the velocities last commanded, whatever pushed the bodies."""
+        return self._snapshot()[self._ctrl_slot][:, 2:4].copy()
+
     # --- stepping -------------------------------------------------------------------------
     def step(self, velocity: np.ndarray, t0: float) -> list[Contact]:
         """Advance one control period under `velocity` (N, 2); return its contacts in order."""
