@@ -19,6 +19,7 @@ from .policies import ACTIONS, POLICIES, Command, Context
 from .predictors import PREDICTORS, Forecast
 from .scenario.schema import PluginSpec, Scenario
 from .state import BodyTable, NeighbourCache, Observation
+from .kinematics import Kinematics
 from .steering import Steering
 from .walls import Walls, WallWarnings
 from .world import WALL, Contact, World
@@ -78,6 +79,7 @@ class Simulation:
         self.done = self.steering.arrived(pos0[: self.nr])
         first = self.steering.preferred(pos0[: self.nr], self.done)
         self.heading = first.heading.copy()
+        self.kinematics = Kinematics(scenario)
         self.world = World(scenario, np.vstack([first.velocity, self._obstacle_velocity()]))
         _attach(self.predictor, self)
         self.walls = Walls.from_scenario(scenario)
@@ -144,6 +146,7 @@ class Simulation:
         ctx = Context(self.table, self.done, self.dt)
         command, flags = self._call(self.avoidance_spec.kind, k, t, self.policy.adjust,
                                     obs, preferred, forecast, ctx)
+        command = self.kinematics.limit(command, self.done, self.dt)
         self.heading = np.where(self.done, self.heading, command.heading)
         events = self._initial_goals if k == 0 else []
         events = events + self._warning_events(t, forecast) + self._maneuver_events(t, flags)

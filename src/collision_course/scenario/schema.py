@@ -69,6 +69,8 @@ class Robot(Body):
     goal: Optional[Vec2] = None
     max_speed: Optional[Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=1e5)]] = None
     goal_tolerance: Optional[Pos] = None     # default: the robot's radius
+    max_turn_rate: Optional[Pos] = None      # deg/s, unicycle turn-rate limit (kinematics.py); default none
+    max_accel: Optional[Pos] = None          # m/s^2, speed-change limit (kinematics.py); default none
 
     @property
     def top_speed(self) -> float:

@@ -1,0 +1,33 @@
+"""Maneuver flags for velocity-based policies, from the deviation from the preferred velocity.
+
+ORCA-style policies change velocity continuously, so a flag is raised when the command departs
+from the preferred velocity by more than an "on" threshold and lowered only when it comes back
+within a smaller "off" threshold (a Schmitt trigger): without the gap, a command that hovers
+at one threshold would emit a maneuver and a restore every step.
+
+Thresholds: SLOW when speed < (1 - 0.10) x preferred (off again above 1 - 0.05); SPEED_UP when
+speed > 1.10 x preferred (off below 1.05); TURN when the heading differs by more than 10 deg
+(off below 5 deg), judged only while both speeds exceed 0.05 m/s (a parked heading means nothing).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .base import SLOW, SPEED_UP, TURN, Command
+
+SPEED_ON, SPEED_OFF = 0.10, 0.05
+TURN_ON, TURN_OFF = np.radians(10.0), np.radians(5.0)
+MOVING = 0.05
+
+
+def deviation_flags(cmd: Command, pref: Command, previous: np.ndarray, done: np.ndarray) -> np.ndarray:
+    """Flags (n_robots,) int8 with hysteresis against the previous step's flags."""
+    ratio = cmd.speed / np.maximum(pref.speed, 1e-9)
+    had = previous.astype(np.int16)
+    slow = np.where(had & SLOW, ratio < 1 - SPEED_OFF, ratio < 1 - SPEED_ON) & (pref.speed > MOVING)
+    fast = np.where(had & SPEED_UP, ratio > 1 + SPEED_OFF, ratio > 1 + SPEED_ON) & (pref.speed > MOVING)
+    dh = np.abs((cmd.heading - pref.heading + np.pi) % (2 * np.pi) - np.pi)
+    moving = (cmd.speed > MOVING) & (pref.speed > MOVING)
+    turn = np.where(had & TURN, dh > TURN_OFF, dh > TURN_ON) & moving
+    flags = slow * SLOW | fast * SPEED_UP | turn * TURN
+    return np.where(done, 0, flags).astype(np.int8)

@@ -1,0 +1,33 @@
+"""Conflict latching: a warned pair stays in conflict for `hold` seconds after its last warning.
+
+Predictors flicker near their thresholds (LOS at long range most of all); a policy acting on
+the raw warnings would slow and restore on alternate steps. Latching is the hysteresis.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+class Latch:
+    def __init__(self, hold: float):
+        self.hold = hold
+        self.keys = np.empty(0, np.int64)
+        self.seen = np.empty(0, float)
+
+    def update(self, keys: np.ndarray, t: float, n: int, unsafe=None) -> tuple[np.ndarray, np.ndarray]:
+        """Add this step's warned keys (a * n + b); return the latched (a, b), sorted.
+
+        A key past its hold is kept while `unsafe(a, b)` says releasing it would not be safe.
+        """
+        keys = np.unique(np.asarray(keys, np.int64))
+        old = ~np.isin(self.keys, keys)
+        expired = old & (t - self.seen > self.hold + 1e-9)
+        if unsafe is not None and expired.any():
+            k = self.keys[expired]
+            expired[expired] = ~unsafe(k // n, k % n)
+        old &= ~expired
+        self.keys = np.concatenate((keys, self.keys[old]))
+        self.seen = np.concatenate((np.full(len(keys), t), self.seen[old]))
+        order = np.argsort(self.keys, kind="stable")
+        self.keys, self.seen = self.keys[order], self.seen[order]
+        return self.keys // n, self.keys % n

@@ -1,0 +1,152 @@
+"""ORCA (van den Berg et al. 2011) in numpy, batched over robots and their constraints.
+
+Each robot's new velocity is the point nearest its preferred velocity inside its speed disc
+and every half-plane n . v >= b its neighbours impose. Instead of RVO2's incremental solver
+per robot, all robots are solved at once: the optimum of that small quadratic program lies at
+one of a few candidates (the preferred velocity clipped to the disc; its projection onto each
+line; each line's crossings with the circle; each pairwise line intersection), so we build
+them all as arrays, drop the infeasible ones and keep the nearest. When the half-planes leave
+no room, all neighbour half-planes are relaxed by the same amount s, found by bisection, and
+the nearest point of the relaxed region is taken: the least-violation fallback, with walls kept
+hard as long as that is possible (RVO2 likewise never relaxes obstacle lines).
+
+Half-planes are kept as (n, b) with |n| = 1. Padded (M, K) arrays carry K constraints per
+robot; `mask` marks the real ones.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+EPS = 1e-7
+BISECTIONS = 14
+
+
+def _det(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def pair_halfplanes(rel_pos, rel_vel, R, v_self, alpha, tau: float, dt: float):
+    """ORCA half-planes for robots with velocity v_self against neighbours (arrays of pairs).
+
+    rel_pos = p_other - p_self, rel_vel = v_self - v_other, R the combined radius, alpha the
+    share of the avoidance this robot takes (RVO2: 1/2). Follows RVO2's Agent.cc geometry:
+    project the relative velocity onto the truncated cone's cut-off circle or nearer leg, u
+    is the smallest change that leaves the velocity obstacle, the line passes through
+    v_self + alpha u. Overlapping pairs use the time step as horizon, to separate now.
+    """
+    dist_sq = (rel_pos * rel_pos).sum(-1)
+    R_sq = R * R
+    apart = dist_sq > R_sq
+    inv = np.where(apart, 1.0 / tau, 1.0 / dt)[:, None]
+    w = rel_vel - inv * rel_pos
+    w_len_sq = (w * w).sum(-1)
+    dot1 = (w * rel_pos).sum(-1)
+    on_circle = ~apart | ((dot1 < 0) & (dot1 * dot1 > R_sq * w_len_sq))
+    # cut-off circle (or overlap): u along w
+    w_len = np.sqrt(np.maximum(w_len_sq, 1e-300))
+    unit_w = w / w_len[:, None]
+    u_circle = ((R * inv[:, 0] - w_len)[:, None]) * unit_w
+    n_circle = unit_w
+    # legs
+    leg = np.sqrt(np.maximum(dist_sq - R_sq, 0.0))
+    px, py = rel_pos[:, 0], rel_pos[:, 1]
+    left = _det(rel_pos, w) > 0
+    d_left = np.column_stack((px * leg - py * R, px * R + py * leg))
+    d_right = -np.column_stack((px * leg + py * R, -px * R + py * leg))
+    direction = np.where(left[:, None], d_left, d_right) / np.maximum(dist_sq, 1e-300)[:, None]
+    u_leg = (rel_vel * direction).sum(-1)[:, None] * direction - rel_vel
+    n_leg = np.column_stack((-direction[:, 1], direction[:, 0]))
+    u = np.where(on_circle[:, None], u_circle, u_leg)
+    n = np.where(on_circle[:, None], n_circle, n_leg)
+    point = v_self + alpha[:, None] * u
+    return n, (n * point).sum(-1)
+
+
+def wall_halfplanes(gap, normal, tau_obst: float, dt: float):
+    """A locally flat wall: approach it no faster than gap / tau_obst (leave it at -gap / dt if inside)."""
+    b = np.where(gap > 0, -gap / tau_obst, -gap / dt)
+    return normal, b
+
+
+def pack(owner: np.ndarray, n: np.ndarray, b: np.ndarray, weight: np.ndarray, m: int, k_max: int):
+    """Scatter constraints of robots `owner` (sorted) into padded (m, K) arrays; K <= k_max + walls."""
+    counts = np.bincount(owner, minlength=m)
+    K = max(int(counts.max()) if len(owner) else 0, 1)
+    start = np.concatenate(([0], np.cumsum(counts)[:-1]))
+    slot = np.arange(len(owner)) - start[owner]
+    N = np.zeros((m, K, 2))
+    B = np.zeros((m, K))
+    W = np.zeros((m, K))
+    mask = np.zeros((m, K), bool)
+    N[owner, slot], B[owner, slot], W[owner, slot], mask[owner, slot] = n, b, weight, True
+    return N, B, W, mask
+
+
+def _candidates(vpref, vmax, N, B, mask):
+    """All candidate optima (M, C, 2) and whether each is well defined (M, C)."""
+    M, K = B.shape
+    speed = np.hypot(vpref[:, 0], vpref[:, 1])
+    c0 = vpref * np.minimum(1.0, vmax / np.maximum(speed, 1e-300))[:, None]
+    proj = vpref[:, None, :] + (B - (N * vpref[:, None, :]).sum(-1))[..., None] * N
+    foot = B[..., None] * N
+    half = np.sqrt(np.maximum(vmax[:, None] ** 2 - B * B, 0.0))
+    tangent = np.stack((-N[..., 1], N[..., 0]), axis=-1)
+    ok_circle = mask & (np.abs(B) <= vmax[:, None])
+    a, c = np.triu_indices(K, 1)
+    nk, nl, bk, bl = N[:, a], N[:, c], B[:, a], B[:, c]
+    det = _det(nk, nl)
+    good = np.abs(det) > 1e-9
+    sdet = np.where(good, det, 1.0)
+    cross = np.stack(((bk * nl[..., 1] - bl * nk[..., 1]) / sdet, (nk[..., 0] * bl - nl[..., 0] * bk) / sdet), -1)
+    cands = np.concatenate((c0[:, None], proj, foot + half[..., None] * tangent,
+                            foot - half[..., None] * tangent, cross), axis=1)
+    valid = np.concatenate((np.ones((M, 1), bool), mask, ok_circle, ok_circle,
+                            mask[:, a] & mask[:, c] & good), axis=1)
+    return cands, valid
+
+
+def _best(vpref, vmax, N, B, mask):
+    """Nearest feasible candidate per robot, and whether one exists."""
+    cands, valid = _candidates(vpref, vmax, N, B, mask)
+    viol = B[:, None, :] - (cands[:, :, None, :] * N[:, None, :, :]).sum(-1)
+    ok = valid & np.all((viol <= EPS) | ~mask[:, None, :], axis=-1)
+    ok &= np.hypot(cands[..., 0], cands[..., 1]) <= vmax[:, None] * (1 + 1e-9) + EPS
+    cost = np.where(ok, ((cands - vpref[:, None, :]) ** 2).sum(-1), np.inf)
+    pick = np.argmin(cost, axis=1)
+    rows = np.arange(len(vpref))
+    return cands[rows, pick], ok[rows, pick]
+
+
+@dataclass
+class Solution:
+    velocity: np.ndarray        # (M, 2)
+    relaxed: np.ndarray         # (M,) bool: the half-planes left no room; least violation used
+
+
+def solve(vpref: np.ndarray, vmax: np.ndarray, N, B, W, mask) -> Solution:
+    """The ORCA program for every robot at once (see the module docstring)."""
+    v, ok = _best(vpref, vmax, N, B, mask)
+    bad = np.flatnonzero(~ok)
+    if len(bad):
+        v[bad] = _relaxed(vpref[bad], vmax[bad], N[bad], B[bad], W[bad], mask[bad])
+    return Solution(v, ~ok)
+
+
+def _relaxed(vpref, vmax, N, B, W, mask):
+    """Smallest common shift s of the weighted half-planes that admits a velocity (bisection).
+
+    Walls (weight 0) stay hard unless even stopping violates them; then everything shifts.
+    """
+    hard_ok = np.all((B <= EPS) | (W > 0) | ~mask, axis=1)
+    W = np.where(hard_ok[:, None], W, 1.0)
+    hi = np.maximum(np.where(mask & (W > 0), B, 0.0).max(axis=1), 0.0) + 1e-6
+    lo = np.zeros(len(vpref))
+    for _ in range(BISECTIONS):
+        mid = (lo + hi) / 2
+        _, ok = _best(vpref, vmax, N, B - mid[:, None] * W, mask)
+        hi = np.where(ok, mid, hi)
+        lo = np.where(ok, lo, mid)
+    v, ok = _best(vpref, vmax, N, B - hi[:, None] * W, mask)
+    return np.where(ok[:, None], v, 0.0)
