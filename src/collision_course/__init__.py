@@ -3,10 +3,23 @@
     from collision_course import load_scenario, Simulation
     sim = Simulation(load_scenario("scenarios/thesis_two_robots.yaml"))
     sim.run()
+    sim.events            # warnings, maneuvers, contacts, goals, as dicts
+    sim.state()["pos"]    # (N, 2) numpy array of true positions
+
+See docs/api.md for stepping, reading metrics and writing output folders.
 """
 from .scenario import load_scenario, scenario_from_data
 from .simulation import Simulation, StepRecord
 from .metrics import MetricsCollector
+from .runner import run_to_folder
 
-__all__ = ["load_scenario", "scenario_from_data", "Simulation", "StepRecord", "MetricsCollector"]
+
+def sweep(*args, **kwargs):
+    """Run a sweep spec (see docs/sweeps.md); imported lazily, it pulls in process pools."""
+    from .sweep import sweep as _sweep
+    return _sweep(*args, **kwargs)
+
+
+__all__ = ["load_scenario", "scenario_from_data", "Simulation", "StepRecord", "MetricsCollector",
+           "run_to_folder", "sweep"]
 __version__ = "0.1.0"
