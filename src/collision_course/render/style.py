@@ -83,7 +83,9 @@ class Style:
         fades = [c for o in (self.obstacle, self.wall) for c in self.trail_colors(o)]
         ttc = [c for _, c, _ in TTC_BANDS]
         greys = [(g, g, g) for g in range(0, 256, 8)] + [(255, 255, 255)]
+        text_edges = [blend(fg, bg, f / 10) for fg in (self.ink, self.muted, self.contact)
+                      for bg in (self.ground, self.panel, self.paper) for f in range(1, 10)]
         seen: dict[Color, None] = {}
-        for c in named + ramp + fades + ttc + greys:
+        for c in named + ramp + fades + ttc + text_edges + greys:
             seen.setdefault(tuple(int(x) for x in c), None)
         return list(seen)[:256]
