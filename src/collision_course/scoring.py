@@ -192,8 +192,15 @@ class ContactTracker:
 INTERVAL_FIELDS = ("precision", "recall", "f1", "lead_median", "warnings_per_robot_minute")
 
 
-def mean_ci(values: list[float | None]) -> dict:
-    """Mean and 95% Student-t interval over seeds (None where fewer than two values)."""
+RATES = {"precision": (0.0, 1.0), "recall": (0.0, 1.0), "f1": (0.0, 1.0)}
+
+
+def mean_ci(values: list[float | None], clip: tuple[float, float] | None = None) -> dict:
+    """Mean and 95% Student-t interval over seeds (None where fewer than two values).
+
+    `clip` bounds the interval to a quantity's range (a rate cannot exceed 1): with few
+    seeds the symmetric t interval can spill past it.
+    """
     x = np.array([v for v in values if v is not None], float)
     if len(x) == 0:
         return {"mean": None, "lo": None, "hi": None, "n": 0}
@@ -203,7 +210,10 @@ def mean_ci(values: list[float | None]) -> dict:
 
     half = float(student_t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x)))
     m = float(x.mean())
-    return {"mean": m, "lo": m - half, "hi": m + half, "n": len(x)}
+    lo, hi = m - half, m + half
+    if clip is not None:
+        lo, hi = max(lo, clip[0]), min(hi, clip[1])
+    return {"mean": m, "lo": lo, "hi": hi, "n": len(x)}
 
 
 def aggregate(per_seed: list[dict]) -> dict:
@@ -217,7 +227,7 @@ def aggregate(per_seed: list[dict]) -> dict:
     out = counts | {"precision": p, "recall": r, "f1": f1_of(p, r), "lead_median": med,
                     "lead_p10": p10, "lead_min": lo, "seeds": len(per_seed)}
     fields = INTERVAL_FIELDS + (("cost_ms_per_step",) if "cost_ms_per_step" in per_seed[0] else ())
-    out["intervals"] = {f: mean_ci([s.get(f) for s in per_seed]) for f in fields}
+    out["intervals"] = {f: mean_ci([s.get(f) for s in per_seed], RATES.get(f)) for f in fields}
     return out
 
 

@@ -32,7 +32,7 @@ def cone_test(dp: np.ndarray, dv: np.ndarray, R: np.ndarray) -> tuple[np.ndarray
     beta = np.arctan2(cross, -along)                     # angle between -v and the LOS
     E = np.arcsin(np.clip(R / np.maximum(D, 1e-300), 0.0, 1.0))
     on_course = overlap | ((along < 0) & (beta <= E))
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):   # grazing: tau -> inf
         tau = np.where(on_course & ~overlap, (D - R) * D / np.where(along < 0, -along, 1.0), np.inf)
     return on_course, np.where(overlap, 0.0, tau)
 

@@ -1,0 +1,53 @@
+"""`collision-course measure SCENARIO --out DIR`: score predictors against real contacts."""
+from __future__ import annotations
+
+from ..measure import DEFAULT_HORIZONS, default_entries, measure, parse_horizons, parse_predictors
+from .common import interruptible
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("measure", help="score predictors and horizons against the contacts of a passive run")
+    p.add_argument("scenario", metavar="SCENARIO.yaml")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument("--predictors", metavar="LIST",
+                   help="comma-separated kinds, each optionally :estimated or :measured "
+                        "(default: los,cpa,cone,rollout; rollout only up to its max_robots)")
+    p.add_argument("--horizons", default=DEFAULT_HORIZONS, metavar="LIST", help="seconds (default 1,2,3,5)")
+    p.add_argument("--seeds", type=int, default=1, metavar="N", help="seeds: the scenario's seed + 0..N-1")
+    p.add_argument("--min-lead", type=float, default=None, metavar="S",
+                   help="least warning lead that counts as caught (default: one control step)")
+    p.add_argument("--force", action="store_true", help="write into a non-empty foreign folder")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.set_defaults(func=main)
+
+
+def main(args) -> int:
+    from ..errors import UserError
+    from ..recording import prepare_out_dir, write_atomic, write_json
+
+    if args.seeds < 1 or args.seeds > 10_000:
+        raise UserError(f"--seeds: expected 1 to 10000, got {args.seeds}")
+    if args.min_lead is not None and not (0 <= args.min_lead < 1e6):
+        raise UserError(f"--min-lead: expected a non-negative number of seconds, got {args.min_lead}")
+    horizons = parse_horizons(args.horizons)
+    if args.predictors:
+        entries, notes = parse_predictors(args.predictors), []
+    else:
+        entries, notes = default_entries(args.scenario)
+    out = prepare_out_dir(args.out, args.force)
+    with interruptible():
+        report, runs = measure(args.scenario, entries, horizons, args.seeds, args.min_lead)
+    plots = []
+    if not args.no_plots:
+        from ..measure_report import write_plots
+        plots = write_plots(report, runs, out)
+    from ..measure_report import markdown, markdown_table
+    report["plots"] = [p.rsplit("/", 1)[-1] for p in plots]
+    write_json(out / "measure.json", report)
+    write_atomic(out / "measure.md", markdown(report, plots))
+    for note in notes:
+        print(note)
+    print(f"{report['scenario']}: {sum(report['contacts_per_seed'])} contacts over {len(runs)} seed(s)")
+    print(markdown_table(report), end="")
+    print(f"outputs in {out}")
+    return 0

@@ -1,0 +1,202 @@
+"""`collision-course measure`: how well each predictor predicts, scored on pymunk's contacts.
+
+One passive run per seed (avoidance none, physics as the scenario says). Every requested
+predictor at every horizon watches that same run: the simulation's own predictor is replaced
+by a fan-out that hands each step's observation (sensing applied once, so all see the same
+noise) to every watcher and warns nothing itself. Each watcher is its own predictor instance,
+so estimated velocities, LOS memory and the broad-phase cache stay private to it, and its
+predict() is timed alone. Warnings and contacts are then matched pair by pair (scoring.py).
+
+With several seeds the scenario document is re-loaded with seed + k, so generated scenarios
+generate new robots and sensing draws new noise; results are pooled and given 95% intervals.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from .errors import UserError
+from .predictors import PREDICTORS, Forecast
+from .registry import UnknownName
+from .scenario.loader import read_yaml, scenario_from_data
+from .scenario.schema import PluginSpec
+from .scoring import ContactTracker, Episode, EpisodeTracker, aggregate, score
+from .simulation import Simulation
+from .state import NeighbourCache
+
+DEFAULT_PREDICTORS = "los,cpa,cone,rollout"
+DEFAULT_HORIZONS = "1,2,3,5"
+
+
+@dataclass(frozen=True)
+class Entry:
+    """One requested predictor: `kind` or `kind:estimated` / `kind:measured` on the command line."""
+
+    label: str
+    kind: str
+    velocity: str | None = None
+
+
+def parse_predictors(text: str) -> list[Entry]:
+    out = []
+    for item in [s.strip() for s in text.split(",") if s.strip()]:
+        kind, _, vel = item.partition(":")
+        if kind not in PREDICTORS:
+            raise UserError(f"--predictors: {UnknownName('predictor', kind, PREDICTORS.names())}")
+        if vel and vel not in ("measured", "estimated"):
+            raise UserError(f"--predictors: {item!r}: expected {kind}:measured or {kind}:estimated")
+        out.append(Entry(item, kind, vel or None))
+    if not out:
+        raise UserError("--predictors: expected a comma-separated list such as los,cpa")
+    if len({e.label for e in out}) < len(out):
+        raise UserError("--predictors: a predictor is listed twice")
+    return out
+
+
+def parse_horizons(text: str) -> list[float]:
+    try:
+        hs = [float(s) for s in text.split(",") if s.strip()]
+    except ValueError:
+        raise UserError(f"--horizons: expected comma-separated seconds such as 1,2,3, got {text!r}") from None
+    if not hs or any(not (h > 0 and h < 1e6) for h in hs):
+        raise UserError(f"--horizons: every horizon must be a positive number of seconds, got {text!r}")
+    return sorted(set(hs))
+
+
+class Watcher:
+    """One predictor instance at one horizon, watching the passive run."""
+
+    def __init__(self, entry: Entry, horizon: float, base_options: dict, sim: Simulation):
+        cls = PREDICTORS.get(entry.kind)
+        opts = dict(base_options) | {"horizon": horizon}
+        if entry.velocity:
+            opts["velocity"] = entry.velocity
+        try:
+            options = cls.Options.model_validate(opts)
+        except ValueError as exc:
+            raise UserError(f"predictor {entry.label} at horizon {horizon:g}: {exc}") from None
+        self.entry, self.horizon, self.n = entry, horizon, sim.table.n
+        self.predictor = cls(options, sim.table)
+        if hasattr(self.predictor, "attach"):
+            self.predictor.attach(sim)
+        self.tracker = EpisodeTracker()
+        self.cache = NeighbourCache()
+        self.seconds = 0.0
+        self.steps = 0
+
+    def watch(self, obs) -> None:
+        mine = replace(obs, _tree=None, neighbours=self.cache)
+        t0 = time.perf_counter()
+        fc = self.predictor.predict(mine)
+        self.seconds += time.perf_counter() - t0
+        self.steps += 1
+        self.tracker.update(obs.t, fc.keys(self.n))
+
+
+class FanOut:
+    """Stands in for the simulation's predictor: every watcher sees the observation, none steers."""
+
+    name = "none"
+
+    def __init__(self, watchers: list[Watcher], options):
+        self.watchers, self.options = watchers, options
+
+    def predict(self, obs) -> Forecast:
+        for w in self.watchers:
+            w.watch(obs)
+        return Forecast.empty(self.name)
+
+
+class ContactListener:
+    def __init__(self, tracker: ContactTracker):
+        self.tracker = tracker
+
+    def on_step(self, sim, record) -> None:
+        self.tracker.on_events(record.events)
+
+    def on_finish(self, sim, complete: bool) -> None:
+        pass
+
+
+@dataclass
+class SeedRun:
+    """What one seed's passive run gave: per watcher a score, plus raw episodes for the plots."""
+
+    seed: int
+    robots: int
+    ids: tuple[str, ...]
+    t_end: float
+    contacts: list[Episode]
+    results: list[dict] = field(default_factory=list)
+    episodes: dict[tuple[str, float], list[Episode]] = field(default_factory=dict)
+    errors: dict[tuple[str, float], dict[int, int]] = field(default_factory=dict)
+
+
+def base_options(sc, kind: str) -> dict:
+    """The scenario's own options for this kind (e.g. los range), without horizon/velocity."""
+    if sc.predictor.kind != kind:
+        return {}
+    return {k: v for k, v in sc.predictor.options.items() if k not in ("horizon", "velocity")}
+
+
+def run_seed(data: dict, src: str, seed: int, entries: list[Entry], horizons: list[float],
+             min_lead: float | None) -> SeedRun:
+    sc = scenario_from_data(dict(data, seed=seed), src)
+    sim = Simulation(sc, predictor=PluginSpec(kind="none"), avoidance=PluginSpec(kind="none"),
+                     keep_events=False)
+    watchers = [Watcher(e, h, base_options(sc, e.kind), sim) for e in entries for h in horizons]
+    sim.predictor = FanOut(watchers, sim.predictor.options)
+    contacts = ContactTracker(sim.table.ids, sim.nr)
+    sim.listeners = [ContactListener(contacts)]
+    sim.run()
+    lead = sim.dt if min_lead is None else min_lead
+    out = SeedRun(seed, sim.nr, sim.table.ids, sim.t, contacts.finish())
+    for w in watchers:
+        eps = w.tracker.finish()
+        s = score(eps, out.contacts, horizon=w.horizon, min_lead=lead, t_end=sim.t, n_robots=sim.nr)
+        key = (w.entry.label, w.horizon)
+        out.episodes[key], out.errors[key] = eps, s.errors_by_pair
+        out.results.append({"predictor": w.entry.label, "horizon": w.horizon, **s.as_dict(),
+                            "cost_ms_per_step": 1000.0 * w.seconds / max(w.steps, 1)})
+    return out
+
+
+def measure(path: str | Path, entries: list[Entry], horizons: list[float], seeds: int = 1,
+            min_lead: float | None = None) -> tuple[dict, list[SeedRun]]:
+    """Run and score; returns the report (measure.json's content) and the raw seed runs."""
+    data, node, src = read_yaml(path)
+    first = scenario_from_data(data, src, node)        # full validation, with line numbers
+    base = first.seed
+    runs = [run_seed(data, src, base + k, entries, horizons, min_lead) for k in range(seeds)]
+    lead = first.world.dt if min_lead is None else min_lead
+    report: dict[str, Any] = {
+        "scenario": first.name, "source": str(path), "seeds": [r.seed for r in runs],
+        "robots": [r.robots for r in runs], "duration": first.world.duration, "min_lead": lead,
+        "predictors": [e.label for e in entries], "horizons": horizons,
+        "contacts_per_seed": [len(r.contacts) for r in runs], "results": []}
+    for e in entries:
+        for h in horizons:
+            per_seed = [next(x for x in r.results if x["predictor"] == e.label and x["horizon"] == h)
+                        for r in runs]
+            agg = aggregate(per_seed)
+            agg["cost_ms_per_step"] = sum(s["cost_ms_per_step"] for s in per_seed) / len(per_seed)
+            agg["warnings_per_robot_minute"] = agg["intervals"]["warnings_per_robot_minute"]["mean"]
+            report["results"].append({"predictor": e.label, "horizon": h, **agg,
+                                      "lead_times": sorted(x for s in per_seed for x in s["lead_times"]),
+                                      "per_seed": [{k: v for k, v in s.items() if k != "lead_times"}
+                                                   for s in per_seed]})
+    return report, runs
+
+
+def default_entries(path: str | Path) -> tuple[list[Entry], list[str]]:
+    """The default predictors, without rollout where it would refuse the robot count."""
+    entries = parse_predictors(DEFAULT_PREDICTORS)
+    data, node, src = read_yaml(path)
+    sc = scenario_from_data(data, src, node)
+    limit = PREDICTORS.get("rollout").Options().max_robots
+    if len(sc.robots) > limit:
+        return [e for e in entries if e.kind != "rollout"], [
+            f"note: rollout left out: {len(sc.robots)} robots > its max_robots = {limit}"]
+    return entries, []
