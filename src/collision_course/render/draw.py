@@ -103,22 +103,20 @@ def draw_trails(canvas: Canvas, trails_px: np.ndarray, colors: list, frame: Fram
     m = len(trails_px)
     if m < 2:
         return
-    cuts = np.linspace(0, m - 1, 5).round().astype(int)
+    cuts = np.linspace(0, m - 1, 5).round().astype(int).tolist()
+    bands = [(a, b + 1, band) for band, (a, b) in enumerate(zip(cuts, cuts[1:])) if b > a]
     faded = {c: style.trail_colors(c) for c in set(colors)}
-    for k in range(trails_px.shape[1]):
+    for k, points in enumerate(trails_px.transpose(1, 0, 2).tolist()):     # one list per body
         shades = faded[colors[k]]
-        for band in range(4):
-            a, b = cuts[band], cuts[band + 1]
-            if b > a:
-                canvas.polyline(trails_px[a:b + 1, k].tolist(), shades[band], 2)
+        for a, b, band in bands:
+            canvas.polyline(points[a:b], shades[band], 2)
 
 
 def draw_goals(canvas: Canvas, frame: Frame, view: View, colors: list) -> None:
     goals = frame.facts.goals
-    has = ~np.isnan(goals[:, 0]) & ~frame.done
-    for k in np.flatnonzero(has):
-        x, y = view.to_px(goals[k]).tolist()
-        s = 5
+    has = np.flatnonzero(~np.isnan(goals[:, 0]) & ~frame.done)
+    s = 5
+    for k, (x, y) in zip(has.tolist(), view.to_px(goals[has]).tolist()):
         canvas.line((x - s, y - s), (x + s, y + s), colors[k], 2)
         canvas.line((x - s, y + s), (x + s, y - s), colors[k], 2)
 

@@ -32,7 +32,8 @@ class Mp4Writer:
         self._layout = layout
         self._gen = imageio_ffmpeg.write_frames(
             str(self._tmp), self.size, fps=self.fps, pix_fmt_in=PIX_FMT[layout], pix_fmt_out="yuv420p",
-            codec="libx264", macro_block_size=1, ffmpeg_log_level="error", quality=7)
+            codec="libx264", macro_block_size=1, ffmpeg_log_level="error", quality=7,
+            output_params=["-preset", "veryfast"])   # 2-3x the default preset's speed, same look
         self._gen.send(None)
 
     def add(self, surface) -> None:
