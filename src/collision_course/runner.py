@@ -7,20 +7,31 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable, Iterable
 
+import yaml
+
 from .metrics import MetricsCollector
-from .recording import EventLog, MetricsFile, TrajectoryLog, prepare_out_dir
+from .recording import EventLog, MetricsFile, TrajectoryLog, prepare_out_dir, write_atomic
 from .scenario.schema import Scenario
 from .simulation import Listener, Simulation
+
+
+def write_scenario(scenario: Scenario, path: Path) -> None:
+    """The resolved scenario (generators expanded, defaults filled): the run can be repeated
+    from this file alone, and plots know radii, goals and bounds."""
+    data = scenario.model_dump(mode="json", exclude_none=True)
+    write_atomic(path, yaml.safe_dump(data, sort_keys=False, allow_unicode=True, default_flow_style=None))
+
 
 def run_to_folder(scenario: Scenario, out: str | Path, *, force: bool = False,
                   listeners: Iterable[Listener] = (), trajectory_every: int = 1,
                   on_start: Callable[[Simulation], None] | None = None) -> dict:
-    """Run `scenario`, writing events.jsonl, trajectory.csv and metrics.json into `out`.
+    """Run `scenario`, writing scenario.yaml, events.jsonl, trajectory.csv and metrics.json.
 
     On an exception (including an interrupt) the files written so far are closed valid, with
     metrics.json saying "complete": false, and the exception propagates.
     """
     out = prepare_out_dir(out, force)
+    write_scenario(scenario, out / "scenario.yaml")
     collector = MetricsCollector()
     metrics = MetricsFile(out / "metrics.json", collector)
     sim = Simulation(scenario, keep_events=False)
