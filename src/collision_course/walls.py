@@ -116,7 +116,7 @@ class Walls:
         h = ((p - a) * nrm).sum(axis=1)
         side = np.where(h >= 0, 1.0, -1.0)
         vn = (v * nrm).sum(axis=1) * side               # > 0: moving away from the segment
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             t_slab = np.where(vn < 0, (np.abs(h) - reach) / -vn, np.inf)
         t_slab = np.maximum(t_slab, 0.0)
         s = (((p + v * np.where(np.isfinite(t_slab), t_slab, 0.0)[:, None]) - a) * e).sum(axis=1)

@@ -1,0 +1,220 @@
+"""What avoidance costs and buys, added to every run's metrics.json (a metrics extension).
+
+Definitions (per robot with a goal unless said otherwise):
+- robot_contacts: contact episodes between a robot and another robot or an obstacle (walls
+  apart: robot_wall_contacts); contact_rate_per_robot_hour = robot_contacts / robot-hours.
+- risk_ratio: robot_contacts / those of the passive twin (same scenario and seed, avoidance
+  and predictor none), ACAS X's figure of merit. The twin is simulated at the end of the run
+  (once per scenario and seed per process: compare's own `none` run fills the cache); null
+  when the twin has no contacts (the ratio is undefined), with its count given beside it.
+- success: every goal reached within the duration (null without goals).
+- time_to_goal: the goal_reached time; straight = |goal - start| - goal tolerance (arrival
+  is within the tolerance); nominal_time = straight / nominal speed; extra_time_ratio = time_to_goal /
+  nominal_time - 1 (robots that never arrive are counted with the run's end as their time).
+- path_length_ratio: distance travelled until arrival (or the end) / straight.
+- maneuvers_per_robot: maneuver events other than restore, over all robots.
+- deadlocks: episodes of a robot with a goal, not arrived, getting less than
+  DEADLOCK_PROGRESS m closer to its goal over DEADLOCK_WINDOW s.
+- efficacy: mean over robots of (progress toward the goal / active time) / nominal speed.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .metrics import METRIC_EXTENSIONS
+
+DEADLOCK_WINDOW = 5.0      # s
+DEADLOCK_PROGRESS = 0.25   # m
+_TWINS: dict[str, int] = {}
+
+
+def _twin_key(scenario) -> str:
+    return scenario.model_dump_json(exclude={"avoidance", "predictor"})
+
+
+def robot_contacts_of(events, n_robots: int, index: dict) -> tuple[int, int]:
+    """(robot-body contacts, robot-wall contacts) among contact events."""
+    body = wall = 0
+    for ev in events:
+        if ev["type"] != "contact" or index.get(ev["a"], n_robots) >= n_robots:
+            continue
+        if ev["b"] == "wall":
+            wall += 1
+        else:
+            body += 1
+    return body, wall
+
+
+class _ContactCounter:
+    def __init__(self):
+        self.contacts = 0
+
+    def on_step(self, sim, record):
+        index = {i: k for k, i in enumerate(sim.table.ids)}
+        self.contacts += robot_contacts_of(record.events, sim.nr, index)[0]
+
+    def on_finish(self, sim, complete):
+        pass
+
+
+def passive_twin_contacts(scenario) -> int:
+    """Robot contacts of the same scenario and seed with no prediction and no avoidance (cached)."""
+    key = _twin_key(scenario)
+    if key not in _TWINS:
+        from .scenario.schema import PluginSpec
+        from .simulation import Simulation
+        counter = _ContactCounter()
+        Simulation(scenario, predictor=PluginSpec(kind="none"), avoidance=PluginSpec(kind="none"),
+                   listeners=[counter], keep_events=False).run()
+        _TWINS[key] = counter.contacts
+    return _TWINS[key]
+
+
+class AvoidanceMetrics:
+    """Accumulates per-robot paths, arrival times, maneuvers and stalls step by step."""
+
+    def __init__(self):
+        self.started = False
+        self.twin: int | None = None
+
+    def _start(self, sim, record) -> None:
+        nr = sim.nr
+        st = sim.steering
+        self.start = record.pos[:nr].copy()
+        self.last = self.start.copy()
+        self.goal = st.goal.copy()
+        self.has_goal = st.has_goal.copy()
+        self.nominal = st.nominal.copy()
+        dist = np.hypot(*(self.goal - self.start).T)
+        # arrival is within the goal tolerance, so the nominal path ends that far short of the goal
+        self.straight = np.where(self.has_goal, np.maximum(dist - st.tolerance, 0.0), np.nan)
+        self.tolerance = st.tolerance.copy()
+        self.nominal_time = self.straight / np.maximum(self.nominal, 1e-12)
+        self.path = np.zeros(nr)
+        self.parked = record.done.copy()
+        self.arrived_last = record.done.copy()
+        self.t_goal = np.full(nr, np.nan)
+        self.maneuvers = np.zeros(nr, np.int64)
+        self.body = self.wall = 0
+        window = max(1, int(round(DEADLOCK_WINDOW / sim.dt)))
+        self.history = np.full((window, nr), np.nan)
+        self.k = 0
+        self.stuck = np.zeros(nr, bool)
+        self.deadlocks = 0
+        self.ever_stuck = np.zeros(nr, bool)
+        self.index = {i: k for k, i in enumerate(sim.table.ids)}
+        self.started = True
+
+    def on_step(self, sim, record) -> None:
+        if not self.started:
+            self._start(sim, record)
+        self._move(record.pos[: sim.nr], record.done)
+        self._stalls(record.pos[: sim.nr], record.done)
+        for ev in record.events:
+            if ev["type"] == "goal_reached":
+                self.t_goal[self.index[ev["robot"]]] = ev["t"]
+            elif ev["type"] == "maneuver" and ev["action"] != "restore":
+                self.maneuvers[self.index[ev["robot"]]] += 1
+        body, wall = robot_contacts_of(record.events, sim.nr, self.index)
+        self.body += body
+        self.wall += wall
+
+    def _move(self, pos, done) -> None:
+        """Add the leg since the last record, for robots that had not arrived before that leg.
+
+        A record's `done` already includes arrivals at the end of its own step, whose leg shows
+        up only in the next record: hence the flags of the record before the last one.
+        """
+        step = np.hypot(*(pos - self.last).T)
+        self.path += np.where(self.parked, 0.0, step)
+        self.last = pos.copy()
+        self.parked, self.arrived_last = self.arrived_last, done.copy()
+
+    def _stalls(self, pos, done) -> None:
+        d = np.hypot(*(self.goal - pos).T)
+        old = self.history[self.k % len(self.history)].copy()
+        self.history[self.k % len(self.history)] = d
+        self.k += 1
+        stuck = self.has_goal & ~done & ~np.isnan(old) & (old - d < DEADLOCK_PROGRESS)
+        self.deadlocks += int((stuck & ~self.stuck).sum())
+        self.ever_stuck |= stuck
+        self.stuck = stuck
+
+    def on_finish(self, sim, complete: bool) -> None:
+        if not self.started:
+            return
+        pos, _ = sim.world.state()
+        self._move(pos[: sim.nr], sim.done)
+        if complete and sim.avoidance_spec.kind != "none":
+            self.twin = passive_twin_contacts(sim.scenario)
+        elif complete:
+            self.twin = _TWINS.setdefault(_twin_key(sim.scenario), self.body)
+
+    def metrics(self, sim) -> dict:
+        if not self.started:
+            return {}
+        return self._summary(sim) | {"per_robot": self._per_robot(sim)}
+
+    def _times(self, sim):
+        end = sim.t
+        t = np.where(np.isnan(self.t_goal), end, self.t_goal)
+        return t, t / np.maximum(self.nominal_time, 1e-12) - 1.0
+
+    def _summary(self, sim) -> dict:
+        g = self.has_goal
+        t, extra = self._times(sim)
+        robot_hours = sim.nr * max(sim.t, 1e-12) / 3600.0
+        reached = ~np.isnan(self.t_goal) & g
+        progress = self.straight + self.tolerance - np.hypot(*(self.goal - self.last).T)
+        efficacy = progress / np.maximum(t, 1e-12) / np.maximum(self.nominal, 1e-12)
+        top = g & (sim.table.priority[: sim.nr] == sim.table.priority[: sim.nr][g].max()) if g.any() else g
+        return {
+            "robot_contacts": self.body, "robot_wall_contacts": self.wall,
+            "contact_rate_per_robot_hour": self.body / robot_hours,
+            "passive_twin_contacts": self.twin,
+            "risk_ratio": (self.body / self.twin) if self.twin else None,
+            "risk_ratio_source": "passive twin: same scenario and seed, predictor and avoidance none",
+            "success": bool(reached[g].all()) if g.any() else None,
+            "goal_robots": int(g.sum()), "arrived": int(reached.sum()),
+            "time_to_goal_mean": _mean(self.t_goal[reached]), "time_to_goal_max": _max(self.t_goal[reached]),
+            "extra_time_ratio_mean": _mean(extra[g]), "extra_time_ratio_max": _max(extra[g]),
+            "top_priority_extra_time_ratio": _max(extra[top]),
+            "path_length_ratio_mean": _mean(self.path[g] / np.maximum(self.straight[g], 1e-12)),
+            "maneuvers_per_robot": float(self.maneuvers.sum()) / sim.nr,
+            "deadlocks": self.deadlocks, "deadlocked_robots": int(self.ever_stuck.sum()),
+            "deadlock_rule": f"less than {DEADLOCK_PROGRESS} m closer to the goal in {DEADLOCK_WINDOW} s",
+            "efficacy": _mean(efficacy[g]),
+        }
+
+    def _per_robot(self, sim) -> dict:
+        t, extra = self._times(sim)
+        out = {}
+        for k in range(sim.nr):
+            out[sim.table.ids[k]] = {
+                "time_to_goal": _num(self.t_goal[k]),
+                "nominal_time": _num(self.nominal_time[k]) if self.has_goal[k] else None,
+                "extra_time_ratio": _num(extra[k]) if self.has_goal[k] else None,
+                "path_length": round(float(self.path[k]), 6), "maneuvers": int(self.maneuvers[k]),
+            }
+        return out
+
+
+def _num(x) -> float | None:
+    return None if x is None or not math.isfinite(float(x)) else round(float(x), 6)
+
+
+def _mean(a) -> float | None:
+    a = np.asarray(a, float)
+    a = a[np.isfinite(a)]
+    return round(float(a.mean()), 6) if len(a) else None
+
+
+def _max(a) -> float | None:
+    a = np.asarray(a, float)
+    a = a[np.isfinite(a)]
+    return round(float(a.max()), 6) if len(a) else None
+
+
+METRIC_EXTENSIONS.append(AvoidanceMetrics)   # metrics.EXTENSION_MODULES lists this module

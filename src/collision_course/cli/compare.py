@@ -1,0 +1,47 @@
+"""`collision-course compare SCENARIO... --policies a,b --seeds N --out DIR`: policies side by side."""
+from __future__ import annotations
+
+import sys
+
+from ..errors import UserError
+from ..policies import POLICIES
+from ..registry import did_you_mean
+from ..scenario import load_scenario
+from .common import interruptible
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("compare", help="run scenarios under several policies and tabulate the metrics")
+    p.add_argument("scenarios", nargs="+", metavar="SCENARIO.yaml")
+    p.add_argument("--policies", default="none,priority,orca,priority_orca",
+                   help="comma-separated avoidance policies (default: %(default)s)")
+    p.add_argument("--seeds", type=int, default=1, metavar="N", help="seeds per scenario (default 1)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument("--force", action="store_true", help="write into a non-empty foreign folder")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    p.set_defaults(func=main)
+
+
+def parse_policies(text: str) -> list[str]:
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if not names:
+        raise UserError("--policies: expected at least one policy name")
+    for n in names:
+        if n not in POLICIES:
+            raise UserError(f"--policies: unknown avoidance policy {n!r}{did_you_mean(n, POLICIES.names())}; "
+                            f"expected some of: {', '.join(POLICIES.names())}")
+    return list(dict.fromkeys(names))
+
+
+def main(args) -> int:
+    from ..compare import compare, write
+    policies = parse_policies(args.policies)
+    if args.seeds < 1:
+        raise UserError(f"--seeds: expected a positive number, got {args.seeds}")
+    scenarios = [load_scenario(path) for path in args.scenarios]
+    say = None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
+    with interruptible():
+        rows = compare(scenarios, policies, args.seeds, say)
+    write(args.out, rows, policies, args.seeds, args.force)
+    print(f"compare: {len(rows)} runs; {args.out}/compare.md, compare.json, contacts_vs_extra_time.png")
+    return 0

@@ -1,0 +1,169 @@
+"""`compare`: the same scenarios and seeds under several policies, on the same physics.
+
+Every (scenario, policy, seed) is one headless run with the full metrics (avoidance_metrics.py
+included). `none` runs first for each scenario and seed, so its contacts are the passive twin
+the other policies' risk ratios divide by. Seeds are scenario.seed, +1, ... +N-1; a scenario
+without randomness (no sensing noise, no generator) gives the same run for every seed, and
+its intervals have zero width, which is the truth rather than a defect.
+
+Intervals: mean +/- t(0.975, n-1) s / sqrt(n) over seeds (Student t), null for one seed.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+from scipy import stats
+
+from .metrics import MetricsCollector
+from .recording import prepare_out_dir, write_atomic, write_json
+from .scenario.schema import PluginSpec, Scenario
+from .simulation import Simulation
+
+# (metrics.json key, column title, lower is better?)
+COLUMNS = [
+    ("robot_contacts", "contacts", True),
+    ("contact_rate_per_robot_hour", "contacts / robot-h", True),
+    ("risk_ratio", "risk ratio", True),
+    ("min_separation", "min sep. (m)", False),
+    ("success", "success", False),
+    ("time_to_goal_mean", "time to goal (s)", True),
+    ("extra_time_ratio_mean", "extra time", True),
+    ("top_priority_extra_time_ratio", "top-priority extra time", True),
+    ("path_length_ratio_mean", "path ratio", True),
+    ("maneuvers_per_robot", "maneuvers / robot", True),
+    ("deadlocks", "deadlocks", True),
+    ("efficacy", "efficacy", False),
+    ("wall_time_s", "wall time (s)", True),
+]
+
+
+def with_policy(sc: Scenario, policy: str, seed: int) -> Scenario:
+    """The scenario under `policy` (its own options kept if it already names that policy)."""
+    spec = sc.avoidance if sc.avoidance.kind == policy else PluginSpec(kind=policy)
+    return sc.model_copy(update={"avoidance": spec, "seed": seed})
+
+
+def run_one(sc: Scenario) -> dict:
+    collector = MetricsCollector()
+    sim = Simulation(sc, listeners=[collector], keep_events=False).run()
+    out = collector.summary(sim)
+    out.pop("per_robot", None)
+    return out
+
+
+def compare(scenarios: list[Scenario], policies: list[str], seeds: int,
+            progress: Callable[[str], None] | None = None) -> list[dict]:
+    """One row per (scenario, policy, seed); `none` first so the twins are cached."""
+    order = sorted(policies, key=lambda p: p != "none")
+    rows = []
+    for sc in scenarios:
+        for k in range(seeds):
+            for policy in order:
+                m = run_one(with_policy(sc, policy, sc.seed + k))
+                rows.append({"scenario": sc.name, "policy": policy, "seed": sc.seed + k, "metrics": m})
+                if progress:
+                    progress(f"{sc.name} seed {sc.seed + k} {policy}: contacts {m['robot_contacts']}, "
+                             f"success {m['success']}, {m['wall_time_s']:.2f} s")
+    return rows
+
+
+def interval(values: list) -> dict:
+    """Mean and 95% Student-t interval of the finite values (booleans count as 0/1)."""
+    x = np.array([float(v) for v in values if v is not None and math.isfinite(float(v))])
+    if len(x) == 0:
+        return {"mean": None, "lo": None, "hi": None, "n": 0}
+    mean = float(x.mean())
+    if len(x) < 2:
+        return {"mean": mean, "lo": None, "hi": None, "n": 1}
+    half = float(stats.t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x)))
+    return {"mean": mean, "lo": mean - half, "hi": mean + half, "n": int(len(x))}
+
+
+def aggregate(rows: list[dict], policies: list[str]) -> dict:
+    """{scenario: {policy: {metric: interval}}} in the order given."""
+    out: dict = {}
+    for name in dict.fromkeys(r["scenario"] for r in rows):
+        out[name] = {}
+        for p in policies:
+            mine = [r["metrics"] for r in rows if r["scenario"] == name and r["policy"] == p]
+            out[name][p] = {key: interval([m.get(key) for m in mine]) for key, _, _ in COLUMNS}
+    return out
+
+
+def _cell(iv: dict) -> str:
+    if iv["mean"] is None:
+        return "n/a"
+    m = iv["mean"]
+    text = f"{m:.3g}" if abs(m) < 1000 else f"{m:.0f}"
+    if iv["lo"] is not None and iv["hi"] - iv["lo"] > 1e-12:
+        text += f" [{iv['lo']:.3g}, {iv['hi']:.3g}]"
+    return text
+
+
+def markdown(agg: dict, seeds: int) -> str:
+    lines = [f"# collision-course compare ({seeds} seed{'s' if seeds != 1 else ''}; mean [95% interval])", ""]
+    for name, by_policy in agg.items():
+        lines += [f"## {name}", "", "| policy | " + " | ".join(t for _, t, _ in COLUMNS) + " |",
+                  "|---|" + "---|" * len(COLUMNS)]
+        for p, cols in by_policy.items():
+            lines.append(f"| {p} | " + " | ".join(_cell(cols[k]) for k, _, _ in COLUMNS) + " |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def plot(agg: dict, out: Path) -> list[Path]:
+    """contacts_vs_extra_time.png: one panel per scenario, a point per policy with its intervals."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = list(agg)
+    cols = min(3, len(names))
+    rows = math.ceil(len(names) / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.6 * cols, 3.8 * rows), squeeze=False)
+    for ax, name in zip(axes.flat, names):
+        _panel(ax, name, agg[name])
+    for ax in list(axes.flat)[len(names):]:
+        ax.set_visible(False)
+    fig.tight_layout()
+    path = out / "contacts_vs_extra_time.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return [path]
+
+
+MARKERS = "osD^v<>"
+
+
+def _panel(ax, name: str, by_policy: dict) -> None:
+    for k, (p, cols) in enumerate(by_policy.items()):
+        x, y = cols["extra_time_ratio_mean"], cols["robot_contacts"]
+        if x["mean"] is None or y["mean"] is None:
+            continue
+        xerr = None if x["lo"] is None else [[x["mean"] - x["lo"]], [x["hi"] - x["mean"]]]
+        yerr = None if y["lo"] is None else [[y["mean"] - y["lo"]], [y["hi"] - y["mean"]]]
+        # distinct markers and sizes: policies that land on the same point stay visible
+        ax.errorbar(100 * x["mean"], y["mean"], xerr=None if xerr is None else np.array(xerr) * 100,
+                    yerr=yerr, fmt=MARKERS[k % len(MARKERS)], ms=11 - 2 * (k % 4), capsize=3,
+                    color=f"C{k}", alpha=0.85, label=p)
+    ax.set_title(name, fontsize=10)
+    ax.set_xlabel("extra time vs straight line (%)")
+    ax.set_ylabel("robot contacts")
+    ax.set_ylim(bottom=-0.5 if ax.get_ylim()[1] < 5 else None)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+
+
+def write(out: str | Path, rows: list[dict], policies: list[str], seeds: int, force: bool = False) -> dict:
+    out = prepare_out_dir(out, force)
+    agg = aggregate(rows, policies)
+    write_json(out / "compare.json", {"policies": policies, "seeds": seeds,
+                                      "columns": [{"key": k, "title": t, "lower_is_better": lo}
+                                                  for k, t, lo in COLUMNS],
+                                      "summary": agg, "runs": rows})
+    write_atomic(out / "compare.md", markdown(agg, seeds))
+    plot(agg, out)
+    return agg
