@@ -130,3 +130,10 @@ def test_spec_keys_are_checked(tmp_path, capsys):
     spec.write_text("scenarios: [a.yaml]\nseed: 3\n")
     assert cli_sweep(spec, "--out", tmp_path / "o") == 2
     assert "unknown key 'seed' (did you mean 'seeds'?)" in capsys.readouterr().err
+
+
+def test_sweep_is_a_subcommand(tmp_path, cli):
+    code, out, err = cli("sweep", spec_file(tmp_path, seeds=1, grid={}), "--out", tmp_path / "o",
+                         "--workers", 1)
+    assert code == 0, err
+    assert "2 runs, 0 failed" in out and (tmp_path / "o" / "results.csv").exists()

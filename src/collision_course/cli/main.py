@@ -9,7 +9,7 @@ import sys
 from .common import guarded
 
 # One module per subcommand, each with add_parser(subparsers).
-COMMANDS = ["run", "validate", "view", "plot", "measure", "compare"]
+COMMANDS = ["run", "validate", "view", "plot", "measure", "compare", "sweep"]
 
 
 def build_parser() -> argparse.ArgumentParser:
