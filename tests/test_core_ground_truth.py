@@ -97,3 +97,17 @@ def test_walls_are_contacts_named_wall():
     assert walls and walls[0]["wall"] == "bounds"
     assert abs(walls[0]["t"] - 0.75) <= sim.world.dt_sub + 1e-9
     assert sim.state()["pos"][0, 0] <= 9.5 + 0.05      # the wall held
+
+
+def test_exception_inside_a_contact_callback_is_not_swallowed(monkeypatch):
+    """cffi would print and drop it; the world re-raises it after the substep instead."""
+    import pytest
+    from collision_course.world import World
+
+    def boom(self, arbiter):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(World, "_begin", boom)
+    sim = Simulation(two_bodies([(-1, 0), (1, 0)], [(2, 0), (-2, 0)], (0.3, 0.3), duration=2.0))
+    with pytest.raises(KeyboardInterrupt):
+        sim.run()

@@ -73,7 +73,9 @@ class World:
         self._add_walls()
         self._pending: list[Contact] = []
         self._t_sub = 0.0
-        self.space.on_collision(None, None, begin=self._begin, separate=self._separate)
+        self._deferred: BaseException | None = None
+        self.space.on_collision(None, None, begin=self._callback(self._begin),
+                                separate=self._callback(self._separate))
         self._buf = pb.Buffer()
         self._wbuf = pb.Buffer()
         self._snap: np.ndarray | None = None
@@ -197,7 +199,20 @@ class World:
         for k in range(self.substeps):
             self._t_sub = t0 + (k + 1) * self.dt_sub
             self.space.step(self.dt_sub)
+            if self._deferred is not None:
+                exc, self._deferred = self._deferred, None
+                raise exc
         return self._pending
+
+    def _callback(self, record):
+        """Wrap a contact callback so that an exception raised inside it (a signal handler's
+        Interrupted, say) is re-raised after the substep: cffi would print and swallow it."""
+        def callback(arbiter, space, data):
+            try:
+                record(arbiter)
+            except BaseException as exc:  # noqa: BLE001 - re-raised by step()
+                self._deferred = exc
+        return callback
 
     def _pair(self, arbiter: pymunk.Arbiter) -> tuple[int, int, str | None]:
         sa, sb = arbiter.shapes
@@ -209,7 +224,7 @@ class World:
             ia, ib = ib, ia
         return ia, ib, wall
 
-    def _begin(self, arbiter: pymunk.Arbiter, space, data) -> None:
+    def _begin(self, arbiter: pymunk.Arbiter) -> None:
         a, b, wall = self._pair(arbiter)
         if self.ghost and b != WALL:
             arbiter.process_collision = False
@@ -221,7 +236,7 @@ class World:
             point = tuple(float(c) for c in self._dyn[a].position)
         self._pending.append(Contact(self._t_sub, a, b, False, point, wall))
 
-    def _separate(self, arbiter: pymunk.Arbiter, space, data) -> None:
+    def _separate(self, arbiter: pymunk.Arbiter) -> None:
         a, b, wall = self._pair(arbiter)
         point = tuple(float(c) for c in self._dyn[a].position)
         self._pending.append(Contact(self._t_sub, a, b, True, point, wall))

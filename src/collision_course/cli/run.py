@@ -4,8 +4,7 @@ from __future__ import annotations
 import argparse
 
 from ..runner import run_to_folder
-from ..scenario import load_scenario
-from ..scenario.schema import PluginSpec
+from ..scenario import read_yaml, scenario_from_data
 from .common import interruptible
 
 
@@ -34,20 +33,26 @@ def add_render_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--plots", action="store_true", help="also write PNG plots")
 
 
-def apply_overrides(sc, args):
-    changes = {}
+def apply_overrides(data, args):
+    """Command-line replacements, applied to the document before generators and validation,
+    so a new --seed also re-draws generated robots and a bad --predictor is reported like a
+    bad file."""
+    if not isinstance(data, dict):
+        return data
+    data = dict(data)
     if args.seed is not None:
-        changes["seed"] = args.seed
+        data["seed"] = args.seed
     if args.predictor:
-        changes["predictor"] = PluginSpec(kind=args.predictor, **sc.predictor.options)
+        old = data.get("predictor") if isinstance(data.get("predictor"), dict) else {}
+        data["predictor"] = {"kind": args.predictor, **({"horizon": old["horizon"]} if "horizon" in old else {})}
     if args.avoidance:
-        changes["avoidance"] = PluginSpec(kind=args.avoidance)
-    if not changes:
-        return sc
-    from ..scenario.loader import scenario_from_data
-    data = sc.model_dump(mode="python", exclude_none=True)
-    data.update({k: (v.model_dump() if hasattr(v, "model_dump") else v) for k, v in changes.items()})
-    return scenario_from_data(data, f"{args.scenario} (with command-line overrides)")
+        data["avoidance"] = {"kind": args.avoidance}
+    return data
+
+
+def load_with_overrides(args):
+    data, node, src = read_yaml(args.scenario)
+    return scenario_from_data(apply_overrides(data, args), src, node)
 
 
 def render_listeners(args) -> list:
@@ -58,7 +63,7 @@ def render_listeners(args) -> list:
 
 
 def main(args) -> int:
-    sc = apply_overrides(load_scenario(args.scenario), args)
+    sc = load_with_overrides(args)
     listeners = render_listeners(args)
     with interruptible():
         summary = run_to_folder(sc, args.out, force=args.force, listeners=listeners,
