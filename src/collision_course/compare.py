@@ -154,7 +154,10 @@ def _panel(ax, name: str, by_policy: dict) -> None:
     ax.set_ylabel("robot contacts")
     ax.set_ylim(bottom=-0.5 if ax.get_ylim()[1] < 5 else None)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="best")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, loc="best")
+    else:   # robots without goals have no nominal time to be late against
+        ax.text(0.5, 0.5, "no goals: no extra time", ha="center", va="center", transform=ax.transAxes)
 
 
 def write(out: str | Path, rows: list[dict], policies: list[str], seeds: int, force: bool = False) -> dict:

@@ -1,0 +1,44 @@
+"""`collision-course compare` end to end on a small scenario."""
+from __future__ import annotations
+
+import json
+
+from PIL import Image
+
+from collision_course.compare import interval
+from conftest import SCENARIOS, write_yaml, scenario_dict
+
+
+def test_compare_end_to_end(tmp_path, cli):
+    noisy = write_yaml(tmp_path, scenario_dict(sensing={"position_noise": 0.02},
+                                               world={"bounds": [-10, -10, 10, 10], "dt": 0.1, "duration": 8}))
+    out = tmp_path / "cmp"
+    code, stdout, _ = cli("compare", SCENARIOS / "head_on.yaml", noisy, "--policies", "none,priority_orca,priority",
+                          "--seeds", 2, "--out", out, "--quiet")
+    assert code == 0 and "compare.md" in stdout
+    data = json.loads((out / "compare.json").read_text())
+    assert len(data["runs"]) == 2 * 3 * 2
+    head_on = data["summary"]["head_on"]
+    assert list(head_on) == ["none", "priority_orca", "priority"]
+    assert head_on["none"]["robot_contacts"]["mean"] >= 1
+    assert head_on["none"]["risk_ratio"]["mean"] == 1.0
+    assert head_on["priority_orca"]["robot_contacts"]["mean"] == 0
+    assert head_on["priority_orca"]["risk_ratio"]["mean"] == 0.0
+    assert head_on["priority_orca"]["success"] == {"mean": 1.0, "lo": 1.0, "hi": 1.0, "n": 2}
+    md = (out / "compare.md").read_text()
+    assert "## head_on" in md and "## test" in md and "| priority_orca |" in md
+    png = Image.open(out / "contacts_vs_extra_time.png")
+    assert png.size[0] > 400 and len(set(png.convert("L").getdata())) > 10
+
+
+def test_unknown_policy_is_a_user_error(tmp_path, cli):
+    code, _, err = cli("compare", SCENARIOS / "head_on.yaml", "--policies", "none,prority", "--out", tmp_path / "o")
+    assert code == 2 and "did you mean 'priority'" in err
+
+
+def test_interval_is_student_t():
+    iv = interval([1.0, 2.0, 3.0])
+    assert iv["mean"] == 2.0 and iv["n"] == 3
+    assert abs((iv["hi"] - iv["lo"]) / 2 - 4.302653 * 1.0 / 3 ** 0.5) < 1e-5
+    assert interval([5.0])["lo"] is None and interval([None])["mean"] is None
+    assert interval([True, False])["mean"] == 0.5
