@@ -28,7 +28,7 @@ def test_compare_end_to_end(tmp_path, cli):
     md = (out / "compare.md").read_text()
     assert "## head_on" in md and "## test" in md and "| priority_orca |" in md
     png = Image.open(out / "contacts_vs_extra_time.png")
-    assert png.size[0] > 400 and len(set(png.convert("L").getdata())) > 10
+    assert png.size[0] > 400 and sum(1 for c in png.convert("L").histogram() if c) > 10
 
 
 def test_unknown_policy_is_a_user_error(tmp_path, cli):

@@ -63,9 +63,11 @@ def test_rollout_warns_of_exactly_the_passive_contacts(contact):
 
 def test_rollout_refuses_more_robots_than_its_limit():
     doc = crossing_doc("ghost") | {"predictor": {"kind": "rollout", "max_robots": 5}}
-    sc = scenario_from_data(doc)
-    with pytest.raises(UserError, match="max_robots = 5"):
-        Simulation(sc)
+    with pytest.raises(UserError, match="predictor.max_robots: .*max_robots = 5"):
+        scenario_from_data(doc)                     # refused at load time: `validate` sees it
+    sc = scenario_from_data(crossing_doc("ghost"))
+    with pytest.raises(UserError, match="max_robots = 5"):   # and when swapped in at run time
+        Simulation(sc, predictor=PluginSpec(kind="rollout", max_robots=5))
 
 
 def test_rollout_in_a_run_is_attached_and_deterministic():

@@ -68,6 +68,7 @@ class Simulation:
         self.predictor_spec = predictor or scenario.predictor
         self.avoidance_spec = avoidance or scenario.avoidance
         self.predictor = _build(PREDICTORS, self.predictor_spec, self.table)
+        self._horizon = getattr(_options(PREDICTORS, self.predictor_spec), "horizon", None)
         self.policy = _build(POLICIES, self.avoidance_spec, self.table, scenario)
         self.steering = Steering(scenario, self.dt)
         self.rng = np.random.default_rng(scenario.seed)
@@ -117,6 +118,7 @@ class Simulation:
         if predictor is not None:
             self.predictor = _build(PREDICTORS, predictor, self.table)
             self.predictor_spec = predictor
+            self._horizon = getattr(_options(PREDICTORS, predictor), "horizon", None)
             _attach(self.predictor, self)
         if avoidance is not None:
             self.policy = _build(POLICIES, avoidance, self.table, self.scenario)
@@ -189,7 +191,7 @@ class Simulation:
 
         Added for every predictor with a horizon unless it reported walls itself; `none` predicts nothing.
         """
-        horizon = getattr(self.predictor.options, "horizon", None)
+        horizon = self._horizon
         if not len(self.walls) or horizon is None or len(fc.wall_i) or self.predictor_spec.kind == "none":
             return fc
         i, w, ttc = self.walls.forecast(obs.pos, obs.vel, self.table.radius, horizon, self.nr)
@@ -275,6 +277,9 @@ def _attach(plugin, sim: Simulation) -> None:
         hook(sim)
 
 
+def _options(registry, spec: PluginSpec):
+    return registry.get(spec.kind).Options.model_validate(spec.options)
+
+
 def _build(registry, spec: PluginSpec, *args):
-    cls = registry.get(spec.kind)
-    return cls(cls.Options.model_validate(spec.options), *args)
+    return registry.get(spec.kind)(_options(registry, spec), *args)

@@ -8,8 +8,12 @@ from contextlib import contextmanager
 from ..errors import PluginError, UserError
 
 
-class Interrupted(Exception):
-    """SIGINT or SIGTERM arrived; outputs so far are closed cleanly, then exit 128 + signal."""
+class Interrupted(BaseException):
+    """SIGINT or SIGTERM arrived; outputs so far are closed cleanly, then exit 128 + signal.
+
+    A BaseException, like KeyboardInterrupt, so that no `except Exception` on the way (a plug-in
+    guard, say) mistakes it for an error of its own.
+    """
 
     def __init__(self, signum: int):
         self.signum = signum

@@ -32,11 +32,23 @@ class RolloutOptions(Options):
 class RolloutPredictor:
     Options = RolloutOptions
 
+    @staticmethod
+    def _refusal(n_robots: int, options) -> str | None:
+        if n_robots <= options.max_robots:
+            return None
+        return (f"predictor rollout: {n_robots} robots is more than its max_robots = {options.max_robots} "
+                f"(each step is a physics run of the horizon); raise predictor.max_robots or use cpa or cone")
+
+    @classmethod
+    def check_scenario(cls, options, scenario):
+        """At load time, so `validate` refuses what a run would."""
+        message = cls._refusal(len(scenario.robots), options)
+        return ("max_robots", message) if message else None
+
     def __init__(self, options, table):
-        if table.n_robots > options.max_robots:
-            raise UserError(f"predictor rollout: {table.n_robots} robots is more than its max_robots = "
-                            f"{options.max_robots} (each step is a physics run of the horizon); raise "
-                            f"predictor.max_robots or use cpa or cone")
+        message = self._refusal(table.n_robots, options)
+        if message:
+            raise UserError(message)
         self.options = options
         self.table = table
         self.velocity = VelocitySource(options.velocity)

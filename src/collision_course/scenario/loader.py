@@ -185,13 +185,23 @@ def _first(errs: list[dict]) -> dict:
     return errs[0]
 
 
-def check_plugin(spec, registry, field: str, src: str, node=None) -> BaseModel:
-    """Check a `{kind: ..., options}` block against the plug-in it names."""
+def check_plugin(spec, registry, field: str, src: str, node=None, scenario=None) -> BaseModel:
+    """Check a `{kind: ..., options}` block against the plug-in it names.
+
+    A plug-in may also judge the scenario as a whole with a `check_scenario(options, scenario)`
+    class method returning None or (option, message), so `validate` catches what a run would.
+    """
     try:
         cls = registry.get(spec.kind)
     except UnknownName as exc:
         raise ScenarioError(src, f"{field}.kind", str(exc), line_of(node, (field, "kind"))) from None
-    return validate_model(cls.Options, spec.options, src, node, (field,))
+    options = validate_model(cls.Options, spec.options, src, node, (field,))
+    check = getattr(cls, "check_scenario", None)
+    problem = check(options, scenario) if check and scenario is not None else None
+    if problem:
+        option, message = problem
+        raise ScenarioError(src, f"{field}.{option}", message, line_of(node, (field, option)))
+    return options
 
 
 ExpandHook = Callable[[dict, str, Any], dict]
@@ -215,8 +225,8 @@ def scenario_from_data(data: Any, src: str = "<scenario>", node=None) -> Scenari
     from ..policies import POLICIES
     from ..predictors import PREDICTORS
 
-    check_plugin(scenario.predictor, PREDICTORS, "predictor", src, node)
-    check_plugin(scenario.avoidance, POLICIES, "avoidance", src, node)
+    check_plugin(scenario.predictor, PREDICTORS, "predictor", src, node, scenario)
+    check_plugin(scenario.avoidance, POLICIES, "avoidance", src, node, scenario)
     return scenario
 
 
