@@ -51,6 +51,18 @@ def cli(capsys):
     return run
 
 
+def finite(obj) -> bool:
+    """No NaN or inf anywhere in a JSON-like value."""
+    import math
+    if isinstance(obj, float):
+        return math.isfinite(obj)
+    if isinstance(obj, dict):
+        return all(finite(v) for v in obj.values())
+    if isinstance(obj, list):
+        return all(finite(v) for v in obj)
+    return True
+
+
 def write_yaml(tmp_path: Path, doc, name: str = "s.yaml") -> Path:
     import yaml
     path = tmp_path / name

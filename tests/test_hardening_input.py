@@ -3,11 +3,10 @@ from __future__ import annotations
 
 import copy
 import json
-import math
 
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from conftest import scenario_dict, write_yaml
+from conftest import finite, scenario_dict, write_yaml
 
 JUNK = st.one_of(
     st.none(), st.booleans(), st.integers(-10**6, 10**6), st.text(max_size=20),
@@ -58,14 +57,6 @@ def mutated(draw):
     return doc
 
 
-def finite(obj):
-    if isinstance(obj, float):
-        return math.isfinite(obj)
-    if isinstance(obj, dict):
-        return all(finite(v) for v in obj.values())
-    if isinstance(obj, list):
-        return all(finite(v) for v in obj)
-    return True
 
 
 def check_document(tmp_path, cli, doc):

@@ -2,12 +2,11 @@
 from __future__ import annotations
 
 import json
-import math
 import warnings
 
 import pytest
 
-from conftest import scenario_dict, write_yaml
+from conftest import finite, scenario_dict, write_yaml
 
 
 def robot(id, pos, heading=0.0, speed=1.0, radius=0.2, **kw):
@@ -39,14 +38,6 @@ EDGE = {
 }
 
 
-def finite(obj):
-    if isinstance(obj, float):
-        return math.isfinite(obj)
-    if isinstance(obj, dict):
-        return all(finite(v) for v in obj.values())
-    if isinstance(obj, list):
-        return all(finite(v) for v in obj)
-    return True
 
 
 @pytest.mark.parametrize("name", list(EDGE))

@@ -103,3 +103,32 @@ class VelocitySource:
             vel = (obs.pos - self._pos) / (obs.t - self._t)
         self._pos, self._t = obs.pos.copy(), obs.t
         return replace(obs, vel=vel)
+
+
+class ConstantVelocityPredictor:
+    """Shared frame of the predictors that judge pairs from positions and velocities alone.
+
+    Velocities come from the `velocity` option; candidates from the broad phase within a
+    radius no pair touching within the horizon can exceed. A subclass says only how it judges
+    the candidates: `judge(dp, dv, R) -> (on_course mask, time to contact)`.
+    """
+
+    Options = Options
+
+    def __init__(self, options, table):
+        self.options = options
+        self.table = table
+        self.velocity = VelocitySource(options.velocity)
+
+    def predict(self, obs: Observation) -> Forecast:
+        obs = self.velocity(obs)
+        i, j = obs.pairs_within(obs.candidate_radius(self.options.horizon))
+        if len(i) == 0:
+            return Forecast.empty(self.name)
+        R = self.table.radius[i] + self.table.radius[j]
+        on_course, ttc = self.judge(obs.pos[j] - obs.pos[i], obs.vel[j] - obs.vel[i], R)
+        hit = on_course & (ttc <= self.options.horizon)
+        return Forecast(self.name, i[hit], j[hit], ttc[hit])
+
+    def judge(self, dp: np.ndarray, dv: np.ndarray, R: np.ndarray):
+        raise NotImplementedError

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import PREDICTORS, Forecast, Options, VelocitySource
+from .base import PREDICTORS, ConstantVelocityPredictor
 
 
 def cone_test(dp: np.ndarray, dv: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -38,21 +38,8 @@ def cone_test(dp: np.ndarray, dv: np.ndarray, R: np.ndarray) -> tuple[np.ndarray
 
 
 @PREDICTORS.register("cone")
-class ConePredictor:
-    Options = Options
+class ConePredictor(ConstantVelocityPredictor):
+    """tau <= H implies D - R <= H |dD/dt| <= 2 vmax H: inside the shared candidate radius."""
 
-    def __init__(self, options, table):
-        self.options = options
-        self.table = table
-        self.velocity = VelocitySource(options.velocity)
-
-    def predict(self, obs) -> Forecast:
-        obs = self.velocity(obs)
-        # tau <= H implies D - R <= H |dD/dt| <= 2 vmax H, inside cpa's candidate radius
-        i, j = obs.pairs_within(obs.candidate_radius(self.options.horizon))
-        if len(i) == 0:
-            return Forecast.empty(self.name)
-        R = self.table.radius[i] + self.table.radius[j]
-        on_course, tau = cone_test(obs.pos[j] - obs.pos[i], obs.vel[j] - obs.vel[i], R)
-        hit = on_course & (tau <= self.options.horizon)
-        return Forecast(self.name, i[hit], j[hit], tau[hit])
+    def judge(self, dp, dv, R):
+        return cone_test(dp, dv, R)

@@ -8,30 +8,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import PREDICTORS, Forecast, Options, VelocitySource, contact_time
+from .base import PREDICTORS, ConstantVelocityPredictor, contact_time
 
 
 @PREDICTORS.register("cpa")
-class CPAPredictor:
-    Options = Options
-
-    def __init__(self, options, table):
-        self.options = options
-        self.table = table
-        self.velocity = VelocitySource(options.velocity)
-
-    def predict(self, obs) -> Forecast:
-        obs = self.velocity(obs)
-        i, j = obs.pairs_within(obs.candidate_radius(self.options.horizon))
-        if len(i) == 0:
-            return Forecast.empty(self.name)
-        R = self.table.radius[i] + self.table.radius[j]
-        dp, dv = obs.pos[j] - obs.pos[i], obs.vel[j] - obs.vel[i]
+class CPAPredictor(ConstantVelocityPredictor):
+    def judge(self, dp, dv, R):
         keep = _may_touch(dp, dv, R)
-        i, j = i[keep], j[keep]
-        t = contact_time(dp[keep], dv[keep], R[keep])
-        hit = t <= self.options.horizon
-        return Forecast(self.name, i[hit], j[hit], t[hit])
+        t = np.full(len(R), np.inf)
+        t[keep] = contact_time(dp[keep], dv[keep], R[keep])
+        return keep, t
 
 
 def _may_touch(dp, dv, R) -> np.ndarray:
