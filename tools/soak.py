@@ -3,7 +3,8 @@
 
 100 robots on the benchmark's crowd world run for 100,000 control steps with the files of
 `collision-course run` streamed (events, trajectory every --trajectory-every steps, metrics)
-and the metrics collector on. Each robot that reaches its goal gets a new random one, so the
+and the metrics collector on, with every metric extension (the run's own prediction score,
+scoring.py, and the avoidance metrics) unless --no-extensions. Each robot that reaches its goal gets a new random one, so the
 crowd keeps moving, warning, manoeuvring and touching for the whole run. Resident memory is
 sampled along the way; the script compares the peak of the first window (after warm-up) with
 the peak of the last and exits 1 if it grew by more than --tolerance-mb.
@@ -73,9 +74,19 @@ def soak(robots: int, steps: int, every: int, folder: Path, samples: int = 20,
         sim.run(min(chunk, steps - sim.step_index))
         gc.collect()
         out.append((sim.step_index, rss_mb()))
-    sim.finish(True)
+    # Not finish(True): that would make the avoidance metrics simulate the passive twin, a
+    # second 100,000-step run (and of a different world: the twin has no NewGoals). The
+    # summary below still judges everything the scorer holds, as metrics.json would.
+    sim.finish(False)
+    summary = collector.summary(sim)
+    out.append((sim.step_index, rss_mb()))
     print(f"contacts {collector.contacts}, warnings {collector.warnings}, maneuvers "
           f"{collector.maneuvers}, goals {collector.goals_reached}", flush=True)
+    pred = summary.get("prediction")
+    if pred:
+        print(f"prediction ({pred['predictor']}, horizon {pred['horizon']:g} s): {pred['contacts']} "
+              f"contacts, {pred['caught']} caught, {pred['missed']} missed, {pred['false_alarms']} false "
+              f"alarms (upper bound), lead median {pred['lead_time']['median']}", flush=True)
     return out
 
 
@@ -91,8 +102,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--steps", type=int, default=100_000)
     ap.add_argument("--trajectory-every", type=int, default=10, metavar="K")
     ap.add_argument("--tolerance-mb", type=float, default=5.0)
+    ap.add_argument("--tolerance-pct", type=float, default=10.0, help="and at most this %% growth")
     ap.add_argument("--no-extensions", action="store_true",
-                    help="without the metric extensions (scoring keeps every episode until the end)")
+                    help="without the metric extensions (prediction score, avoidance metrics)")
     args = ap.parse_args(argv)
     started = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
@@ -101,11 +113,13 @@ def main(argv: list[str] | None = None) -> int:
     for step, mb in samples:
         print(f"step {step:>7,}: RSS {mb:7.1f} MB")
     grew = growth(samples)
+    first = max(m for _, m in samples[:max(1, len(samples) // 4)])
     print(f"{args.robots} robots x {args.steps:,} steps in {time.perf_counter() - started:.0f} s; "
           f"peak RSS first window {max(m for _, m in samples[:max(1, len(samples) // 4)]):.1f} MB, "
           f"last window {max(m for _, m in samples[-max(1, len(samples) // 4):]):.1f} MB, "
-          f"growth {grew:+.1f} MB (tolerance {args.tolerance_mb} MB)")
-    return 0 if grew <= args.tolerance_mb else 1
+          f"growth {grew:+.1f} MB = {100 * grew / first:+.1f}% (tolerance {args.tolerance_mb} MB and "
+          f"{args.tolerance_pct:g}%)")
+    return 0 if grew <= args.tolerance_mb and 100 * grew / first <= args.tolerance_pct else 1
 
 
 if __name__ == "__main__":

@@ -19,7 +19,9 @@ Definitions (per robot with a goal unless said otherwise):
 """
 from __future__ import annotations
 
+import hashlib
 import math
+from collections import OrderedDict
 
 import numpy as np
 
@@ -27,11 +29,31 @@ from .metrics import METRIC_EXTENSIONS
 
 DEADLOCK_WINDOW = 5.0      # s
 DEADLOCK_PROGRESS = 0.25   # m
-_TWINS: dict[str, int] = {}
+TWIN_CACHE = 256           # passive-twin counts remembered per process (a sweep worker runs thousands)
+
+
+class _Twins(OrderedDict):
+    """A small LRU of passive-twin contact counts, keyed by a digest of the scenario, so a
+    long-lived process (a sweep worker) does not keep every scenario it ever ran."""
+
+    def __setitem__(self, key, value):
+        super().__setitem__(key, value)
+        self.move_to_end(key)
+        while len(self) > TWIN_CACHE:
+            self.popitem(last=False)
+
+    def setdefault(self, key, default=None):
+        if key not in self:
+            self[key] = default
+        return self[key]
+
+
+_TWINS: dict[str, int] = _Twins()
 
 
 def _twin_key(scenario) -> str:
-    return scenario.model_dump_json(exclude={"avoidance", "predictor"})
+    text = scenario.model_dump_json(exclude={"avoidance", "predictor"})
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 def robot_contacts_of(events, n_robots: int, index: dict) -> tuple[int, int]:

@@ -20,6 +20,8 @@ and the metrics extension that adds the run's own predictor's score to metrics.j
 from __future__ import annotations
 
 import math
+from array import array
+from collections import deque
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -134,25 +136,31 @@ def score(warnings: list[Episode], contacts: list[Episode], *, horizon: float, m
 class EpisodeTracker:
     """Turns the warned pair keys of each step into warning episodes, vectorised per step."""
 
-    def __init__(self):
+    def __init__(self, keep: bool = True):
+        self.keep = keep            # False: closed episodes are only returned by update()
         self.episodes: list[Episode] = []
         self._keys = np.empty(0, np.int64)
         self._start = np.empty(0)
         self._t: float | None = None
 
-    def update(self, t: float, keys: np.ndarray) -> None:
+    def update(self, t: float, keys: np.ndarray) -> list[Episode]:
+        """Record the pairs warned at `t`; returns the episodes this closed (last = previous t)."""
         keys = np.unique(np.asarray(keys, np.int64))
         stay = np.isin(self._keys, keys)
-        self._close(~stay)
+        closed = self._close(~stay) if len(self._keys) else []
         pos = np.searchsorted(self._keys, keys)
         known = np.isin(keys, self._keys)
         start = np.full(len(keys), float(t))
         start[known] = self._start[pos[known]]
         self._keys, self._start, self._t = keys, start, float(t)
+        return closed
 
-    def _close(self, mask: np.ndarray) -> None:
-        for key, s in zip(self._keys[mask].tolist(), self._start[mask].tolist()):
-            self.episodes.append(Episode(key, s, self._t))
+    def _close(self, mask: np.ndarray) -> list[Episode]:
+        closed = [Episode(key, s, self._t) for key, s in
+                  zip(self._keys[mask].tolist(), self._start[mask].tolist())]
+        if self.keep:
+            self.episodes.extend(closed)
+        return closed
 
     def finish(self) -> list[Episode]:
         """Close the episodes still open at the last update; return all, in time order."""
@@ -237,43 +245,171 @@ CAVEAT = ("avoidance is on: a warning that led to a maneuver and no contact cann
           "`collision-course measure` (passive) for precision")
 
 
+class StreamingScore:
+    """`score()` on the fly, in memory that does not grow with the run's length.
+
+    Gives exactly what `score()` gives on the same episodes (tests/test_hardening_memory.py
+    checks it against the batch scorer), but settles each item as soon as nothing later can
+    change it and then keeps only counters:
+    - a contact is judged (caught or missed, and its lead) at the step after it began: by then
+      every warning episode that could claim it has started, and one still open has a `last`
+      at or after the contact, so it qualifies;
+    - a closed warning episode is judged (true or false alarm) once last + horizon is behind
+      the current step: no later contact can fall in its claim;
+    - a contact episode is forgotten once it ended before every warning episode still to be
+      judged began (and every future one begins later).
+    What stays is O(pairs warned or touching within the last horizon), plus one float64 per
+    caught contact (8 bytes) for the exact lead-time median and 10th percentile.
+    `result()` may be called at any time (metrics.json is written at the start and on an
+    interrupt); it judges what is still open as `score()` would at that time, without
+    disturbing the stream.
+    """
+
+    PRUNE_EVERY = 256           # steps between sweeps of the forgotten contact episodes
+
+    def __init__(self, ids: tuple[str, ...], n_robots: int, horizon: float, min_lead: float):
+        self.index = {b: k for k, b in enumerate(ids)}
+        self.n, self.nr = len(ids), n_robots
+        self.horizon, self.min_lead = horizon, min_lead
+        self.tracker = EpisodeTracker(keep=False)
+        self._closed: deque[Episode] = deque()          # unjudged warning episodes, by `last`
+        self._w_by: dict[int, list[Episode]] = {}       # the same, by pair
+        self._c_by: dict[int, list[list[float]]] = {}   # contact episodes [start, last] kept
+        self._c_open: dict[int, list[float]] = {}
+        self._pending: list[tuple[int, float]] = []     # contacts of the latest step, unjudged
+        self.contacts = self.missed = self.false_alarms = self.episodes = 0
+        self.leads = array("d")
+        self._steps = 0
+
+    def update(self, t: float, keys: np.ndarray, events: list[dict]) -> None:
+        for e in self.tracker.update(t, keys):
+            self._closed.append(e)
+            self._w_by.setdefault(e.key, []).append(e)
+        for key, tc in self._pending:                   # every claimant has started by now
+            self._judge_contact(key, tc)
+        self._pending = []
+        self._contacts(events)
+        until = t - self.horizon - EPS                  # judged: last + horizon + EPS < t
+        while self._closed and self._closed[0].last < until:
+            w = self._closed.popleft()
+            mine = self._w_by[w.key]
+            mine.remove(w)
+            if not mine:
+                del self._w_by[w.key]
+            if _verdict(w, self._contact_eps(w.key), self.horizon, math.inf) == "false":
+                self.false_alarms += 1
+            self.episodes += 1
+        self._steps += 1
+        if self._steps % self.PRUNE_EVERY == 0:
+            self._prune(t)
+
+    def _contacts(self, events: list[dict]) -> None:
+        for ev in events:
+            kind = ev["type"]
+            if kind not in ("contact", "contact_end") or ev["b"] == "wall":
+                continue
+            i, j = sorted((self.index[ev["a"]], self.index[ev["b"]]))
+            if i >= self.nr:
+                continue
+            key = i * self.n + j
+            t = float(ev["t"])
+            if kind == "contact":
+                self.contacts += 1
+                item = [t, math.inf]
+                self._c_by.setdefault(key, []).append(item)
+                self._c_open[key] = item
+                self._pending.append((key, t))
+            elif key in self._c_open:
+                self._c_open.pop(key)[1] = t
+
+    def _open_warning(self, key: int) -> list[Episode]:
+        tr = self.tracker
+        at = int(np.searchsorted(tr._keys, key))
+        if at < len(tr._keys) and tr._keys[at] == key:
+            return [Episode(key, float(tr._start[at]), tr._t)]
+        return []
+
+    def _warnings_of(self, key: int) -> list[Episode]:
+        return self._w_by.get(key, []) + self._open_warning(key)
+
+    def _contact_eps(self, key: int) -> list[Episode]:
+        return [Episode(key, s, last) for s, last in self._c_by.get(key, ())]
+
+    def _judge_contact(self, key: int, tc: float) -> None:
+        lead = _catch(Episode(key, tc, math.inf), self._warnings_of(key), self.horizon, self.min_lead)
+        if lead is None:
+            self.missed += 1
+        else:
+            self.leads.append(lead)
+
+    def _prune(self, t: float) -> None:
+        """Forget contact episodes that ended before every warning episode still to be judged."""
+        for key in list(self._c_by):
+            starts = [w.start for w in self._warnings_of(key)]
+            floor = min(starts + [t]) - EPS
+            kept = [c for c in self._c_by[key] if c[1] >= floor]
+            if kept:
+                self._c_by[key] = kept
+            else:
+                del self._c_by[key]
+
+    def result(self, t_end: float) -> dict:
+        """The score so far: what is still open is judged as `score()` would at `t_end`."""
+        missed, false_alarms, censored, episodes = self.missed, self.false_alarms, 0, self.episodes
+        leads = list(self.leads)
+        for key, tc in self._pending:
+            lead = _catch(Episode(key, tc, math.inf), self._warnings_of(key), self.horizon, self.min_lead)
+            if lead is None:
+                missed += 1
+            else:
+                leads.append(lead)
+        tr = self.tracker
+        still = list(self._closed) + [Episode(k, s, tr._t) for k, s in
+                                      zip(tr._keys.tolist(), tr._start.tolist())]
+        for w in still:
+            v = _verdict(w, self._contact_eps(w.key), self.horizon, t_end)
+            false_alarms += v == "false"
+            censored += v == "censored"
+            episodes += 1
+        caught = len(leads)
+        p, r = ratio(caught, caught + false_alarms), ratio(caught, caught + missed)
+        med, p10, lo = lead_stats(leads)
+        return {"contacts": self.contacts, "caught": caught, "missed": missed,
+                "false_alarms": false_alarms, "censored": censored, "episodes": episodes,
+                "precision": p, "recall": r, "f1": f1_of(p, r),
+                "lead_median": med, "lead_p10": p10, "lead_min": lo}
+
+
 class RunPredictionScore:
-    """Listener: caught / missed contacts, false alarms and lead time of the run's predictor."""
+    """Listener: caught / missed contacts, false alarms and lead time of the run's predictor,
+    scored as the run goes (StreamingScore), so a long run's memory stays flat."""
 
     def __init__(self):
-        self.tracker = EpisodeTracker()
-        self.contacts: ContactTracker | None = None
+        self.stream: StreamingScore | None = None
+        self.horizon = 0.0
 
     def on_step(self, sim, record) -> None:
-        if self.contacts is None:
-            self.contacts = ContactTracker(sim.table.ids, sim.nr)
-        self.tracker.update(record.t, record.forecast.keys(sim.table.n))
-        self.contacts.on_events(record.events)
+        if self.stream is None:
+            self.horizon = float(getattr(sim.predictor.options, "horizon", 0.0))
+            self.stream = StreamingScore(sim.table.ids, sim.nr, self.horizon, sim.dt)
+        self.stream.update(record.t, record.forecast.keys(sim.table.n), record.events)
 
     def on_finish(self, sim, complete: bool) -> None:
         pass
 
     def metrics(self, sim) -> dict:
-        if self.contacts is None:
+        if self.stream is None:
             return {}
-        horizon = float(getattr(sim.predictor.options, "horizon", 0.0))
-        warnings = self.tracker.episodes + _open_episodes(self.tracker)
-        s = score(warnings, self.contacts.finish(), horizon=horizon, min_lead=sim.dt,
-                  t_end=sim.t, n_robots=sim.nr)
-        out = {"predictor": sim.predictor_spec.kind, "horizon": horizon, "min_lead": sim.dt,
-               "contacts": s.contacts, "caught": s.caught, "missed": s.missed,
-               "false_alarms": s.false_alarms, "censored": s.censored, "recall": s.recall,
-               "lead_time": {"median": s.lead_median, "p10": s.lead_p10, "min": s.lead_min}}
+        s = self.stream.result(sim.t)
+        out = {"predictor": sim.predictor_spec.kind, "horizon": self.horizon, "min_lead": sim.dt,
+               "contacts": s["contacts"], "caught": s["caught"], "missed": s["missed"],
+               "false_alarms": s["false_alarms"], "censored": s["censored"], "recall": s["recall"],
+               "lead_time": {"median": s["lead_median"], "p10": s["lead_p10"], "min": s["lead_min"]}}
         if sim.avoidance_spec.kind == "none":
-            out |= {"precision": s.precision, "f1": s.f1}
+            out |= {"precision": s["precision"], "f1": s["f1"]}
         else:
             out["caveat"] = CAVEAT
         return {"prediction": out}
-
-
-def _open_episodes(tracker: EpisodeTracker) -> list[Episode]:
-    """Episodes still running, closed at the last update (without disturbing the tracker)."""
-    return [Episode(k, s, tracker._t) for k, s in zip(tracker._keys.tolist(), tracker._start.tolist())]
 
 
 METRIC_EXTENSIONS.append(RunPredictionScore)
