@@ -107,7 +107,7 @@ def _candidates(vpref, vmax, N, B, mask):
     return cands, valid
 
 
-def _best(vpref, vmax, N, B, mask):
+def best(vpref, vmax, N, B, mask):
     """Nearest feasible candidate per robot, and whether one exists."""
     cands, valid = _candidates(vpref, vmax, N, B, mask)
     viol = B[:, None, :] - (cands[:, :, None, :] * N[:, None, :, :]).sum(-1)
@@ -127,7 +127,7 @@ class Solution:
 
 def solve(vpref: np.ndarray, vmax: np.ndarray, N, B, W, mask) -> Solution:
     """The ORCA program for every robot at once (see the module docstring)."""
-    v, ok = _best(vpref, vmax, N, B, mask)
+    v, ok = best(vpref, vmax, N, B, mask)
     bad = np.flatnonzero(~ok)
     if len(bad):
         v[bad] = _relaxed(vpref[bad], vmax[bad], N[bad], B[bad], W[bad], mask[bad])
@@ -145,8 +145,8 @@ def _relaxed(vpref, vmax, N, B, W, mask):
     lo = np.zeros(len(vpref))
     for _ in range(BISECTIONS):
         mid = (lo + hi) / 2
-        _, ok = _best(vpref, vmax, N, B - mid[:, None] * W, mask)
+        _, ok = best(vpref, vmax, N, B - mid[:, None] * W, mask)
         hi = np.where(ok, mid, hi)
         lo = np.where(ok, lo, mid)
-    v, ok = _best(vpref, vmax, N, B - hi[:, None] * W, mask)
+    v, ok = best(vpref, vmax, N, B - hi[:, None] * W, mask)
     return np.where(ok[:, None], v, 0.0)

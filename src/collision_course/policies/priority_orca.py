@@ -1,13 +1,27 @@
 """`priority_orca`: ORCA whose responsibility for each pair is split by priority.
 
 RVO2 gives each robot of a pair half of the avoidance. Here, for robot i against neighbour j:
-- j has higher priority than i, or j is an obstacle (priority +inf) or a parked robot: i takes
-  all of it (alpha = 1), assuming j keeps its current velocity;
-- equal priority: half (alpha = 1/2), plain ORCA;
+- j has higher priority than i: i takes all of it (alpha = 1) against j's *new* velocity,
+  which is known because higher-priority robots are solved first (see Safety);
+- j is an obstacle (priority +inf), a parked robot or a stopped one: i takes all of it
+  against j's known velocity (its own for an obstacle, zero for a parked or stopped robot);
+- equal priority: half (alpha = 1/2), plain ORCA on current velocities;
 - i has higher priority: none (the pair imposes no constraint on i at all), so an emergency
   robot drives its preferred velocity while the others clear its path.
-Walls have infinite priority too: a locally flat half-plane per nearby wall, never relaxed
-unless nothing else is possible. The program is solved for all robots at once (orca_core).
+Walls have infinite priority too: a locally flat half-plane per nearby wall. Neighbour sets
+are symmetric (if j counts i, i counts j). The program is solved for all robots of a wave at
+once (orca_core), with no per-robot Python loop.
+
+Safety (why no pair touches, given that robots do what they are told): every pair is covered
+by one of three cases, (a) both robots satisfy reciprocal half-planes built from the same
+current velocities, (b) one robot avoids the other's known new velocity outright, (c) both are
+still. A robot whose program has no room would break (a), so it does not take a least-violation
+velocity: it first halves its time horizon (the pair uses the shorter of the two horizons on
+both sides), down to the control step, and with no room even then it stops and becomes case
+(c) for the other stopped robots and case (b) for everyone else, who are solved again. What
+robots are told is what happens once the servo has taken it: the physics integrates positions
+before it applies the servo's impulse, so the first substep of each control step still runs at
+the old velocity, and the programs are built from the positions at the end of that substep.
 
 `split: equal` gives plain ORCA on the same solver, which is how the tests compare the two.
 """
@@ -19,6 +33,7 @@ import numpy as np
 from pydantic import Field
 
 from ..walls import Walls
+from ..world import substeps_for
 from . import orca_core
 from .base import POLICIES, Command, Options
 from .deadlock import StuckDetector, rotate
@@ -61,28 +76,103 @@ class PriorityORCA:
                                    window=options.deadlock_window)
         sign = -1.0 if options.turn_direction == "right" else 1.0
         self._break = sign * np.radians(options.deadlock_angle)
+        self.stopped = np.zeros(table.n_robots, bool)
+        # The physics integrates positions before it applies the servo's impulse, so the first
+        # substep of every control step still runs at the old velocity: plan from there.
+        self.lag = scenario.world.dt / substeps_for(scenario)
 
     def adjust(self, obs, preferred, forecast, ctx):
         nr, o = self.table.n_robots, self.options
         vmax = (self.table.top_speed if o.max_speed == "top" else self.table.nominal_speed)[:nr].copy()
         vmax = np.maximum(vmax, preferred.speed)
-        owner, n, b, w = self._robot_constraints(obs, ctx.done, ctx.dt)
-        wo, wn, wb, ww = self._wall_constraints(obs, ctx.dt)
-        owner, n, b, w = (np.concatenate(x) for x in ((owner, wo), (n, wn), (b, wb), (w, ww)))
-        order = np.argsort(owner, kind="stable")
-        N, B, W, mask = orca_core.pack(owner[order], n[order], b[order], w[order], nr, o.max_neighbors)
         breaking = self.stuck.update(obs.pos[:nr], preferred.speed, ctx.done)
         vpref = preferred.velocity
         vpref[breaking] = rotate(vpref[breaking], np.full(int(breaking.sum()), self._break))
-        sol = orca_core.solve(vpref, vmax, N, B, W, mask)
-        cmd = Command.from_velocity(sol.velocity, preferred.heading)
+        velocity, self.stopped = self._solve(obs, vpref, vmax, ctx.done, ctx.dt)
+        cmd = Command.from_velocity(velocity, preferred.heading)
         cmd.speed[ctx.done] = 0.0
         cmd.heading[ctx.done] = preferred.heading[ctx.done]
         self._flags = deviation_flags(cmd, preferred, self._flags, ctx.done)
         return cmd, self._flags
 
+    def _solve(self, obs, vpref, vmax, done, dt):
+        """Every active robot's velocity, and which robots were stopped (module doc, "Safety").
+
+        One pass solves the robots in waves: a robot's wave comes after those of all its
+        higher-priority neighbours, whose new velocities it then avoids as known (alpha 1);
+        equal-priority pairs are reciprocal on current velocities, so their order does not
+        matter. A robot whose program has no room halves its horizon (a pair uses the shorter
+        of its two robots' horizons, on both sides), down to the control step; with no room
+        even then it stops and counts as parked: every neighbour takes all of that pair against
+        its known velocity, zero. After any such change the pass is made again. Horizons only
+        shrink and the stopped set only grows, so this ends.
+        """
+        nr, o, t = self.table.n_robots, self.options, self.table
+        i, j = self._neighbours(obs, done)
+        robot_j = j < nr
+        jr = np.minimum(j, nr - 1)
+        parked = robot_j & done[jr]
+        free = ~robot_j | parked
+        alpha0 = responsibility(t.priority[i], t.priority[j], free, o.split)
+        higher = robot_j & ~free & (alpha0 == 1.0)         # j's new velocity is solved first
+        pos = obs.pos + self.lag * obs.vel                  # where the new command takes effect
+        rel_pos = pos[j] - pos[i]
+        R = t.radius[i] + t.radius[j] + o.safety_margin
+        vel_i = obs.vel[i]
+        vel_j = np.where(parked[:, None], 0.0, obs.vel[j])  # parked robots are braked to zero
+        wo, wn, wb, ww = self._wall_constraints(pos, dt)
+        tau = np.full(nr, o.time_horizon)
+        tau_min = min(dt, o.time_horizon)
+        stopped = np.zeros(nr, bool)
+        while True:
+            velocity = np.zeros((nr, 2))
+            halted = robot_j & stopped[jr]
+            live = ~done & ~stopped
+            wave = _waves(i, jr, higher & ~halted & live[i], nr)
+            pair_tau = np.where(robot_j & ~free & ~halted & ~higher, np.minimum(tau[i], tau[jr]), tau[i])
+            bad = []
+            for w in range(int(wave[live].max()) + 1 if live.any() else 0):
+                rows = np.flatnonzero(live & (wave == w))
+                known = halted | higher                     # j's velocity this step is known
+                v_other = np.where(halted[:, None], 0.0, np.where(higher[:, None], velocity[jr], vel_j))
+                alpha = np.where(known, 1.0, alpha0)
+                v, ok = self._program(rows, i, alpha, rel_pos, vel_i - v_other, R, vel_i, pair_tau,
+                                      (wo, wn, wb, ww), vpref, vmax, dt)
+                velocity[rows] = np.where(ok[:, None], v, 0.0)
+                bad.append(rows[~ok])
+            bad = np.concatenate(bad) if bad else np.empty(0, np.int64)
+            if not len(bad):
+                break
+            shrink = tau[bad] > tau_min * (1 + 1e-9)
+            tau[bad[shrink]] = np.maximum(tau[bad[shrink]] / 2, tau_min)
+            stopped[bad[~shrink]] = True
+        self.tau = tau
+        return velocity, stopped
+
+    def _program(self, rows, i, alpha, rel_pos, rel_vel, R, v_self, tau, walls, vpref, vmax, dt):
+        """The ORCA programs of robots `rows` (sorted): velocities and whether each had room."""
+        nr, o = self.table.n_robots, self.options
+        solve_me = np.zeros(nr, bool)
+        solve_me[rows] = True
+        keep = (alpha > 0) & solve_me[i]
+        n, b = orca_core.pair_halfplanes(rel_pos[keep], rel_vel[keep], R[keep], v_self[keep],
+                                         alpha[keep], tau[keep], dt)
+        wo, wn, wb, ww = walls
+        wk = solve_me[wo]
+        owner = np.concatenate((i[keep], wo[wk]))
+        order = np.argsort(owner, kind="stable")
+        slot = np.full(nr, -1)
+        slot[rows] = np.arange(len(rows))
+        N, B, W, mask = orca_core.pack(slot[owner[order]], np.concatenate((n, wn[wk]))[order],
+                                       np.concatenate((b, wb[wk]))[order],
+                                       np.concatenate((np.ones(len(n)), ww[wk]))[order],
+                                       len(rows), o.max_neighbors)
+        return orca_core.best(vpref[rows], vmax[rows], N, B, mask)
+
     def _neighbours(self, obs, done):
-        """(i, j) for each active robot i and its nearest bodies within neighbor_dist."""
+        """(i, j) for each active robot i and its nearest bodies within neighbor_dist, made
+        symmetric: when j is among i's neighbours and both are active robots, i is among j's,
+        so neither assumes a share the other does not take."""
         nr, o = self.table.n_robots, self.options
         reach = o.neighbor_dist if obs.sensing_range is None else min(o.neighbor_dist, obs.sensing_range)
         k = min(o.max_neighbors + 1, self.table.n)
@@ -92,23 +182,29 @@ class PriorityORCA:
         i = np.repeat(np.arange(nr), k)
         j = idx.reshape(-1)
         keep = (j < self.table.n) & (j != i) & ~done[i]
-        return i[keep], j[keep].astype(np.int64)
+        i, j = i[keep], j[keep].astype(np.int64)
+        mirror = (j < nr) & ~done[np.minimum(j, nr - 1)]
+        n = self.table.n
+        keys = np.unique(np.concatenate((i * n + j, j[mirror] * n + i[mirror])))
+        return keys // n, keys % n
 
-    def _robot_constraints(self, obs, done, dt):
-        i, j = self._neighbours(obs, done)
-        t, o = self.table, self.options
-        free = (j >= t.n_robots) | done[np.minimum(j, t.n_robots - 1)] & (j < t.n_robots)
-        alpha = responsibility(t.priority[i], t.priority[j], free, o.split)
-        keep = alpha > 0
-        i, j, alpha = i[keep], j[keep], alpha[keep]
-        R = t.radius[i] + t.radius[j] + o.safety_margin
-        n, b = orca_core.pair_halfplanes(obs.pos[j] - obs.pos[i], obs.vel[i] - obs.vel[j], R,
-                                         obs.vel[i], alpha, o.time_horizon, dt)
-        return i, n, b, np.ones(len(i))
-
-    def _wall_constraints(self, obs, dt):
+    def _wall_constraints(self, pos, dt):
         o, nr = self.options, self.table.n_robots
         reach = float(self.table.top_speed[:nr].max()) * o.time_horizon_obst + o.safety_margin
-        i, _, gap, normal, _ = self.walls.nearest(obs.pos, self.table.radius, reach, nr)
+        i, _, gap, normal, _ = self.walls.nearest(pos, self.table.radius, reach, nr)
         n, b = orca_core.wall_halfplanes(gap - o.safety_margin, normal, o.time_horizon_obst, dt)
         return i, n, b, np.zeros(len(i))
+
+
+def _waves(i: np.ndarray, j: np.ndarray, edge: np.ndarray, n: int) -> np.ndarray:
+    """Wave of each robot: 0 without higher-priority neighbours (edges i <- j), else one more
+    than the latest of theirs. Priorities are strict along edges, so there are no cycles."""
+    wave = np.zeros(n, np.int64)
+    src, dst = j[edge], i[edge]
+    for _ in range(n):
+        new = wave.copy()
+        np.maximum.at(new, dst, wave[src] + 1)
+        if np.array_equal(new, wave):
+            break
+        wave = new
+    return wave
