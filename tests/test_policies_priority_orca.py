@@ -98,3 +98,79 @@ def test_flags_have_hysteresis():
     assert off[0] == 0
     fresh = deviation_flags(Command(np.zeros(1), np.array([0.93])), pref, np.zeros(1, np.int8), done)
     assert fresh[0] == 0                             # ...and not raised there either
+
+
+class Fallbacks:
+    """Counts the steps on which some robot's horizon was halved or some robot was stopped."""
+
+    def __init__(self):
+        self.shrunk = self.stopped = 0
+        self.gap = np.inf
+
+    def on_step(self, sim, rec):
+        pol = sim.policy
+        self.shrunk += bool((pol.tau < pol.options.time_horizon).any())
+        self.stopped += bool(pol.stopped.any())
+        d = np.hypot(*(rec.pos[:, None] - rec.pos[None]).transpose(2, 0, 1))
+        r = sim.table.radius
+        gap = d - r[:, None] - r[None]
+        np.fill_diagonal(gap, np.inf)
+        self.gap = min(self.gap, float(gap.min()))
+
+    def on_finish(self, sim, complete):
+        pass
+
+
+def test_fifty_robot_swap_has_no_contact_although_the_programs_run_out_of_room():
+    sc = load_scenario(SCENARIOS / "circle_swap_50.yaml")
+    seen = Fallbacks()
+    sim = Simulation(sc, avoidance=PluginSpec(kind="priority_orca"), listeners=[seen], keep_events=True).run()
+    assert not [e for e in sim.events if e["type"] == "contact"]
+    assert len([e for e in sim.events if e["type"] == "goal_reached"]) == 50
+    assert seen.shrunk > 20 and seen.stopped > 5          # both fallbacks were needed
+    assert seen.gap > 0.04                                 # the 0.05 m margin held, at every step
+
+
+def test_distinct_priorities_are_solved_highest_first_without_contact():
+    sc = load_scenario(SCENARIOS / "gen_circle_swap.yaml")    # priority = index: 16 levels
+    sim = Simulation(sc, avoidance=PluginSpec(kind="priority_orca")).run()
+    assert not [e for e in sim.events if e["type"] == "contact"]
+    assert len([e for e in sim.events if e["type"] == "goal_reached"]) == 16
+
+
+def test_waves_follow_the_priority_chain():
+    from collision_course.policies.priority_orca import _waves
+    # edges i <- j (j has higher priority): 0 -> 1 -> 2, 3 -> 2, 4 alone
+    i = np.array([1, 2, 2])
+    j = np.array([0, 1, 3])
+    assert _waves(i, j, np.ones(3, bool), 5).tolist() == [0, 1, 2, 0, 0]
+    assert _waves(i, j, np.array([True, False, True]), 5).tolist() == [0, 1, 1, 0, 0]
+
+
+def test_first_substep_runs_at_the_old_velocity():
+    """The planning assumption behind `lag`: a stop commanded now still moves v * dt / substeps."""
+    from collision_course.world import World
+    doc = scenario_dict(robots=[{"id": "a", "position": [0.0, 0.0], "heading": 0, "speed": 1.0, "radius": 0.3,
+                                 "goal": [5.0, 0.0]}], world={"bounds": [-6, -6, 6, 6], "dt": 0.1, "duration": 1})
+    world = World(make(doc), np.array([[1.0, 0.0]]))
+    world.step(np.array([[1.0, 0.0]]), 0.0)
+    p1 = world.state()[0][0]
+    world.step(np.zeros((1, 2)), 0.1)
+    assert world.state()[0][0][0] - p1[0] == pytest.approx(0.1 / world.substeps, rel=1e-9)
+
+
+def test_robot_with_no_room_stops_and_its_neighbours_avoid_it():
+    """m is closing on l and r from both sides inside the margin: its half of each pair asks it
+    to move left and right at once, at any horizon. It stops; l and r take all of it."""
+    robots = [{"id": "m", "position": [0.0, 0.0], "heading": 90, "speed": 0.2, "radius": 0.3, "goal": [0.0, 4.0]},
+              {"id": "l", "position": [-0.66, 0.0], "heading": 0, "speed": 1.0, "radius": 0.3, "goal": [4.0, 0.0]},
+              {"id": "r", "position": [0.66, 0.0], "heading": 180, "speed": 1.0, "radius": 0.3, "goal": [-4.0, 0.0]}]
+    doc = scenario_dict(robots=robots, avoidance={"kind": "priority_orca"},
+                        world={"bounds": [-6, -6, 6, 6], "dt": 0.1, "duration": 30})
+    sim = Simulation(make(doc))
+    sim.step()
+    assert sim.policy.stopped.tolist() == [True, False, False]
+    assert sim.policy.tau[0] == pytest.approx(0.1)          # halved down to the control step first
+    sim.run()
+    assert not [e for e in sim.events if e["type"] == "contact"]
+    assert len([e for e in sim.events if e["type"] == "goal_reached"]) == 3
