@@ -55,8 +55,12 @@ def run_one(sc: Scenario) -> dict:
 
 
 def compare(scenarios: list[Scenario], policies: list[str], seeds: int,
-            progress: Callable[[str], None] | None = None) -> list[dict]:
-    """One row per (scenario, policy, seed); `none` first so the twins are cached."""
+            progress: Callable[[str], None] | None = None,
+            on_row: Callable[[list[dict]], None] | None = None) -> list[dict]:
+    """One row per (scenario, policy, seed); `none` first so the twins are cached.
+
+    `on_row` receives the rows so far after each run (the CLI keeps a partial compare.json).
+    """
     order = sorted(policies, key=lambda p: p != "none")
     rows = []
     for sc in scenarios:
@@ -64,6 +68,8 @@ def compare(scenarios: list[Scenario], policies: list[str], seeds: int,
             for policy in order:
                 m = run_one(with_policy(sc, policy, sc.seed + k))
                 rows.append({"scenario": sc.name, "policy": policy, "seed": sc.seed + k, "metrics": m})
+                if on_row:
+                    on_row(rows)
                 if progress:
                     progress(f"{sc.name} seed {sc.seed + k} {policy}: contacts {m['robot_contacts']}, "
                              f"success {m['success']}, {m['wall_time_s']:.2f} s")
@@ -160,10 +166,19 @@ def _panel(ax, name: str, by_policy: dict) -> None:
         ax.text(0.5, 0.5, "no goals: no extra time", ha="center", va="center", transform=ax.transAxes)
 
 
+PARTIAL = ("compare.md", "contacts_vs_extra_time.png")     # written only when complete
+
+
+def write_partial(out: Path, rows: list[dict], policies: list[str], seeds: int, total: int) -> None:
+    """compare.json while runs are still going: the runs so far, saying it is incomplete."""
+    write_json(out / "compare.json", {"complete": False, "policies": policies, "seeds": seeds,
+                                      "runs_done": len(rows), "runs_total": total, "runs": rows})
+
+
 def write(out: str | Path, rows: list[dict], policies: list[str], seeds: int, force: bool = False) -> dict:
     out = prepare_out_dir(out, force)
     agg = aggregate(rows, policies)
-    write_json(out / "compare.json", {"policies": policies, "seeds": seeds,
+    write_json(out / "compare.json", {"complete": True, "policies": policies, "seeds": seeds,
                                       "columns": [{"key": k, "title": t, "lower_is_better": lo}
                                                   for k, t, lo in COLUMNS],
                                       "summary": agg, "runs": rows})

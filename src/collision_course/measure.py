@@ -15,9 +15,9 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
-from .errors import UserError
+from .errors import PluginError, UserError
 from .predictors import PREDICTORS, Forecast
 from .registry import UnknownName
 from .scenario.loader import read_yaml, scenario_from_data
@@ -105,7 +105,10 @@ class FanOut:
 
     def predict(self, obs) -> Forecast:
         for w in self.watchers:
-            w.watch(obs)
+            try:
+                w.watch(obs)
+            except Exception as exc:  # name the watcher, not the fan-out's "none"
+                raise PluginError(f"{w.entry.label} (horizon {w.horizon:g} s)", obs.step, obs.t, exc) from exc
         return Forecast.empty(self.name)
 
 
@@ -150,7 +153,11 @@ def run_seed(data: dict, src: str, seed: int, entries: list[Entry], horizons: li
     sim.predictor = FanOut(watchers, sim.predictor.options)
     contacts = ContactTracker(sim.table.ids, sim.nr)
     sim.listeners = [ContactListener(contacts)]
-    sim.run()
+    try:
+        sim.run()
+    except PluginError as exc:
+        # the simulation wraps what FanOut raised in its own PluginError("none", ...)
+        raise (exc.cause if isinstance(exc.cause, PluginError) else exc) from None
     lead = sim.dt if min_lead is None else min_lead
     out = SeedRun(seed, sim.nr, sim.table.ids, sim.t, contacts.finish())
     for w in watchers:
@@ -164,12 +171,27 @@ def run_seed(data: dict, src: str, seed: int, entries: list[Entry], horizons: li
 
 
 def measure(path: str | Path, entries: list[Entry], horizons: list[float], seeds: int = 1,
-            min_lead: float | None = None) -> tuple[dict, list[SeedRun]]:
-    """Run and score; returns the report (measure.json's content) and the raw seed runs."""
+            min_lead: float | None = None,
+            on_seed: Callable[[dict], None] | None = None) -> tuple[dict, list[SeedRun]]:
+    """Run and score; returns the report (measure.json's content) and the raw seed runs.
+
+    `on_seed` receives the report over the seeds done so far after each seed (the CLI keeps
+    a partial measure.json with it, so an interrupt loses at most the seed in progress).
+    """
     data, node, src = read_yaml(path)
     first = scenario_from_data(data, src, node)        # full validation, with line numbers
     base = first.seed
-    runs = [run_seed(data, src, base + k, entries, horizons, min_lead) for k in range(seeds)]
+    runs = []
+    for k in range(seeds):
+        runs.append(run_seed(data, src, base + k, entries, horizons, min_lead))
+        if on_seed is not None:
+            on_seed(report_of(first, path, entries, horizons, runs, min_lead))
+    return report_of(first, path, entries, horizons, runs, min_lead), runs
+
+
+def report_of(first, path, entries: list[Entry], horizons: list[float], runs: list[SeedRun],
+              min_lead: float | None) -> dict:
+    """measure.json's content for the seed runs given."""
     lead = first.world.dt if min_lead is None else min_lead
     report: dict[str, Any] = {
         "scenario": first.name, "source": str(path), "seeds": [r.seed for r in runs],
@@ -187,7 +209,7 @@ def measure(path: str | Path, entries: list[Entry], horizons: list[float], seeds
                                       "lead_times": sorted(x for s in per_seed for x in s["lead_times"]),
                                       "per_seed": [{k: v for k, v in s.items() if k != "lead_times"}
                                                    for s in per_seed]})
-    return report, runs
+    return report
 
 
 def default_entries(path: str | Path) -> tuple[list[Entry], list[str]]:

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Callable, Iterable
 
 from .errors import UserError
-from .recording import _clean, prepare_out_dir
+from .recording import _clean, prepare_out_dir, write_json
 
 RESULTS = "results.jsonl"
 
@@ -108,7 +108,8 @@ class Backend:
         else:
             self.workers = workers or os.cpu_count() or 1
             # spawn, not fork: the parent may hold threads (progress bar) and open pymunk spaces
-            self.pool = ProcessPoolExecutor(self.workers, mp_context=get_context("spawn"))
+            self.pool = ProcessPoolExecutor(self.workers, mp_context=get_context("spawn"),
+                                            initializer=_worker_init)
 
     def submit(self, task: Task):
         if self.client is not None:
@@ -124,10 +125,29 @@ class Backend:
         return done, pending
 
     def close(self, cancel: bool = False) -> None:
+        """Shut down; with `cancel` (an interrupt) queued runs are dropped and running ones
+        stopped at once: the workers are terminated, so the parent never waits for them."""
         if self.pool is not None:
-            self.pool.shutdown(wait=not cancel, cancel_futures=cancel)
-        if self.client is not None and self._own_client:
-            self.client.close()
+            if cancel:
+                # ProcessPoolExecutor has no public way to stop running calls
+                procs = list((getattr(self.pool, "_processes", None) or {}).values())
+                self.pool.shutdown(wait=False, cancel_futures=True)
+                for proc in procs:
+                    proc.terminate()
+                for proc in procs:
+                    proc.join(timeout=10)
+            self.pool.shutdown(wait=True)
+            self.pool = None
+        if self.client is not None:          # run_tasks has cancelled its futures already
+            if self._own_client:
+                self.client.close()
+            self.client = None
+
+
+def _worker_init() -> None:
+    """Workers leave Ctrl-C (sent to the whole process group) to the parent, which stops them."""
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _result(future, task: Task) -> dict:
@@ -206,15 +226,43 @@ def sweep(spec_path: str | Path, out: str | Path, *, workers: int | None = None,
         if progress:
             progress(count[0], len(runs))
 
+    write_json(out / STATUS, status(len(runs), len(done), False))
     if tasks:
         backend = Backend(workers, scheduler)
         try:
             run_tasks(tasks, backend, out / RESULTS, on_row)
+        except BaseException as exc:
+            # interrupted (or worse): the rows that arrived stay in results.jsonl for --resume;
+            # the tables are written over them, and sweep.json says the sweep is partial
+            backend.close(cancel=True)
+            rows = _rows(runs, out)
+            write_json(out / STATUS, status(len(runs), sum(not r.get("error") for r in rows), False,
+                                            f"{type(exc).__name__}: {exc}"))
+            write_reports(rows, list(spec.grid), out, plots=False)
+            raise
         finally:
             backend.close()
+    rows = _rows(runs, out)
+    write_reports(rows, list(spec.grid), out)
+    write_json(out / STATUS, status(len(runs), sum(not r.get("error") for r in rows), True))
+    return rows
+
+
+STATUS = "sweep.json"
+
+
+def status(total: int, ok: int, complete: bool, stopped: str | None = None) -> dict:
+    """sweep.json: whether results.csv holds the whole sweep."""
+    out = {"complete": complete, "runs_total": total, "runs_ok": ok}
+    if stopped:
+        out["stopped_by"] = stopped
+        out["resume"] = "run the same command with --resume to finish the remaining runs"
+    return out
+
+
+def _rows(runs, out: Path) -> list[dict]:
     index = {r.run_id: r.index for r in runs}       # the current spec's order, even on resume
     rows = [dict(r, run=index[r["run_id"]]) for r in read_rows(out / RESULTS).values()
             if r["run_id"] in index]
     rows.sort(key=lambda r: r["run"])
-    write_reports(rows, list(spec.grid), out)
     return rows

@@ -119,7 +119,9 @@ def plot_summary(path: Path, summary: list[dict], grid: list[str]) -> None:
     tmp.replace(path)
 
 
-def write_reports(rows: list[dict], grid: list[str], out: Path) -> list[dict]:
+def write_reports(rows: list[dict], grid: list[str], out: Path, plots: bool = True) -> list[dict]:
+    """results.csv/.parquet and the summary; without `plots` (an interrupted sweep) a previous
+    summary.png is removed rather than left to pass for this one."""
     cols = columns(rows, grid)
     write_csv(out / "results.csv", rows, cols)
     write_parquet(out / "results.parquet", rows, cols)
@@ -127,5 +129,8 @@ def write_reports(rows: list[dict], grid: list[str], out: Path) -> list[dict]:
     if summary:
         write_csv(out / "summary.csv", summary, list(summary[0]))
         write_atomic(out / "summary.md", markdown(summary))
+    if summary and plots:
         plot_summary(out / "summary.png", summary, grid)
+    else:
+        (out / "summary.png").unlink(missing_ok=True)
     return summary

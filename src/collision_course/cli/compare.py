@@ -34,14 +34,23 @@ def parse_policies(text: str) -> list[str]:
 
 
 def main(args) -> int:
-    from ..compare import compare, write
+    from ..compare import PARTIAL, compare, write, write_partial
+    from ..recording import prepare_out_dir
     policies = parse_policies(args.policies)
-    if args.seeds < 1:
-        raise UserError(f"--seeds: expected a positive number, got {args.seeds}")
+    if args.seeds < 1 or args.seeds > 10_000:
+        raise UserError(f"--seeds: expected 1 to 10000, got {args.seeds}")
     scenarios = [load_scenario(path) for path in args.scenarios]
     say = None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
+    # the folder is checked before any run, and compare.json is valid (and says complete:
+    # false) at every moment until the end, so an interrupt or a failing plug-in keeps the runs
+    out = prepare_out_dir(args.out, args.force)
+    for name in PARTIAL:
+        (out / name).unlink(missing_ok=True)
+    total = len(scenarios) * len(policies) * args.seeds
+    write_partial(out, [], policies, args.seeds, total)
     with interruptible():
-        rows = compare(scenarios, policies, args.seeds, say)
-    write(args.out, rows, policies, args.seeds, args.force)
+        rows = compare(scenarios, policies, args.seeds, say,
+                       on_row=lambda rows: write_partial(out, rows, policies, args.seeds, total))
+    write(out, rows, policies, args.seeds, args.force)
     print(f"compare: {len(rows)} runs; {args.out}/compare.md, compare.json, contacts_vs_extra_time.png")
     return 0

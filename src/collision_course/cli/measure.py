@@ -35,15 +35,24 @@ def main(args) -> int:
     else:
         entries, notes = default_entries(args.scenario)
     out = prepare_out_dir(args.out, args.force)
+    # measure.json is valid at every moment: incomplete at first, then after each seed the
+    # report so far, and the whole report at the end (an interrupt keeps the last of these)
+    write_json(out / "measure.json", {"complete": False, "source": str(args.scenario),
+                                      "seeds_requested": args.seeds, "results": []})
+    (out / "measure.md").unlink(missing_ok=True)     # a previous run's report is not this one
+
+    def partial(report):
+        write_json(out / "measure.json", {"complete": False, "seeds_requested": args.seeds, **report})
+
     with interruptible():
-        report, runs = measure(args.scenario, entries, horizons, args.seeds, args.min_lead)
+        report, runs = measure(args.scenario, entries, horizons, args.seeds, args.min_lead, on_seed=partial)
     plots = []
     if not args.no_plots:
         from ..measure_report import write_plots
         plots = write_plots(report, runs, out)
     from ..measure_report import markdown, markdown_table
     report["plots"] = [p.rsplit("/", 1)[-1] for p in plots]
-    write_json(out / "measure.json", report)
+    write_json(out / "measure.json", {"complete": True, "seeds_requested": args.seeds, **report})
     write_atomic(out / "measure.md", markdown(report, plots))
     for note in notes:
         print(note)
