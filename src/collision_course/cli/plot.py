@@ -10,12 +10,27 @@ def add_parser(sub) -> None:
     p.add_argument("--pairs", metavar="A:B[,C:D]", help="pairs for the LOS and distance plots "
                    "(default: pairs that touched, then the most warned)")
     p.add_argument("--out", metavar="PLOTDIR", help="where to write the PNGs (default: DIR/plots)")
+    p.add_argument("--force", action="store_true", help="write into a non-empty foreign PLOTDIR")
     p.set_defaults(func=main)
 
 
 def main(args) -> int:
-    from ..plots import parse_pairs, plot_run
+    import json
 
-    for path in plot_run(args.folder, scenario=args.scenario, pairs=parse_pairs(args.pairs), out=args.out):
+    from ..errors import UserError
+    from ..plots import parse_pairs, plot_run
+    from ..recording import prepare_out_dir
+
+    pairs = parse_pairs(args.pairs)
+    if args.out:
+        prepare_out_dir(args.out, args.force)
+    try:
+        written = plot_run(args.folder, scenario=args.scenario, pairs=pairs, out=args.out)
+    except (json.JSONDecodeError, ValueError, TypeError, KeyError, AttributeError, IndexError) as exc:
+        # a damaged or hand-edited output folder: say which, never a traceback
+        raise UserError(f"{args.folder}: cannot read the run's outputs ({type(exc).__name__}: "
+                        f"{' '.join(str(exc).split())}); expected the output folder of "
+                        f"`collision-course run`") from None
+    for path in written:
         print(path)
     return 0
