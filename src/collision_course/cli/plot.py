@@ -19,11 +19,10 @@ def main(args) -> int:
 
     from ..errors import UserError
     from ..plots import parse_pairs, plot_run
-    from ..recording import prepare_out_dir
 
     pairs = parse_pairs(args.pairs)
     if args.out:
-        prepare_out_dir(args.out, args.force)
+        check_plot_dir(args.out, args.force)
     try:
         written = plot_run(args.folder, scenario=args.scenario, pairs=pairs, out=args.out)
     except (json.JSONDecodeError, ValueError, TypeError, KeyError, AttributeError, IndexError) as exc:
@@ -34,3 +33,24 @@ def main(args) -> int:
     for path in written:
         print(path)
     return 0
+
+
+PLOT_NAMES = {"trajectories.png", "los_angle.png", "distance.png", "speed.png"}
+
+
+def check_plot_dir(out, force: bool) -> None:
+    """PLOTDIR may hold our plots (a previous `plot`) or be an output folder of ours; anything
+    else in it is someone's, and is not written over unless --force."""
+    from pathlib import Path
+
+    from ..errors import UserError
+    from ..recording import MARKER
+
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out}: exists and is not a directory")
+    if out.is_dir() and not force and not (out / MARKER).exists():
+        foreign = [p.name for p in out.iterdir() if p.name not in PLOT_NAMES]
+        if foreign:
+            raise UserError(f"--out {out}: directory is not empty and is not a collision-course output "
+                            f"(use --force to write into it anyway)")
