@@ -110,8 +110,12 @@ def _candidates(vpref, vmax, N, B, mask):
 def best(vpref, vmax, N, B, mask):
     """Nearest feasible candidate per robot, and whether one exists."""
     cands, valid = _candidates(vpref, vmax, N, B, mask)
-    viol = B[:, None, :] - (cands[:, :, None, :] * N[:, None, :, :]).sum(-1)
-    ok = valid & np.all((viol <= EPS) | ~mask[:, None, :], axis=-1)
+    if B.shape[1]:
+        reach = np.matmul(cands, N.transpose(0, 2, 1))               # (M, C, K): n . v
+        worst = (np.where(mask, B, -np.inf)[:, None, :] - reach).max(-1)
+        ok = valid & (worst <= EPS)
+    else:
+        ok = valid.copy()
     ok &= np.hypot(cands[..., 0], cands[..., 1]) <= vmax[:, None] * (1 + 1e-9) + EPS
     cost = np.where(ok, ((cands - vpref[:, None, :]) ** 2).sum(-1), np.inf)
     pick = np.argmin(cost, axis=1)
