@@ -75,26 +75,16 @@ def test_batched_program_is_optimal_against_a_grid():
     B = (N * target[:, None]).sum(-1) - rng.uniform(0, 0.3, (M, K))     # feasible by construction
     mask = rng.uniform(size=(M, K)) < 0.8
     vpref = rng.uniform(-2, 2, (M, 2))
-    sol = orca_core.solve(vpref, np.ones(M), N, B, np.ones((M, K)), mask)
-    assert not sol.relaxed.any()
+    velocity, ok = orca_core.best(vpref, np.ones(M), N, B, mask)
+    assert ok.all()
     g = np.linspace(-1, 1, 161)
     grid = np.array(np.meshgrid(g, g)).reshape(2, -1).T
     grid = grid[np.hypot(*grid.T) <= 1]
     for m in range(60):
         feasible = np.all((grid @ N[m].T >= B[m] - 1e-9) | ~mask[m], axis=1)
         best = ((grid[feasible] - vpref[m]) ** 2).sum(1).min()
-        assert ((sol.velocity[m] - vpref[m]) ** 2).sum() <= best + 1e-9
-        assert np.all((N[m] @ sol.velocity[m] >= B[m] - 1e-6) | ~mask[m])
-
-
-def test_infeasible_program_falls_back_to_least_violation():
-    # two opposite half-planes that cannot both hold: v.x >= 0.5 and v.x <= -0.5
-    N = np.array([[[1.0, 0.0], [-1.0, 0.0]]])
-    B = np.array([[0.5, 0.5]])
-    sol = orca_core.solve(np.array([[0.0, 1.0]]), np.array([2.0]), N, B, np.ones((1, 2)), np.ones((1, 2), bool))
-    assert sol.relaxed[0]
-    assert sol.velocity[0, 0] == pytest.approx(0.0, abs=1e-3)   # equal violation of both: the middle
-    assert sol.velocity[0, 1] == pytest.approx(1.0, abs=1e-3)   # and otherwise as preferred
+        assert ((velocity[m] - vpref[m]) ** 2).sum() <= best + 1e-9
+        assert np.all((N[m] @ velocity[m] >= B[m] - 1e-6) | ~mask[m])
 
 
 def test_walls_become_rvo2_obstacles():

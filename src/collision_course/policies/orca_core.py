@@ -5,22 +5,18 @@ and every half-plane n . v >= b its neighbours impose. Instead of RVO2's increme
 per robot, all robots are solved at once: the optimum of that small quadratic program lies at
 one of a few candidates (the preferred velocity clipped to the disc; its projection onto each
 line; each line's crossings with the circle; each pairwise line intersection), so we build
-them all as arrays, drop the infeasible ones and keep the nearest. When the half-planes leave
-no room, all neighbour half-planes are relaxed by the same amount s, found by bisection, and
-the nearest point of the relaxed region is taken: the least-violation fallback, with walls kept
-hard as long as that is possible (RVO2 likewise never relaxes obstacle lines).
+them all as arrays, drop the infeasible ones and keep the nearest. `best` says where the
+half-planes leave no room; what to do then (a shorter horizon, then stopping) is the policy's
+choice (priority_orca.py): a least-violation velocity was measured to be what made contacts.
 
 Half-planes are kept as (n, b) with |n| = 1. Padded (M, K) arrays carry K constraints per
 robot; `mask` marks the real ones.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 EPS = 1e-7
-BISECTIONS = 14
 
 
 def _det(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -121,36 +117,3 @@ def best(vpref, vmax, N, B, mask):
     pick = np.argmin(cost, axis=1)
     rows = np.arange(len(vpref))
     return cands[rows, pick], ok[rows, pick]
-
-
-@dataclass
-class Solution:
-    velocity: np.ndarray        # (M, 2)
-    relaxed: np.ndarray         # (M,) bool: the half-planes left no room; least violation used
-
-
-def solve(vpref: np.ndarray, vmax: np.ndarray, N, B, W, mask) -> Solution:
-    """The ORCA program for every robot at once (see the module docstring)."""
-    v, ok = best(vpref, vmax, N, B, mask)
-    bad = np.flatnonzero(~ok)
-    if len(bad):
-        v[bad] = _relaxed(vpref[bad], vmax[bad], N[bad], B[bad], W[bad], mask[bad])
-    return Solution(v, ~ok)
-
-
-def _relaxed(vpref, vmax, N, B, W, mask):
-    """Smallest common shift s of the weighted half-planes that admits a velocity (bisection).
-
-    Walls (weight 0) stay hard unless even stopping violates them; then everything shifts.
-    """
-    hard_ok = np.all((B <= EPS) | (W > 0) | ~mask, axis=1)
-    W = np.where(hard_ok[:, None], W, 1.0)
-    hi = np.maximum(np.where(mask & (W > 0), B, 0.0).max(axis=1), 0.0) + 1e-6
-    lo = np.zeros(len(vpref))
-    for _ in range(BISECTIONS):
-        mid = (lo + hi) / 2
-        _, ok = best(vpref, vmax, N, B - mid[:, None] * W, mask)
-        hi = np.where(ok, mid, hi)
-        lo = np.where(ok, lo, mid)
-    v, ok = best(vpref, vmax, N, B - hi[:, None] * W, mask)
-    return np.where(ok[:, None], v, 0.0)
