@@ -59,6 +59,19 @@ def mutated(draw):
 
 
 
+RUN_BUDGET = 200_000     # control steps x substeps x bodies a fuzzed run may cost (well under a second)
+
+
+def run_cost(doc) -> int:
+    """What running a valid document would cost (it must load)."""
+    from collision_course.scenario import scenario_from_data
+    from collision_course.simulation import n_steps
+    from collision_course.world import substeps_for
+
+    sc = scenario_from_data(doc, "<fuzz>")
+    return n_steps(sc.world.duration, sc.world.dt) * substeps_for(sc) * (len(sc.robots) + len(sc.obstacles))
+
+
 def check_document(tmp_path, cli, doc):
     path = write_yaml(tmp_path, doc)
     code, out, err = cli("validate", path)
@@ -67,6 +80,8 @@ def check_document(tmp_path, cli, doc):
         assert str(path) in err
         return
     assert code == 0, err
+    if run_cost(doc) > RUN_BUDGET:
+        return              # valid but long (a mutated duration of 1e6 s): loading is what is fuzzed
     out_dir = tmp_path / "run"
     code, out, err = cli("run", path, "--out", out_dir, "--force")
     assert code == 0, err

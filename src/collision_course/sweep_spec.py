@@ -167,6 +167,56 @@ def import_plugins(modules: list[str], src: str = "<spec>", node=None) -> None:
                                 line_of(node, ("plugins", k))) from None
 
 
+MAX_RUNS = 1_000_000       # a spec that expands beyond this is a typo, not a study
+
+
+def _numbers_as_floats(v):
+    if isinstance(v, bool):
+        return v
+    if isinstance(v, int):
+        return float(v)
+    if isinstance(v, list):
+        return [_numbers_as_floats(x) for x in v]
+    if isinstance(v, dict):
+        return {str(k): _numbers_as_floats(x) for k, x in v.items()}
+    return v
+
+
+def _duplicate(values: list) -> int | None:
+    """Index of the first value equal to an earlier one (1 and 1.0 are equal; True and 1 not)."""
+    seen = set()
+    for k, v in enumerate(values):
+        key = json.dumps(_numbers_as_floats(v), sort_keys=True, default=str)
+        if key in seen:
+            return k
+        seen.add(key)
+    return None
+
+
+def _check_counts(spec: SweepSpec, src: str, node) -> None:
+    """Duplicates would give two runs one run_id (and a table counting a run twice)."""
+    for name, values in (("scenarios", spec.scenarios),
+                         ("seeds", spec.seeds if isinstance(spec.seeds, list) else [])):
+        k = _duplicate(values)
+        if k is not None:
+            raise ScenarioError(src, f"{name}[{k}]", f"{values[k]!r} is listed twice",
+                                line_of(node, (name, k)))
+    total = len(spec.scenarios) * (spec.seeds if isinstance(spec.seeds, int) else len(spec.seeds or [1]))
+    for dotted, values in spec.grid.items():
+        if not values:
+            raise ScenarioError(src, f"grid.{dotted}", "expected a non-empty list of values",
+                                line_of(node, ("grid", dotted)))
+        k = _duplicate(values)
+        if k is not None:
+            raise ScenarioError(src, f"grid.{dotted}[{k}]", f"{values[k]!r} is listed twice",
+                                line_of(node, ("grid", dotted, k)))
+        total *= len(values)
+    if total > MAX_RUNS:
+        raise ScenarioError(src, "grid" if spec.grid else "seeds",
+                            f"the spec expands to {total:,} runs, more than the {MAX_RUNS:,} allowed",
+                            line_of(node, ("grid",) if spec.grid else ("seeds",)))
+
+
 def load_spec(path: str | Path) -> tuple[SweepSpec, list[Run]]:
     """Read and validate a sweep spec and every run it implies; nothing runs yet."""
     data, node, src = read_yaml(path)
@@ -174,9 +224,6 @@ def load_spec(path: str | Path) -> tuple[SweepSpec, list[Run]]:
         raise ScenarioError(src, "", "expected a mapping with scenarios, seeds and grid")
     spec = validate_model(SweepSpec, data, src, node)
     import_plugins(spec.plugins, src, node)
-    for dotted, values in spec.grid.items():
-        if not values:
-            raise ScenarioError(src, f"grid.{dotted}", "expected a non-empty list of values",
-                                line_of(node, ("grid", dotted)))
+    _check_counts(spec, src, node)
     runs = Expander(spec, src, node, Path(path).resolve().parent).runs()
     return spec, runs

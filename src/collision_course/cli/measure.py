@@ -32,6 +32,8 @@ def main(args) -> int:
     horizons = parse_horizons(args.horizons)
     if args.predictors:
         entries, notes = parse_predictors(args.predictors), []
+        from ..scenario import load_scenario
+        load_scenario(args.scenario)          # a bad file is reported before --out is touched
     else:
         entries, notes = default_entries(args.scenario)
     out = prepare_out_dir(args.out, args.force)

@@ -1,8 +1,6 @@
 """`collision-course view SCENARIO.yaml`: watch a scenario live in a pygame window."""
 from __future__ import annotations
 
-from ..scenario import load_scenario
-
 
 def add_parser(sub) -> None:
     p = sub.add_parser("view", help="watch a scenario live in a window (h shows the keys)")
@@ -19,8 +17,11 @@ def add_parser(sub) -> None:
 def main(args) -> int:
     from ..render.output import parse_size
     from ..render.viewer import Viewer
-    from .run import apply_overrides
+    from .run import load_with_overrides
 
-    scenario = apply_overrides(load_scenario(args.scenario), args)
-    Viewer(scenario, parse_size(args.size), out_dir=args.out_dir, paused=args.paused).run()
+    # overrides go into the document before validation, as for `run` (applied to the loaded
+    # Scenario they were silently ignored), so a bad --predictor is exit 2 before any window
+    scenario = load_with_overrides(args)
+    size = parse_size(args.size)
+    Viewer(scenario, size, out_dir=args.out_dir, paused=args.paused).run()
     return 0
