@@ -19,6 +19,7 @@ from .policies import ACTIONS, POLICIES, Command, Context
 from .predictors import PREDICTORS, Forecast
 from .scenario.schema import PluginSpec, Scenario
 from .state import BodyTable, NeighbourCache, Observation
+from .keysets import member
 from .kinematics import Kinematics
 from .steering import Steering
 from .walls import Walls, WallWarnings
@@ -202,8 +203,8 @@ class Simulation:
         keys = fc.keys(n)
         order = np.argsort(keys, kind="stable")
         keys = keys[order]
-        new = ~_member(keys, self._warn_keys)
-        gone = self._warn_keys[~_member(self._warn_keys, keys)]
+        new = ~member(keys, self._warn_keys)
+        gone = self._warn_keys[~member(self._warn_keys, keys)]
         ids, name = self.table.ids, fc.predictor
         out = [{"t": _t(t), "type": "warning_end", "a": ids[key // n], "b": ids[key % n], "predictor": name}
                for key in gone.tolist()]
@@ -243,14 +244,6 @@ class Simulation:
         self.done = self.done | arrived
         return [{"t": _t(self.t), "type": "goal_reached", "robot": self.table.ids[r]}
                 for r in np.flatnonzero(arrived)]
-
-
-def _member(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """np.isin(a, b) for sorted key arrays: a binary search, without isin's sorting."""
-    if len(b) == 0:
-        return np.zeros(len(a), dtype=bool)
-    at = np.minimum(np.searchsorted(b, a), len(b) - 1)
-    return b[at] == a
 
 
 @contextmanager

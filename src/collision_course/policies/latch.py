@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..keysets import member, sorted_unique
+
 
 class Latch:
     def __init__(self, hold: float):
@@ -19,8 +21,8 @@ class Latch:
 
         A key past its hold is kept while `unsafe(a, b)` says releasing it would not be safe.
         """
-        keys = np.unique(np.asarray(keys, np.int64))
-        old = ~np.isin(self.keys, keys)
+        keys = sorted_unique(keys)
+        old = ~member(self.keys, keys)
         expired = old & (t - self.seen > self.hold + 1e-9)
         if unsafe is not None and expired.any():
             k = self.keys[expired]
