@@ -36,6 +36,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
+from ..predictors.base import pair_difference
 from ..walls import Walls
 from .base import POLICIES, SLOW, SPEED_UP, TURN, Options
 from .deadlock import StuckDetector
@@ -81,10 +82,10 @@ def conflict_flags(i, j, table, mode: str) -> np.ndarray:
 
 def closest_gap(dp: np.ndarray, dv: np.ndarray, R: np.ndarray, horizon: float) -> np.ndarray:
     """Smallest surface gap of constant-velocity pairs over [0, horizon]."""
-    vv = (dv * dv).sum(-1)
-    t = np.clip(-(dp * dv).sum(-1) / np.maximum(vv, 1e-300), 0.0, horizon)
-    c = dp + dv * t[..., None]
-    return np.hypot(c[..., 0], c[..., 1]) - R
+    dpx, dpy, dvx, dvy = dp[..., 0], dp[..., 1], dv[..., 0], dv[..., 1]
+    vv = dvx * dvx + dvy * dvy
+    t = np.clip(-(dpx * dvx + dpy * dvy) / np.maximum(vv, 1e-300), 0.0, horizon)
+    return np.hypot(dpx + dvx * t, dpy + dvy * t) - R
 
 
 @POLICIES.register("priority")
@@ -132,7 +133,7 @@ class PriorityAvoidance:
         v = obs.vel.copy()
         v[:nr] = preferred.velocity
         R = self.table.radius[a] + self.table.radius[b]
-        gap = closest_gap(obs.pos[b] - obs.pos[a], v[b] - v[a], R, self.options.horizon)
+        gap = closest_gap(pair_difference(obs.pos, a, b), pair_difference(v, a, b), R, self.options.horizon)
         return gap < self.options.release_clearance
 
     def _slow(self, cmd, flags, i, j, obs) -> None:
@@ -148,7 +149,7 @@ class PriorityAvoidance:
             dir_me = np.column_stack((np.cos(cmd.heading[me]), np.sin(cmd.heading[me])))
             v_me = (cmd.speed[me][:, None, None] * levels[None, :, None]) * dir_me[:, None, :]
             dv = obs.vel[other][:, None, :] - v_me
-            dp = (obs.pos[other] - obs.pos[me])[:, None, :]
+            dp = pair_difference(obs.pos, me, other)[:, None, :]
             R = (self.table.radius[me] + self.table.radius[other])[:, None]
             gap = closest_gap(np.broadcast_to(dp, dv.shape), dv, R, self.options.horizon)
             np.minimum.at(score, me, gap)

@@ -80,6 +80,13 @@ def contact_time(dp: np.ndarray, dv: np.ndarray, R: np.ndarray) -> np.ndarray:
     return np.where(c <= 0, 0.0, t)
 
 
+def pair_difference(a: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """a[j] - a[i] for (N, 2) arrays, gathered column by column: fancy-indexing whole rows
+    of an (N, 2) array is about ten times slower, and this runs over every candidate pair."""
+    x, y = a[:, 0], a[:, 1]
+    return np.column_stack((x[j] - x[i], y[j] - y[i]))
+
+
 class VelocitySource:
     """Gives a predictor the velocities its `velocity` option allows it to use.
 
@@ -126,7 +133,7 @@ class ConstantVelocityPredictor:
         if len(i) == 0:
             return Forecast.empty(self.name)
         R = self.table.radius[i] + self.table.radius[j]
-        on_course, ttc = self.judge(obs.pos[j] - obs.pos[i], obs.vel[j] - obs.vel[i], R)
+        on_course, ttc = self.judge(pair_difference(obs.pos, i, j), pair_difference(obs.vel, i, j), R)
         hit = on_course & (ttc <= self.options.horizon)
         return Forecast(self.name, i[hit], j[hit], ttc[hit])
 
