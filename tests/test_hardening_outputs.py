@@ -139,3 +139,19 @@ def test_plugin_failure_in_sweep_is_a_row(tmp_path, cli):
     assert "'explode_for_tests' failed at step 2" in bad[0]["error"]
     assert json.loads((out / "sweep.json").read_text()) == {"complete": True, "runs_total": 2, "runs_ok": 1}
     assert "1 failed" in stdout
+
+
+def test_frames_folder_with_foreign_files_refused_before_the_run(tmp_path, cli):
+    path = write_yaml(tmp_path, scenario_dict())
+    frames = tmp_path / "frames"
+    frames.mkdir()
+    (frames / "notes.txt").write_text("mine")
+    out = tmp_path / "out"
+    code, _, err = cli("run", path, "--out", out, "--frames", frames)
+    assert code == 2 and "--frames" in err and "--force" in err
+    assert not out.exists() and (frames / "notes.txt").read_text() == "mine"
+    code, _, err = cli("run", path, "--out", out, "--frames", frames, "--force")
+    assert code == 0, err
+    assert (frames / "notes.txt").exists() and (frames / "frame_00000.png").exists()
+    code, _, err = cli("run", path, "--out", out, "--frames", tmp_path / "only_ours")
+    assert code == 0 and cli("run", path, "--out", out, "--frames", tmp_path / "only_ours")[0] == 0

@@ -89,6 +89,9 @@ def writers_factory(args):
     gif = _writable(args.gif, "--gif") if args.gif else None
     mp4 = _writable(args.mp4, "--mp4") if args.mp4 else None
     frames = args.frames
+    if frames:
+        from .png import check_frames_folder
+        check_frames_folder(frames, getattr(args, "force", False))
 
     def make(size, fps):
         from .gif import GifWriter
