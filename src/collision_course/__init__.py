@@ -20,6 +20,15 @@ def sweep(*args, **kwargs):
     return _sweep(*args, **kwargs)
 
 
+def __getattr__(name):
+    """`CollisionCourseEnv` on first use: gymnasium is an optional extra (`.[gym]`), so the
+    package never imports it until asked (and it is left out of `__all__` for `import *`)."""
+    if name == "CollisionCourseEnv":
+        from .gym_env import CollisionCourseEnv
+        return CollisionCourseEnv
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 __all__ = ["load_scenario", "scenario_from_data", "Simulation", "StepRecord", "MetricsCollector",
            "run_to_folder", "sweep"]
 __version__ = "0.1.0"
