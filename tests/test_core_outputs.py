@@ -116,3 +116,11 @@ def test_sigterm_leaves_valid_partial_outputs(tmp_path):
     evs, rows, m = check_contract(out)
     assert m["complete"] is False and 0 < m["t_reached"] < 10000
     assert len(rows) > 2
+
+
+def test_every_shipped_scenario_validates(cli):
+    paths = sorted(SCENARIOS.glob("*.yaml"))
+    assert len(paths) >= 15
+    for path in paths:
+        code, out, err = cli("validate", path)
+        assert code == 0, (path, err)
