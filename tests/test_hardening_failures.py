@@ -10,23 +10,8 @@ import time
 
 import pytest
 
-from collision_course.predictors import PREDICTORS, Forecast, Options
+import sweep_plugins  # noqa: F401  (registers explode_at_5)
 from conftest import ROOT, scenario_dict, write_yaml
-
-if "explode_at_5" not in PREDICTORS:
-    @PREDICTORS.register("explode_at_5")
-    class Exploding:
-        """Raises at step 5: stands for a buggy third-party plug-in."""
-
-        Options = Options
-
-        def __init__(self, options, table):
-            self.options = options
-
-        def predict(self, obs):
-            if obs.step == 5:
-                raise ZeroDivisionError("simulated plug-in bug")
-            return Forecast.empty("explode_at_5")
 
 
 def test_plugin_failure_exit_1_names_plugin_and_step(tmp_path, cli):

@@ -10,38 +10,10 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
 import pytest
 
-from collision_course.policies import POLICIES, Options as PolicyOptions
-from collision_course.predictors import PREDICTORS, Forecast, Options
+import sweep_plugins  # noqa: F401  (registers explode_at_3, explode_policy, explode_for_tests)
 from conftest import scenario_dict, write_yaml
-
-if "explode_at_3" not in PREDICTORS:
-    @PREDICTORS.register("explode_at_3")
-    class ExplodingPredictor:
-        Options = Options
-
-        def __init__(self, options, table):
-            self.options = options
-
-        def predict(self, obs):
-            if obs.step == 3:
-                raise ZeroDivisionError("simulated predictor bug")
-            return Forecast.empty("explode_at_3")
-
-if "explode_policy" not in POLICIES:
-    @POLICIES.register("explode_policy")
-    class ExplodingPolicy:
-        Options = PolicyOptions
-
-        def __init__(self, options, table, scenario):
-            self.options = options
-
-        def adjust(self, obs, preferred, forecast, ctx):
-            if obs.step == 4:
-                raise KeyError("simulated policy bug")
-            return preferred, np.zeros(len(preferred.speed), np.int8)
 
 
 def short(**kw):
