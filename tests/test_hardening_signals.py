@@ -128,3 +128,51 @@ def test_signal_during_sweep(tmp_path, sig, code, group):
     _, runs = load_spec(spec)
     tasks, done = plan(runs, [], out, resume=True, keep_outputs=False)
     assert len(done) == 4 and len(tasks) == 4          # --resume runs only the rest
+
+
+def _free_port() -> int:
+    import socket
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def dask_cluster():
+    """A real scheduler and one worker process on loopback, as a user would start them."""
+    pytest.importorskip("distributed")
+    port = _free_port()
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
+    address = f"tcp://127.0.0.1:{port}"
+    quiet = dict(env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    sched = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+                              "--port", str(port), "--no-dashboard"], **quiet)
+    worker = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address,
+                               "--nworkers", "1", "--nthreads", "1", "--no-dashboard"], **quiet)
+    try:
+        yield address
+    finally:
+        for proc in (worker, sched):
+            try:
+                os.killpg(proc.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            proc.wait(timeout=30)
+
+
+def test_sigint_during_a_dask_sweep(tmp_path, dask_cluster):
+    from collision_course.sweep import RESULTS
+
+    spec = _spec(tmp_path)
+    out = tmp_path / "sw"
+    proc = start("sweep", spec, "--out", out, "--scheduler", dask_cluster)
+    results = out / RESULTS
+    wait_for(lambda: results.exists() and len(results.read_text().splitlines()) >= 4, timeout=120)
+    time.sleep(0.5)
+    t0 = time.time()
+    stop(proc, signal.SIGINT, 130)
+    assert time.time() - t0 < 30                       # the client does not wait for the long runs
+    rows = [json.loads(line) for line in results.read_text().splitlines()]
+    assert len(rows) == 4 and not any(r["error"] for r in rows)
+    status = json.loads((out / "sweep.json").read_text())
+    assert status["complete"] is False and status["runs_ok"] == 4
