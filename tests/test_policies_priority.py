@@ -127,3 +127,42 @@ def test_acceleration_limit_ramps_speed():
     speeds = [kin.limit(stop, np.array([False]), 0.1).speed[0] for _ in range(3)]
     assert speeds == pytest.approx([0.95, 0.9, 0.85])
     assert kin.limit(stop, np.array([True]), 0.1).speed[0] == 0.0     # parked on arrival at once
+
+
+def one_step(robots, pos, vel, pairs, walls=(), **options):
+    """One `adjust` of `priority` on a hand-made observation; preferred = the current velocities."""
+    sc = make(scenario_dict(robots=robots, walls=list(walls)))
+    table = BodyTable.from_scenario(sc)
+    cls = POLICIES.get("priority")
+    policy = cls(cls.Options.model_validate(options), table, sc)
+    pos, vel = np.array(pos, float), np.array(vel, float)
+    obs = Observation(0.0, 0, pos, vel, table)
+    pref = Command(np.arctan2(vel[:, 1], vel[:, 0]), np.hypot(vel[:, 0], vel[:, 1]))
+    i = np.array([p[0] for p in pairs], np.int64)
+    j = np.array([p[1] for p in pairs], np.int64)
+    fc = Forecast("test", i, j, np.ones(len(i)))
+    return policy.adjust(obs, pref, fc, Context(table, np.zeros(table.n_robots, bool), 0.1))
+
+
+def test_a_turn_into_a_wall_is_rejected_for_the_other_side():
+    robots = [robot("a", (0.0, 0.0), 0), robot("b", (3.0, 0.0), 180)]
+    wall = {"id": "w", "kind": "segment", "points": [[-5, -0.6], [5, -0.6]]}   # right beside a
+    cmd, flags = one_step(robots, [(0, 0), (3, 0)], [(1, 0), (-1, 0)], [(0, 1)], walls=[wall])
+    assert flags[0] & TURN and flags[1] == 0
+    assert cmd.heading[0] == pytest.approx(math.radians(30))     # left: every right turn meets the wall
+    assert cmd.speed[0] == 1.0
+    cmd, _ = one_step(robots, [(0, 0), (3, 0)], [(1, 0), (-1, 0)], [(0, 1)], walls=[wall], other_side=False)
+    assert cmd.heading[0] < 0 and cmd.speed[0] < 1.0             # one side only: it slows or stops instead
+
+
+def test_a_turn_that_would_make_a_new_conflict_is_rejected():
+    robots = [robot("a", (0.0, 0.0), 0), robot("b", (3.0, 0.0), 180), robot("c", (0.0, -3.0), 0, priority=5)]
+    c = (1.2 * math.cos(math.radians(-30)), 1.2 * math.sin(math.radians(-30)))   # on a's 30 deg right turn
+    pos, vel = [(0, 0), (3, 0), c], [(1, 0), (-1, 0), (0, 0)]
+    cmd, flags = one_step(robots, pos, vel, [(0, 1)])
+    assert flags[0] == TURN
+    assert cmd.heading[0] == pytest.approx(math.radians(-60))    # the next angle to the same side
+    cmd, _ = one_step(robots, pos, vel, [(0, 1)], turn_steps=1)
+    assert cmd.heading[0] == pytest.approx(math.radians(30))     # only 30 deg allowed: the other side
+    free, _ = one_step(robots[:2], pos[:2], vel[:2], [(0, 1)])
+    assert free.heading[0] == pytest.approx(math.radians(-30))   # without c: the thesis's turn

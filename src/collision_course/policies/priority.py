@@ -39,6 +39,7 @@ from pydantic import Field
 from ..predictors.base import pair_difference
 from ..walls import Walls
 from .base import POLICIES, SLOW, SPEED_UP, TURN, Options
+from .clearance import body_margin, closest_gap, first_clear, neighbours, wall_margin
 from .deadlock import StuckDetector
 from .latch import Latch
 
@@ -55,6 +56,15 @@ class PriorityOptions(Options):
     horizon: float = Field(3.0, gt=0, description="s over which that gap is checked")
     deadlock_window: float = Field(3.0, gt=0, description="s without progress that counts as stuck")
     deadlock_angle: float = Field(90.0, gt=0, le=180, description="deg a stuck robot turns to break free")
+    turn_steps: int = Field(3, ge=1, le=6, description="multiples of turn_angle tried per side when "
+                            "the first turn would not clear (closed loop); 1: only turn_angle")
+    other_side: bool = Field(True, description="if no turn to turn_direction clears, try the other side "
+                             "before slowing")
+    partner: Literal["none", "slow", "turn"] = Field(
+        "none", description="when the equal-priority turner finds no turn that clears at its speed, "
+                            "its partner (the higher id) also turns, or slows, or does nothing")
+    wall_horizon: float = Field(1.5, gt=0, description="s over which a command must keep `clearance` "
+                                "from the walls (re-checked every step)")
 
 
 def conflict_flags(i, j, table, mode: str) -> np.ndarray:
@@ -78,14 +88,6 @@ def conflict_flags(i, j, table, mode: str) -> np.ndarray:
     np.bitwise_or.at(flags, turner, TURN)
     flags[(flags & SLOW) != 0] &= ~np.int8(SPEED_UP)   # slowing is the more restrictive change
     return flags
-
-
-def closest_gap(dp: np.ndarray, dv: np.ndarray, R: np.ndarray, horizon: float) -> np.ndarray:
-    """Smallest surface gap of constant-velocity pairs over [0, horizon]."""
-    dpx, dpy, dvx, dvy = dp[..., 0], dp[..., 1], dv[..., 0], dv[..., 1]
-    vv = dvx * dvx + dvy * dvy
-    t = np.clip(-(dpx * dvx + dpy * dvy) / np.maximum(vv, 1e-300), 0.0, horizon)
-    return np.hypot(dpx + dvx * t, dpy + dvy * t) - R
 
 
 @POLICIES.register("priority")
@@ -114,18 +116,117 @@ class PriorityAvoidance:
         flags = conflict_flags(i, j, self.table, self.options.mode)
         np.bitwise_or.at(flags, wi, SLOW | TURN)
         cmd = preferred.copy()
-        self._slow(cmd, flags, i, j, obs)
         fast = (flags & SPEED_UP) != 0
         top = self.table.top_speed[:nr]
         cmd.speed[fast] = np.minimum(top[fast], cmd.speed[fast] / self.options.factor)
+        self._slow(cmd, flags, i, j, obs, ctx.done)
         turn = (flags & TURN) != 0
-        away = self._wall_side(obs, wi, nr)
-        cmd.heading[turn] += np.where(away[turn] != 0, away[turn] * abs(self._turn), self._turn)
+        if turn.any():
+            away = self._wall_side(obs, wi, nr)
+            blocked = self._turn_closed_loop(cmd, flags, turn, away, obs, ctx.done)
+            if self.options.partner != "none":
+                self._partners_yield(cmd, flags, i, j, blocked, obs, ctx.done, away)
         self._break_deadlocks(cmd, flags, obs, preferred, ctx.done)
         flags[ctx.done] = 0
         cmd.speed[ctx.done] = preferred.speed[ctx.done]
         cmd.heading[ctx.done] = preferred.heading[ctx.done]
         return cmd, flags
+
+    def _velocities(self, obs, done) -> np.ndarray:
+        """What the checks assume the other bodies do: keep their velocity; parked robots stand."""
+        v = obs.vel.copy()
+        v[:self.table.n_robots][done] = 0.0
+        return v
+
+    def _candidates(self, heading, speed, first_side):
+        """Candidate (heading, speed) per robot, in the order the rules prefer them.
+
+        turn_angle to the first side, then its multiples up to turn_steps, then (other_side)
+        the same to the other side, all at each robot's speed; then all of that again at factor
+        and factor^2 of it; last a stop on the first turn's heading.
+        """
+        o = self.options
+        steps = np.radians(o.turn_angle) * np.arange(1, o.turn_steps + 1)
+        steps = steps[steps <= np.pi + 1e-9]
+        sides = (1.0, -1.0) if o.other_side else (1.0,)
+        offs = np.concatenate([s * steps for s in sides])                  # (K,)
+        levels = np.array([1.0, o.factor, o.factor ** 2])
+        d_head = (first_side[:, None] * offs[None, :])                      # (m, K)
+        shape = (len(heading), len(levels), len(offs))
+        H = np.broadcast_to(heading[:, None, None] + d_head[:, None, :], shape)
+        S = np.broadcast_to(speed[:, None, None] * levels[None, :, None], shape)
+        H = np.concatenate((H.reshape(len(heading), -1), heading[:, None] + d_head[:, :1]), axis=1)
+        S = np.concatenate((S.reshape(len(heading), -1), np.zeros((len(heading), 1))), axis=1)
+        return H, S
+
+    def _turn_closed_loop(self, cmd, flags, turn, away, obs, done) -> None:
+        """Each turning robot takes the first candidate that keeps clear of bodies and walls."""
+        o, t = self.options, self.table
+        me = np.flatnonzero(turn)
+        first_side = np.where(away[me] != 0, away[me], np.sign(self._turn))
+        H, S = self._candidates(cmd.heading[me], cmd.speed[me], first_side)
+        V = S[..., None] * np.stack((np.cos(H), np.sin(H)), axis=-1)        # (m, C, 2)
+        vel = self._velocities(obs, done)
+        vmax = float(np.sqrt((vel ** 2).sum(axis=1).max())) if t.n else 0.0
+        reach = (float(S.max()) + vmax) * o.horizon + 2 * float(t.radius.max()) + o.clearance
+        rows, other = neighbours(obs, me, reach)
+        margin = body_margin(obs.pos, vel, t.radius, me, rows, other, V, o.horizon, o.clearance, len(me),
+                             static_horizon=o.wall_horizon)
+        if len(self.walls):
+            margin = np.minimum(margin, wall_margin(self.walls, obs.pos[me], t.radius[me], V,
+                                                    o.wall_horizon, o.clearance))
+        pick = first_clear(margin)
+        k = np.arange(len(me))
+        cmd.heading[me] = H[k, pick]
+        slower = S[k, pick] < cmd.speed[me] - 1e-12
+        cmd.speed[me] = S[k, pick]
+        flags[me[slower]] = (flags[me[slower]] | SLOW) & ~np.int8(SPEED_UP)
+        blocked = np.zeros(t.n_robots, bool)
+        blocked[me[slower | (margin[k, pick] < 0)]] = True
+        return blocked
+
+    def _partners_yield(self, cmd, flags, i, j, blocked, obs, done, away) -> None:
+        """A turner with no clear turn: its equal-priority partner slows for it (rule 1 for the pair).
+
+        The partner's levels (factor, factor^2, stop) are checked against the turner's new
+        command and the walls; only partners that had no maneuver of their own are asked.
+        """
+        if not blocked.any() or len(i) == 0:
+            return
+        t, o = self.table, self.options
+        nr = t.n_robots
+        robots = (i < nr) & (j < nr)
+        i, j = i[robots], j[robots]
+        equal = t.priority[i] == t.priority[j]
+        i, j = i[equal], j[equal]
+        turner_is_i = t.id_rank[i] < t.id_rank[j]
+        turner = np.where(turner_is_i, i, j)
+        partner = np.where(turner_is_i, j, i)
+        keep = blocked[turner] & (flags[partner] == 0) & ~done[partner]
+        turner, partner = turner[keep], partner[keep]
+        if len(partner) == 0:
+            return
+        me = np.unique(partner)
+        if o.partner == "turn":
+            turn = np.zeros(nr, bool)
+            turn[me] = True
+            flags[me] |= TURN
+            self._turn_closed_loop(cmd, flags, turn, away, obs, done)
+            return
+        row = np.full(nr, -1)
+        row[me] = np.arange(len(me))
+        vel = self._velocities(obs, done)
+        vel[:nr] = np.where(blocked[:, None], cmd.velocity, vel[:nr])
+        levels = np.array([o.factor, o.factor ** 2, 0.0])
+        dirs = np.column_stack((np.cos(cmd.heading[me]), np.sin(cmd.heading[me])))
+        V = (cmd.speed[me][:, None, None] * levels[None, :, None]) * dirs[:, None, :]
+        margin = body_margin(obs.pos, vel, t.radius, me, row[partner], turner, V,
+                             o.horizon, o.clearance, len(me))
+        if len(self.walls):
+            margin = np.minimum(margin, wall_margin(self.walls, obs.pos[me], t.radius[me], V,
+                                                    o.wall_horizon, o.clearance))
+        cmd.speed[me] *= levels[first_clear(margin)]
+        flags[me] |= SLOW
 
     def _unsafe_release(self, a, b, obs, preferred) -> np.ndarray:
         """Would the pair come within `clearance` if its robots went back to their preferred velocities?"""
@@ -136,26 +237,34 @@ class PriorityAvoidance:
         gap = closest_gap(pair_difference(obs.pos, a, b), pair_difference(v, a, b), R, self.options.horizon)
         return gap < self.options.release_clearance
 
-    def _slow(self, cmd, flags, i, j, obs) -> None:
-        """Slow each yielding robot by the mildest of factor, factor^2, stop that clears."""
+    def _slow(self, cmd, flags, i, j, obs, done) -> None:
+        """Slow each yielding robot by the mildest of factor, factor^2, stop that clears.
+
+        Checked against the robots it yields to and the walls. A robot that also turns takes its
+        speed from the turn's candidates instead, where the turned heading is checked.
+        """
         slow = (flags & SLOW) != 0
         if not slow.any():
             return
-        levels = np.array([self.options.factor, self.options.factor ** 2, 0.0])
-        me, other = self._yield_pairs(i, j, slow)
-        nr = self.table.n_robots
-        score = np.full((nr, len(levels)), np.inf)
-        if len(me):
-            dir_me = np.column_stack((np.cos(cmd.heading[me]), np.sin(cmd.heading[me])))
-            v_me = (cmd.speed[me][:, None, None] * levels[None, :, None]) * dir_me[:, None, :]
-            dv = obs.vel[other][:, None, :] - v_me
-            dp = pair_difference(obs.pos, me, other)[:, None, :]
-            R = (self.table.radius[me] + self.table.radius[other])[:, None]
-            gap = closest_gap(np.broadcast_to(dp, dv.shape), dv, R, self.options.horizon)
-            np.minimum.at(score, me, gap)
-        ok = score >= self.options.clearance
-        pick = np.where(ok.any(axis=1), ok.argmax(axis=1), score.argmax(axis=1))
-        cmd.speed[slow] *= levels[pick[slow]]
+        o = self.options
+        levels = np.array([o.factor, o.factor ** 2, 0.0])
+        plain = slow & ((flags & TURN) == 0)
+        cmd.speed[slow & ~plain] *= o.factor        # the turn's candidates refine this
+        if not plain.any():
+            return
+        me = np.flatnonzero(plain)
+        row = np.full(self.table.n_robots, -1)
+        row[me] = np.arange(len(me))
+        who, other = self._yield_pairs(i, j, plain)
+        dirs = np.column_stack((np.cos(cmd.heading[me]), np.sin(cmd.heading[me])))
+        V = (cmd.speed[me][:, None, None] * levels[None, :, None]) * dirs[:, None, :]
+        vel = self._velocities(obs, done)
+        margin = body_margin(obs.pos, vel, self.table.radius, me, row[who], other, V,
+                             o.horizon, o.clearance, len(me))
+        if len(self.walls):
+            margin = np.minimum(margin, wall_margin(self.walls, obs.pos[me], self.table.radius[me], V,
+                                                    o.wall_horizon, o.clearance))
+        cmd.speed[me] *= levels[first_clear(margin)]
 
     def _yield_pairs(self, i, j, slow):
         """(robot, other) for each latched conflict in which a slowing robot gives way."""
@@ -180,9 +289,25 @@ class PriorityAvoidance:
         return side
 
     def _break_deadlocks(self, cmd, flags, obs, preferred, done) -> None:
-        nr = self.table.n_robots
+        """Stuck robots turn by deadlock_angle to turn_direction; never into a wall.
+
+        Walls only are checked (the jam itself is what the break must get out of): the break's
+        angle to its side, then half of it, then the same to the other side; else the one that
+        keeps farthest from the walls.
+        """
+        nr, o = self.table.n_robots, self.options
         breaking = self.stuck.update(obs.pos[:nr], preferred.speed, done)
-        if breaking.any():
-            cmd.speed[breaking] = preferred.speed[breaking]
-            cmd.heading[breaking] = preferred.heading[breaking] + self._break
-            flags[breaking] = (flags[breaking] & ~np.int8(SLOW | SPEED_UP)) | TURN
+        if not breaking.any():
+            return
+        me = np.flatnonzero(breaking)
+        heading = preferred.heading[me] + self._break
+        if len(self.walls):
+            offs = np.array([self._break, self._break / 2, -self._break, -self._break / 2])
+            H = preferred.heading[me][:, None] + offs[None, :]
+            V = preferred.speed[me][:, None, None] * np.stack((np.cos(H), np.sin(H)), axis=-1)
+            margin = wall_margin(self.walls, obs.pos[me], self.table.radius[me], V,
+                                 o.wall_horizon, o.clearance)
+            heading = H[np.arange(len(me)), first_clear(margin)]
+        cmd.speed[me] = preferred.speed[me]
+        cmd.heading[me] = heading
+        flags[me] = (flags[me] & ~np.int8(SLOW | SPEED_UP)) | TURN

@@ -1,0 +1,119 @@
+"""Closed-loop checks for rule-based policies: does a candidate velocity keep clear?
+
+For robots x candidate velocities x (nearby bodies, nearby wall segments), vectorised: the
+smallest constant-velocity surface gap over a horizon, against what the robot may accept. A
+pair already closer than `clearance` may not get any closer (so a robot can always back out
+of a near-touch); otherwise the gap must stay at least `clearance`.
+
+`margin` is that gap minus the accepted minimum: >= 0 means the candidate clears. Per robot and
+candidate it is the minimum over every body and wall checked.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..walls import Walls
+
+EPS = 1e-9
+
+
+def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    ab = b - a
+    L2 = np.maximum((ab * ab).sum(axis=-1), 1e-300)
+    s = np.clip(((p - a) * ab).sum(axis=-1) / L2, 0.0, 1.0)
+    d = p - (a + s[..., None] * ab)
+    return np.hypot(d[..., 0], d[..., 1])
+
+
+def _cross(o, a, b):
+    return (a[..., 0] - o[..., 0]) * (b[..., 1] - o[..., 1]) - (a[..., 1] - o[..., 1]) * (b[..., 0] - o[..., 0])
+
+
+def segment_distance(p, q, a, b) -> np.ndarray:
+    """Distance between segments pq and ab (broadcasting over leading axes)."""
+    d = np.minimum(np.minimum(point_segment_distance(p, a, b), point_segment_distance(q, a, b)),
+                   np.minimum(point_segment_distance(a, p, q), point_segment_distance(b, p, q)))
+    d1, d2 = _cross(a, b, p), _cross(a, b, q)
+    d3, d4 = _cross(p, q, a), _cross(p, q, b)
+    crossing = (d1 * d2 < 0) & (d3 * d4 < 0)
+    return np.where(crossing, 0.0, d)
+
+
+def closest_gap(dp: np.ndarray, dv: np.ndarray, R: np.ndarray, horizon: float) -> np.ndarray:
+    """Smallest surface gap of constant-velocity pairs over [0, horizon]."""
+    dpx, dpy, dvx, dvy = dp[..., 0], dp[..., 1], dv[..., 0], dv[..., 1]
+    vv = dvx * dvx + dvy * dvy
+    t = np.clip(-(dpx * dvx + dpy * dvy) / np.maximum(vv, 1e-300), 0.0, horizon)
+    return np.hypot(dpx + dvx * t, dpy + dvy * t) - R
+
+
+def _reduce_rows(score: np.ndarray, rows: np.ndarray, value: np.ndarray) -> None:
+    """score[rows[k]] = min(score[rows[k]], value[k]) for (m, C) score, rows sorted or not."""
+    if len(rows) == 0:
+        return
+    order = np.argsort(rows, kind="stable")
+    rows, value = rows[order], value[order]
+    start = np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]])
+    score[rows[start]] = np.minimum(score[rows[start]], np.minimum.reduceat(value, start, axis=0))
+
+
+def body_margin(pos, vel, radius, me, rows, other, V, horizon: float, clearance: float,
+                m: int, static_horizon: float | None = None) -> np.ndarray:
+    """(m, C) margin of candidate velocities V (m, C, 2) of robots `me` (m,) against bodies.
+
+    Each checked pair is (rows[k], other[k]): row into `me`, body index; `vel` holds the
+    velocities assumed for the other bodies. A body standing still (below 0.05 m/s) is checked
+    over `static_horizon` if given, as a wall is: it will not come closer by itself.
+    """
+    score = np.full((m, V.shape[1]), np.inf)
+    if len(rows) == 0:
+        return score
+    r = me[rows]
+    dp = pos[other] - pos[r]
+    R = radius[r] + radius[other]
+    now = np.hypot(dp[:, 0], dp[:, 1]) - R
+    dv = vel[other][:, None, :] - V[rows]
+    h = horizon
+    if static_horizon is not None:
+        still = np.hypot(vel[other][:, 0], vel[other][:, 1]) < 0.05
+        h = np.where(still, static_horizon, horizon)[:, None]
+    gap = closest_gap(np.broadcast_to(dp[:, None, :], dv.shape), dv, R[:, None], h)
+    _reduce_rows(score, rows, gap - np.minimum(clearance, now - EPS)[:, None])
+    return score
+
+
+def neighbours(obs, me: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
+    """(row into me, body) for every other body within `reach` of each robot in `me`."""
+    if len(me) == 0 or obs.table.n < 2:
+        return np.empty(0, np.int64), np.empty(0, np.int64)
+    m = cKDTree(obs.pos[me]).sparse_distance_matrix(obs.tree, reach, output_type="ndarray")
+    rows, other = m["i"].astype(np.int64), m["j"].astype(np.int64)
+    keep = other != me[rows]
+    return rows[keep], other[keep]
+
+
+def wall_margin(walls: Walls, pos, radius, V, horizon: float, clearance: float) -> np.ndarray:
+    """(m, C) margin of candidate velocities V (m, C, 2) from robots at pos (m, 2) to the walls."""
+    m, C = V.shape[:2]
+    score = np.full((m, C), np.inf)
+    if walls.n_segments == 0 or m == 0:
+        return score
+    vmax = float(np.sqrt((V ** 2).sum(axis=-1).max())) if V.size else 0.0
+    reach = vmax * horizon + float(radius.max()) + clearance + float(walls.radius.max())
+    rows, seg = walls.candidates(pos, reach)
+    if len(rows) == 0:
+        return score
+    a, b = walls.a[seg][:, None, :], walls.b[seg][:, None, :]
+    p = pos[rows][:, None, :]
+    R = (radius[rows] + walls.radius[seg])[:, None]
+    now = point_segment_distance(p[:, 0], a[:, 0], b[:, 0])[:, None] - R
+    gap = segment_distance(p, p + V[rows] * horizon, a, b) - R
+    _reduce_rows(score, rows, gap - np.minimum(clearance, now - EPS))
+    return score
+
+
+def first_clear(margin: np.ndarray) -> np.ndarray:
+    """Per row: the first candidate whose margin is >= 0, else the one with the largest margin."""
+    ok = margin >= 0
+    return np.where(ok.any(axis=1), ok.argmax(axis=1), margin.argmax(axis=1))
