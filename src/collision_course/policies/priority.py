@@ -39,7 +39,7 @@ from pydantic import Field
 from ..predictors.base import pair_difference
 from ..walls import Walls
 from .base import POLICIES, SLOW, SPEED_UP, TURN, Options
-from .clearance import body_margin, closest_gap, first_clear, neighbours, wall_margin
+from .clearance import Neighbours, body_margin, closest_gap, first_clear, wall_margin
 from .deadlock import StuckDetector
 from .latch import Latch
 
@@ -101,6 +101,7 @@ class PriorityAvoidance:
         self._turn = sign * np.radians(options.turn_angle)
         self._break = sign * np.radians(options.deadlock_angle)
         self.walls = Walls.from_scenario(scenario)
+        self.neighbours = Neighbours()
         self.pairs = Latch(options.hold)
         self.wall_pairs = Latch(options.hold)
         nr = table.n_robots
@@ -169,12 +170,16 @@ class PriorityAvoidance:
         vel = self._velocities(obs, done)
         vmax = float(np.sqrt((vel ** 2).sum(axis=1).max())) if t.n else 0.0
         reach = (float(S.max()) + vmax) * o.horizon + 2 * float(t.radius.max()) + o.clearance
-        rows, other = neighbours(obs, me, reach)
-        margin = body_margin(obs.pos, vel, t.radius, me, rows, other, V, o.horizon, o.clearance, len(me),
-                             static_horizon=o.wall_horizon)
-        if len(self.walls):
-            margin = np.minimum(margin, wall_margin(self.walls, obs.pos[me], t.radius[me], V,
-                                                    o.wall_horizon, o.clearance))
+        rows, other = self.neighbours(obs, me, reach)
+        # the thesis's turn first, for all; the other candidates only where it does not clear
+        margin = np.full(S.shape, -np.inf)
+        margin[:, :1] = self._margin(obs, vel, me, rows, other, V[:, :1])
+        rest = np.flatnonzero(margin[:, 0] < 0)
+        if len(rest):
+            row = np.full(len(me), -1)
+            row[rest] = np.arange(len(rest))
+            sub = row[rows] >= 0
+            margin[rest] = self._margin(obs, vel, me[rest], row[rows[sub]], other[sub], V[rest])
         pick = first_clear(margin)
         k = np.arange(len(me))
         cmd.heading[me] = H[k, pick]
@@ -184,6 +189,16 @@ class PriorityAvoidance:
         blocked = np.zeros(t.n_robots, bool)
         blocked[me[slower | (margin[k, pick] < 0)]] = True
         return blocked
+
+    def _margin(self, obs, vel, me, rows, other, V):
+        """(len(me), C) clearance margins of candidate velocities V against bodies and walls."""
+        o, t = self.options, self.table
+        margin = body_margin(obs.pos, vel, t.radius, me, rows, other, V, o.horizon, o.clearance, len(me),
+                             static_horizon=o.wall_horizon)
+        if len(self.walls):
+            margin = np.minimum(margin, wall_margin(self.walls, obs.pos[me], t.radius[me], V,
+                                                    o.wall_horizon, o.clearance))
+        return margin
 
     def _partners_yield(self, cmd, flags, i, j, blocked, obs, done, away) -> None:
         """A turner with no clear turn: its equal-priority partner slows for it (rule 1 for the pair).
