@@ -11,8 +11,12 @@ What the thesis left open, decided here:
   restrictive combination (it slows if any conflict says so, turns if any says so, never
   speeds up while it also slows; the turn is one `turn_angle`, never accumulated).
 - How much to slow: the thesis's `factor` first; if the constant-velocity closest approach to
-  the robots it yields to still comes within `clearance` inside the horizon, factor^2, then a
-  stop; the first that clears, else the one that passes farthest.
+  the robots it yields to (or to a wall, over `wall_horizon`) still comes within `clearance`,
+  factor^2, then a stop; the first that clears, else the one that passes farthest.
+- Closed loop: a turn is checked before it is taken. turn_angle to turn_direction first, then
+  its multiples (`turn_steps`), then the other side (`other_side`), then the same slower, then
+  a stop: the first that keeps `clearance` from every nearby body over the horizon and from
+  the walls over `wall_horizon` (policies/clearance.py). A turn never leads into a wall.
 - Hysteresis: a conflict stays latched for `hold` seconds after its last warning, so a
   predictor that flickers (LOS at long range does) no longer makes commands chatter between
   slow and restore; after that it is released only once going back to the preferred
