@@ -70,15 +70,20 @@ def body_margin(pos, vel, radius, me, rows, other, V, horizon: float, clearance:
     if len(rows) == 0:
         return score
     r = me[rows]
-    dp = pos[other] - pos[r]
+    # column by column, (M, 1) against (M, C): strided (M, C, 2) views cost four times as much
+    x, y, vx, vy = pos[:, 0], pos[:, 1], vel[:, 0], vel[:, 1]
+    dpx, dpy = (x[other] - x[r])[:, None], (y[other] - y[r])[:, None]
     R = radius[r] + radius[other]
-    now = np.hypot(dp[:, 0], dp[:, 1]) - R
-    dv = vel[other][:, None, :] - V[rows]
+    now = np.hypot(dpx[:, 0], dpy[:, 0]) - R
+    dvx = vx[other][:, None] - V[..., 0][rows]
+    dvy = vy[other][:, None] - V[..., 1][rows]
     h = horizon
     if static_horizon is not None:
-        still = np.hypot(vel[other][:, 0], vel[other][:, 1]) < 0.05
+        still = np.hypot(vx[other], vy[other]) < 0.05
         h = np.where(still, static_horizon, horizon)[:, None]
-    gap = closest_gap(np.broadcast_to(dp[:, None, :], dv.shape), dv, R[:, None], h)
+    vv = dvx * dvx + dvy * dvy
+    t = np.clip(-(dpx * dvx + dpy * dvy) / np.maximum(vv, 1e-300), 0.0, h)
+    gap = np.hypot(dpx + dvx * t, dpy + dvy * t) - R[:, None]
     _reduce_rows(score, rows, gap - np.minimum(clearance, now - EPS)[:, None])
     return score
 
