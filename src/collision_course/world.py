@@ -21,11 +21,10 @@ import numpy as np
 import pymunk
 import pymunk.batch as pb
 
-from .scenario.schema import Scenario
+from .scenario.schema import Scenario, auto_substeps
 
 WALL = -1
 DRIVE_ACCEL = 100.0   # m/s^2 the velocity servo may apply; contacts are not capped
-MAX_SUBSTEPS = 100_000
 
 
 @dataclass(frozen=True)
@@ -41,13 +40,9 @@ class Contact:
 
 
 def substeps_for(scenario: Scenario) -> int:
-    """The fewest substeps that keep every body's travel per substep <= r_min / 4."""
-    if scenario.world.substeps is not None:
-        return scenario.world.substeps
-    fastest = max([r.top_speed for r in scenario.robots] + [o.speed for o in scenario.obstacles])
-    smallest = min(b.radius for b in scenario.bodies())
-    need = math.ceil(fastest * scenario.world.dt / (0.25 * smallest) - 1e-9)
-    return int(min(max(1, need), MAX_SUBSTEPS))
+    """The physics substeps per control step: the scenario's rule (schema.auto_substeps), which
+    validation has already held to MAX_SUBSTEPS."""
+    return auto_substeps(scenario)
 
 
 class World:
