@@ -140,7 +140,7 @@ def wall_margin(walls: Walls, pos, radius, V, horizon: float, clearance: float) 
     a, b = walls.a[seg][:, None, :], walls.b[seg][:, None, :]
     p = pos[rows][:, None, :]
     R = (radius[rows] + walls.radius[seg])[:, None]
-    now = point_segment_distance(p[:, 0], a[:, 0], b[:, 0])[:, None] - R
+    now = (walls.closest(pos[rows], seg)[1] - radius[rows])[:, None]    # the gap to the capsule now
     gap = segment_distance(p, p + V[rows] * horizon, a, b) - R
     _reduce_rows(score, rows, gap - np.minimum(clearance, now - EPS))
     return score
