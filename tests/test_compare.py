@@ -5,7 +5,7 @@ import json
 
 from PIL import Image
 
-from collision_course.compare import interval
+from collision_course.study.compare import interval
 from conftest import SCENARIOS, write_yaml, scenario_dict
 
 

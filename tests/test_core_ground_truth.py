@@ -102,7 +102,7 @@ def test_walls_are_contacts_named_wall():
 def test_exception_inside_a_contact_callback_is_not_swallowed(monkeypatch):
     """cffi would print and drop it; the world re-raises it after the substep instead."""
     import pytest
-    from collision_course.world import World
+    from collision_course.sim.world import World
 
     def boom(self, arbiter):
         raise KeyboardInterrupt

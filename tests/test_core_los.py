@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from collision_course.predictors import PREDICTORS
-from collision_course.state import BodyTable, Observation
+from collision_course.sim.state import BodyTable, Observation
 from conftest import make, scenario_dict
 
 R = 0.4  # two robots of radius 0.2

@@ -9,7 +9,7 @@ import pytest
 from collision_course import Simulation, load_scenario
 from collision_course.policies import POLICIES, SLOW, SPEED_UP, TURN, Command, Context
 from collision_course.predictors import Forecast
-from collision_course.state import BodyTable, Observation
+from collision_course.sim.state import BodyTable, Observation
 from conftest import SCENARIOS, make, scenario_dict
 
 
@@ -93,7 +93,7 @@ def test_thesis_two_robots_priority_r2_slows_and_r1_passes_first():
 
 
 def test_thesis_two_robots_r1_crosses_first():
-    from collision_course.simulation import StepRecord  # noqa: F401
+    from collision_course.sim.simulation import StepRecord  # noqa: F401
     sc = load_scenario(SCENARIOS / "thesis_two_robots.yaml")
     crossed = {}
 

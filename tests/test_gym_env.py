@@ -11,7 +11,7 @@ import pytest
 gym = pytest.importorskip("gymnasium")
 
 from conftest import ROOT, SCENARIOS, make, scenario_dict, write_yaml  # noqa: E402
-from collision_course.gym_env import ENV_ID, HEAD, ROW, CollisionCourseEnv  # noqa: E402
+from collision_course.envs.gym_env import ENV_ID, HEAD, ROW, CollisionCourseEnv  # noqa: E402
 
 HEAD_ON = SCENARIOS / "head_on.yaml"
 
@@ -80,7 +80,7 @@ def test_docs_example_runs(monkeypatch, capsys):
 def test_registered_ids_and_lazy_export():
     import collision_course
 
-    for env_id in (ENV_ID, f"collision_course.gym_env:{ENV_ID}"):
+    for env_id in (ENV_ID, f"collision_course.envs.gym_env:{ENV_ID}"):
         env = gym.make(env_id, scenario=HEAD_ON)
         assert isinstance(env.unwrapped, CollisionCourseEnv)
         env.close()

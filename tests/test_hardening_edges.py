@@ -9,7 +9,7 @@ import warnings
 import pytest
 from hypothesis import HealthCheck, event, given, settings, strategies as st
 
-from collision_course.runner import run_to_folder
+from collision_course.study.runner import run_to_folder
 from conftest import make, scenario_dict, write_yaml
 from test_hardening_input import finite
 
@@ -105,7 +105,7 @@ def test_every_predictor_and_policy_on_coincident_ghosts(tmp_path, predictor, po
 
 
 def test_sweep_outputs_identical_across_worker_counts(tmp_path):
-    from collision_course.sweep import sweep
+    from collision_course.study.sweep import sweep
 
     write_yaml(tmp_path, scenario_dict(world={"bounds": [-10, -10, 10, 10], "dt": 0.1, "duration": 3.0},
                                        sensing={"position_noise": 0.05}), "s.yaml")

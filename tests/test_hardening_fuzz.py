@@ -24,8 +24,8 @@ BUDGET = 3000           # control steps x substeps x bodies that a fuzzed run ma
 def run_cost(doc) -> int | None:
     """What running `doc` would cost, or None when it does not load."""
     from collision_course.scenario import scenario_from_data
-    from collision_course.simulation import n_steps
-    from collision_course.world import substeps_for
+    from collision_course.sim.simulation import n_steps
+    from collision_course.sim.world import substeps_for
 
     try:
         sc = scenario_from_data(doc, "<fuzz>")
@@ -137,8 +137,8 @@ def sweep_inputs(tmp_path):
 @settings(max_examples=150, deadline=None, suppress_health_check=FIXTURE)
 @given(doc=specs())
 def test_sweep_specs(tmp_path, cli, doc):
-    from collision_course.sweep import Task, execute
-    from collision_course.sweep_spec import load_spec
+    from collision_course.study.sweep import Task, execute
+    from collision_course.study.sweep_spec import load_spec
 
     sweep_inputs(tmp_path)
     spec = write_yaml(tmp_path, doc, "spec.yaml")

@@ -65,8 +65,8 @@ RUN_BUDGET = 200_000     # control steps x substeps x bodies a fuzzed run may co
 def run_cost(doc) -> int:
     """What running a valid document would cost (it must load)."""
     from collision_course.scenario import scenario_from_data
-    from collision_course.simulation import n_steps
-    from collision_course.world import substeps_for
+    from collision_course.sim.simulation import n_steps
+    from collision_course.sim.world import substeps_for
 
     sc = scenario_from_data(doc, "<fuzz>")
     return n_steps(sc.world.duration, sc.world.dt) * substeps_for(sc) * (len(sc.robots) + len(sc.obstacles))

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from collision_course.scoring import (ContactTracker, EpisodeTracker, Episode, StreamingScore,
+from collision_course.study.scoring import (ContactTracker, EpisodeTracker, Episode, StreamingScore,
                                       score)
 from conftest import ROOT, make, scenario_dict
 
@@ -81,7 +81,7 @@ def test_streaming_equals_batch_on_random_streams(case):
 
 
 def test_streaming_equals_batch_on_a_simulated_crowd():
-    from collision_course.simulation import Simulation
+    from collision_course.sim.simulation import Simulation
 
     sc = make(scenario_dict(world={"bounds": [-6, -6, 6, 6], "dt": 0.1, "duration": 30.0, "contact": "ghost"},
                             robots=[{"id": f"r{k}", "position": [4 * np.cos(k * 0.7), 4 * np.sin(k * 0.7)],
@@ -135,7 +135,7 @@ def test_soak_with_extensions_is_flat():
 
 
 def test_passive_twin_cache_is_bounded():
-    from collision_course import avoidance_metrics as am
+    from collision_course.study import avoidance_metrics as am
 
     before = dict(am._TWINS)
     try:

@@ -105,8 +105,8 @@ def _spec(tmp_path) -> Path:
 
 @pytest.mark.parametrize("sig,code,group", [(signal.SIGINT, 130, True), (signal.SIGTERM, 143, False)])
 def test_signal_during_sweep(tmp_path, sig, code, group):
-    from collision_course.sweep import RESULTS, plan
-    from collision_course.sweep_spec import load_spec
+    from collision_course.study.sweep import RESULTS, plan
+    from collision_course.study.sweep_spec import load_spec
 
     spec = _spec(tmp_path)
     out = tmp_path / "sw"
@@ -161,7 +161,7 @@ def dask_cluster():
 
 
 def test_sigint_during_a_dask_sweep(tmp_path, dask_cluster):
-    from collision_course.sweep import RESULTS
+    from collision_course.study.sweep import RESULTS
 
     spec = _spec(tmp_path)
     out = tmp_path / "sw"

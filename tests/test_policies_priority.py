@@ -10,7 +10,7 @@ from collision_course import Simulation, load_scenario
 from collision_course.policies import POLICIES, SLOW, TURN, Command, Context
 from collision_course.predictors import Forecast
 from collision_course.scenario.schema import PluginSpec
-from collision_course.state import BodyTable, Observation
+from collision_course.sim.state import BodyTable, Observation
 from conftest import SCENARIOS, make, scenario_dict
 
 
@@ -120,7 +120,7 @@ def test_without_limits_commands_are_unchanged():
 
 
 def test_acceleration_limit_ramps_speed():
-    from collision_course.kinematics import Kinematics
+    from collision_course.sim.kinematics import Kinematics
     sc = make(scenario_dict(robots=[robot("a", (0.0, 0.0), 0, speed=1.0, max_accel=0.5)]))
     kin = Kinematics(sc)
     stop = Command(np.array([0.0]), np.array([0.0]))

@@ -149,7 +149,7 @@ def test_waves_follow_the_priority_chain():
 
 def test_first_substep_runs_at_the_old_velocity():
     """The planning assumption behind `lag`: a stop commanded now still moves v * dt / substeps."""
-    from collision_course.world import World
+    from collision_course.sim.world import World
     doc = scenario_dict(robots=[{"id": "a", "position": [0.0, 0.0], "heading": 0, "speed": 1.0, "radius": 0.3,
                                  "goal": [5.0, 0.0]}], world={"bounds": [-6, -6, 6, 6], "dt": 0.1, "duration": 1})
     world = World(make(doc), np.array([[1.0, 0.0]]))

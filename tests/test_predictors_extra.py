@@ -5,9 +5,9 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from collision_course.predictors import PREDICTORS
-from collision_course.predictors.base import contact_time
+from collision_course.sim.geometry import contact_time
 from collision_course.predictors.cone import cone_test
-from collision_course.state import BodyTable, Observation
+from collision_course.sim.state import BodyTable, Observation
 
 coord = st.floats(-10, 10, allow_nan=False)
 speed = st.floats(-3, 3, allow_nan=False)

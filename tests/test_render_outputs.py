@@ -16,7 +16,7 @@ from PIL import Image
 from collision_course.cli.main import main as cli
 from collision_course.errors import UserError
 from collision_course.render.output import frame_listeners, parse_size
-from collision_course.runner import run_to_folder
+from collision_course.study.runner import run_to_folder
 from collision_course.scenario import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
@@ -121,7 +121,7 @@ def test_mp4_needs_even_sides():
 
 
 def test_the_core_never_imports_pygame():
-    code = ("import sys, collision_course.simulation, collision_course.runner, collision_course.plots, "
+    code = ("import sys, collision_course.sim.simulation, collision_course.study.runner, collision_course.render.plots, "
             "collision_course.render.draw, collision_course.cli.main as m; m.build_parser(); "
             "print('pygame' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)

@@ -6,8 +6,8 @@ from collision_course.errors import UserError
 from collision_course.predictors import PREDICTORS
 from collision_course.scenario import scenario_from_data
 from collision_course.scenario.schema import PluginSpec
-from collision_course.simulation import Simulation
-from collision_course.state import Observation
+from collision_course.sim.simulation import Simulation
+from collision_course.sim.state import Observation
 
 H = 2.0
 

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from collision_course.scoring import (ContactTracker, Episode, EpisodeTracker, aggregate, mean_ci,
+from collision_course.study.scoring import (ContactTracker, Episode, EpisodeTracker, aggregate, mean_ci,
                                       score)
 
 H, LEAD, END = 2.0, 0.1, 20.0

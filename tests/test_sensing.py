@@ -5,7 +5,7 @@ import pytest
 from collision_course.predictors import Forecast
 from collision_course.scenario import scenario_from_data
 from collision_course.scenario.schema import PluginSpec
-from collision_course.simulation import Simulation
+from collision_course.sim.simulation import Simulation
 
 
 def doc(seed=0, **sensing):

@@ -47,7 +47,7 @@ def cli_sweep(*argv):
 
 
 def test_two_local_workers_match_one(tmp_path):
-    from collision_course.sweep import sweep
+    from collision_course.study.sweep import sweep
 
     spec = spec_file(tmp_path)
     one = sweep(spec, tmp_path / "one", workers=1)
@@ -65,7 +65,7 @@ def test_two_local_workers_match_one(tmp_path):
 
 def test_dask_local_cluster_matches_local_processes(tmp_path):
     distributed = pytest.importorskip("distributed")
-    from collision_course.sweep import sweep
+    from collision_course.study.sweep import sweep
 
     spec = spec_file(tmp_path, seeds=1)
     sweep(spec, tmp_path / "local", workers=1)
@@ -77,7 +77,7 @@ def test_dask_local_cluster_matches_local_processes(tmp_path):
 
 
 def test_failing_run_is_recorded_and_the_sweep_goes_on(tmp_path):
-    from collision_course.sweep import sweep
+    from collision_course.study.sweep import sweep
 
     spec = spec_file(tmp_path, seeds=1, plugins=["sweep_plugins"],
                      grid={"predictor.kind": ["cpa", "explode_for_tests"]})
@@ -92,7 +92,7 @@ def test_failing_run_is_recorded_and_the_sweep_goes_on(tmp_path):
 
 
 def test_resume_runs_only_what_is_missing(tmp_path):
-    from collision_course.sweep import sweep
+    from collision_course.study.sweep import sweep
 
     out = tmp_path / "o"
     sweep(spec_file(tmp_path, seeds=1), out, workers=1)

@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from collision_course import Simulation
-from collision_course.walls import Walls
+from collision_course.sim.walls import Walls
 from conftest import make, scenario_dict
 
 

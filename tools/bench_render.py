@@ -57,7 +57,7 @@ def bench_speed() -> None:
     from collision_course.render.pygame_canvas import PygameCanvas, new_surface
     from collision_course.render.scene import Facts, History
     from collision_course.render.style import Style
-    from collision_course.simulation import Simulation
+    from collision_course.sim.simulation import Simulation
 
     sim = Simulation(circle_scenario(100, 20.0), keep_events=False)
     records = [sim.step() for _ in range(300)]
@@ -94,7 +94,7 @@ def bench_memory(frames: int = 3000) -> None:
     import argparse
 
     from collision_course.render.output import frame_listeners
-    from collision_course.simulation import Simulation
+    from collision_course.sim.simulation import Simulation
 
     out = Path(tempfile.mkdtemp()) / "long.gif"
     args = argparse.Namespace(gif=str(out), mp4=None, frames=None, fps=None, every=1,

@@ -23,7 +23,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 from bench import crowd_data  # noqa: E402
-from collision_course.sweep import sweep  # noqa: E402
+from collision_course.study.sweep import sweep  # noqa: E402
 
 
 def write_spec(folder: Path, runs: int) -> Path:

@@ -23,7 +23,7 @@ import math
 import sys
 
 from collision_course.scenario import scenario_from_data
-from collision_course.simulation import Simulation
+from collision_course.sim.simulation import Simulation
 
 DTS = (0.02, 0.05, 0.1, 0.2, 0.5, 1.0)
 SPEEDS = (1.0, 3.0)

@@ -28,7 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 from bench import crowd  # noqa: E402
 from collision_course import MetricsCollector, Simulation  # noqa: E402
-from collision_course.recording import EventLog, TrajectoryLog  # noqa: E402
+from collision_course.study.recording import EventLog, TrajectoryLog  # noqa: E402
 
 
 def rss_mb() -> float:

@@ -9,14 +9,14 @@
 See docs/api.md for stepping, reading metrics and writing output folders.
 """
 from .scenario import load_scenario, scenario_from_data
-from .simulation import Simulation, StepRecord
-from .metrics import MetricsCollector
-from .runner import run_to_folder
+from .sim.simulation import Simulation, StepRecord
+from .study.metrics import MetricsCollector
+from .study.runner import run_to_folder
 
 
 def sweep(*args, **kwargs):
     """Run a sweep spec (see docs/sweeps.md); imported lazily, it pulls in process pools."""
-    from .sweep import sweep as _sweep
+    from .study.sweep import sweep as _sweep
     return _sweep(*args, **kwargs)
 
 
@@ -24,7 +24,7 @@ def __getattr__(name):
     """`CollisionCourseEnv` on first use: gymnasium is an optional extra (`.[gym]`), so the
     package never imports it until asked (and it is left out of `__all__` for `import *`)."""
     if name == "CollisionCourseEnv":
-        from .gym_env import CollisionCourseEnv
+        from .envs.gym_env import CollisionCourseEnv
         return CollisionCourseEnv
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 

@@ -34,8 +34,8 @@ def parse_policies(text: str) -> list[str]:
 
 
 def main(args) -> int:
-    from ..compare import PARTIAL, compare, write, write_partial
-    from ..recording import prepare_out_dir
+    from ..study.compare import PARTIAL, compare, write, write_partial
+    from ..study.recording import prepare_out_dir
     policies = parse_policies(args.policies)
     if args.seeds < 1 or args.seeds > 10_000:
         raise UserError(f"--seeds: expected 1 to 10000, got {args.seeds}")

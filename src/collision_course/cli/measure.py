@@ -1,7 +1,7 @@
 """`collision-course measure SCENARIO --out DIR`: score predictors against real contacts."""
 from __future__ import annotations
 
-from ..measure import DEFAULT_HORIZONS, default_entries, measure, parse_horizons, parse_predictors
+from ..study.measure import DEFAULT_HORIZONS, default_entries, measure, parse_horizons, parse_predictors
 from .common import interruptible
 
 
@@ -23,7 +23,7 @@ def add_parser(sub) -> None:
 
 def main(args) -> int:
     from ..errors import UserError
-    from ..recording import prepare_out_dir, write_atomic, write_json
+    from ..study.recording import prepare_out_dir, write_atomic, write_json
 
     if args.seeds < 1 or args.seeds > 10_000:
         raise UserError(f"--seeds: expected 1 to 10000, got {args.seeds}")
@@ -50,9 +50,9 @@ def main(args) -> int:
         report, runs = measure(args.scenario, entries, horizons, args.seeds, args.min_lead, on_seed=partial)
     plots = []
     if not args.no_plots:
-        from ..measure_report import write_plots
+        from ..study.measure_report import write_plots
         plots = write_plots(report, runs, out)
-    from ..measure_report import markdown, markdown_table
+    from ..study.measure_report import markdown, markdown_table
     report["plots"] = [p.rsplit("/", 1)[-1] for p in plots]
     write_json(out / "measure.json", {"complete": True, "seeds_requested": args.seeds, **report})
     write_atomic(out / "measure.md", markdown(report, plots))

@@ -18,7 +18,7 @@ def main(args) -> int:
     import json
 
     from ..errors import UserError
-    from ..plots import parse_pairs, plot_run
+    from ..render.plots import parse_pairs, plot_run
 
     pairs = parse_pairs(args.pairs)
     if args.out:
@@ -44,7 +44,7 @@ def check_plot_dir(out, force: bool) -> None:
     from pathlib import Path
 
     from ..errors import UserError
-    from ..recording import MARKER
+    from ..study.recording import MARKER
 
     out = Path(out)
     if out.exists() and not out.is_dir():

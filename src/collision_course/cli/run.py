@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..runner import run_to_folder
+from ..study.runner import run_to_folder
 from ..scenario import read_yaml, scenario_from_data
 from .common import interruptible
 
@@ -69,7 +69,7 @@ def main(args) -> int:
         summary = run_to_folder(sc, args.out, force=args.force, listeners=listeners,
                                 trajectory_every=args.trajectory_every)
     if args.plots:
-        from ..plots import plot_run
+        from ..render.plots import plot_run
         plot_run(args.out)
     print(describe(summary))
     return 0

@@ -49,8 +49,8 @@ def main(args) -> int:
     if args.workers is not None and args.workers < 1:
         from ..errors import UserError
         raise UserError(f"--workers {args.workers}: expected at least 1")
-    from ..sweep import sweep
-    from ..sweep_report import summarise
+    from ..study.sweep import sweep
+    from ..study.sweep_report import summarise
 
     bar = Bar()
     try:

@@ -2,8 +2,8 @@
 from __future__ import annotations
 
 from ..scenario import load_scenario
-from ..simulation import n_steps
-from ..world import substeps_for
+from ..sim.simulation import n_steps
+from ..sim.world import substeps_for
 
 
 def add_parser(sub) -> None:

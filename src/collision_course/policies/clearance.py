@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..walls import Walls
+from ..sim.walls import Walls
 
 EPS = 1e-9
 

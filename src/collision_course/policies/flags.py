@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import SLOW, SPEED_UP, TURN, Command
+from ..sim.types import SLOW, SPEED_UP, TURN, Command
 
 SPEED_ON, SPEED_OFF = 0.10, 0.05
 TURN_ON, TURN_OFF = np.radians(10.0), np.radians(5.0)

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..keysets import member, sorted_unique
+from ..sim.keysets import member, sorted_unique
 
 
 class Latch:

@@ -16,8 +16,9 @@ import numpy as np
 import pyrvo
 from pydantic import Field
 
-from ..walls import _ccw
-from .base import POLICIES, Command, Options
+from ..sim.walls import counterclockwise
+from ..sim.types import Command
+from .base import POLICIES, Options
 from .flags import deviation_flags
 
 
@@ -45,9 +46,9 @@ def wall_polygons(scenario) -> list[np.ndarray]:
             d = d / max(float(np.hypot(*d)), 1e-300) * h
             nrm = np.array([-d[1], d[0]])
             pts = np.array([pts[0] - d - nrm, pts[1] + d - nrm, pts[1] + d + nrm, pts[0] - d + nrm])
-            out.append(_ccw(pts))
+            out.append(counterclockwise(pts))
             continue
-        out.append(_grow(_ccw(pts), h))
+        out.append(_grow(counterclockwise(pts), h))
     return out
 
 

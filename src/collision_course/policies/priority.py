@@ -40,9 +40,10 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from ..predictors.base import pair_difference
-from ..walls import Walls
-from .base import POLICIES, SLOW, SPEED_UP, TURN, Options
+from ..sim.geometry import pair_difference
+from ..sim.walls import Walls
+from ..sim.types import SLOW, SPEED_UP, TURN
+from .base import POLICIES, Options
 from .clearance import Neighbours, body_margin, closest_gap, first_clear, wall_margin
 from .deadlock import StuckDetector
 from .latch import Latch

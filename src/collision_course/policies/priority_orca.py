@@ -32,10 +32,11 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from ..walls import Walls
-from ..world import substeps_for
+from ..sim.walls import Walls
+from ..sim.world import substeps_for
 from . import orca_core
-from .base import POLICIES, Command, Options
+from ..sim.types import Command
+from .base import POLICIES, Options
 from .deadlock import StuckDetector, rotate
 from .flags import deviation_flags
 

@@ -1,5 +1,7 @@
 """Collision-course predictors, one module each, found by name in PREDICTORS."""
-from .base import PREDICTORS, Forecast, Options, Predictor, VelocitySource, contact_time
+from ..sim.geometry import contact_time
+from ..sim.types import Forecast
+from .base import PREDICTORS, Options, Predictor, VelocitySource
 from . import cone, cpa, los, none, rollout  # noqa: F401  (registration)
 
 __all__ = ["PREDICTORS", "Forecast", "Options", "Predictor", "VelocitySource", "contact_time"]

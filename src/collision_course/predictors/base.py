@@ -8,7 +8,9 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from ..registry import Registry
-from ..state import BodyTable, Observation
+from ..sim.state import BodyTable, Observation
+from ..sim.types import Forecast
+from ..sim.geometry import pair_difference
 
 
 class Options(BaseModel):
@@ -21,35 +23,6 @@ class Options(BaseModel):
                                 "of the observed positions only (all the thesis's robot has)")
 
 
-from dataclasses import field as _field  # noqa: E402  (wall fields below)
-
-
-@dataclass(frozen=True)
-class Forecast:
-    """Pairs (i < j) on collision course with their estimated time to contact (s)."""
-
-    predictor: str
-    i: np.ndarray
-    j: np.ndarray
-    ttc: np.ndarray
-    # Robots on course for a static wall (optional, empty by default; see walls.py):
-    # robot index, wall index (into the scenario's walls) and time to contact.
-    wall_i: np.ndarray = _field(default_factory=lambda: np.empty(0, np.int64))
-    wall: np.ndarray = _field(default_factory=lambda: np.empty(0, np.int64))
-    wall_ttc: np.ndarray = _field(default_factory=lambda: np.empty(0, float))
-
-    @classmethod
-    def empty(cls, predictor: str) -> "Forecast":
-        z = np.empty(0, np.int64)
-        return cls(predictor, z, z, np.empty(0, float))
-
-    def __len__(self) -> int:
-        return len(self.i)
-
-    def keys(self, n: int) -> np.ndarray:
-        return self.i * n + self.j
-
-
 class Predictor(Protocol):
     name: ClassVar[str]
     Options: ClassVar[type[BaseModel]]
@@ -60,31 +33,6 @@ class Predictor(Protocol):
 
 
 PREDICTORS: Registry = Registry("predictor")
-
-
-def contact_time(dp: np.ndarray, dv: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """Smallest t >= 0 with |dp + dv t| = R, 0 if already overlapping, inf if never.
-
-    The closed form for constant-velocity circles; `cpa` warns on it and the tests hold the
-    physics to it.
-    """
-    dpx, dpy, dvx, dvy = dp[..., 0], dp[..., 1], dv[..., 0], dv[..., 1]
-    a = dvx * dvx + dvy * dvy            # columns, not .sum(axis=-1): 3x faster on (n, 2)
-    b = 2.0 * (dpx * dvx + dpy * dvy)
-    c = dpx * dpx + dpy * dpy - R * R
-    disc = b * b - 4.0 * a * c
-    closing = (b < 0) & (disc >= 0) & (a > 0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        root = (-b - np.sqrt(np.where(closing, disc, 0.0))) / np.where(closing, 2.0 * a, 1.0)
-    t = np.where(closing, np.maximum(root, 0.0), np.inf)
-    return np.where(c <= 0, 0.0, t)
-
-
-def pair_difference(a: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
-    """a[j] - a[i] for (N, 2) arrays, gathered column by column: fancy-indexing whole rows
-    of an (N, 2) array is about ten times slower, and this runs over every candidate pair."""
-    x, y = a[:, 0], a[:, 1]
-    return np.column_stack((x[j] - x[i], y[j] - y[i]))
 
 
 class VelocitySource:

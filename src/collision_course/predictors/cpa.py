@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import PREDICTORS, ConstantVelocityPredictor, contact_time
+from ..sim.geometry import contact_time
+from .base import PREDICTORS, ConstantVelocityPredictor
 
 
 @PREDICTORS.register("cpa")

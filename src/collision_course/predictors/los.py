@@ -17,7 +17,8 @@ from typing import Optional
 import numpy as np
 from pydantic import Field
 
-from .base import PREDICTORS, Forecast, Options
+from ..sim.types import Forecast
+from .base import PREDICTORS, Options
 
 
 class LOSOptions(Options):

@@ -1,7 +1,8 @@
 """`none`: never warns. The passive baseline for measuring what prediction buys."""
 from __future__ import annotations
 
-from .base import PREDICTORS, Forecast, Options
+from ..sim.types import Forecast
+from .base import PREDICTORS, Options
 
 
 @PREDICTORS.register("none")

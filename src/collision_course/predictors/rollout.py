@@ -20,8 +20,9 @@ import numpy as np
 from pydantic import Field
 
 from ..errors import UserError
-from ..world import WALL
-from .base import PREDICTORS, Forecast, Options, VelocitySource
+from ..sim.world import WALL
+from ..sim.types import Forecast
+from .base import PREDICTORS, Options, VelocitySource
 
 
 class RolloutOptions(Options):

@@ -13,11 +13,11 @@ from ..errors import UserError
 from ..policies import POLICIES
 from ..predictors import PREDICTORS
 from ..scenario.schema import PluginSpec, Scenario
-from ..simulation import Simulation
+from ..sim.simulation import Simulation
 from .draw import Layers, STYLE, draw_frame, draw_key_table, fitted_view, world_rect
 from .pygame_canvas import PygameCanvas, new_surface, pygame
 from .scene import Facts, History
-from .view import pick
+from .camera import pick
 
 HELP = [("space", "pause / resume"), ("right", "one step"), ("+  -", "faster / slower"),
         ("r", "restart"), ("wheel", "zoom"), ("drag", "pan"), ("f", "fit the world again"),

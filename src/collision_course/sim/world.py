@@ -21,7 +21,7 @@ import numpy as np
 import pymunk
 import pymunk.batch as pb
 
-from .scenario.schema import Scenario, auto_substeps
+from ..scenario.schema import Scenario, auto_substeps
 
 WALL = -1
 DRIVE_ACCEL = 100.0   # m/s^2 the velocity servo may apply; contacts are not capped

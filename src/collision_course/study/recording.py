@@ -15,21 +15,21 @@ from typing import Any
 
 import numpy as np
 
-from .errors import UserError
+from ..errors import UserError
 
 MARKER = ".collision-course"
 
 
-def _clean(obj: Any) -> Any:
+def json_safe(obj: Any) -> Any:
     """NaN and inf never reach a file: they become null."""
     if isinstance(obj, float):
         return obj if math.isfinite(obj) else None
     if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
+        return {k: json_safe(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
+        return [json_safe(v) for v in obj]
     if isinstance(obj, np.generic):
-        return _clean(obj.item())
+        return json_safe(obj.item())
     return obj
 
 
@@ -49,7 +49,7 @@ def write_atomic(path: str | Path, data: bytes | str) -> None:
 
 
 def write_json(path: str | Path, obj: Any) -> None:
-    write_atomic(path, json.dumps(_clean(obj), indent=2, allow_nan=False) + "\n")
+    write_atomic(path, json.dumps(json_safe(obj), indent=2, allow_nan=False) + "\n")
 
 
 def prepare_out_dir(out: str | Path, force: bool = False) -> Path:
@@ -71,11 +71,11 @@ _ENCODER = json.JSONEncoder(allow_nan=False, separators=(", ", ": "))
 def event_line(ev: dict) -> str:
     """One event as JSON. Events are nearly always plain and finite, so they are encoded as they
     are (a reused C encoder, about 2x faster than json.dumps); only one that the encoder refuses
-    (NaN, inf, a numpy integer) takes the slow path through `_clean`, giving the same text."""
+    (NaN, inf, a numpy integer) takes the slow path through `json_safe`, giving the same text."""
     try:
         return _ENCODER.encode(ev)
     except (ValueError, TypeError):
-        return _ENCODER.encode(_clean(ev))
+        return _ENCODER.encode(json_safe(ev))
 
 
 class EventLog:

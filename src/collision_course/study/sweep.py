@@ -18,8 +18,8 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Callable, Iterable
 
-from .errors import UserError
-from .recording import _clean, prepare_out_dir, write_json
+from ..errors import UserError
+from .recording import json_safe, prepare_out_dir, write_json
 
 RESULTS = "results.jsonl"
 
@@ -51,7 +51,7 @@ def execute(task: Task) -> dict:
         row["error"] = f"{type(exc).__name__}: {exc}"
         row["traceback"] = traceback.format_exc(limit=5)
     row["wall_time_s"] = round(time.perf_counter() - started, 4)
-    return _clean(row)
+    return json_safe(row)
 
 
 def flatten(d: dict, prefix: str = "") -> dict:
@@ -68,8 +68,8 @@ def flatten(d: dict, prefix: str = "") -> dict:
 def _simulate(task: Task) -> dict:
     from .metrics import MetricsCollector
     from .runner import run_to_folder
-    from .scenario import scenario_from_data
-    from .simulation import Simulation
+    from ..scenario import scenario_from_data
+    from ..sim.simulation import Simulation
     from .sweep_spec import import_plugins
 
     import_plugins(list(task.plugins))
@@ -155,7 +155,7 @@ def _result(future, task: Task) -> dict:
     try:
         return future.result()
     except Exception as exc:
-        return _clean({"run": task.index, "run_id": task.run_id, "scenario": task.scenario,
+        return json_safe({"run": task.index, "run_id": task.run_id, "scenario": task.scenario,
                        "seed": task.seed, **{f"param.{k}": v for k, v in task.params.items()},
                        "error": f"worker failed: {type(exc).__name__}: {exc}", "wall_time_s": None})
 

@@ -47,7 +47,7 @@ def finite_or_none(x: float) -> float | None:
 # A module adds one with `METRIC_EXTENSIONS.append(Factory)` and lists itself in
 # EXTENSION_MODULES, so that every run, from the CLI or the API, reports it.
 METRIC_EXTENSIONS: list[Callable[[], Any]] = []
-EXTENSION_MODULES: list[str] = ["collision_course.scoring", "collision_course.avoidance_metrics"]
+EXTENSION_MODULES: list[str] = ["collision_course.study.scoring", "collision_course.study.avoidance_metrics"]
 
 
 def _load_extensions() -> None:

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from .errors import UserError
+from ..errors import UserError
 
 MAX_PAIRS = 4
 MAX_SPEED_ROBOTS = 12
@@ -89,7 +89,7 @@ def _add_scenario(run: RunData, scenario) -> None:
     if scenario is None:
         return
     if not hasattr(scenario, "bodies"):
-        from .scenario import load_scenario
+        from ..scenario import load_scenario
         scenario = load_scenario(scenario)
     radius = {b.id: b.radius for b in scenario.bodies()}
     if set(run.ids) <= set(radius):

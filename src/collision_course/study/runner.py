@@ -11,8 +11,8 @@ import yaml
 
 from .metrics import MetricsCollector
 from .recording import EventLog, MetricsFile, TrajectoryLog, prepare_out_dir, write_atomic
-from .scenario.schema import Scenario
-from .simulation import Listener, Simulation
+from ..scenario.schema import Scenario
+from ..sim.simulation import Listener, Simulation
 
 
 def write_scenario(scenario: Scenario, path: Path) -> None:

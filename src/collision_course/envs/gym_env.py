@@ -1,7 +1,7 @@
 """A Gymnasium environment: one robot (the ego) driven by an agent, the rest by the scenario.
 
     import gymnasium as gym
-    import collision_course.gym_env  # registers CollisionCourse-v0
+    import collision_course.envs.gym_env  # registers CollisionCourse-v0
     env = gym.make("CollisionCourse-v0", scenario="scenarios/head_on.yaml", render_mode="rgb_array")
     obs, info = env.reset(seed=0)
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
@@ -68,10 +68,10 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from .policies.base import Command, Context
-from .scenario import read_yaml, scenario_from_data
-from .scenario.schema import Scenario
-from .simulation import Simulation, StepRecord
+from ..sim.types import Command, Context
+from ..scenario import read_yaml, scenario_from_data
+from ..scenario.schema import Scenario
+from ..sim.simulation import Simulation, StepRecord
 
 ENV_ID = "CollisionCourse-v0"
 ROW = 6                         # present, dx, dy, dvx, dvy, radius_sum
@@ -263,7 +263,7 @@ class CollisionCourseEnv(gym.Env):
         if self.sim is None:
             raise gym.error.ResetNeeded("call reset() before render()")
         import pygame
-        from .render.draw import draw_frame
+        from ..render.draw import draw_frame
 
         frame = self._history.state_frame(self.sim)
         if self._record is not None:       # the warnings and maneuvers of the last step
@@ -280,9 +280,9 @@ class CollisionCourseEnv(gym.Env):
     # --- parts ----------------------------------------------------------------------------
     def _start_render(self) -> None:
         """The same pieces as `run --gif` (render/output.py): a History, a pygame canvas, draw_frame."""
-        from .render.draw import Layers
-        from .render.pygame_canvas import PygameCanvas, new_surface
-        from .render.scene import Facts, History
+        from ..render.draw import Layers
+        from ..render.pygame_canvas import PygameCanvas, new_surface
+        from ..render.scene import Facts, History
 
         self._history = History(Facts.from_sim(self.sim))
         if self._canvas is None or self._canvas.size != self.render_size:
@@ -344,4 +344,4 @@ class CollisionCourseEnv(gym.Env):
 
 
 if ENV_ID not in gym.registry:
-    gym.register(id=ENV_ID, entry_point="collision_course.gym_env:CollisionCourseEnv")
+    gym.register(id=ENV_ID, entry_point="collision_course.envs.gym_env:CollisionCourseEnv")

@@ -14,10 +14,11 @@ from typing import Any, Iterable, Protocol
 
 import numpy as np
 
-from .errors import PluginError
-from .policies import ACTIONS, POLICIES, Command, Context
-from .predictors import PREDICTORS, Forecast
-from .scenario.schema import PluginSpec, Scenario
+from ..errors import PluginError
+from ..policies import POLICIES
+from ..predictors import PREDICTORS
+from .types import ACTIONS, Command, Context, Forecast
+from ..scenario.schema import PluginSpec, Scenario
 from .state import BodyTable, NeighbourCache, Observation
 from .keysets import member
 from .kinematics import Kinematics

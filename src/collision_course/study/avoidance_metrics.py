@@ -85,8 +85,8 @@ def passive_twin_contacts(scenario) -> int:
     """Robot contacts of the same scenario and seed with no prediction and no avoidance (cached)."""
     key = _twin_key(scenario)
     if key not in _TWINS:
-        from .scenario.schema import PluginSpec
-        from .simulation import Simulation
+        from ..scenario.schema import PluginSpec
+        from ..sim.simulation import Simulation
         counter = _ContactCounter()
         Simulation(scenario, predictor=PluginSpec(kind="none"), avoidance=PluginSpec(kind="none"),
                    listeners=[counter], keep_events=False).run()

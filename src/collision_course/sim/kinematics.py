@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .policies.base import Command
+from .types import Command
 
 
 class Kinematics:

@@ -19,10 +19,10 @@ from typing import Annotated, Any, Union
 
 from pydantic import Field
 
-from .errors import ScenarioError
-from .registry import did_you_mean
-from .scenario.loader import line_of, load_scenario, read_yaml, scenario_from_data, validate_model
-from .scenario.schema import Strict
+from ..errors import ScenarioError
+from ..registry import did_you_mean
+from ..scenario.loader import line_of, load_scenario, read_yaml, scenario_from_data, validate_model
+from ..scenario.schema import Strict
 
 Seed = Annotated[int, Field(strict=True, ge=0, le=2**63 - 1)]
 

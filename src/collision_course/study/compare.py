@@ -19,8 +19,8 @@ from scipy import stats
 
 from .metrics import MetricsCollector
 from .recording import prepare_out_dir, write_atomic, write_json
-from .scenario.schema import PluginSpec, Scenario
-from .simulation import Simulation
+from ..scenario.schema import PluginSpec, Scenario
+from ..sim.simulation import Simulation
 
 # (metrics.json key, column title, lower is better?)
 COLUMNS = [

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .scenario.schema import Scenario
+from ..scenario.schema import Scenario
 
 
 @dataclass(frozen=True)

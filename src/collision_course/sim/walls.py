@@ -16,12 +16,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .predictors.base import contact_time
+from .geometry import contact_time
 
 EMPTY_I = np.empty(0, np.int64)
 
 
-def _ccw(points: np.ndarray) -> np.ndarray:
+def counterclockwise(points: np.ndarray) -> np.ndarray:
     """Polygon vertices counter-clockwise (RVO2 wants that, and the inside test relies on it)."""
     x, y = points[:, 0], points[:, 1]
     area = 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
@@ -45,7 +45,7 @@ class Walls:
         for k, w in enumerate(scenario.walls):
             pts = np.array(w.points, dtype=float)
             if w.kind == "polygon":
-                pts = _ccw(pts)
+                pts = counterclockwise(pts)
                 ends = np.roll(pts, -1, axis=0)
             else:
                 ends = pts[1:]
@@ -55,7 +55,7 @@ class Walls:
             rad.append(np.full(len(pts), w.thickness / 2))
             owner.append(np.full(len(pts), k))
             names.append(w.id or f"walls[{k}]")
-            polys.append(_ccw(np.array(w.points, float)) if w.kind == "polygon" else np.array(w.points, float))
+            polys.append(counterclockwise(np.array(w.points, float)) if w.kind == "polygon" else np.array(w.points, float))
         if not names:
             z = np.empty((0, 2))
             return cls(z, z, np.empty(0), EMPTY_I, (), ())

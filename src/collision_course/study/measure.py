@@ -17,14 +17,15 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable
 
-from .errors import PluginError, UserError
-from .predictors import PREDICTORS, Forecast
-from .registry import UnknownName
-from .scenario.loader import read_yaml, scenario_from_data
-from .scenario.schema import PluginSpec
+from ..errors import PluginError, UserError
+from ..predictors import PREDICTORS
+from ..sim.types import Forecast
+from ..registry import UnknownName
+from ..scenario.loader import read_yaml, scenario_from_data
+from ..scenario.schema import PluginSpec
 from .scoring import ContactTracker, Episode, EpisodeTracker, aggregate, score
-from .simulation import Simulation
-from .state import NeighbourCache
+from ..sim.simulation import Simulation
+from ..sim.state import NeighbourCache
 
 DEFAULT_PREDICTORS = "los,cpa,cone,rollout"
 DEFAULT_HORIZONS = "1,2,3,5"

@@ -1,0 +1,5 @@
+"""Learning environments over the engine: the Gymnasium env (one ego robot).
+
+Optional extras: importing a module here imports its framework. May import `sim`, `scenario`,
+`render` (for frames) and the plug-in packages; never `cli`.
+"""
