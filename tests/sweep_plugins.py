@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from collision_course.policies import POLICIES, Options as PolicyOptions
-from collision_course.predictors import PREDICTORS, Forecast, Options
+from collision_course.policies import POLICIES, Policy
+from collision_course.predictors import PREDICTORS, Forecast, Predictor
 
 
 def failing_predictor(name: str, at_step: int, error: Exception) -> None:
@@ -17,13 +17,7 @@ def failing_predictor(name: str, at_step: int, error: Exception) -> None:
     if name in PREDICTORS:
         return
 
-    @PREDICTORS.register(name)
-    class Failing:
-        Options = Options
-
-        def __init__(self, options, table):
-            self.options = options
-
+    class Failing(Predictor, name=name):
         def predict(self, obs):
             if obs.step == at_step:
                 raise error
@@ -35,13 +29,7 @@ def failing_policy(name: str, at_step: int, error: Exception) -> None:
     if name in POLICIES:
         return
 
-    @POLICIES.register(name)
-    class Failing:
-        Options = PolicyOptions
-
-        def __init__(self, options, table, scenario):
-            self.options = options
-
+    class FailingPolicy(Policy, name=name):
         def adjust(self, obs, preferred, forecast, ctx):
             if obs.step == at_step:
                 raise error

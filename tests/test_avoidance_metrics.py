@@ -18,10 +18,18 @@ DT = 0.5
 
 
 def fake_sim(sc, t_end, pos_end, done_end):
+    """What a listener may read of the simulation: table, dt, t, state(), avoidance_spec, scenario."""
     table = BodyTable.from_scenario(sc)
-    world = SimpleNamespace(state=lambda: (pos_end, np.zeros_like(pos_end)))
-    return SimpleNamespace(nr=len(sc.robots), table=table, steering=Steering(sc, DT), dt=DT, t=t_end,
-                           world=world, done=done_end, avoidance_spec=SimpleNamespace(kind="none"), scenario=sc)
+    return SimpleNamespace(nr=len(sc.robots), table=table, dt=DT, t=t_end,
+                           state=lambda: {"pos": pos_end, "done": done_end},
+                           avoidance_spec=SimpleNamespace(kind="none"), scenario=sc)
+
+
+def fake_record(sc, pos, done, events):
+    """A StepRecord's fields the avoidance metrics read, goals from the scenario's steering."""
+    st = Steering(sc, DT)
+    return SimpleNamespace(pos=pos, done=done, events=events, goal=st.goal.copy(), has_goal=st.has_goal,
+                           goal_tolerance=st.tolerance)
 
 
 def test_metrics_of_three_known_paths():
@@ -56,7 +64,7 @@ def test_metrics_of_three_known_paths():
             events.append({"t": 7.5, "type": "contact", "a": "b", "b": "wall", "wall": "bounds"})
         done = np.array([t > 3.5, t > 7.5, False])
         sim.t = t + DT
-        m.on_step(sim, SimpleNamespace(pos=pos[k], done=done, events=events))
+        m.on_step(sim, fake_record(sc, pos[k], done, events))
     m.on_finish(sim, True)
     out = m.metrics(sim)
     assert out["robot_contacts"] == 1 and out["robot_wall_contacts"] == 1

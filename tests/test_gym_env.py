@@ -171,10 +171,9 @@ def test_head_on_contact_is_penalised_as_pymunk_reports_it():
 
 def test_the_other_robots_still_avoid_by_their_policy():
     def run(sc):
-        env = CollisionCourseEnv(sc, ego="b")               # equal priorities: the lower id (a) turns
-        env.reset(seed=0)
         seen = Collect()
-        env.unwrapped.sim.listeners.append(seen)
+        env = CollisionCourseEnv(sc, ego="b", listeners=[seen])   # equal priorities: the lower id (a) turns
+        env.reset(seed=0)
         done = False
         while not done:
             *_, terminated, truncated, info = env.step(np.zeros(2))    # b ignores a

@@ -31,8 +31,7 @@ def passive_with_rollout(contact):
     sc = scenario_from_data(crossing_doc(contact))
     sim = Simulation(sc, predictor=PluginSpec(kind="none"), avoidance=PluginSpec(kind="none"))
     cls = PREDICTORS.get("rollout")
-    pred = cls(cls.Options(horizon=H), sim.table)
-    pred.attach(sim)
+    pred = cls.build(cls.Options(horizon=H), sim.context)
     forecasts, contacts = [], []
     while not sim.finished:
         pos, vel = sim.world.state()
@@ -70,7 +69,7 @@ def test_rollout_refuses_more_robots_than_its_limit():
         Simulation(sc, predictor=PluginSpec(kind="rollout", max_robots=5))
 
 
-def test_rollout_in_a_run_is_attached_and_deterministic():
+def test_rollout_in_a_run_is_built_with_the_world_and_deterministic():
     doc = crossing_doc("physical") | {"predictor": {"kind": "rollout", "horizon": 1.5}}
     a = Simulation(scenario_from_data(doc)).run()
     b = Simulation(scenario_from_data(doc)).run()
@@ -84,18 +83,18 @@ def test_rollout_respects_sensing_range():
     sc = scenario_from_data(doc)
     sim = Simulation(sc, predictor=PluginSpec(kind="none"), avoidance=PluginSpec(kind="none"))
     cls = PREDICTORS.get("rollout")
-    pred = cls(cls.Options(horizon=5.0), sim.table)
-    pred.attach(sim)
+    pred = cls(cls.Options(horizon=5.0), sim.table, sim.world)
     pos, vel = sim.world.state()
     assert len(pred.predict(Observation(0.0, 0, pos, vel, sim.table))) > 0
     assert len(pred.predict(Observation(0.0, 0, pos, vel, sim.table, sensing_range=0.5))) == 0
 
 
-def test_unattached_rollout_says_what_it_needs():
+def test_rollout_is_built_with_the_world_it_forks():
+    """No attach step: the simulation builds it from its BuildContext, world included, and a
+    rollout built outside is given the world at construction too."""
     sc = scenario_from_data(crossing_doc("ghost"))
-    sim = Simulation(sc, predictor=PluginSpec(kind="none"), avoidance=PluginSpec(kind="none"))
+    sim = Simulation(sc, predictor=PluginSpec(kind="rollout", horizon=2.0), avoidance=PluginSpec(kind="none"))
+    assert sim.predictor.world is sim.world and not hasattr(sim.predictor, "attach")
     cls = PREDICTORS.get("rollout")
-    pred = cls(cls.Options(), sim.table)
-    pos, vel = sim.world.state()
-    with pytest.raises(RuntimeError, match="attach"):
-        pred.predict(Observation(0.0, 0, pos, vel, sim.table))
+    with pytest.raises(TypeError):
+        cls(cls.Options(), sim.table)            # the world is a required argument

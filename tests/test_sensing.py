@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from collision_course.predictors import Forecast
+from collision_course.predictors import PREDICTORS, Forecast
 from collision_course.scenario import scenario_from_data
 from collision_course.scenario.schema import PluginSpec
 from collision_course.sim.simulation import Simulation
@@ -16,7 +16,9 @@ def doc(seed=0, **sensing):
 
 
 class Recorder:
-    """Stands in for the predictor: keeps every observation it is shown."""
+    """The run's predictor: keeps every observation it is shown."""
+
+    name = "none"
 
     def __init__(self, options):
         self.options, self.seen = options, []
@@ -27,10 +29,8 @@ class Recorder:
 
 
 def observe(d):
-    sim = Simulation(scenario_from_data(d), predictor=PluginSpec(kind="none"),
-                     avoidance=PluginSpec(kind="none"))
-    rec = Recorder(sim.predictor.options)
-    sim.predictor = rec
+    rec = Recorder(PREDICTORS.get("none").Options())
+    sim = Simulation(scenario_from_data(d), predictor=rec, policy=PluginSpec(kind="none"))
     truth = []
     while not sim.finished:
         truth.append(sim.world.state())

@@ -42,16 +42,15 @@ def rss_mb() -> float:
 class NewGoals:
     """A listener that sends each arrived robot to a fresh random goal (seeded)."""
 
-    def __init__(self, sim: Simulation, seed: int = 1):
+    def __init__(self, scenario, seed: int = 1):
         self.rng = np.random.default_rng(seed)
-        xmin, ymin, xmax, ymax = sim.scenario.world.bounds
+        xmin, ymin, xmax, ymax = scenario.world.bounds
         self.lo, self.hi = np.array([xmin + 1, ymin + 1]), np.array([xmax - 1, ymax - 1])
 
     def on_step(self, sim, record) -> None:
-        arrived = np.flatnonzero(sim.done)
+        arrived = np.flatnonzero(record.done)
         if len(arrived):
-            sim.steering.goal[arrived] = self.rng.uniform(self.lo, self.hi, (len(arrived), 2))
-            sim.done[arrived] = False
+            sim.set_goals(arrived, self.rng.uniform(self.lo, self.hi, (len(arrived), 2)))
 
     def on_finish(self, sim, complete) -> None:
         pass
@@ -62,9 +61,9 @@ def soak(robots: int, steps: int, every: int, folder: Path, samples: int = 20,
     """Run and return (step, RSS MB) samples, the first taken after a warm-up."""
     sc = crowd(robots, duration=steps * 0.05 + 1.0)
     collector = MetricsCollector() if extensions else MetricsCollector(extensions=[])
-    sim = Simulation(sc, keep_events=False)
-    sim.listeners = [collector, EventLog(folder / "events.jsonl"),
-                     TrajectoryLog(folder / "trajectory.csv", every), NewGoals(sim)]
+    sim = Simulation(sc, keep_events=False,
+                     listeners=[collector, EventLog(folder / "events.jsonl"),
+                                TrajectoryLog(folder / "trajectory.csv", every), NewGoals(sc)])
     warm = min(500, steps // 10)
     sim.run(warm)
     gc.collect()

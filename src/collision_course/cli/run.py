@@ -67,7 +67,7 @@ def main(args) -> int:
     listeners = render_listeners(args)
     with interruptible():
         summary = run_to_folder(sc, args.out, force=args.force, listeners=listeners,
-                                trajectory_every=args.trajectory_every)
+                                trajectory_every=args.trajectory_every, freeze_gc=True)
     if args.plots:
         from ..render.plots import plot_run
         plot_run(args.out)

@@ -9,9 +9,10 @@
 The ego is one robot of the scenario. Every other robot keeps the scenario's predictor and
 avoidance policy, obstacles move as they always do, and contacts are pymunk's (the project's
 ground truth): the environment is the ordinary `Simulation` loop, stepped one control step per
-`env.step`. The core loop is not changed. The ego is driven by wrapping `sim.policy` in
-`EgoOverride`, which calls the scenario's policy and then overwrites the ego's row of the
-`Command` with the action (and its maneuver flag with 0). What the policy returns still goes
+`env.step`. The core loop is not changed. The ego is driven by building the Simulation with
+`EgoOverride` as its policy: a `PolicyWrapper` (as Gymnasium's Wrapper is for envs) around the
+scenario's policy, which calls it and then overwrites the ego's row of the `Command` with the
+action (and its maneuver flag with 0). What the policy returns still goes
 through `Kinematics.limit`, so a scenario's unicycle limits (max_turn_rate, max_accel) bind the
 agent exactly as they bind every other robot.
 
@@ -62,7 +63,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 import gymnasium as gym
 import numpy as np
@@ -71,7 +72,10 @@ from gymnasium import spaces
 from ..sim.types import Command, Context
 from ..scenario import read_yaml, scenario_from_data
 from ..scenario.schema import Scenario
-from ..sim.simulation import Simulation, StepRecord
+from ..policies import Policy, PolicyWrapper
+from ..registry import POLICIES
+from ..sim.simulation import Listener, Simulation, StepRecord, build_plugin
+from ..sim.types import BuildContext
 
 ENV_ID = "CollisionCourse-v0"
 ROW = 6                         # present, dx, dy, dvx, dvy, radius_sum
@@ -79,7 +83,7 @@ HEAD = 3                        # goal dx, goal dy, speed
 MAX_SEED = 2**63 - 1            # the schema's limit on `seed`
 
 
-class EgoOverride:
+class EgoOverride(PolicyWrapper):
     """The scenario's policy for everyone, then the agent's command for the ego.
 
     The ego's preferred command is replaced by the agent's before the inner policy runs, so a
@@ -88,26 +92,22 @@ class EgoOverride:
     reciprocal policy such as ORCA assumes the ego takes half the avoidance; it does not).
     """
 
-    def __init__(self, inner, ego: int):
-        self.inner, self.ego = inner, ego
+    def __init__(self, inner: Policy, ego: int):
+        super().__init__(inner)
+        self.ego = ego
         self.command: tuple[float, float] | None = None     # (heading rad, speed m/s) of this step
 
     def adjust(self, obs, preferred: Command, forecast, ctx: Context):
         if self.command is not None:
             preferred = preferred.copy()
             preferred.heading[self.ego], preferred.speed[self.ego] = self.command
-        command, flags = self.inner.adjust(obs, preferred, forecast, ctx)
+        command, flags = self.policy.adjust(obs, preferred, forecast, ctx)
         command = command.copy()
         flags = np.array(flags, dtype=np.int8, copy=True)
         if self.command is not None:
             command.heading[self.ego], command.speed[self.ego] = self.command
         flags[self.ego] = 0
         return command, flags
-
-    def __getattr__(self, name):       # anything else a caller reads (e.g. options) is the inner's
-        if name == "inner":
-            raise AttributeError(name)
-        return getattr(self.inner, name)
 
 
 class CollisionCourseEnv(gym.Env):
@@ -118,7 +118,10 @@ class CollisionCourseEnv(gym.Env):
     def __init__(self, scenario: Scenario | str | Path, ego: str | int = 0, neighbours: int = 6,
                  render_mode: str | None = None, *, progress_weight: float = 1.0,
                  contact_penalty: float = 1.0, time_penalty: float = 0.01, goal_reward: float = 0.0,
-                 turn_rate: float = 180.0, render_size: tuple[int, int] = (480, 480)):
+                 turn_rate: float = 180.0, render_size: tuple[int, int] = (480, 480),
+                 listeners: Sequence[Listener] = ()):
+        """`listeners` are handed to every episode's Simulation (each sees all StepRecords)."""
+        self._listeners = tuple(listeners)
         if isinstance(scenario, Scenario):
             self._data, self._src, self._node, base = None, "<scenario>", None, scenario
         else:
@@ -202,9 +205,13 @@ class CollisionCourseEnv(gym.Env):
             raise ValueError(f"seed {seed}: must be 0..{MAX_SEED}")
         episode_seed = int(seed) if seed is not None else int(self.np_random.integers(0, 2**31))
         sc = self._scenario(episode_seed)
-        self.sim = sim = Simulation(sc, keep_events=False)
-        self._policy = EgoOverride(sim.policy, self.ego_index)
-        sim.policy = self._policy
+        ego = self.ego_index
+
+        def ego_override(ctx: BuildContext) -> EgoOverride:
+            return EgoOverride(build_plugin(POLICIES, sc.avoidance, ctx), ego)
+
+        self.sim = sim = Simulation(sc, policy=ego_override, listeners=self._listeners, keep_events=False)
+        self._policy = sim.policy
         robot = sc.robots[self.ego_index]
         self._goal = np.array(robot.goal, float)
         self._top_speed = float(sim.table.top_speed[self.ego_index])

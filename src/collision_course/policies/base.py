@@ -2,28 +2,62 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar, Protocol
+from typing import Any, ClassVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict
 
-from ..registry import Registry
+from ..registry import POLICIES, Plugin
+from ..scenario.schema import Scenario
 from ..sim.state import BodyTable, Observation
-from ..sim.types import Command, Context, Forecast
+from ..sim.types import BuildContext, Command, Context, Forecast
+
 
 class Options(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
-class Policy(Protocol):
-    name: ClassVar[str]
-    Options: ClassVar[type[BaseModel]]
+class Policy(Plugin, registry=POLICIES):
+    """Base of every avoidance policy: `class Mine(Policy, name="mine")` registers it as `mine`.
 
-    def __init__(self, options: BaseModel, table: BodyTable, scenario) -> None: ...
+    The simulation makes one with `build(options, ctx)`, by default `cls(options, ctx.table,
+    ctx.scenario)`; override `build` to take something else from the context.
+    """
+
+    Options: ClassVar[type[BaseModel]] = Options
+    options: Any
+
+    def __init__(self, options: Any, table: BodyTable, scenario: Scenario) -> None:
+        self.options = options
+
+    @classmethod
+    def build(cls, options: Any, ctx: BuildContext) -> Policy:
+        return cls(options, ctx.table, ctx.scenario)
 
     def adjust(self, obs: Observation, preferred: Command, forecast: Forecast,
                ctx: Context) -> tuple[Command, np.ndarray]:
         """Return the commands to steer by and the maneuver flags (n_robots,) of this step."""
+        raise NotImplementedError
 
 
-POLICIES: Registry = Registry("avoidance policy")
+class PolicyWrapper(Policy):
+    """A policy that changes what another one decides, as Gymnasium's `Wrapper` changes an env.
+
+    It owns the wrapped policy (`self.policy`) and by default passes every call through;
+    a subclass overrides `adjust` (the Gym env's ego override replaces one robot's command).
+    Built around an existing policy, so it is never registered by name.
+    """
+
+    def __init__(self, policy: Policy) -> None:
+        self.policy = policy
+        self.options = policy.options
+        self.name = policy.name    # type: ignore[misc]  # events and metrics name the wrapped policy
+
+    @property
+    def unwrapped(self) -> Policy:
+        inner = self.policy
+        return inner.unwrapped if isinstance(inner, PolicyWrapper) else inner
+
+    def adjust(self, obs: Observation, preferred: Command, forecast: Forecast,
+               ctx: Context) -> tuple[Command, np.ndarray]:
+        return self.policy.adjust(obs, preferred, forecast, ctx)

@@ -3,11 +3,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import POLICIES, Options
+from .base import Options, Policy
 
 
-@POLICIES.register("none")
-class NoAvoidance:
+class NoAvoidance(Policy, name="none"):
     Options = Options
 
     def __init__(self, options, table, scenario):

@@ -18,7 +18,7 @@ from pydantic import Field
 
 from ..sim.walls import counterclockwise
 from ..sim.types import Command
-from .base import POLICIES, Options
+from .base import Options, Policy
 from .flags import deviation_flags
 
 
@@ -68,8 +68,7 @@ def _grow(poly: np.ndarray, h: float) -> np.ndarray:
     return poly + bis * (h / cos_half)[:, None]
 
 
-@POLICIES.register("orca")
-class ORCAPolicy:
+class ORCAPolicy(Policy, name="orca"):
     Options = ORCAOptions
 
     def __init__(self, options, table, scenario):

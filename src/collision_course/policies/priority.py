@@ -43,7 +43,7 @@ from pydantic import Field
 from ..sim.geometry import pair_difference
 from ..sim.walls import Walls
 from ..sim.types import SLOW, SPEED_UP, TURN
-from .base import POLICIES, Options
+from .base import Options, Policy
 from .clearance import Neighbours, body_margin, closest_gap, first_clear, wall_margin
 from .deadlock import StuckDetector
 from .latch import Latch
@@ -95,8 +95,7 @@ def conflict_flags(i, j, table, mode: str) -> np.ndarray:
     return flags
 
 
-@POLICIES.register("priority")
-class PriorityAvoidance:
+class PriorityAvoidance(Policy, name="priority"):
     Options = PriorityOptions
 
     def __init__(self, options, table, scenario):

@@ -36,7 +36,7 @@ from ..sim.walls import Walls
 from ..sim.world import substeps_for
 from . import orca_core
 from ..sim.types import Command
-from .base import POLICIES, Options
+from .base import Options, Policy
 from .deadlock import StuckDetector, rotate
 from .flags import deviation_flags
 
@@ -64,8 +64,7 @@ def responsibility(pi, pj, j_free: np.ndarray, split: str) -> np.ndarray:
     return np.where(j_free, 1.0, share)
 
 
-@POLICIES.register("priority_orca")
-class PriorityORCA:
+class PriorityORCA(Policy, name="priority_orca"):
     Options = PriorityORCAOptions
 
     def __init__(self, options, table, scenario):

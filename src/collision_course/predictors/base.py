@@ -2,14 +2,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import ClassVar, Literal, Protocol
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from ..registry import Registry
+from ..registry import PREDICTORS, Plugin
 from ..sim.state import BodyTable, Observation
-from ..sim.types import Forecast
+from ..sim.types import BuildContext, Forecast
 from ..sim.geometry import pair_difference
 
 
@@ -23,16 +23,26 @@ class Options(BaseModel):
                                 "of the observed positions only (all the thesis's robot has)")
 
 
-class Predictor(Protocol):
-    name: ClassVar[str]
-    Options: ClassVar[type[BaseModel]]
+class Predictor(Plugin, registry=PREDICTORS):
+    """Base of every predictor: `class Mine(Predictor, name="mine")` registers it as `mine`.
 
-    def __init__(self, options: BaseModel, table: BodyTable) -> None: ...
+    `build` is how the simulation makes one: by default `cls(options, ctx.table)`; a predictor
+    that needs more of the run (rollout needs the world to fork) overrides it, so it gets what
+    it needs at construction instead of a handle on the simulation afterwards.
+    """
 
-    def predict(self, obs: Observation) -> Forecast: ...
+    Options: ClassVar[type[BaseModel]] = Options
+    options: Any
 
+    def __init__(self, options: Any, table: BodyTable) -> None:
+        self.options = options
 
-PREDICTORS: Registry = Registry("predictor")
+    @classmethod
+    def build(cls, options: Any, ctx: BuildContext) -> Predictor:
+        return cls(options, ctx.table)
+
+    def predict(self, obs: Observation) -> Forecast:
+        raise NotImplementedError
 
 
 class VelocitySource:
@@ -60,15 +70,13 @@ class VelocitySource:
         return replace(obs, vel=vel)
 
 
-class ConstantVelocityPredictor:
+class ConstantVelocityPredictor(Predictor):
     """Shared frame of the predictors that judge pairs from positions and velocities alone.
 
     Velocities come from the `velocity` option; candidates from the broad phase within a
     radius no pair touching within the horizon can exceed. A subclass says only how it judges
     the candidates: `judge(dp, dv, R) -> (on_course mask, time to contact)`.
     """
-
-    Options = Options
 
     def __init__(self, options, table):
         self.options = options

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import PREDICTORS, ConstantVelocityPredictor
+from .base import ConstantVelocityPredictor
 
 
 def cone_test(dp: np.ndarray, dv: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -37,8 +37,7 @@ def cone_test(dp: np.ndarray, dv: np.ndarray, R: np.ndarray) -> tuple[np.ndarray
     return on_course, np.where(overlap, 0.0, tau)
 
 
-@PREDICTORS.register("cone")
-class ConePredictor(ConstantVelocityPredictor):
+class ConePredictor(ConstantVelocityPredictor, name="cone"):
     """tau <= H implies D - R <= H |dD/dt| <= 2 vmax H: inside the shared candidate radius."""
 
     def judge(self, dp, dv, R):

@@ -9,11 +9,10 @@ from __future__ import annotations
 import numpy as np
 
 from ..sim.geometry import contact_time
-from .base import PREDICTORS, ConstantVelocityPredictor
+from .base import ConstantVelocityPredictor
 
 
-@PREDICTORS.register("cpa")
-class CPAPredictor(ConstantVelocityPredictor):
+class CPAPredictor(ConstantVelocityPredictor, name="cpa"):
     def judge(self, dp, dv, R):
         keep = _may_touch(dp, dv, R)
         t = np.full(len(R), np.inf)

@@ -18,7 +18,7 @@ import numpy as np
 from pydantic import Field
 
 from ..sim.types import Forecast
-from .base import PREDICTORS, Options
+from .base import Options, Predictor
 
 
 class LOSOptions(Options):
@@ -31,8 +31,7 @@ def wrap(angle: np.ndarray) -> np.ndarray:
     return (angle + np.pi) % (2.0 * np.pi) - np.pi
 
 
-@PREDICTORS.register("los")
-class LOSPredictor:
+class LOSPredictor(Predictor, name="los"):
     Options = LOSOptions
 
     def __init__(self, options, table):

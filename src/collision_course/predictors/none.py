@@ -2,11 +2,10 @@
 from __future__ import annotations
 
 from ..sim.types import Forecast
-from .base import PREDICTORS, Options
+from .base import Options, Predictor
 
 
-@PREDICTORS.register("none")
-class NoPredictor:
+class NoPredictor(Predictor, name="none"):
     Options = Options
 
     def __init__(self, options, table):

@@ -9,8 +9,9 @@ contacts of that look-ahead are its warnings, with their times as time to contac
 bodies will be commanded later (goal arrival, turns, avoidance).
 
 Its cost is a physics run of the horizon per control step, so above `max_robots` it refuses
-with a UserError when built, instead of a run that would not finish. It needs the simulation's
-world: whoever drives it calls `attach(sim)` once (`collision-course measure` does).
+with a UserError when built, instead of a run that would not finish. It needs the run's world
+to fork, so it is built with it (`build(options, ctx)` takes `ctx.world`): the simulation and
+`collision-course measure` give it at construction, never a handle on the simulation.
 """
 from __future__ import annotations
 
@@ -20,17 +21,16 @@ import numpy as np
 from pydantic import Field
 
 from ..errors import UserError
-from ..sim.world import WALL
-from ..sim.types import Forecast
-from .base import PREDICTORS, Options, VelocitySource
+from ..sim.types import BuildContext, Forecast
+from ..sim.world import WALL, World
+from .base import Options, Predictor, VelocitySource
 
 
 class RolloutOptions(Options):
     max_robots: int = Field(100, ge=1, le=100_000, description="refuse scenarios with more robots")
 
 
-@PREDICTORS.register("rollout")
-class RolloutPredictor:
+class RolloutPredictor(Predictor, name="rollout"):
     Options = RolloutOptions
 
     @staticmethod
@@ -46,22 +46,20 @@ class RolloutPredictor:
         message = cls._refusal(len(scenario.robots), options)
         return ("max_robots", message) if message else None
 
-    def __init__(self, options, table):
+    def __init__(self, options, table, world: World):
         message = self._refusal(table.n_robots, options)
         if message:
             raise UserError(message)
         self.options = options
         self.table = table
         self.velocity = VelocitySource(options.velocity)
-        self.world = None
+        self.world = world              # forked every step, never stepped itself
 
-    def attach(self, sim) -> None:
-        """Take the world whose geometry and settings the look-ahead copies."""
-        self.world = sim.world
+    @classmethod
+    def build(cls, options, ctx: BuildContext) -> RolloutPredictor:
+        return cls(options, ctx.table, ctx.world)
 
     def predict(self, obs) -> Forecast:
-        if self.world is None:
-            raise RuntimeError("rollout needs the simulation's world: call attach(sim) before predict")
         obs = self.velocity(obs)
         first = self._first_contacts(obs)
         if not first:

@@ -11,18 +11,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Annotated, Any, Literal, Optional
+from typing import Annotated, Any, ClassVar, Literal, Optional
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 from scipy.spatial import cKDTree
 
 from ..errors import ScenarioError
-from ..registry import Registry, UnknownName
+from ..registry import GENERATORS, Plugin, UnknownName
 from .loader import add_expander, line_of, validate_model
 from .schema import World
 
-GENERATORS: Registry = Registry("scenario generator")
 STREAM = 0x67656E          # "gen": keeps generator draws apart from the simulation's noise draws
 MAX_COUNT = 20_000
 TRIES = 2_000              # consecutive failed draws before `random` gives up
@@ -69,6 +68,15 @@ def _unit(deg: np.ndarray) -> np.ndarray:
     return np.column_stack((np.cos(rad), np.sin(rad)))
 
 
+class Generator(Plugin, registry=GENERATORS):
+    """Base of every generator: `class Mine(Generator, name="mine")` registers it as `mine`.
+
+    A generator has an `Options` model and a `layout(options, rng, bounds) -> Layout`.
+    """
+
+    Options: ClassVar[type[BaseModel]]
+
+
 # --- the generators ----------------------------------------------------------------------
 class CircleSwapOptions(Cruise):
     count: Count = Field(description="robots on the circle")
@@ -77,8 +85,7 @@ class CircleSwapOptions(Cruise):
     jitter: NonNeg = Field(0.0, description="random displacement of each start, m")
 
 
-@GENERATORS.register("circle_swap")
-class CircleSwap:
+class CircleSwap(Generator, name="circle_swap"):
     """Robots evenly on a circle, each heading for the antipodal point: all meet in the middle."""
 
     Options = CircleSwapOptions
@@ -106,8 +113,7 @@ class CrossingOptions(Cruise):
     center: Optional[Vec2] = None
 
 
-@GENERATORS.register("crossing")
-class Crossing:
+class Crossing(Generator, name="crossing"):
     """Streams in single file through one crossing point; each robot's goal mirrors its start."""
 
     Options = CrossingOptions
@@ -133,8 +139,7 @@ class RandomOptions(Common):
     margin: NonNeg = Field(0.0, description="keep starts and goals this far off the bounds, m")
 
 
-@GENERATORS.register("random")
-class RandomCrowd:
+class RandomCrowd(Generator, name="random"):
     """Uniform random starts (rejection-sampled, never overlapping), headings, speeds, goals."""
 
     Options = RandomOptions
@@ -165,8 +170,7 @@ class CorridorOptions(Cruise):
     jitter: NonNeg = Field(0.0, description="random displacement of each start, m")
 
 
-@GENERATORS.register("corridor")
-class Corridor:
+class Corridor(Generator, name="corridor"):
     """Two opposing flows along x between the bounds (the corridor's walls); goals mirror starts."""
 
     Options = CorridorOptions

@@ -15,7 +15,7 @@ import yaml
 from pydantic import BaseModel, ValidationError
 
 from ..errors import ScenarioError
-from ..registry import UnknownName, did_you_mean
+from ..registry import POLICIES, PREDICTORS, UnknownName, did_you_mean
 from .schema import FieldProblem, Scenario
 
 MAX_BYTES = 50 * 1024 * 1024
@@ -222,9 +222,6 @@ def scenario_from_data(data: Any, src: str = "<scenario>", node=None) -> Scenari
     for hook in _expanders:
         data = hook(data, src, node)
     scenario = validate_model(Scenario, data, src, node)
-    from ..policies import POLICIES
-    from ..predictors import PREDICTORS
-
     check_plugin(scenario.predictor, PREDICTORS, "predictor", src, node, scenario)
     check_plugin(scenario.avoidance, POLICIES, "avoidance", src, node, scenario)
     return scenario

@@ -8,16 +8,15 @@ from __future__ import annotations
 import gc
 import dataclasses
 import math
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Protocol
+from typing import Any, Callable, Iterable, Iterator, Protocol, Union
 
 import numpy as np
 
 from ..errors import PluginError
-from ..policies import POLICIES
-from ..predictors import PREDICTORS
-from .types import ACTIONS, Command, Context, Forecast
+from ..registry import POLICIES, PREDICTORS, Registry
+from .types import ACTIONS, BuildContext, Command, Context, Forecast
 from ..scenario.schema import PluginSpec, Scenario
 from .state import BodyTable, NeighbourCache, Observation
 from .keysets import member
@@ -41,6 +40,10 @@ class StepRecord:
     flags: np.ndarray           # (n_robots,) maneuver flags
     done: np.ndarray            # (n_robots,) arrived robots
     events: list[dict] = field(default_factory=list)
+    # The robots' goals in force during the step, so a listener needs no handle on steering:
+    goal: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))   # (n_robots, 2); own position if none
+    has_goal: np.ndarray = field(default_factory=lambda: np.empty(0, bool))  # (n_robots,) shared, read-only
+    goal_tolerance: np.ndarray = field(default_factory=lambda: np.empty(0))  # (n_robots,) m, shared, read-only
 
 
 class Listener(Protocol):
@@ -59,19 +62,32 @@ def _t(x: float) -> float:
     return round(float(x), 9)
 
 
+# A collaborator given to the Simulation: a `{kind, options}` spec resolved through the
+# registry, a built plug-in, or a factory that builds one from the run's BuildContext (for a
+# plug-in that needs the world, which exists only once the simulation does).
+PluginArg = Union[PluginSpec, Any, Callable[[BuildContext], Any]]
+
+
 class Simulation:
-    def __init__(self, scenario: Scenario, *, predictor: PluginSpec | None = None,
-                 avoidance: PluginSpec | None = None, listeners: Iterable[Listener] = (),
-                 keep_events: bool = True):
+    """One run of a scenario, with its collaborators fixed at construction.
+
+    `predictor` and `policy` default to the scenario's; each may be a `PluginSpec`, a built
+    plug-in, or a factory `(BuildContext) -> plug-in`. `listeners` receive every StepRecord
+    and the end of the run. Nothing is swapped from outside afterwards; the live viewer's
+    plug-in keys go through `replace_plugins`, between steps.
+    """
+
+    def __init__(self, scenario: Scenario, *, predictor: PluginArg | None = None,
+                 policy: PluginArg | None = None, listeners: Iterable[Listener] = (),
+                 keep_events: bool = True, avoidance: PluginArg | None = None):
+        if avoidance is not None:            # the scenario's field name, kept as an alias
+            if policy is not None:
+                raise TypeError("give policy= or avoidance=, not both")
+            policy = avoidance
         self.scenario = scenario
         self.dt = scenario.world.dt
         self.table = BodyTable.from_scenario(scenario)
         self.nr = self.table.n_robots
-        self.predictor_spec = predictor or scenario.predictor
-        self.avoidance_spec = avoidance or scenario.avoidance
-        self.predictor = _build(PREDICTORS, self.predictor_spec, self.table)
-        self._horizon = getattr(_options(PREDICTORS, self.predictor_spec), "horizon", None)
-        self.policy = _build(POLICIES, self.avoidance_spec, self.table, scenario)
         self.steering = Steering(scenario, self.dt)
         self.rng = np.random.default_rng(scenario.seed)
         obstacles = scenario.obstacles
@@ -84,10 +100,12 @@ class Simulation:
         self.heading = first.heading.copy()
         self.kinematics = Kinematics(scenario)
         self.world = World(scenario, np.vstack([first.velocity, self._obstacle_velocity()]))
-        _attach(self.predictor, self)
+        self.context = BuildContext(self.table, scenario, self.world)
+        self._set_predictor(predictor if predictor is not None else scenario.predictor)
+        self._set_policy(policy if policy is not None else scenario.avoidance)
         self.walls = Walls.from_scenario(scenario)
         self._wall_warnings = WallWarnings(self.walls, self.table.n)
-        self.listeners = list(listeners)
+        self.listeners: tuple[Listener, ...] = tuple(listeners)
         self.keep_events = keep_events
         self.events: list[dict] = []
         self.step_index = 0
@@ -97,6 +115,15 @@ class Simulation:
         self._flags = np.zeros(self.nr, dtype=np.int8)
         self._initial_goals = [{"t": 0.0, "type": "goal_reached", "robot": self.table.ids[k]}
                                for k in np.flatnonzero(self.done)]
+
+    def _set_predictor(self, arg: PluginArg) -> None:
+        self.predictor = resolve(PREDICTORS, arg, self.context, "predict")
+        self.predictor_spec = spec_of(arg, self.predictor)
+        self._horizon = getattr(self.predictor.options, "horizon", None)
+
+    def _set_policy(self, arg: PluginArg) -> None:
+        self.policy = resolve(POLICIES, arg, self.context, "adjust")
+        self.avoidance_spec = spec_of(arg, self.policy)
 
     # --- public API -----------------------------------------------------------------------
     @property
@@ -114,22 +141,34 @@ class Simulation:
                 "heading": np.concatenate([self.heading, self.obstacle_heading]),
                 "radius": self.table.radius.copy(), "done": self.done.copy()}
 
+    def set_goals(self, robots: np.ndarray, goals: np.ndarray) -> None:
+        """Send `robots` (indices) to new `goals` (k, 2) from the next step on; they are no
+        longer done. For moving-goal studies (tools/soak.py), between steps."""
+        robots = np.asarray(robots, dtype=np.int64)
+        self.steering.goal[robots] = goals
+        if not self.steering.has_goal[robots].all():   # records share has_goal: never edit it in place
+            self.steering.has_goal = self.steering.has_goal.copy()
+            self.steering.has_goal[robots] = True
+        self.done[robots] = False
+
     def replace_plugins(self, predictor: PluginSpec | None = None,
                         avoidance: PluginSpec | None = None) -> None:
         """Swap the predictor or the policy between steps (the live viewer's p and a keys)."""
         if predictor is not None:
-            self.predictor = _build(PREDICTORS, predictor, self.table)
-            self.predictor_spec = predictor
-            self._horizon = getattr(_options(PREDICTORS, predictor), "horizon", None)
-            _attach(self.predictor, self)
+            self._set_predictor(predictor)
         if avoidance is not None:
-            self.policy = _build(POLICIES, avoidance, self.table, self.scenario)
-            self.avoidance_spec = avoidance
+            self._set_policy(avoidance)
 
-    def run(self, steps: int | None = None) -> "Simulation":
-        """Run to the end (or `steps` more steps), then tell the listeners it is complete."""
+    def run(self, steps: int | None = None, *, freeze_gc: bool = False) -> Simulation:
+        """Run to the end (or `steps` more steps), then tell the listeners it is complete.
+
+        `freeze_gc=True` keeps the collector off the set-up objects while the run lasts (see
+        `frozen_gc`, about 15% a step). It is a process-wide setting, so it is the
+        application's choice: the CLI and the sweep's own worker processes opt in; a library
+        caller's gc is left as it set it.
+        """
         stop = self.n_steps if steps is None else min(self.n_steps, self.step_index + steps)
-        with frozen_gc():
+        with frozen_gc() if freeze_gc else nullcontext():
             while self.step_index < stop:
                 self.step()
         if self.finished:
@@ -161,8 +200,10 @@ class Simulation:
         self.step_index += 1
         self.obstacle_heading = self.obstacle_heading + self.obstacle_turn * self.dt
         events += self._goal_events()
+        st = self.steering
         record = StepRecord(k, t, pos, vel, np.concatenate([self.heading, self.obstacle_heading]),
-                            command, forecast, flags, self.done.copy(), events)
+                            command, forecast, flags, self.done.copy(), events,
+                            st.goal.copy(), st.has_goal, st.tolerance)
         if self.keep_events:
             self.events.extend(events)
         for listener in self.listeners:
@@ -248,7 +289,7 @@ class Simulation:
 
 
 @contextmanager
-def frozen_gc():
+def frozen_gc() -> Iterator[None]:
     """Keep the collector off the set-up objects while a run lasts.
 
     pymunk's bodies, shapes and joints and the scenario's models never die during a run, yet
@@ -264,16 +305,28 @@ def frozen_gc():
         gc.unfreeze()
 
 
-def _attach(plugin, sim: Simulation) -> None:
-    """A plug-in that looks ahead in the physics (rollout) is handed the simulation once built."""
-    hook = getattr(plugin, "attach", None)
-    if hook is not None:
-        hook(sim)
+def resolve(registry: Registry[Any], arg: PluginArg, ctx: BuildContext, method: str) -> Any:
+    """A built plug-in from a spec (looked up by kind), a built instance, or a factory."""
+    if isinstance(arg, PluginSpec):
+        return build_plugin(registry, arg, ctx)
+    if hasattr(arg, method):
+        return arg
+    if callable(arg):
+        return arg(ctx)
+    raise TypeError(f"expected a PluginSpec, a {registry.kind} with {method}() or a factory, "
+                    f"got {type(arg).__name__}")
 
 
-def _options(registry, spec: PluginSpec):
-    return registry.get(spec.kind).Options.model_validate(spec.options)
+def build_plugin(registry: Registry[Any], spec: PluginSpec, ctx: BuildContext) -> Any:
+    """The plug-in `spec.kind` of `registry`, its options validated, built for this run."""
+    cls = registry.get(spec.kind)
+    return cls.build(cls.Options.model_validate(spec.options), ctx)
 
 
-def _build(registry, spec: PluginSpec, *args):
-    return registry.get(spec.kind)(_options(registry, spec), *args)
+def spec_of(arg: PluginArg, plugin: Any) -> PluginSpec:
+    """The `{kind, options}` a run reports (metrics.json, the viewer's title) for its plug-in."""
+    if isinstance(arg, PluginSpec):
+        return arg
+    options = getattr(plugin, "options", None)
+    dumped = options.model_dump() if hasattr(options, "model_dump") else {}
+    return PluginSpec(kind=plugin.name, **{k: v for k, v in dumped.items() if k != "kind"})

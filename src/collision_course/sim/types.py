@@ -10,7 +10,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..scenario.schema import Scenario
 from .state import BodyTable
+from .world import World
 
 # Maneuver flags per robot; the simulation turns their changes into maneuver events.
 SLOW, SPEED_UP, TURN = 1, 2, 4
@@ -73,3 +75,15 @@ class Context:
     dt: float
 
 
+@dataclass(frozen=True)
+class BuildContext:
+    """What a plug-in may be built from: the body table, the scenario and the physics world.
+
+    The simulation hands it to `build(options, ctx)` once, before the first step. The world is
+    there for the look-ahead predictors that fork it (rollout); nothing may step it but the
+    simulation.
+    """
+
+    table: BodyTable
+    scenario: Scenario
+    world: World

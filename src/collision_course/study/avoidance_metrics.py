@@ -25,7 +25,8 @@ from collections import OrderedDict
 
 import numpy as np
 
-from .metrics import METRIC_EXTENSIONS
+from ..scenario.schema import PluginSpec
+from ..sim.simulation import Simulation
 
 DEADLOCK_WINDOW = 5.0      # s
 DEADLOCK_PROGRESS = 0.25   # m
@@ -85,8 +86,6 @@ def passive_twin_contacts(scenario) -> int:
     """Robot contacts of the same scenario and seed with no prediction and no avoidance (cached)."""
     key = _twin_key(scenario)
     if key not in _TWINS:
-        from ..scenario.schema import PluginSpec
-        from ..sim.simulation import Simulation
         counter = _ContactCounter()
         Simulation(scenario, predictor=PluginSpec(kind="none"), avoidance=PluginSpec(kind="none"),
                    listeners=[counter], keep_events=False).run()
@@ -103,16 +102,15 @@ class AvoidanceMetrics:
 
     def _start(self, sim, record) -> None:
         nr = sim.nr
-        st = sim.steering
         self.start = record.pos[:nr].copy()
         self.last = self.start.copy()
-        self.goal = st.goal.copy()
-        self.has_goal = st.has_goal.copy()
-        self.nominal = st.nominal.copy()
+        self.goal = record.goal.copy()
+        self.has_goal = record.has_goal.copy()
+        self.nominal = sim.table.nominal_speed[:nr].copy()
         dist = np.hypot(*(self.goal - self.start).T)
         # arrival is within the goal tolerance, so the nominal path ends that far short of the goal
-        self.straight = np.where(self.has_goal, np.maximum(dist - st.tolerance, 0.0), np.nan)
-        self.tolerance = st.tolerance.copy()
+        self.straight = np.where(self.has_goal, np.maximum(dist - record.goal_tolerance, 0.0), np.nan)
+        self.tolerance = record.goal_tolerance.copy()
         self.nominal_time = self.straight / np.maximum(self.nominal, 1e-12)
         self.path = np.zeros(nr)
         self.parked = record.done.copy()
@@ -167,8 +165,8 @@ class AvoidanceMetrics:
     def on_finish(self, sim, complete: bool) -> None:
         if not self.started:
             return
-        pos, _ = sim.world.state()
-        self._move(pos[: sim.nr], sim.done)
+        st = sim.state()
+        self._move(st["pos"][: sim.nr], st["done"])
         if complete and sim.avoidance_spec.kind != "none":
             self.twin = passive_twin_contacts(sim.scenario)
         elif complete:
@@ -238,5 +236,3 @@ def _max(a) -> float | None:
     a = a[np.isfinite(a)]
     return round(float(a.max()), 6) if len(a) else None
 
-
-METRIC_EXTENSIONS.append(AvoidanceMetrics)   # metrics.EXTENSION_MODULES lists this module

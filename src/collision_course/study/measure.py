@@ -1,8 +1,8 @@
 """`collision-course measure`: how well each predictor predicts, scored on pymunk's contacts.
 
 One passive run per seed (avoidance none, physics as the scenario says). Every requested
-predictor at every horizon watches that same run: the simulation's own predictor is replaced
-by a fan-out that hands each step's observation (sensing applied once, so all see the same
+predictor at every horizon watches that same run: the simulation is built with a fan-out as
+its predictor, which hands each step's observation (sensing applied once, so all see the same
 noise) to every watcher and warns nothing itself. Each watcher is its own predictor instance,
 so estimated velocities, LOS memory and the broad-phase cache stay private to it, and its
 predict() is timed alone. Warnings and contacts are then matched pair by pair (scoring.py).
@@ -18,14 +18,15 @@ from pathlib import Path
 from typing import Any, Callable
 
 from ..errors import PluginError, UserError
-from ..predictors import PREDICTORS
+from ..registry import PREDICTORS
 from ..sim.types import Forecast
 from ..registry import UnknownName
 from ..scenario.loader import read_yaml, scenario_from_data
 from ..scenario.schema import PluginSpec
 from .scoring import ContactTracker, Episode, EpisodeTracker, aggregate, score
 from ..sim.simulation import Simulation
-from ..sim.state import NeighbourCache
+from ..sim.state import BodyTable, NeighbourCache
+from ..sim.types import BuildContext
 
 DEFAULT_PREDICTORS = "los,cpa,cone,rollout"
 DEFAULT_HORIZONS = "1,2,3,5"
@@ -69,7 +70,7 @@ def parse_horizons(text: str) -> list[float]:
 class Watcher:
     """One predictor instance at one horizon, watching the passive run."""
 
-    def __init__(self, entry: Entry, horizon: float, base_options: dict, sim: Simulation):
+    def __init__(self, entry: Entry, horizon: float, base_options: dict, ctx: BuildContext):
         cls = PREDICTORS.get(entry.kind)
         opts = dict(base_options) | {"horizon": horizon}
         if entry.velocity:
@@ -78,10 +79,8 @@ class Watcher:
             options = cls.Options.model_validate(opts)
         except ValueError as exc:
             raise UserError(f"predictor {entry.label} at horizon {horizon:g}: {exc}") from None
-        self.entry, self.horizon, self.n = entry, horizon, sim.table.n
-        self.predictor = cls(options, sim.table)
-        if hasattr(self.predictor, "attach"):
-            self.predictor.attach(sim)
+        self.entry, self.horizon, self.n = entry, horizon, ctx.table.n
+        self.predictor = cls.build(options, ctx)
         self.tracker = EpisodeTracker()
         self.cache = NeighbourCache()
         self.seconds = 0.0
@@ -97,12 +96,17 @@ class Watcher:
 
 
 class FanOut:
-    """Stands in for the simulation's predictor: every watcher sees the observation, none steers."""
+    """The passive run's predictor: every watcher sees the observation, none steers.
+
+    It reports itself as `none` with `none`'s options, so the run adds no wall warnings and
+    its metrics name no predictor.
+    """
 
     name = "none"
 
-    def __init__(self, watchers: list[Watcher], options):
-        self.watchers, self.options = watchers, options
+    def __init__(self, watchers: list[Watcher]):
+        self.watchers = watchers
+        self.options = PREDICTORS.get("none").Options()
 
     def predict(self, obs) -> Forecast:
         for w in self.watchers:
@@ -148,12 +152,17 @@ def base_options(sc, kind: str) -> dict:
 def run_seed(data: dict, src: str, seed: int, entries: list[Entry], horizons: list[float],
              min_lead: float | None) -> SeedRun:
     sc = scenario_from_data(dict(data, seed=seed), src)
-    sim = Simulation(sc, predictor=PluginSpec(kind="none"), avoidance=PluginSpec(kind="none"),
-                     keep_events=False)
-    watchers = [Watcher(e, h, base_options(sc, e.kind), sim) for e in entries for h in horizons]
-    sim.predictor = FanOut(watchers, sim.predictor.options)
-    contacts = ContactTracker(sim.table.ids, sim.nr)
-    sim.listeners = [ContactListener(contacts)]
+    watchers: list[Watcher] = []
+
+    def fan_out(ctx: BuildContext) -> FanOut:
+        """Built by the simulation, so the watchers get its world (rollout forks it)."""
+        watchers.extend(Watcher(e, h, base_options(sc, e.kind), ctx) for e in entries for h in horizons)
+        return FanOut(watchers)
+
+    table = BodyTable.from_scenario(sc)
+    contacts = ContactTracker(table.ids, table.n_robots)
+    sim = Simulation(sc, predictor=fan_out, policy=PluginSpec(kind="none"),
+                     listeners=[ContactListener(contacts)], keep_events=False)
     try:
         sim.run()
     except PluginError as exc:

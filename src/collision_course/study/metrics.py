@@ -8,6 +8,9 @@ from typing import Any, Callable
 import numpy as np
 from scipy.spatial import cKDTree
 
+from .avoidance_metrics import AvoidanceMetrics
+from .scoring import RunPredictionScore
+
 
 GAP_REACH = 1.0   # m: gaps up to this are found in the shared neighbour list, no tree needed
 
@@ -43,26 +46,17 @@ def finite_or_none(x: float) -> float | None:
     return float(x) if x is not None and math.isfinite(x) else None
 
 
-# Factories of further metric listeners (each with on_step, on_finish and metrics(sim) -> dict).
-# A module adds one with `METRIC_EXTENSIONS.append(Factory)` and lists itself in
-# EXTENSION_MODULES, so that every run, from the CLI or the API, reports it.
-METRIC_EXTENSIONS: list[Callable[[], Any]] = []
-EXTENSION_MODULES: list[str] = ["collision_course.study.scoring", "collision_course.study.avoidance_metrics"]
-
-
-def _load_extensions() -> None:
-    import importlib
-
-    for name in EXTENSION_MODULES:
-        importlib.import_module(name)
+# The metric listeners every run reports besides the counts below, in metrics.json's order.
+# Each has on_step, on_finish and metrics(sim) -> dict; a new metric is one module in study/
+# and one entry here (or pass `extensions=` to choose per collector).
+DEFAULT_EXTENSIONS: tuple[Callable[[], Any], ...] = (RunPredictionScore, AvoidanceMetrics)
 
 
 class MetricsCollector:
     """A simulation listener that counts contacts, warnings, maneuvers and goals."""
 
     def __init__(self, extensions: list | None = None):
-        _load_extensions()
-        self.extensions = [make() for make in METRIC_EXTENSIONS] if extensions is None else extensions
+        self.extensions = [make() for make in DEFAULT_EXTENSIONS] if extensions is None else extensions
         self.started = time.perf_counter()
         self.contacts = self.robot_robot = self.robot_obstacle = 0
         self.obstacle_obstacle = self.wall_contacts = 0
@@ -117,7 +111,7 @@ class MetricsCollector:
         self.complete = complete
         for ext in self.extensions:
             ext.on_finish(sim, complete)
-        pos, _ = sim.world.state()
+        pos = sim.state()["pos"]
         self.min_separation = min(self.min_separation, min_gap(pos, sim.table.radius, sim.nr))
 
     def summary(self, sim) -> dict[str, Any]:
@@ -132,7 +126,7 @@ class MetricsCollector:
             "first_contact_t": self.first_contact_t,
             "min_separation": finite_or_none(self.min_separation),
             "warnings": self.warnings, "maneuvers": self.maneuvers,
-            "goals_reached": self.goals_reached, "goals": int(sim.steering.has_goal.sum()),
+            "goals_reached": self.goals_reached, "goals": sum(r.goal is not None for r in sim.scenario.robots),
             "wall_time_s": round(time.perf_counter() - self.started, 4),
         }
         out.update(self.extra)

@@ -24,8 +24,10 @@ def write_scenario(scenario: Scenario, path: Path) -> None:
 
 def run_to_folder(scenario: Scenario, out: str | Path, *, force: bool = False,
                   listeners: Iterable[Listener] = (), trajectory_every: int = 1,
-                  on_start: Callable[[Simulation], None] | None = None) -> dict:
+                  on_start: Callable[[Simulation], None] | None = None, freeze_gc: bool = False) -> dict:
     """Run `scenario`, writing scenario.yaml, events.jsonl, trajectory.csv and metrics.json.
+
+    `freeze_gc` is passed to `Simulation.run` (a process-wide setting: applications opt in).
 
     On an exception (including an interrupt) the files written so far are closed valid, with
     metrics.json saying "complete": false, and the exception propagates.
@@ -34,14 +36,14 @@ def run_to_folder(scenario: Scenario, out: str | Path, *, force: bool = False,
     write_scenario(scenario, out / "scenario.yaml")
     collector = MetricsCollector()
     metrics = MetricsFile(out / "metrics.json", collector)
-    sim = Simulation(scenario, keep_events=False)
-    sim.listeners = [collector, EventLog(out / "events.jsonl"),
-                     TrajectoryLog(out / "trajectory.csv", trajectory_every), *listeners, metrics]
+    sim = Simulation(scenario, keep_events=False,
+                     listeners=[collector, EventLog(out / "events.jsonl"),
+                                TrajectoryLog(out / "trajectory.csv", trajectory_every), *listeners, metrics])
     metrics.start(sim)
     if on_start:
         on_start(sim)
     try:
-        sim.run()
+        sim.run(freeze_gc=freeze_gc)
     except BaseException:
         sim.finish(False)
         raise

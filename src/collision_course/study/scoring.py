@@ -26,7 +26,6 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .metrics import METRIC_EXTENSIONS
 
 EPS = 1e-9          # event times are sums of float steps; min_lead's edge must not flicker
 
@@ -411,5 +410,3 @@ class RunPredictionScore:
             out["caveat"] = CAVEAT
         return {"prediction": out}
 
-
-METRIC_EXTENSIONS.append(RunPredictionScore)

@@ -10,16 +10,23 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import time
 import traceback
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
-from multiprocessing import get_context
+from multiprocessing import active_children, get_context
 from pathlib import Path
 from typing import Callable, Iterable
 
 from ..errors import UserError
+from ..scenario import scenario_from_data
+from ..sim.simulation import Simulation
+from .metrics import MetricsCollector
 from .recording import json_safe, prepare_out_dir, write_json
+from .runner import run_to_folder
+from .sweep_report import write_reports
+from .sweep_spec import import_plugins, load_spec
 
 RESULTS = "results.jsonl"
 
@@ -66,18 +73,12 @@ def flatten(d: dict, prefix: str = "") -> dict:
 
 
 def _simulate(task: Task) -> dict:
-    from .metrics import MetricsCollector
-    from .runner import run_to_folder
-    from ..scenario import scenario_from_data
-    from ..sim.simulation import Simulation
-    from .sweep_spec import import_plugins
-
     import_plugins(list(task.plugins))
     sc = scenario_from_data(task.data, f"{task.scenario} (run {task.index})")
     if task.out:
-        return run_to_folder(sc, task.out, force=True)
+        return run_to_folder(sc, task.out, force=True, freeze_gc=_OWN_WORKER)
     collector = MetricsCollector()
-    sim = Simulation(sc, keep_events=False, listeners=[collector]).run()
+    sim = Simulation(sc, keep_events=False, listeners=[collector]).run(freeze_gc=_OWN_WORKER)
     return collector.summary(sim)
 
 
@@ -108,8 +109,10 @@ class Backend:
         else:
             self.workers = workers or os.cpu_count() or 1
             # spawn, not fork: the parent may hold threads (progress bar) and open pymunk spaces
-            self.pool = ProcessPoolExecutor(self.workers, mp_context=get_context("spawn"),
-                                            initializer=_worker_init)
+            ctx = get_context("spawn")
+            self._pids = ctx.SimpleQueue()        # each worker reports its pid, so close() can stop it
+            self.pool = ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=_worker_init,
+                                            initargs=(self._pids,))
 
     def submit(self, task: Task):
         if self.client is not None:
@@ -129,8 +132,12 @@ class Backend:
         stopped at once: the workers are terminated, so the parent never waits for them."""
         if self.pool is not None:
             if cancel:
-                # ProcessPoolExecutor has no public way to stop running calls
-                procs = list((getattr(self.pool, "_processes", None) or {}).values())
+                # ProcessPoolExecutor cannot stop running calls (before Python 3.14's
+                # terminate_workers): terminate our own children, known by the pids they reported
+                pids = set()
+                while not self._pids.empty():
+                    pids.add(self._pids.get())
+                procs = [p for p in active_children() if p.pid in pids]
                 self.pool.shutdown(wait=False, cancel_futures=True)
                 for proc in procs:
                     proc.terminate()
@@ -144,10 +151,17 @@ class Backend:
             self.client = None
 
 
-def _worker_init() -> None:
-    """Workers leave Ctrl-C (sent to the whole process group) to the parent, which stops them."""
-    import signal
+_OWN_WORKER = False    # True in the pool's worker processes: their gc settings are ours to choose
+
+
+def _worker_init(pids) -> None:
+    """Workers leave Ctrl-C (sent to the whole process group) to the parent, which stops them;
+    they report their pid so the parent can, and freeze the gc during runs (a process the sweep
+    created; a Dask worker is the user's, and keeps its settings)."""
+    global _OWN_WORKER
+    _OWN_WORKER = True
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    pids.put(os.getpid())
 
 
 def _result(future, task: Task) -> dict:
@@ -211,9 +225,6 @@ def sweep(spec_path: str | Path, out: str | Path, *, workers: int | None = None,
           scheduler=None, resume: bool = False, keep_outputs: bool = False,
           progress: Callable[[int, int], None] | None = None, force: bool = False) -> list[dict]:
     """Validate the spec, run what is left, and write results.csv and the summary; the rows."""
-    from .sweep_report import write_reports
-    from .sweep_spec import load_spec
-
     spec, runs = load_spec(spec_path)
     out = prepare_out_dir(out, force)
     tasks, done = plan(runs, spec.plugins, out, resume, keep_outputs)
