@@ -43,13 +43,18 @@ class UnknownName(KeyError):
 
 
 class Registry(Generic[T]):
-    """The plug-ins of one family, keyed by name; entry points of `group` loaded on first use."""
+    """The plug-ins of one family, keyed by name.
+
+    The entry points of `group` are listed on first use (metadata only, nothing imported);
+    each is imported when its name is first asked for, so a broken third-party package fails
+    only the runs that name its plug-in, with one line saying which package and why.
+    """
 
     def __init__(self, kind: str, group: str):
         self.kind = kind
         self.group = group
         self._items: dict[str, T] = {}
-        self._loaded = False
+        self._points: dict[str, list[metadata.EntryPoint]] | None = None
 
     def add(self, name: str, obj: T) -> None:
         """Register `obj` under `name` (adding the same object twice is a no-op)."""
@@ -62,49 +67,54 @@ class Registry(Generic[T]):
         self._items[name] = obj
 
     def get(self, name: str) -> T:
-        self._load()
+        if name not in self._items and name in self._entry_points():
+            self._load(name)
         try:
             return self._items[name]
         except KeyError:
-            raise UnknownName(self.kind, name, self._items) from None
+            raise UnknownName(self.kind, name, self.names()) from None
 
     def names(self) -> list[str]:
-        self._load()
-        return sorted(self._items)
+        return sorted(set(self._items) | set(self._entry_points()))
 
     def __contains__(self, name: object) -> bool:
-        self._load()
-        return name in self._items
+        return name in self._items or name in self._entry_points()
 
     def __iter__(self) -> Iterator[str]:
         return iter(self.names())
 
-    def _load(self) -> None:
-        """Import every entry point of the group once; each names its class `module:Class`."""
-        if self._loaded:
-            return
-        self._loaded = True          # before loading: a plug-in module may look names up
-        points = list(metadata.entry_points(group=self.group))
-        if not points:
-            raise UserError(f"no {self.kind} plug-ins found in the entry-point group {self.group!r}: "
-                            f"collision-course's installed metadata is missing or stale; reinstall it "
-                            f"(python3 tools/dev.py setup, or pip install -e .)")
-        for point in points:
-            if point.name in self._items and _where(self._items[point.name]) == point.value:
-                continue
-            try:
-                obj = point.load()
-            except Exception as exc:  # a broken third-party package: name it, do not crash
-                self._loaded = False
-                raise UserError(f"{self.kind} plug-in {point.name!r} (entry point {point.value!r} in "
-                                f"{self.group}) failed to load: {type(exc).__name__}: {exc}") from None
-            declared = getattr(obj, "name", None)
-            if declared != point.name:
-                self._loaded = False
-                raise UserError(f"{self.kind} plug-in entry point {point.name!r} = {point.value!r} "
-                                f"names a class whose name is {declared!r}; declare it in the class "
-                                f"statement, e.g. class X(Predictor, name={point.name!r})")
-            self.add(point.name, obj)
+    def _entry_points(self) -> dict[str, list[metadata.EntryPoint]]:
+        if self._points is None:
+            points: dict[str, list[metadata.EntryPoint]] = {}
+            for point in metadata.entry_points(group=self.group):
+                same = points.setdefault(point.name, [])
+                if all(p.value != point.value for p in same):   # a package seen twice on the path
+                    same.append(point)
+            if not points:
+                raise UserError(f"no {self.kind} plug-ins found in the entry-point group {self.group!r}: "
+                                f"collision-course's installed metadata is missing or stale; reinstall it "
+                                f"(python3 tools/dev.py setup, or pip install -e .)")
+            self._points = points
+        return self._points
+
+    def _load(self, name: str) -> None:
+        """Import the entry point `name` (`module:Class`); its class statement registers it."""
+        points = self._entry_points()[name]
+        if len(points) > 1:
+            raise UserError(f"{self.kind} {name!r} is declared by several packages' entry points: "
+                            f"{', '.join(p.value for p in points)}; uninstall all but one")
+        (point,) = points
+        try:
+            obj = point.load()
+        except Exception as exc:  # a broken third-party package: name it, no traceback
+            raise UserError(f"{self.kind} plug-in {name!r} (entry point {point.value!r} in "
+                            f"{self.group}) failed to load: {type(exc).__name__}: {exc}") from None
+        declared = getattr(obj, "name", None)
+        if declared != name:
+            raise UserError(f"{self.kind} plug-in entry point {name!r} = {point.value!r} names a class "
+                            f"whose name is {declared!r}; declare it in the class statement, e.g. "
+                            f"class X(Predictor, name={name!r})")
+        self.add(name, obj)
 
 
 def _where(obj: object) -> str:

@@ -1,0 +1,135 @@
+"""The package's layering, checked from the import graph of src/ (docs/architecture.md).
+
+Imports point downward only:
+
+    cli -> envs -> render -> study -> predictors, policies -> sim -> scenario -> registry -> errors
+
+A module may import its own package, any lower layer, never a higher one, and predictors and
+policies never each other (a policy reads the Forecast, not the predictor). Every import
+counts, also those inside functions and under `if TYPE_CHECKING:`: a function-local import
+that goes upward is a cycle hidden, not one removed. The package's `__init__` is the public
+facade and may import anything. Plug-ins reach the engine only through the registries'
+entry points, which are no import edge.
+"""
+from __future__ import annotations
+
+import ast
+import shutil
+from pathlib import Path
+
+import pytest
+
+SRC = Path(__file__).resolve().parent.parent / "src" / "collision_course"
+PACKAGE = "collision_course"
+
+# Rank of each top-level part; a module may import parts of lower rank (and its own part).
+RANKS = {"errors": 0, "registry": 1, "scenario": 2, "sim": 3, "predictors": 4, "policies": 4,
+         "study": 5, "render": 6, "envs": 7, "cli": 8}
+
+
+def module_name(path: Path, root: Path) -> tuple[str, bool]:
+    """Dotted name of a module file and whether it is a package `__init__`."""
+    parts = list(path.relative_to(root.parent).with_suffix("").parts)
+    is_package = parts[-1] == "__init__"
+    if is_package:
+        parts = parts[:-1]
+    return ".".join(parts), is_package
+
+
+def imports_of(path: Path, root: Path) -> list[tuple[str, int]]:
+    """(imported module, line) for every import in the file, wherever it is."""
+    name, is_package = module_name(path, root)
+    package = name if is_package else name.rpartition(".")[0]
+    out = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+        if isinstance(node, ast.Import):
+            out += [(alias.name, node.lineno) for alias in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")[: len(package.split(".")) - (node.level - 1)]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            # `from . import x` imports the submodule x: judge it as x
+            if not node.module:
+                out += [(f"{target}.{alias.name}", node.lineno) for alias in node.names]
+            else:
+                out.append((target, node.lineno))
+    return [(t, line) for t, line in out if t == PACKAGE or t.startswith(PACKAGE + ".")]
+
+
+def part_of(module: str) -> str | None:
+    """The top-level part (sim, study, errors, ...) of a dotted module; None for the facade."""
+    pieces = module.split(".")
+    return pieces[1] if len(pieces) > 1 else None
+
+
+def upward_imports(root: Path = SRC) -> list[str]:
+    """Every import edge that breaks the layering, as 'file:line: a -> b (why)'."""
+    problems = []
+    for path in sorted(root.rglob("*.py")):
+        name, _ = module_name(path, root)
+        src = part_of(name)
+        if src is None:                 # collision_course/__init__.py: the public facade
+            continue
+        if src not in RANKS:
+            problems.append(f"{path.relative_to(root.parent)}: {name} is in no layer (add it to RANKS)")
+            continue
+        for target, line in imports_of(path, root):
+            dst = part_of(target)
+            where = f"{path.relative_to(root.parent)}:{line}: {name} -> {target}"
+            if dst is None:
+                problems.append(f"{where} (the facade is for users, not for the package)")
+            elif dst == src:
+                continue
+            elif dst not in RANKS:
+                problems.append(f"{where} ({dst} is in no layer)")
+            elif RANKS[dst] >= RANKS[src]:
+                problems.append(f"{where} ({src} may not import {dst})")
+    return problems
+
+
+def test_imports_only_point_downward():
+    assert upward_imports() == []
+
+
+def test_every_part_of_the_package_has_a_layer():
+    parts = {p.stem if p.is_file() else p.name for p in SRC.iterdir()
+             if (p.is_dir() and (p / "__init__.py").exists()) or (p.suffix == ".py" and p.stem != "__init__")}
+    assert parts == set(RANKS)
+
+
+@pytest.fixture
+def tmp_package(tmp_path):
+    """A copy of the package to break on purpose."""
+    root = tmp_path / PACKAGE
+    shutil.copytree(SRC, root, ignore=shutil.ignore_patterns("__pycache__"))
+    return root
+
+
+def test_the_checker_catches_an_upward_import(tmp_package):
+    (tmp_package / "sim" / "bad.py").write_text("from ..study.runner import run_to_folder\n")
+    assert upward_imports(tmp_package) == [
+        f"{PACKAGE}/sim/bad.py:1: {PACKAGE}.sim.bad -> {PACKAGE}.study.runner (sim may not import study)"]
+
+
+def test_the_checker_catches_one_hidden_in_a_function(tmp_package):
+    (tmp_package / "scenario" / "bad.py").write_text(
+        "def plugins():\n    from ..predictors import PREDICTORS\n    return PREDICTORS\n")
+    (problem,) = upward_imports(tmp_package)
+    assert problem.endswith(f"{PACKAGE}.scenario.bad -> {PACKAGE}.predictors (scenario may not import predictors)")
+
+
+def test_the_checker_catches_siblings_and_absolute_imports(tmp_package):
+    (tmp_package / "policies" / "bad.py").write_text("import collision_course.predictors.cpa\n")
+    (tmp_package / "study" / "bad.py").write_text("from collision_course import Simulation\n")
+    problems = upward_imports(tmp_package)
+    assert len(problems) == 2
+    assert "policies may not import predictors" in problems[0]
+    assert "the facade is for users" in problems[1]
+
+
+def test_the_checker_resolves_relative_imports_of_submodules(tmp_package):
+    (tmp_package / "sim" / "bad.py").write_text("from .. import study\nfrom . import world\n")
+    (problem,) = upward_imports(tmp_package)
+    assert f"{PACKAGE}.sim.bad -> {PACKAGE}.study (sim may not import study)" in problem
