@@ -5,7 +5,6 @@ import json
 
 from PIL import Image
 
-from collision_course.study.compare import interval
 from conftest import SCENARIOS, write_yaml, scenario_dict
 
 
@@ -36,9 +35,3 @@ def test_unknown_policy_is_a_user_error(tmp_path, cli):
     assert code == 2 and "did you mean 'priority'" in err
 
 
-def test_interval_is_student_t():
-    iv = interval([1.0, 2.0, 3.0])
-    assert iv["mean"] == 2.0 and iv["n"] == 3
-    assert abs((iv["hi"] - iv["lo"]) / 2 - 4.302653 * 1.0 / 3 ** 0.5) < 1e-5
-    assert interval([5.0])["lo"] is None and interval([None])["mean"] is None
-    assert interval([True, False])["mean"] == 0.5

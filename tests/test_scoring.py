@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from collision_course.study.scoring import (ContactTracker, Episode, EpisodeTracker, aggregate, mean_ci,
+from collision_course.study.scoring import (ContactTracker, Episode, EpisodeTracker, aggregate,
                                       score)
 
 H, LEAD, END = 2.0, 0.1, 20.0
@@ -89,14 +89,6 @@ def test_contact_tracker_pairs_and_skips_walls():
                   {"t": 1.5, "type": "contact_end", "a": "r1", "b": "r2"},
                   {"t": 2.0, "type": "contact", "a": "r1", "b": "o1"}])
     assert ct.finish() == [Episode(0 * 4 + 1, 1.0, 1.5), Episode(0 * 4 + 2, 2.0, math.inf)]
-
-
-def test_mean_ci_matches_student_t():
-    ci = mean_ci([1.0, 2.0, 3.0, None])
-    # t(0.975, 2) = 4.302653, sd = 1, n = 3
-    assert ci["mean"] == pytest.approx(2.0)
-    assert ci["hi"] - ci["mean"] == pytest.approx(4.302653 / math.sqrt(3), rel=1e-5)
-    assert mean_ci([4.0])["lo"] is None and mean_ci([])["mean"] is None
 
 
 def test_aggregate_pools_counts():

@@ -15,8 +15,8 @@ from pathlib import Path
 from typing import Callable
 
 import numpy as np
-from scipy import stats
 
+from .intervals import mean_interval
 from .metrics import MetricsCollector
 from .recording import prepare_out_dir, write_atomic, write_json
 from ..scenario.schema import PluginSpec, Scenario
@@ -76,18 +76,6 @@ def compare(scenarios: list[Scenario], policies: list[str], seeds: int,
     return rows
 
 
-def interval(values: list) -> dict:
-    """Mean and 95% Student-t interval of the finite values (booleans count as 0/1)."""
-    x = np.array([float(v) for v in values if v is not None and math.isfinite(float(v))])
-    if len(x) == 0:
-        return {"mean": None, "lo": None, "hi": None, "n": 0}
-    mean = float(x.mean())
-    if len(x) < 2:
-        return {"mean": mean, "lo": None, "hi": None, "n": 1}
-    half = float(stats.t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x)))
-    return {"mean": mean, "lo": mean - half, "hi": mean + half, "n": int(len(x))}
-
-
 def aggregate(rows: list[dict], policies: list[str]) -> dict:
     """{scenario: {policy: {metric: interval}}} in the order given."""
     out: dict = {}
@@ -95,7 +83,7 @@ def aggregate(rows: list[dict], policies: list[str]) -> dict:
         out[name] = {}
         for p in policies:
             mine = [r["metrics"] for r in rows if r["scenario"] == name and r["policy"] == p]
-            out[name][p] = {key: interval([m.get(key) for m in mine]) for key, _, _ in COLUMNS}
+            out[name][p] = {key: mean_interval([m.get(key) for m in mine]) for key, _, _ in COLUMNS}
     return out
 
 

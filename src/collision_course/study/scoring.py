@@ -26,6 +26,8 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from .intervals import mean_interval
+
 
 EPS = 1e-9          # event times are sums of float steps; min_lead's edge must not flicker
 
@@ -202,27 +204,6 @@ INTERVAL_FIELDS = ("precision", "recall", "f1", "lead_median", "warnings_per_rob
 RATES = {"precision": (0.0, 1.0), "recall": (0.0, 1.0), "f1": (0.0, 1.0)}
 
 
-def mean_ci(values: list[float | None], clip: tuple[float, float] | None = None) -> dict:
-    """Mean and 95% Student-t interval over seeds (None where fewer than two values).
-
-    `clip` bounds the interval to a quantity's range (a rate cannot exceed 1): with few
-    seeds the symmetric t interval can spill past it.
-    """
-    x = np.array([v for v in values if v is not None], float)
-    if len(x) == 0:
-        return {"mean": None, "lo": None, "hi": None, "n": 0}
-    if len(x) < 2:
-        return {"mean": float(x[0]), "lo": None, "hi": None, "n": 1}
-    from scipy.stats import t as student_t
-
-    half = float(student_t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x)))
-    m = float(x.mean())
-    lo, hi = m - half, m + half
-    if clip is not None:
-        lo, hi = max(lo, clip[0]), min(hi, clip[1])
-    return {"mean": m, "lo": lo, "hi": hi, "n": len(x)}
-
-
 def aggregate(per_seed: list[dict]) -> dict:
     """Pooled counts (and rates from them) plus per-seed means with 95% intervals."""
     counts = {k: sum(s[k] for s in per_seed)
@@ -234,7 +215,7 @@ def aggregate(per_seed: list[dict]) -> dict:
     out = counts | {"precision": p, "recall": r, "f1": f1_of(p, r), "lead_median": med,
                     "lead_p10": p10, "lead_min": lo, "seeds": len(per_seed)}
     fields = INTERVAL_FIELDS + (("cost_ms_per_step",) if "cost_ms_per_step" in per_seed[0] else ())
-    out["intervals"] = {f: mean_ci([s.get(f) for s in per_seed], RATES.get(f)) for f in fields}
+    out["intervals"] = {f: mean_interval([s.get(f) for s in per_seed], RATES.get(f)) for f in fields}
     return out
 
 
