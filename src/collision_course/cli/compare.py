@@ -50,7 +50,8 @@ def main(args) -> int:
     write_partial(out, [], policies, args.seeds, total)
     with interruptible():
         rows = compare(scenarios, policies, args.seeds, say,
-                       on_row=lambda rows: write_partial(out, rows, policies, args.seeds, total))
+                       on_row=lambda rows: write_partial(out, rows, policies, args.seeds, total),
+                       freeze_gc=True)
     write(out, rows, policies, args.seeds, args.force)
     print(f"compare: {len(rows)} runs; {args.out}/compare.md, compare.json, contacts_vs_extra_time.png")
     return 0

@@ -47,7 +47,8 @@ def main(args) -> int:
         write_json(out / "measure.json", {"complete": False, "seeds_requested": args.seeds, **report})
 
     with interruptible():
-        report, runs = measure(args.scenario, entries, horizons, args.seeds, args.min_lead, on_seed=partial)
+        report, runs = measure(args.scenario, entries, horizons, args.seeds, args.min_lead, on_seed=partial,
+                               freeze_gc=True)
     plots = []
     if not args.no_plots:
         from ..study.measure_report import write_plots

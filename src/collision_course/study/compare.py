@@ -46,9 +46,9 @@ def with_policy(sc: Scenario, policy: str, seed: int) -> Scenario:
     return sc.model_copy(update={"avoidance": spec, "seed": seed})
 
 
-def run_one(sc: Scenario) -> dict:
+def run_one(sc: Scenario, freeze_gc: bool = False) -> dict:
     collector = MetricsCollector()
-    sim = Simulation(sc, listeners=[collector], keep_events=False).run()
+    sim = Simulation(sc, listeners=[collector], keep_events=False).run(freeze_gc=freeze_gc)
     out = collector.summary(sim)
     out.pop("per_robot", None)
     return out
@@ -56,17 +56,18 @@ def run_one(sc: Scenario) -> dict:
 
 def compare(scenarios: list[Scenario], policies: list[str], seeds: int,
             progress: Callable[[str], None] | None = None,
-            on_row: Callable[[list[dict]], None] | None = None) -> list[dict]:
+            on_row: Callable[[list[dict]], None] | None = None, freeze_gc: bool = False) -> list[dict]:
     """One row per (scenario, policy, seed); `none` first so the twins are cached.
 
     `on_row` receives the rows so far after each run (the CLI keeps a partial compare.json).
+    `freeze_gc` is passed to every `Simulation.run` (the CLI opts in).
     """
     order = sorted(policies, key=lambda p: p != "none")
     rows = []
     for sc in scenarios:
         for k in range(seeds):
             for policy in order:
-                m = run_one(with_policy(sc, policy, sc.seed + k))
+                m = run_one(with_policy(sc, policy, sc.seed + k), freeze_gc)
                 rows.append({"scenario": sc.name, "policy": policy, "seed": sc.seed + k, "metrics": m})
                 if on_row:
                     on_row(rows)
@@ -110,14 +111,13 @@ def markdown(agg: dict, seeds: int) -> str:
 
 def plot(agg: dict, out: Path) -> list[Path]:
     """contacts_vs_extra_time.png: one panel per scenario, a point per policy with its intervals."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure     # deferred: matplotlib is slow to import
 
     names = list(agg)
     cols = min(3, len(names))
     rows = math.ceil(len(names) / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(4.6 * cols, 3.8 * rows), squeeze=False)
+    fig = Figure(figsize=(4.6 * cols, 3.8 * rows))   # its own canvas: no pyplot, no global backend
+    axes = fig.subplots(rows, cols, squeeze=False)
     for ax, name in zip(axes.flat, names):
         _panel(ax, name, agg[name])
     for ax in list(axes.flat)[len(names):]:
@@ -125,7 +125,6 @@ def plot(agg: dict, out: Path) -> list[Path]:
     fig.tight_layout()
     path = out / "contacts_vs_extra_time.png"
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return [path]
 
 

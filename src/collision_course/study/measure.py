@@ -150,7 +150,7 @@ def base_options(sc, kind: str) -> dict:
 
 
 def run_seed(data: dict, src: str, seed: int, entries: list[Entry], horizons: list[float],
-             min_lead: float | None) -> SeedRun:
+             min_lead: float | None, freeze_gc: bool = False) -> SeedRun:
     sc = scenario_from_data(dict(data, seed=seed), src)
     watchers: list[Watcher] = []
 
@@ -164,7 +164,7 @@ def run_seed(data: dict, src: str, seed: int, entries: list[Entry], horizons: li
     sim = Simulation(sc, predictor=fan_out, policy=PluginSpec(kind="none"),
                      listeners=[ContactListener(contacts)], keep_events=False)
     try:
-        sim.run()
+        sim.run(freeze_gc=freeze_gc)
     except PluginError as exc:
         # the simulation wraps what FanOut raised in its own PluginError("none", ...)
         raise (exc.cause if isinstance(exc.cause, PluginError) else exc) from None
@@ -182,18 +182,20 @@ def run_seed(data: dict, src: str, seed: int, entries: list[Entry], horizons: li
 
 def measure(path: str | Path, entries: list[Entry], horizons: list[float], seeds: int = 1,
             min_lead: float | None = None,
-            on_seed: Callable[[dict], None] | None = None) -> tuple[dict, list[SeedRun]]:
+            on_seed: Callable[[dict], None] | None = None,
+            freeze_gc: bool = False) -> tuple[dict, list[SeedRun]]:
     """Run and score; returns the report (measure.json's content) and the raw seed runs.
 
     `on_seed` receives the report over the seeds done so far after each seed (the CLI keeps
     a partial measure.json with it, so an interrupt loses at most the seed in progress).
+    `freeze_gc` is passed to every `Simulation.run` (the CLI opts in).
     """
     data, node, src = read_yaml(path)
     first = scenario_from_data(data, src, node)        # full validation, with line numbers
     base = first.seed
     runs = []
     for k in range(seeds):
-        runs.append(run_seed(data, src, base + k, entries, horizons, min_lead))
+        runs.append(run_seed(data, src, base + k, entries, horizons, min_lead, freeze_gc))
         if on_seed is not None:
             on_seed(report_of(first, path, entries, horizons, runs, min_lead))
     return report_of(first, path, entries, horizons, runs, min_lead), runs

@@ -69,9 +69,8 @@ def _save(fig, path: Path) -> None:
 
 
 def _figure(*args, **kw):
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
+    """A Figure with its own canvas: no pyplot, no process-wide backend; imported late
+    because matplotlib is slow to import."""
     from matplotlib.figure import Figure
 
     return Figure(*args, **kw)

@@ -100,12 +100,11 @@ def markdown(summary: list[dict]) -> str:
 
 def plot_summary(path: Path, summary: list[dict], grid: list[str]) -> None:
     """Bars of the mean (error bar: sd over seeds) of four metrics per scenario x grid point."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure     # deferred: matplotlib is slow to import
 
     labels = [Path(s["scenario"]).stem + "".join(f"\n{g}={s[f'param.{g}']}" for g in grid) for s in summary]
-    fig, axes = plt.subplots(2, 2, figsize=(max(8, 0.9 * len(summary) + 4), 8), squeeze=False)
+    fig = Figure(figsize=(max(8, 0.9 * len(summary) + 4), 8))   # its own canvas: no pyplot, no global backend
+    axes = fig.subplots(2, 2, squeeze=False)
     for ax, m in zip(axes.flat, ["contacts", "min_separation", "warnings", "goals_reached"]):
         means = [s[f"{m}_mean"] if s[f"{m}_mean"] is not None else math.nan for s in summary]
         sds = [s[f"{m}_sd"] or 0.0 for s in summary]
@@ -115,7 +114,6 @@ def plot_summary(path: Path, summary: list[dict], grid: list[str]) -> None:
     fig.tight_layout()
     tmp = path.with_name(f".{path.name}.tmp.png")
     fig.savefig(tmp, dpi=90)
-    plt.close(fig)
     tmp.replace(path)
 
 
