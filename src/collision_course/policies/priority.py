@@ -38,7 +38,7 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from ..sim.geometry import pair_difference
 from ..sim.walls import Walls
@@ -47,6 +47,7 @@ from .base import POLICIES, Options
 from .clearance import Neighbours, body_margin, closest_gap, first_clear, wall_margin
 from .deadlock import StuckDetector
 from .latch import Latch
+from .priority_thesis import Fix, ThesisPriority
 
 
 class PriorityOptions(Options):
@@ -70,6 +71,15 @@ class PriorityOptions(Options):
                             "its partner (the higher id) also turns, or slows, or does nothing")
     wall_horizon: float = Field(1.5, gt=0, description="s over which a command must keep `clearance` "
                                 "from the walls (re-checked every step)")
+    variant: Literal["fixed", "thesis"] = Field("fixed", description="thesis: the appendix MATLAB's "
+                                                "avoidance as printed, bugs included (policies/priority_thesis.py)")
+    fix: list[Fix] = Field([], description="variant thesis only: bugs to fix one at a time")
+
+    @model_validator(mode="after")
+    def _fix_needs_thesis(self):
+        if self.fix and self.variant != "thesis":
+            raise ValueError("`fix` applies to variant: thesis only")
+        return self
 
 
 def conflict_flags(i, j, table, mode: str) -> np.ndarray:
@@ -102,6 +112,7 @@ class PriorityAvoidance:
     def __init__(self, options, table, scenario):
         self.options = options
         self.table = table
+        self._thesis = ThesisPriority(options, table, scenario) if options.variant == "thesis" else None
         sign = -1.0 if options.turn_direction == "right" else 1.0
         self._turn = sign * np.radians(options.turn_angle)
         self._break = sign * np.radians(options.deadlock_angle)
@@ -114,6 +125,8 @@ class PriorityAvoidance:
                                    window=options.deadlock_window, hold=2.0)
 
     def adjust(self, obs, preferred, forecast, ctx):
+        if self._thesis is not None:
+            return self._thesis.adjust(obs, preferred, forecast, ctx)
         n, nr = self.table.n, self.table.n_robots
         unsafe = lambda a, b: self._unsafe_release(a, b, obs, preferred)  # noqa: E731
         i, j = self.pairs.update(forecast.i * n + forecast.j, obs.t, n, unsafe)

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import ClassVar, Literal, Protocol
+from typing import ClassVar, Literal, Optional, Protocol
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -21,6 +21,9 @@ class Options(BaseModel):
     velocity: Literal["measured", "estimated"] = Field(
         "measured", description="measured: the sensed velocities; estimated: finite differences "
                                 "of the observed positions only (all the thesis's robot has)")
+    pairs: Optional[list[tuple[str, str]]] = Field(
+        None, description="check only these pairs of body ids, e.g. [[r1, r2], [r3, r4]] (the "
+                          "thesis's fixed pairs, Figure 8); default: every pair (predictors/pairs.py)")
 
 
 class Predictor(Protocol):

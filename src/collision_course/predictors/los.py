@@ -12,18 +12,28 @@ The test uses positions only (even its default range comes from speed bounds), s
 """
 from __future__ import annotations
 
-from typing import Optional
+from typing import Literal, Optional
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from ..sim.types import Forecast
 from .base import PREDICTORS, Options
+from .los_thesis import Fix, ThesisLOS
 
 
 class LOSOptions(Options):
     range: Optional[float] = Field(None, gt=0, description="only pairs closer than this (m); "
                                    "default: the farthest a pair can be and touch within the horizon")
+    variant: Literal["fixed", "thesis"] = Field("fixed", description="thesis: the appendix MATLAB's "
+                                                "test as printed, bugs included (predictors/los_thesis.py)")
+    fix: list[Fix] = Field([], description="variant thesis only: bugs to fix one at a time")
+
+    @model_validator(mode="after")
+    def _fix_needs_thesis(self):
+        if self.fix and self.variant != "thesis":
+            raise ValueError("`fix` applies to variant: thesis only")
+        return self
 
 
 def wrap(angle: np.ndarray) -> np.ndarray:
@@ -42,6 +52,7 @@ class LOSPredictor:
         self._lam = np.empty(0)
         self._dist = np.empty(0)
         self._t: float | None = None
+        self._thesis = ThesisLOS(options, table, self.name) if options.variant == "thesis" else None
 
     def _range(self, obs) -> float:
         """Default: the farthest two bodies at their top speeds can be and still touch within
@@ -52,6 +63,8 @@ class LOSPredictor:
         return 2.0 * vmax * self.options.horizon + 2.0 * float(self.table.radius.max())
 
     def predict(self, obs) -> Forecast:
+        if self._thesis is not None:
+            return self._thesis.predict(obs)
         i, j = obs.pairs_within(self._range(obs))
         d = obs.pos[j] - obs.pos[i]
         lam = np.arctan2(d[:, 1], d[:, 0])

@@ -225,7 +225,10 @@ def scenario_from_data(data: Any, src: str = "<scenario>", node=None) -> Scenari
     from ..policies import POLICIES
     from ..predictors import PREDICTORS
 
-    check_plugin(scenario.predictor, PREDICTORS, "predictor", src, node, scenario)
+    from ..predictors.pairs import check_scenario_pairs
+
+    check_scenario_pairs(check_plugin(scenario.predictor, PREDICTORS, "predictor", src, node, scenario),
+                         scenario, src, node)
     check_plugin(scenario.avoidance, POLICIES, "avoidance", src, node, scenario)
     return scenario
 

@@ -39,6 +39,9 @@ class World(Strict):
     dt: Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=1e4)]
     duration: Pos
     contact: Literal["physical", "ghost"] = "physical"
+    # walls: the bounds are solid (robots that reach them touch a wall); open: the bounds only
+    # frame the scene (the thesis's MATLAB axis limits), and bodies may leave them
+    boundary: Literal["walls", "open"] = "walls"
     substeps: Optional[Annotated[int, Field(strict=True, ge=1, le=100_000)]] = None
 
     @field_validator("bounds")

@@ -17,6 +17,7 @@ import numpy as np
 from ..errors import PluginError
 from ..policies import POLICIES
 from ..predictors import PREDICTORS
+from ..predictors.pairs import PairFilter
 from .types import ACTIONS, Command, Context, Forecast
 from ..scenario.schema import PluginSpec, Scenario
 from .state import BodyTable, NeighbourCache, Observation
@@ -70,6 +71,7 @@ class Simulation:
         self.predictor_spec = predictor or scenario.predictor
         self.avoidance_spec = avoidance or scenario.avoidance
         self.predictor = _build(PREDICTORS, self.predictor_spec, self.table)
+        self.pair_filter = PairFilter.for_predictor(_options(PREDICTORS, self.predictor_spec), self.table)
         self._horizon = getattr(_options(PREDICTORS, self.predictor_spec), "horizon", None)
         self.policy = _build(POLICIES, self.avoidance_spec, self.table, scenario)
         self.steering = Steering(scenario, self.dt)
@@ -120,6 +122,7 @@ class Simulation:
         if predictor is not None:
             self.predictor = _build(PREDICTORS, predictor, self.table)
             self.predictor_spec = predictor
+            self.pair_filter = PairFilter.for_predictor(_options(PREDICTORS, predictor), self.table)
             self._horizon = getattr(_options(PREDICTORS, predictor), "horizon", None)
             _attach(self.predictor, self)
         if avoidance is not None:
@@ -144,7 +147,7 @@ class Simulation:
         t, k = self.t, self.step_index
         pos, vel = self.world.state()
         obs = self._observe(t, k, pos, vel)
-        forecast = self._call(self.predictor_spec.kind, k, t, self.predictor.predict, obs)
+        forecast = self.pair_filter(self._call(self.predictor_spec.kind, k, t, self.predictor.predict, obs))
         forecast = self._with_walls(obs, forecast)
         preferred = self.steering.preferred(pos[: self.nr], self.done)
         ctx = Context(self.table, self.done, self.dt)

@@ -111,7 +111,7 @@ class World:
         xmin, ymin, xmax, ymax = self.scenario.world.bounds
         corners = [(xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)]
         static = self.space.static_body
-        for k in range(4):
+        for k in range(4 if self.scenario.world.boundary == "walls" else 0):
             seg = pymunk.Segment(static, corners[k], corners[(k + 1) % 4], 0.0)
             self._add_static(seg, "bounds")
         for k, wall in enumerate(self.scenario.walls):

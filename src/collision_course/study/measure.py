@@ -19,6 +19,7 @@ from typing import Any, Callable
 
 from ..errors import PluginError, UserError
 from ..predictors import PREDICTORS
+from ..predictors.pairs import PairFilter
 from ..sim.types import Forecast
 from ..registry import UnknownName
 from ..scenario.loader import read_yaml, scenario_from_data
@@ -80,6 +81,7 @@ class Watcher:
             raise UserError(f"predictor {entry.label} at horizon {horizon:g}: {exc}") from None
         self.entry, self.horizon, self.n = entry, horizon, sim.table.n
         self.predictor = cls(options, sim.table)
+        self.pairs = PairFilter.for_predictor(options, sim.table)
         if hasattr(self.predictor, "attach"):
             self.predictor.attach(sim)
         self.tracker = EpisodeTracker()
@@ -90,7 +92,7 @@ class Watcher:
     def watch(self, obs) -> None:
         mine = replace(obs, _tree=None, neighbours=self.cache)
         t0 = time.perf_counter()
-        fc = self.predictor.predict(mine)
+        fc = self.pairs(self.predictor.predict(mine))
         self.seconds += time.perf_counter() - t0
         self.steps += 1
         self.tracker.update(obs.t, fc.keys(self.n))
