@@ -31,6 +31,8 @@ def add_render_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--every", type=int, default=1, metavar="K", help="draw every K-th control step")
     g.add_argument("--size", default="640x640", metavar="WxH", help="frame size in pixels")
     g.add_argument("--plots", action="store_true", help="also write PNG plots")
+    g.add_argument("--pairs", metavar="A:B[,C:D]", help="with --plots: pairs for the LOS and distance "
+                   "plots (default: pairs that touched, then the most warned)")
 
 
 def apply_overrides(data, args):
@@ -63,6 +65,9 @@ def render_listeners(args) -> list:
 
 
 def main(args) -> int:
+    from ..render.plots import parse_pairs
+
+    plot_pairs = parse_pairs(getattr(args, "pairs", None))
     sc = load_with_overrides(args)
     listeners = render_listeners(args)
     with interruptible():
@@ -70,7 +75,7 @@ def main(args) -> int:
                                 trajectory_every=args.trajectory_every)
     if args.plots:
         from ..render.plots import plot_run
-        plot_run(args.out)
+        plot_run(args.out, pairs=plot_pairs)
     print(describe(summary))
     return 0
 

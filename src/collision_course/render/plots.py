@@ -146,7 +146,8 @@ def plot_run(folder: str | Path, scenario=None, pairs=None, out: str | Path | No
         run.index(a), run.index(b)
     written = [plot_trajectories(run, out / "trajectories.png")]
     if chosen:
-        written += [plot_los_angles(run, chosen, out / "los_angle.png"),
+        window = _los_window(scenario if scenario is not None else _scenario_beside(Path(folder)))
+        written += [plot_los_angles(run, chosen, out / "los_angle.png", window_radius=window),
                     plot_distances(run, chosen, out / "distance.png")]
     written.append(plot_speeds(run, out / "speed.png"))
     return written
@@ -219,20 +220,65 @@ def _warning_spans(run: RunData, a: str, b: str) -> list[tuple[float, float]]:
     return spans
 
 
-def plot_los_angles(run: RunData, pairs, path: Path) -> Path:
-    """The line-of-sight angle of each pair per control step (the thesis's Figure 13)."""
-    fig = Figure(figsize=(7.5, 4.2))
+def _break_wraps(t: np.ndarray, *series: np.ndarray):
+    """Insert a gap wherever the wrapped angle jumps across +/-180 deg, so no line crosses the plot."""
+    jump = np.flatnonzero(np.abs(np.diff(series[0])) > 180.0) + 1
+    return [np.insert(np.asarray(s, float), jump, np.nan) for s in (t, *series)]
+
+
+def _los_window(scenario) -> float | None:
+    """The R of the run's +/-E window when it is not the pair's sum of radii (the MATLAB's 0.2)."""
+    if scenario is None:
+        return None
+    if not hasattr(scenario, "predictor"):
+        from ..scenario import load_scenario
+        scenario = load_scenario(scenario)
+    spec = scenario.predictor
+    opts = spec.options
+    if spec.kind == "los" and opts.get("variant") == "thesis" and "radius" not in opts.get("fix", []):
+        from ..predictors.los_thesis import MATLAB_R
+        return MATLAB_R
+    return None
+
+
+def plot_los_angles(run: RunData, pairs, path: Path, window_radius: float | None = None) -> Path:
+    """The line-of-sight angle of each pair over time, with its +/-E window (the thesis's Figure 13).
+
+    lambda is wrapped into (-180, 180] deg, as atan2 gives it (the thesis's MATLAB never unwraps
+    it either); E = asin(R / D) with R = `window_radius` (the MATLAB's 0.2) or, by default, the
+    pair's sum of radii when the scenario is known. Dots mark the samples at which the pair was
+    warned; x is seconds, so runs with different control steps compare.
+    """
+    fig = Figure(figsize=(7.5, 4.4))
     ax = fig.add_subplot()
-    step = run.t / run.dt
-    for k, (a, b) in enumerate(pairs):
+    for a, b in pairs:
         dx, dy = _pair_series(run, a, b)
-        angle = np.degrees(np.unwrap(np.arctan2(dy, dx)))
-        line, = ax.plot(step, angle, lw=1.6, label=f"{a}-{b}")
+        lam = np.degrees(np.arctan2(dy, dx))
+        line, = ax.plot(*_break_wraps(run.t, lam), "-+", lw=1.4, ms=5, label=f"{a}-{b}: \u03bb")
+        color = line.get_color()
+        R = window_radius
+        if R is None and run.radius is not None:
+            R = float(run.radius[run.index(a)] + run.radius[run.index(b)])
+        if R is not None:
+            E = np.degrees(np.arcsin(np.clip(R / np.maximum(np.hypot(dx, dy), 1e-300), 0.0, 1.0)))
+            t, _, lo, hi = _break_wraps(run.t, lam, lam - E, lam + E)
+            ax.fill_between(t, lo, hi, color=color, alpha=0.18, lw=0)
+            ax.plot(t, lo, ls="--", lw=0.9, color=color, label=f"{a}-{b}: \u03bb \u00b1 E (R = {R:g} m)")
+            ax.plot(t, hi, ls="--", lw=0.9, color=color)
+        warned = np.zeros(len(run.t), bool)
         for s0, s1 in _warning_spans(run, a, b):
-            ax.axvspan(s0 / run.dt, s1 / run.dt, color=line.get_color(), alpha=0.12, lw=0)
-    ax.set(xlabel="control step", ylabel="LOS angle (deg)", title="Line-of-sight angle (shaded: warned)")
+            warned |= (run.t >= s0 - 1e-9) & (run.t < s1 - 1e-9)
+        if warned.any():
+            ax.plot(run.t[warned], lam[warned], "o", color=color, ms=4, mec="k", mew=0.4,
+                    label=f"{a}-{b}: warned")
+    ax.set_ylim(-180, 180)
+    ax.set_yticks(np.arange(-180, 181, 45))
+    title = "Line-of-sight angle, wrapped to (-180\u00b0, 180\u00b0]"
+    if window_radius is None and run.radius is None:
+        title += " (no \u00b1E: pass --scenario)"
+    ax.set(xlabel="t (s)", ylabel="LOS angle \u03bb (deg)", title=title)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7, ncol=2 if len(pairs) > 2 else 1, loc="best")
     return _save(fig, path)
 
 
