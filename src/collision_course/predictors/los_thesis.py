@@ -84,8 +84,9 @@ class ThesisLOS:
         p_lo, p_hi, p_lam = previous(self._lo, lo), previous(self._hi, hi), previous(self._lam, lam)
         p_dist = np.where(known, self._dist[at], dist) if len(self._dist) else dist
         if "wrap" in self.fix:
-            shift = lam - (p_lam + _wrap(lam - p_lam))            # bring the previous interval near lam
-            p_lo, p_hi, p_lam = p_lo + shift, p_hi + shift, p_lam + shift
+            # move the previous interval by whole turns to within pi of lam (exactly 0 if it is)
+            turns = 2.0 * np.pi * np.round((p_lam - lam) / (2.0 * np.pi))
+            p_lo, p_hi, p_lam = p_lo - turns, p_hi - turns, p_lam - turns
         if "window" in self.fix:
             p_E = 0.5 * (p_hi - p_lo)
             warn = np.abs(lam - p_lam) <= p_E
@@ -99,6 +100,3 @@ class ThesisLOS:
         self._keys, self._lo, self._hi, self._lam, self._dist = keys, lo, hi, lam, dist
         return Forecast(self.name, i[warn], j[warn], np.full(int(warn.sum()), np.inf))
 
-
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return (a + np.pi) % (2.0 * np.pi) - np.pi
