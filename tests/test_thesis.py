@@ -240,3 +240,33 @@ def test_same_warnings_as_a_literal_transcription_of_top_m(published):
     _, rec = published
     sim_warned = rec.warned[1:]            # step 0 looks at the start, which Top.M never samples
     assert sim_warned == _matlab(len(sim_warned))
+
+
+def test_reproduction_tool_quick_writes_every_figure(tmp_path):
+    import importlib.util
+    import json
+
+    spec = importlib.util.spec_from_file_location("reproduce_thesis", ROOT / "tools" / "reproduce_thesis.py")
+    tool = importlib.util.module_from_spec(spec)
+    import sys
+    sys.modules.setdefault("reproduce_thesis", tool)        # dataclasses look their module up
+    spec.loader.exec_module(tool)
+    md = tmp_path / "page.md"
+    md.write_text("x\n<!-- reproduce_thesis: claims -->\nSTALE\n<!-- /reproduce_thesis -->\ny\n")
+    assert tool.main(["--out", str(tmp_path / "out"), "--quick", "--docs", str(md)]) == 0
+    figs = ["fig12_two_robots.png", "fig13_los.png", "fig14_ten_no_avoidance.png", "fig15_ten_avoidance.png"]
+    for name in figs:
+        data = (tmp_path / "out" / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+        assert (tmp_path / "page" / name).read_bytes() == data
+    res = json.loads((tmp_path / "out" / "results.json").read_text())
+    assert res["approaching"] == sorted(f"{a}-{b}" for a, b in FIXED_PAIRS)
+    by_run = {r["run"]: r for r in res["summary"]}
+    assert by_run["as published, ten robots, no avoidance"]["contact_pairs"] == ["r1-r2"]
+    assert by_run["as published, ten robots, avoidance"]["contacts"] == 0
+    assert {r["pair"] for r in res["window_false_alarms"]} == {"r3-r4", "r5-r6", "r7-r8", "r9-r10"}
+    assert all(r["miss_over_R"] == 1.6 and r["cpa_warned_steps"] == 0 for r in res["window_false_alarms"])
+    assert len(res["all_pairs_replay"]) == 40 and not any(r["approaching"] for r in res["all_pairs_replay"])
+    text = md.read_text()
+    assert "STALE" not in text and "| claim | measured | holds |" in text and text.endswith("y\n")
+    assert "bugs_avoidance" not in res                      # --quick
