@@ -18,7 +18,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from ..sim.types import Forecast
-from .base import PREDICTORS, Options
+from .base import Options, Predictor
 from .los_thesis import Fix, ThesisLOS
 
 
@@ -41,8 +41,7 @@ def wrap(angle: np.ndarray) -> np.ndarray:
     return (angle + np.pi) % (2.0 * np.pi) - np.pi
 
 
-@PREDICTORS.register("los")
-class LOSPredictor:
+class LOSPredictor(Predictor, name="los"):
     Options = LOSOptions
 
     def __init__(self, options, table):
