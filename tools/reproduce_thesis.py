@@ -27,7 +27,6 @@ import argparse
 import dataclasses
 import hashlib
 import json
-import math
 import os
 import re
 import shutil
@@ -42,7 +41,7 @@ from collision_course.predictors import PREDICTORS
 from collision_course.scenario import load_scenario
 from collision_course.scenario.schema import PluginSpec
 from collision_course.sim.simulation import Simulation
-from collision_course.sim.state import Observation
+from collision_course.sim.state import BodyTable, Observation
 
 ROOT = Path(__file__).resolve().parents[1]
 TEN = ROOT / "scenarios" / "thesis_ten_robots_as_published.yaml"
@@ -390,7 +389,6 @@ def main(argv=None) -> int:
                          "Figure 15: ten robots with avoidance", axis=MATLAB_AXIS, quick=args.quick)]
 
     table = runs["ten_pub"]
-    from collision_course.sim.state import BodyTable
     replay = all_pairs_replay(runs["ten_pub"], pred, BodyTable.from_scenario(ten))
     fixed_pairs = {tuple(p) for p in pred["pairs"]}
     extra = {}
