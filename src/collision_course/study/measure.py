@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from ..errors import PluginError, UserError
+from ..predictors.pairs import PairFilter
 from ..registry import PREDICTORS
 from ..sim.types import Forecast
 from ..registry import UnknownName
@@ -81,6 +82,7 @@ class Watcher:
             raise UserError(f"predictor {entry.label} at horizon {horizon:g}: {exc}") from None
         self.entry, self.horizon, self.n = entry, horizon, ctx.table.n
         self.predictor = cls.build(options, ctx)
+        self.pairs = PairFilter.for_predictor(options, ctx.table)
         self.tracker = EpisodeTracker()
         self.cache = NeighbourCache()
         self.seconds = 0.0
@@ -89,7 +91,7 @@ class Watcher:
     def watch(self, obs) -> None:
         mine = replace(obs, _tree=None, neighbours=self.cache)
         t0 = time.perf_counter()
-        fc = self.predictor.predict(mine)
+        fc = self.pairs(self.predictor.predict(mine))
         self.seconds += time.perf_counter() - t0
         self.steps += 1
         self.tracker.update(obs.t, fc.keys(self.n))
