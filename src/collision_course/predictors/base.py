@@ -23,7 +23,7 @@ class Options(BaseModel):
                                 "of the observed positions only (all the thesis's robot has)")
     pairs: Optional[list[tuple[str, str]]] = Field(
         None, description="check only these pairs of body ids, e.g. [[r1, r2], [r3, r4]] (the "
-                          "thesis's fixed pairs, Figure 8); default: every pair (predictors/pairs.py)")
+                          "thesis's fixed pairs, Figure 8); default: every pair (sim/pairs.py)")
 
 
 class Predictor(Plugin, registry=PREDICTORS):

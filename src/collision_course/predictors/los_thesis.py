@@ -38,7 +38,7 @@ Fix = Literal["window", "distance", "wrap", "first", "radius", "start"]
 class ThesisLOS:
     """Per-pair memory of the previous interval, like Top.M's previous_sigma_min/max.
 
-    All robot pairs are judged (pairs: narrows them to the MATLAB's five, predictors/pairs.py);
+    All robot pairs are judged (pairs: narrows them to the MATLAB's five, sim/pairs.py);
     with `range` set, only pairs closer than it. The MATLAB has no range: its five pairs are
     tested at any distance, so the default is every pair, which is O(N^2) and meant for
     thesis-sized scenes.

@@ -16,6 +16,7 @@ from pydantic import BaseModel, ValidationError
 
 from ..errors import ScenarioError
 from ..registry import POLICIES, PREDICTORS, UnknownName, did_you_mean
+from .pairs import problem as pair_problem
 from .schema import FieldProblem, Scenario
 
 MAX_BYTES = 50 * 1024 * 1024
@@ -222,12 +223,21 @@ def scenario_from_data(data: Any, src: str = "<scenario>", node=None) -> Scenari
     for hook in _expanders:
         data = hook(data, src, node)
     scenario = validate_model(Scenario, data, src, node)
-    from ..predictors.pairs import check_scenario_pairs
-
-    check_scenario_pairs(check_plugin(scenario.predictor, PREDICTORS, "predictor", src, node, scenario),
+    _check_pairs(check_plugin(scenario.predictor, PREDICTORS, "predictor", src, node, scenario),
                          scenario, src, node)
     check_plugin(scenario.avoidance, POLICIES, "avoidance", src, node, scenario)
     return scenario
+
+
+def _check_pairs(options: Any, scenario: Scenario, src: str, node) -> None:
+    """A bad `predictor.pairs` entry is reported at its own file:line."""
+    found = pair_problem(getattr(options, "pairs", None), [b.id for b in scenario.bodies()],
+                         len(scenario.robots))
+    if found is None:
+        return
+    where, message = found
+    loc = ("predictor", "pairs", *where)
+    raise ScenarioError(src, format_path(loc), message, line_of(node, loc))
 
 
 def load_scenario(path: str | Path) -> Scenario:

@@ -15,7 +15,7 @@ from typing import Any, Callable, Iterable, Iterator, Protocol, Union
 import numpy as np
 
 from ..errors import PluginError
-from ..predictors.pairs import PairFilter
+from .pairs import PairFilter
 from ..registry import POLICIES, PREDICTORS, Registry
 from .types import ACTIONS, BuildContext, Command, Context, Forecast
 from ..scenario.schema import PluginSpec, Scenario

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from ..errors import PluginError, UserError
-from ..predictors.pairs import PairFilter
+from ..sim.pairs import PairFilter
 from ..registry import PREDICTORS
 from ..sim.types import Forecast
 from ..registry import UnknownName
