@@ -18,8 +18,9 @@ The registries live here, at the bottom of the package, so the engine (`sim`) an
 from __future__ import annotations
 
 import difflib
+from collections.abc import Iterable, Iterator
 from importlib import metadata
-from typing import Any, ClassVar, Generic, Iterable, Iterator, TypeVar
+from typing import Any, ClassVar, Generic, TypeVar
 
 from .errors import UserError
 

@@ -5,7 +5,8 @@ simulation's filter (sim/pairs.py) refuses the same entries when built from code
 """
 from __future__ import annotations
 
-from typing import Optional, Sequence
+from collections.abc import Sequence
+from typing import Optional
 
 from ..registry import did_you_mean
 

@@ -10,7 +10,8 @@ warnings are not pairs of bodies and pass unchanged.
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Optional, Sequence
+from collections.abc import Sequence
+from typing import Any, Optional
 
 import numpy as np
 
@@ -36,7 +37,7 @@ class PairFilter:
         self.n = n
 
     @classmethod
-    def for_predictor(cls, options: Any, table) -> "PairFilter":
+    def for_predictor(cls, options: Any, table) -> PairFilter:
         return cls(getattr(options, "pairs", None), table.ids, table.n_robots)
 
     def __call__(self, fc: Forecast) -> Forecast:

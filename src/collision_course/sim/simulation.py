@@ -5,24 +5,25 @@ no I/O: listeners (file writers, metrics, renderers) receive one `StepRecord` pe
 """
 from __future__ import annotations
 
-import gc
 import dataclasses
+import gc
 import math
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterable, Iterator, Protocol, Union
+from typing import Any, Protocol, Union
 
 import numpy as np
 
 from ..errors import PluginError
-from .pairs import PairFilter
 from ..registry import POLICIES, PREDICTORS, Registry
-from .types import ACTIONS, BuildContext, Command, Context, Forecast
 from ..scenario.schema import PluginSpec, Scenario
-from .state import BodyTable, NeighbourCache, Observation
 from .keysets import member
 from .kinematics import Kinematics
+from .pairs import PairFilter
+from .state import BodyTable, NeighbourCache, Observation
 from .steering import Steering
+from .types import ACTIONS, BuildContext, Command, Context, Forecast
 from .walls import Walls, WallWarnings
 from .world import WALL, Contact, World
 
@@ -48,9 +49,9 @@ class StepRecord:
 
 
 class Listener(Protocol):
-    def on_step(self, sim: "Simulation", record: StepRecord) -> None: ...
+    def on_step(self, sim: Simulation, record: StepRecord) -> None: ...
 
-    def on_finish(self, sim: "Simulation", complete: bool) -> None: ...
+    def on_finish(self, sim: Simulation, complete: bool) -> None: ...
 
 
 def n_steps(duration: float, dt: float) -> int:

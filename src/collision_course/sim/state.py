@@ -32,7 +32,7 @@ class BodyTable:
         return np.arange(self.n) < self.n_robots
 
     @classmethod
-    def from_scenario(cls, sc: Scenario) -> "BodyTable":
+    def from_scenario(cls, sc: Scenario) -> BodyTable:
         bodies = sc.bodies()
         ids = tuple(b.id for b in bodies)
         rank = np.empty(len(ids), dtype=np.int64)

@@ -7,8 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .types import Command
 from ..scenario.schema import Scenario
+from .types import Command
 
 
 class Steering:

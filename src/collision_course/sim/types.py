@@ -34,7 +34,7 @@ class Forecast:
     wall_ttc: np.ndarray = field(default_factory=lambda: np.empty(0, float))
 
     @classmethod
-    def empty(cls, predictor: str) -> "Forecast":
+    def empty(cls, predictor: str) -> Forecast:
         z = np.empty(0, np.int64)
         return cls(predictor, z, z, np.empty(0, float))
 
@@ -57,12 +57,12 @@ class Command:
         return self.speed[:, None] * np.column_stack((np.cos(self.heading), np.sin(self.heading)))
 
     @classmethod
-    def from_velocity(cls, v: np.ndarray, fallback_heading: np.ndarray) -> "Command":
+    def from_velocity(cls, v: np.ndarray, fallback_heading: np.ndarray) -> Command:
         speed = np.hypot(v[:, 0], v[:, 1])
         heading = np.where(speed > 1e-12, np.arctan2(v[:, 1], v[:, 0]), fallback_heading)
         return cls(heading, speed)
 
-    def copy(self) -> "Command":
+    def copy(self) -> Command:
         return Command(self.heading.copy(), self.speed.copy())
 
 

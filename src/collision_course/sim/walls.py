@@ -40,7 +40,7 @@ class Walls:
     polygons: tuple[np.ndarray, ...]   # per wall: vertices (CCW) of a polygon, or the 2 segment ends
 
     @classmethod
-    def from_scenario(cls, scenario) -> "Walls":
+    def from_scenario(cls, scenario) -> Walls:
         a, b, rad, owner, names, polys = [], [], [], [], [], []
         for k, w in enumerate(scenario.walls):
             pts = np.array(w.points, dtype=float)

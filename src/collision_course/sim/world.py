@@ -167,7 +167,7 @@ class World:
         self._wbuf.set_float_buf(rec.tobytes())   # a write-only buffer: pymunk cannot append
         pb.set_space_bodies(self.space, pb.BodyFields.VELOCITY, self._wbuf)
 
-    def fork(self, pos: np.ndarray, vel: np.ndarray) -> "World":
+    def fork(self, pos: np.ndarray, vel: np.ndarray) -> World:
         """A fresh world with this one's bodies, walls and settings, at the state given.
 
         For look-ahead (the `rollout` predictor): bodies start at `pos` moving at `vel`, which
