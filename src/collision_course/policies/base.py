@@ -1,7 +1,6 @@
 """The avoidance-policy interface: preferred commands in, adjusted commands and flags out."""
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np

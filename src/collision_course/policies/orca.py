@@ -16,8 +16,8 @@ import numpy as np
 import pyrvo
 from pydantic import Field
 
-from ..sim.walls import counterclockwise
 from ..sim.types import Command
+from ..sim.walls import counterclockwise
 from .base import Options, Policy
 from .flags import deviation_flags
 

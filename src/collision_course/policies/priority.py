@@ -41,8 +41,8 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from ..sim.geometry import pair_difference
-from ..sim.walls import Walls
 from ..sim.types import SLOW, SPEED_UP, TURN
+from ..sim.walls import Walls
 from .base import Options, Policy
 from .clearance import Neighbours, body_margin, closest_gap, first_clear, wall_margin
 from .deadlock import StuckDetector

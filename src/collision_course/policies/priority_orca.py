@@ -32,10 +32,10 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
+from ..sim.types import Command
 from ..sim.walls import Walls
 from ..sim.world import substeps_for
 from . import orca_core
-from ..sim.types import Command
 from .base import Options, Policy
 from .deadlock import StuckDetector, rotate
 from .flags import deviation_flags

@@ -1,16 +1,16 @@
 """The predictor interface: observe pairs, say which are on collision course and how soon."""
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Any, ClassVar, Literal, Optional
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from ..registry import PREDICTORS, Plugin
+from ..sim.geometry import pair_difference
 from ..sim.state import BodyTable, Observation
 from ..sim.types import BuildContext, Forecast
-from ..sim.geometry import pair_difference
 
 
 class Options(BaseModel):
