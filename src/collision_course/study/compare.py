@@ -11,16 +11,16 @@ Intervals: mean +/- t(0.975, n-1) s / sqrt(n) over seeds (Student t), null for o
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
+from ..scenario.schema import PluginSpec, Scenario
+from ..sim.simulation import Simulation
 from .intervals import mean_interval
 from .metrics import MetricsCollector
 from .recording import prepare_out_dir, write_atomic, write_json
-from ..scenario.schema import PluginSpec, Scenario
-from ..sim.simulation import Simulation
 
 # (metrics.json key, column title, lower is better?)
 COLUMNS = [
@@ -111,7 +111,7 @@ def markdown(agg: dict, seeds: int) -> str:
 
 def plot(agg: dict, out: Path) -> list[Path]:
     """contacts_vs_extra_time.png: one panel per scenario, a point per policy with its intervals."""
-    from matplotlib.figure import Figure     # deferred: matplotlib is slow to import
+    from matplotlib.figure import Figure  # deferred: matplotlib is slow to import
 
     names = list(agg)
     cols = min(3, len(names))

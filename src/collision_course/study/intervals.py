@@ -6,7 +6,7 @@ both call this: the same numbers mean the same thing in every report.
 from __future__ import annotations
 
 import math
-from typing import Iterable
+from collections.abc import Iterable
 
 import numpy as np
 from scipy.stats import t as student_t

@@ -13,21 +13,20 @@ generate new robots and sensing draws new noise; results are pooled and given 95
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from ..errors import PluginError, UserError
-from ..sim.pairs import PairFilter
-from ..registry import PREDICTORS
-from ..sim.types import Forecast
-from ..registry import UnknownName
+from ..registry import PREDICTORS, UnknownName
 from ..scenario.loader import read_yaml, scenario_from_data
 from ..scenario.schema import PluginSpec
-from .scoring import ContactTracker, Episode, EpisodeTracker, aggregate, score
+from ..sim.pairs import PairFilter
 from ..sim.simulation import Simulation
 from ..sim.state import BodyTable, NeighbourCache
-from ..sim.types import BuildContext
+from ..sim.types import BuildContext, Forecast
+from .scoring import ContactTracker, Episode, EpisodeTracker, aggregate, score
 
 DEFAULT_PREDICTORS = "los,cpa,cone,rollout"
 DEFAULT_HORIZONS = "1,2,3,5"

@@ -3,14 +3,14 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from .avoidance_metrics import AvoidanceMetrics
 from .scoring import RunPredictionScore
-
 
 GAP_REACH = 1.0   # m: gaps up to this are found in the shared neighbour list, no tree needed
 

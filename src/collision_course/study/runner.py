@@ -4,15 +4,15 @@ Listener order matters: metrics are totalled before metrics.json is written.
 """
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable
 from pathlib import Path
-from typing import Callable, Iterable
 
 import yaml
 
-from .metrics import MetricsCollector
-from .recording import EventLog, MetricsFile, TrajectoryLog, prepare_out_dir, write_atomic
 from ..scenario.schema import Scenario
 from ..sim.simulation import Listener, Simulation
+from .metrics import MetricsCollector
+from .recording import EventLog, MetricsFile, TrajectoryLog, prepare_out_dir, write_atomic
 
 
 def write_scenario(scenario: Scenario, path: Path) -> None:

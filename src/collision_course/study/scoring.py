@@ -28,7 +28,6 @@ import numpy as np
 
 from .intervals import mean_interval
 
-
 EPS = 1e-9          # event times are sums of float steps; min_lead's edge must not flicker
 
 

@@ -13,11 +13,11 @@ import os
 import signal
 import time
 import traceback
+from collections.abc import Callable, Iterable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from multiprocessing import active_children, get_context
 from pathlib import Path
-from typing import Callable, Iterable
 
 from ..errors import UserError
 from ..scenario import scenario_from_data

@@ -100,7 +100,7 @@ def markdown(summary: list[dict]) -> str:
 
 def plot_summary(path: Path, summary: list[dict], grid: list[str]) -> None:
     """Bars of the mean (error bar: sd over seeds) of four metrics per scenario x grid point."""
-    from matplotlib.figure import Figure     # deferred: matplotlib is slow to import
+    from matplotlib.figure import Figure  # deferred: matplotlib is slow to import
 
     labels = [Path(s["scenario"]).stem + "".join(f"\n{g}={s[f'param.{g}']}" for g in grid) for s in summary]
     fig = Figure(figsize=(max(8, 0.9 * len(summary) + 4), 8))   # its own canvas: no pyplot, no global backend
