@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import argparse
 
-from ..study.runner import run_to_folder
 from ..scenario import read_yaml, scenario_from_data
+from ..study.runner import run_to_folder
 from .common import interruptible
 
 

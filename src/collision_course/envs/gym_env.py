@@ -62,20 +62,20 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..sim.types import Command, Context
-from ..scenario import read_yaml, scenario_from_data
-from ..scenario.schema import Scenario
 from ..policies import Policy, PolicyWrapper
 from ..registry import POLICIES
+from ..scenario import read_yaml, scenario_from_data
+from ..scenario.schema import Scenario
 from ..sim.simulation import Listener, Simulation, StepRecord, build_plugin
-from ..sim.types import BuildContext
+from ..sim.types import BuildContext, Command, Context
 
 ENV_ID = "CollisionCourse-v0"
 ROW = 6                         # present, dx, dy, dvx, dvy, radius_sum
@@ -270,6 +270,7 @@ class CollisionCourseEnv(gym.Env):
         if self.sim is None:
             raise gym.error.ResetNeeded("call reset() before render()")
         import pygame
+
         from ..render.draw import draw_frame
 
         frame = self._history.state_frame(self.sim)

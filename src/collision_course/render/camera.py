@@ -19,7 +19,7 @@ class View:
     oy: float               # pixel y of world y = 0
 
     @classmethod
-    def fit(cls, bounds, rect: Rect, margin: float = 0.04) -> "View":
+    def fit(cls, bounds, rect: Rect, margin: float = 0.04) -> View:
         """Centre `bounds` (xmin, ymin, xmax, ymax) in `rect`, leaving `margin` of it free."""
         xmin, ymin, xmax, ymax = (float(b) for b in bounds)
         rx, ry, rw, rh = rect

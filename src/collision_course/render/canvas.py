@@ -6,8 +6,9 @@ that tests can inspect shape by shape.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Protocol, Sequence
+from typing import Protocol
 
 Color = tuple[int, int, int]
 Point = tuple[float, float]

@@ -12,11 +12,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..sim.types import SLOW, SPEED_UP, TURN
+from .camera import View, layout
 from .canvas import Canvas
 from .legend import draw_legend, legend_height
 from .scene import Frame
 from .style import Style
-from .camera import View, layout
 
 STYLE = Style()
 SPOKES = [(math.cos(a), math.sin(a)) for a in np.radians(np.arange(0, 360, 60))]

@@ -11,7 +11,7 @@ import re
 from pathlib import Path
 
 from ..errors import UserError
-from .draw import Layers, STYLE, draw_frame, fitted_view
+from .draw import STYLE, Layers, draw_frame, fitted_view
 from .scene import Facts, History
 
 MIN_SIDE, MAX_SIDE = 64, 8192

@@ -35,7 +35,7 @@ class Facts:
     dt: float
 
     @classmethod
-    def from_sim(cls, sim) -> "Facts":
+    def from_sim(cls, sim) -> Facts:
         sc = sim.scenario
         goals = np.array([r.goal if r.goal is not None else (math.nan, math.nan) for r in sc.robots], float)
         walls = tuple(Wall(w.kind, np.array(w.points, float), float(w.thickness)) for w in sc.walls)
@@ -75,7 +75,7 @@ class Frame:
 class History:
     """Trails (a ring buffer of positions), contact counts and recent contacts of one run."""
 
-    def __init__(self, facts: Facts, style: Style = Style()):
+    def __init__(self, facts: Facts, style: Style = Style()):  # noqa: B008  (a frozen value)
         self.facts, self.style = facts, style
         self.stride = max(1, round(0.1 / facts.dt))              # a trail point every ~0.1 s
         self.length = max(2, math.ceil(style.trail_seconds / (self.stride * facts.dt)))

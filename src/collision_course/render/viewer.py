@@ -14,10 +14,10 @@ from ..policies import POLICIES
 from ..predictors import PREDICTORS
 from ..scenario.schema import PluginSpec, Scenario
 from ..sim.simulation import Simulation
-from .draw import Layers, STYLE, draw_frame, draw_key_table, fitted_view, world_rect
+from .camera import pick
+from .draw import STYLE, Layers, draw_frame, draw_key_table, fitted_view, world_rect
 from .pygame_canvas import PygameCanvas, new_surface, pygame
 from .scene import Facts, History
-from .camera import pick
 
 HELP = [("space", "pause / resume"), ("right", "one step"), ("+  -", "faster / slower"),
         ("r", "restart"), ("wheel", "zoom"), ("drag", "pan"), ("f", "fit the world again"),
