@@ -6,13 +6,13 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-approx = lambda x: pytest.approx(x, abs=1e-5)  # noqa: E731  (metrics are rounded to 6 digits)
-
-from collision_course.study.avoidance_metrics import AvoidanceMetrics, passive_twin_contacts
 from collision_course.scenario import load_scenario
 from collision_course.sim.state import BodyTable
 from collision_course.sim.steering import Steering
+from collision_course.study.avoidance_metrics import AvoidanceMetrics, passive_twin_contacts
 from conftest import SCENARIOS, make, scenario_dict
+
+approx = lambda x: pytest.approx(x, abs=1e-5)  # noqa: E731  (metrics are rounded to 6 digits)
 
 DT = 0.5
 

@@ -5,7 +5,7 @@ import json
 
 from PIL import Image
 
-from conftest import SCENARIOS, write_yaml, scenario_dict
+from conftest import SCENARIOS, scenario_dict, write_yaml
 
 
 def test_compare_end_to_end(tmp_path, cli):

@@ -4,7 +4,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from collision_course import Simulation
 from collision_course.predictors import contact_time
@@ -102,6 +103,7 @@ def test_walls_are_contacts_named_wall():
 def test_exception_inside_a_contact_callback_is_not_swallowed(monkeypatch):
     """cffi would print and drop it; the world re-raises it after the substep instead."""
     import pytest
+
     from collision_course.sim.world import World
 
     def boom(self, arbiter):

@@ -10,8 +10,8 @@ import pytest
 
 gym = pytest.importorskip("gymnasium")
 
-from conftest import ROOT, SCENARIOS, make, scenario_dict, write_yaml  # noqa: E402
 from collision_course.envs.gym_env import ENV_ID, HEAD, ROW, CollisionCourseEnv  # noqa: E402
+from conftest import ROOT, SCENARIOS, make, scenario_dict, write_yaml  # noqa: E402
 
 HEAD_ON = SCENARIOS / "head_on.yaml"
 

@@ -7,7 +7,8 @@ import math
 import warnings
 
 import pytest
-from hypothesis import HealthCheck, event, given, settings, strategies as st
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
 
 from collision_course.study.runner import run_to_folder
 from conftest import make, scenario_dict, write_yaml

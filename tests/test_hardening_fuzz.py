@@ -8,14 +8,14 @@ duration of 1e6 s, say) is only loaded, never run.
 from __future__ import annotations
 
 import json
-import os
 
 import pytest
-from hypothesis import HealthCheck, assume, event, given, settings, strategies as st
+from hypothesis import HealthCheck, assume, event, given, settings
+from hypothesis import strategies as st
 
 from collision_course.errors import ScenarioError
-from test_hardening_input import JUNK, finite, mutated
 from conftest import scenario_dict, write_yaml
+from test_hardening_input import JUNK, finite, mutated
 
 FIXTURE = [HealthCheck.function_scoped_fixture, HealthCheck.too_slow]
 BUDGET = 3000           # control steps x substeps x bodies that a fuzzed run may cost

@@ -4,7 +4,8 @@ from __future__ import annotations
 import copy
 import json
 
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from conftest import finite, scenario_dict, write_yaml
 

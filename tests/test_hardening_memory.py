@@ -6,11 +6,10 @@ import subprocess
 import sys
 
 import numpy as np
-import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from collision_course.study.scoring import (ContactTracker, EpisodeTracker, Episode, StreamingScore,
-                                      score)
+from collision_course.study.scoring import ContactTracker, Episode, EpisodeTracker, StreamingScore, score
 from conftest import ROOT, make, scenario_dict
 
 FIELDS = ("contacts", "caught", "missed", "false_alarms", "censored", "episodes", "precision",

@@ -2,7 +2,8 @@
 import math
 
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
 from collision_course.study import compare, scoring
 from collision_course.study.intervals import mean_interval

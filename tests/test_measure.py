@@ -5,11 +5,11 @@ from pathlib import Path
 import pytest
 
 from collision_course.cli.main import main
-from collision_course.study.measure import measure, parse_predictors
-from collision_course.study.runner import run_to_folder
 from collision_course.scenario import load_scenario, read_yaml, scenario_from_data
 from collision_course.scenario.schema import PluginSpec
 from collision_course.sim.simulation import Simulation
+from collision_course.study.measure import measure, parse_predictors
+from collision_course.study.runner import run_to_folder
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = """

@@ -5,8 +5,8 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from collision_course.predictors import PREDICTORS
-from collision_course.sim.geometry import contact_time
 from collision_course.predictors.cone import cone_test
+from collision_course.sim.geometry import contact_time
 from collision_course.sim.state import BodyTable, Observation
 
 coord = st.floats(-10, 10, allow_nan=False)

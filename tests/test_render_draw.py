@@ -9,14 +9,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from collision_course.sim.types import SLOW, TURN
+from collision_course.render.camera import View, pick
 from collision_course.render.canvas import RecordingCanvas
 from collision_course.render.draw import Layers, draw_frame
 from collision_course.render.scene import Facts, Frame, History, Wall
 from collision_course.render.style import PRIORITY_RAMP, Style
-from collision_course.render.camera import View, pick
 from collision_course.scenario import load_scenario
 from collision_course.sim.simulation import Simulation
+from collision_course.sim.types import SLOW, TURN
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 STYLE = Style()

@@ -16,8 +16,8 @@ from PIL import Image
 from collision_course.cli.main import main as cli
 from collision_course.errors import UserError
 from collision_course.render.output import frame_listeners, parse_size
-from collision_course.study.runner import run_to_folder
 from collision_course.scenario import load_scenario
+from collision_course.study.runner import run_to_folder
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 THESIS = SCENARIOS / "thesis_two_robots.yaml"     # dt 0.1 s, 80 steps

@@ -1,5 +1,4 @@
 """`rollout` warns of exactly the contacts the passive run then has, and refuses big crowds."""
-import numpy as np
 import pytest
 
 from collision_course.errors import UserError

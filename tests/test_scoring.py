@@ -4,8 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from collision_course.study.scoring import (ContactTracker, Episode, EpisodeTracker, aggregate,
-                                      score)
+from collision_course.study.scoring import ContactTracker, Episode, EpisodeTracker, aggregate, score
 
 H, LEAD, END = 2.0, 0.1, 20.0
 A, B = 1, 2          # two pair keys

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from collision_course.errors import ScenarioError, UserError
-from collision_course.policies.priority_thesis import ThesisPriority
 from collision_course.policies.priority import PriorityOptions
+from collision_course.policies.priority_thesis import ThesisPriority
 from collision_course.predictors.pairs import PairFilter
 from collision_course.scenario import load_scenario
 from collision_course.scenario.loader import parse_yaml_text, scenario_from_data
@@ -203,7 +203,7 @@ def _matlab(n_iter=19):
     vch, tch = np.zeros(10, bool), np.zeros(10, bool)
     prev = [None] * 5
     warned = []
-    for it in range(n_iter):
+    for _ in range(n_iter):
         X, Y = X + 0.5 * nv * np.cos(nt), Y + 0.5 * nv * np.sin(nt)
         now = set()
         for p in range(5):

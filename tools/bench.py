@@ -38,8 +38,8 @@ import pymunk.batch as pb
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 from collision_course import Simulation, scenario_from_data  # noqa: E402
-from collision_course.study.recording import EventLog  # noqa: E402
 from collision_course.sim.world import DRIVE_ACCEL, substeps_for  # noqa: E402
+from collision_course.study.recording import EventLog  # noqa: E402
 
 DT = 0.05                   # 20 Hz control
 AREA_PER_ROBOT = 9.0        # m^2: 3 m mean spacing, a busy warehouse floor

@@ -434,7 +434,7 @@ def main(argv=None) -> int:
 
 def render_blocks(res: dict) -> dict[str, str]:
     b = {"summary": md_table(res["summary"], SUM_COLS[:-1])}
-    for key, title in (("ten_pub_none", "as published, no avoidance"), ("ten_fix_none", "as fixed, no avoidance"),
+    for key, _title in (("ten_pub_none", "as published, no avoidance"), ("ten_fix_none", "as fixed, no avoidance"),
                        ("ten_pub", "as published, avoidance"), ("ten_fix", "as fixed, avoidance")):
         b[f"pairs_{key}"] = md_table(res["pairs"][key], PAIR_COLS)
     b["all_pairs_replay"] = md_table(res["all_pairs_replay"], [
@@ -456,7 +456,7 @@ def update_docs(md: Path, blocks: dict[str, str], figs: list[Path]) -> None:
     text = md.read_text()
     for name, body in blocks.items():
         pat = re.compile(rf"(<!-- reproduce_thesis: {re.escape(name)} -->\n).*?(<!-- /reproduce_thesis -->)", re.S)
-        text = pat.sub(lambda m: m.group(1) + body + "\n" + m.group(2), text)
+        text = pat.sub(lambda m, body=body: m.group(1) + body + "\n" + m.group(2), text)
     _atomic_text(md, text)
     dest = md.parent / md.stem
     dest.mkdir(exist_ok=True)
