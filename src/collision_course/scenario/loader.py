@@ -167,7 +167,7 @@ def validate_model(model: type[BaseModel], data: Any, src: str, node=None, prefi
     try:
         return model.model_validate(data)
     except ValidationError as exc:
-        errs = exc.errors(include_url=False)
+        errs: list[dict] = [dict(e) for e in exc.errors(include_url=False)]
         err = _first(errs)
         loc = prefix + tuple(err["loc"])
         more = f" (and {len(errs) - 1} more problem{'s' if len(errs) > 2 else ''})" if len(errs) > 1 else ""

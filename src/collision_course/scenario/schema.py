@@ -128,7 +128,7 @@ class Scenario(Strict):
     obstacles: list[Obstacle] = []
     walls: list[Wall] = []
     sensing: Sensing = Sensing()
-    predictor: PluginSpec = PluginSpec(kind="los", horizon=3.0)
+    predictor: PluginSpec = PluginSpec.model_validate({"kind": "los", "horizon": 3.0})
     avoidance: PluginSpec = PluginSpec(kind="priority")
 
     @model_validator(mode="after")

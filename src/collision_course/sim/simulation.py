@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol, Union
 
 import numpy as np
+from pydantic import BaseModel
 
 from ..errors import PluginError
 from ..registry import POLICIES, PREDICTORS, Registry
@@ -276,7 +277,7 @@ class Simulation:
         return out
 
     def _contact_event(self, c: Contact) -> dict:
-        ev = {"t": _t(c.t), "type": "contact_end" if c.end else "contact", "a": self.table.ids[c.a],
+        ev: dict[str, Any] = {"t": _t(c.t), "type": "contact_end" if c.end else "contact", "a": self.table.ids[c.a],
               "b": "wall" if c.b == WALL else self.table.ids[c.b],
               "point": [round(c.point[0], 6), round(c.point[1], 6)]}
         if c.b == WALL:
@@ -331,5 +332,5 @@ def spec_of(arg: PluginArg, plugin: Any) -> PluginSpec:
     if isinstance(arg, PluginSpec):
         return arg
     options = getattr(plugin, "options", None)
-    dumped = options.model_dump() if hasattr(options, "model_dump") else {}
+    dumped = options.model_dump() if isinstance(options, BaseModel) else {}
     return PluginSpec(kind=plugin.name, **{k: v for k, v in dumped.items() if k != "kind"})

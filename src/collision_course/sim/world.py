@@ -116,7 +116,8 @@ class World:
             self._add_static(seg, "bounds")
         for k, wall in enumerate(self.scenario.walls):
             name = wall.id or f"walls[{k}]"
-            pts = [tuple(p) for p in wall.points]
+            pts = [(float(p[0]), float(p[1])) for p in wall.points]
+            shape: pymunk.Shape
             if wall.kind == "segment":
                 shape = pymunk.Segment(static, pts[0], pts[1], wall.thickness / 2)
             else:
@@ -228,10 +229,11 @@ class World:
             p = (pts[0].point_a + pts[0].point_b) / 2
             point = (float(p.x), float(p.y))
         else:
-            point = tuple(float(c) for c in self._dyn[a].position)
+            q = self._dyn[a].position
+            point = (float(q.x), float(q.y))
         self._pending.append(Contact(self._t_sub, a, b, False, point, wall))
 
     def _separate(self, arbiter: pymunk.Arbiter) -> None:
         a, b, wall = self._pair(arbiter)
-        point = tuple(float(c) for c in self._dyn[a].position)
-        self._pending.append(Contact(self._t_sub, a, b, True, point, wall))
+        q = self._dyn[a].position
+        self._pending.append(Contact(self._t_sub, a, b, True, (float(q.x), float(q.y)), wall))
