@@ -77,7 +77,7 @@ def body_margin(pos, vel, radius, me, rows, other, V, horizon: float, clearance:
     now = np.hypot(dpx[:, 0], dpy[:, 0]) - R
     dvx = vx[other][:, None] - V[..., 0][rows]
     dvy = vy[other][:, None] - V[..., 1][rows]
-    h = horizon
+    h: float | np.ndarray = horizon
     if static_horizon is not None:
         still = np.hypot(vx[other], vy[other]) < 0.05
         h = np.where(still, static_horizon, horizon)[:, None]

@@ -177,8 +177,9 @@ class PriorityAvoidance(Policy, name="priority"):
         S = np.concatenate((S.reshape(len(heading), -1), np.zeros((len(heading), 1))), axis=1)
         return H, S
 
-    def _turn_closed_loop(self, cmd, flags, turn, away, obs, done) -> None:
-        """Each turning robot takes the first candidate that keeps clear of bodies and walls."""
+    def _turn_closed_loop(self, cmd, flags, turn, away, obs, done) -> np.ndarray:
+        """Each turning robot takes the first candidate that keeps clear of bodies and walls;
+        returns the robots (n_robots,) that could only slow down or found no clear candidate."""
         o, t = self.options, self.table
         me = np.flatnonzero(turn)
         first_side = np.where(away[me] != 0, away[me], np.sign(self._turn))

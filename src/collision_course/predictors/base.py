@@ -67,7 +67,7 @@ class VelocitySource:
         if self.mode == "measured":
             return obs
         vel = np.zeros_like(obs.pos)
-        if self._pos is not None and self._pos.shape == obs.pos.shape and obs.t > self._t:
+        if self._pos is not None and self._t is not None and self._pos.shape == obs.pos.shape and obs.t > self._t:
             vel = (obs.pos - self._pos) / (obs.t - self._t)
         self._pos, self._t = obs.pos.copy(), obs.t
         return replace(obs, vel=vel)
