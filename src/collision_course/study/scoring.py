@@ -109,7 +109,9 @@ def score(warnings: list[Episode], contacts: list[Episode], *, horizon: float, m
           t_end: float, n_robots: int) -> Score:
     """Match warning episodes to contact episodes pair by pair (see the module docstring)."""
     w_by, c_by = _by_key(warnings), _by_key(contacts)
-    leads, errors, missed = [], {}, 0
+    leads: list[float] = []
+    errors: dict[int, int] = {}
+    missed = 0
     for key, cs in c_by.items():
         for c in cs:
             lead = _catch(c, w_by.get(key, []), horizon, min_lead)
@@ -141,7 +143,7 @@ class EpisodeTracker:
         self.episodes: list[Episode] = []
         self._keys = np.empty(0, np.int64)
         self._start = np.empty(0)
-        self._t: float | None = None
+        self._t = -math.inf          # time of the last update; no episode is open before one
 
     def update(self, t: float, keys: np.ndarray) -> list[Episode]:
         """Record the pairs warned at `t`; returns the episodes this closed (last = previous t)."""

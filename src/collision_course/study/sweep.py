@@ -13,11 +13,12 @@ import os
 import signal
 import time
 import traceback
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from multiprocessing import active_children, get_context
 from pathlib import Path
+from typing import Any
 
 from ..errors import UserError
 from ..scenario import scenario_from_data
@@ -99,11 +100,13 @@ def read_rows(path: Path) -> dict[str, dict]:
 class Backend:
     """Where tasks run: `submit(task) -> future`, `close()`. Futures are concurrent.futures-like."""
 
-    def __init__(self, workers: int | None = None, scheduler: str | None = None):
-        self.client = self.pool = None
+    def __init__(self, workers: int | None = None, scheduler: Any = None):
+        """`scheduler`: None for local processes, an address, or a `distributed.Client`."""
+        self.client: Any = None                  # a distributed.Client (untyped: optional extra)
+        self.pool: ProcessPoolExecutor | None = None
         self._own_client = isinstance(scheduler, str)
         if scheduler:
-            from distributed import Client
+            from distributed import Client  # deferred: dask is an optional extra
             self.client = Client(scheduler) if self._own_client else scheduler
             self.workers = max(1, len(self.client.scheduler_info().get("workers", {})))
         else:
@@ -117,6 +120,7 @@ class Backend:
     def submit(self, task: Task):
         if self.client is not None:
             return self.client.submit(execute, task, pure=False)
+        assert self.pool is not None
         return self.pool.submit(execute, task)
 
     def wait_some(self, futures: set) -> tuple[set, set]:
@@ -200,7 +204,7 @@ def run_tasks(tasks: list[Task], backend: Backend, results: Path,
             raise
 
 
-def _fill(by_future: dict, queue: Iterable[Task], backend: Backend, limit: int) -> None:
+def _fill(by_future: dict, queue: Iterator[Task], backend: Backend, limit: int) -> None:
     while len(by_future) < limit:
         task = next(queue, None)
         if task is None:
@@ -264,7 +268,7 @@ STATUS = "sweep.json"
 
 def status(total: int, ok: int, complete: bool, stopped: str | None = None) -> dict:
     """sweep.json: whether results.csv holds the whole sweep."""
-    out = {"complete": complete, "runs_total": total, "runs_ok": ok}
+    out: dict[str, Any] = {"complete": complete, "runs_total": total, "runs_ok": ok}
     if stopped:
         out["stopped_by"] = stopped
         out["resume"] = "run the same command with --resume to finish the remaining runs"

@@ -63,7 +63,7 @@ def set_path(doc: Any, parts: list, value: Any) -> list[str]:
     if head == "*":
         if not isinstance(doc, list):
             return ["'[*]' needs a list"]
-        targets = range(len(doc))
+        targets: list[int | str] = list(range(len(doc)))
     elif isinstance(head, int):
         if not isinstance(doc, list) or head >= len(doc):
             return [f"no element [{head}]" + (f" (there are {len(doc)})" if isinstance(doc, list) else "")]
