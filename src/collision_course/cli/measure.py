@@ -31,7 +31,7 @@ def main(args) -> int:
         raise UserError(f"--min-lead: expected a non-negative number of seconds, got {args.min_lead}")
     horizons = parse_horizons(args.horizons)
     if args.predictors:
-        entries, notes = parse_predictors(args.predictors), []
+        entries, notes = parse_predictors(args.predictors), list[str]()
         from ..scenario import load_scenario
         load_scenario(args.scenario)          # a bad file is reported before --out is touched
     else:

@@ -64,7 +64,7 @@ import dataclasses
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -76,6 +76,10 @@ from ..scenario import read_yaml, scenario_from_data
 from ..scenario.schema import Scenario
 from ..sim.simulation import Listener, Simulation, StepRecord, build_plugin
 from ..sim.types import BuildContext, Command, Context
+
+if TYPE_CHECKING:                  # drawing is imported on first render: pygame is heavy
+    from ..render.pygame_canvas import PygameCanvas
+    from ..render.scene import History
 
 ENV_ID = "CollisionCourse-v0"
 ROW = 6                         # present, dx, dy, dvx, dvy, radius_sum
@@ -146,7 +150,9 @@ class CollisionCourseEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.observation_space = self._space(base)
         self.sim: Simulation | None = None
-        self._canvas = self._view = self._history = None
+        self._canvas: PygameCanvas | None = None
+        self._history: History | None = None
+        self._view: Any = None
 
     # --- set-up ---------------------------------------------------------------------------
     @staticmethod
@@ -267,7 +273,7 @@ class CollisionCourseEnv(gym.Env):
     def render(self):
         if self.render_mode != "rgb_array":
             return None
-        if self.sim is None:
+        if self.sim is None or self._history is None or self._canvas is None:
             raise gym.error.ResetNeeded("call reset() before render()")
         import pygame
 
@@ -286,13 +292,20 @@ class CollisionCourseEnv(gym.Env):
         super().close()
 
     # --- parts ----------------------------------------------------------------------------
+    @property
+    def _running(self) -> Simulation:
+        """The episode's simulation; reset() makes one."""
+        if self.sim is None:
+            raise gym.error.ResetNeeded("call reset() first")
+        return self.sim
+
     def _start_render(self) -> None:
         """The same pieces as `run --gif` (render/output.py): a History, a pygame canvas, draw_frame."""
         from ..render.draw import Layers
         from ..render.pygame_canvas import PygameCanvas, new_surface
         from ..render.scene import Facts, History
 
-        self._history = History(Facts.from_sim(self.sim))
+        self._history = History(Facts.from_sim(self._running))
         if self._canvas is None or self._canvas.size != self.render_size:
             self._canvas = PygameCanvas(new_surface(self.render_size))
         self._layers = Layers(selected=self.ego_index)
@@ -307,13 +320,13 @@ class CollisionCourseEnv(gym.Env):
 
     def _ego_gap(self, pos: np.ndarray) -> float:
         """Smallest surface gap between the ego and any other body now (inf when alone)."""
-        e, r = self.ego_index, self.sim.table.radius
+        e, r = self.ego_index, self._running.table.radius
         d = np.hypot(*(pos - pos[e]).T) - r - r[e]
         d[e] = np.inf
         return float(d.min()) if len(d) > 1 else math.inf
 
     def _observe(self, pos: np.ndarray, vel: np.ndarray) -> np.ndarray:
-        e, sim = self.ego_index, self.sim
+        e, sim = self.ego_index, self._running
         c, s = math.cos(sim.heading[e]), math.sin(sim.heading[e])
         rot = np.array([[c, s], [-s, c]])                     # world -> ego frame
         out = np.zeros(HEAD + ROW * self.k, np.float32)
@@ -343,10 +356,12 @@ class CollisionCourseEnv(gym.Env):
 
     def _clip(self, out: np.ndarray) -> np.ndarray:
         space = self.observation_space
+        assert isinstance(space, spaces.Box)
         return np.clip(out, space.low, space.high).astype(np.float32, copy=False)
 
     def _info(self, pos: np.ndarray, events: list[dict]) -> dict[str, Any]:
-        return {"t": self.sim.t, "step": self.sim.step_index, "contacts": self._contacts,
+        sim = self._running
+        return {"t": sim.t, "step": sim.step_index, "contacts": self._contacts,
                 "distance_to_goal": self._dist, "min_separation": self._min_sep,
                 "events": events, "seed": self.episode_seed}
 
