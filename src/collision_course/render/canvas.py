@@ -11,6 +11,11 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 Color = tuple[int, int, int]
+
+
+def rgb(color: Sequence[float]) -> Color:
+    """Any (r, g, b) sequence (a list from YAML, numpy ints) as the Color tuple every canvas takes."""
+    return (int(color[0]), int(color[1]), int(color[2]))
 Point = tuple[float, float]
 
 
@@ -62,22 +67,22 @@ class RecordingCanvas:
         return (self.width, self.height)
 
     def fill(self, color: Color) -> None:
-        self.shapes.append(Shape("fill", tuple(color)))
+        self.shapes.append(Shape("fill", rgb(color)))
 
     def circle(self, center: Point, radius: float, color: Color, width: int = 0) -> None:
-        self.shapes.append(Shape("circle", tuple(color), (_pt(center),), float(radius), width))
+        self.shapes.append(Shape("circle", rgb(color), (_pt(center),), float(radius), width))
 
     def line(self, a: Point, b: Point, color: Color, width: int = 1) -> None:
-        self.shapes.append(Shape("line", tuple(color), (_pt(a), _pt(b)), width=width))
+        self.shapes.append(Shape("line", rgb(color), (_pt(a), _pt(b)), width=width))
 
     def polyline(self, points: Sequence[Point], color: Color, width: int = 1) -> None:
-        self.shapes.append(Shape("polyline", tuple(color), tuple(map(_pt, points)), width=width))
+        self.shapes.append(Shape("polyline", rgb(color), tuple(map(_pt, points)), width=width))
 
     def polygon(self, points: Sequence[Point], color: Color, width: int = 0) -> None:
-        self.shapes.append(Shape("polygon", tuple(color), tuple(map(_pt, points)), width=width))
+        self.shapes.append(Shape("polygon", rgb(color), tuple(map(_pt, points)), width=width))
 
     def text(self, pos: Point, text: str, color: Color, size: int, anchor: str = "topleft") -> None:
-        self.shapes.append(Shape("text", tuple(color), (_pt(pos),), text=text, size=size, anchor=anchor))
+        self.shapes.append(Shape("text", rgb(color), (_pt(pos),), text=text, size=size, anchor=anchor))
 
     def text_size(self, text: str, size: int) -> tuple[int, int]:
         """A stand-in for font metrics: about the advance of a sans-serif face."""

@@ -48,7 +48,7 @@ class GifWriter:
 
     def _header(self, loop: int) -> bytes:
         w, h = self.size
-        flat = self._palette.getpalette()[: 768]
+        flat = (self._palette.getpalette() or [])[: 768]
         flat += [0] * (768 - len(flat))
         screen = b"GIF89a" + struct.pack("<HHBBB", w, h, 0xF7, 0, 0)   # 256-colour global table
         netscape = b"!\xff\x0bNETSCAPE2.0\x03\x01" + struct.pack("<H", loop) + b"\x00"
@@ -88,6 +88,7 @@ class GifWriter:
         return max(MIN_DELAY_CS, int(round(self._ideal_ms / 10)) - self._written_cs)
 
     def _flush_pending(self, delay_cs: int) -> None:
+        assert self._pending is not None
         img, offset = self._pending
         for chunk in GifImagePlugin.getdata(img, offset, duration=delay_cs * 10):
             self._fh.write(chunk)

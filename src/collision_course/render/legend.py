@@ -36,7 +36,9 @@ def legend_items(frame, layers, style: Style) -> list[tuple[str, tuple, str]]:
 def _rows(canvas: Canvas, items, font: int) -> list[list[tuple[float, tuple]]]:
     """Items placed in rows that fit the canvas width: [(x, item), ...] per row."""
     width = canvas.size[0]
-    rows, row, x = [], [], 8.0
+    rows: list[list[tuple[float, tuple]]] = []
+    row: list[tuple[float, tuple]] = []
+    x = 8.0
     for item in items:
         w = SWATCH + 4 + canvas.text_size(item[2], font)[0]
         if row and x + w > width - 8:

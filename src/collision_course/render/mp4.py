@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Any
 
 import imageio_ffmpeg
 
@@ -25,7 +26,7 @@ class Mp4Writer:
         self.size, self.fps = size, fps
         self.frames = 0
         self._tmp = self.path.with_name(f".{self.path.stem}.part{self.path.suffix or '.mp4'}")
-        self._gen = None
+        self._gen: Any = None         # imageio-ffmpeg's frame generator, started by the first frame
         self._layout: str | None = None
 
     def _start(self, layout: str) -> None:

@@ -11,6 +11,7 @@ import re
 from pathlib import Path
 
 from ..errors import UserError
+from .camera import View
 from .draw import STYLE, Layers, draw_frame, fitted_view
 from .scene import Facts, History
 
@@ -50,21 +51,21 @@ class FrameListener:
         self.writers: list = []
         self.history: History | None = None
 
-    def _start(self, sim) -> None:
+    def _start(self, sim) -> History:
         from .pygame_canvas import PygameCanvas, new_surface
 
         fps = self.fps or real_time_fps(sim.dt, self.every)
         self.writers = self.make_writers(self.size, fps)
         self.history = History(Facts.from_sim(sim), STYLE)
         self.canvas = PygameCanvas(new_surface(self.size))
-        self.view = None
+        self.view: View | None = None
+        return self.history
 
     def on_step(self, sim, record) -> None:
-        if self.history is None:
-            self._start(sim)
-        self.history.observe(record)
+        history = self.history or self._start(sim)
+        history.observe(record)
         if record.step % self.every == 0:
-            self._emit(self.history.frame(sim, record))
+            self._emit(history.frame(sim, record))
 
     def _emit(self, frame) -> None:
         if self.view is None:

@@ -42,7 +42,7 @@ class Facts:
         table = sim.table
         return cls(sc.name, tuple(table.ids), table.n_robots, table.radius.copy(),
                    table.priority[: table.n_robots].copy(), goals.reshape(-1, 2),
-                   tuple(float(b) for b in sc.world.bounds), walls, float(sim.dt))
+                   _bounds(sc.world.bounds), walls, float(sim.dt))
 
     @property
     def index(self) -> dict[str, int]:
@@ -93,7 +93,8 @@ class History:
         for ev in record.events:
             if ev.get("type") == "contact":
                 self._count_contact(ev)
-                self._recent.append((float(ev["t"]), *map(float, ev["point"])))
+                x, y = ev["point"]
+                self._recent.append((float(ev["t"]), float(x), float(y)))
         span = self.style.flash_seconds
         self._recent = [c for c in self._recent if record.t - c[0] <= span]
 
@@ -131,3 +132,8 @@ class History:
                      np.zeros(nr, np.int8), st["done"], z, z, np.empty(0), sim.predictor_spec.kind,
                      sim.avoidance_spec.kind, self.contacts, self.wall_contacts,
                      self.trails(st["pos"]), self.flashes(st["t"]))
+
+
+def _bounds(b) -> tuple[float, float, float, float]:
+    xmin, ymin, xmax, ymax = b
+    return (float(xmin), float(ymin), float(xmax), float(ymax))

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .canvas import Color
+from .canvas import Color, rgb
 
 # Priority ramp (ColorBrewer "Blues"-like): light for low priority, dark for high.
 PRIORITY_RAMP: tuple[Color, ...] = ((158, 202, 225), (107, 174, 214), (66, 146, 198),
@@ -26,7 +26,7 @@ TRAIL_FADE = (0.3, 0.5, 0.7, 0.9)   # oldest to newest quarter of a trail
 
 def blend(a: Color, b: Color, f: float) -> Color:
     """f of colour a over colour b."""
-    return tuple(int(round(f * x + (1 - f) * y)) for x, y in zip(a, b))
+    return rgb([round(f * x + (1 - f) * y) for x, y in zip(a, b)])
 
 
 @dataclass(frozen=True)
@@ -87,5 +87,5 @@ class Style:
                       for bg in (self.ground, self.panel, self.paper) for f in range(1, 10)]
         seen: dict[Color, None] = {}
         for c in named + ramp + fades + ttc + text_edges + greys:
-            seen.setdefault(tuple(int(x) for x in c), None)
+            seen.setdefault(rgb(c), None)
         return list(seen)[:256]

@@ -8,16 +8,20 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from ..errors import UserError
 from ..policies import POLICIES
 from ..predictors import PREDICTORS
 from ..scenario.schema import PluginSpec, Scenario
-from ..sim.simulation import Simulation
-from .camera import pick
+from ..sim.simulation import Simulation, StepRecord
+from .camera import View, pick
 from .draw import STYLE, Layers, draw_frame, draw_key_table, fitted_view, world_rect
 from .pygame_canvas import PygameCanvas, new_surface, pygame
 from .scene import Facts, History
+
+if TYPE_CHECKING:             # the GIF writer is imported when recording starts
+    from .gif import GifWriter
 
 HELP = [("space", "pause / resume"), ("right", "one step"), ("+  -", "faster / slower"),
         ("r", "restart"), ("wheel", "zoom"), ("drag", "pan"), ("f", "fit the world again"),
@@ -53,9 +57,9 @@ class Viewer:
         self.layers = Layers()
         self.paused, self.speed, self.show_help = paused, 1.0, False
         self.predictor, self.avoidance = scenario.predictor, scenario.avoidance
-        self.recorder = None
+        self.recorder: tuple[GifWriter, Any, float] | None = None    # writer, surface, last frame time
         self.message, self._message_until = "", 0.0
-        self._press = None
+        self._press: tuple[int, int] | None = None
         self._dragged = False
         self._shots = 0
         self.restart()
@@ -66,9 +70,9 @@ class Viewer:
         self.sim = Simulation(self.scenario, predictor=self.predictor, avoidance=self.avoidance,
                               keep_events=False)
         self.history = History(Facts.from_sim(self.sim), STYLE)
-        self.last = None
+        self.last: StepRecord | None = None
         self._acc = 0.0
-        self.view = None
+        self.view: View | None = None
         self.layers.selected = None
 
     def step_once(self) -> None:
@@ -164,27 +168,28 @@ class Viewer:
         self.say(f"speed x{self.speed:g}")
 
     def zoom(self, factor: float, at) -> None:
-        self._ensure_view()
-        self.view.zoom_at(at, factor)
+        self._ensure_view().zoom_at(at, factor)
 
     def drag(self, ev) -> None:
+        if self._press is None:
+            return
         x0, y0 = self._press
         if not self._dragged and abs(ev.pos[0] - x0) + abs(ev.pos[1] - y0) < DRAG_PX:
             return
-        self._ensure_view()
+        view = self._ensure_view()
         if not self._dragged:
             self._dragged = True
-            self.view.pan(ev.pos[0] - x0, ev.pos[1] - y0)
+            view.pan(ev.pos[0] - x0, ev.pos[1] - y0)
         else:
-            self.view.pan(*ev.rel)
+            view.pan(*ev.rel)
 
     def fit(self) -> None:
         self.view = None
 
     def select_at(self, px) -> None:
-        self._ensure_view()
+        view = self._ensure_view()
         frame = self.current_frame()
-        self.layers.selected = pick(self.view, px, frame.pos, frame.facts.radius)
+        self.layers.selected = pick(view, px, frame.pos, frame.facts.radius)
 
     # --- outputs --------------------------------------------------------------------------
     def toggle_recording(self) -> None:
@@ -202,6 +207,8 @@ class Viewer:
         self.say("recording GIF (g stops)")
 
     def record(self) -> None:
+        if self.recorder is None:
+            return
         writer, surface, last = self.recorder
         now = time.perf_counter()
         surface.fill(STYLE.paper)
@@ -231,9 +238,10 @@ class Viewer:
         x, y, rw, rh = world_rect(self.canvas, self.current_frame(), self.layers)
         return y + rh
 
-    def _ensure_view(self) -> None:
+    def _ensure_view(self) -> View:
         if self.view is None:
             self.view = fitted_view(self.canvas, self.current_frame(), self.layers)
+        return self.view
 
     def draw(self) -> None:
         frame = self.current_frame()
