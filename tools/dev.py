@@ -7,7 +7,7 @@ the requested job. Both README commands go through here so that CI and a new use
 same path.
 
     python3 tools/dev.py demo   # thesis scenario headless -> out/demo (GIF, metrics, plots)
-    python3 tools/dev.py test   # the whole test suite
+    python3 tools/dev.py test   # ruff, mypy, then the whole test suite (stops at the first failure)
 """
 from __future__ import annotations
 
@@ -55,10 +55,28 @@ def main(argv: list[str]) -> int:
     if job == "setup":
         return 0
     if job == "demo":
-        cmd = [str(BIN / "collision-course"), *DEMO, *argv[1:]]
-    else:
-        cmd = [str(BIN / "python"), "-m", "pytest", "-n", "2", *argv[1:]]
-    return subprocess.run(cmd, cwd=ROOT, env=env).returncode
+        return subprocess.run([str(BIN / "collision-course"), *DEMO, *argv[1:]], cwd=ROOT, env=env).returncode
+    return run_checks(env, argv[1:])
+
+
+# The test job, fastest first: each stops the job on failure, so a lint slip is reported in
+# seconds instead of after the whole suite.
+CHECKS = [
+    ("ruff", ["-m", "ruff", "check", "src", "tests", "tools"]),
+    ("mypy", ["-m", "mypy"]),                        # files and options: pyproject.toml [tool.mypy]
+]
+
+
+def run_checks(env: dict, pytest_args: list[str]) -> int:
+    for name, args in CHECKS:
+        print(f"dev: {name}", flush=True)
+        code = subprocess.run([str(BIN / "python"), *args], cwd=ROOT, env=env).returncode
+        if code:
+            print(f"dev: {name} failed (exit {code}); fix the lines above, then run the tests again",
+                  flush=True)
+            return code
+    print("dev: pytest", flush=True)
+    return subprocess.run([str(BIN / "python"), "-m", "pytest", "-n", "2", *pytest_args], cwd=ROOT, env=env).returncode
 
 
 if __name__ == "__main__":
