@@ -1,4 +1,8 @@
-"""`collision-course view SCENARIO.yaml`: watch a scenario live in a pygame window."""
+"""`collision-course view SCENARIO.yaml`: the subcommand that opens the viewer window.
+
+Parses the arguments and hands over; the window (keys, zoom, recording) is
+`render/viewer.py`, its world-to-pixel transform `render/camera.py`.
+"""
 from __future__ import annotations
 
 

@@ -1,5 +1,9 @@
 """Learning environments over the engine: the Gymnasium env (one ego robot).
 
-Optional extras: importing a module here imports its framework. May import `sim`, `scenario`,
-`render` (for frames) and the plug-in packages; never `cli`.
+Optional extras: importing a module here imports its framework. The env builds an ordinary
+`Simulation` each episode, with the ego's override as a `PolicyWrapper` around the scenario's
+policy (composition, never a patch).
+
+May import: `render` (for frames), `study`, `predictors`, `policies`, `sim`, `scenario`,
+`errors`, `registry`; never `cli`.
 """

@@ -1,8 +1,11 @@
-"""The interactive viewer: a pygame window around a live Simulation, drawn by `draw_frame`.
+"""The viewer window: a pygame window around a live Simulation, drawn by `draw_frame`.
 
+This is the window itself; `cli/view.py` is only the `view` subcommand that parses arguments
+and opens it, and `camera.py` is the world-to-pixel transform it zooms and pans.
 `Viewer.frame()` is one turn of the loop (events, simulation time, drawing), so tests can post
 pygame events under SDL_VIDEODRIVER=dummy, call `frame(real_dt=...)` and check the effect.
-Simulation time advances by real time x speed, in whole control steps.
+Simulation time advances by real time x speed, in whole control steps. Its predictor and
+policy keys rebuild the plug-in through `Simulation.replace_plugins`, between steps.
 """
 from __future__ import annotations
 

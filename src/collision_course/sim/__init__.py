@@ -1,10 +1,15 @@
 """The engine: one control step of the world and the values that flow through it.
 
-Owns the pymunk world (`world`, the only module that imports pymunk), static walls, the body
-table and observations (`state`), the shared step types (`types`: Command, Forecast, Context)
-and pair geometry (`geometry`), steering toward goals, unicycle limits, and the loop itself
+Owns the pymunk world (`world`, the only module that imports pymunk), static walls (`walls`),
+the body table and observations (`state`), the shared step types (`types`: Command, Forecast,
+Context, BuildContext) and pair geometry (`geometry`), sorted pair-key sets (`keysets`), the
+`pairs:` filter (`pairs`), steering toward goals, unicycle limits, and the loop itself
 (`simulation`: observe -> predict -> avoid -> steer -> physics -> record).
 
-May import: `scenario` (what to build), `errors`, `registry`. Never `study`, `render` or `cli`;
-predictors and policies are reached only through their registries.
+A `Simulation` takes its predictor, policy and listeners at construction; plug-ins named in a
+scenario are looked up in `registry.PREDICTORS` / `registry.POLICIES` and built with
+`cls.build(options, BuildContext)`.
+
+May import: `scenario` (what to build), `errors`, `registry`. Never `predictors`, `policies`,
+`study`, `render`, `envs` or `cli`: plug-ins are reached only through the registries.
 """
