@@ -7,6 +7,7 @@ from ..errors import UserError
 from ..policies import POLICIES
 from ..registry import did_you_mean
 from ..scenario import load_scenario
+from ..study.recording import prepare_out_dir
 from .common import interruptible
 
 
@@ -34,8 +35,7 @@ def parse_policies(text: str) -> list[str]:
 
 
 def main(args) -> int:
-    from ..study.compare import PARTIAL, compare, write, write_partial
-    from ..study.recording import prepare_out_dir
+    from ..study.compare import PARTIAL, compare, write, write_partial  # deferred: scipy.stats, matplotlib
     policies = parse_policies(args.policies)
     if args.seeds < 1 or args.seeds > 10_000:
         raise UserError(f"--seeds: expected 1 to 10000, got {args.seeds}")

@@ -1,7 +1,10 @@
 """`collision-course measure SCENARIO --out DIR`: score predictors against real contacts."""
 from __future__ import annotations
 
+from ..errors import UserError
+from ..scenario import load_scenario
 from ..study.measure import DEFAULT_HORIZONS, default_entries, measure, parse_horizons, parse_predictors
+from ..study.recording import prepare_out_dir, write_atomic, write_json
 from .common import interruptible
 
 
@@ -22,9 +25,6 @@ def add_parser(sub) -> None:
 
 
 def main(args) -> int:
-    from ..errors import UserError
-    from ..study.recording import prepare_out_dir, write_atomic, write_json
-
     if args.seeds < 1 or args.seeds > 10_000:
         raise UserError(f"--seeds: expected 1 to 10000, got {args.seeds}")
     if args.min_lead is not None and not (0 <= args.min_lead < 1e6):
@@ -32,7 +32,6 @@ def main(args) -> int:
     horizons = parse_horizons(args.horizons)
     if args.predictors:
         entries, notes = parse_predictors(args.predictors), list[str]()
-        from ..scenario import load_scenario
         load_scenario(args.scenario)          # a bad file is reported before --out is touched
     else:
         entries, notes = default_entries(args.scenario)

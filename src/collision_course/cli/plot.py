@@ -1,6 +1,12 @@
 """`collision-course plot DIR`: PNG plots of a run's output folder (also `run --plots`)."""
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
+from ..errors import UserError
+from ..study.recording import MARKER
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser("plot", help="write PNG plots (trajectories, LOS angles, distances, speeds) of a run")
@@ -15,10 +21,7 @@ def add_parser(sub) -> None:
 
 
 def main(args) -> int:
-    import json
-
-    from ..errors import UserError
-    from ..render.plots import parse_pairs, plot_run
+    from ..render.plots import parse_pairs, plot_run  # deferred: matplotlib is slow to import
 
     pairs = parse_pairs(args.pairs)
     if args.out:
@@ -41,11 +44,6 @@ PLOT_NAMES = {"trajectories.png", "los_angle.png", "distance.png", "speed.png"}
 def check_plot_dir(out, force: bool) -> None:
     """PLOTDIR may hold our plots (a previous `plot`) or be an output folder of ours; anything
     else in it is someone's, and is not written over unless --force."""
-    from pathlib import Path
-
-    from ..errors import UserError
-    from ..study.recording import MARKER
-
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: exists and is not a directory")

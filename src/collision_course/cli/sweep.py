@@ -5,6 +5,7 @@ import os
 import sys
 from pathlib import Path
 
+from ..errors import UserError
 from .common import interruptible
 
 
@@ -53,7 +54,6 @@ class Bar:
 
 def main(args) -> int:
     if args.workers is not None and args.workers < 1:
-        from ..errors import UserError
         raise UserError(f"--workers {args.workers}: expected at least 1")
     from ..study.sweep import sweep
     from ..study.sweep_report import summarise

@@ -5,6 +5,8 @@ Parses the arguments and hands over; the window (keys, zoom, recording) is
 """
 from __future__ import annotations
 
+from .run import load_with_overrides
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser("view", help="watch a scenario live in a window (h shows the keys)")
@@ -19,9 +21,8 @@ def add_parser(sub) -> None:
 
 
 def main(args) -> int:
-    from ..render.output import parse_size
+    from ..render.output import parse_size  # deferred: pygame opens SDL on import
     from ..render.viewer import Viewer
-    from .run import load_with_overrides
 
     # overrides go into the document before validation, as for `run` (applied to the loaded
     # Scenario they were silently ignored), so a bad --predictor is exit 2 before any window
