@@ -15,9 +15,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from matplotlib import colormaps
 from matplotlib.figure import Figure
 
 from ..errors import UserError
+from ..predictors.los_thesis import MATLAB_R
+from ..scenario import load_scenario
 
 MAX_PAIRS = 4
 MAX_SPEED_ROBOTS = 12
@@ -89,7 +92,6 @@ def _add_scenario(run: RunData, scenario) -> None:
     if scenario is None:
         return
     if not hasattr(scenario, "bodies"):
-        from ..scenario import load_scenario
         scenario = load_scenario(scenario)
     radius = {b.id: b.radius for b in scenario.bodies()}
     if set(run.ids) <= set(radius):
@@ -194,8 +196,6 @@ def plot_trajectories(run: RunData, path: Path) -> Path:
 
 
 def _robot_colors(n: int) -> list:
-    from matplotlib import colormaps
-
     cmap = colormaps["tab10" if n <= 10 else "tab20"]
     return [cmap(k % cmap.N) for k in range(n)]
 
@@ -231,12 +231,10 @@ def _los_window(scenario) -> float | None:
     if scenario is None:
         return None
     if not hasattr(scenario, "predictor"):
-        from ..scenario import load_scenario
         scenario = load_scenario(scenario)
     spec = scenario.predictor
     opts = spec.options
     if spec.kind == "los" and opts.get("variant") == "thesis" and "radius" not in opts.get("fix", []):
-        from ..predictors.los_thesis import MATLAB_R
         return MATLAB_R
     return None
 
