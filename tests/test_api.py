@@ -4,6 +4,7 @@ from __future__ import annotations
 import re
 
 import numpy as np
+import pytest
 
 from conftest import ROOT
 
@@ -98,4 +99,8 @@ def test_plugins_are_composed_not_patched():
     assert sim.avoidance_spec.kind == sc.avoidance.kind                 # reported as the wrapped one
     cpa = PREDICTORS.get("cpa")
     built = cpa(cpa.Options(), sim.table)
-    assert Simulation(sc, predictor=built).predictor is built
+    sim = Simulation(sc, predictor=built)
+    assert sim.predictor is built
+    for name in ("predictor", "policy", "listeners"):       # no patching from outside
+        with pytest.raises(AttributeError):
+            setattr(sim, name, None)

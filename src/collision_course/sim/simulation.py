@@ -108,7 +108,7 @@ class Simulation:
         self._set_policy(policy if policy is not None else scenario.avoidance)
         self.walls = Walls.from_scenario(scenario)
         self._wall_warnings = WallWarnings(self.walls, self.table.n)
-        self.listeners: tuple[Listener, ...] = tuple(listeners)
+        self._listeners: tuple[Listener, ...] = tuple(listeners)
         self.keep_events = keep_events
         self.events: list[dict] = []
         self.step_index = 0
@@ -120,14 +120,28 @@ class Simulation:
                                for k in np.flatnonzero(self.done)]
 
     def _set_predictor(self, arg: PluginArg) -> None:
-        self.predictor = resolve(PREDICTORS, arg, self.context, "predict")
-        self.predictor_spec = spec_of(arg, self.predictor)
-        self._horizon = getattr(self.predictor.options, "horizon", None)
-        self.pair_filter = PairFilter.for_predictor(getattr(self.predictor, "options", None), self.table)
+        self._predictor = resolve(PREDICTORS, arg, self.context, "predict")
+        self.predictor_spec = spec_of(arg, self._predictor)
+        self._horizon = getattr(self._predictor.options, "horizon", None)
+        self.pair_filter = PairFilter.for_predictor(getattr(self._predictor, "options", None), self.table)
 
     def _set_policy(self, arg: PluginArg) -> None:
-        self.policy = resolve(POLICIES, arg, self.context, "adjust")
-        self.avoidance_spec = spec_of(arg, self.policy)
+        self._policy = resolve(POLICIES, arg, self.context, "adjust")
+        self.avoidance_spec = spec_of(arg, self._policy)
+
+    # Read-only: collaborators are given at construction (or swapped by replace_plugins), so an
+    # assignment from outside is an AttributeError, not a silent patch.
+    @property
+    def predictor(self) -> Any:
+        return self._predictor
+
+    @property
+    def policy(self) -> Any:
+        return self._policy
+
+    @property
+    def listeners(self) -> tuple[Listener, ...]:
+        return self._listeners
 
     # --- public API -----------------------------------------------------------------------
     @property
@@ -180,18 +194,18 @@ class Simulation:
         return self
 
     def finish(self, complete: bool) -> None:
-        for listener in self.listeners:
+        for listener in self._listeners:
             listener.on_finish(self, complete)
 
     def step(self) -> StepRecord:
         t, k = self.t, self.step_index
         pos, vel = self.world.state()
         obs = self._observe(t, k, pos, vel)
-        forecast = self.pair_filter(self._call(self.predictor_spec.kind, k, t, self.predictor.predict, obs))
+        forecast = self.pair_filter(self._call(self.predictor_spec.kind, k, t, self._predictor.predict, obs))
         forecast = self._with_walls(obs, forecast)
         preferred = self.steering.preferred(pos[: self.nr], self.done)
         ctx = Context(self.table, self.done, self.dt)
-        command, flags = self._call(self.avoidance_spec.kind, k, t, self.policy.adjust,
+        command, flags = self._call(self.avoidance_spec.kind, k, t, self._policy.adjust,
                                     obs, preferred, forecast, ctx)
         command = self.kinematics.limit(command, self.done, self.dt)
         self.heading = np.where(self.done, self.heading, command.heading)
@@ -210,7 +224,7 @@ class Simulation:
                             st.goal.copy(), st.has_goal, st.tolerance)
         if self.keep_events:
             self.events.extend(events)
-        for listener in self.listeners:
+        for listener in self._listeners:
             listener.on_step(self, record)
         return record
 
