@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings, strategies as st
 
 from collision_course.errors import ScenarioError, UserError
 from collision_course.policies.priority import PriorityOptions
@@ -293,3 +294,50 @@ def test_run_plots_los_angle_for_chosen_pairs(tmp_path):
                          capture_output=True, text=True, env=env)
     assert bad.returncode == 2 and "expected A:B" in bad.stderr and "Traceback" not in bad.stderr
     assert not (tmp_path / "bad").exists()                  # refused before running
+
+
+def _collision_m(cur_min, cur_max, prev_min, prev_max) -> int:
+    """Collision.M as printed."""
+    if prev_min > prev_max:
+        prev_min, prev_max = prev_max, prev_min
+    if cur_min > cur_max:
+        cur_min, cur_max = cur_max, cur_min
+    if cur_min >= prev_min and cur_min <= prev_max:
+        return 1
+    elif cur_max >= prev_min and cur_max <= prev_max:
+        return 1
+    elif prev_min >= cur_min and prev_min <= cur_max:
+        return 1
+    elif prev_max >= cur_min and prev_max <= cur_max:
+        return 1
+    return 0
+
+
+coord = st.floats(-20, 20, allow_nan=False)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(coord, coord, coord, coord), min_size=3, max_size=3))
+def test_thesis_los_is_collision_m_on_lambda_m(track):
+    """Any two-robot track: the variant warns exactly when Lambda.M + Collision.M say 1."""
+    from collision_course.predictors.los import LOSOptions, LOSPredictor
+    from collision_course.sim.state import Observation
+
+    # r < R: asin(R/r) is complex in MATLAB (the variant clips E to pi/2); bodies never get there
+    assume(all(math.hypot(x2 - x1, y2 - y1) >= 0.2 for x1, y1, x2, y2 in track))
+    table, _ = _table(2)
+    pred = LOSPredictor(LOSOptions(variant="thesis"), table)
+    prev = None
+    for k, (x1, y1, x2, y2) in enumerate([(0.0, 0.0, 5.0, 5.0)] + track):
+        pos = np.array([[x1, y1], [x2, y2]])
+        got = len(pred.predict(Observation(0.5 * k, k, pos, np.zeros((2, 2)), table)))
+        if k == 0:
+            assert got == 0                 # Top.M never samples the start
+            continue
+        r = math.sqrt(abs(x2 - x1) ** 2 + abs(y2 - y1) ** 2)
+        sigma, e = math.atan2(y2 - y1, x2 - x1), math.asin(0.2 / r)
+        cur = (sigma - e, sigma + e)
+        if prev is None:
+            prev = (cur[0] + 1, cur[1] + 1)
+        assert got == _collision_m(*cur, *prev)
+        prev = cur

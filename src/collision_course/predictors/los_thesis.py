@@ -17,7 +17,7 @@ Lambda.M and Collision.M (Pancholi 2011, appendix), read line by line:
 No time to contact is computed anywhere in the MATLAB: warnings carry ttc = inf.
 
 `fix:` turns single bugs off, so each one's effect can be measured alone (docs/thesis.md):
-`window` (|wrap(lambda - lambda_prev)| <= E_prev), `distance` (D must decrease), `wrap` (compare
+`window` (|lambda - lambda_prev| <= E_prev, the written window), `distance` (D must decrease), `wrap` (compare
 modulo 2 pi), `first` (no offset: the first sample is only remembered), `radius` (the pair's sum
 of radii), `start` (sample the starting positions too).
 """
