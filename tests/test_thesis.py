@@ -341,3 +341,13 @@ def test_thesis_los_is_collision_m_on_lambda_m(track):
             prev = (cur[0] + 1, cur[1] + 1)
         assert got == _collision_m(*cur, *prev)
         prev = cur
+
+
+def test_thesis_check_respects_range_and_sensing_range(ten):
+    """The MATLAB has no range; the variant takes `range` or the scenario's sensing range."""
+    _, rec = _run(ten, {"kind": "los", "variant": "thesis", "range": 8.0}, {"kind": "none"})
+    near = set().union(*rec.warned)
+    assert FIXED_PAIRS <= near and len(near) < 45
+    sensed = ten.model_copy(update={"sensing": ten.sensing.model_copy(update={"range": 8.0})})
+    _, rec = _run(sensed, {"kind": "los", "variant": "thesis"}, {"kind": "none"})
+    assert set().union(*rec.warned) == near

@@ -39,7 +39,7 @@ class ThesisLOS:
     """Per-pair memory of the previous interval, like Top.M's previous_sigma_min/max.
 
     All robot pairs are judged (pairs: narrows them to the MATLAB's five, sim/pairs.py);
-    with `range` set, only pairs closer than it. The MATLAB has no range: its five pairs are
+    with `range` set (or a sensing range), only pairs closer than it. The MATLAB has no range: its five pairs are
     tested at any distance, so the default is every pair, which is O(N^2) and meant for
     thesis-sized scenes.
     """
@@ -56,8 +56,8 @@ class ThesisLOS:
         self._dist = np.empty(0)
 
     def _pairs(self, obs):
-        if self.options.range:
-            return obs.pairs_within(self.options.range)
+        if self.options.range or obs.sensing_range is not None:
+            return obs.pairs_within(self.options.range or np.inf)     # capped by the sensing range
         nr, n = self.table.n_robots, self.table.n
         i, j = np.triu_indices(n, 1)
         keep = i < nr
