@@ -224,7 +224,7 @@ def _closest_marks(ax, run: Run, names) -> None:
         pts.append(p)
     pts = np.array(pts)
     ax.plot(pts[:, 0], pts[:, 1], "k:", lw=1)
-    ax.annotate(f"closest {dist:.3f} m\nat t = {at * run.dt:.2f} s", pts.mean(axis=0), xytext=(12, 12),
+    ax.annotate(f"closest {dist:.3f} m\nat t = {at * run.dt:.2f} s", pts.mean(axis=0), xytext=(28, 28),
                 textcoords="offset points", fontsize=8)
 
 
