@@ -273,26 +273,18 @@ def test_reproduction_tool_quick_writes_every_figure(tmp_path):
     assert "bugs_avoidance" not in res                      # --quick
 
 
-def test_run_plots_los_angle_for_chosen_pairs(tmp_path):
+def test_run_plots_los_angle_for_chosen_pairs(tmp_path, cli):
     """`run --plots --pairs`: los_angle.png with the thesis variant's own window (R = 0.2)."""
-    import os
-    import subprocess
-    import sys
-
     from collision_course.render.plots import _los_window
 
     assert _los_window(TEN) == 0.2
     assert _los_window(ROOT / "scenarios" / "thesis_ten_robots.yaml") is None     # sum of radii
-    exe = [str(Path(sys.executable).parent / "collision-course")]
-    env = dict(os.environ, MPLBACKEND="Agg")
     out = tmp_path / "run"
-    ok = subprocess.run(exe + ["run", str(TEN), "--out", str(out), "--plots", "--pairs", "r9:r10"],
-                        capture_output=True, text=True, env=env)
-    assert ok.returncode == 0, ok.stderr
+    code, _, err = cli("run", TEN, "--out", out, "--plots", "--pairs", "r9:r10")
+    assert code == 0, err
     assert (out / "plots" / "los_angle.png").stat().st_size > 10_000
-    bad = subprocess.run(exe + ["run", str(TEN), "--out", str(tmp_path / "bad"), "--plots", "--pairs", "r9-r10"],
-                         capture_output=True, text=True, env=env)
-    assert bad.returncode == 2 and "expected A:B" in bad.stderr and "Traceback" not in bad.stderr
+    code, _, err = cli("run", TEN, "--out", tmp_path / "bad", "--plots", "--pairs", "r9-r10")
+    assert code == 2 and "expected A:B" in err and "Traceback" not in err
     assert not (tmp_path / "bad").exists()                  # refused before running
 
 
