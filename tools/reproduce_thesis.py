@@ -361,6 +361,10 @@ def main(argv=None) -> int:
     ap.add_argument("--docs", metavar="MD", help="update the generated blocks of this markdown file")
     args = ap.parse_args(argv)
     out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        ap.exit(2, f"reproduce_thesis: error: --out {out}: exists and is not a directory\n")
+    if args.docs and not Path(args.docs).is_file():
+        ap.exit(2, f"reproduce_thesis: error: --docs {args.docs}: no such markdown file\n")
     out.mkdir(parents=True, exist_ok=True)
 
     ten, two = load_scenario(TEN), load_scenario(TWO)
