@@ -47,7 +47,3 @@ class PairFilter:
         if keep.all():
             return fc
         return dataclasses.replace(fc, i=fc.i[keep], j=fc.j[keep], ttc=fc.ttc[keep])
-
-    def pair_list(self) -> tuple[np.ndarray, np.ndarray]:
-        """The listed pairs as index arrays (i < j), sorted."""
-        return self.keys // self.n, self.keys % self.n
