@@ -224,7 +224,7 @@ def _closest_marks(ax, run: Run, names) -> None:
         pts.append(p)
     pts = np.array(pts)
     ax.plot(pts[:, 0], pts[:, 1], "k:", lw=1)
-    ax.annotate(f"closest {dist:.3f} m\nat t = {at * run.dt:.2f} s", pts.mean(axis=0), xytext=(12, 12),
+    ax.annotate(f"closest {dist:.3f} m\nat t = {at * run.dt:.2f} s", pts.mean(axis=0), xytext=(28, 28),
                 textcoords="offset points", fontsize=8)
 
 
@@ -361,6 +361,10 @@ def main(argv=None) -> int:
     ap.add_argument("--docs", metavar="MD", help="update the generated blocks of this markdown file")
     args = ap.parse_args(argv)
     out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        ap.exit(2, f"reproduce_thesis: error: --out {out}: exists and is not a directory\n")
+    if args.docs and not Path(args.docs).is_file():
+        ap.exit(2, f"reproduce_thesis: error: --docs {args.docs}: no such markdown file\n")
     out.mkdir(parents=True, exist_ok=True)
 
     ten, two = load_scenario(TEN), load_scenario(TWO)
