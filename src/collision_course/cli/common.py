@@ -1,6 +1,9 @@
-"""What every subcommand shares: user errors to exit 2, signals to a clean partial stop."""
+"""What every subcommand shares: user errors to exit 2, signals to a clean partial stop,
+a closed stdout handled quietly, warnings, progress bars and the examples under --help."""
 from __future__ import annotations
 
+import argparse
+import os
 import signal
 import sys
 from contextlib import contextmanager
@@ -57,3 +60,153 @@ def guarded(fn, args) -> int:
     except KeyboardInterrupt:
         print("collision-course: interrupted; partial outputs kept", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        raise                           # main() handles a closed stdout for every command
+    except (FileExistsError, NotADirectoryError, IsADirectoryError, PermissionError) as exc:
+        # a path the user gave that cannot be written; the commands check their flags up
+        # front, this is the net under those checks (never a traceback for a bad path)
+        if exc.filename is None:
+            raise
+        return fail(f"{exc.filename}: {exc.strerror or exc}", 2)
+
+
+SIGPIPE_STATUS = 128 + 13
+
+
+def closed_stdout() -> int:
+    """The reader of our stdout went away (`| head`): stop quietly, as Unix tools do.
+
+    Python's own advice: point stdout at /dev/null so the final flush at exit cannot raise
+    again, then exit with the status a process killed by SIGPIPE would have.
+    """
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):       # stdout without a descriptor (embedded, tests)
+        pass
+    return SIGPIPE_STATUS
+
+
+def warn(message: str) -> None:
+    """A warning a user can act on: one line on stderr, the run goes on."""
+    print(f"collision-course: warning: {message}", file=sys.stderr, flush=True)
+
+
+def plural(n: int, noun: str) -> str:
+    return f"{n:,} {noun}" if n == 1 else f"{n:,} {noun}s"
+
+
+def with_examples(p: argparse.ArgumentParser, *examples: str) -> argparse.ArgumentParser:
+    """End a subcommand's --help with a few command lines to copy (as git and pip do)."""
+    p.formatter_class = argparse.RawDescriptionHelpFormatter
+    p.epilog = "examples:\n" + "\n".join(f"  {e}" for e in examples)
+    return p
+
+
+def progress_wanted() -> bool:
+    """Bars only for a person watching: stdout and stderr both terminals (a pipe or a log
+    file gets the plain summary lines and nothing else)."""
+    try:
+        return sys.stdout.isatty() and sys.stderr.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
+class Bar:
+    """A rich progress bar with ETA on stderr, shown only when `progress_wanted()`."""
+
+    def __init__(self, label: str, unit: str = "", enabled: bool | None = None):
+        from rich.console import Console
+        from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                                   TimeElapsedColumn, TimeRemainingColumn)
+        self.enabled = progress_wanted() if enabled is None else enabled
+        self.console = Console(stderr=True)
+        columns = [TextColumn(label), BarColumn(), MofNCompleteColumn()]
+        if unit:
+            columns.append(TextColumn(unit))
+        columns += [TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn()]
+        self.progress = Progress(*columns, console=self.console, disable=not self.enabled,
+                                 transient=False)
+        self.task = None
+
+    def __call__(self, done: int, total: int) -> None:
+        if not self.enabled:
+            return
+        if self.task is None:
+            self.progress.start()
+            self.task = self.progress.add_task(self.progress.columns[0].text_format, total=total,
+                                               completed=done)
+        self.progress.update(self.task, completed=done, total=total)
+
+    def stop(self) -> None:
+        if self.task is not None:
+            self.progress.stop()
+
+
+class StepBar:
+    """A simulation listener feeding a `Bar`: one update every ~1% of the steps, so the bar
+    costs nothing next to a control step."""
+
+    def __init__(self, bar: Bar, total: int):
+        self.bar, self.total = bar, total
+        self.stride = max(1, total // 100)
+
+    def on_step(self, sim, record) -> None:
+        if (record.step + 1) % self.stride == 0:
+            self.bar(record.step + 1, self.total)
+
+    def on_finish(self, sim, complete: bool) -> None:
+        if complete:
+            self.bar(self.total, self.total)
+        self.bar.stop()
+
+
+# Throughput measured on the development machine (docs/scenarios.md, "Long runs"): about
+# 3,000 control steps/s of fixed cost for a small scene, and about 40,000 body-substeps/s of
+# physics and per-body work on top. Used only to warn, so a rough figure is enough.
+STEPS_PER_S = 3_000.0
+BODY_SUBSTEPS_PER_S = 40_000.0
+LONG_RUN_S = 3600.0
+BIG_OUTPUT_BYTES = 1 << 30
+TRAJECTORY_ROW_BYTES = 48       # "t,id,x,y,heading,speed" at 6 decimals, measured on shipped runs
+
+
+def run_cost(sc) -> tuple[int, int, float]:
+    """(control steps, substeps per step, estimated seconds) for one run of `sc`."""
+    from ..sim.simulation import n_steps
+    from ..sim.world import substeps_for
+
+    steps = n_steps(sc.world.duration, sc.world.dt)
+    sub = substeps_for(sc)
+    bodies = len(sc.robots) + len(sc.obstacles)
+    return steps, sub, steps / STEPS_PER_S + steps * sub * bodies / BODY_SUBSTEPS_PER_S
+
+
+def long_run_note(sc) -> str | None:
+    """A warning (not a refusal) when a scenario will take hours: a tiny dt validates fine
+    and then runs overnight without a word."""
+    steps, sub, seconds = run_cost(sc)
+    if seconds < LONG_RUN_S:
+        return None
+    return (f"{sc.name!r} is {steps:,} control steps x {sub:,} substeps, about "
+            f"{seconds / 3600:.1f} hours at this machine class's speed; raise world.dt or shorten "
+            f"world.duration if that is not what you meant")
+
+
+def warn_long_run(sc) -> None:
+    note = long_run_note(sc)
+    if note:
+        warn(note)
+
+
+def warn_big_outputs(sc, trajectory_every: int) -> None:
+    """Once per run: trajectory.csv past a gigabyte, with the flag that thins it."""
+    from ..sim.simulation import n_steps
+
+    steps = n_steps(sc.world.duration, sc.world.dt)
+    rows = (steps // trajectory_every + 2) * (len(sc.robots) + len(sc.obstacles))
+    size = rows * TRAJECTORY_ROW_BYTES
+    if size >= BIG_OUTPUT_BYTES:
+        warn(f"trajectory.csv will be about {size / 1e9:.1f} GB ({rows:,} rows); "
+             f"--trajectory-every K writes every K-th step "
+             f"(K={max(2, trajectory_every * 10)} makes it about {size / max(2, trajectory_every * 10) * trajectory_every / 1e9:.2f} GB)")

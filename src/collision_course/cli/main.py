@@ -1,4 +1,4 @@
-"""Entry point: `collision-course SUBCOMMAND ...`."""
+"""Entry point: `collision-course SUBCOMMAND ...` (also `python -m collision_course`)."""
 from __future__ import annotations
 
 import argparse
@@ -6,16 +6,29 @@ import importlib
 import os
 import sys
 
-from .common import guarded
+from .common import closed_stdout, guarded
 
 # One module per subcommand, each with add_parser(subparsers).
-COMMANDS = ["run", "validate", "view", "plot", "measure", "compare", "sweep"]
+COMMANDS = ["run", "validate", "view", "plot", "measure", "compare", "sweep", "scenarios", "schema"]
+
+
+def version() -> str:
+    """The installed distribution's version (what pip shows), else the package's own."""
+    from importlib.metadata import PackageNotFoundError, version as dist_version
+    try:
+        return dist_version("collision-course")
+    except PackageNotFoundError:
+        from .. import __version__
+        return __version__
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="collision-course",
                                      description="Multi-robot collision prediction and avoidance, "
-                                                 "judged by pymunk's real contacts.")
+                                                 "judged by pymunk's real contacts.",
+                                     epilog="`collision-course COMMAND --help` shows each command's "
+                                            "options and examples.")
+    parser.add_argument("--version", action="version", version=f"collision-course {version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name in COMMANDS:
@@ -25,8 +38,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
-    args = build_parser().parse_args(argv)
-    return guarded(args.func, args)
+    try:
+        try:
+            args = build_parser().parse_args(argv)
+        except SystemExit:
+            sys.stdout.flush()          # `--help | head`: the pipe may be closed already
+            raise
+        code = guarded(args.func, args)
+        sys.stdout.flush()              # a closed pipe is found here, not at interpreter exit
+        return code
+    except BrokenPipeError:
+        return closed_stdout()
 
 
 if __name__ == "__main__":

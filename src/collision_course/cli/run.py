@@ -3,22 +3,33 @@ from __future__ import annotations
 
 import argparse
 
-from ..study.runner import run_to_folder
+from ..errors import UserError
+from ..registry import UnknownName
 from ..scenario import read_yaml, scenario_from_data
-from .common import interruptible
+from ..study.runner import run_to_folder
+from .common import Bar, StepBar, interruptible, progress_wanted, with_examples
 
 
 def add_parser(sub) -> None:
+    from ..policies import POLICIES
+    from ..predictors import PREDICTORS
+
     p = sub.add_parser("run", help="run a scenario headless and write events, trajectory, metrics")
-    p.add_argument("scenario", metavar="SCENARIO.yaml")
+    p.add_argument("scenario", metavar="SCENARIO.yaml",
+                   help="a scenario file, or the name of a shipped example (`collision-course scenarios`)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--force", action="store_true", help="write into a non-empty foreign folder")
     p.add_argument("--seed", type=int, help="replace the scenario's seed")
-    p.add_argument("--predictor", metavar="KIND", help="replace the scenario's predictor kind")
-    p.add_argument("--avoidance", metavar="KIND", help="replace the scenario's avoidance kind")
+    p.add_argument("--predictor", metavar="KIND",
+                   help=f"replace the scenario's predictor kind: {', '.join(PREDICTORS.names())}")
+    p.add_argument("--avoidance", metavar="KIND",
+                   help=f"replace the scenario's avoidance kind: {', '.join(POLICIES.names())}")
     p.add_argument("--trajectory-every", type=int, default=1, metavar="K",
-                   help="write every K-th control step to trajectory.csv")
+                   help="write every K-th control step to trajectory.csv (default 1: every step)")
     add_render_arguments(p)
+    with_examples(p, "collision-course run head_on --out out/head_on --gif out/head_on/run.gif",
+                  "collision-course run scenarios/dense_crossing.yaml --out out/dense "
+                  "--avoidance orca --trajectory-every 10 --plots")
     p.set_defaults(func=main)
 
 
@@ -33,26 +44,51 @@ def add_render_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--plots", action="store_true", help="also write PNG plots")
 
 
+def check_kinds(args) -> None:
+    """A mistyped --predictor/--avoidance is the flag's fault, not a line of the file."""
+    from ..policies import POLICIES
+    from ..predictors import PREDICTORS
+
+    for flag, value, registry in (("--predictor", getattr(args, "predictor", None), PREDICTORS),
+                                  ("--avoidance", getattr(args, "avoidance", None), POLICIES)):
+        if value and value not in registry:
+            raise UserError(f"{flag} {value}: {UnknownName(registry.kind, value, registry.names())}")
+
+
 def apply_overrides(data, args):
     """Command-line replacements, applied to the document before generators and validation,
     so a new --seed also re-draws generated robots and a bad --predictor is reported like a
     bad file."""
+    from ..scenario.overrides import replace_kind
+
     if not isinstance(data, dict):
         return data
     data = dict(data)
     if args.seed is not None:
         data["seed"] = args.seed
     if args.predictor:
-        old = data.get("predictor") if isinstance(data.get("predictor"), dict) else {}
-        data["predictor"] = {"kind": args.predictor, **({"horizon": old["horizon"]} if "horizon" in old else {})}
+        data = replace_kind(data, "predictor", args.predictor)
     if args.avoidance:
-        data["avoidance"] = {"kind": args.avoidance}
+        data = replace_kind(data, "avoidance", args.avoidance)
     return data
 
 
 def load_with_overrides(args):
-    data, node, src = read_yaml(args.scenario)
+    from .scenarios import resolve_scenario
+
+    check_kinds(args)
+    data, node, src = read_yaml(resolve_scenario(args.scenario))
     return scenario_from_data(apply_overrides(data, args), src, node)
+
+
+def check_paths(args) -> None:
+    """Every path flag checked before any work: a parent that is a file is one line, exit 2."""
+    from ..study.recording import check_creatable
+
+    for flag in ("out", "gif", "mp4", "frames"):
+        value = getattr(args, flag, None)
+        if value:
+            check_creatable(value, f"--{flag}")
 
 
 def render_listeners(args) -> list:
@@ -63,11 +99,27 @@ def render_listeners(args) -> list:
 
 
 def main(args) -> int:
+    from ..sim.simulation import n_steps
+    from .common import warn_big_outputs, warn_long_run
+
+    if args.trajectory_every < 1:
+        raise UserError(f"--trajectory-every {args.trajectory_every}: must be at least 1")
+    check_paths(args)
     sc = load_with_overrides(args)
+    warn_long_run(sc)
+    warn_big_outputs(sc, args.trajectory_every)
     listeners = render_listeners(args)
-    with interruptible():
-        summary = run_to_folder(sc, args.out, force=args.force, listeners=listeners,
-                                trajectory_every=args.trajectory_every)
+    steps = n_steps(sc.world.duration, sc.world.dt)
+    bar = Bar("run", "steps") if progress_wanted() else None
+    if bar is not None:
+        listeners = [*listeners, StepBar(bar, steps)]
+    try:
+        with interruptible():
+            summary = run_to_folder(sc, args.out, force=args.force, listeners=listeners,
+                                    trajectory_every=args.trajectory_every)
+    finally:
+        if bar is not None:
+            bar.stop()
     if args.plots:
         from ..render.plots import plot_run
         plot_run(args.out)

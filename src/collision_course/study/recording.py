@@ -33,11 +33,31 @@ def json_safe(obj: Any) -> Any:
     return obj
 
 
+_UMASK: list[int] = []
+
+
+def file_mode() -> int:
+    """The mode `open()` would give a new file: 0666 less the user's umask.
+
+    mkstemp creates its file 0600 whatever the umask; an atomic write must not leave
+    metrics.json private while trajectory.csv beside it is readable. The umask can only be
+    read by setting it, so it is read once per process (before any worker thread exists).
+    """
+    if not _UMASK:
+        mask = os.umask(0o022)
+        os.umask(mask)
+        _UMASK.append(mask)
+    return 0o666 & ~_UMASK[0]
+
+
 def write_atomic(path: str | Path, data: bytes | str) -> None:
     path = Path(path)
     raw = data.encode() if isinstance(data, str) else data
+    mode = file_mode()
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        if hasattr(os, "fchmod"):
+            os.fchmod(fd, mode)
         with os.fdopen(fd, "wb") as fh:
             fh.write(raw)
             fh.flush()
@@ -52,15 +72,30 @@ def write_json(path: str | Path, obj: Any) -> None:
     write_atomic(path, json.dumps(json_safe(obj), indent=2, allow_nan=False) + "\n")
 
 
+def check_creatable(path: str | Path, flag: str) -> None:
+    """Refuse a path whose nearest existing ancestor is not a folder (`afile.txt/x.gif`),
+    naming the flag and the file in the way, before any work is done."""
+    p = Path(path)
+    for parent in p.parents:
+        if parent.exists() or parent.is_symlink():
+            if not parent.is_dir():
+                raise UserError(f"{flag} {path}: {parent} is a file, not a folder")
+            return
+
+
 def prepare_out_dir(out: str | Path, force: bool = False) -> Path:
     """Create the output folder; refuse a non-empty one that is not ours unless forced."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: exists and is not a directory")
+    check_creatable(out, "--out")
     if out.is_dir() and any(out.iterdir()) and not (out / MARKER).exists() and not force:
         raise UserError(f"--out {out}: directory is not empty and is not a collision-course output "
                         f"(use --force to write into it anyway)")
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UserError(f"--out {out}: cannot create the folder: {exc.strerror or exc}") from None
     (out / MARKER).write_text("collision-course output folder\n")
     return out
 
