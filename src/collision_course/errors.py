@@ -14,8 +14,11 @@ class UserError(Exception):
 class ScenarioError(UserError):
     """A scenario or spec file that cannot be used, with the field that is wrong."""
 
-    def __init__(self, source: str, path: str, message: str, line: int | None = None):
+    def __init__(self, source: str, path: str, message: str, line: int | None = None,
+                 problems: "list[ScenarioError] | None" = None):
         self.source, self.path, self.message, self.line = source, path, message, line
+        # every problem found in the same pass (`validate` prints them all), this one first
+        self.problems: list[ScenarioError] = problems or [self]
         where = source if line is None else f"{source}:{line}"
         super().__init__(f"{where}: {path}: {message}" if path else f"{where}: {message}")
 

@@ -188,8 +188,8 @@ def long_run_note(sc) -> str | None:
     steps, sub, seconds = run_cost(sc)
     if seconds < LONG_RUN_S:
         return None
-    return (f"{sc.name!r} is {steps:,} control steps x {sub:,} substeps, about "
-            f"{seconds / 3600:.1f} hours at this machine class's speed; raise world.dt or shorten "
+    return (f"{sc.name!r} is {plural(steps, 'control step')} x {plural(sub, 'substep')}, about "
+            f"{seconds / 3600:.1f} hours at {STEPS_PER_S:,.0f} steps/s; raise world.dt or shorten "
             f"world.duration if that is not what you meant")
 
 

@@ -111,6 +111,8 @@ def _describe(err: dict, model: type[BaseModel] | None, data: Any) -> str:
     if kind == "extra_forbidden":
         allowed = _allowed_keys(model, loc[:-1], data)
         hint = did_you_mean(loc[-1], allowed)
+        if not allowed:
+            return f"unknown key {loc[-1]!r}: this block takes no options"
         return f"unknown key {loc[-1]!r}{hint}; expected one of: {', '.join(sorted(allowed))}"
     msg = err["msg"].removeprefix("Value error, ")
     value = err.get("input")
@@ -130,13 +132,20 @@ def _describe(err: dict, model: type[BaseModel] | None, data: Any) -> str:
 def _shape_message(err: dict, value: Any) -> str:
     ctx = err.get("ctx") or {}
     lo, hi = ctx.get("min_length"), ctx.get("max_length")
-    want = f"{hi} items" if lo == hi or lo is None and err["type"] == "too_long" else None
+    want = _items(hi) if lo == hi or lo is None and err["type"] == "too_long" else None
     if want is None:
-        want = f"at least {lo} items" if err["type"] == "too_short" else f"at most {hi} items"
+        want = f"at least {_items(lo)}" if err["type"] == "too_short" else f"at most {_items(hi)}"
     if err["type"] == "tuple_type":
         want = "a list of numbers"
-    got = f"{len(value)} items {_short(value)}" if isinstance(value, (list, tuple)) else _short(value)
+    if isinstance(value, (list, tuple)):
+        got = "an empty list" if not value else f"{_items(len(value))} {_short(value)}"
+    else:
+        got = _short(value)
     return f"expected {want}, got {got}"
+
+
+def _items(n) -> str:
+    return f"{n} item" if n == 1 else f"{n} items"
 
 
 def _allowed_keys(model: type[BaseModel] | None, loc: tuple, data: Any) -> list[str]:
@@ -161,28 +170,73 @@ def _model_in(annotation) -> type[BaseModel] | None:
 
 
 def validate_model(model: type[BaseModel], data: Any, src: str, node=None, prefix: tuple = ()) -> Any:
-    """Validate `data` against `model`, turning the first problem into a ScenarioError."""
+    """Validate `data` against `model`; the first problem becomes a ScenarioError whose
+    `problems` lists every one (what `validate` prints)."""
     try:
         return model.model_validate(data)
     except ValidationError as exc:
-        errs = exc.errors(include_url=False)
-        err = _first(errs)
-        loc = prefix + tuple(err["loc"])
-        more = f" (and {len(errs) - 1} more problem{'s' if len(errs) > 2 else ''})" if len(errs) > 1 else ""
-        raise ScenarioError(src, format_path(loc), _describe(err, model, data) + more,
-                            line_of(node, loc)) from None
+        errs = _merged(exc.errors(include_url=False), data)
+        errs.sort(key=lambda e: e["type"] != "extra_forbidden")    # typos of keys first
+        problems = [ScenarioError(src, format_path(prefix + e["loc"]), _describe(e, model, data),
+                                  line_of(node, prefix + e["loc"])) for e in errs]
+        first = problems[0]
+        more = (f" (and {len(problems) - 1} more problem{'s' if len(problems) > 2 else ''}; "
+                f"`collision-course validate` lists them)" if len(problems) > 1 else "")
+        raise ScenarioError(src, first.path, first.message + more, first.line, problems) from None
     except FieldProblem as exc:
         loc = prefix + exc.loc
         raise ScenarioError(src, format_path(loc), exc.message, line_of(node, loc)) from None
 
 
-def _first(errs: list[dict]) -> dict:
-    """Prefer the error a person should fix first: unknown keys hide typos of required ones."""
-    for wanted in ("extra_forbidden",):
-        for e in errs:
-            if e["type"] == wanted:
-                return e
-    return errs[0]
+_TYPE_MISMATCH = ("_type", "_parsing")
+
+
+def _merged(errs: list[dict], data: Any) -> list[dict]:
+    """Pydantic's errors with union members' tags taken out of their paths, one per field.
+
+    `seeds: -1` fails as an int (too small) and as a list (not a list); pydantic reports both,
+    under `seeds['constrained-int']` and `seeds['list[constrained-int]']`. The user wrote one
+    value at one field: keep the alternative the value was meant for (the one that failed on
+    its constraint, not on its type).
+    """
+    out: dict[tuple, dict] = {}
+    for e in errs:
+        loc = _field_loc(e["loc"], data)
+        e = dict(e, loc=loc)
+        if loc in out:
+            if out[loc]["type"].endswith(_TYPE_MISMATCH) and not e["type"].endswith(_TYPE_MISMATCH):
+                out[loc] = e
+            continue
+        out[loc] = e
+    return list(out.values())
+
+
+def _field_loc(loc: tuple, data: Any) -> tuple:
+    """`loc` without pydantic's union-member tags ('constrained-int', 'list[...]'), which are
+    neither keys of the document nor field names."""
+    out: list = []
+    here = data
+    for part in loc:
+        if isinstance(part, str) and not (isinstance(here, dict) and part in here) \
+                and ("[" in part or "-" in part or not isinstance(here, dict)) \
+                and _looks_like_tag(part):
+            continue
+        out.append(part)
+        if isinstance(here, dict):
+            here = here.get(part)
+        elif isinstance(here, list) and isinstance(part, int) and part < len(here):
+            here = here[part]
+        else:
+            here = None
+    return tuple(out)
+
+
+_TAG = re.compile(r"^[a-z][a-z0-9_-]*(\[.*\])?$")
+_PLAIN_TYPES = {"int", "float", "str", "bool", "list", "dict", "tuple", "none", "set"}
+
+
+def _looks_like_tag(part: str) -> bool:
+    return bool(_TAG.match(part)) and ("-" in part or "[" in part or part in _PLAIN_TYPES)
 
 
 def check_plugin(spec, registry, field: str, src: str, node=None, scenario=None) -> BaseModel:

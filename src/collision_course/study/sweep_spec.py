@@ -135,7 +135,8 @@ class Expander:
         try:
             return _document(path)
         except ScenarioError as exc:
-            raise ScenarioError(self.src, f"scenarios[{k}]", f"{name}: {exc}",
+            # the scenario's own message names its file (and line) already
+            raise ScenarioError(self.src, f"scenarios[{k}]", str(exc),
                                 line_of(self.node, ("scenarios", k))) from None
 
     def _apply(self, doc: dict, name: str, params: dict) -> dict:
