@@ -5,7 +5,8 @@ import os
 import sys
 from pathlib import Path
 
-from .common import interruptible
+from ..study.sweep import CONNECT_TIMEOUT
+from .common import Bar, interruptible, with_examples
 
 
 def add_parser(sub) -> None:
@@ -15,49 +16,32 @@ def add_parser(sub) -> None:
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help=f"local worker processes (default: the number of cores, {os.cpu_count()})")
     p.add_argument("--scheduler", metavar="tcp://HOST:8786", help="run on this Dask distributed scheduler")
+    p.add_argument("--connect-timeout", type=float, default=CONNECT_TIMEOUT, metavar="S",
+                   help="seconds to wait for the --scheduler to answer (default %(default)g)")
     p.add_argument("--resume", action="store_true", help="keep results already in DIR, run the rest")
     p.add_argument("--keep-outputs", action="store_true",
                    help="also write each run's events, trajectory and metrics under DIR/runs/")
     p.add_argument("--force", action="store_true", help="write into a non-empty foreign folder")
+    with_examples(p, "collision-course sweep specs/horizons.yaml --out out/horizons --workers 2",
+                  "collision-course sweep spec.yaml --out out/big --scheduler tcp://10.0.0.5:8786 --resume")
     p.set_defaults(func=main)
 
 
-class Bar:
-    """A rich progress bar with ETA on a terminal; one line at the end otherwise."""
-
-    def __init__(self):
-        from rich.console import Console
-        from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
-                                   TimeElapsedColumn, TimeRemainingColumn)
-        self.console = Console(stderr=True)
-        self.progress = Progress(TextColumn("sweep"), BarColumn(), MofNCompleteColumn(),
-                                 TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
-                                 console=self.console, disable=not self.console.is_terminal)
-        self.task = None
-
-    def __call__(self, done: int, total: int) -> None:
-        if self.task is None:
-            self.progress.start()
-            self.task = self.progress.add_task("runs", total=total, completed=done)
-        self.progress.update(self.task, completed=done)
-
-    def stop(self) -> None:
-        self.progress.stop()
-
-
 def main(args) -> int:
+    from ..errors import UserError
     if args.workers is not None and args.workers < 1:
-        from ..errors import UserError
         raise UserError(f"--workers {args.workers}: expected at least 1")
+    if not (0 < args.connect_timeout <= 3600):
+        raise UserError(f"--connect-timeout {args.connect_timeout:g}: expected 0 < S <= 3600 seconds")
     from ..study.sweep import sweep
     from ..study.sweep_report import summarise
 
-    bar = Bar()
+    bar = Bar("sweep", "runs")
     try:
         with interruptible():
             rows = sweep(args.spec, args.out, workers=args.workers, scheduler=args.scheduler,
                          resume=args.resume, keep_outputs=args.keep_outputs, progress=bar,
-                         force=args.force)
+                         force=args.force, connect_timeout=args.connect_timeout)
     finally:
         bar.stop()
     grid = sorted({k[6:] for r in rows for k in r if k.startswith("param.")})

@@ -22,6 +22,7 @@ from ..errors import UserError
 from .recording import json_safe, prepare_out_dir, write_json
 
 RESULTS = "results.jsonl"
+CONNECT_TIMEOUT = 10.0     # seconds; Dask's own default is 30 s, then a page of traceback
 
 
 @dataclass(frozen=True)
@@ -98,12 +99,12 @@ def read_rows(path: Path) -> dict[str, dict]:
 class Backend:
     """Where tasks run: `submit(task) -> future`, `close()`. Futures are concurrent.futures-like."""
 
-    def __init__(self, workers: int | None = None, scheduler: str | None = None):
+    def __init__(self, workers: int | None = None, scheduler: str | None = None,
+                 connect_timeout: float = CONNECT_TIMEOUT):
         self.client = self.pool = None
         self._own_client = isinstance(scheduler, str)
         if scheduler:
-            from distributed import Client
-            self.client = Client(scheduler) if self._own_client else scheduler
+            self.client = connect(scheduler, connect_timeout) if self._own_client else scheduler
             self.workers = max(1, len(self.client.scheduler_info().get("workers", {})))
         else:
             self.workers = workers or os.cpu_count() or 1
@@ -142,6 +143,25 @@ class Backend:
             if self._own_client:
                 self.client.close()
             self.client = None
+
+
+def connect(address: str, timeout: float):
+    """A Dask client for `address`, or one line saying why not (nothing listening, a bad
+    address, dask not installed) within `timeout` seconds."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise UserError(f"--scheduler {address}: needs Dask distributed "
+                        f"(pip install 'collision-course[dask]')") from None
+    try:
+        return Client(address, timeout=timeout)
+    except (OSError, TimeoutError) as exc:      # distributed's "Timed out trying to connect"
+        raise UserError(f"--scheduler {address}: no Dask scheduler answered within {timeout:g} s "
+                        f"({' '.join(str(exc).split()) or type(exc).__name__}); start one with "
+                        f"`dask scheduler` or check the address (--connect-timeout waits longer)") from None
+    except (ValueError, TypeError) as exc:
+        raise UserError(f"--scheduler {address}: not a scheduler address, expected tcp://HOST:PORT "
+                        f"({exc})") from None
 
 
 def _worker_init() -> None:
@@ -209,7 +229,8 @@ def plan(runs, plugins: list[str], out: Path, resume: bool, keep_outputs: bool) 
 
 def sweep(spec_path: str | Path, out: str | Path, *, workers: int | None = None,
           scheduler=None, resume: bool = False, keep_outputs: bool = False,
-          progress: Callable[[int, int], None] | None = None, force: bool = False) -> list[dict]:
+          progress: Callable[[int, int], None] | None = None, force: bool = False,
+          connect_timeout: float = CONNECT_TIMEOUT) -> list[dict]:
     """Validate the spec, run what is left, and write results.csv and the summary; the rows."""
     from .sweep_report import write_reports
     from .sweep_spec import load_spec
@@ -228,7 +249,7 @@ def sweep(spec_path: str | Path, out: str | Path, *, workers: int | None = None,
 
     write_json(out / STATUS, status(len(runs), len(done), False))
     if tasks:
-        backend = Backend(workers, scheduler)
+        backend = Backend(workers, scheduler, connect_timeout)
         try:
             run_tasks(tasks, backend, out / RESULTS, on_row)
         except BaseException as exc:

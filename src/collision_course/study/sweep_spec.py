@@ -140,8 +140,20 @@ class Expander:
                                 line_of(self.node, ("scenarios", k))) from None
 
     def _apply(self, doc: dict, name: str, params: dict) -> dict:
+        """The document with this grid point's values set. A plug-in's `kind` goes first and
+        replaces its block as `run --avoidance` does (the old kind's options belong to the old
+        plug-in); options set in the same grid point then go into the new block, and the two
+        are validated together below."""
+        from ..scenario.overrides import PLUGIN_BLOCKS, replace_kind
+
         data = copy.deepcopy(doc)
+        kinds = {d: v for d, v in params.items()
+                 if split_path(d)[1:] == ["kind"] and split_path(d)[0] in PLUGIN_BLOCKS}
+        for dotted, value in kinds.items():
+            data = replace_kind(data, split_path(dotted)[0], value)
         for dotted, value in params.items():
+            if dotted in kinds:
+                continue
             where = ("grid", dotted)
             parts = split_path(dotted)
             problem = ["not a dotted path"] if not parts else set_path(data, parts, value)
