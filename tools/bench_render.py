@@ -132,12 +132,16 @@ PARTS = {"speed": bench_speed, "memory": bench_memory, "viewer": bench_viewer}
 
 
 def main(argv: list[str]) -> int:
-    if argv and argv[0] in PARTS:
-        PARTS[argv[0]]()
+    import argparse
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[1],
+                                 epilog="\n".join(__doc__.splitlines()[2:]),
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("part", nargs="?", choices=list(PARTS), help="one part only (default: all, "
+                    "each in a fresh process)")
+    args = ap.parse_args(argv)
+    if args.part:
+        PARTS[args.part]()
         return 0
-    if argv:
-        print(__doc__)
-        return 2
     for part in PARTS:
         subprocess.run([sys.executable, __file__, part], check=True)
     return 0

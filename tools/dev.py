@@ -46,10 +46,16 @@ def ensure_venv() -> None:
 
 
 def main(argv: list[str]) -> int:
-    job = argv[0] if argv else "help"
-    if job not in ("demo", "test", "setup"):
-        print(__doc__)
-        return 2
+    import argparse
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 epilog="\n\n".join(__doc__.split("\n\n")[1:]),
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("job", choices=["setup", "demo", "test"],
+                    help="setup: only the venv; demo: the thesis run; test: the suite")
+    ap.add_argument("rest", nargs=argparse.REMAINDER,
+                    help="passed on to `collision-course run` (demo) or pytest (test)")
+    args = ap.parse_args(argv)
+    job, argv = args.job, [args.job, *args.rest]
     ensure_venv()
     env = dict(os.environ, SDL_VIDEODRIVER="dummy", PYGAME_HIDE_SUPPORT_PROMPT="1", MPLBACKEND="Agg")
     if job == "setup":

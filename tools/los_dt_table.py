@@ -68,7 +68,10 @@ def table(v: float) -> str:
     return "\n".join(rows)
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    import argparse
+    argparse.ArgumentParser(description=__doc__.splitlines()[1],
+                            epilog="Prints a Markdown table on stdout; writes no file.").parse_args(argv)
     out = []
     for v in SPEEDS:
         out.append(f"**Both robots at {v:g} m/s** (relative speed {v * math.sqrt(2):.2f} m/s); "

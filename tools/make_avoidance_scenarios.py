@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Write the avoidance scenarios of issue 4 into scenarios/ as explicit YAML.
 
-    python3 tools/make_avoidance_scenarios.py        # rewrites the five files
+    python3 tools/make_avoidance_scenarios.py            # which files are out of date (writes nothing)
+    python3 tools/make_avoidance_scenarios.py --write    # rewrites the five files
 
 Generated rather than hand-typed so positions are exact and the layouts can be changed in one
 place; the YAML files are the product and are committed.
@@ -9,6 +10,7 @@ place; the YAML files are the product and are committed.
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
 import yaml
@@ -104,13 +106,30 @@ def mixed_priorities():
                "that are crossing its path: it must not be slowed.", [-12, -10, 12, 10], 30, robots)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
+    import argparse
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+                                 epilog="Without --write it only reports which files differ.")
+    ap.add_argument("--write", action="store_true", help="rewrite the files (default: only compare)")
+    ap.add_argument("--out", type=Path, default=OUT, metavar="DIR",
+                    help="folder of the scenario files (default: the repository's scenarios/)")
+    args = ap.parse_args(argv)
+    stale = 0
     for make in (dense_crossing, circle_swap_50, corridor_flows, intersection, mixed_priorities):
         text = HEADER + make()
         name = yaml.safe_load(text)["name"]
-        (OUT / f"{name}.yaml").write_text(text)
-        print(f"wrote scenarios/{name}.yaml")
+        path = args.out / f"{name}.yaml"
+        if args.write:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(text)
+            print(f"wrote {path}")
+        elif not path.exists() or path.read_text() != text:
+            stale += 1
+            print(f"out of date: {path} (run with --write to rewrite it)")
+        else:
+            print(f"up to date: {path}")
+    return 1 if stale else 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
