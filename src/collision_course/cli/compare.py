@@ -7,7 +7,7 @@ from ..errors import UserError
 from ..policies import POLICIES
 from ..registry import did_you_mean
 from ..scenario import load_scenario
-from .common import interruptible
+from .common import interruptible, with_examples
 
 
 def add_parser(sub) -> None:
@@ -19,6 +19,8 @@ def add_parser(sub) -> None:
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--force", action="store_true", help="write into a non-empty foreign folder")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    with_examples(p, "collision-course compare scenarios/head_on.yaml scenarios/dense_crossing.yaml --out out/cmp",
+                  "collision-course compare scenarios/gen_crossing.yaml --policies none,orca --seeds 5 --out out/cmp5")
     p.set_defaults(func=main)
 
 

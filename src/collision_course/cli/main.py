@@ -6,7 +6,7 @@ import importlib
 import os
 import sys
 
-from .common import closed_stdout, guarded
+from .common import closed_stdout, guarded, with_examples
 
 # One module per subcommand, each with add_parser(subparsers).
 COMMANDS = ["run", "validate", "view", "plot", "measure", "compare", "sweep", "scenarios", "schema"]
@@ -22,6 +22,11 @@ def version() -> str:
         return __version__
 
 
+# for subcommands whose module does not end its own --help with examples
+EXAMPLES = {"view": ("collision-course view head_on", "collision-course view intersection "
+                     "--avoidance orca --paused")}
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="collision-course",
                                      description="Multi-robot collision prediction and avoidance, "
@@ -33,6 +38,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     for name in COMMANDS:
         importlib.import_module(f"{__package__}.{name}").add_parser(sub)
+        if not sub.choices[name].epilog and name in EXAMPLES:
+            with_examples(sub.choices[name], *EXAMPLES[name])
     return parser
 
 

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from ..study.measure import DEFAULT_HORIZONS, default_entries, measure, parse_horizons, parse_predictors
-from .common import interruptible
+from .common import interruptible, with_examples
 
 
 def add_parser(sub) -> None:
@@ -18,6 +18,9 @@ def add_parser(sub) -> None:
                    help="least warning lead that counts as caught (default: one control step)")
     p.add_argument("--force", action="store_true", help="write into a non-empty foreign folder")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    with_examples(p, "collision-course measure thesis_two_robots --out out/measure",
+                  "collision-course measure gen_crossing_noisy --out out/noisy "
+                  "--predictors cpa:measured,cpa:estimated --seeds 5")
     p.set_defaults(func=main)
 
 
@@ -29,17 +32,19 @@ def main(args) -> int:
         raise UserError(f"--seeds: expected 1 to 10000, got {args.seeds}")
     if args.min_lead is not None and not (0 <= args.min_lead < 1e6):
         raise UserError(f"--min-lead: expected a non-negative number of seconds, got {args.min_lead}")
+    from .scenarios import resolve_scenario
+    scenario = resolve_scenario(args.scenario)
     horizons = parse_horizons(args.horizons)
     if args.predictors:
         entries, notes = parse_predictors(args.predictors), []
         from ..scenario import load_scenario
-        load_scenario(args.scenario)          # a bad file is reported before --out is touched
+        load_scenario(scenario)          # a bad file is reported before --out is touched
     else:
-        entries, notes = default_entries(args.scenario)
+        entries, notes = default_entries(scenario)
     out = prepare_out_dir(args.out, args.force)
     # measure.json is valid at every moment: incomplete at first, then after each seed the
     # report so far, and the whole report at the end (an interrupt keeps the last of these)
-    write_json(out / "measure.json", {"complete": False, "source": str(args.scenario),
+    write_json(out / "measure.json", {"complete": False, "source": str(scenario),
                                       "seeds_requested": args.seeds, "results": []})
     (out / "measure.md").unlink(missing_ok=True)     # a previous run's report is not this one
 
@@ -47,7 +52,7 @@ def main(args) -> int:
         write_json(out / "measure.json", {"complete": False, "seeds_requested": args.seeds, **report})
 
     with interruptible():
-        report, runs = measure(args.scenario, entries, horizons, args.seeds, args.min_lead, on_seed=partial)
+        report, runs = measure(scenario, entries, horizons, args.seeds, args.min_lead, on_seed=partial)
     plots = []
     if not args.no_plots:
         from ..study.measure_report import write_plots

@@ -1,6 +1,8 @@
 """`collision-course plot DIR`: PNG plots of a run's output folder (also `run --plots`)."""
 from __future__ import annotations
 
+from .common import with_examples
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser("plot", help="write PNG plots (trajectories, LOS angles, distances, speeds) of a run")
@@ -11,6 +13,8 @@ def add_parser(sub) -> None:
                    "(default: pairs that touched, then the most warned)")
     p.add_argument("--out", metavar="PLOTDIR", help="where to write the PNGs (default: DIR/plots)")
     p.add_argument("--force", action="store_true", help="write into a non-empty foreign PLOTDIR")
+    with_examples(p, "collision-course plot out/head_on",
+                  "collision-course plot out/dense --scenario out/dense/scenario.yaml --pairs e00:n00")
     p.set_defaults(func=main)
 
 

@@ -28,7 +28,7 @@ def add_parser(sub) -> None:
                    help="write every K-th control step to trajectory.csv (default 1: every step)")
     add_render_arguments(p)
     with_examples(p, "collision-course run head_on --out out/head_on --gif out/head_on/run.gif",
-                  "collision-course run scenarios/dense_crossing.yaml --out out/dense "
+                  "collision-course run dense_crossing --out out/dense "
                   "--avoidance orca --trajectory-every 10 --plots")
     p.set_defaults(func=main)
 

@@ -23,7 +23,7 @@ def add_parser(sub) -> None:
     p = sub.add_parser("schema", help="print the JSON Schema of scenario files (for editors)")
     p.add_argument("--indent", type=int, default=2, metavar="N", help="JSON indent (default 2)")
     with_examples(p, "collision-course schema > scenario.schema.json",
-                  "then put `# yaml-language-server: $schema=scenario.schema.json` on a scenario's first line")
+                  "collision-course schema --indent 0 > .vscode/scenario.schema.json")
     p.set_defaults(func=main)
 
 

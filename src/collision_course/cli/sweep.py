@@ -22,7 +22,7 @@ def add_parser(sub) -> None:
     p.add_argument("--keep-outputs", action="store_true",
                    help="also write each run's events, trajectory and metrics under DIR/runs/")
     p.add_argument("--force", action="store_true", help="write into a non-empty foreign folder")
-    with_examples(p, "collision-course sweep specs/horizons.yaml --out out/horizons --workers 2",
+    with_examples(p, "collision-course sweep spec.yaml --out out/sweep --workers 2",
                   "collision-course sweep spec.yaml --out out/big --scheduler tcp://10.0.0.5:8786 --resume")
     p.set_defaults(func=main)
 
