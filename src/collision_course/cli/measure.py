@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from ..study.measure import DEFAULT_HORIZONS, default_entries, measure, parse_horizons, parse_predictors
-from .common import interruptible, with_examples
+from .common import Bar, interruptible, progress_wanted, with_examples
 
 
 def add_parser(sub) -> None:
@@ -48,11 +48,23 @@ def main(args) -> int:
                                       "seeds_requested": args.seeds, "results": []})
     (out / "measure.md").unlink(missing_ok=True)     # a previous run's report is not this one
 
+    bar = Bar("measure", "seeds") if progress_wanted() else None
+    done = [0]
+
     def partial(report):
         write_json(out / "measure.json", {"complete": False, "seeds_requested": args.seeds, **report})
+        done[0] += 1
+        if bar is not None:
+            bar(done[0], args.seeds)
 
-    with interruptible():
-        report, runs = measure(scenario, entries, horizons, args.seeds, args.min_lead, on_seed=partial)
+    if bar is not None:
+        bar(0, args.seeds)
+    try:
+        with interruptible():
+            report, runs = measure(scenario, entries, horizons, args.seeds, args.min_lead, on_seed=partial)
+    finally:
+        if bar is not None:
+            bar.stop()
     plots = []
     if not args.no_plots:
         from ..study.measure_report import write_plots
