@@ -116,7 +116,7 @@ def main(args) -> int:
     try:
         with interruptible():
             summary = run_to_folder(sc, args.out, force=args.force, listeners=listeners,
-                                    trajectory_every=args.trajectory_every)
+                                    trajectory_every=args.trajectory_every, freeze_gc=True)
     finally:
         if bar is not None:
             bar.stop()
