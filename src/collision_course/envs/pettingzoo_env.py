@@ -282,15 +282,15 @@ class CollisionCourseParallelEnv(ParallelEnv):
                 gap[centre > self._range] = np.inf
             kk = min(k, m - 1)
             near = np.argpartition(gap, kk - 1, axis=1)[:, :kk] if kk < m else np.tile(np.arange(m), (n, 1))
-            near = np.sort(near, axis=1)                                # ties by body index
-            order = np.argsort(np.take_along_axis(gap, near, 1), axis=1, kind="stable")
-            near = np.take_along_axis(near, order, 1)[:, :kk]
-            g = np.take_along_axis(gap, near, 1)
-            present = np.isfinite(g)
+            near.sort(axis=1)                                           # ties by body index
+            row = np.arange(n)[:, None]
+            order = np.argsort(gap[row, near], axis=1, kind="stable")
+            near = near[row, order][:, :kk]
+            present = np.isfinite(gap[row, near])
             rows = np.zeros((n, k, ROW))
             rows[:, :kk, 0] = present
-            rows[:, :kk, 1:3] = to_own(np.take_along_axis(rel, near[..., None], 1))
-            rows[:, :kk, 3:5] = to_own(np.take_along_axis(rvel, near[..., None], 1))
+            rows[:, :kk, 1:3] = to_own(rel[row, near])
+            rows[:, :kk, 3:5] = to_own(rvel[row, near])
             rows[:, :kk, 5] = self._radius[near] + self._radius[:n, None]
             rows[:, :kk] *= present[..., None]
             out[:, HEAD:] = rows.reshape(n, k * ROW)
