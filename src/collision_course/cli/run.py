@@ -42,6 +42,8 @@ def add_render_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--every", type=int, default=1, metavar="K", help="draw every K-th control step")
     g.add_argument("--size", default="640x640", metavar="WxH", help="frame size in pixels")
     g.add_argument("--plots", action="store_true", help="also write PNG plots")
+    g.add_argument("--pairs", metavar="A:B[,C:D]", help="with --plots: pairs for the LOS and distance "
+                   "plots (default: pairs that touched, then the most warned)")
 
 
 def check_kinds(args) -> None:
@@ -100,11 +102,13 @@ def render_listeners(args) -> list:
 
 def main(args) -> int:
     from ..sim.simulation import n_steps
+    from ..render.plots import parse_pairs
     from .common import warn_big_outputs, warn_long_run
 
     if args.trajectory_every < 1:
         raise UserError(f"--trajectory-every {args.trajectory_every}: must be at least 1")
     check_paths(args)
+    plot_pairs = parse_pairs(getattr(args, "pairs", None))
     sc = load_with_overrides(args)
     warn_long_run(sc)
     warn_big_outputs(sc, args.trajectory_every)
@@ -122,7 +126,7 @@ def main(args) -> int:
             bar.stop()
     if args.plots:
         from ..render.plots import plot_run
-        plot_run(args.out)
+        plot_run(args.out, pairs=plot_pairs)
     print(describe(summary))
     return 0
 

@@ -15,6 +15,7 @@ from typing import Any, Callable, Iterable, Iterator, Protocol, Union
 import numpy as np
 
 from ..errors import PluginError
+from ..predictors.pairs import PairFilter
 from ..registry import POLICIES, PREDICTORS, Registry
 from .types import ACTIONS, BuildContext, Command, Context, Forecast
 from ..scenario.schema import PluginSpec, Scenario
@@ -120,6 +121,7 @@ class Simulation:
         self.predictor = resolve(PREDICTORS, arg, self.context, "predict")
         self.predictor_spec = spec_of(arg, self.predictor)
         self._horizon = getattr(self.predictor.options, "horizon", None)
+        self.pair_filter = PairFilter.for_predictor(getattr(self.predictor, "options", None), self.table)
 
     def _set_policy(self, arg: PluginArg) -> None:
         self.policy = resolve(POLICIES, arg, self.context, "adjust")
@@ -183,7 +185,7 @@ class Simulation:
         t, k = self.t, self.step_index
         pos, vel = self.world.state()
         obs = self._observe(t, k, pos, vel)
-        forecast = self._call(self.predictor_spec.kind, k, t, self.predictor.predict, obs)
+        forecast = self.pair_filter(self._call(self.predictor_spec.kind, k, t, self.predictor.predict, obs))
         forecast = self._with_walls(obs, forecast)
         preferred = self.steering.preferred(pos[: self.nr], self.done)
         ctx = Context(self.table, self.done, self.dt)
