@@ -12,17 +12,16 @@ import zipfile
 from pathlib import Path
 
 import pytest
-
-from conftest import ROOT, SCENARIOS, scenario_dict, write_yaml
+from conftest import ROOT, SCENARIOS, scenario_dict
 
 ENV = dict(os.environ, SDL_VIDEODRIVER="dummy", PYGAME_HIDE_SUPPORT_PROMPT="1", MPLBACKEND="Agg")
 
 
-def test_version(cli):
+def test_version(cli, capsys):
     from collision_course import __version__
     with pytest.raises(SystemExit) as exc:
         cli("--version")
-    assert exc.value.code == 0
+    assert exc.value.code == 0 and capsys.readouterr().out == f"collision-course {__version__}\n"
 
 
 def test_version_and_python_dash_m_agree():
@@ -275,8 +274,9 @@ def test_measure_shows_a_progress_bar_on_a_terminal_only(tmp_path, cli):
 
 
 def test_big_trajectory_warns_once_and_names_the_flag(tmp_path, capsys):
-    from collision_course.cli.common import warn_big_outputs
     from conftest import make
+
+    from collision_course.cli.common import warn_big_outputs
     robots = [{"id": f"r{k}", "position": [-9 + 0.5 * (k % 30), -9 + 0.5 * (k // 30)], "heading": 0,
                "speed": 0.0, "radius": 0.1} for k in range(200)]
     sc = make(scenario_dict(robots=robots, world={"bounds": [-10, -10, 10, 10], "dt": 0.01, "duration": 2000.0}))

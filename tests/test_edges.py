@@ -12,7 +12,6 @@ from pathlib import Path
 
 import pytest
 import yaml
-
 from conftest import ROOT, SCENARIOS, scenario_dict, write_yaml
 
 HEAD_ON = SCENARIOS / "head_on.yaml"

@@ -82,7 +82,10 @@ def test_view_refuses_bad_overrides_before_a_window(tmp_path, cli):
                         (["--seed", "-1"], "seed")):
         code, _, err = cli("view", path, *argv)
         assert code == 2 and words in err, err
-        one_clear_line(err, path)
+        if argv[0] == "--seed":          # lands in the document: the file's field is named
+            one_clear_line(err, path)
+        else:                            # a mistyped kind is the flag's fault (issue 15, item 9)
+            one_clear_line(err, argv[0])
 
 
 # --- sweep specs ----------------------------------------------------------------------------

@@ -76,8 +76,10 @@ def check_document(tmp_path, cli, doc):
     path = write_yaml(tmp_path, doc)
     code, out, err = cli("validate", path)
     if code == 2:
-        assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
-        assert str(path) in err
+        # validate prints every problem of the file, one line each (issue 15, item 6)
+        lines = err.strip().splitlines()
+        assert "Traceback" not in err and lines, err
+        assert all(line.startswith("collision-course: error: ") and str(path) in line for line in lines), err
         return
     assert code == 0, err
     if run_cost(doc) > RUN_BUDGET:

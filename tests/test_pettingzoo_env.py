@@ -8,10 +8,10 @@ import pytest
 
 pytest.importorskip("pettingzoo")
 
+from conftest import SCENARIOS, make, scenario_dict  # noqa: E402
 from pettingzoo.test import parallel_api_test  # noqa: E402
 
 from collision_course.envs.pettingzoo_env import CollisionCourseParallelEnv  # noqa: E402
-from conftest import SCENARIOS, make, scenario_dict  # noqa: E402
 
 
 def head_on(**world):

@@ -7,6 +7,10 @@ import os
 import signal
 import sys
 from contextlib import contextmanager
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from rich.progress import TaskID
 
 from ..errors import PluginError, UserError
 
@@ -117,25 +121,32 @@ class Bar:
 
     def __init__(self, label: str, unit: str = "", enabled: bool | None = None):
         from rich.console import Console
-        from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
-                                   TimeElapsedColumn, TimeRemainingColumn)
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            ProgressColumn,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
         self.enabled = progress_wanted() if enabled is None else enabled
         self.console = Console(stderr=True)
-        columns = [TextColumn(label), BarColumn(), MofNCompleteColumn()]
+        columns: list[ProgressColumn] = [TextColumn(label), BarColumn(), MofNCompleteColumn()]
         if unit:
             columns.append(TextColumn(unit))
         columns += [TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn()]
+        self.label = label
         self.progress = Progress(*columns, console=self.console, disable=not self.enabled,
                                  transient=False)
-        self.task = None
+        self.task: TaskID | None = None
 
     def __call__(self, done: int, total: int) -> None:
         if not self.enabled:
             return
         if self.task is None:
             self.progress.start()
-            self.task = self.progress.add_task(self.progress.columns[0].text_format, total=total,
-                                               completed=done)
+            self.task = self.progress.add_task(self.label, total=total, completed=done)
         self.progress.update(self.task, completed=done, total=total)
 
     def stop(self) -> None:
@@ -207,6 +218,6 @@ def warn_big_outputs(sc, trajectory_every: int) -> None:
     rows = (steps // trajectory_every + 2) * (len(sc.robots) + len(sc.obstacles))
     size = rows * TRAJECTORY_ROW_BYTES
     if size >= BIG_OUTPUT_BYTES:
-        warn(f"trajectory.csv will be about {size / 1e9:.1f} GB ({rows:,} rows); "
-             f"--trajectory-every K writes every K-th step "
-             f"(K={max(2, trajectory_every * 10)} makes it about {size / max(2, trajectory_every * 10) * trajectory_every / 1e9:.2f} GB)")
+        k = max(2, trajectory_every * 10)
+        warn(f"trajectory.csv will be about {size / 1e9:.1f} GB ({rows:,} rows); --trajectory-every K "
+             f"writes every K-th step (K={k} makes it about {size * trajectory_every / k / 1e9:.2f} GB)")

@@ -14,7 +14,8 @@ COMMANDS = ["run", "validate", "view", "plot", "measure", "compare", "sweep", "s
 
 def version() -> str:
     """The installed distribution's version (what pip shows), else the package's own."""
-    from importlib.metadata import PackageNotFoundError, version as dist_version
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as dist_version
     try:
         return dist_version("collision-course")
     except PackageNotFoundError:

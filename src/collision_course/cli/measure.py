@@ -36,7 +36,7 @@ def main(args) -> int:
     scenario = resolve_scenario(args.scenario)
     horizons = parse_horizons(args.horizons)
     if args.predictors:
-        entries, notes = parse_predictors(args.predictors), []
+        entries, notes = parse_predictors(args.predictors), list[str]()
         from ..scenario import load_scenario
         load_scenario(scenario)          # a bad file is reported before --out is touched
     else:

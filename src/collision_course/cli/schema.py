@@ -29,8 +29,9 @@ def add_parser(sub) -> None:
 
 def _tagged(block: str, name: str, options: type[BaseModel]) -> type[BaseModel]:
     """`options` with a `kind: <name>` field: one alternative of the block's union."""
+    kind: Any = Literal[name]       # a type made at run time, one per registered name
     return create_model(f"{block}_{name}".replace("-", "_"), __base__=options,
-                        kind=(Literal[name], Field(description=f"the {block} plug-in")))
+                        kind=(kind, Field(description=f"the {block} plug-in")))
 
 
 def _union(block: str, registry) -> Any:

@@ -43,8 +43,9 @@ Gymnasium env's `rgb_array` draw the same scene.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, ClassVar
 
 import numpy as np
 from gymnasium import spaces
@@ -77,7 +78,7 @@ class AgentCommands(PolicyWrapper):
 class CollisionCourseParallelEnv(ParallelEnv):
     """Every robot of a collision-course scenario as a PettingZoo agent (see the module docstring)."""
 
-    metadata = {"name": "collision_course_v0", "render_modes": [], "is_parallelizable": True}
+    metadata: ClassVar[dict[str, Any]] = {"name": "collision_course_v0", "render_modes": [], "is_parallelizable": True}
 
     def __init__(self, scenario: Scenario | str | Path, neighbours: int = 6, *,
                  progress_weight: float = 1.0, contact_penalty: float = 1.0,
@@ -223,8 +224,14 @@ class CollisionCourseParallelEnv(ParallelEnv):
         self.agents = [name for name, k in zip(names, live) if not ended[k]]
         return observations, rewards, terminations, truncations, infos
 
+    @property
+    def _live(self) -> Simulation:
+        if self.sim is None:
+            raise RuntimeError("call reset() first")
+        return self.sim
+
     def state(self) -> np.ndarray:
-        pos, vel = self.sim.world.state()
+        pos, vel = self._live.world.state()
         s = np.column_stack((pos, vel)).ravel().astype(np.float32)
         return np.clip(s, self.state_space.low, self.state_space.high)
 
@@ -260,7 +267,7 @@ class CollisionCourseParallelEnv(ParallelEnv):
     def _observe(self, pos: np.ndarray, vel: np.ndarray) -> np.ndarray:
         """All robots' observations as one (n, 3 + 6K) array."""
         n, k = self._n, self.k
-        heading = self.sim.heading[:n]
+        heading = self._live.heading[:n]
         c, s = np.cos(heading), np.sin(heading)
 
         def to_own(v):                      # world -> each robot's frame; v is (n, ..., 2)
@@ -298,7 +305,8 @@ class CollisionCourseParallelEnv(ParallelEnv):
         return np.clip(out, space.low, space.high).astype(np.float32)
 
     def _info(self, k: int) -> dict[str, Any]:
-        return {"t": self.sim.t, "step": self.sim.step_index, "contacts": int(self._contacts[k]),
+        sim = self._live
+        return {"t": sim.t, "step": sim.step_index, "contacts": int(self._contacts[k]),
                 "distance_to_goal": float(self._dist[k]), "seed": self.episode_seed}
 
 

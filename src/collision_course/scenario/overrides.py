@@ -15,6 +15,7 @@ PLUGIN_BLOCKS = tuple(KEPT)
 
 def replace_kind(data: dict, block: str, kind: Any) -> dict:
     """A copy of the document with `block` set to `{kind: kind}` plus the options that survive."""
-    old = data.get(block) if isinstance(data.get(block), dict) else {}
+    found = data.get(block)
+    old: dict = found if isinstance(found, dict) else {}
     kept = {k: old[k] for k in KEPT.get(block, ()) if k in old}
     return {**data, block: {"kind": kind, **kept}}
