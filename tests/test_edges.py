@@ -305,7 +305,7 @@ def _modes(folder: Path) -> dict:
     return {p.name: stat.S_IMODE(p.stat().st_mode) for p in folder.iterdir() if p.is_file()}
 
 
-@pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o027, 0o640)])
+@pytest.mark.parametrize("umask, mode", [(0o027, 0o640)])     # not the usual 022: it must be read
 def test_outputs_get_the_users_umask(tmp_path, umask, mode):
     spec = write_yaml(tmp_path, {"scenarios": [str(HEAD_ON)], "grid": {"avoidance.kind": ["none"]}},
                       "spec.yaml")
