@@ -122,3 +122,17 @@ def test_max_cycles_truncates_everyone():
     for k in range(5):
         _, _, term, trunc, _ = env.step({a: np.zeros(2, np.float32) for a in env.agents})
     assert all(trunc.values()) and env.agents == []
+
+
+def test_docs_api_example_runs_as_written(monkeypatch):
+    import re
+
+    from conftest import ROOT
+    text = (ROOT / "docs" / "api.md").read_text()
+    section = text[text.index("## PettingZoo environment"):]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    monkeypatch.chdir(ROOT)
+    scope: dict = {}
+    exec(compile(code, "docs/api.md", "exec"), scope)
+    env = scope["env"]
+    assert env.agents == [] and set(scope["rewards"]) <= set(env.possible_agents)
