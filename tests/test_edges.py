@@ -42,6 +42,15 @@ def test_output_path_under_a_file_is_one_line_exit_2(cli, tmp_path, flag, target
     assert not (tmp_path / "o").exists()          # refused before any work
 
 
+@pytest.mark.parametrize("argv", [["measure", HEAD_ON, "--out"], ["compare", HEAD_ON, "--out"],
+                                  ["plot", SCENARIOS, "--out"], ["scenarios", "copy", "head_on"]])
+def test_other_commands_refuse_a_folder_under_a_file(cli, tmp_path, argv):
+    blocker = tmp_path / "afile.txt"
+    blocker.write_text("x")
+    code, _, err = cli(*argv, blocker / "d")
+    assert code == 2 and "afile.txt is a file, not a folder" in one_error_line(err)
+
+
 def test_output_deeper_under_a_file_is_refused_too(cli, tmp_path):
     (tmp_path / "f").write_text("x")
     code, _, err = cli("run", HEAD_ON, "--out", tmp_path / "o", "--gif", tmp_path / "f" / "a" / "b.gif")

@@ -48,11 +48,12 @@ def check_plot_dir(out, force: bool) -> None:
     from pathlib import Path
 
     from ..errors import UserError
-    from ..study.recording import MARKER
+    from ..study.recording import MARKER, check_creatable
 
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: exists and is not a directory")
+    check_creatable(out, "--out")
     if out.is_dir() and not force and not (out / MARKER).exists():
         foreign = [p.name for p in out.iterdir() if p.name not in PLOT_NAMES]
         if foreign:

@@ -106,7 +106,7 @@ def copy(found: dict[str, Path], name: str, dest: Path, force: bool) -> int:
                         f"expected one of: {', '.join(found)}")
     if dest.exists() and not dest.is_dir():
         raise UserError(f"scenarios copy: {dest} is a file, expected a folder")
-    check_creatable(dest / "x", "scenarios copy")
+    check_creatable(dest, "scenarios copy")
     target = dest / found[key].name
     if target.exists() and not force:
         raise UserError(f"scenarios copy: {target} exists (use --force to replace it)")
