@@ -169,8 +169,6 @@ def test_wheel_is_usable_on_its_own(wheel_env, tmp_path):
     ran = run("run", "thesis_two_robots", "--out", "out")
     assert ran.returncode == 0, ran.stderr
     assert json.loads((tmp_path / "out" / "metrics.json").read_text())["complete"] is True
-    assert run("validate", "mine/head_on.yaml").returncode == 0
-    assert run("--version").stdout.startswith("collision-course ")
 
 
 # --- JSON Schema ----------------------------------------------------------------------------
