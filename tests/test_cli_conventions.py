@@ -12,6 +12,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
+
 from conftest import ROOT, SCENARIOS, scenario_dict
 
 ENV = dict(os.environ, SDL_VIDEODRIVER="dummy", PYGAME_HIDE_SUPPORT_PROMPT="1", MPLBACKEND="Agg")
@@ -272,9 +273,8 @@ def test_measure_shows_a_progress_bar_on_a_terminal_only(tmp_path, cli):
 
 
 def test_big_trajectory_warns_once_and_names_the_flag(tmp_path, capsys):
-    from conftest import make
-
     from collision_course.cli.common import warn_big_outputs
+    from conftest import make
     robots = [{"id": f"r{k}", "position": [-9 + 0.5 * (k % 30), -9 + 0.5 * (k // 30)], "heading": 0,
                "speed": 0.0, "radius": 0.1} for k in range(200)]
     sc = make(scenario_dict(robots=robots, world={"bounds": [-10, -10, 10, 10], "dt": 0.01, "duration": 2000.0}))

@@ -8,10 +8,10 @@ import pytest
 
 pytest.importorskip("pettingzoo")
 
-from conftest import SCENARIOS, make, scenario_dict  # noqa: E402
 from pettingzoo.test import parallel_api_test  # noqa: E402
 
 from collision_course.envs.pettingzoo_env import CollisionCourseParallelEnv  # noqa: E402
+from conftest import SCENARIOS, make, scenario_dict  # noqa: E402
 
 
 def head_on(**world):
@@ -119,8 +119,8 @@ def test_progress_and_termination_at_the_goal():
 def test_max_cycles_truncates_everyone():
     env = CollisionCourseParallelEnv(head_on(), max_cycles=5)
     env.reset(seed=1)
-    for k in range(5):
-        _, _, term, trunc, _ = env.step({a: np.zeros(2, np.float32) for a in env.agents})
+    for _ in range(5):
+        _, _, _, trunc, _ = env.step({a: np.zeros(2, np.float32) for a in env.agents})
     assert all(trunc.values()) and env.agents == []
 
 

@@ -61,7 +61,8 @@ def main(args) -> int:
         bar(0, args.seeds)
     try:
         with interruptible():
-            report, runs = measure(scenario, entries, horizons, args.seeds, args.min_lead, on_seed=partial)
+            report, runs = measure(scenario, entries, horizons, args.seeds, args.min_lead, on_seed=partial,
+                                   freeze_gc=True)
     finally:
         if bar is not None:
             bar.stop()

@@ -16,6 +16,7 @@ from pydantic import BaseModel, ConfigDict, Field, create_model
 
 from .common import with_examples
 
+
 def add_parser(sub) -> None:
     p = sub.add_parser("schema", help="print the JSON Schema of scenario files (for editors)")
     p.add_argument("--indent", type=int, default=2, metavar="N", help="JSON indent (default 2)")
@@ -40,7 +41,7 @@ def _union(block: str, registry) -> Any:
         models.append(_tagged(block, name, options))
     if len(models) == 1:
         return models[0]
-    return Union[tuple(models)]  # type: ignore[return-value]
+    return Union[tuple(models)]
 
 
 def scenario_schema() -> dict:

@@ -13,11 +13,12 @@ import os
 import signal
 import time
 import traceback
+from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from multiprocessing import active_children, get_context
 from pathlib import Path
-from typing import Callable, Iterable
+from typing import Any
 
 from ..errors import UserError
 from ..scenario import scenario_from_data
@@ -100,9 +101,11 @@ def read_rows(path: Path) -> dict[str, dict]:
 class Backend:
     """Where tasks run: `submit(task) -> future`, `close()`. Futures are concurrent.futures-like."""
 
-    def __init__(self, workers: int | None = None, scheduler: str | None = None,
+    def __init__(self, workers: int | None = None, scheduler: Any = None,
                  connect_timeout: float = CONNECT_TIMEOUT):
-        self.client = self.pool = None
+        """`scheduler`: None for local processes, an address, or a `distributed.Client`."""
+        self.client: Any = None                  # a distributed.Client (untyped: optional extra)
+        self.pool: ProcessPoolExecutor | None = None
         self._own_client = isinstance(scheduler, str)
         if scheduler:
             self.client = connect(scheduler, connect_timeout) if self._own_client else scheduler
@@ -118,6 +121,7 @@ class Backend:
     def submit(self, task: Task):
         if self.client is not None:
             return self.client.submit(execute, task, pure=False)
+        assert self.pool is not None
         return self.pool.submit(execute, task)
 
     def wait_some(self, futures: set) -> tuple[set, set]:
@@ -220,7 +224,7 @@ def run_tasks(tasks: list[Task], backend: Backend, results: Path,
             raise
 
 
-def _fill(by_future: dict, queue: Iterable[Task], backend: Backend, limit: int) -> None:
+def _fill(by_future: dict, queue: Iterator[Task], backend: Backend, limit: int) -> None:
     while len(by_future) < limit:
         task = next(queue, None)
         if task is None:
@@ -285,7 +289,7 @@ STATUS = "sweep.json"
 
 def status(total: int, ok: int, complete: bool, stopped: str | None = None) -> dict:
     """sweep.json: whether results.csv holds the whole sweep."""
-    out = {"complete": complete, "runs_total": total, "runs_ok": ok}
+    out: dict[str, Any] = {"complete": complete, "runs_total": total, "runs_ok": ok}
     if stopped:
         out["stopped_by"] = stopped
         out["resume"] = "run the same command with --resume to finish the remaining runs"
