@@ -5,7 +5,8 @@ import json
 from pathlib import Path
 
 from ..errors import UserError
-from ..study.recording import MARKER
+from ..study.recording import MARKER, check_creatable
+from .common import with_examples
 
 
 def add_parser(sub) -> None:
@@ -17,6 +18,8 @@ def add_parser(sub) -> None:
                    "(default: pairs that touched, then the most warned)")
     p.add_argument("--out", metavar="PLOTDIR", help="where to write the PNGs (default: DIR/plots)")
     p.add_argument("--force", action="store_true", help="write into a non-empty foreign PLOTDIR")
+    with_examples(p, "collision-course plot out/head_on",
+                  "collision-course plot out/dense --scenario out/dense/scenario.yaml --pairs e00:n00")
     p.set_defaults(func=main)
 
 
@@ -47,6 +50,7 @@ def check_plot_dir(out, force: bool) -> None:
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: exists and is not a directory")
+    check_creatable(out, "--out")
     if out.is_dir() and not force and not (out / MARKER).exists():
         foreign = [p.name for p in out.iterdir() if p.name not in PLOT_NAMES]
         if foreign:
