@@ -13,7 +13,7 @@ from collision_course.sim.types import SLOW, TURN
 from collision_course.render.canvas import RecordingCanvas
 from collision_course.render.draw import Layers, draw_frame
 from collision_course.render.scene import Facts, Frame, History, Wall
-from collision_course.render.style import PRIORITY_RAMP, Style
+from collision_course.render.style import HUES, Style, robot_groups
 from collision_course.render.camera import View, pick
 from collision_course.scenario import load_scenario
 from collision_course.sim.simulation import Simulation
@@ -48,15 +48,30 @@ def filled_circles_at(canvas, px, color):
             if s.width == 0 and np.allclose(s.points[0], px, atol=0.01)]
 
 
-def test_robots_are_filled_circles_coloured_by_priority_at_their_pixels():
+def rim_at(canvas, px):
+    return [s for s in canvas.of_kind("circle", STYLE.ink) if s.width > 0 and np.allclose(s.points[0], px, atol=0.01)]
+
+
+def test_robots_get_a_hue_each_and_priority_is_the_rim_weight():
     frame = known_frame()
     canvas, view = drawn(frame)
     px = view.to_px(frame.pos)
-    assert filled_circles_at(canvas, px[0], PRIORITY_RAMP[0])        # a: lowest priority
-    assert filled_circles_at(canvas, px[1], PRIORITY_RAMP[-1])       # b: highest priority
+    assert filled_circles_at(canvas, px[0], HUES[0])        # two robots: a hue each
+    assert filled_circles_at(canvas, px[1], HUES[1])
     assert filled_circles_at(canvas, px[2], STYLE.obstacle)
-    fills = [s for s in canvas.of_kind("circle", PRIORITY_RAMP[0]) if s.width == 0]
-    assert fills[0].radius == pytest.approx(0.5 * view.scale)
+    fills = [s for s in canvas.of_kind("circle", HUES[0]) if s.width == 0]
+    assert fills[0].radius == pytest.approx(0.5 * view.scale)        # large enough: true size
+    assert rim_at(canvas, px[0])[0].width < rim_at(canvas, px[1])[0].width     # b has the higher priority
+
+
+def test_hue_groups_follow_named_flows_else_directions_of_travel():
+    assert robot_groups(["e00", "e01", "n00", "n01"], np.zeros((4, 2)), np.ones((4, 2))).tolist() == [0, 0, 1, 1]
+    n = 12
+    a = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    starts = np.column_stack((np.cos(a), np.sin(a))) * 4
+    groups = robot_groups([f"r{k:02d}" for k in range(n)], starts, -starts)
+    assert groups[0] != groups[n // 2]          # opposite sides of a swap travel opposite ways
+    assert len(set(groups.tolist())) >= 6
 
 
 def test_world_fits_with_margin_and_y_axis_points_up():
@@ -67,30 +82,48 @@ def test_world_fits_with_margin_and_y_axis_points_up():
     assert px[1, 0] > px[0, 0]
     corners = view.to_px([(-10, -10), (10, 10)])
     assert corners[0, 1] > corners[1, 1]
-    assert (corners >= 8).all() and (corners <= 472).all()
+    assert (corners >= 0).all() and (corners <= 480).all()
+    assert np.ptp(corners[:, 0]) > 0.9 * 480 or np.ptp(corners[:, 1]) > 0.7 * 480   # fills the frame
 
 
-def test_warning_is_a_line_of_sight_coloured_by_time_to_contact():
+def on_segment(p, a, b, tol=0.5):
+    a, b, p = map(np.asarray, (a, b, p))
+    t = np.dot(p - a, b - a) / np.dot(b - a, b - a)
+    return -1e-6 <= t <= 1 + 1e-6 and np.linalg.norm(a + t * (b - a) - p) < tol
+
+
+def test_warning_is_a_dashed_line_of_sight_rim_to_rim_coloured_by_time_to_contact():
     frame = known_frame()
     canvas, view = drawn(frame)
     px = view.to_px(frame.pos)
     red = STYLE.ttc_color(0.5)
-    los = [s for s in canvas.of_kind("line", red) if np.allclose(s.points, px[:2], atol=0.01)]
-    assert len(los) == 1
+    dashes = [s for s in canvas.of_kind("line", red) if all(on_segment(p, px[0], px[1]) for p in s.points)]
+    assert len(dashes) > 3                                       # dashed, not one solid line
+    r = 0.5 * view.scale
+    ends = np.array([p for s in dashes for p in s.points])
+    gap = np.linalg.norm(px[1] - px[0])
+    assert np.linalg.norm(ends - px[0], axis=1).min() == pytest.approx(r, abs=0.5)     # from a's rim
+    assert np.linalg.norm(ends - px[0], axis=1).max() == pytest.approx(gap - r, abs=0.5)  # to b's rim
     assert STYLE.ttc_color(1.5) != red and STYLE.ttc_color(float("inf")) == STYLE.unknown_ttc
     hidden, _ = drawn(frame, Layers(los=False))
-    assert not [s for s in hidden.of_kind("line", red) if np.allclose(s.points, px[:2], atol=0.01)]
+    assert not hidden.of_kind("line", red)
 
 
-def test_maneuvers_ring_the_robot_and_contacts_flash_red():
+def test_maneuvers_are_badges_and_contacts_lie_under_the_bodies():
     frame = known_frame(flags=np.array([SLOW | TURN, 0], np.int8))
     canvas, view = drawn(frame)
     px = view.to_px(frame.pos)
-    for color in (STYLE.slow, STYLE.turn):
-        rings = [s for s in canvas.of_kind("circle", color) if s.width > 0 and np.allclose(s.points[0], px[0])]
-        assert len(rings) == 1 and rings[0].radius > 0.5 * view.scale
-    flash = canvas.of_kind("circle", STYLE.contact)
-    assert flash and np.allclose(flash[0].points[0], view.to_px((1.0, 1.0)))
+    ink = [s for s in canvas.of_kind("polygon", STYLE.ink) if len(s.points) == 3]
+    turn = [s for s in canvas.of_kind("polyline", STYLE.ink)]
+    assert ink and turn
+    tri = np.mean(ink[0].points, axis=0)
+    assert tri[0] > px[0][0] and tri[1] < px[0][1]              # slowing: upper right of a
+    assert np.linalg.norm(tri - px[0]) > 0.5 * view.scale       # outside the disc
+    halo = [k for k, s in enumerate(canvas.shapes) if s.kind == "circle" and s.color == STYLE.contact_halo(0.0)]
+    body = [k for k, s in enumerate(canvas.shapes) if s in filled_circles_at(canvas, px[0], HUES[0])]
+    assert halo and np.allclose(canvas.shapes[halo[0]].points[0], view.to_px((1.0, 1.0)))
+    assert halo[0] < body[0]                                    # drawn first: never covers a body
+    assert canvas.shapes[halo[0]].radius > 0.5 * view.scale     # and larger, so it shows around them
 
 
 def test_hud_legend_labels_goal_and_wall():
@@ -98,11 +131,11 @@ def test_hud_legend_labels_goal_and_wall():
     texts = canvas.texts()
     assert "t 1.50 s   step 15" in texts
     assert any("contacts 3" in t and "warnings 1" in t for t in texts)
-    assert "predictor cpa" in texts and "avoidance priority" in texts
+    assert "cpa / priority" in texts
     assert {"a", "b", "rock"} <= set(texts)
-    assert {"low priority", "high priority", "obstacle", "goal", "ttc < 1 s", "slowing", "contact"} <= set(texts)
+    assert {"low priority", "high priority", "obstacle", "goal", "warning, ttc < 1 s", "slowing", "contact"} <= set(texts)
     goal = view.to_px((8.0, 8.0))
-    assert [s for s in canvas.of_kind("line", PRIORITY_RAMP[0]) if np.allclose(np.mean(s.points, axis=0), goal)]
+    assert [s for s in canvas.of_kind("line", HUES[0]) if np.allclose(np.mean(s.points, axis=0), goal)]
     wall = [s for s in canvas.of_kind("line", STYLE.wall)]
     assert wall and np.allclose(wall[0].points, view.to_px([(-5, -8), (5, -8)]))
 
@@ -110,18 +143,36 @@ def test_hud_legend_labels_goal_and_wall():
 def test_labels_off_by_layer_and_selection_describes_the_robot():
     canvas, _ = drawn(known_frame(), Layers(labels=False, selected=0))
     texts = canvas.texts()
-    assert "a" not in texts and "rock" not in texts
+    assert "rock" not in texts and "b" not in texts       # the selected robot keeps its label
     assert "a (robot)" in texts and "priority 0" in texts and "maneuver: slowing" in texts
     assert "warning b: ttc 0.50 s" in texts
+
+
+def test_hovered_and_selected_bodies_are_labelled_even_with_labels_off():
+    canvas, _ = drawn(known_frame(), Layers(labels=False, hovered=2))
+    assert "rock" in canvas.texts() and "a" not in canvas.texts()
+
+
+def test_selected_robot_shows_its_goal_line_and_velocity_arrows_are_optional():
+    frame = known_frame(vel=np.array([[1.0, 0.0], [0.0, 0.0], [0.0, 0.0]]))
+    canvas, view = drawn(frame, Layers(selected=0, velocity=True))
+    px, goal = view.to_px(frame.pos), view.to_px((8.0, 8.0))
+    goal_dashes = [s for s in canvas.shapes if s.kind == "line" and all(on_segment(p, px[0], goal) for p in s.points)]
+    assert len(goal_dashes) > 3
+    arrow = [s for s in canvas.of_kind("line", STYLE.muted) if s.width == 2]
+    assert arrow and arrow[0].points[1][0] - arrow[0].points[0][0] == pytest.approx(view.scale, abs=0.5)
+    plain, _ = drawn(frame)
+    assert not [s for s in plain.of_kind("line", STYLE.muted) if s.width == 2]
 
 
 def test_trails_fade_from_pale_to_strong():
     trail = np.stack([np.array([[x, 0.0], [4.0, 3.0], [-6.0, 5.0]]) for x in np.linspace(-4, 0, 9)])
     canvas, _ = drawn(known_frame(trails=trail))
-    shades = STYLE.trail_colors(PRIORITY_RAMP[0])
+    shades = STYLE.trail_colors(HUES[0])
     pieces = [s for s in canvas.of_kind("polyline") if s.color in shades]
     assert [shades.index(p.color) for p in pieces] == [0, 1, 2, 3]
     assert pieces[0].points[0][0] < pieces[-1].points[-1][0]
+    assert all(p.width == 1 for p in pieces)            # thinner than warning lines (2 px)
 
 
 def test_frames_of_a_real_run_follow_the_simulation():
@@ -134,7 +185,7 @@ def test_frames_of_a_real_run_follow_the_simulation():
     canvas, view = drawn(frame)
     assert frame.step == 11 and len(frame.warn_i) == len(record.forecast)
     assert frame.trails.shape[1] == 2 and len(frame.trails) >= 2
-    assert filled_circles_at(canvas, view.to_px(record.pos[0]), PRIORITY_RAMP[-1])   # r1, priority 10
+    assert filled_circles_at(canvas, view.to_px(record.pos[0]), HUES[0])
 
 
 def test_view_round_trip_zoom_and_pick():
@@ -156,4 +207,84 @@ def test_pygame_backend_paints_the_robot_colour():
     canvas = PygameCanvas(new_surface((480, 480)))
     view = draw_frame(canvas, frame, layers=Layers(labels=False))
     x, y = view.to_px(frame.pos[1]).round().astype(int) + np.array([-3, 3])   # off the heading mark
-    assert tuple(canvas.surface.get_at((int(x), int(y))))[:3] == PRIORITY_RAMP[-1]
+    assert tuple(canvas.surface.get_at((int(x), int(y))))[:3] == HUES[1]
+
+
+def pair_frame(gap_m: float, half_world: float, radius: float = 0.2) -> Frame:
+    facts = Facts("pair", ("p", "q"), 2, np.array([radius, radius]), np.array([0.0, 0.0]),
+                  np.full((2, 2), np.nan), (-half_world, -half_world, half_world, half_world), (), 0.1)
+    return Frame(facts, 0.0, 0, np.array([[0.0, 0.0], [gap_m, 0.0]]), np.zeros((2, 2)), np.zeros(2),
+                 np.zeros(2, np.int8), np.zeros(2, bool), np.empty(0, int), np.empty(0, int), np.empty(0),
+                 "cpa", "none")
+
+
+def blobs_between(frame: Frame, size=(640, 640)) -> int:
+    """Connected non-background blobs in a window around the pair, on real pixels."""
+    from scipy import ndimage
+
+    from collision_course.render.pygame_canvas import PygameCanvas, new_surface, pygame
+
+    canvas = PygameCanvas(new_surface(size))
+    view = draw_frame(canvas, frame, layers=Layers(labels=False))
+    rgb = pygame.surfarray.array3d(canvas.surface).transpose(1, 0, 2).astype(int)
+    (x0, y0), (x1, _) = view.to_px(frame.pos).round().astype(int)
+    pad = int(max(frame.facts.radius) * view.scale) + 12
+    window = rgb[y0 - pad: y0 + pad, x0 - pad: x1 + pad]
+    ink = np.abs(window - np.array(STYLE.ground)).sum(axis=2) > 120
+    return ndimage.label(ink)[1]
+
+
+@pytest.mark.parametrize("half_world", [5.0, 30.0, 60.0])
+def test_two_robots_one_metre_apart_are_two_blobs_at_the_default_size(half_world):
+    """Small bodies are drawn enlarged, but never so much that neighbours merge into one blob."""
+    assert blobs_between(pair_frame(1.0, half_world)) == 2
+
+
+def test_bodies_that_really_overlap_are_drawn_overlapping():
+    assert blobs_between(pair_frame(0.3, 30.0)) == 1
+
+
+def test_enlarged_bodies_are_noted_in_the_hud():
+    canvas, view = drawn(pair_frame(1.0, 60.0), size=(640, 640))
+    assert 0.2 * view.scale < STYLE.min_radius_px((640, 640))
+    assert any(t.startswith("bodies drawn up to") for t in canvas.texts())
+    canvas, _ = drawn(pair_frame(1.0, 5.0), size=(640, 640))
+    assert not any(t.startswith("bodies drawn up to") for t in canvas.texts())
+
+
+def text_rect(canvas, s):
+    from collision_course.render.canvas import anchored
+
+    w, h = canvas.text_size(s.text, s.size)
+    x, y = anchored(s.points[0], w, h, s.anchor)
+    return (x, y, w, h)
+
+
+def crowded_frame(n_side: int = 7, spacing: float = 0.7) -> Frame:
+    xs, ys = np.meshgrid(np.arange(n_side) * spacing, np.arange(n_side) * spacing)
+    pos = np.column_stack((xs.ravel(), ys.ravel()))
+    n = len(pos)
+    ids = tuple(f"robot{k:02d}" for k in range(n))
+    facts = Facts("crowd", ids, n, np.full(n, 0.25), np.zeros(n), np.full((n, 2), np.nan),
+                  (-4.0, -4.0, n_side * spacing + 3, n_side * spacing + 3), (), 0.1)
+    return Frame(facts, 0.0, 0, pos, np.zeros((n, 2)), np.zeros(n), np.zeros(n, np.int8), np.zeros(n, bool),
+                 np.empty(0, int), np.empty(0, int), np.empty(0), "cpa", "none")
+
+
+@pytest.mark.parametrize("size", [(480, 480), (640, 640), (1280, 720)])
+def test_labels_in_a_crowded_frame_never_overlap_each_other_or_other_bodies(size):
+    frame = crowded_frame()
+    canvas, view = drawn(frame, size=size)
+    ids = set(frame.facts.ids)
+    labels = [s for s in canvas.of_kind("text") if s.text in ids]
+    assert 5 <= len(labels) < len(ids)                  # some fit, the rest are left out
+    rects = [text_rect(canvas, s) for s in labels]
+    for k, (x, y, w, h) in enumerate(rects):
+        for (x2, y2, w2, h2) in rects[k + 1:]:
+            assert x + w <= x2 or x2 + w2 <= x or y + h <= y2 or y2 + h2 <= y
+    px, r = view.to_px(frame.pos), 0.25 * view.scale
+    for s, (x, y, w, h) in zip(labels, rects):
+        own = frame.facts.ids.index(s.text)
+        for k, (cx, cy) in enumerate(px.tolist()):
+            if k != own:
+                assert x + w <= cx - r or cx + r <= x or y + h <= cy - r or cy + r <= y

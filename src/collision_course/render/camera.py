@@ -57,17 +57,12 @@ class View:
 
 @dataclass(frozen=True)
 class Layout:
-    """Where the HUD, the world and the legend go in a frame (bands, so text never hides robots)."""
+    """Where the HUD, the world and the legend go in a frame (apart, so text never hides robots)."""
 
     hud: Rect
     world: Rect
     legend: Rect
-
-
-def layout(size: tuple[int, int], hud_height: int, legend_height: int) -> Layout:
-    w, h = size
-    world_h = max(1, h - hud_height - legend_height)
-    return Layout((0, 0, w, hud_height), (0, hud_height, w, world_h), (0, h - legend_height, w, legend_height))
+    side: bool = False      # HUD and legend in a column on the right instead of bands
 
 
 def pick(view: View, px, pos: np.ndarray, radius: np.ndarray, slack_px: float = 4.0) -> int | None:

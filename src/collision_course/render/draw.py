@@ -1,8 +1,15 @@
 """`draw_frame`: the one drawing routine behind the GIF, MP4 and PNG writers and the viewer.
 
-Order matters (later layers cover earlier ones): ground and walls, trails, goals, warning
-lines, bodies with their maneuver rings, contact flashes, labels, then the HUD and legend bands,
-which sit outside the fitted world so they never hide a robot.
+Order matters (later layers cover earlier ones): ground and walls, trails, goals, contact
+markers, warning lines, bodies with their rims and maneuver badges, labels, then the HUD and
+legend panels. Contact markers and warning lines lie *under* the bodies, so however dense a
+run is they can never hide a robot; they are drawn larger than the bodies so they show around
+them.
+
+Sizes: the default view fits the run's extent (starts, goals, walls, padded), not the whole
+world. A robot smaller than `Style.min_radius_px` on screen is drawn larger, but never so
+large that it would touch a neighbour it does not really touch (its enlarged radius stops
+short of half the distance to the nearest body); the HUD says when bodies are enlarged.
 """
 from __future__ import annotations
 
@@ -12,15 +19,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..sim.types import SLOW, SPEED_UP, TURN
-from .canvas import Canvas
-from .legend import draw_legend, legend_height
+from .camera import Layout, Rect, View
+from .canvas import Canvas, Color, anchored
+from .legend import draw_legend, legend_size
 from .scene import Frame
-from .style import Style
-from .camera import View, layout
+from .style import Style, blend
 
 STYLE = Style()
-SPOKES = [(math.cos(a), math.sin(a)) for a in np.radians(np.arange(0, 360, 60))]
-AUTO_LABELS_UP_TO = 40      # robot ids are drawn by default only when they can be read
+AUTO_LABELS_UP_TO = 300     # beyond this, ids only on hover or selection (placing them costs O(N^2))
+SIDE_PANEL_ASPECT = 1.3     # a canvas this much wider than tall puts HUD and legend on the right
+DASH, GAP = 7.0, 5.0        # warning lines, pixels
 
 
 @dataclass
@@ -29,56 +37,110 @@ class Layers:
 
     los: bool = True
     trails: bool = True
-    labels: bool | None = None      # None: only when there are at most AUTO_LABELS_UP_TO robots
+    labels: bool | None = None      # None: as many as fit, when at most AUTO_LABELS_UP_TO robots
     hud: bool = True
     legend: bool = True
-    selected: int | None = None
+    velocity: bool = False          # an arrow per robot: where it will be in 1 s
+    selected: int | None = None     # highlighted, described, its goal line drawn
+    hovered: int | None = None      # always labelled
 
 
 def fitted_view(canvas: Canvas, frame: Frame, layers: Layers, style: Style = STYLE) -> View:
-    """The default view: the world bounds fitted into the band between HUD and legend."""
-    return View.fit(frame.facts.bounds, world_rect(canvas, frame, layers, style))
+    """The default view: the run's extent fitted into the world part of the layout."""
+    return View.fit(frame.facts.view_box, world_rect(canvas, frame, layers, style), margin=0.02)
 
 
-def world_rect(canvas: Canvas, frame: Frame, layers: Layers, style: Style = STYLE):
+def world_rect(canvas: Canvas, frame: Frame, layers: Layers, style: Style = STYLE) -> Rect:
+    return frame_layout(canvas, frame, layers, style).world
+
+
+def frame_layout(canvas: Canvas, frame: Frame, layers: Layers, style: Style = STYLE) -> Layout:
+    """HUD and legend on the right of a wide canvas, else in bands above and below the world."""
+    w, h = canvas.size
     fonts = style.font_sizes(canvas.size)
-    hud = hud_height(fonts["hud"]) if layers.hud else 0
-    legend = legend_height(canvas, frame, layers, style) if layers.legend else 0
-    return layout(canvas.size, hud, legend).world
+    if not (layers.hud or layers.legend):
+        return Layout((0, 0, 0, 0), (0, 0, w, h), (0, 0, 0, 0), False)
+    if w >= SIDE_PANEL_ASPECT * h:
+        xmin, ymin, xmax, ymax = frame.facts.view_box
+        aspect = (xmax - xmin) / max(ymax - ymin, 1e-9)
+        panel = int(np.clip(w - h * aspect, 0.24 * w, 0.4 * w))
+        hud = hud_size(fonts["hud"], True)[1] if layers.hud else 0
+        return Layout((w - panel, 0, panel, hud), (0, 0, w - panel, h), (w - panel, hud, panel, h - hud), True)
+    hud = hud_size(fonts["hud"], False)[1] if layers.hud else 0
+    legend = legend_size(canvas, frame, layers, style, w, False)[1] if layers.legend else 0
+    world_h = max(1, h - hud - legend)
+    return Layout((0, 0, w, hud), (0, hud, w, world_h), (0, h - legend, w, legend), False)
 
 
 def draw_frame(canvas: Canvas, frame: Frame, view: View | None = None, layers: Layers | None = None,
                style: Style = STYLE) -> View:
-    """Draw `frame` on `canvas`; returns the view used (fitted to the bounds unless given)."""
+    """Draw `frame` on `canvas`; returns the view used (fitted to the run's extent unless given)."""
     layers = layers or Layers()
-    view = view or fitted_view(canvas, frame, layers, style)
+    box = frame_layout(canvas, frame, layers, style)
+    view = view or View.fit(frame.facts.view_box, box.world, margin=0.02)
+    nr = frame.facts.n_robots
     px = view.to_px(frame.pos)
-    rad = np.maximum(frame.facts.radius * view.scale, 2.0)
-    colors = robot_colors(frame, style)
+    true_rad = frame.facts.radius * view.scale
+    rad = drawn_radii(px, true_rad, style.min_radius_px(canvas.size))
+    colors = body_colors(frame, style)
     canvas.fill(style.paper)
     draw_ground(canvas, frame, view, style)
     if layers.trails and frame.trails is not None:
-        draw_trails(canvas, view.to_px(frame.trails), colors, frame, style)
-    draw_goals(canvas, frame, view, colors)
+        draw_trails(canvas, view.to_px(frame.trails), colors, style, line_px(canvas))
+    draw_goals(canvas, frame, view, colors, rad)
+    draw_contacts(canvas, frame, view, rad, style)
     if layers.los:
-        draw_warnings(canvas, frame, px, style)
+        draw_warnings(canvas, frame, px, rad, style, line_px(canvas) + 1)
+    sel = layers.selected if layers.selected is not None and layers.selected < len(px) else None
+    if sel is not None and sel < nr:
+        draw_goal_line(canvas, frame, sel, px, rad, view, colors, style)
     draw_bodies(canvas, frame, px, rad, colors, style)
-    draw_flashes(canvas, frame, view, style)
-    if layers.labels if layers.labels is not None else frame.facts.n_robots <= AUTO_LABELS_UP_TO:
-        draw_labels(canvas, frame, px, rad, style)
-    if layers.selected is not None and layers.selected < len(frame.pos):
-        draw_selection(canvas, frame, layers.selected, px, rad, style)
+    if layers.velocity:
+        draw_velocities(canvas, frame, px, rad, view, style)
+    badges = draw_maneuvers(canvas, frame, px, rad, style)
+    forced = [k for k in (sel, layers.hovered) if k is not None and k < len(px)]
+    show = layers.labels if layers.labels is not None else nr <= AUTO_LABELS_UP_TO
+    draw_labels(canvas, frame, px, rad, style, box.world, show, forced, badges)
+    if sel is not None:
+        draw_selection(canvas, frame, sel, px, rad, style, box)
+    enlarged = float(np.max(rad[:nr] / np.maximum(true_rad[:nr], 1e-9), initial=1.0))
     if layers.hud:
-        draw_hud(canvas, frame, style)
+        draw_hud(canvas, frame, style, box, enlarged)
     if layers.legend:
-        draw_legend(canvas, frame, layers, style)
+        draw_legend(canvas, frame, layers, style, box.legend, box.side)
     return view
 
 
-def robot_colors(frame: Frame, style: Style) -> list:
-    """Robots by priority, then obstacles in their own grey."""
-    n_obstacles = len(frame.facts.ids) - frame.facts.n_robots
-    return style.priority_colors(frame.facts.priority) + [style.obstacle] * n_obstacles
+def line_px(canvas: Canvas) -> int:
+    """Base line width: 1 px up to about 700 px frames, 2 px on large ones."""
+    return max(1, round(min(canvas.size) / 600))
+
+
+def drawn_radii(px: np.ndarray, true_rad: np.ndarray, min_px: float) -> np.ndarray:
+    """Screen radii: true size, or up to `min_px` where that leaves a gap to the nearest body.
+
+    Two bodies drawn as overlapping discs therefore really overlap, however small the scale.
+    """
+    rad = np.asarray(true_rad, float).copy()
+    small = rad < min_px
+    if not small.any():
+        return rad
+    if len(px) > 1:
+        from scipy.spatial import cKDTree
+
+        dist, _ = cKDTree(px).query(px[small], k=2)
+        room = 0.5 * dist[:, 1] - 1.0
+    else:
+        room = np.full(int(small.sum()), np.inf)
+    rad[small] = np.maximum(rad[small], np.minimum(min_px, room))
+    return rad
+
+
+def body_colors(frame: Frame, style: Style) -> list[Color]:
+    """Robots by hue group, then obstacles in their own grey."""
+    facts = frame.facts
+    n_obstacles = len(facts.ids) - facts.n_robots
+    return [style.hue(g) for g in facts.groups.tolist()] + [style.obstacle] * n_obstacles
 
 
 def draw_ground(canvas: Canvas, frame: Frame, view: View, style: Style) -> None:
@@ -98,8 +160,8 @@ def draw_ground(canvas: Canvas, frame: Frame, view: View, style: Style) -> None:
             canvas.polygon(pts, style.wall, width)
 
 
-def draw_trails(canvas: Canvas, trails_px: np.ndarray, colors: list, frame: Frame, style: Style) -> None:
-    """Each trail in four pieces, older pieces paler: a fade without alpha (GIF-friendly)."""
+def draw_trails(canvas: Canvas, trails_px: np.ndarray, colors: list, style: Style, width: int) -> None:
+    """Each trail in four pieces, thin and paler towards its old end: a fade without alpha."""
     m = len(trails_px)
     if m < 2:
         return
@@ -109,40 +171,97 @@ def draw_trails(canvas: Canvas, trails_px: np.ndarray, colors: list, frame: Fram
     for k, points in enumerate(trails_px.transpose(1, 0, 2).tolist()):     # one list per body
         shades = faded[colors[k]]
         for a, b, band in bands:
-            canvas.polyline(points[a:b], shades[band], 2)
+            canvas.polyline(points[a:b], shades[band], width)
 
 
-def draw_goals(canvas: Canvas, frame: Frame, view: View, colors: list) -> None:
+def draw_goals(canvas: Canvas, frame: Frame, view: View, colors: list, rad: np.ndarray) -> None:
     goals = frame.facts.goals
     has = np.flatnonzero(~np.isnan(goals[:, 0]) & ~frame.done)
-    s = 5
     for k, (x, y) in zip(has.tolist(), view.to_px(goals[has]).tolist()):
+        s = max(3.0, 0.7 * float(rad[k]))
         canvas.line((x - s, y - s), (x + s, y + s), colors[k], 2)
         canvas.line((x - s, y + s), (x + s, y - s), colors[k], 2)
 
 
-def draw_warnings(canvas: Canvas, frame: Frame, px: np.ndarray, style: Style) -> None:
-    """Each active warning as the line of sight between the pair, coloured by time to contact."""
+def draw_contacts(canvas: Canvas, frame: Frame, view: View, rad: np.ndarray, style: Style) -> None:
+    """A contact as a pale red halo with a red rim under the bodies, shrinking and fading."""
+    if not frame.flashes:
+        return
+    big = float(np.max(rad[: frame.facts.n_robots], initial=4.0)) if len(rad) else 4.0
+    rims = style.contact_colors()
+    for x, y, age in frame.flashes:
+        c = view.to_px((x, y)).tolist()
+        r = big * (2.2 - 0.6 * age) + 3
+        canvas.circle(c, r, style.contact_halo(age))
+        canvas.circle(c, r, rims[min(len(rims) - 1, int(age * len(rims)))], 2)
+
+
+def dashes(a, b, dash: float = DASH, gap: float = GAP) -> list[tuple[tuple, tuple]]:
+    """The dash segments of a dashed line from a to b (pixels), a dash at each end.
+
+    The pattern is stretched a little so a whole number of dashes fits: a warning line always
+    touches both rims, whatever its length.
+    """
+    (x0, y0), (x1, y1) = a, b
+    length = math.hypot(x1 - x0, y1 - y0)
+    if length < 1e-6:
+        return []
+    n = max(1, round((length + gap) / (dash + gap)))
+    period = (length + gap) / n if n > 1 else length + gap
+    d = period - gap if n > 1 else length
+    ux, uy = (x1 - x0) / length, (y1 - y0) / length
+    out = []
+    for k in range(n):
+        s, e = k * period, min(length, k * period + d)
+        out.append(((x0 + ux * s, y0 + uy * s), (x0 + ux * e, y0 + uy * e)))
+    return out
+
+
+def draw_warnings(canvas: Canvas, frame: Frame, px: np.ndarray, rad: np.ndarray, style: Style,
+                  width: int) -> None:
+    """Each active warning as a dashed line of sight between the pair, rim to rim, by time to contact."""
     for i, j, ttc in zip(frame.warn_i.tolist(), frame.warn_j.tolist(), frame.warn_ttc.tolist()):
-        canvas.line(px[i].tolist(), px[j].tolist(), style.ttc_color(ttc), 2)
+        a, b = px[i], px[j]
+        d = b - a
+        n = float(np.hypot(*d))
+        if n <= rad[i] + rad[j]:
+            continue
+        u = d / n
+        color = style.ttc_color(ttc)
+        for p, q in dashes((a + u * rad[i]).tolist(), (b - u * rad[j]).tolist()):
+            canvas.line(p, q, color, width)
+
+
+def draw_goal_line(canvas: Canvas, frame: Frame, k: int, px, rad, view: View, colors, style: Style) -> None:
+    goal = frame.facts.goals[k]
+    if np.isnan(goal[0]) or frame.done[k]:
+        return
+    g = view.to_px(goal).tolist()
+    color = blend(colors[k], style.ink, 0.75)
+    for p, q in dashes(px[k].tolist(), g, 4.0, 4.0):
+        canvas.line(p, q, color, 1)
+    canvas.circle(g, max(5.0, float(rad[k])), color, 2)
 
 
 def draw_bodies(canvas: Canvas, frame: Frame, px: np.ndarray, rad: np.ndarray, colors: list,
                 style: Style) -> None:
+    """Discs in their hue with a dark rim whose weight is the priority, and a heading tick."""
     nr = frame.facts.n_robots
+    rims = style.rim_widths(frame.facts.priority).tolist()
     centres, radii = px.tolist(), rad.tolist()
-    tips = px + rad[:, None] * np.column_stack((np.cos(frame.heading), -np.sin(frame.heading)))
-    tips = tips.tolist()
+    tips = (px + rad[:, None] * np.column_stack((np.cos(frame.heading), -np.sin(frame.heading)))).tolist()
     for k, (c, r) in enumerate(zip(centres, radii)):
         if k < nr:
+            rim = min(rims[k], max(1, int(r / 2.5)))
             canvas.circle(c, r, colors[k])
-            canvas.circle(c, r, style.ink, 1)
-            canvas.line(c, tips[k], style.ink if is_light(colors[k]) else style.ground, 2)
+            canvas.circle(c, r, style.ink, rim)
+            if r >= 4:
+                canvas.line(c, tips[k], style.ink if is_light(colors[k]) else style.ground, 2 if r >= 8 else 1)
         else:
             canvas.circle(c, r, style.obstacle)
-            canvas.circle(c, r, style.obstacle_edge, 3)
-            canvas.line(c, tips[k], style.obstacle_edge, 1)
-    draw_maneuvers(canvas, frame, centres, radii, style)
+            canvas.circle(c, r, style.obstacle_edge, 2)
+            if r >= 4:
+                canvas.line(c, tips[k], style.obstacle_edge, 1)
 
 
 def is_light(color) -> bool:
@@ -151,71 +270,189 @@ def is_light(color) -> bool:
     return 0.299 * r + 0.587 * g + 0.114 * b > 140
 
 
-def draw_maneuvers(canvas: Canvas, frame: Frame, centres: list, radii: list, style: Style) -> None:
-    """A ring per active maneuver around the robot: slowing, speeding up, turning."""
-    rings = ((SLOW, style.slow), (SPEED_UP, style.speed_up), (TURN, style.turn))
+def draw_velocities(canvas: Canvas, frame: Frame, px: np.ndarray, rad: np.ndarray, view: View,
+                    style: Style) -> None:
+    """An arrow from each robot's rim to where it will be in one second at its velocity."""
+    nr = frame.facts.n_robots
+    for k in range(nr):
+        v = frame.vel[k]
+        speed = float(np.hypot(*v))
+        if speed * view.scale < 2:
+            continue
+        u = np.array([v[0], -v[1]]) / speed
+        a = px[k] + u * rad[k]
+        b = px[k] + u * (rad[k] + speed * view.scale)
+        arrow(canvas, a.tolist(), b.tolist(), style.muted)
+
+
+def arrow(canvas: Canvas, a, b, color: Color, head: float = 6.0) -> None:
+    canvas.line(a, b, color, 2)
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    n = math.hypot(dx, dy) or 1.0
+    ux, uy = dx / n, dy / n
+    h = min(head, 0.6 * n)
+    canvas.polygon([b, (b[0] - ux * h - uy * h * 0.55, b[1] - uy * h + ux * h * 0.55),
+                    (b[0] - ux * h + uy * h * 0.55, b[1] - uy * h - ux * h * 0.55)], color)
+
+
+def badge_size(r: float) -> float:
+    return max(4.0, min(8.0, 0.6 * r))
+
+
+def draw_maneuvers(canvas: Canvas, frame: Frame, px: np.ndarray, rad: np.ndarray, style: Style) -> list:
+    """A small badge outside the rim: down triangle slowing, up triangle faster, curl turning.
+
+    Shapes, not colours, so they never clash with the robots' hues. Returns their boxes so
+    labels avoid them.
+    """
+    boxes = []
     for k in np.flatnonzero(frame.flags).tolist():
-        gap = 3
-        for bit, color in rings:
-            if frame.flags[k] & bit:
-                canvas.circle(centres[k], radii[k] + gap + 1, color, 2)
-                gap += 3
+        x, y = px[k].tolist()
+        r = float(rad[k])
+        s = badge_size(r)
+        f = int(frame.flags[k])
+        if f & (SLOW | SPEED_UP):
+            cx, cy = x + 0.71 * r + s, y - 0.71 * r - s
+            if f & SLOW:
+                tri = [(cx - s, cy - s * 0.7), (cx + s, cy - s * 0.7), (cx, cy + s * 0.9)]
+            else:
+                tri = [(cx - s, cy + s * 0.7), (cx + s, cy + s * 0.7), (cx, cy - s * 0.9)]
+            canvas.polygon(tri, style.ground)
+            canvas.polygon(tri, style.ink)
+            boxes.append((cx - s, cy - s, 2 * s, 2 * s))
+        if f & TURN:
+            cx, cy = x - 0.71 * r - s, y - 0.71 * r - s
+            pts = [(cx + s * math.cos(a), cy + s * math.sin(a)) for a in np.linspace(0.3, 1.75 * math.pi, 10)]
+            canvas.polyline(pts, style.ink, 2)
+            end = pts[-1]
+            canvas.polygon([(end[0] - 3, end[1] - 3), (end[0] + 3, end[1] - 3), (end[0], end[1] + 3)], style.ink)
+            boxes.append((cx - s, cy - s, 2 * s, 2 * s))
+    return boxes
 
 
-def draw_flashes(canvas: Canvas, frame: Frame, view: View, style: Style) -> None:
-    """A contact as a red burst that shrinks over `flash_seconds`."""
-    for x, y, age in frame.flashes:
-        c = view.to_px((x, y)).tolist()
-        r = 4 + 7 * (1 - age)
-        canvas.circle(c, r, style.contact, 2)
-        canvas.circle(c, 2, style.contact)
-        for u, v in SPOKES:
-            canvas.line((c[0] + u * r, c[1] + v * r), (c[0] + u * (r + 4), c[1] + v * (r + 4)), style.contact, 2)
+# --- labels -------------------------------------------------------------------------------
+PLACES = ((1, -1, "bottomleft"), (1, 1, "topleft"), (-1, -1, "bottomright"), (-1, 1, "topright"),
+          (1, 0, "midleft"), (-1, 0, "midright"), (0, -1, "midbottom"), (0, 1, "midtop"))
 
 
-def draw_labels(canvas: Canvas, frame: Frame, px: np.ndarray, rad: np.ndarray, style: Style) -> None:
+def label_boxes(canvas: Canvas, centre, r: float, text: str, size: int) -> list[tuple[Rect, tuple, str]]:
+    """The candidate boxes of a label around a disc: right-up first, then the other corners and sides."""
+    w, h = canvas.text_size(text, size)
+    out = []
+    for sx, sy, anchor in PLACES:
+        d = r * (0.75 if sx and sy else 1.0) + 2
+        pos = (centre[0] + sx * d, centre[1] + sy * d)
+        x, y = anchored(pos, w, h, anchor)
+        out.append(((x, y, w, h), pos, anchor))
+    return out
+
+
+def overlaps(rect: Rect, boxes: np.ndarray) -> np.ndarray:
+    """Which of `boxes` ((K, 4) x, y, w, h) overlap `rect`."""
+    if not len(boxes):
+        return np.zeros(0, bool)
+    x, y, w, h = rect
+    return ((boxes[:, 0] < x + w) & (x < boxes[:, 0] + boxes[:, 2]) &
+            (boxes[:, 1] < y + h) & (y < boxes[:, 1] + boxes[:, 3]))
+
+
+def draw_labels(canvas: Canvas, frame: Frame, px: np.ndarray, rad: np.ndarray, style: Style,
+                world: Rect, show: bool, forced: list[int], badges: list) -> list[Rect]:
+    """Ids where they fit: each label takes the first free place around its body, else is left out.
+
+    A place is free when it misses every label already placed, every other body and badge, and
+    stays in the world area. `forced` bodies (hovered, selected) are labelled first and always.
+    Returns the boxes drawn.
+    """
     size = style.font_sizes(canvas.size)["label"]
     nr = frame.facts.n_robots
-    for k, (name, c, r) in enumerate(zip(frame.facts.ids, px.tolist(), rad.tolist())):
-        color = style.ink if k < nr else style.muted
-        canvas.text((c[0] + 0.75 * r + 2, c[1] - 0.75 * r - 1), name, color, size, "bottomleft")
+    order = list(dict.fromkeys(forced + (list(range(len(px))) if show else [])))
+    if not order:
+        return []
+    bodies = np.column_stack((px - rad[:, None], 2 * rad, 2 * rad))
+    wx, wy, ww, wh = world
+    placed: list[Rect] = []
+    blocked = np.array(badges, float).reshape(-1, 4)
+    for k in order:
+        c = px[k]
+        if not (wx <= c[0] <= wx + ww and wy <= c[1] <= wy + wh):
+            continue
+        idx = np.flatnonzero(overlaps((c[0] - 200, c[1] - 200, 400, 400), bodies))
+        near = bodies[idx[idx != k]]
+        taken = np.concatenate([np.array(placed, float).reshape(-1, 4), near, blocked])
+        choice = None
+        for rect, pos, anchor in label_boxes(canvas, c.tolist(), float(rad[k]), frame.facts.ids[k], size):
+            inside = wx <= rect[0] and rect[0] + rect[2] <= wx + ww and wy <= rect[1] and rect[1] + rect[3] <= wy + wh
+            if inside and not overlaps(rect, taken).any():
+                choice = (rect, pos, anchor)
+                break
+        if choice is None and k in forced:
+            choice = label_boxes(canvas, c.tolist(), float(rad[k]), frame.facts.ids[k], size)[0]
+            canvas.polygon(_corners(choice[0]), style.ground)
+        if choice is None:
+            continue
+        rect, pos, anchor = choice
+        placed.append(rect)
+        canvas.text(pos, frame.facts.ids[k], style.ink if k < nr else style.muted, size, anchor)
+    return placed
 
 
-def hud_height(font: int) -> int:
-    return 2 * (font + 4) + 8
+def _corners(rect: Rect) -> list[tuple[float, float]]:
+    x, y, w, h = rect
+    return [(x, y), (x + w, y), (x + w, y + h), (x, y + h)]
 
 
-def draw_hud(canvas: Canvas, frame: Frame, style: Style) -> None:
-    """Time, step, contacts so far, active warnings, and which predictor and policy run."""
-    w, _ = canvas.size
-    font = style.font_sizes(canvas.size)["hud"]
-    h = hud_height(font)
-    canvas.polygon([(0, 0), (w, 0), (w, h), (0, h)], style.panel)
-    canvas.line((0, h - 1), (w, h - 1), style.bounds, 1)
+# --- HUD, selection, help ------------------------------------------------------------------
+def hud_lines(frame: Frame, enlarged: float) -> tuple[list[str], list[str]]:
     walls = f" (+{frame.wall_contacts} wall)" if frame.wall_contacts else ""
     left = [f"t {frame.t:.2f} s   step {frame.step}",
             f"contacts {frame.contacts}{walls}   warnings {len(frame.warn_i)}"]
-    right = [f"predictor {frame.predictor}", f"avoidance {frame.avoidance}"]
+    note = f"bodies drawn up to {enlarged:.1f}x size" if enlarged > 1.05 else ""
+    right = [f"{frame.predictor} / {frame.avoidance}", note]
+    return left, right
+
+
+def hud_size(font: int, side: bool) -> tuple[int, int]:
+    rows = 4 if side else 2
+    return 0, rows * (font + 6) + 8
+
+
+def draw_hud(canvas: Canvas, frame: Frame, style: Style, box: Layout, enlarged: float) -> None:
+    """Time, step, contacts so far, active warnings, predictor and avoidance, and the size note."""
+    font = style.font_sizes(canvas.size)["hud"]
+    x, y, w, h = box.hud
+    canvas.polygon(_corners((x, y, w, h)), style.panel)
+    left, right = hud_lines(frame, enlarged)
+    if box.side:
+        canvas.line((x, 0), (x, canvas.size[1]), style.bounds, 1)
+        for row, text in enumerate(left + right):
+            color = style.contact if row == 1 and frame.contacts else (style.muted if row == 3 else style.ink)
+            canvas.text((x + 10, y + 6 + row * (font + 6)), text, color, font if row < 3 else round(font * 0.8))
+        return
+    canvas.line((0, h - 1), (w, h - 1), style.bounds, 1)
     for row, (a, b) in enumerate(zip(left, right)):
-        y = 4 + row * (font + 4)
-        canvas.text((6, y), a, style.contact if row == 1 and frame.contacts else style.ink, font)
-        canvas.text((w - 6, y), b, style.ink, font, "topright")
+        yy = 5 + row * (font + 6)
+        canvas.text((8, yy), a, style.contact if row == 1 and frame.contacts else style.ink, font)
+        if b:
+            canvas.text((w - 8, yy), b, style.muted if row == 1 else style.ink,
+                        font if row == 0 else round(font * 0.85), "topright")
 
 
 def draw_selection(canvas: Canvas, frame: Frame, k: int, px: np.ndarray, rad: np.ndarray,
-                   style: Style) -> None:
+                   style: Style, box: Layout) -> None:
     """Highlight one body and list its state, priority, warnings and times to contact."""
-    canvas.circle(px[k].tolist(), float(rad[k]) + 10, style.select, 2)
+    canvas.circle(px[k].tolist(), float(rad[k]) + 6, style.select, 2)
     lines = describe_body(frame, k)
     font = style.font_sizes(canvas.size)["legend"]
     width = max(canvas.text_size(s, font)[0] for s in lines) + 12
-    top = hud_height(style.font_sizes(canvas.size)["hud"]) + 6
+    wx, wy, _, _ = box.world
+    left, top = wx + 6, wy + 6
     height = len(lines) * (font + 3) + 8
-    box = [(6, top), (6 + width, top), (6 + width, top + height), (6, top + height)]
-    canvas.polygon(box, style.panel)
-    canvas.polygon(box, style.ink, 1)
+    rect = _corners((left, top, width, height))
+    canvas.polygon(rect, style.panel)
+    canvas.polygon(rect, style.ink, 1)
     for row, s in enumerate(lines):
-        canvas.text((12, top + 4 + row * (font + 3)), s, style.ink, font)
+        canvas.text((left + 6, top + 4 + row * (font + 3)), s, style.ink, font)
 
 
 def describe_body(frame: Frame, k: int) -> list[str]:

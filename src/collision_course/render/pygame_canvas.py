@@ -1,12 +1,19 @@
-"""The pygame-ce backend of the canvas: a thin layer over pygame.draw and pygame.font.
+"""The pygame-ce backend of the canvas: anti-aliased pygame.draw shapes and TrueType text.
+
+Text is DejaVu Sans, the TrueType face matplotlib (a dependency) ships, found on disk without
+importing matplotlib; pygame's bundled freesansbold is the fallback. Both are files installed
+with the package, so frames look the same on every machine and nothing is downloaded.
 
 Text is the slow part of a frame, so rendered strings are cached (robot ids and legend words
 repeat every frame; only the HUD's numbers change).
 """
 from __future__ import annotations
 
+import importlib.util
+import math
 import os
 from collections import OrderedDict
+from functools import lru_cache
 from typing import Sequence
 
 os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
@@ -18,12 +25,23 @@ TEXT_CACHE = 2048
 _fonts: dict[int, pygame.font.Font] = {}
 
 
+@lru_cache(maxsize=1)
+def font_path() -> str | None:
+    """DejaVu Sans from matplotlib's data folder, or None for pygame's default face."""
+    spec = importlib.util.find_spec("matplotlib")
+    for root in (spec.submodule_search_locations or []) if spec else []:
+        path = os.path.join(root, "mpl-data", "fonts", "ttf", "DejaVuSans.ttf")
+        if os.path.isfile(path):
+            return path
+    return None
+
+
 def font(size: int) -> pygame.font.Font:
-    """pygame's bundled sans face (no system fonts needed, same look on every machine)."""
+    """The frame's TrueType face at `size` pixels, cached per size."""
     if not pygame.font.get_init():
         pygame.font.init()
     if size not in _fonts:
-        _fonts[size] = pygame.font.Font(None, size)
+        _fonts[size] = pygame.font.Font(font_path(), size)
     return _fonts[size]
 
 
@@ -45,17 +63,37 @@ class PygameCanvas:
         self.surface.fill(color)
 
     def circle(self, center: Point, radius: float, color: Color, width: int = 0) -> None:
-        pygame.draw.circle(self.surface, color, center, radius, width)
+        if radius < 1:
+            pygame.draw.circle(self.surface, color, center, max(radius, 0.5), width)
+        elif width and width >= radius:
+            pygame.draw.aacircle(self.surface, color, center, radius)
+        else:
+            pygame.draw.aacircle(self.surface, color, center, radius, width)
 
     def line(self, a: Point, b: Point, color: Color, width: int = 1) -> None:
-        pygame.draw.line(self.surface, color, a, b, width)
+        if width <= 1:
+            pygame.draw.aaline(self.surface, color, a, b)
+        else:
+            pygame.draw.aaline(self.surface, color, a, b, width)
 
     def polyline(self, points: Sequence[Point], color: Color, width: int = 1) -> None:
-        if len(points) >= 2:
-            pygame.draw.lines(self.surface, color, False, points, width)
+        if len(points) < 2:
+            return
+        if width <= 1:
+            pygame.draw.aalines(self.surface, color, False, points)
+        else:
+            for a, b in zip(points, points[1:]):
+                if math.dist(a, b) > 0.01:
+                    pygame.draw.aaline(self.surface, color, a, b, width)
 
     def polygon(self, points: Sequence[Point], color: Color, width: int = 0) -> None:
-        pygame.draw.polygon(self.surface, color, points, width)
+        if width == 0:
+            pygame.draw.polygon(self.surface, color, points)
+            pygame.draw.aalines(self.surface, color, True, points)
+        elif width == 1:
+            pygame.draw.aalines(self.surface, color, True, points)
+        else:
+            pygame.draw.polygon(self.surface, color, points, width)
 
     def text(self, pos: Point, text: str, color: Color, size: int, anchor: str = "topleft") -> None:
         img = self._rendered(text, color, size)

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .style import Style
+from .style import Style, robot_groups
 
 
 @dataclass(frozen=True)
@@ -33,20 +33,73 @@ class Facts:
     bounds: tuple[float, float, float, float]
     walls: tuple[Wall, ...]
     dt: float
+    groups: np.ndarray | None = None                        # robots' hue groups (style.robot_groups)
+    extent: tuple[float, float, float, float] | None = None  # what the default view fits; None: bounds
+
+    def __post_init__(self):
+        if self.groups is None:       # facts built by hand (tests, plug-ins): hue groups from ids
+            nr = self.n_robots
+            starts = np.full((nr, 2), np.nan)
+            object.__setattr__(self, "groups", robot_groups(self.ids[:nr], starts, self.goals))
 
     @classmethod
     def from_sim(cls, sim) -> "Facts":
-        sc = sim.scenario
+        return cls.from_scenario(sim.scenario, sim.table)
+
+    @classmethod
+    def from_scenario(cls, sc, table=None, extent=None) -> "Facts":
+        """The facts of a scenario (its BodyTable is built when not given: the replay has none)."""
+        if table is None:
+            from ..sim.state import BodyTable
+            table = BodyTable.from_scenario(sc)
         goals = np.array([r.goal if r.goal is not None else (math.nan, math.nan) for r in sc.robots], float)
+        goals = goals.reshape(-1, 2)
         walls = tuple(Wall(w.kind, np.array(w.points, float), float(w.thickness)) for w in sc.walls)
-        table = sim.table
+        bounds = tuple(float(b) for b in sc.world.bounds)
+        starts = np.array([b.position for b in sc.bodies()], float).reshape(-1, 2)
+        groups = robot_groups(table.ids[: table.n_robots], starts[: table.n_robots], goals)
+        if extent is None:
+            extent = scenario_extent(sc, starts, goals, walls, float(table.radius.max(initial=0.0)))
         return cls(sc.name, tuple(table.ids), table.n_robots, table.radius.copy(),
-                   table.priority[: table.n_robots].copy(), goals.reshape(-1, 2),
-                   tuple(float(b) for b in sc.world.bounds), walls, float(sim.dt))
+                   table.priority[: table.n_robots].copy(), goals, bounds, walls,
+                   float(sc.world.dt), groups, extent)
+
+    @property
+    def view_box(self) -> tuple[float, float, float, float]:
+        return self.extent if self.extent is not None else self.bounds
 
     @property
     def index(self) -> dict[str, int]:
         return {name: k for k, name in enumerate(self.ids)}
+
+
+def padded_extent(points: np.ndarray, bounds, pad: float) -> tuple[float, float, float, float]:
+    """The box around `points`, `pad` metres wider each side, inside `bounds`."""
+    xmin, ymin, xmax, ymax = bounds
+    pts = points[np.isfinite(points).all(axis=1)]
+    if not len(pts):
+        return tuple(bounds)
+    lo, hi = pts.min(axis=0) - pad, pts.max(axis=0) + pad
+    box = (max(xmin, lo[0]), max(ymin, lo[1]), min(xmax, hi[0]), min(ymax, hi[1]))
+    return tuple(float(v) for v in box) if box[0] < box[2] and box[1] < box[3] else tuple(bounds)
+
+
+def scenario_extent(sc, starts, goals, walls, radius: float) -> tuple[float, float, float, float]:
+    """Where a run happens: starts, goals, walls and obstacles' straight paths, padded.
+
+    Worlds are often drawn much larger than the robots' business (dense_crossing has 24 m
+    bounds around a 10 m crossing); fitting this box instead of the bounds makes robots
+    several times larger on screen. The padding leaves room for avoidance detours.
+    """
+    bounds = tuple(float(b) for b in sc.world.bounds)
+    pts = [starts, goals] + [w.points for w in walls]
+    for o in sc.obstacles:
+        a = math.radians(o.heading)
+        end = np.array(o.position) + o.speed * sc.world.duration * np.array([math.cos(a), math.sin(a)])
+        pts.append(np.array([o.position, end]))
+    points = np.concatenate([np.asarray(p, float).reshape(-1, 2) for p in pts])
+    span = float(np.ptp(points[np.isfinite(points).all(axis=1)], axis=0).max(initial=0.0))
+    return padded_extent(points, bounds, max(1.0, 6 * radius, 0.12 * span))
 
 
 @dataclass

@@ -1,32 +1,71 @@
 """Colours and sizes of a frame, and the fixed palette every GIF frame is quantised to.
 
-Every colour `draw_frame` can produce is listed by `Style.palette()`, so a GIF can use one
-shared 256-colour palette from the first frame on: a contact flash that appears only at
-frame 900 still has its exact red.
+Robots get a hue per group (a flow, or a robot when there are few), from the Okabe-Ito
+palette, which stays distinguishable under the common colour-vision deficiencies. Priority is
+not a colour: it is the weight of the robot's dark rim, so a run where every robot has the same
+priority still shows its flows apart.
+
+Every colour `draw_frame` can produce is listed by `Style.palette()` (with the in-between
+shades that anti-aliased edges and fades produce), so a GIF can use one shared 256-colour
+palette from the first frame on: a contact marker that appears only at frame 900 still has its
+exact red, and edges stay smooth after quantisation.
 """
 from __future__ import annotations
 
+import math
+import re
 from dataclasses import dataclass
 
 import numpy as np
 
 from .canvas import Color
 
-# Priority ramp (ColorBrewer "Blues"-like): light for low priority, dark for high.
-PRIORITY_RAMP: tuple[Color, ...] = ((158, 202, 225), (107, 174, 214), (66, 146, 198),
-                                    (33, 113, 181), (8, 81, 156), (8, 48, 107))
-# Warning lines by time to contact: (upper bound in s, colour, legend text).
+# Okabe & Ito (2008), without black (the ink) and vermillion (too near the contact red).
+HUES: tuple[Color, ...] = ((0, 114, 178), (230, 159, 0), (0, 158, 115), (204, 121, 167),
+                           (86, 180, 233), (240, 228, 66), (150, 100, 60))
+# Warning lines by time to contact: (upper bound in s, colour, legend text). Dashed, so they
+# never read as trails; the reds deepen as contact nears.
 TTC_BANDS: tuple[tuple[float, Color, str], ...] = (
-    (1.0, (214, 39, 40), "ttc < 1 s"),
-    (2.0, (255, 127, 14), "1-2 s"),
-    (float("inf"), (188, 189, 34), "> 2 s"),
+    (1.0, (200, 0, 30), "warning, ttc < 1 s"),
+    (2.0, (235, 110, 0), "ttc 1-2 s"),
+    (float("inf"), (95, 95, 95), "ttc > 2 s"),
 )
-TRAIL_FADE = (0.3, 0.5, 0.7, 0.9)   # oldest to newest quarter of a trail
+TRAIL_FADE = (0.2, 0.35, 0.52, 0.72)   # oldest to newest quarter of a trail (share of the hue)
+EDGE_SHADES = (0.25, 0.5, 0.75)         # anti-aliased edge blends the palette keeps
+CONTACT_FADE = (1.0, 0.7, 0.45, 0.25)   # a contact marker's strength as it ages
+RIM_WIDTHS = (1, 2, 3, 4)               # low to high priority
+MAX_HUE_GROUPS = len(HUES)
 
 
 def blend(a: Color, b: Color, f: float) -> Color:
     """f of colour a over colour b."""
     return tuple(int(round(f * x + (1 - f) * y)) for x, y in zip(a, b))
+
+
+def id_groups(ids) -> list[str]:
+    """The name of each id without its trailing number: e07 -> "e", west_3 -> "west"."""
+    return [re.sub(r"[_\-]?\d+$", "", str(s)) or str(s) for s in ids]
+
+
+def robot_groups(ids, starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
+    """A group number per robot, for its hue.
+
+    Ids that name their flow (e00.., n00..) group by that name when that gives 2 to 7
+    groups; otherwise a run of at most 7 robots gets a hue each; otherwise robots group by
+    the direction from start to goal in 7 sectors, so opposing flows differ.
+    """
+    n = len(ids)
+    names = id_groups(ids)
+    distinct = list(dict.fromkeys(names))
+    if 2 <= len(distinct) <= MAX_HUE_GROUPS and len(distinct) < n:
+        return np.array([distinct.index(s) for s in names])
+    if n <= MAX_HUE_GROUPS:
+        return np.arange(n)
+    d = np.asarray(goals, float) - np.asarray(starts, float)
+    angle = np.arctan2(d[:, 1], d[:, 0])
+    sector = np.floor(((angle + math.pi / MAX_HUE_GROUPS) % (2 * math.pi)) / (2 * math.pi) * MAX_HUE_GROUPS)
+    sector = np.where(np.isnan(angle), np.arange(n) % MAX_HUE_GROUPS, sector)
+    return sector.astype(int)
 
 
 @dataclass(frozen=True)
@@ -40,23 +79,22 @@ class Style:
     wall: Color = (125, 125, 125)
     obstacle: Color = (150, 150, 150)
     obstacle_edge: Color = (40, 40, 40)
-    slow: Color = (230, 145, 0)
-    speed_up: Color = (44, 160, 44)
-    turn: Color = (200, 60, 200)
-    contact: Color = (235, 0, 0)
+    contact: Color = (220, 0, 0)
     select: Color = (0, 0, 0)
     unknown_ttc: Color = (170, 170, 170)
     trail_seconds: float = 4.0
-    flash_seconds: float = 0.5
+    flash_seconds: float = 0.6
 
-    def priority_colors(self, priority: np.ndarray) -> list[Color]:
-        """Robots' fill colours: rank of each priority among the distinct ones, on the ramp."""
+    def hue(self, group: int) -> Color:
+        return HUES[int(group) % len(HUES)]
+
+    def rim_widths(self, priority: np.ndarray) -> np.ndarray:
+        """Rim weight of each robot: the rank of its priority among the run's distinct levels."""
         levels = np.unique(priority)
         if len(levels) <= 1:
-            return [PRIORITY_RAMP[2]] * len(priority)
+            return np.full(len(priority), RIM_WIDTHS[0])
         rank = np.searchsorted(levels, priority) / (len(levels) - 1)
-        idx = np.rint(rank * (len(PRIORITY_RAMP) - 1)).astype(int)
-        return [PRIORITY_RAMP[k] for k in idx]
+        return np.asarray(RIM_WIDTHS)[np.rint(rank * (len(RIM_WIDTHS) - 1)).astype(int)]
 
     def ttc_color(self, ttc: float) -> Color:
         if not np.isfinite(ttc):
@@ -67,25 +105,38 @@ class Style:
         return TTC_BANDS[-1][1]
 
     def trail_colors(self, color: Color) -> list[Color]:
-        """A trail is the body's colour a little darker (pale robots leave visible trails), fading."""
-        deep = blend(color, self.ink, 0.7)
-        return [blend(deep, self.ground, f) for f in TRAIL_FADE]
+        """A trail is the body's hue, pale and fading into the ground towards its old end."""
+        return [blend(color, self.ground, f) for f in TRAIL_FADE]
+
+    def contact_colors(self) -> list[Color]:
+        return [blend(self.contact, self.ground, f) for f in CONTACT_FADE]
+
+    def contact_halo(self, age: float) -> Color:
+        return blend(self.contact, self.ground, 0.22 * (1 - age) + 0.06)
 
     def font_sizes(self, size: tuple[int, int]) -> dict[str, int]:
-        """Text sizes that stay legible at 480 px and do not shout at 1080 px."""
-        base = int(np.clip(min(size) / 30, 15, 26))
-        return {"hud": base, "legend": max(13, base - 2), "label": max(12, base - 3)}
+        """Text sizes that follow the frame's area: 16 px at 640x640, 24 px at 1280x720."""
+        base = int(np.clip(math.sqrt(size[0] * size[1]) / 40, 12, 30))
+        return {"hud": base, "legend": max(11, round(base * 0.85)), "label": max(10, round(base * 0.75))}
+
+    def min_radius_px(self, size: tuple[int, int]) -> float:
+        """Smallest disc a robot is drawn as (bodies smaller than this on screen are enlarged)."""
+        return max(4.0, min(size) / 110)
 
     def palette(self) -> list[Color]:
-        """Every colour a frame can contain, then a grey ramp for antialiased text edges."""
+        """Every colour a frame can contain, then blends for anti-aliased edges and text."""
         named = [v for v in vars(self).values() if isinstance(v, tuple)]
-        ramp = list(PRIORITY_RAMP) + [c for r in PRIORITY_RAMP for c in self.trail_colors(r)]
-        fades = [c for o in (self.obstacle, self.wall) for c in self.trail_colors(o)]
+        hues = list(HUES) + [c for h in HUES for c in self.trail_colors(h)]
         ttc = [c for _, c, _ in TTC_BANDS]
-        greys = [(g, g, g) for g in range(0, 256, 8)] + [(255, 255, 255)]
-        text_edges = [blend(fg, bg, f / 10) for fg in (self.ink, self.muted, self.contact)
-                      for bg in (self.ground, self.panel, self.paper) for f in range(1, 10)]
+        contact = self.contact_colors() + [self.contact_halo(a) for a in (0.0, 0.5, 1.0)]
+        backs = (self.ground, self.paper, self.panel)
+        edges = [blend(fg, bg, f) for fg in list(HUES) + ttc + [self.ink, self.contact, self.wall]
+                 for bg in backs[:1] for f in EDGE_SHADES]
+        rims = [blend(self.ink, h, f) for h in HUES for f in (0.5,)]
+        text_edges = [blend(fg, bg, f / 6) for fg in (self.ink, self.muted)
+                      for bg in backs for f in range(1, 6)]
+        greys = [(g, g, g) for g in range(0, 256, 16)] + [(255, 255, 255)]
         seen: dict[Color, None] = {}
-        for c in named + ramp + fades + ttc + text_edges + greys:
+        for c in named + hues + ttc + contact + edges + rims + text_edges + greys:
             seen.setdefault(tuple(int(x) for x in c), None)
         return list(seen)[:256]
