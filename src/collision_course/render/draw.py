@@ -55,21 +55,29 @@ def world_rect(canvas: Canvas, frame: Frame, layers: Layers, style: Style = STYL
 
 
 def frame_layout(canvas: Canvas, frame: Frame, layers: Layers, style: Style = STYLE) -> Layout:
-    """HUD and legend on the right of a wide canvas, else in bands above and below the world."""
+    """HUD and legend in bands above and below the world, or in a column on its right.
+
+    The column is tried on canvases wider than tall; whichever arrangement draws the run's
+    extent at the larger scale wins (a wide corridor keeps its bands, a square world on a
+    1280x720 canvas gets the column).
+    """
     w, h = canvas.size
     fonts = style.font_sizes(canvas.size)
     if not (layers.hud or layers.legend):
         return Layout((0, 0, 0, 0), (0, 0, w, h), (0, 0, 0, 0), False)
-    if w >= SIDE_PANEL_ASPECT * h:
-        xmin, ymin, xmax, ymax = frame.facts.view_box
-        aspect = (xmax - xmin) / max(ymax - ymin, 1e-9)
-        panel = int(np.clip(w - h * aspect, 0.24 * w, 0.4 * w))
-        hud = hud_size(fonts["hud"], True)[1] if layers.hud else 0
-        return Layout((w - panel, 0, panel, hud), (0, 0, w - panel, h), (w - panel, hud, panel, h - hud), True)
     hud = hud_size(fonts["hud"], False)[1] if layers.hud else 0
     legend = legend_size(canvas, frame, layers, style, w, False)[1] if layers.legend else 0
     world_h = max(1, h - hud - legend)
-    return Layout((0, 0, w, hud), (0, hud, w, world_h), (0, h - legend, w, legend), False)
+    bands = Layout((0, 0, w, hud), (0, hud, w, world_h), (0, h - legend, w, legend), False)
+    if w < SIDE_PANEL_ASPECT * h:
+        return bands
+    xmin, ymin, xmax, ymax = frame.facts.view_box
+    aspect = (xmax - xmin) / max(ymax - ymin, 1e-9)
+    panel = int(np.clip(w - h * aspect, 0.24 * w, 0.4 * w))
+    hud = hud_size(fonts["hud"], True)[1] if layers.hud else 0
+    side = Layout((w - panel, 0, panel, hud), (0, 0, w - panel, h), (w - panel, hud, panel, h - hud), True)
+    box = frame.facts.view_box
+    return side if View.fit(box, side.world).scale > View.fit(box, bands.world).scale else bands
 
 
 def draw_frame(canvas: Canvas, frame: Frame, view: View | None = None, layers: Layers | None = None,
@@ -408,7 +416,7 @@ def hud_lines(frame: Frame, enlarged: float) -> tuple[list[str], list[str]]:
     left = [f"t {frame.t:.2f} s   step {frame.step}",
             f"contacts {frame.contacts}{walls}   warnings {len(frame.warn_i)}"]
     note = f"bodies drawn up to {enlarged:.1f}x size" if enlarged > 1.05 else ""
-    right = [f"{frame.predictor} / {frame.avoidance}", note]
+    right = [f"predictor {frame.predictor}, avoidance {frame.avoidance}", note]
     return left, right
 
 

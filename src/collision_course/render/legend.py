@@ -85,6 +85,7 @@ def draw_legend(canvas: Canvas, frame, layers, style: Style, rect, side: bool) -
     canvas.polygon([(x0, top), (x0 + w, top), (x0 + w, top + h), (x0, top + h)], style.panel)
     if side:
         canvas.line((x0 + 10, top), (x0 + w - 10, top), style.bounds, 1)
+        canvas.line((x0, 0), (x0, top + h), style.bounds, 1)
     else:
         canvas.line((x0, top), (x0 + w, top), style.bounds, 1)
     for x, row, (kind, color, text) in _place(canvas, legend_items(frame, layers, style), font, w, side):
