@@ -129,3 +129,163 @@ def test_quit_ends_the_loop(viewer):
     assert key(viewer, pygame.K_q, "q") is False
     pygame.event.post(pygame.event.Event(pygame.QUIT))
     assert viewer.frame(real_dt=0.0) is False
+
+
+# --- replay of a recorded run ---------------------------------------------------------------
+import json
+import signal
+import subprocess
+import sys
+
+import numpy as np
+
+from collision_course.cli.main import main as cli
+from collision_course.render.replay import Recording
+from collision_course.render.scene import Facts, History
+from collision_course.sim.simulation import Simulation
+from collision_course.study.runner import run_to_folder
+
+HEAD_ON = SCENARIOS / "head_on.yaml"
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    """A short run with contacts and warnings: head_on without avoidance."""
+    out = tmp_path_factory.mktemp("rec") / "run"
+    from collision_course.scenario.schema import PluginSpec
+
+    sc = load_scenario(HEAD_ON).model_copy(update={"avoidance": PluginSpec(kind="none")})
+    run_to_folder(sc, out)
+    return out
+
+
+def test_replay_frames_match_the_live_frames(recorded):
+    rec = Recording(recorded)
+    sc = rec.scenario
+    sim = Simulation(sc, keep_events=False)
+    history = History(Facts.from_sim(sim))
+    checked = 0
+    for m in range(len(rec) - 1):
+        record = sim.step()
+        history.observe(record)
+        live, replay = history.frame(sim, record), rec.frame(m)
+        assert replay.t == pytest.approx(live.t) and replay.step == live.step
+        assert np.allclose(replay.pos, live.pos, atol=1e-5)
+        assert (replay.contacts, replay.wall_contacts) == (live.contacts, live.wall_contacts)
+        assert sorted(zip(replay.warn_i.tolist(), replay.warn_j.tolist())) == \
+            sorted(zip(live.warn_i.tolist(), live.warn_j.tolist()))
+        assert len(replay.flashes) == len(live.flashes)
+        assert (replay.done == live.done).all()
+        checked += 1
+    assert checked > 20 and rec.frame(len(rec) - 1).contacts >= 1
+
+
+def test_replay_jumps_to_contacts_and_warnings_and_steps_both_ways(recorded, tmp_path):
+    rec = Recording(recorded)
+    v = Viewer(recording=rec, size=(480, 480), out_dir=tmp_path)
+    try:
+        assert v.frame(real_dt=0.0) and v.index == 0
+        key(v, pygame.K_w, "w")
+        first_warning = v.index
+        assert v.paused and len(v.current_frame().warn_i) >= 1
+        assert len(rec.frame(first_warning - 1).warn_i) == 0 if first_warning else True
+        key(v, pygame.K_c, "c")
+        hit = v.index
+        assert hit > first_warning and v.current_frame().contacts == 1 and rec.frame(hit - 1).contacts == 0
+        assert v.current_frame().flashes
+        key(v, pygame.K_LEFT)
+        assert v.index == hit - 1
+        key(v, pygame.K_RIGHT)
+        key(v, pygame.K_RIGHT)
+        assert v.index == hit + 1
+        pygame.event.post(pygame.event.Event(pygame.KEYDOWN, key=pygame.K_c, unicode="C", mod=pygame.KMOD_SHIFT))
+        v.frame(real_dt=0.0)
+        assert v.index == hit                    # back to the contact
+        key(v, pygame.K_HOME)
+        assert v.index == 0
+        key(v, pygame.K_END)
+        assert v.index == len(rec) - 1 and v.finished
+    finally:
+        v.close()
+
+
+def test_replay_plays_at_speed_and_the_timeline_scrubs(recorded, tmp_path):
+    rec = Recording(recorded)
+    v = Viewer(recording=rec, size=(480, 480), out_dir=tmp_path)
+    try:
+        v.frame(real_dt=0.0)
+        v.frame(real_dt=5 * rec.dt)
+        assert v.index == 5
+        key(v, pygame.K_PLUS, "+")
+        v.frame(real_dt=5 * rec.dt)
+        assert v.index == 15
+        x, y, w, h = v.timeline_rect()
+        click(v, (int(x + w / 2), int(y + h / 2)))
+        assert abs(rec.times[v.index] - (rec.times[0] + rec.times[-1]) / 2) <= rec.dt
+        assert v.layers.selected is None          # a click on the timeline selects nobody
+        key(v, pygame.K_h, "h")                   # the help lists the replay keys
+        assert v.show_help
+    finally:
+        v.close()
+
+
+def test_hover_labels_a_body(tmp_path):
+    v = Viewer(load_scenario(SCENARIOS / "circle_swap_12.yaml"), (480, 480), out_dir=tmp_path)
+    try:
+        v.frame(real_dt=0.0)
+        at = tuple(v.view.to_px(v.current_frame().pos[3]).round().astype(int).tolist())
+        pygame.event.post(pygame.event.Event(pygame.MOUSEMOTION, pos=at, rel=(0, 0), buttons=(0, 0, 0)))
+        v.frame(real_dt=0.0)
+        assert v.layers.hovered == 3
+    finally:
+        v.close()
+
+
+def test_headless_screenshot_of_a_scenario_and_of_a_run_folder(recorded, tmp_path, capsys):
+    shot = tmp_path / "live.png"
+    assert cli(["view", str(HEAD_ON), "--frames", "12", "--screenshot", str(shot), "--size", "320x240"]) == 0
+    assert Image.open(shot).size == (320, 240)
+    assert "step 11" in capsys.readouterr().out
+    shot2 = tmp_path / "sub" / "replay.png"
+    assert cli(["view", str(recorded), "--frames", "12", "--screenshot", str(shot2)]) == 0
+    img = Image.open(shot2)
+    assert img.size == (640, 640) and len(img.getcolors(1 << 16)) > 20     # a real picture
+    assert "step 12" in capsys.readouterr().out
+    assert sorted(p.name for p in shot2.parent.iterdir()) == ["replay.png"]    # no temporary left
+
+
+def test_view_bad_input_is_one_line_and_exit_2(recorded, tmp_path, capsys):
+    assert cli(["view", str(tmp_path), "--screenshot", str(tmp_path / "a.png")]) == 2
+    assert "no trajectory.csv" in capsys.readouterr().err
+    assert cli(["view", str(HEAD_ON), "--frames", "3"]) == 2
+    assert cli(["view", str(HEAD_ON), "--frames", "3", "--screenshot", str(tmp_path / "a.jpg")]) == 2
+    assert cli(["view", str(recorded), "--seed", "3", "--screenshot", str(tmp_path / "a.png")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 3 and "Traceback" not in err
+
+
+def view_process(args, env_changes):
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER")}
+    env.update(env_changes)
+    return subprocess.Popen([sys.executable, "-m", "collision_course.cli.main", "view", *map(str, args)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="X11/Wayland display variables")
+def test_no_display_is_exit_2_with_a_hint():
+    p = view_process([HEAD_ON], {})
+    out, err = p.communicate(timeout=60)
+    assert p.returncode == 2
+    assert "cannot open a window" in err and "use run --gif or view --screenshot" in err
+    assert "Traceback" not in err
+
+
+def test_sigterm_exits_143_and_closing_the_window_exits_0(tmp_path):
+    p = view_process([HEAD_ON], {"SDL_VIDEODRIVER": "dummy"})
+    assert "press h for the keys" in p.stdout.readline()
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 143 and "SIGTERM" in err
+    v = Viewer(load_scenario(HEAD_ON), (320, 240), out_dir=tmp_path)
+    pygame.event.post(pygame.event.Event(pygame.QUIT))
+    v.run()                                  # returns: the loop ends normally, nothing raised

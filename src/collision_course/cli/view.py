@@ -1,27 +1,67 @@
-"""`collision-course view SCENARIO.yaml`: watch a scenario live in a pygame window."""
+"""`collision-course view SCENARIO.yaml | OUTDIR`: watch a scenario live, or replay a recorded run.
+
+`--frames N --screenshot F.png` draws without a window (no display needed): N control steps of
+a scenario, or the N-th recorded step of a run folder, saved as one PNG.
+"""
 from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import UserError
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("view", help="watch a scenario live in a window (h shows the keys)")
-    p.add_argument("scenario", metavar="SCENARIO.yaml")
-    p.add_argument("--size", default="900x900", metavar="WxH", help="initial window size")
-    p.add_argument("--seed", type=int, help="replace the scenario's seed")
-    p.add_argument("--predictor", metavar="KIND", help="start with this predictor")
-    p.add_argument("--avoidance", metavar="KIND", help="start with this avoidance policy")
+    p = sub.add_parser("view", help="watch a scenario live, or replay a run folder, in a window (h shows the keys)",
+                       description="Live: a scenario file. Replay: the --out folder of `run` (trajectory.csv, "
+                                   "events.jsonl, scenario.yaml), with a timeline, step back and jumps to "
+                                   "contacts and warnings. With --screenshot, no window is opened.")
+    p.add_argument("scenario", metavar="SCENARIO.yaml|OUTDIR")
+    p.add_argument("--size", default=None, metavar="WxH",
+                   help="window or screenshot size (default 900x900; 640x640 for --screenshot)")
+    p.add_argument("--seed", type=int, help="replace the scenario's seed (live only)")
+    p.add_argument("--predictor", metavar="KIND", help="start with this predictor (live only)")
+    p.add_argument("--avoidance", metavar="KIND", help="start with this avoidance policy (live only)")
     p.add_argument("--out-dir", default=".", metavar="DIR", help="where s (screenshot) and g (GIF) write")
     p.add_argument("--paused", action="store_true", help="start paused")
+    p.add_argument("--frames", type=int, metavar="N", help="with --screenshot: steps to take before the picture")
+    p.add_argument("--screenshot", metavar="F.png", help="draw headless (no window) and save the picture here")
     p.set_defaults(func=main)
 
 
 def main(args) -> int:
     from ..render.output import parse_size
+    from ..render.replay import Recording
     from ..render.viewer import Viewer
+    from .common import interruptible
     from .run import load_with_overrides
 
-    # overrides go into the document before validation, as for `run` (applied to the loaded
-    # Scenario they were silently ignored), so a bad --predictor is exit 2 before any window
-    scenario = load_with_overrides(args)
-    size = parse_size(args.size)
-    Viewer(scenario, size, out_dir=args.out_dir, paused=args.paused).run()
+    source = Path(args.scenario)
+    if args.frames is not None and args.frames < 0:
+        raise UserError(f"--frames {args.frames}: must be 0 or more")
+    if args.frames is not None and not args.screenshot:
+        raise UserError("--frames needs --screenshot F.png (the picture to save)")
+    if args.screenshot and not args.screenshot.lower().endswith(".png"):
+        raise UserError(f"--screenshot {args.screenshot}: expected a file name ending in .png")
+    if args.screenshot and Path(args.screenshot).is_dir():
+        raise UserError(f"--screenshot {args.screenshot}: is a directory, expected a file name")
+    size = parse_size(args.size or ("640x640" if args.screenshot else "900x900"))
+    if source.is_dir():
+        if args.seed is not None or args.predictor or args.avoidance:
+            raise UserError(f"{source}: a recorded run is replayed as it was; --seed, --predictor and "
+                            f"--avoidance apply to a scenario file")
+        kw = dict(recording=Recording(source))
+    else:
+        # overrides go into the document before validation, as for `run`, so a bad
+        # --predictor is exit 2 before any window
+        kw = dict(scenario=load_with_overrides(args))
+    if args.screenshot:
+        viewer = Viewer(size=size, headless=True, **kw)
+        path = viewer.run_headless(args.frames or 0, args.screenshot)
+        print(f"view: saved {path} (step {viewer.step_index})")
+        return 0
+    with interruptible():       # SIGTERM: exit 143; closing the window: a normal exit 0
+        viewer = Viewer(size=size, out_dir=args.out_dir, paused=args.paused, **kw)
+        print(f"view: {viewer.scenario.name}{' (replay)' if viewer.replay else ''}; press h for the keys",
+              flush=True)
+        viewer.run()
     return 0

@@ -27,7 +27,7 @@ def hue_items(facts, style: Style) -> list[tuple[str, tuple, str]]:
     if 2 <= len(distinct) <= MAX_HUE_GROUPS and len(distinct) < nr:
         ids = facts.ids[:nr]
         return [("disc", style.hue(distinct.index(g)),
-                 f"{g}.. ({names.count(g)})" if names.count(g) > 1 else ids[names.index(g)])
+                 f"{g}* ({names.count(g)})" if names.count(g) > 1 else ids[names.index(g)])
                 for g in distinct]
     if nr <= MAX_HUE_GROUPS:
         return [("disc", HUES[0], "robot (hue per robot)")]
