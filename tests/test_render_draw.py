@@ -130,7 +130,7 @@ def test_hud_legend_labels_goal_and_wall():
     canvas, view = drawn(known_frame())
     texts = canvas.texts()
     assert "t 1.50 s   step 15" in texts
-    assert any("contacts 3" in t and "warnings 1" in t for t in texts)
+    assert "contacts 3   " in texts and "warnings 1" in texts
     assert "predictor cpa, avoidance priority" in texts
     assert {"a", "b", "rock"} <= set(texts)
     assert {"low priority", "high priority", "obstacle", "goal", "warning, ttc < 1 s", "slowing", "contact"} <= set(texts)

@@ -434,16 +434,30 @@ def draw_hud(canvas: Canvas, frame: Frame, style: Style, box: Layout, enlarged: 
     if box.side:
         canvas.line((x, 0), (x, canvas.size[1]), style.bounds, 1)
         for row, text in enumerate(left + right):
-            color = style.contact if row == 1 and frame.contacts else (style.muted if row == 3 else style.ink)
-            canvas.text((x + 10, y + 6 + row * (font + 6)), text, color, font if row < 3 else round(font * 0.8))
+            pos = (x + 10, y + 6 + row * (font + 6))
+            if row == 1:
+                hud_counts(canvas, frame, pos, font, style)
+            else:
+                canvas.text(pos, text, style.muted if row == 3 else style.ink, font if row < 3 else round(font * 0.8))
         return
     canvas.line((0, h - 1), (w, h - 1), style.bounds, 1)
     for row, (a, b) in enumerate(zip(left, right)):
         yy = 5 + row * (font + 6)
-        canvas.text((8, yy), a, style.contact if row == 1 and frame.contacts else style.ink, font)
+        if row == 1:
+            hud_counts(canvas, frame, (8, yy), font, style)
+        else:
+            canvas.text((8, yy), a, style.ink, font)
         if b:
             canvas.text((w - 8, yy), b, style.muted if row == 1 else style.ink,
                         font if row == 0 else round(font * 0.85), "topright")
+
+
+def hud_counts(canvas: Canvas, frame: Frame, pos, font: int, style: Style) -> None:
+    """"contacts N" (red once there is one) then "warnings M" in ink."""
+    walls = f" (+{frame.wall_contacts} wall)" if frame.wall_contacts else ""
+    first = f"contacts {frame.contacts}{walls}   "
+    canvas.text(pos, first, style.contact if frame.contacts else style.ink, font)
+    canvas.text((pos[0] + canvas.text_size(first, font)[0], pos[1]), f"warnings {len(frame.warn_i)}", style.ink, font)
 
 
 def draw_selection(canvas: Canvas, frame: Frame, k: int, px: np.ndarray, rad: np.ndarray,
