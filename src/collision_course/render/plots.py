@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 from ..errors import UserError
 
 MAX_PAIRS = 4
-MAX_SPEED_ROBOTS = 12
+MAX_SPEED_ROBOTS = 6        # more than this: only the chosen pairs' robots (or the busiest)
 MARKS = {"slow": ("v", "tab:orange"), "speed_up": ("^", "tab:green"), "turn": ("D", "tab:purple"),
          "restore": ("o", "0.5")}
 
@@ -148,7 +148,7 @@ def plot_run(folder: str | Path, scenario=None, pairs=None, out: str | Path | No
     if chosen:
         written += [plot_los_angles(run, chosen, out / "los_angle.png"),
                     plot_distances(run, chosen, out / "distance.png")]
-    written.append(plot_speeds(run, out / "speed.png"))
+    written.append(plot_speeds(run, out / "speed.png", chosen))
     return written
 
 
@@ -157,13 +157,25 @@ def _save(fig: Figure, path: Path) -> Path:
     return path
 
 
+def _legend_outside(ax, **kw) -> None:
+    """The legend right of the axes (the figure is laid out around it): it never covers data."""
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, fontsize=8, **kw)
+
+
+def natural_key(name: str):
+    """r2 before r10: digit runs compare as numbers."""
+    import re
+    return [int(p) if p.isdigit() else p for p in re.split(r"(\d+)", name)]
+
+
 def _contacts(run: RunData) -> list[dict]:
     return [e for e in run.events if e["type"] == "contact"]
 
 
 def plot_trajectories(run: RunData, path: Path) -> Path:
     """Paths in the plane (the thesis's Figure 12): start o, end s, goals *, contacts x."""
-    fig = Figure(figsize=(6.4, 6.4))
+    fig = Figure(figsize=(7.6, 6.4), layout="constrained")
     ax = fig.add_subplot()
     colors = _robot_colors(run.n_robots)
     for k, name in enumerate(run.ids):
@@ -188,7 +200,7 @@ def plot_trajectories(run: RunData, path: Path) -> Path:
            title=f"{run.metrics.get('scenario', '')}: trajectories ({run.metrics.get('predictor')}, "
                  f"{run.metrics.get('avoidance')})")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="best", ncol=2 if run.n_robots > 6 else 1)
+    _legend_outside(ax, ncol=2 if run.n_robots > 12 else 1)
     return _save(fig, path)
 
 
@@ -237,50 +249,82 @@ def plot_los_angles(run: RunData, pairs, path: Path) -> Path:
 
 
 def plot_distances(run: RunData, pairs, path: Path) -> Path:
-    """Centre distance of each pair over time, with its contact threshold (sum of radii)."""
-    fig = Figure(figsize=(7.5, 4.2))
+    """Centre distance of each pair over time, with its contact threshold (sum of radii).
+
+    The threshold is one legend entry: one dashed line when every pair shares it, else a
+    dashed line per pair in the pair's colour under a single "contact threshold" entry.
+    """
+    fig = Figure(figsize=(8.4, 4.2), layout="constrained")
     ax = fig.add_subplot()
+    thresholds, any_hit = [], False
+    lines = []
     for a, b in pairs:
         dx, dy = _pair_series(run, a, b)
         line, = ax.plot(run.t, np.hypot(dx, dy), lw=1.6, label=f"{a}-{b}")
+        lines.append(line)
         if run.radius is not None:
-            touch = run.radius[run.index(a)] + run.radius[run.index(b)]
-            ax.axhline(touch, color=line.get_color(), ls="--", lw=1, label=f"contact at {touch:g} m")
+            thresholds.append(float(run.radius[run.index(a)] + run.radius[run.index(b)]))
         hits = [e["t"] for e in _contacts(run) if {e["a"], e["b"]} == {a, b}]
         if hits:
-            d = np.interp(hits, run.t, np.hypot(dx, dy))
-            ax.plot(hits, d, "x", color="red", ms=8, mew=2)
+            any_hit = True
+            ax.plot(hits, np.interp(hits, run.t, np.hypot(dx, dy)), "x", color="red", ms=8, mew=2)
+    if thresholds and len(set(thresholds)) == 1:
+        ax.axhline(thresholds[0], color="0.3", ls="--", lw=1,
+                   label=f"contact threshold {thresholds[0]:g} m (sum of radii)")
+    elif thresholds:
+        for line, touch in zip(lines, thresholds):
+            ax.axhline(touch, color=line.get_color(), ls="--", lw=1)
+        ax.plot([], [], color="0.3", ls="--", lw=1, label="contact threshold (sum of radii), per pair")
+    if any_hit:
+        ax.plot([], [], "x", color="red", ms=8, mew=2, ls="none", label="contact")
     title = "Distance between pairs"
     if run.radius is None:
         title += " (contact threshold unknown: pass --scenario)"
     ax.set(xlabel="t (s)", ylabel="centre distance (m)", title=title)
     ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, ncol=2)
+    _legend_outside(ax)
     return _save(fig, path)
 
 
-def plot_speeds(run: RunData, path: Path) -> Path:
-    """Speed of each robot over time, with its maneuvers marked where they began."""
-    fig = Figure(figsize=(7.5, 4.2))
+def speed_robots(run: RunData, pairs) -> tuple[list[str], str]:
+    """Which robots speed.png shows, sorted by name, and how the title says so.
+
+    Up to MAX_SPEED_ROBOTS robots: all of them. More: the robots of the chosen pairs (the
+    ones the other plots show), else the busiest (most maneuvers).
+    """
+    robots = run.ids[: run.n_robots]
+    if len(robots) <= MAX_SPEED_ROBOTS:
+        return sorted(robots, key=natural_key), ""
+    in_pairs = [n for pair in (pairs or []) for n in pair if n in robots]
+    chosen = list(dict.fromkeys(in_pairs))[: 2 * MAX_PAIRS]
+    how = "robots of the chosen pairs"
+    if not chosen:
+        moves = Counter(e["robot"] for e in run.events if e["type"] == "maneuver")
+        chosen = [n for n, _ in moves.most_common(MAX_SPEED_ROBOTS)] or list(robots[:MAX_SPEED_ROBOTS])
+        how = "busiest robots"
+    return sorted(chosen, key=natural_key), f" ({how}: {len(chosen)} of {len(robots)})"
+
+
+def plot_speeds(run: RunData, path: Path, pairs=None) -> Path:
+    """Speed of each shown robot over time, with its maneuvers marked where they began."""
+    fig = Figure(figsize=(8.4, 4.2), layout="constrained")
     ax = fig.add_subplot()
     moves = [e for e in run.events if e["type"] == "maneuver"]
-    busy = [name for name, _ in Counter(e["robot"] for e in moves).most_common()]
-    shown = (busy + [n for n in run.ids[: run.n_robots] if n not in busy])[:MAX_SPEED_ROBOTS]
-    colors = _robot_colors(run.n_robots)
-    for name in shown:
+    shown, more = speed_robots(run, pairs)
+    colors = _robot_colors(len(shown))
+    for c, name in enumerate(shown):
         k = run.index(name)
-        ax.plot(run.t, run.speed[:, k], color=colors[k], lw=1.4, label=name)
+        ax.plot(run.t, run.speed[:, k], color=colors[c], lw=1.4, label=name)
         for e in moves:
             if e["robot"] == name:
                 marker, color = MARKS.get(e["action"], ("o", "k"))
                 ax.plot(e["t"], np.interp(e["t"], run.t, run.speed[:, k]), marker, color=color, ms=6, mec="k", mew=0.4)
     for action, (marker, color) in MARKS.items():
-        if any(e["action"] == action for e in moves):
-            ax.plot([], [], marker, color=color, mec="k", mew=0.4, ls="none", label=action)
-    more = "" if len(shown) == run.n_robots else f" ({len(shown)} of {run.n_robots} robots, busiest first)"
+        if any(e["action"] == action and e["robot"] in shown for e in moves):
+            ax.plot([], [], marker, color=color, mec="k", mew=0.4, ls="none", label=f"maneuver: {action}")
     ax.set(xlabel="t (s)", ylabel="speed (m/s)", title="Speed profiles, maneuvers marked" + more)
     ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, ncol=2)
+    _legend_outside(ax)
     return _save(fig, path)
