@@ -144,24 +144,59 @@ def plot(agg: dict, out: Path) -> list[Path]:
 MARKERS = "osD^v<>"
 
 
+def spread(xs: list[float], ys: list[float], x_tol: float, y_tol: float, step: float) -> list[float]:
+    """x offsets that set apart points lying on top of each other (within the tolerances).
+
+    Deterministic (no random jitter): each cluster of coinciding points is fanned out
+    symmetrically around its true x by `step`, so the picture is the same on every run.
+    """
+    offsets = [0.0] * len(xs)
+    clusters: list[list[int]] = []
+    for k, (x, y) in enumerate(zip(xs, ys)):
+        for cl in clusters:
+            j = cl[0]
+            if abs(xs[j] - x) <= x_tol and abs(ys[j] - y) <= y_tol:
+                cl.append(k)
+                break
+        else:
+            clusters.append([k])
+    for cl in clusters:
+        for rank, k in enumerate(cl):
+            offsets[k] = (rank - (len(cl) - 1) / 2) * step
+    return offsets
+
+
 def _panel(ax, name: str, by_policy: dict) -> None:
+    """A point per policy (mean, with its interval), labelled; coinciding points fanned out."""
+    pts = []
     for k, (p, cols) in enumerate(by_policy.items()):
         x, y = cols["extra_time_ratio_mean"], cols["robot_contacts"]
-        if x["mean"] is None or y["mean"] is None:
-            continue
-        xerr = None if x["lo"] is None else [[x["mean"] - x["lo"]], [x["hi"] - x["mean"]]]
+        if x["mean"] is not None and y["mean"] is not None:
+            pts.append((k, p, x, y))
+    xs = [100 * x["mean"] for _, _, x, _ in pts]
+    ys = [y["mean"] for _, _, _, y in pts]
+    span_x = (max(xs) - min(xs)) if xs else 0.0
+    span_y = (max(ys) - min(ys)) if ys else 0.0
+    step = max(0.08 * span_x, 0.8)          # about a marker and a half at the panel's width
+    x_tol, y_tol = max(0.02 * span_x, 0.05), max(0.02 * span_y, 0.05)
+    offsets = spread(xs, ys, x_tol, y_tol, step)
+    moved = any(abs(o) > 0 for o in offsets)
+    for n, ((k, p, x, y), px, py, dx) in enumerate(zip(pts, xs, ys, offsets)):
+        rank = sum(abs(xs[m] - px) <= x_tol and abs(ys[m] - py) <= y_tol for m in range(n))
+        xerr = None if x["lo"] is None else 100 * np.array([[x["mean"] - x["lo"]], [x["hi"] - x["mean"]]])
         yerr = None if y["lo"] is None else [[y["mean"] - y["lo"]], [y["hi"] - y["mean"]]]
-        # distinct markers and sizes: policies that land on the same point stay visible
-        ax.errorbar(100 * x["mean"], y["mean"], xerr=None if xerr is None else np.array(xerr) * 100,
-                    yerr=yerr, fmt=MARKERS[k % len(MARKERS)], ms=11 - 2 * (k % 4), capsize=3,
-                    color=f"C{k}", alpha=0.85, label=p)
-    ax.set_title(name, fontsize=10)
+        ax.errorbar(px + dx, py, xerr=xerr, yerr=yerr, fmt=MARKERS[k % len(MARKERS)], ms=8, capsize=3,
+                    color=f"C{k}", alpha=0.9, label=p)
+        ax.annotate(p, (px + dx, py), textcoords="offset points", xytext=(6, 6 + 10 * rank), fontsize=7,
+                    color=f"C{k}")       # labels of a cluster stacked, not printed over each other
+    ax.set_title(name + ("\n(coinciding points set apart sideways)" if moved else ""), fontsize=10)
     ax.set_xlabel("extra time vs straight line (%)")
-    ax.set_ylabel("robot contacts")
+    ax.set_ylabel("robot contacts per run (mean)")
     ax.set_ylim(bottom=-0.5 if ax.get_ylim()[1] < 5 else None)
+    ax.margins(x=0.15, y=0.15)
     ax.grid(alpha=0.3)
     if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=7, loc="best")
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     else:   # robots without goals have no nominal time to be late against
         ax.text(0.5, 0.5, "no goals: no extra time", ha="center", va="center", transform=ax.transAxes)
 

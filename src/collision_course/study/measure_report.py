@@ -122,25 +122,40 @@ def _errors(run, labels: list[str], h: float) -> dict[int, int]:
     return total
 
 
+def timeline_pairs(run, errors: dict[int, int], k: int = TIMELINE_PAIRS) -> list[int]:
+    """Pairs that touched first (most errors first among them), then the most errors."""
+    touched: dict[int, int] = {}
+    for c in run.contacts:
+        touched[c.key] = touched.get(c.key, 0) + 1
+    order = sorted(set(touched) | set(errors),
+                   key=lambda key: (key not in touched, -errors.get(key, 0), -touched.get(key, 0), key))
+    return [key for key in order if key in touched or errors.get(key, 0) > 0][:k]
+
+
 def plot_timeline(report: dict, run, path: Path) -> None:
+    """Warning episodes per predictor and contact episodes, over time, for a few pairs."""
     h = focus_horizon(report["horizons"])
     labels = report["predictors"]
     errors = _errors(run, labels, h)
-    pairs = sorted(errors, key=lambda k: (-errors[k], k))[:TIMELINE_PAIRS]
-    fig = _figure(figsize=(9, 1.0 + 0.35 * max(1, len(pairs)) * (len(labels) + 1)), layout="constrained")
+    pairs = timeline_pairs(run, errors)
+    fig = _figure(figsize=(9, 1.2 + 0.35 * max(1, len(pairs)) * (len(labels) + 1)), layout="constrained")
     axes = fig.subplots(max(1, len(pairs)), 1, sharex=True, squeeze=False)[:, 0]
     n = len(run.ids)
     if not pairs:
-        axes[0].text(0.5, 0.5, "no missed contacts and no false alarms", ha="center", va="center",
-                     transform=axes[0].transAxes)
+        axes[0].text(0.5, 0.5, "no contacts, no missed contacts and no false alarms", ha="center",
+                     va="center", transform=axes[0].transAxes)
+        axes[0].set_yticks([])
     for ax, key in zip(axes, pairs):
         _timeline_row(ax, run, labels, h, key)
         touches = sum(c.key == key for c in run.contacts)
-        ax.set_title(f"{run.ids[key // n]} - {run.ids[key % n]}: {touches} contact(s), {errors[key]} "
+        ax.set_title(f"{run.ids[key // n]} - {run.ids[key % n]}: {touches} contact(s), {errors.get(key, 0)} "
                      f"errors (misses + false alarms) over all predictors", fontsize="small", loc="left")
     axes[-1].set_xlim(0, run.t_end)
-    axes[-1].set_xlabel(f"time (s); bars: warning episodes at horizon {h:g} s; black: contact episodes")
-    fig.suptitle(f"Pairs with the most errors (seed {run.seed})", fontsize="medium")
+    shown_contacts = any(c.key in pairs for c in run.contacts)
+    caption = f"time (s); bars: warning episodes at horizon {h:g} s, one row per predictor"
+    axes[-1].set_xlabel(caption + ("; black: contact episodes" if shown_contacts else "; no contacts in these pairs"))
+    first = "pairs that touched first, then the most errors" if run.contacts else "pairs with the most errors"
+    fig.suptitle(f"Warning timeline: {first} (seed {run.seed})", fontsize="medium")
     _save(fig, path)
 
 

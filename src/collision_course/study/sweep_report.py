@@ -98,25 +98,55 @@ def markdown(summary: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def summary_labels(summary: list[dict], grid: list[str], width: int = 28) -> list[str]:
+    """"scenario, key=value, ..." wrapped at `width` characters (long names break, never overprint)."""
+    import textwrap
+
+    out = []
+    for s in summary:
+        parts = [Path(s["scenario"]).stem] + [f"{g}={s[f'param.{g}']}" for g in grid]
+        wrapped = [textwrap.fill(p, width, break_long_words=True, break_on_hyphens=False) for p in parts]
+        out.append("\n".join(wrapped))
+    return out
+
+
 def plot_summary(path: Path, summary: list[dict], grid: list[str]) -> None:
     """Bars of the mean (error bar: sd over seeds) of four metrics per scenario x grid point."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    labels = [Path(s["scenario"]).stem + "".join(f"\n{g}={s[f'param.{g}']}" for g in grid) for s in summary]
-    fig, axes = plt.subplots(2, 2, figsize=(max(8, 0.9 * len(summary) + 4), 8), squeeze=False)
-    for ax, m in zip(axes.flat, ["contacts", "min_separation", "warnings", "goals_reached"]):
-        means = [s[f"{m}_mean"] if s[f"{m}_mean"] is not None else math.nan for s in summary]
-        sds = [s[f"{m}_sd"] or 0.0 for s in summary]
-        ax.bar(range(len(summary)), means, yerr=sds, capsize=3, color="#4878a8")
-        ax.set_title(f"{m} (mean over seeds)")
-        ax.set_xticks(range(len(summary)), labels, fontsize=7)
-    fig.tight_layout()
+    fig = summary_figure(plt, summary, grid)
     tmp = path.with_name(f".{path.name}.tmp.png")
     fig.savefig(tmp, dpi=90)
     plt.close(fig)
     tmp.replace(path)
+
+
+def summary_figure(plt, summary: list[dict], grid: list[str]):
+    """The figure of plot_summary (apart, so tests can measure where its labels landed)."""
+    labels = summary_labels(summary, grid)
+    metrics = [("contacts", "contacts (count)"), ("min_separation", "min separation (m)"),
+               ("warnings", "warnings (count)"), ("goals_reached", "goals reached (count)")]
+    # horizontal bars, one row per scenario x grid point, the labels once on the left:
+    # long names wrap instead of overprinting, and the figure grows with the number of rows
+    lines = max(label.count("\n") + 1 for label in labels)
+    height = 1.6 + len(summary) * max(0.32, 0.2 * lines)
+    fig, axes = plt.subplots(1, len(metrics), figsize=(3.2 * len(metrics) + 3.2, height),
+                             sharey=True, squeeze=False)
+    rows = list(range(len(summary)))
+    for ax, (m, title) in zip(axes[0], metrics):
+        means = [s[f"{m}_mean"] if s[f"{m}_mean"] is not None else math.nan for s in summary]
+        sds = [s[f"{m}_sd"] or 0.0 for s in summary]
+        ax.barh(rows, means, xerr=sds, capsize=3, color="#4878a8")
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("mean over seeds, whisker: sd", fontsize=8)
+        ax.grid(axis="x", alpha=0.3)
+    axes[0][0].set_yticks(rows, labels, fontsize=7)
+    axes[0][0].invert_yaxis()           # first row on top, as in summary.md
+    fig.suptitle("Sweep summary: one row per scenario and grid point", fontsize=10)
+    fig.tight_layout()
+    return fig
 
 
 def write_reports(rows: list[dict], grid: list[str], out: Path, plots: bool = True) -> list[dict]:
