@@ -222,7 +222,10 @@ def scenario_from_data(data: Any, src: str = "<scenario>", node=None) -> Scenari
     for hook in _expanders:
         data = hook(data, src, node)
     scenario = validate_model(Scenario, data, src, node)
-    check_plugin(scenario.predictor, PREDICTORS, "predictor", src, node, scenario)
+    from ..predictors.pairs import check_scenario_pairs
+
+    check_scenario_pairs(check_plugin(scenario.predictor, PREDICTORS, "predictor", src, node, scenario),
+                         scenario, src, node)
     check_plugin(scenario.avoidance, POLICIES, "avoidance", src, node, scenario)
     return scenario
 
