@@ -274,7 +274,7 @@ def crowded_frame(n_side: int = 7, spacing: float = 0.7) -> Frame:
 @pytest.mark.parametrize("size", [(480, 480), (640, 640), (1280, 720)])
 def test_labels_in_a_crowded_frame_never_overlap_each_other_or_other_bodies(size):
     frame = crowded_frame()
-    canvas, view = drawn(frame, size=size)
+    canvas, view = drawn(frame, Layers(labels=True), size=size)      # 49 robots: more than shown by default
     ids = set(frame.facts.ids)
     labels = [s for s in canvas.of_kind("text") if s.text in ids]
     assert 5 <= len(labels) < len(ids)                  # some fit, the rest are left out

@@ -26,7 +26,7 @@ from .scene import Frame
 from .style import Style, blend
 
 STYLE = Style()
-AUTO_LABELS_UP_TO = 300     # beyond this, ids only on hover or selection (placing them costs O(N^2))
+AUTO_LABELS_UP_TO = 40      # beyond this, ids only on hover or selection, or with `n` (labels cost ~0.1 ms each)
 SIDE_PANEL_ASPECT = 1.3     # a canvas this much wider than tall puts HUD and legend on the right
 DASH, GAP = 7.0, 5.0        # warning lines, pixels
 
@@ -307,13 +307,13 @@ def badge_size(r: float) -> float:
     return max(4.0, min(8.0, 0.6 * r))
 
 
-def draw_maneuvers(canvas: Canvas, frame: Frame, px: np.ndarray, rad: np.ndarray, style: Style) -> list:
+def draw_maneuvers(canvas: Canvas, frame: Frame, px: np.ndarray, rad: np.ndarray, style: Style) -> dict:
     """A small badge outside the rim: down triangle slowing, up triangle faster, curl turning.
 
-    Shapes, not colours, so they never clash with the robots' hues. Returns their boxes so
-    labels avoid them.
+    Shapes, not colours, so they never clash with the robots' hues. Returns their boxes by
+    robot, so labels avoid them.
     """
-    boxes = []
+    boxes: dict[int, list] = {}
     for k in np.flatnonzero(frame.flags).tolist():
         x, y = px[k].tolist()
         r = float(rad[k])
@@ -327,31 +327,31 @@ def draw_maneuvers(canvas: Canvas, frame: Frame, px: np.ndarray, rad: np.ndarray
                 tri = [(cx - s, cy + s * 0.7), (cx + s, cy + s * 0.7), (cx, cy - s * 0.9)]
             canvas.polygon(tri, style.ground)
             canvas.polygon(tri, style.ink)
-            boxes.append((cx - s, cy - s, 2 * s, 2 * s))
+            boxes.setdefault(k, []).append((cx - s, cy - s, 2 * s, 2 * s))
         if f & TURN:
             cx, cy = x - 0.71 * r - s, y - 0.71 * r - s
             pts = [(cx + s * math.cos(a), cy + s * math.sin(a)) for a in np.linspace(0.3, 1.75 * math.pi, 10)]
             canvas.polyline(pts, style.ink, 2)
             end = pts[-1]
             canvas.polygon([(end[0] - 3, end[1] - 3), (end[0] + 3, end[1] - 3), (end[0], end[1] + 3)], style.ink)
-            boxes.append((cx - s, cy - s, 2 * s, 2 * s))
+            boxes.setdefault(k, []).append((cx - s, cy - s, 2 * s, 2 * s))
     return boxes
 
 
 # --- labels -------------------------------------------------------------------------------
+# (sign x, sign y, anchor) of the eight places around a disc, in order of preference
 PLACES = ((1, -1, "bottomleft"), (1, 1, "topleft"), (-1, -1, "bottomright"), (-1, 1, "topright"),
           (1, 0, "midleft"), (-1, 0, "midright"), (0, -1, "midbottom"), (0, 1, "midtop"))
 
 
-def label_boxes(canvas: Canvas, centre, r: float, text: str, size: int) -> list[tuple[Rect, tuple, str]]:
-    """The candidate boxes of a label around a disc: right-up first, then the other corners and sides."""
-    w, h = canvas.text_size(text, size)
+def label_candidates(c, r: float, w: float, h: float) -> list[tuple[float, float, float, float]]:
+    """Boxes x, y, w, h of a w x h label at the eight places around a disc, best first."""
     out = []
-    for sx, sy, anchor in PLACES:
+    for sx, sy, _ in PLACES:
         d = r * (0.75 if sx and sy else 1.0) + 2
-        pos = (centre[0] + sx * d, centre[1] + sy * d)
-        x, y = anchored(pos, w, h, anchor)
-        out.append(((x, y, w, h), pos, anchor))
+        ax, ay = c[0] + sx * d, c[1] + sy * d
+        out.append((ax if sx > 0 else ax - w if sx < 0 else ax - w / 2,
+                    ay if sy > 0 else ay - h if sy < 0 else ay - h / 2, w, h))
     return out
 
 
@@ -364,45 +364,62 @@ def overlaps(rect: Rect, boxes: np.ndarray) -> np.ndarray:
             (boxes[:, 1] < y + h) & (y < boxes[:, 1] + boxes[:, 3]))
 
 
+def _hits(a, boxes) -> bool:
+    x, y, w, h = a
+    for bx, by, bw, bh in boxes:
+        if bx < x + w and x < bx + bw and by < y + h and y < by + bh:
+            return True
+    return False
+
+
 def draw_labels(canvas: Canvas, frame: Frame, px: np.ndarray, rad: np.ndarray, style: Style,
-                world: Rect, show: bool, forced: list[int], badges: list) -> list[Rect]:
+                world: Rect, show: bool, forced: list[int], badges: dict) -> list[Rect]:
     """Ids where they fit: each label takes the first free place around its body, else is left out.
 
     A place is free when it misses every label already placed, every other body and badge, and
     stays in the world area. `forced` bodies (hovered, selected) are labelled first and always.
-    Returns the boxes drawn.
+    Greedy, in id order. Only boxes of nearby bodies can collide (a k-d tree finds them once),
+    and the few comparisons are plain Python, which beats numpy at this size: about 2 ms for
+    100 robots. Returns the boxes drawn.
     """
     size = style.font_sizes(canvas.size)["label"]
     nr = frame.facts.n_robots
     order = list(dict.fromkeys(forced + (list(range(len(px))) if show else [])))
     if not order:
         return []
-    bodies = np.column_stack((px - rad[:, None], 2 * rad, 2 * rad))
+    ids = frame.facts.ids
+    sizes = {k: canvas.text_size(ids[k], size) for k in order}
+    reach = 2 * (max(w for w, _ in sizes.values()) + 2 * float(rad.max()) + 4)
+    from scipy.spatial import cKDTree
+
+    neighbours = cKDTree(px).query_ball_point(px[order], reach)
+    cs, rs = px.tolist(), rad.tolist()
+    bodies = [(x - r, y - r, 2 * r, 2 * r) for (x, y), r in zip(cs, rs)]
     wx, wy, ww, wh = world
-    placed: list[Rect] = []
-    blocked = np.array(badges, float).reshape(-1, 4)
-    for k in order:
-        c = px[k]
+    placed: dict[int, tuple] = {}
+    drawn: list[Rect] = []
+    for k, near in zip(order, neighbours):
+        c = cs[k]
         if not (wx <= c[0] <= wx + ww and wy <= c[1] <= wy + wh):
             continue
-        idx = np.flatnonzero(overlaps((c[0] - 200, c[1] - 200, 400, 400), bodies))
-        near = bodies[idx[idx != k]]
-        taken = np.concatenate([np.array(placed, float).reshape(-1, 4), near, blocked])
-        choice = None
-        for rect, pos, anchor in label_boxes(canvas, c.tolist(), float(rad[k]), frame.facts.ids[k], size):
-            inside = wx <= rect[0] and rect[0] + rect[2] <= wx + ww and wy <= rect[1] and rect[1] + rect[3] <= wy + wh
-            if inside and not overlaps(rect, taken).any():
-                choice = (rect, pos, anchor)
-                break
+        w, h = sizes[k]
+        taken = [bodies[m] for m in near if m != k] + [placed[m] for m in near if m in placed]
+        taken += [b for m in near for b in badges.get(m, ())]
+        cands = label_candidates(c, rs[k], w, h)
+        choice = next((n for n, (x, y, _, _) in enumerate(cands)
+                       if wx <= x and x + w <= wx + ww and wy <= y and y + h <= wy + wh
+                       and not _hits(cands[n], taken)), None)
         if choice is None and k in forced:
-            choice = label_boxes(canvas, c.tolist(), float(rad[k]), frame.facts.ids[k], size)[0]
-            canvas.polygon(_corners(choice[0]), style.ground)
+            choice = 0
+            canvas.polygon(_corners(cands[0]), style.ground)
         if choice is None:
             continue
-        rect, pos, anchor = choice
-        placed.append(rect)
-        canvas.text(pos, frame.facts.ids[k], style.ink if k < nr else style.muted, size, anchor)
-    return placed
+        sx, sy, anchor = PLACES[choice]
+        d = rs[k] * (0.75 if sx and sy else 1.0) + 2
+        canvas.text((c[0] + sx * d, c[1] + sy * d), ids[k], style.ink if k < nr else style.muted, size, anchor)
+        placed[k] = cands[choice]
+        drawn.append(cands[choice])
+    return drawn
 
 
 def _corners(rect: Rect) -> list[tuple[float, float]]:

@@ -17,8 +17,20 @@ SWATCH = 16
 GAP = 14
 
 
+_last: list = [None, None, None]      # facts, style, items: the facts of a run never change
+
+
 def hue_items(facts, style: Style) -> list[tuple[str, tuple, str]]:
-    """What the hues mean in this run: named groups, one robot each, or directions of travel."""
+    """What the hues mean in this run (cached for the run's facts, which never change)."""
+    if _last[0] is facts and _last[1] is style:
+        return _last[2]
+    items = _hue_items(facts, style)
+    _last[:] = [facts, style, items]
+    return items
+
+
+def _hue_items(facts, style: Style) -> list[tuple[str, tuple, str]]:
+    """Named groups, one robot each, or directions of travel."""
     nr = facts.n_robots
     if nr == 0:
         return []
@@ -37,7 +49,7 @@ def hue_items(facts, style: Style) -> list[tuple[str, tuple, str]]:
 def legend_items(frame, layers, style: Style) -> list[tuple[str, tuple, str]]:
     """(swatch kind, colour, text), only for what this run can show."""
     facts = frame.facts
-    items = hue_items(facts, style)
+    items = list(hue_items(facts, style))      # a copy: the cached list must not grow
     if len(np.unique(facts.priority)) > 1:
         items += [("rim1", HUES[0], "low priority"), ("rim4", HUES[0], "high priority")]
     if len(facts.ids) > facts.n_robots:

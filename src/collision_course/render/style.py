@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -37,8 +38,9 @@ RIM_WIDTHS = (1, 2, 3, 4)               # low to high priority
 MAX_HUE_GROUPS = len(HUES)
 
 
+@lru_cache(maxsize=4096)
 def blend(a: Color, b: Color, f: float) -> Color:
-    """f of colour a over colour b."""
+    """f of colour a over colour b (cached: a frame asks for the same few blends again and again)."""
     return tuple(int(round(f * x + (1 - f) * y)) for x, y in zip(a, b))
 
 
