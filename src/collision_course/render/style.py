@@ -26,6 +26,9 @@ HUES: tuple[Color, ...] = ((0, 114, 178), (230, 159, 0), (0, 158, 115), (204, 12
                            (86, 180, 233), (240, 228, 66), (150, 100, 60))
 # Warning lines by time to contact: (upper bound in s, colour, legend text). Dashed, so they
 # never read as trails; the reds deepen as contact nears.
+# Hue of each direction sector (counter-clockwise from east): neighbouring sectors differ, and
+# opposite sectors (the two sides of a swap, the two flows of a corridor) contrast most.
+DIRECTION_ORDER = (0, 2, 5, 1, 3, 4, 6)
 TTC_BANDS: tuple[tuple[float, Color, str], ...] = (
     (1.0, (200, 0, 30), "warning, ttc < 1 s"),
     (2.0, (235, 110, 0), "ttc 1-2 s"),
@@ -66,8 +69,8 @@ def robot_groups(ids, starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
     d = np.asarray(goals, float) - np.asarray(starts, float)
     angle = np.arctan2(d[:, 1], d[:, 0])
     sector = np.floor(((angle + math.pi / MAX_HUE_GROUPS) % (2 * math.pi)) / (2 * math.pi) * MAX_HUE_GROUPS)
-    sector = np.where(np.isnan(angle), np.arange(n) % MAX_HUE_GROUPS, sector)
-    return sector.astype(int)
+    sector = np.where(np.isnan(angle), np.arange(n) % MAX_HUE_GROUPS, sector).astype(int)
+    return np.asarray(DIRECTION_ORDER)[sector]
 
 
 @dataclass(frozen=True)
