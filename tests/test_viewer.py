@@ -132,7 +132,6 @@ def test_quit_ends_the_loop(viewer):
 
 
 # --- replay of a recorded run ---------------------------------------------------------------
-import json
 import signal
 import subprocess
 import sys
@@ -274,7 +273,7 @@ def view_process(args, env_changes):
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="X11/Wayland display variables")
 def test_no_display_is_exit_2_with_a_hint():
     p = view_process([HEAD_ON], {})
-    out, err = p.communicate(timeout=60)
+    _, err = p.communicate(timeout=60)
     assert p.returncode == 2
     assert "cannot open a window" in err and "use run --gif or view --screenshot" in err
     assert "Traceback" not in err

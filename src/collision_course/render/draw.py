@@ -20,7 +20,7 @@ import numpy as np
 
 from ..sim.types import SLOW, SPEED_UP, TURN
 from .camera import Layout, Rect, View
-from .canvas import Canvas, Color, anchored
+from .canvas import Canvas, Color
 from .legend import draw_legend, legend_size
 from .scene import Frame
 from .style import Style, blend
@@ -353,15 +353,6 @@ def label_candidates(c, r: float, w: float, h: float) -> list[tuple[float, float
         out.append((ax if sx > 0 else ax - w if sx < 0 else ax - w / 2,
                     ay if sy > 0 else ay - h if sy < 0 else ay - h / 2, w, h))
     return out
-
-
-def overlaps(rect: Rect, boxes: np.ndarray) -> np.ndarray:
-    """Which of `boxes` ((K, 4) x, y, w, h) overlap `rect`."""
-    if not len(boxes):
-        return np.zeros(0, bool)
-    x, y, w, h = rect
-    return ((boxes[:, 0] < x + w) & (x < boxes[:, 0] + boxes[:, 2]) &
-            (boxes[:, 1] < y + h) & (y < boxes[:, 1] + boxes[:, 3]))
 
 
 def _hits(a, boxes) -> bool:
