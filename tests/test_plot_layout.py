@@ -1,10 +1,6 @@
 """Plots that read: labels that do not overprint, markers that do not hide each other, captions
 that say only what is there (sweep summary.png, compare's contacts_vs_extra_time.png,
 measure's timeline.png)."""
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -34,8 +30,10 @@ def test_sweep_summary_tick_labels_never_overprint_even_with_long_names():
     summary = summary_rows(12, long=True)
     labels = summary_labels(summary, grid)
     assert all(max(len(line) for line in label.split("\n")) <= 28 for label in labels)
-    fig = summary_figure(plt, summary, grid)
-    fig.canvas.draw()
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fig = summary_figure(summary, grid)
+    FigureCanvasAgg(fig).draw()
     renderer = fig.canvas.get_renderer()
     ax = fig.axes[0]
     ticks = [t.get_window_extent(renderer) for t in ax.get_yticklabels() if t.get_text()]
@@ -45,7 +43,6 @@ def test_sweep_summary_tick_labels_never_overprint_even_with_long_names():
             assert not boxes_overlap(a, b)
     assert all(t.x0 >= 0 for t in ticks)                       # inside the figure
     assert all("(" in a.get_title() for a in fig.axes)         # units in every title
-    plt.close(fig)
 
 
 @settings(max_examples=50, deadline=None)
@@ -68,7 +65,9 @@ def cols(x, y):
 
 
 def test_compare_points_that_coincide_are_set_apart_and_all_labelled():
-    fig, ax = plt.subplots()
+    from matplotlib.figure import Figure
+
+    ax = Figure().subplots()
     _panel(ax, "swap", {"none": cols(0.0, 3.0), "orca": cols(0.1, 0.0), "priority": cols(0.1, 0.0),
                         "priority_orca": cols(0.1, 0.0)})
     texts = [t.get_text() for t in ax.texts]
@@ -76,7 +75,6 @@ def test_compare_points_that_coincide_are_set_apart_and_all_labelled():
     xs = sorted(round(line.get_xdata()[0], 6) for line in ax.lines if len(line.get_xdata()) == 1)
     assert len(set(xs)) == 4
     assert "set apart" in ax.get_title() and "(%)" in ax.get_xlabel()
-    plt.close(fig)
 
 
 class Contact:

@@ -4,15 +4,24 @@ import os
 os.environ["SDL_VIDEODRIVER"] = "dummy"
 os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
 
+import signal
+import subprocess
+import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from PIL import Image
 
+from collision_course.cli.main import main as cli
 from collision_course.policies import POLICIES
 from collision_course.predictors import PREDICTORS
+from collision_course.render.replay import Recording
+from collision_course.render.scene import Facts, History
 from collision_course.render.viewer import Viewer, pygame
 from collision_course.scenario import load_scenario
+from collision_course.sim.simulation import Simulation
+from collision_course.study.runner import run_to_folder
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
@@ -132,18 +141,6 @@ def test_quit_ends_the_loop(viewer):
 
 
 # --- replay of a recorded run ---------------------------------------------------------------
-import signal
-import subprocess
-import sys
-
-import numpy as np
-
-from collision_course.cli.main import main as cli
-from collision_course.render.replay import Recording
-from collision_course.render.scene import Facts, History
-from collision_course.sim.simulation import Simulation
-from collision_course.study.runner import run_to_folder
-
 HEAD_ON = SCENARIOS / "head_on.yaml"
 
 

@@ -1,4 +1,8 @@
-"""`collision-course view SCENARIO.yaml | OUTDIR`: watch a scenario live, or replay a recorded run.
+"""`collision-course view SCENARIO.yaml | OUTDIR`: the subcommand that opens the viewer.
+
+Live for a scenario file, a replay for a run folder. Parses the arguments and hands over; the
+window (keys, zoom, timeline, recording) is `render/viewer.py`, its world-to-pixel transform
+`render/camera.py`, the recorded run `render/replay.py`.
 
 `--frames N --screenshot F.png` draws without a window (no display needed): N control steps of
 a scenario, or the N-th recorded step of a run folder, saved as one PNG.
@@ -49,18 +53,18 @@ def main(args) -> int:
         if args.seed is not None or args.predictor or args.avoidance:
             raise UserError(f"{source}: a recorded run is replayed as it was; --seed, --predictor and "
                             f"--avoidance apply to a scenario file")
-        kw = dict(recording=Recording(source))
+        recording, scenario = Recording(source), None
     else:
         # overrides go into the document before validation, as for `run`, so a bad
         # --predictor is exit 2 before any window
-        kw = dict(scenario=load_with_overrides(args))
+        recording, scenario = None, load_with_overrides(args)
     if args.screenshot:
-        viewer = Viewer(size=size, headless=True, **kw)
+        viewer = Viewer(scenario, size, recording=recording, headless=True)
         path = viewer.run_headless(args.frames or 0, args.screenshot)
         print(f"view: saved {path} (step {viewer.step_index})")
         return 0
     with interruptible():       # SIGTERM: exit 143; closing the window: a normal exit 0
-        viewer = Viewer(size=size, out_dir=args.out_dir, paused=args.paused, **kw)
+        viewer = Viewer(scenario, size, out_dir=args.out_dir, paused=args.paused, recording=recording)
         print(f"view: {viewer.scenario.name}{' (replay)' if viewer.replay else ''}; press h for the keys",
               flush=True)
         viewer.run()

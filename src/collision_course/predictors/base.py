@@ -1,16 +1,16 @@
 """The predictor interface: observe pairs, say which are on collision course and how soon."""
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Any, ClassVar, Literal, Optional
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from ..registry import PREDICTORS, Plugin
+from ..sim.geometry import pair_difference
 from ..sim.state import BodyTable, Observation
 from ..sim.types import BuildContext, Forecast
-from ..sim.geometry import pair_difference
 
 
 class Options(BaseModel):
@@ -23,7 +23,7 @@ class Options(BaseModel):
                                 "of the observed positions only (all the thesis's robot has)")
     pairs: Optional[list[tuple[str, str]]] = Field(
         None, description="check only these pairs of body ids, e.g. [[r1, r2], [r3, r4]] (the "
-                          "thesis's fixed pairs, Figure 8); default: every pair (predictors/pairs.py)")
+                          "thesis's fixed pairs, Figure 8); default: every pair (sim/pairs.py)")
 
 
 class Predictor(Plugin, registry=PREDICTORS):
@@ -67,7 +67,7 @@ class VelocitySource:
         if self.mode == "measured":
             return obs
         vel = np.zeros_like(obs.pos)
-        if self._pos is not None and self._pos.shape == obs.pos.shape and obs.t > self._t:
+        if self._pos is not None and self._t is not None and self._pos.shape == obs.pos.shape and obs.t > self._t:
             vel = (obs.pos - self._pos) / (obs.t - self._t)
         self._pos, self._t = obs.pos.copy(), obs.t
         return replace(obs, vel=vel)

@@ -148,7 +148,7 @@ def body_colors(frame: Frame, style: Style) -> list[Color]:
     """Robots by hue group, then obstacles in their own grey."""
     facts = frame.facts
     n_obstacles = len(facts.ids) - facts.n_robots
-    return [style.hue(g) for g in facts.groups.tolist()] + [style.obstacle] * n_obstacles
+    return [style.hue(g) for g in np.asarray(facts.groups).tolist()] + [style.obstacle] * n_obstacles
 
 
 def draw_ground(canvas: Canvas, frame: Frame, view: View, style: Style) -> None:

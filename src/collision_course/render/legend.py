@@ -67,7 +67,8 @@ def legend_items(frame, layers, style: Style) -> list[tuple[str, tuple, str]]:
 
 def _place(canvas: Canvas, items, font: int, width: float, side: bool) -> list[tuple[float, int, tuple]]:
     """(x offset, row, item) for each item within `width`."""
-    out, row, x = [], 0, 8.0
+    out: list[tuple[float, int, tuple]] = []
+    row, x = 0, 8.0
     for item in items:
         w = SWATCH + 6 + canvas.text_size(item[2], font)[0]
         if side:

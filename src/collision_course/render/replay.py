@@ -62,14 +62,14 @@ def _read_trajectory(path: Path, n_bodies: int):
 class Recording:
     """Frames of a recorded run, by index of its recorded times."""
 
-    def __init__(self, folder: str | Path, style: Style = Style()):
+    def __init__(self, folder: str | Path, style: Style | None = None):
         from ..scenario import load_scenario
 
         folder = Path(folder)
         for name in NEEDED:
             if not (folder / name).is_file():
                 raise UserError(f"{folder}: no {name}; expected the output folder of `collision-course run`")
-        self.folder, self.style = folder, style
+        self.folder, self.style = folder, style or Style()
         self.scenario = load_scenario(folder / "scenario.yaml")
         metrics_path = folder / "metrics.json"
         metrics = json.loads(metrics_path.read_text()) if metrics_path.is_file() else {}
@@ -121,7 +121,7 @@ class Recording:
                     spans.append((t0, t, key[0], key[1], ttc))
             elif kind == "maneuver" and ev.get("robot") in index:
                 k = index[ev["robot"]]
-                flag_events.append((t, k, ACTION_BITS.get(ev.get("action"), 0)))
+                flag_events.append((t, k, ACTION_BITS.get(str(ev.get("action")), 0)))
             elif kind == "goal_reached" and ev.get("robot") in index:
                 goals.append((t, index[ev["robot"]]))
         for (i, j), (t0, ttc) in open_warn.items():

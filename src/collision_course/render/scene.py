@@ -43,11 +43,11 @@ class Facts:
             object.__setattr__(self, "groups", robot_groups(self.ids[:nr], starts, self.goals))
 
     @classmethod
-    def from_sim(cls, sim) -> "Facts":
+    def from_sim(cls, sim) -> Facts:
         return cls.from_scenario(sim.scenario, sim.table)
 
     @classmethod
-    def from_scenario(cls, sc, table=None, extent=None) -> "Facts":
+    def from_scenario(cls, sc, table=None, extent=None) -> Facts:
         """The facts of a scenario (its BodyTable is built when not given: the replay has none)."""
         if table is None:
             from ..sim.state import BodyTable
@@ -55,7 +55,7 @@ class Facts:
         goals = np.array([r.goal if r.goal is not None else (math.nan, math.nan) for r in sc.robots], float)
         goals = goals.reshape(-1, 2)
         walls = tuple(Wall(w.kind, np.array(w.points, float), float(w.thickness)) for w in sc.walls)
-        bounds = tuple(float(b) for b in sc.world.bounds)
+        bounds = _bounds(sc.world.bounds)
         starts = np.array([b.position for b in sc.bodies()], float).reshape(-1, 2)
         groups = robot_groups(table.ids[: table.n_robots], starts[: table.n_robots], goals)
         if extent is None:
@@ -78,10 +78,10 @@ def padded_extent(points: np.ndarray, bounds, pad: float) -> tuple[float, float,
     xmin, ymin, xmax, ymax = bounds
     pts = points[np.isfinite(points).all(axis=1)]
     if not len(pts):
-        return tuple(bounds)
+        return _bounds(bounds)
     lo, hi = pts.min(axis=0) - pad, pts.max(axis=0) + pad
-    box = (max(xmin, lo[0]), max(ymin, lo[1]), min(xmax, hi[0]), min(ymax, hi[1]))
-    return tuple(float(v) for v in box) if box[0] < box[2] and box[1] < box[3] else tuple(bounds)
+    box = (float(max(xmin, lo[0])), float(max(ymin, lo[1])), float(min(xmax, hi[0])), float(min(ymax, hi[1])))
+    return box if box[0] < box[2] and box[1] < box[3] else _bounds(bounds)
 
 
 def scenario_extent(sc, starts, goals, walls, radius: float) -> tuple[float, float, float, float]:
@@ -128,7 +128,7 @@ class Frame:
 class History:
     """Trails (a ring buffer of positions), contact counts and recent contacts of one run."""
 
-    def __init__(self, facts: Facts, style: Style = Style()):
+    def __init__(self, facts: Facts, style: Style = Style()):  # noqa: B008  (a frozen value)
         self.facts, self.style = facts, style
         self.stride = max(1, round(0.1 / facts.dt))              # a trail point every ~0.1 s
         self.length = max(2, math.ceil(style.trail_seconds / (self.stride * facts.dt)))
@@ -146,7 +146,8 @@ class History:
         for ev in record.events:
             if ev.get("type") == "contact":
                 self._count_contact(ev)
-                self._recent.append((float(ev["t"]), *map(float, ev["point"])))
+                x, y = ev["point"]
+                self._recent.append((float(ev["t"]), float(x), float(y)))
         span = self.style.flash_seconds
         self._recent = [c for c in self._recent if record.t - c[0] <= span]
 
@@ -184,3 +185,8 @@ class History:
                      np.zeros(nr, np.int8), st["done"], z, z, np.empty(0), sim.predictor_spec.kind,
                      sim.avoidance_spec.kind, self.contacts, self.wall_contacts,
                      self.trails(st["pos"]), self.flashes(st["t"]))
+
+
+def _bounds(b) -> tuple[float, float, float, float]:
+    xmin, ymin, xmax, ymax = b
+    return (float(xmin), float(ymin), float(xmax), float(ymax))

@@ -19,7 +19,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .canvas import Color
+from .canvas import Color, rgb
 
 # Okabe & Ito (2008), without black (the ink) and vermillion (too near the contact red).
 HUES: tuple[Color, ...] = ((0, 114, 178), (230, 159, 0), (0, 158, 115), (204, 121, 167),
@@ -44,7 +44,7 @@ MAX_HUE_GROUPS = len(HUES)
 @lru_cache(maxsize=4096)
 def blend(a: Color, b: Color, f: float) -> Color:
     """f of colour a over colour b (cached: a frame asks for the same few blends again and again)."""
-    return tuple(int(round(f * x + (1 - f) * y)) for x, y in zip(a, b))
+    return rgb([round(f * x + (1 - f) * y) for x, y in zip(a, b)])
 
 
 def id_groups(ids) -> list[str]:
@@ -143,5 +143,5 @@ class Style:
         greys = [(g, g, g) for g in range(0, 256, 16)] + [(255, 255, 255)]
         seen: dict[Color, None] = {}
         for c in named + hues + ttc + contact + edges + rims + text_edges + greys:
-            seen.setdefault(tuple(int(x) for x in c), None)
+            seen.setdefault(rgb(c), None)
         return list(seen)[:256]

@@ -1,4 +1,7 @@
-"""The interactive viewer: a pygame window around a live Simulation or a recorded run.
+"""The viewer window: a pygame window around a live Simulation or a recorded run.
+
+This is the window itself; `cli/view.py` is only the `view` subcommand that parses arguments
+and opens it, and `camera.py` is the world-to-pixel transform it zooms and pans.
 
 Live (`view SCENARIO.yaml`), simulation time advances by real time x speed, in whole control
 steps, and the predictor or avoidance can be switched on the fly. Replay (`view OUTDIR`) walks
@@ -16,18 +19,23 @@ from __future__ import annotations
 import os
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from ..errors import UserError
 from ..policies import POLICIES
 from ..predictors import PREDICTORS
 from ..scenario.schema import PluginSpec, Scenario
-from ..sim.simulation import Simulation
-from .camera import pick
-from .draw import Layers, STYLE, draw_frame, draw_key_table, fitted_view, world_rect
+from ..sim.simulation import Simulation, StepRecord
+from .camera import View, pick
+from .draw import STYLE, Layers, draw_frame, draw_key_table, fitted_view, world_rect
 from .pygame_canvas import PygameCanvas, new_surface, pygame
 from .replay import Recording
 from .scene import Facts, History
+
+if TYPE_CHECKING:             # the GIF writer is imported when recording starts
+    from .gif import GifWriter
 
 LIVE_HELP = [("space", "pause / resume"), ("right", "one step"), ("+  -", "faster / slower"),
              ("r", "restart"), ("p", "next predictor"), ("a", "next avoidance")]
@@ -75,10 +83,13 @@ class Viewer:
     def __init__(self, scenario: Scenario | None = None, size=(900, 900), fps: int = 60,
                  out_dir: str | Path = ".", paused: bool = False, recording: Recording | None = None,
                  headless: bool = False):
-        if (scenario is None) == (recording is None):
-            raise ValueError("give a scenario (live) or a recording (replay)")
         self.recording = recording
-        self.scenario = recording.scenario if recording is not None else scenario
+        if recording is not None:
+            self.scenario: Scenario = recording.scenario
+        elif scenario is not None:
+            self.scenario = scenario
+        else:
+            raise ValueError("give a scenario (live) or a recording (replay)")
         self.fps, self.out_dir, self.headless = fps, Path(out_dir), headless
         title = f"collision-course: {self.scenario.name}" + (" (replay)" if recording else "")
         self.screen = new_surface(size) if headless else open_window(size, title)
@@ -87,9 +98,12 @@ class Viewer:
         self.layers = Layers()
         self.paused, self.speed, self.show_help = paused, 1.0, False
         self.predictor, self.avoidance = self.scenario.predictor, self.scenario.avoidance
-        self.recorder = None
+        self.recorder: tuple[GifWriter, Any, float] | None = None    # writer, surface, last frame time
         self.message, self._message_until = "", 0.0
-        self._press = None
+        self._press: tuple[int, int] | None = None
+        self.view: View | None = None
+        self.last: StepRecord | None = None
+        self.index = 0
         self._dragged = self._scrubbing = False
         self._shots = 0
         self.restart()
@@ -99,8 +113,15 @@ class Viewer:
         return self.recording is not None
 
     @property
+    def rec(self) -> Recording:
+        """The recording being replayed (only called in replay mode)."""
+        if self.recording is None:
+            raise RuntimeError("not a replay")
+        return self.recording
+
+    @property
     def dt(self) -> float:
-        return self.recording.dt if self.replay else self.sim.dt
+        return self.rec.dt if self.replay else self.sim.dt
 
     # --- time -----------------------------------------------------------------------------
     def restart(self) -> None:
@@ -118,7 +139,7 @@ class Viewer:
 
     @property
     def finished(self) -> bool:
-        return self.index >= len(self.recording) - 1 if self.replay else self.sim.finished
+        return self.index >= len(self.rec) - 1 if self.replay else self.sim.finished
 
     @property
     def step_index(self) -> int:
@@ -127,7 +148,7 @@ class Viewer:
 
     def step_once(self, direction: int = 1) -> None:
         if self.replay:
-            self.index = max(0, min(len(self.recording) - 1, self.index + direction))
+            self.index = max(0, min(len(self.rec) - 1, self.index + direction))
             return
         if direction < 0:
             self.say("live run: no step back (replay a recorded run to step back)")
@@ -144,7 +165,7 @@ class Viewer:
             return 0
         self._acc += real_dt * self.speed
         if self.replay:
-            times, start = self.recording.times, self.index
+            times, start = self.rec.times, self.index
             target = times[self.index] + self._acc + 1e-9
             while self.index < len(times) - 1 and times[self.index + 1] <= target:
                 self.index += 1
@@ -160,20 +181,20 @@ class Viewer:
         return n
 
     def seek(self, index: int) -> None:
-        self.index = max(0, min(len(self.recording) - 1, int(index)))
+        self.index = max(0, min(len(self.rec) - 1, int(index)))
         self._acc = 0.0
 
     def jump(self, kind: str, direction: int) -> None:
         if not self.replay:
             self.say("jumping to events needs a recorded run: view OUTDIR")
             return
-        target = self.recording.next_index(self.index, kind, direction)
+        target = self.rec.next_index(self.index, kind, direction)
         if target is None:
             self.say(f"no {'next' if direction > 0 else 'previous'} {kind}")
             return
         self.paused = True
         self.seek(target)
-        self.say(f"{kind} at t {self.recording.times[target]:.2f} s")
+        self.say(f"{kind} at t {self.rec.times[target]:.2f} s")
 
     def cycle_predictor(self) -> None:
         if self.replay:
@@ -199,8 +220,10 @@ class Viewer:
         if ev.type == pygame.KEYDOWN:
             return self.key(ev)
         if ev.type == pygame.VIDEORESIZE:
-            self.screen = pygame.display.get_surface()
-            self.canvas = PygameCanvas(self.screen)
+            surface = pygame.display.get_surface()
+            if surface is not None:
+                self.screen = surface
+                self.canvas = PygameCanvas(surface)
             self.view = None
         elif ev.type == pygame.MOUSEWHEEL:
             self.zoom(1.2 ** ev.y, pygame.mouse.get_pos())
@@ -245,13 +268,13 @@ class Viewer:
         elif k in (pygame.K_c, pygame.K_w):
             self.jump("contact" if k == pygame.K_c else "warning", -1 if shift else 1)
         elif k in (pygame.K_HOME, pygame.K_END) and self.replay:
-            self.seek(0 if k == pygame.K_HOME else len(self.recording) - 1)
+            self.seek(0 if k == pygame.K_HOME else len(self.rec) - 1)
         else:
             self.toggle(k)
         return True
 
     def toggle(self, k: int) -> None:
-        actions = {pygame.K_l: lambda: setattr(self.layers, "los", not self.layers.los),
+        actions: dict[int, Callable[[], object]] = {pygame.K_l: lambda: setattr(self.layers, "los", not self.layers.los),
                    pygame.K_t: lambda: setattr(self.layers, "trails", not self.layers.trails),
                    pygame.K_v: lambda: setattr(self.layers, "velocity", not self.layers.velocity),
                    pygame.K_n: self.toggle_labels, pygame.K_p: self.cycle_predictor,
@@ -274,32 +297,33 @@ class Viewer:
         self.say(f"speed x{self.speed:g}")
 
     def zoom(self, factor: float, at) -> None:
-        self._ensure_view()
-        self.view.zoom_at(at, factor)
+        self._ensure_view().zoom_at(at, factor)
 
     def drag(self, ev) -> None:
+        if self._press is None:
+            return
         x0, y0 = self._press
         if not self._dragged and abs(ev.pos[0] - x0) + abs(ev.pos[1] - y0) < DRAG_PX:
             return
-        self._ensure_view()
+        view = self._ensure_view()
         if not self._dragged:
             self._dragged = True
-            self.view.pan(ev.pos[0] - x0, ev.pos[1] - y0)
+            view.pan(ev.pos[0] - x0, ev.pos[1] - y0)
         else:
-            self.view.pan(*ev.rel)
+            view.pan(*ev.rel)
 
     def fit(self) -> None:
         self.view = None
 
     def select_at(self, px) -> None:
-        self._ensure_view()
+        view = self._ensure_view()
         frame = self.current_frame()
-        self.layers.selected = pick(self.view, px, frame.pos, frame.facts.radius)
+        self.layers.selected = pick(view, px, frame.pos, frame.facts.radius)
 
     def hover_at(self, px) -> None:
-        self._ensure_view()
+        view = self._ensure_view()
         frame = self.current_frame()
-        self.layers.hovered = pick(self.view, px, frame.pos, frame.facts.radius)
+        self.layers.hovered = pick(view, px, frame.pos, frame.facts.radius)
 
     # --- the timeline (replay) ------------------------------------------------------------
     def timeline_rect(self) -> tuple[float, float, float, float]:
@@ -313,13 +337,13 @@ class Viewer:
 
     def scrub_to(self, px) -> None:
         x, _, w, _ = self.timeline_rect()
-        times = self.recording.times
+        times = self.rec.times
         t = times[0] + (times[-1] - times[0]) * min(1.0, max(0.0, (px[0] - x) / max(w, 1)))
-        self.seek(self.recording.index_at(t))
+        self.seek(self.rec.index_at(t))
 
     def draw_timeline(self) -> None:
         """The whole run as a bar: warning onsets (orange ticks), contacts (red), where we are."""
-        rec, c = self.recording, self.canvas
+        rec, c = self.rec, self.canvas
         x, y, w, h = self.timeline_rect()
         t0, t1 = float(rec.times[0]), float(max(rec.times[-1], rec.times[0] + 1e-9))
 
@@ -351,6 +375,8 @@ class Viewer:
         self.say("recording GIF (g stops)")
 
     def record(self) -> None:
+        if self.recorder is None:
+            return
         writer, surface, last = self.recorder
         now = time.perf_counter()
         surface.fill(STYLE.paper)
@@ -381,14 +407,15 @@ class Viewer:
     # --- drawing and the loop -------------------------------------------------------------
     def current_frame(self):
         if self.replay:
-            return self.recording.frame(self.index)
+            return self.rec.frame(self.index)
         if self.last is None:
             return self.history.state_frame(self.sim)
         return self.history.frame(self.sim, self.last)
 
-    def _ensure_view(self) -> None:
+    def _ensure_view(self) -> View:
         if self.view is None:
             self.view = fitted_view(self.canvas, self.current_frame(), self.layers)
+        return self.view
 
     def draw(self) -> None:
         frame = self.current_frame()

@@ -5,24 +5,26 @@ no I/O: listeners (file writers, metrics, renderers) receive one `StepRecord` pe
 """
 from __future__ import annotations
 
-import gc
 import dataclasses
+import gc
 import math
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterable, Iterator, Protocol, Union
+from typing import Any, Protocol, Union
 
 import numpy as np
+from pydantic import BaseModel
 
 from ..errors import PluginError
-from ..predictors.pairs import PairFilter
 from ..registry import POLICIES, PREDICTORS, Registry
-from .types import ACTIONS, BuildContext, Command, Context, Forecast
 from ..scenario.schema import PluginSpec, Scenario
-from .state import BodyTable, NeighbourCache, Observation
 from .keysets import member
 from .kinematics import Kinematics
+from .pairs import PairFilter
+from .state import BodyTable, NeighbourCache, Observation
 from .steering import Steering
+from .types import ACTIONS, BuildContext, Command, Context, Forecast
 from .walls import Walls, WallWarnings
 from .world import WALL, Contact, World
 
@@ -48,9 +50,9 @@ class StepRecord:
 
 
 class Listener(Protocol):
-    def on_step(self, sim: "Simulation", record: StepRecord) -> None: ...
+    def on_step(self, sim: Simulation, record: StepRecord) -> None: ...
 
-    def on_finish(self, sim: "Simulation", complete: bool) -> None: ...
+    def on_finish(self, sim: Simulation, complete: bool) -> None: ...
 
 
 def n_steps(duration: float, dt: float) -> int:
@@ -275,7 +277,7 @@ class Simulation:
         return out
 
     def _contact_event(self, c: Contact) -> dict:
-        ev = {"t": _t(c.t), "type": "contact_end" if c.end else "contact", "a": self.table.ids[c.a],
+        ev: dict[str, Any] = {"t": _t(c.t), "type": "contact_end" if c.end else "contact", "a": self.table.ids[c.a],
               "b": "wall" if c.b == WALL else self.table.ids[c.b],
               "point": [round(c.point[0], 6), round(c.point[1], 6)]}
         if c.b == WALL:
@@ -330,5 +332,5 @@ def spec_of(arg: PluginArg, plugin: Any) -> PluginSpec:
     if isinstance(arg, PluginSpec):
         return arg
     options = getattr(plugin, "options", None)
-    dumped = options.model_dump() if hasattr(options, "model_dump") else {}
+    dumped = options.model_dump() if isinstance(options, BaseModel) else {}
     return PluginSpec(kind=plugin.name, **{k: v for k, v in dumped.items() if k != "kind"})

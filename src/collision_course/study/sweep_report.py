@@ -112,19 +112,16 @@ def summary_labels(summary: list[dict], grid: list[str], width: int = 28) -> lis
 
 def plot_summary(path: Path, summary: list[dict], grid: list[str]) -> None:
     """Bars of the mean (error bar: sd over seeds) of four metrics per scenario x grid point."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig = summary_figure(plt, summary, grid)
+    fig = summary_figure(summary, grid)
     tmp = path.with_name(f".{path.name}.tmp.png")
     fig.savefig(tmp, dpi=90)
-    plt.close(fig)
     tmp.replace(path)
 
 
-def summary_figure(plt, summary: list[dict], grid: list[str]):
+def summary_figure(summary: list[dict], grid: list[str]):
     """The figure of plot_summary (apart, so tests can measure where its labels landed)."""
+    from matplotlib.figure import Figure  # deferred: matplotlib is slow to import
+
     labels = summary_labels(summary, grid)
     metrics = [("contacts", "contacts (count)"), ("min_separation", "min separation (m)"),
                ("warnings", "warnings (count)"), ("goals_reached", "goals reached (count)")]
@@ -132,8 +129,8 @@ def summary_figure(plt, summary: list[dict], grid: list[str]):
     # long names wrap instead of overprinting, and the figure grows with the number of rows
     lines = max(label.count("\n") + 1 for label in labels)
     height = 1.6 + len(summary) * max(0.32, 0.2 * lines)
-    fig, axes = plt.subplots(1, len(metrics), figsize=(3.2 * len(metrics) + 3.2, height),
-                             sharey=True, squeeze=False)
+    fig = Figure(figsize=(3.2 * len(metrics) + 3.2, height))   # its own canvas: no pyplot, no global backend
+    axes = fig.subplots(1, len(metrics), sharey=True, squeeze=False)
     rows = list(range(len(summary)))
     for ax, (m, title) in zip(axes[0], metrics):
         means = [s[f"{m}_mean"] if s[f"{m}_mean"] is not None else math.nan for s in summary]
