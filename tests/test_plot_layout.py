@@ -91,3 +91,41 @@ def test_timeline_shows_pairs_that_touched_before_pairs_with_more_errors():
     errors = {1: 10, 2: 8, 3: 1, 4: 0}
     assert timeline_pairs(Run([3, 3, 4]), errors, 3) == [3, 4, 1]
     assert timeline_pairs(Run([]), errors, 6) == [1, 2, 3]       # pairs without errors are left out
+
+
+class Episode:
+    def __init__(self, start, last, key):
+        self.start, self.last, self.key = start, last, key
+
+
+class Touch(Contact):
+    def __init__(self, key, start, last):
+        super().__init__(key)
+        self.start, self.last = start, last
+
+
+class TimelineRun:
+    def __init__(self, contacts):
+        self.ids, self.t_end, self.seed = ["a", "b", "c"], 5.0, 0
+        self.errors = {("cpa", 2.0): {1: 2, 5: 1}}                  # a-b and b-c (key i * 3 + j)
+        self.episodes = {("cpa", 2.0): [Episode(1.0, 2.0, 1), Episode(3.0, 3.5, 5)]}
+        self.contacts = contacts
+
+
+def timeline_caption(monkeypatch, tmp_path, run) -> tuple[str, str]:
+    from collision_course.study import measure_report
+
+    seen = []
+    monkeypatch.setattr(measure_report, "_save", lambda fig, path: seen.append(fig))
+    measure_report.plot_timeline({"horizons": [2.0], "predictors": ["cpa"]}, run, tmp_path / "t.png")
+    fig = seen[0]
+    return fig.axes[-1].get_xlabel(), fig.axes[0].get_title(loc="left")
+
+
+def test_timeline_mentions_contact_episodes_only_when_it_shows_some(monkeypatch, tmp_path):
+    caption, first = timeline_caption(monkeypatch, tmp_path, TimelineRun([]))
+    assert "black" not in caption and "no contacts" in caption and "time (s)" in caption
+    assert first.startswith("a - b")                            # most errors first
+    caption, first = timeline_caption(monkeypatch, tmp_path, TimelineRun([Touch(5, 3.2, 3.4)]))
+    assert "black: contact episodes" in caption
+    assert first.startswith("b - c")                            # the pair that touched comes first
