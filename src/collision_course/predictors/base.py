@@ -11,6 +11,7 @@ from ..registry import Registry
 from ..sim.state import BodyTable, Observation
 from ..sim.types import Forecast
 from ..sim.geometry import pair_difference
+from .tracking import Tracker, TrackingOptions
 
 
 class Options(BaseModel):
@@ -18,9 +19,16 @@ class Options(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
     horizon: float = Field(3.0, gt=0, strict=False, description="look-ahead, s")
-    velocity: Literal["measured", "estimated"] = Field(
+    velocity: Literal["measured", "estimated", "tracked"] = Field(
         "measured", description="measured: the sensed velocities; estimated: finite differences "
-                                "of the observed positions only (all the thesis's robot has)")
+                                "of the observed positions only (all the thesis's robot has); "
+                                "tracked: a constant-velocity Kalman filter's estimates (tracking.py)")
+    tracking: TrackingOptions = Field(default_factory=TrackingOptions,
+                                      description="the filter behind velocity: tracked")
+    hold: float = Field(0.0, ge=0, le=3600, description="s a warning persists after its condition "
+                                                         "last held (hysteresis.py)")
+    confirm: int = Field(1, ge=1, le=1000, description="consecutive steps a condition must hold "
+                                                        "before a warning starts")
 
 
 class Predictor(Protocol):
@@ -35,6 +43,14 @@ class Predictor(Protocol):
 PREDICTORS: Registry = Registry("predictor")
 
 
+def build_predictor(cls, options, table):
+    """The one place a predictor is made: the options every predictor shares (hold, confirm)
+    are applied around whatever it warns, the same way for all (hysteresis.py)."""
+    from .hysteresis import with_hysteresis
+
+    return with_hysteresis(cls(options, table), options, table.n)
+
+
 class VelocitySource:
     """Gives a predictor the velocities its `velocity` option allows it to use.
 
@@ -42,17 +58,23 @@ class VelocitySource:
     (p_now - p_prev) / (t_now - t_prev) of the *observed* positions, so sensing noise is
     differentiated too, as it would be on a real robot. With no earlier sample (the first
     step, or a repeated time) the estimate is zero: nothing is known to move yet.
+    `tracked` replaces positions and velocities with a Kalman filter's means and attaches its
+    `Tracks` (covariances, validity) to the observation (tracking.py).
     One instance per predictor instance: the previous sample is private state.
     """
 
-    def __init__(self, mode: str):
+    def __init__(self, mode: str, tracking: TrackingOptions | None = None):
         self.mode = mode
         self._pos: np.ndarray | None = None
         self._t: float | None = None
+        self.tracker = Tracker(tracking) if mode == "tracked" else None
 
     def __call__(self, obs: Observation) -> Observation:
         if self.mode == "measured":
             return obs
+        if self.tracker is not None:
+            tracks = self.tracker.update(obs)
+            return replace(obs, pos=tracks.pos, vel=tracks.vel, tracks=tracks, _tree=None)
         vel = np.zeros_like(obs.pos)
         if self._pos is not None and self._pos.shape == obs.pos.shape and obs.t > self._t:
             vel = (obs.pos - self._pos) / (obs.t - self._t)
@@ -73,7 +95,7 @@ class ConstantVelocityPredictor:
     def __init__(self, options, table):
         self.options = options
         self.table = table
-        self.velocity = VelocitySource(options.velocity)
+        self.velocity = VelocitySource(options.velocity, options.tracking)
 
     def predict(self, obs: Observation) -> Forecast:
         obs = self.velocity(obs)

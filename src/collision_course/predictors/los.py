@@ -8,7 +8,8 @@ Unlike the thesis's MATLAB, every pair in range is examined (not one fixed partn
 compared modulo 2 pi, and E is taken from the earlier sample, the one the window is built on.
 
 The test uses positions only (even its default range comes from speed bounds), so
-`velocity: measured | estimated` is accepted, as every predictor takes it, and changes nothing.
+`velocity: measured | estimated` is accepted, as every predictor takes it, and changes nothing;
+`velocity: tracked` makes it test the Kalman filter's positions instead of the raw ones.
 """
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ import numpy as np
 from pydantic import Field
 
 from ..sim.types import Forecast
-from .base import PREDICTORS, Options
+from .base import PREDICTORS, Options, VelocitySource
 
 
 class LOSOptions(Options):
@@ -42,6 +43,7 @@ class LOSPredictor:
         self._lam = np.empty(0)
         self._dist = np.empty(0)
         self._t: float | None = None
+        self.velocity = VelocitySource(options.velocity, options.tracking)
 
     def _range(self, obs) -> float:
         """Default: the farthest two bodies at their top speeds can be and still touch within
@@ -52,6 +54,7 @@ class LOSPredictor:
         return 2.0 * vmax * self.options.horizon + 2.0 * float(self.table.radius.max())
 
     def predict(self, obs) -> Forecast:
+        obs = self.velocity(obs)
         i, j = obs.pairs_within(self._range(obs))
         d = obs.pos[j] - obs.pos[i]
         lam = np.arctan2(d[:, 1], d[:, 0])

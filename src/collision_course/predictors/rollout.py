@@ -52,7 +52,7 @@ class RolloutPredictor:
             raise UserError(message)
         self.options = options
         self.table = table
-        self.velocity = VelocitySource(options.velocity)
+        self.velocity = VelocitySource(options.velocity, options.tracking)
         self.world = None
 
     def attach(self, sim) -> None:

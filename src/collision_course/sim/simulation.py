@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import PluginError
 from ..policies import POLICIES
-from ..predictors import PREDICTORS
+from ..predictors import PREDICTORS, build_predictor
 from .types import ACTIONS, Command, Context, Forecast
 from ..scenario.schema import PluginSpec, Scenario
 from .state import BodyTable, NeighbourCache, Observation
@@ -69,7 +69,8 @@ class Simulation:
         self.nr = self.table.n_robots
         self.predictor_spec = predictor or scenario.predictor
         self.avoidance_spec = avoidance or scenario.avoidance
-        self.predictor = _build(PREDICTORS, self.predictor_spec, self.table)
+        self.predictor = build_predictor(PREDICTORS.get(self.predictor_spec.kind),
+                                         _options(PREDICTORS, self.predictor_spec), self.table)
         self._horizon = getattr(_options(PREDICTORS, self.predictor_spec), "horizon", None)
         self.policy = _build(POLICIES, self.avoidance_spec, self.table, scenario)
         self.steering = Steering(scenario, self.dt)
@@ -118,7 +119,8 @@ class Simulation:
                         avoidance: PluginSpec | None = None) -> None:
         """Swap the predictor or the policy between steps (the live viewer's p and a keys)."""
         if predictor is not None:
-            self.predictor = _build(PREDICTORS, predictor, self.table)
+            self.predictor = build_predictor(PREDICTORS.get(predictor.kind),
+                                             _options(PREDICTORS, predictor), self.table)
             self.predictor_spec = predictor
             self._horizon = getattr(_options(PREDICTORS, predictor), "horizon", None)
             _attach(self.predictor, self)
@@ -176,7 +178,8 @@ class Simulation:
             pos = pos + self.rng.normal(0.0, s.position_noise, pos.shape)
         if s.velocity_noise > 0:
             vel = vel + self.rng.normal(0.0, s.velocity_noise, vel.shape)
-        return Observation(t, k, pos, vel, self.table, s.range, neighbours=self.neighbours)
+        return Observation(t, k, pos, vel, self.table, s.range, s.position_noise, s.velocity_noise,
+                           neighbours=self.neighbours)
 
     def _obstacle_velocity(self) -> np.ndarray:
         h = self.obstacle_heading

@@ -95,9 +95,43 @@ class NeighbourCache:
         return self._i[near], self._j[near]
 
 
+@dataclass(frozen=True)
+class Tracks:
+    """What a tracker believes of every body (predictors/tracking.py): mean, spread, age.
+
+    The filter runs the x and y axes as two identical, independent [position, velocity]
+    filters (isotropic noise, the same measurements on both axes), so one 2x2 covariance per
+    body, `cov[k] = [[var p, cov pv], [cov pv, var v]]`, holds for x and for y alike and the
+    axes are uncorrelated; `cov4` spells it out as the full 4x4 over (px, py, vx, vy).
+    A body without a track (never seen, or dropped after coasting) has `valid` False, its
+    observed position, zero velocity and an infinite covariance: nothing is known of it.
+    """
+
+    pos: np.ndarray             # (N, 2) estimated positions
+    vel: np.ndarray             # (N, 2) estimated velocities
+    cov: np.ndarray             # (N, 2, 2) per-axis [position, velocity] covariance
+    valid: np.ndarray           # (N,) bool: has a track now
+    age: np.ndarray             # (N,) s since the track's last measurement (inf without track)
+
+    @property
+    def cov4(self) -> np.ndarray:
+        """(N, 4, 4) covariance over (px, py, vx, vy)."""
+        out = np.zeros((len(self.cov), 4, 4))
+        for axis in (0, 1):
+            idx = np.array([axis, axis + 2])
+            out[:, idx[:, None], idx[None, :]] = self.cov
+        return out
+
+
 @dataclass
 class Observation:
-    """Positions and velocities as the robots perceive them at time t (noisy if sensing says so)."""
+    """Positions and velocities as the robots perceive them at time t (noisy if sensing says so).
+
+    `position_noise` / `velocity_noise` are the sensing model's standard deviations when the
+    source knows them (None: unknown, a tracker must estimate them); `tracks` is set once a
+    tracker has filtered the observation (`velocity: tracked`), for policies as well as
+    predictors.
+    """
 
     t: float
     step: int
@@ -105,6 +139,9 @@ class Observation:
     vel: np.ndarray             # (N, 2)
     table: BodyTable
     sensing_range: float | None = None
+    position_noise: float | None = None
+    velocity_noise: float | None = None
+    tracks: Tracks | None = None
     _tree: cKDTree | None = field(default=None, repr=False)
     neighbours: NeighbourCache | None = field(default=None, repr=False)   # kept across steps
 

@@ -1,0 +1,117 @@
+"""Hysteresis for warnings: one module, used the same way by every predictor.
+
+Under sensing noise a raw test (cpa's contact time within the horizon, a probability above a
+threshold) flips on and off from one step to the next, so one conflict becomes many short
+warnings: an operator drowns in them and a warning that (re)started 0.2 s before impact is no
+warning. Two standard cures, both per pair and vectorised over sorted pair keys:
+
+- `confirm: N` (M-of-M confirmation): a warning starts only after the raw test has held on N
+  consecutive steps, which removes single-step blips at the cost of (N - 1) steps of lead.
+- `hold: SECONDS` (a hold timer): once started, a warning persists until its raw test has not
+  held for that long; its time to contact counts down from the last raw value meanwhile.
+- `ThresholdLatch` (two thresholds, for scored tests such as `collision_probability`): a pair
+  starts warning when its score reaches `on` and stops only when it falls below `off < on`.
+
+`with_hysteresis` wraps any predictor whose options ask for hold or confirm; with the defaults
+(hold 0, confirm 1) it returns the predictor itself, so nothing changes. Wall warnings pass
+through unchanged: walls are not noisy.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ..sim.types import Forecast
+
+EPS = 1e-9
+
+
+class Hysteresis:
+    """Confirm-then-hold filter over each step's warned pairs (keys i * n + j)."""
+
+    def __init__(self, n: int, hold: float = 0.0, confirm: int = 1):
+        self.n, self.hold, self.confirm = n, float(hold), int(confirm)
+        self._keys = np.empty(0, np.int64)    # sorted: pairs with a streak or an active warning
+        self._count = np.empty(0, np.int64)   # consecutive raw steps up to the last update (0: none)
+        self._last = np.empty(0)              # time of the last confirmed raw step (-inf: never)
+        self._ttc = np.empty(0)               # time to contact then
+
+    def update(self, t: float, keys: np.ndarray, ttc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The raw warned pairs at t -> the pairs warned after hysteresis (sorted keys, ttc)."""
+        keys = np.asarray(keys, np.int64)
+        order = np.argsort(keys, kind="stable")
+        keys, ttc = keys[order], np.asarray(ttc, float)[order]
+        all_keys = np.union1d(self._keys, keys)
+        count = np.zeros(len(all_keys), np.int64)
+        last = np.full(len(all_keys), -np.inf)
+        last_ttc = np.full(len(all_keys), np.inf)
+        at_old = np.searchsorted(all_keys, self._keys)
+        count[at_old], last[at_old], last_ttc[at_old] = self._count, self._last, self._ttc
+        raw = np.zeros(len(all_keys), bool)
+        at_new = np.searchsorted(all_keys, keys)
+        raw[at_new] = True
+        count = np.where(raw, count + 1, 0)
+        confirmed = raw & (count >= self.confirm)
+        ttc_all = np.full(len(all_keys), np.inf)
+        ttc_all[at_new] = ttc
+        last = np.where(confirmed, t, last)
+        last_ttc = np.where(confirmed, ttc_all, last_ttc)
+        held = ~confirmed & (t - last <= self.hold + EPS)
+        warned = confirmed | held
+        out_ttc = np.where(confirmed, ttc_all, np.maximum(last_ttc - (t - last), 0.0))
+        keep = raw | held
+        self._keys, self._count, self._last, self._ttc = all_keys[keep], count[keep], last[keep], last_ttc[keep]
+        return all_keys[warned], out_ttc[warned]
+
+    def apply(self, t: float, fc: Forecast) -> Forecast:
+        keys, ttc = self.update(t, fc.keys(self.n), fc.ttc)
+        return dataclasses.replace(fc, i=keys // self.n, j=keys % self.n, ttc=ttc)
+
+
+class ThresholdLatch:
+    """Two-threshold latch on a per-pair score: on at >= `on`, off below `off` (off <= on)."""
+
+    def __init__(self, on: float, off: float):
+        if not off <= on:
+            raise ValueError(f"off ({off}) must not exceed on ({on})")
+        self.on, self.off = float(on), float(off)
+        self._warned = np.empty(0, np.int64)     # sorted keys warned at the last update
+
+    def update(self, keys: np.ndarray, score: np.ndarray) -> np.ndarray:
+        """Mask over `keys` (unique) of the pairs warned now; pairs absent have score 0."""
+        keys = np.asarray(keys, np.int64)
+        was = np.isin(keys, self._warned, assume_unique=True)
+        warned = (score >= self.on) | (was & (score >= self.off))
+        self._warned = np.sort(keys[warned])
+        return warned
+
+
+class HysteresisPredictor:
+    """A predictor with `hold` / `confirm` applied to its pair warnings."""
+
+    def __init__(self, inner, hysteresis: Hysteresis):
+        self.inner, self.hysteresis = inner, hysteresis
+        self.name = inner.name
+        self.options = inner.options
+        self.Options = inner.Options
+
+    def attach(self, sim) -> None:
+        hook = getattr(self.inner, "attach", None)
+        if hook is not None:
+            hook(sim)
+
+    def predict(self, obs) -> Forecast:
+        return self.hysteresis.apply(obs.t, self.inner.predict(obs))
+
+    def __getattr__(self, name):      # the wrapped predictor's own extras (e.g. scores)
+        if name == "inner":
+            raise AttributeError(name)
+        return getattr(self.inner, name)
+
+
+def with_hysteresis(predictor, options, n_bodies: int):
+    hold, confirm = getattr(options, "hold", 0.0), getattr(options, "confirm", 1)
+    if hold <= 0 and confirm <= 1:
+        return predictor
+    return HysteresisPredictor(predictor, Hysteresis(n_bodies, hold, confirm))
