@@ -45,7 +45,7 @@ SAMPLE_SEED = 20111      # fixed draws: deterministic, smooth in time
 class CollisionProbabilityOptions(Options):
     velocity: Literal["measured", "estimated", "tracked"] = Field(
         "tracked", description="where the means and covariances come from (tracked: the filter)")
-    p_on: float = Field(0.3, gt=0, le=1, description="warn when the probability reaches this")
+    p_on: float = Field(0.6, gt=0, le=1, description="warn when the probability reaches this")
     p_off: float = Field(0.15, ge=0, le=1, description="stop warning when it falls below this")
     samples: int = Field(512, ge=16, le=65536, description="quasi-random draws per pair (a power of 2 is best)")
     cutoff: float = Field(5.0, gt=0, le=20, description="pairs farther than this many standard "

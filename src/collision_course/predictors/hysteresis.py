@@ -59,7 +59,8 @@ class Hysteresis:
         last_ttc = np.where(confirmed, ttc_all, last_ttc)
         held = ~confirmed & (t - last <= self.hold + EPS)
         warned = confirmed | held
-        out_ttc = np.where(confirmed, ttc_all, np.maximum(last_ttc - (t - last), 0.0))
+        with np.errstate(invalid="ignore"):           # never-confirmed pairs: inf - inf, unused
+            out_ttc = np.where(confirmed, ttc_all, np.maximum(last_ttc - (t - last), 0.0))
         keep = raw | held
         self._keys, self._count, self._last, self._ttc = all_keys[keep], count[keep], last[keep], last_ttc[keep]
         return all_keys[warned], out_ttc[warned]

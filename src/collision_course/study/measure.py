@@ -18,7 +18,8 @@ from pathlib import Path
 from typing import Any, Callable
 
 from ..errors import PluginError, UserError
-from ..predictors import PREDICTORS
+from ..predictors import PREDICTORS, build_predictor
+from ..predictors.hysteresis import Hysteresis, ThresholdLatch
 from ..sim.types import Forecast
 from ..registry import UnknownName
 from ..scenario.loader import read_yaml, scenario_from_data
@@ -31,24 +32,48 @@ DEFAULT_PREDICTORS = "los,cpa,cone,rollout"
 DEFAULT_HORIZONS = "1,2,3,5"
 
 
+VELOCITIES = ("measured", "estimated", "tracked")
+# thresholds swept for predictors that warn on a score (collision_probability's p_on)
+SWEEP_LEVELS = (0.01, 0.02, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 0.99)
+
+
 @dataclass(frozen=True)
 class Entry:
-    """One requested predictor: `kind` or `kind:estimated` / `kind:measured` on the command line."""
+    """One requested predictor: `kind[:velocity][:option=value...]` on the command line,
+    e.g. `cpa:estimated`, `cpa:tracked:hold=0.5:confirm=2`, `collision_probability:p_on=0.4`."""
 
     label: str
     kind: str
     velocity: str | None = None
+    options: tuple[tuple[str, Any], ...] = ()
+
+
+def _value(text: str) -> Any:
+    for cast in (int, float):
+        try:
+            return cast(text)
+        except ValueError:
+            pass
+    return {"true": True, "false": False}.get(text.lower(), text)
 
 
 def parse_predictors(text: str) -> list[Entry]:
     out = []
     for item in [s.strip() for s in text.split(",") if s.strip()]:
-        kind, _, vel = item.partition(":")
+        kind, *parts = item.split(":")
         if kind not in PREDICTORS:
             raise UserError(f"--predictors: {UnknownName('predictor', kind, PREDICTORS.names())}")
-        if vel and vel not in ("measured", "estimated"):
-            raise UserError(f"--predictors: {item!r}: expected {kind}:measured or {kind}:estimated")
-        out.append(Entry(item, kind, vel or None))
+        vel, opts = None, []
+        for part in parts:
+            if part in VELOCITIES and vel is None and not opts:
+                vel = part
+            elif "=" in part and part.split("=", 1)[0] and part.split("=", 1)[1]:
+                key, value = part.split("=", 1)
+                opts.append((key, _value(value)))
+            else:
+                raise UserError(f"--predictors: {item!r}: expected {kind}[:measured|:estimated|:tracked]"
+                                f"[:option=value...], got {part!r}")
+        out.append(Entry(item, kind, vel, tuple(opts)))
     if not out:
         raise UserError("--predictors: expected a comma-separated list such as los,cpa")
     if len({e.label for e in out}) < len(out):
@@ -72,6 +97,12 @@ class Watcher:
     def __init__(self, entry: Entry, horizon: float, base_options: dict, sim: Simulation):
         cls = PREDICTORS.get(entry.kind)
         opts = dict(base_options) | {"horizon": horizon}
+        for name, value in entry.options:            # `tracking.accel=0.5` sets a nested option
+            head, _, rest = name.partition(".")
+            if rest:
+                opts[head] = dict(opts.get(head) or {}) | {rest: value}
+            else:
+                opts[name] = value
         if entry.velocity:
             opts["velocity"] = entry.velocity
         try:
@@ -79,13 +110,15 @@ class Watcher:
         except ValueError as exc:
             raise UserError(f"predictor {entry.label} at horizon {horizon:g}: {exc}") from None
         self.entry, self.horizon, self.n = entry, horizon, sim.table.n
-        self.predictor = cls(options, sim.table)
+        self.options = options
+        self.predictor = build_predictor(cls, options, sim.table)
         if hasattr(self.predictor, "attach"):
             self.predictor.attach(sim)
         self.tracker = EpisodeTracker()
         self.cache = NeighbourCache()
         self.seconds = 0.0
         self.steps = 0
+        self.sweep = SweepLevel.for_options(options, self.n) if hasattr(self.predictor, "scores") else []
 
     def watch(self, obs) -> None:
         mine = replace(obs, _tree=None, neighbours=self.cache)
@@ -94,6 +127,34 @@ class Watcher:
         self.seconds += time.perf_counter() - t0
         self.steps += 1
         self.tracker.update(obs.t, fc.keys(self.n))
+        if self.sweep:
+            keys, value, ttc = self.predictor.scores()
+            for level in self.sweep:
+                level.update(obs.t, keys, value, ttc)
+
+
+class SweepLevel:
+    """The predictor's warnings had its threshold been `level` (same draws, same tracks):
+    a point of the operating curve, computed in the same run from the per-pair scores."""
+
+    def __init__(self, level: float, off: float, n: int, hold: float, confirm: int):
+        self.level = level
+        self.latch = ThresholdLatch(level, off)
+        self.hysteresis = Hysteresis(n, hold, confirm) if hold > 0 or confirm > 1 else None
+        self.tracker = EpisodeTracker()
+
+    @classmethod
+    def for_options(cls, options, n: int) -> list["SweepLevel"]:
+        on, off = options.p_on, options.p_off
+        return [cls(x, x * off / on, n, options.hold, options.confirm)
+                for x in sorted(set(SWEEP_LEVELS) | {on})]
+
+    def update(self, t, keys, value, ttc) -> None:
+        warned = self.latch.update(keys, value)
+        k = keys[warned]
+        if self.hysteresis is not None:
+            k, _ = self.hysteresis.update(t, k, ttc[warned])
+        self.tracker.update(t, k)
 
 
 class FanOut:
@@ -136,6 +197,7 @@ class SeedRun:
     results: list[dict] = field(default_factory=list)
     episodes: dict[tuple[str, float], list[Episode]] = field(default_factory=dict)
     errors: dict[tuple[str, float], dict[int, int]] = field(default_factory=dict)
+    sweeps: dict[tuple[str, float], list[dict]] = field(default_factory=dict)
 
 
 def base_options(sc, kind: str) -> dict:
@@ -168,6 +230,10 @@ def run_seed(data: dict, src: str, seed: int, entries: list[Entry], horizons: li
         out.episodes[key], out.errors[key] = eps, s.errors_by_pair
         out.results.append({"predictor": w.entry.label, "horizon": w.horizon, **s.as_dict(),
                             "cost_ms_per_step": 1000.0 * w.seconds / max(w.steps, 1)})
+        if w.sweep:
+            out.sweeps[key] = [{"threshold": lv.level, "operating": lv.level == w.options.p_on,
+                                **score(lv.tracker.finish(), out.contacts, horizon=w.horizon, min_lead=lead,
+                                        t_end=sim.t, n_robots=sim.nr).as_dict()} for lv in w.sweep]
     return out
 
 
@@ -208,9 +274,51 @@ def report_of(first, path, entries: list[Entry], horizons: list[float], runs: li
             agg["warnings_per_robot_minute"] = agg["intervals"]["warnings_per_robot_minute"]["mean"]
             report["results"].append({"predictor": e.label, "horizon": h, **agg,
                                       "lead_times": sorted(x for s in per_seed for x in s["lead_times"]),
-                                      "per_seed": [{k: v for k, v in s.items() if k != "lead_times"}
+                                      "per_seed": [{k: v for k, v in s.items()
+                                                    if k not in ("lead_times", "lead_first_times")}
                                                    for s in per_seed]})
+    report["curves"] = curves_of(first, entries, horizons, runs)
     return report
+
+
+CURVE_FIELDS = ("caught", "missed", "false_alarms", "precision", "recall", "lead_median",
+                "lead_first_median", "warnings_per_robot_minute")
+
+
+def _point(per_seed: list[dict]) -> dict:
+    agg = aggregate(per_seed)
+    out = {k: agg[k] for k in CURVE_FIELDS if k in agg}
+    out["warnings_per_robot_minute"] = agg["intervals"]["warnings_per_robot_minute"]["mean"]
+    return out
+
+
+def curves_of(first, entries: list[Entry], horizons: list[float], runs: list[SeedRun]) -> list[dict]:
+    """Operating curves, pooled over seeds: for a scored predictor, its threshold swept at each
+    horizon; for every predictor, the horizon swept (the horizon is the threshold of cpa, cone
+    and los: warn when the time to contact is within it). `operating` marks the point the
+    scenario chose (its p_on; its horizon when the scenario's predictor is of that kind)."""
+    out: list[dict] = []
+    for e in entries:
+        for h in horizons:
+            key = (e.label, h)
+            if runs and key in runs[0].sweeps:
+                n_levels = len(runs[0].sweeps[key])
+                points = []
+                for k in range(n_levels):
+                    per_seed = [r.sweeps[key][k] for r in runs]
+                    points.append({"threshold": per_seed[0]["threshold"],
+                                   "operating": per_seed[0]["operating"], **_point(per_seed)})
+                out.append({"predictor": e.label, "horizon": h, "parameter": "p_on", "points": points})
+        if len(horizons) > 1:
+            chosen = first.predictor.options.get("horizon", 3.0) if first.predictor.kind == e.kind else None
+            points = []
+            for h in horizons:
+                per_seed = [next(x for x in r.results if x["predictor"] == e.label and x["horizon"] == h)
+                            for r in runs]
+                points.append({"threshold": h, "operating": chosen is not None and abs(h - chosen) < 1e-9,
+                               **_point(per_seed)})
+            out.append({"predictor": e.label, "horizon": None, "parameter": "horizon", "points": points})
+    return out
 
 
 def default_entries(path: str | Path) -> tuple[list[Entry], list[str]]:

@@ -6,7 +6,10 @@ Definitions (the issue's, made exact here):
 - A contact (the begin of a contact episode) is *caught* when an episode of the same pair
   started at least `min_lead` before it and the contact falls within that episode's claim,
   i.e. no later than `last + horizon`. Lead time = contact time - start of that episode (the
-  latest-starting qualifying episode, so a flicker never inflates the lead). Otherwise the
+  latest-starting qualifying episode, so a flicker never inflates the lead; the tables use
+  this one). Beside it, `lead_first` is measured from the first warning of the episodes that
+  caught the contact (the earliest-starting qualifying one): equal without flicker, larger
+  when a warning broke off and restarted before the contact. Otherwise the
   contact is *missed*: a warning that starts less than `min_lead` ahead is too late to act on.
 - An episode is a *false alarm* when the pair never touches within [start, last + horizon].
   An episode whose window runs past the end of the run without a contact is *censored*:
@@ -57,11 +60,14 @@ class Score:
     lead_min: float | None
     warnings_per_robot_minute: float
     errors_by_pair: dict[int, int] = field(repr=False)
+    lead_first_times: list[float] = field(default_factory=list, repr=False)
+    lead_first_median: float | None = None
 
     def as_dict(self) -> dict:
         out = asdict(self)
         out.pop("errors_by_pair")
         out["lead_times"] = [round(x, 6) for x in self.lead_times]
+        out["lead_first_times"] = [round(x, 6) for x in self.lead_first_times]
         return out
 
 
@@ -90,11 +96,22 @@ def _by_key(episodes: list[Episode]) -> dict[int, list[Episode]]:
     return out
 
 
+def _qualifying(contact: Episode, warnings: list[Episode], horizon: float, min_lead: float) -> list[float]:
+    """Starts of the warning episodes that catch this contact."""
+    tc = contact.start
+    return [w.start for w in warnings if w.start <= tc - min_lead + EPS and tc <= w.last + horizon + EPS]
+
+
 def _catch(contact: Episode, warnings: list[Episode], horizon: float, min_lead: float) -> float | None:
     """Lead time of the latest episode that caught this contact, or None (missed)."""
-    tc = contact.start
-    ok = [w.start for w in warnings if w.start <= tc - min_lead + EPS and tc <= w.last + horizon + EPS]
-    return tc - max(ok) if ok else None
+    ok = _qualifying(contact, warnings, horizon, min_lead)
+    return contact.start - max(ok) if ok else None
+
+
+def _catch_first(contact: Episode, warnings: list[Episode], horizon: float, min_lead: float) -> float | None:
+    """Lead time of the first warning among the episodes that caught this contact, or None."""
+    ok = _qualifying(contact, warnings, horizon, min_lead)
+    return contact.start - min(ok) if ok else None
 
 
 def _verdict(w: Episode, contacts: list[Episode], horizon: float, t_end: float) -> str:
@@ -109,7 +126,7 @@ def score(warnings: list[Episode], contacts: list[Episode], *, horizon: float, m
           t_end: float, n_robots: int) -> Score:
     """Match warning episodes to contact episodes pair by pair (see the module docstring)."""
     w_by, c_by = _by_key(warnings), _by_key(contacts)
-    leads, errors, missed = [], {}, 0
+    leads, firsts, errors, missed = [], [], {}, 0
     for key, cs in c_by.items():
         for c in cs:
             lead = _catch(c, w_by.get(key, []), horizon, min_lead)
@@ -118,6 +135,7 @@ def score(warnings: list[Episode], contacts: list[Episode], *, horizon: float, m
                 errors[key] = errors.get(key, 0) + 1
             else:
                 leads.append(lead)
+                firsts.append(_catch_first(c, w_by[key], horizon, min_lead))
     verdicts = {"true": 0, "false": 0, "censored": 0}
     for key, ws in w_by.items():
         for w in ws:
@@ -130,7 +148,8 @@ def score(warnings: list[Episode], contacts: list[Episode], *, horizon: float, m
     med, p10, lo = lead_stats(leads)
     minutes = n_robots * t_end / 60.0
     return Score(len(contacts), tp, missed, fa, verdicts["censored"], len(warnings), p, r, f1_of(p, r),
-                 sorted(leads), med, p10, lo, len(warnings) / minutes if minutes > 0 else 0.0, errors)
+                 sorted(leads), med, p10, lo, len(warnings) / minutes if minutes > 0 else 0.0, errors,
+                 sorted(firsts), lead_stats(firsts)[0])
 
 
 class EpisodeTracker:
@@ -232,8 +251,10 @@ def aggregate(per_seed: list[dict]) -> dict:
     p = ratio(counts["caught"], counts["caught"] + counts["false_alarms"])
     r = ratio(counts["caught"], counts["contacts"])
     med, p10, lo = lead_stats(leads)
+    firsts = [x for s in per_seed for x in s.get("lead_first_times", [])]
     out = counts | {"precision": p, "recall": r, "f1": f1_of(p, r), "lead_median": med,
-                    "lead_p10": p10, "lead_min": lo, "seeds": len(per_seed)}
+                    "lead_p10": p10, "lead_min": lo, "lead_first_median": lead_stats(firsts)[0],
+                    "seeds": len(per_seed)}
     fields = INTERVAL_FIELDS + (("cost_ms_per_step",) if "cost_ms_per_step" in per_seed[0] else ())
     out["intervals"] = {f: mean_ci([s.get(f) for s in per_seed], RATES.get(f)) for f in fields}
     return out
