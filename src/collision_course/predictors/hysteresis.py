@@ -7,6 +7,7 @@ warning. Two standard cures, both per pair and vectorised over sorted pair keys:
 
 - `confirm: N` (M-of-M confirmation): a warning starts only after the raw test has held on N
   consecutive steps, which removes single-step blips at the cost of (N - 1) steps of lead.
+  A warning already on (held) is not re-confirmed: the raw test refreshes it at once.
 - `hold: SECONDS` (a hold timer): once started, a warning persists until its raw test has not
   held for that long; its time to contact counts down from the last raw value meanwhile.
 - `ThresholdLatch` (two thresholds, for scored tests such as `collision_probability`): a pair
@@ -36,6 +37,7 @@ class Hysteresis:
         self._count = np.empty(0, np.int64)   # consecutive raw steps up to the last update (0: none)
         self._last = np.empty(0)              # time of the last confirmed raw step (-inf: never)
         self._ttc = np.empty(0)               # time to contact then
+        self._on = np.empty(0, bool)          # warned at the last update
 
     def update(self, t: float, keys: np.ndarray, ttc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The raw warned pairs at t -> the pairs warned after hysteresis (sorted keys, ttc)."""
@@ -47,12 +49,13 @@ class Hysteresis:
         last = np.full(len(all_keys), -np.inf)
         last_ttc = np.full(len(all_keys), np.inf)
         at_old = np.searchsorted(all_keys, self._keys)
-        count[at_old], last[at_old], last_ttc[at_old] = self._count, self._last, self._ttc
+        on = np.zeros(len(all_keys), bool)
+        count[at_old], last[at_old], last_ttc[at_old], on[at_old] = self._count, self._last, self._ttc, self._on
         raw = np.zeros(len(all_keys), bool)
         at_new = np.searchsorted(all_keys, keys)
         raw[at_new] = True
         count = np.where(raw, count + 1, 0)
-        confirmed = raw & (count >= self.confirm)
+        confirmed = raw & ((count >= self.confirm) | on)
         ttc_all = np.full(len(all_keys), np.inf)
         ttc_all[at_new] = ttc
         last = np.where(confirmed, t, last)
@@ -62,7 +65,8 @@ class Hysteresis:
         with np.errstate(invalid="ignore"):           # never-confirmed pairs: inf - inf, unused
             out_ttc = np.where(confirmed, ttc_all, np.maximum(last_ttc - (t - last), 0.0))
         keep = raw | held
-        self._keys, self._count, self._last, self._ttc = all_keys[keep], count[keep], last[keep], last_ttc[keep]
+        self._keys, self._count, self._last = all_keys[keep], count[keep], last[keep]
+        self._ttc, self._on = last_ttc[keep], warned[keep]
         return all_keys[warned], out_ttc[warned]
 
     def apply(self, t: float, fc: Forecast) -> Forecast:

@@ -32,17 +32,17 @@ def _with_ci(r: dict, key: str) -> str:
 
 def markdown_table(report: dict) -> str:
     many = len(report["seeds"]) > 1
-    head = ("| predictor | horizon s | caught | missed | false alarms | precision | recall | F1 | "
-            "lead median s | lead p10 s | lead min s | warnings /robot-min | cost ms/step |")
+    head = ("| predictor | horizon s | caught | missed | false alarms | precision | warnings /robot-min | "
+            "recall | F1 | lead median s | first-warning lead median s | lead p10 s | lead min s | cost ms/step |")
     rows = [head, "|" + "|".join(["---"] * (head.count("|") - 1)) + "|"]
     for r in report["results"]:
         p = _with_ci(r, "precision") if many else _num(r["precision"])
         rec = _with_ci(r, "recall") if many else _num(r["recall"])
         f1 = _with_ci(r, "f1") if many else _num(r["f1"])
         rows.append(f"| {r['predictor']} | {r['horizon']:g} | {r['caught']} | {r['missed']} | "
-                    f"{r['false_alarms']} | {p} | {rec} | {f1} | {_num(r['lead_median'])} | "
-                    f"{_num(r['lead_p10'])} | {_num(r['lead_min'])} | "
-                    f"{_num(r['warnings_per_robot_minute'])} | {_num(r['cost_ms_per_step'], '{:.3f}')} |")
+                    f"{r['false_alarms']} | {p} | {_num(r['warnings_per_robot_minute'])} | {rec} | {f1} | "
+                    f"{_num(r['lead_median'])} | {_num(r.get('lead_first_median'))} | "
+                    f"{_num(r['lead_p10'])} | {_num(r['lead_min'])} | {_num(r['cost_ms_per_step'], '{:.3f}')} |")
     return "\n".join(rows) + "\n"
 
 
@@ -55,7 +55,10 @@ def markdown(report: dict, plots: list[str]) -> str:
              f"{report['min_lead']:g} s.", "",
              "A contact is caught when a warning of that pair began at least min_lead before it; a "
              "warning episode with no contact of its pair before its end plus the horizon is a "
-             "false alarm. Precision = caught / (caught + false alarms); recall = caught / contacts."
+             "false alarm. Precision = caught / (caught + false alarms); recall = caught / contacts. "
+             "Lead (the one the tables and plots use) is measured from the start of the latest "
+             "warning episode that caught the contact; first-warning lead from the earliest one "
+             "(they differ when a warning broke off and restarted before the contact)."
              + (" Brackets: 95% Student-t interval over seeds; counts are pooled." if len(seeds) > 1 else ""),
              "", markdown_table(report)]
     lines += [f"![{Path(p).stem}]({Path(p).name})" for p in plots]
@@ -157,9 +160,52 @@ def _timeline_row(ax, run, labels, h, key) -> None:
     ax.grid(axis="x", alpha=0.3)
 
 
+def plot_operating_curves(report: dict, path: Path) -> bool:
+    """Precision against recall and median lead against alert rate, one line per curve of
+    measure.json's `curves` (a swept threshold, or the horizon); the scenario's operating point
+    ringed. False when there is no curve to draw (one horizon and no scored predictor)."""
+    curves = report.get("curves", [])
+    if not curves:
+        return False
+    fig = _figure(figsize=(10, 4.2), layout="constrained")
+    ax_pr, ax_lead = fig.subplots(1, 2)
+    for k, c in enumerate(curves):
+        pts = c["points"]
+        label = (f"{c['predictor']} @ {c['horizon']:g} s, p_on swept" if c["parameter"] == "p_on"
+                 else f"{c['predictor']}, horizon swept")
+        style = "-" if c["parameter"] == "p_on" else "--"
+        nan = float("nan")
+        rec = [p["recall"] if p["recall"] is not None else nan for p in pts]
+        prec = [p["precision"] if p["precision"] is not None else nan for p in pts]
+        rate = [p["warnings_per_robot_minute"] for p in pts]
+        lead = [p["lead_median"] if p["lead_median"] is not None else nan for p in pts]
+        line, = ax_pr.plot(rec, prec, style, marker=".", color=f"C{k % 10}", label=label)
+        ax_lead.plot(rate, lead, style, marker=".", color=line.get_color())
+        for p, x, y, xr, yl in zip(pts, rec, prec, rate, lead):
+            if p["operating"]:
+                ax_pr.plot([x], [y], "o", ms=11, mfc="none", mec=line.get_color(), mew=2)
+                ax_lead.plot([xr], [yl], "o", ms=11, mfc="none", mec=line.get_color(), mew=2)
+                ax_pr.annotate(f"{p['threshold']:g}", (x, y), textcoords="offset points", xytext=(6, 6),
+                               fontsize="small", color=line.get_color())
+    ax_pr.set(xlabel="recall", ylabel="precision", title="Precision against recall", xlim=(-0.02, 1.02),
+              ylim=(-0.02, 1.02))
+    ax_lead.set(xlabel="warnings per robot-minute", ylabel="median lead (s)",
+                title="Lead time against alert rate")
+    ax_lead.set_xscale("log")
+    for ax in (ax_pr, ax_lead):
+        ax.grid(alpha=0.3)
+    ax_pr.legend(fontsize="x-small", loc="lower left")
+    fig.suptitle(f"Operating curves, {report['scenario']} ({len(report['seeds'])} seed(s)); "
+                 "ringed: the scenario's choice", fontsize="medium")
+    _save(fig, path)
+    return True
+
+
 def write_plots(report: dict, runs, out: Path) -> list[str]:
     paths = [out / "precision_recall.png", out / "lead_time.png", out / "timeline.png"]
     plot_precision_recall(report, paths[0])
     plot_lead_times(report, paths[1])
     plot_timeline(report, runs[0], paths[2])
+    if plot_operating_curves(report, out / "operating_curve.png"):
+        paths.append(out / "operating_curve.png")
     return [str(p) for p in paths]
