@@ -43,6 +43,8 @@ from pydantic import Field
 from ..sim.geometry import pair_difference
 from ..sim.walls import Walls
 from ..sim.types import SLOW, SPEED_UP, TURN
+from ..predictors.base import VelocitySource
+from ..predictors.tracking import TrackingOptions
 from .base import POLICIES, Options
 from .clearance import Neighbours, body_margin, closest_gap, first_clear, wall_margin
 from .deadlock import StuckDetector
@@ -54,6 +56,10 @@ class PriorityOptions(Options):
     factor: float = Field(0.5, gt=0, lt=1, description="speed multiplier for the yielding robot")
     turn_angle: float = Field(30.0, gt=0, le=180, description="heading change at equal priority, deg")
     turn_direction: Literal["right", "left"] = "right"
+    velocity: Literal["measured", "estimated", "tracked"] = Field(
+        "measured", description="what it acts on: the sensed states, finite differences, or the "
+                                "Kalman filter's (as the predictors' velocity option)")
+    tracking: TrackingOptions = Field(default_factory=TrackingOptions, description="the filter of velocity: tracked")
     hold: float = Field(0.5, ge=0, description="s a conflict stays latched after its last warning")
     release_clearance: float = Field(0.25, ge=0, description="m of gap the preferred velocities must "
                                      "keep before a latched conflict is released (hysteresis)")
@@ -108,12 +114,14 @@ class PriorityAvoidance:
         self.walls = Walls.from_scenario(scenario)
         self.neighbours = Neighbours()
         self.pairs = Latch(options.hold)
+        self.velocity = VelocitySource(options.velocity, options.tracking)
         self.wall_pairs = Latch(options.hold)
         nr = table.n_robots
         self.stuck = StuckDetector(nr, scenario.world.dt, table.nominal_speed[:nr],
                                    window=options.deadlock_window, hold=2.0)
 
     def adjust(self, obs, preferred, forecast, ctx):
+        obs = self.velocity(obs)
         n, nr = self.table.n, self.table.n_robots
         unsafe = lambda a, b: self._unsafe_release(a, b, obs, preferred)  # noqa: E731
         i, j = self.pairs.update(forecast.i * n + forecast.j, obs.t, n, unsafe)

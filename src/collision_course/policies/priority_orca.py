@@ -36,6 +36,8 @@ from ..sim.walls import Walls
 from ..sim.world import substeps_for
 from . import orca_core
 from ..sim.types import Command
+from ..predictors.base import VelocitySource
+from ..predictors.tracking import TrackingOptions
 from .base import POLICIES, Options
 from .deadlock import StuckDetector, rotate
 from .flags import deviation_flags
@@ -53,6 +55,10 @@ class PriorityORCAOptions(Options):
     deadlock_window: float = Field(2.0, gt=0, description="s without progress before a robot counts as stuck")
     deadlock_angle: float = Field(60.0, ge=0, le=120, description="deg the stuck robot turns its preferred velocity")
     turn_direction: Literal["right", "left"] = Field("right", description="side of the deadlock break")
+    velocity: Literal["measured", "estimated", "tracked"] = Field(
+        "measured", description="what it acts on: the sensed states, finite differences, or the "
+                                "Kalman filter's (as the predictors' velocity option)")
+    tracking: TrackingOptions = Field(default_factory=TrackingOptions, description="the filter of velocity: tracked")
 
 
 def responsibility(pi, pj, j_free: np.ndarray, split: str) -> np.ndarray:
@@ -70,6 +76,7 @@ class PriorityORCA:
 
     def __init__(self, options, table, scenario):
         self.options = options
+        self.velocity = VelocitySource(options.velocity, options.tracking)
         self.table = table
         self.walls = Walls.from_scenario(scenario)
         self._flags = np.zeros(table.n_robots, np.int8)
@@ -83,6 +90,7 @@ class PriorityORCA:
         self.lag = scenario.world.dt / substeps_for(scenario)
 
     def adjust(self, obs, preferred, forecast, ctx):
+        obs = self.velocity(obs)
         nr, o = self.table.n_robots, self.options
         vmax = (self.table.top_speed if o.max_speed == "top" else self.table.nominal_speed)[:nr].copy()
         vmax = np.maximum(vmax, preferred.speed)
