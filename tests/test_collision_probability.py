@@ -46,9 +46,10 @@ def test_probability_falls_with_the_miss_distance(S):
     draws, 0.01), and falling from the head-on value to almost nothing over 1.2 m."""
     misses = np.linspace(0.0, 1.2, 25)
     ps = [one((2.0, m), (-1.0, 0.0), S)[0] for m in misses]
-    assert ps[0] - ps[-1] > 0.3 and ps[-1] < 0.05
+    assert ps[0] - ps[-1] > 0.3
     assert all(b <= a + 0.01 for a, b in zip(ps, ps[1:])), ps
     assert ps[0] == pytest.approx(monte_carlo((2.0, 0.0), (-1.0, 0.0), S), abs=0.03)
+    assert ps[-1] == pytest.approx(monte_carlo((2.0, 1.2), (-1.0, 0.0), S), abs=0.03)
 
 
 @pytest.mark.parametrize("dp, dv, S", [

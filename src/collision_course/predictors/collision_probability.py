@@ -5,15 +5,16 @@ relative state of a pair, r = p_j - p_i and v = v_j - v_i, is Gaussian with the 
 covariances (independent tracks). The pair collides within the horizon H when
 min over t in [0, H] of |r + v t| <= R. That set is a swept capsule in (r, v) space with no
 closed-form Gaussian measure, so the probability is *sampled*: M fixed quasi-random standard
-normal draws (scrambled Sobol, fixed seed, mapped through the normal quantile) are mapped
+normal draws (Halton points in bases 2, 3, 5, 7 through the normal quantile, and their mirror
+images -z, so the set is symmetric with mean exactly zero) are mapped
 through each pair's covariance factor and tested with the exact constant-velocity contact time.
 
 Why sampled, not analytic or bounded: the short-encounter formula of orbital conjunction
 analysis (the miss distance at the closest approach taken as 1-D Gaussian) fails exactly where
 robots live, at close range, low relative speed and a horizon that cuts the encounter short;
 bounds (Chebyshev, Boole over time) are loose by large factors and would shift every threshold.
-Sampling is exact up to its error, sqrt(p (1 - p) / M) <= 0.022 at M = 512 (less with Sobol
-points), and because the same draws are used every step, p moves smoothly as the states do
+Sampling is exact up to its error, sqrt(p (1 - p) / M) <= 0.022 at M = 512 (less with
+quasi-random points), and because the same draws are used every step, p moves smoothly as the states do
 and the result is deterministic.
 
 Pairs are screened before sampling: if the mean trajectory's closest approach within the
@@ -39,7 +40,6 @@ from .hysteresis import ThresholdLatch
 from typing import Literal
 
 CHUNK = 1 << 16          # pair-samples per block: bounds memory on large scenarios
-SAMPLE_SEED = 20111      # fixed draws: deterministic, smooth in time
 
 
 class CollisionProbabilityOptions(Options):
@@ -58,13 +58,26 @@ class CollisionProbabilityOptions(Options):
         return self
 
 
-def normal_draws(m: int, seed: int = SAMPLE_SEED) -> np.ndarray:
-    """(m, 4) standard normal quasi-random draws: scrambled Sobol through the normal quantile."""
-    from scipy.stats import norm, qmc
+def halton(m: int, bases=(2, 3, 5, 7), skip: int = 1) -> np.ndarray:
+    """(m, len(bases)) Halton points in (0, 1): radical inverses of 1..m, vectorised by digit."""
+    k = np.arange(skip, skip + m, dtype=np.int64)
+    out = np.zeros((m, len(bases)))
+    for d, b in enumerate(bases):
+        n, f = k.copy(), 1.0 / b
+        while n.any():
+            out[:, d] += f * (n % b)
+            n //= b
+            f /= b
+    return out
 
-    bits = int(np.ceil(np.log2(max(m, 2))))
-    u = qmc.Sobol(d=4, scramble=True, seed=seed).random_base2(bits)[:m]
-    return norm.ppf(np.clip(u, 1e-12, 1 - 1e-12))
+
+def normal_draws(m: int) -> np.ndarray:
+    """(m, 4) standard normal quasi-random draws: Halton points through the normal quantile,
+    with their mirror images (-z), so the set is symmetric and its mean is exactly zero."""
+    from scipy.special import ndtri
+
+    half = ndtri(halton((m + 1) // 2))
+    return np.concatenate([half, -half])[:m]
 
 
 def pair_probability(dp: np.ndarray, dv: np.ndarray, S: np.ndarray, R: np.ndarray, horizon: float,
