@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from collision_course.predictors import PREDICTORS, build_predictor
-from collision_course.predictors.hysteresis import Hysteresis, HysteresisPredictor, ThresholdLatch
+from collision_course.predictors import PREDICTORS
+from collision_course.predictors.hysteresis import Hysteresis, ThresholdLatch, WarningHysteresis
 from collision_course.sim.state import BodyTable, Observation
 from collision_course.study.scoring import EpisodeTracker
 
@@ -57,13 +57,47 @@ def test_latch_is_one_episode_where_one_threshold_flickers():
     assert flips(one) > 1 and flips(lat) == 1
 
 
-def test_defaults_leave_predictors_unwrapped_and_options_wrap_any():
+def test_defaults_pass_through_and_options_apply_to_any_predictor():
     tab = BodyTable(("a", "b"), 2, np.full(2, 0.2), np.ones(2), np.ones(2), np.ones(2), np.arange(2))
-    for kind in ("cpa", "los", "cone"):
+    for kind in ("cpa", "los", "cone", "collision_probability"):
         cls = PREDICTORS.get(kind)
-        assert not isinstance(build_predictor(cls, cls.Options(), tab), HysteresisPredictor)
-        wrapped = build_predictor(cls, cls.Options(hold=0.3, confirm=2), tab)
-        assert isinstance(wrapped, HysteresisPredictor) and wrapped.name == kind
+        assert not WarningHysteresis.for_predictor(cls.Options(), tab).active
+        pred = cls(cls.Options(), tab)
+        h = WarningHysteresis.for_predictor(cls.Options(hold=0.3, confirm=2), tab)
         pos, vel = np.array([[-1.0, 0.0], [1.0, 0.0]]), np.array([[1.0, 0.0], [-1.0, 0.0]])
-        seen = [len(wrapped.predict(Observation(k * DT, k, pos + vel * k * DT, vel, tab))) for k in range(4)]
-        assert seen[0] == 0 and seen[2] == 1, (kind, seen)     # confirm 2: not on the first step
+        raw, seen = [], []
+        for k in range(4):
+            fc = pred.predict(Observation(k * DT, k, pos + vel * k * DT, vel, tab, None, 0.01, 0.01))
+            raw.append(len(fc))
+            seen.append(len(h(k * DT, fc)))
+        assert raw[1] == 1 and seen[0] == 0 and seen[2] == 1, (kind, raw, seen)   # confirm 2
+
+
+SCENARIO = """
+name: noisy_pair
+world: {bounds: [-6, -6, 6, 6], dt: 0.05, duration: 5}
+robots:
+  - {id: a, position: [-3, 0.15], heading: 0, goal: [5, 0.15], speed: 1.0, radius: 0.2}
+  - {id: b, position: [3, -0.15], heading: 180, goal: [-5, -0.15], speed: 1.0, radius: 0.2}
+sensing: {position_noise: 0.05, velocity_noise: 0.2}
+predictor: {kind: cpa, horizon: 2.0}
+avoidance: {kind: none}
+"""
+
+
+def test_the_simulation_applies_hold_and_confirm_to_its_warning_events(tmp_path):
+    from collision_course.scenario import load_scenario
+    from collision_course.scenario.schema import PluginSpec
+    from collision_course.sim.simulation import Simulation
+
+    path = tmp_path / "pair.yaml"
+    path.write_text(SCENARIO)
+    sc = load_scenario(path)
+
+    def warnings(**options):
+        sim = Simulation(sc, predictor=PluginSpec(kind="cpa", horizon=2.0, **options)).run()
+        return [e["t"] for e in sim.events if e["type"] == "warning"]
+
+    raw, held = warnings(), warnings(hold=0.5, confirm=2)
+    assert len(raw) > 3 and len(held) == 1          # the flicker is one warning
+    assert held[0] <= 1.9                           # contact near t = 2.8 s: still well ahead

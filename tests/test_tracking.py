@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from collision_course.predictors import PREDICTORS, build_predictor
-from collision_course.predictors.tracking import Tracker, TrackingOptions
+from collision_course.predictors import PREDICTORS
+from collision_course.sim.tracking import Tracker, TrackingOptions
 from collision_course.sim.state import BodyTable, Observation
 
 DT = 0.05
@@ -115,7 +115,7 @@ def test_tracked_velocity_is_accepted_by_every_predictor():
         assert opts.velocity == "tracked"
         if kind == "rollout":
             continue                                     # needs a simulation's world
-        pred = build_predictor(PREDICTORS.get(kind), opts, tab)
+        pred = PREDICTORS.get(kind)(opts, tab)
         pos = np.array([[-1.0, 0.0], [1.0, 0.0]])
         vel = np.array([[1.0, 0.0], [-1.0, 0.0]])
         for k in range(5):

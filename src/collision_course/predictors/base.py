@@ -2,16 +2,16 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import ClassVar, Literal, Protocol
+from typing import Any, ClassVar, Literal, Optional
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from ..registry import Registry
+from ..registry import PREDICTORS, Plugin
 from ..sim.state import BodyTable, Observation
-from ..sim.types import Forecast
+from ..sim.types import BuildContext, Forecast
 from ..sim.geometry import pair_difference
-from .tracking import Tracker, TrackingOptions
+from ..sim.tracking import TrackingOptions, VelocitySource
 
 
 class Options(BaseModel):
@@ -23,6 +23,9 @@ class Options(BaseModel):
         "measured", description="measured: the sensed velocities; estimated: finite differences "
                                 "of the observed positions only (all the thesis's robot has); "
                                 "tracked: a constant-velocity Kalman filter's estimates (tracking.py)")
+    pairs: Optional[list[tuple[str, str]]] = Field(
+        None, description="check only these pairs of body ids, e.g. [[r1, r2], [r3, r4]] (the "
+                          "thesis's fixed pairs, Figure 8); default: every pair (predictors/pairs.py)")
     tracking: TrackingOptions = Field(default_factory=TrackingOptions,
                                       description="the filter behind velocity: tracked")
     hold: float = Field(0.0, ge=0, le=3600, description="s a warning persists after its condition "
@@ -31,66 +34,35 @@ class Options(BaseModel):
                                                         "before a warning starts")
 
 
-class Predictor(Protocol):
-    name: ClassVar[str]
-    Options: ClassVar[type[BaseModel]]
+class Predictor(Plugin, registry=PREDICTORS):
+    """Base of every predictor: `class Mine(Predictor, name="mine")` registers it as `mine`.
 
-    def __init__(self, options: BaseModel, table: BodyTable) -> None: ...
-
-    def predict(self, obs: Observation) -> Forecast: ...
-
-
-PREDICTORS: Registry = Registry("predictor")
-
-
-def build_predictor(cls, options, table):
-    """The one place a predictor is made: the options every predictor shares (hold, confirm)
-    are applied around whatever it warns, the same way for all (hysteresis.py)."""
-    from .hysteresis import with_hysteresis
-
-    return with_hysteresis(cls(options, table), options, table.n)
-
-
-class VelocitySource:
-    """Gives a predictor the velocities its `velocity` option allows it to use.
-
-    `measured` passes the observation through. `estimated` replaces every velocity with
-    (p_now - p_prev) / (t_now - t_prev) of the *observed* positions, so sensing noise is
-    differentiated too, as it would be on a real robot. With no earlier sample (the first
-    step, or a repeated time) the estimate is zero: nothing is known to move yet.
-    `tracked` replaces positions and velocities with a Kalman filter's means and attaches its
-    `Tracks` (covariances, validity) to the observation (tracking.py).
-    One instance per predictor instance: the previous sample is private state.
+    `build` is how the simulation makes one: by default `cls(options, ctx.table)`; a predictor
+    that needs more of the run (rollout needs the world to fork) overrides it, so it gets what
+    it needs at construction instead of a handle on the simulation afterwards.
     """
 
-    def __init__(self, mode: str, tracking: TrackingOptions | None = None):
-        self.mode = mode
-        self._pos: np.ndarray | None = None
-        self._t: float | None = None
-        self.tracker = Tracker(tracking) if mode == "tracked" else None
+    Options: ClassVar[type[BaseModel]] = Options
+    options: Any
 
-    def __call__(self, obs: Observation) -> Observation:
-        if self.mode == "measured":
-            return obs
-        if self.tracker is not None:
-            tracks = self.tracker.update(obs)
-            return replace(obs, pos=tracks.pos, vel=tracks.vel, tracks=tracks, _tree=None)
-        vel = np.zeros_like(obs.pos)
-        if self._pos is not None and self._pos.shape == obs.pos.shape and obs.t > self._t:
-            vel = (obs.pos - self._pos) / (obs.t - self._t)
-        self._pos, self._t = obs.pos.copy(), obs.t
-        return replace(obs, vel=vel)
+    def __init__(self, options: Any, table: BodyTable) -> None:
+        self.options = options
+
+    @classmethod
+    def build(cls, options: Any, ctx: BuildContext) -> Predictor:
+        return cls(options, ctx.table)
+
+    def predict(self, obs: Observation) -> Forecast:
+        raise NotImplementedError
 
 
-class ConstantVelocityPredictor:
+class ConstantVelocityPredictor(Predictor):
     """Shared frame of the predictors that judge pairs from positions and velocities alone.
 
     Velocities come from the `velocity` option; candidates from the broad phase within a
     radius no pair touching within the horizon can exceed. A subclass says only how it judges
     the candidates: `judge(dp, dv, R) -> (on_course mask, time to contact)`.
     """
-
-    Options = Options
 
     def __init__(self, options, table):
         self.options = options

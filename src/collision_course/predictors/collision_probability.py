@@ -35,7 +35,7 @@ from pydantic import Field, model_validator
 
 from ..sim.geometry import contact_time
 from ..sim.types import Forecast
-from .base import PREDICTORS, Options, VelocitySource
+from .base import Options, Predictor, VelocitySource
 from .hysteresis import ThresholdLatch
 from typing import Literal
 
@@ -137,8 +137,7 @@ def _sampled(dp, dv, S, R, horizon, z):
     return p, ttc
 
 
-@PREDICTORS.register("collision_probability")
-class CollisionProbabilityPredictor:
+class CollisionProbabilityPredictor(Predictor, name="collision_probability"):
     Options = CollisionProbabilityOptions
 
     def __init__(self, options, table):

@@ -13,13 +13,14 @@ warning. Two standard cures, both per pair and vectorised over sorted pair keys:
 - `ThresholdLatch` (two thresholds, for scored tests such as `collision_probability`): a pair
   starts warning when its score reaches `on` and stops only when it falls below `off < on`.
 
-`with_hysteresis` wraps any predictor whose options ask for hold or confirm; with the defaults
-(hold 0, confirm 1) it returns the predictor itself, so nothing changes. Wall warnings pass
-through unchanged: walls are not noisy.
+`WarningHysteresis.for_predictor(options, table)` is what the simulation and `measure` apply
+to every predictor's forecast; with the defaults (hold 0, confirm 1) it passes the forecast
+through, so nothing changes. Wall warnings pass through unchanged: walls are not noisy.
 """
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 import numpy as np
 
@@ -92,31 +93,18 @@ class ThresholdLatch:
         return warned
 
 
-class HysteresisPredictor:
-    """A predictor with `hold` / `confirm` applied to its pair warnings."""
+class WarningHysteresis:
+    """The run's collaborator for `hold` / `confirm`, applied after the pair filter, the way
+    predictors/pairs.py applies `pairs:`: the predictor itself is untouched, so its own
+    per-pair state stays what it would be. Inactive (the defaults): passes forecasts through."""
 
-    def __init__(self, inner, hysteresis: Hysteresis):
-        self.inner, self.hysteresis = inner, hysteresis
-        self.name = inner.name
-        self.options = inner.options
-        self.Options = inner.Options
+    def __init__(self, n_bodies: int, hold: float = 0.0, confirm: int = 1):
+        self.active = hold > 0 or confirm > 1
+        self.filter = Hysteresis(n_bodies, hold, confirm)
 
-    def attach(self, sim) -> None:
-        hook = getattr(self.inner, "attach", None)
-        if hook is not None:
-            hook(sim)
+    @classmethod
+    def for_predictor(cls, options: Any, table) -> "WarningHysteresis":
+        return cls(table.n, getattr(options, "hold", 0.0), getattr(options, "confirm", 1))
 
-    def predict(self, obs) -> Forecast:
-        return self.hysteresis.apply(obs.t, self.inner.predict(obs))
-
-    def __getattr__(self, name):      # the wrapped predictor's own extras (e.g. scores)
-        if name == "inner":
-            raise AttributeError(name)
-        return getattr(self.inner, name)
-
-
-def with_hysteresis(predictor, options, n_bodies: int):
-    hold, confirm = getattr(options, "hold", 0.0), getattr(options, "confirm", 1)
-    if hold <= 0 and confirm <= 1:
-        return predictor
-    return HysteresisPredictor(predictor, Hysteresis(n_bodies, hold, confirm))
+    def __call__(self, t: float, fc: Forecast) -> Forecast:
+        return self.filter.apply(t, fc) if self.active else fc

@@ -97,7 +97,7 @@ class NeighbourCache:
 
 @dataclass(frozen=True)
 class Tracks:
-    """What a tracker believes of every body (predictors/tracking.py): mean, spread, age.
+    """What a tracker believes of every body (sim/tracking.py): mean, spread, age.
 
     The filter runs the x and y axes as two identical, independent [position, velocity]
     filters (isotropic noise, the same measurements on both axes), so one 2x2 covariance per

@@ -1,4 +1,7 @@
-"""`velocity: tracked`: a constant-velocity Kalman filter per observed body, all bodies at once.
+"""Where predictors and policies get their states: `velocity: measured | estimated | tracked`.
+
+`VelocitySource` is the one object both use (it lives here, below both packages); `tracked`
+is a constant-velocity Kalman filter per observed body, all bodies at once.
 
 Why a filter: with 5 cm of position noise at 20 Hz, finite differences of positions have a
 velocity error of sqrt(2) * 0.05 / 0.05 = 1.4 m/s, and even the sensed velocities carry 0.2
@@ -27,12 +30,14 @@ it has gone `coast` seconds without a measurement.
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 from typing import Literal
 from scipy.spatial import cKDTree
 
-from ..sim.state import Observation, Tracks
+from .state import Observation, Tracks
 
 FLOOR = 1e-6            # least noise std: keeps S = P + R invertible with perfect sensing
 CHI2_1_MEDIAN = 0.4549364231195724
@@ -212,3 +217,34 @@ def _sym(p00: np.ndarray, p01: np.ndarray, p11: np.ndarray) -> np.ndarray:
     out = np.empty((len(p00), 2, 2))
     out[:, 0, 0], out[:, 0, 1], out[:, 1, 0], out[:, 1, 1] = p00, p01, p01, p11
     return out
+
+
+class VelocitySource:
+    """Gives a predictor the velocities its `velocity` option allows it to use.
+
+    `measured` passes the observation through. `estimated` replaces every velocity with
+    (p_now - p_prev) / (t_now - t_prev) of the *observed* positions, so sensing noise is
+    differentiated too, as it would be on a real robot. With no earlier sample (the first
+    step, or a repeated time) the estimate is zero: nothing is known to move yet.
+    `tracked` replaces positions and velocities with a Kalman filter's means and attaches its
+    `Tracks` (covariances, validity) to the observation (tracking.py).
+    One instance per predictor instance: the previous sample is private state.
+    """
+
+    def __init__(self, mode: str, tracking: TrackingOptions | None = None):
+        self.mode = mode
+        self._pos: np.ndarray | None = None
+        self._t: float | None = None
+        self.tracker = Tracker(tracking) if mode == "tracked" else None
+
+    def __call__(self, obs: Observation) -> Observation:
+        if self.mode == "measured":
+            return obs
+        if self.tracker is not None:
+            tracks = self.tracker.update(obs)
+            return replace(obs, pos=tracks.pos, vel=tracks.vel, tracks=tracks, _tree=None)
+        vel = np.zeros_like(obs.pos)
+        if self._pos is not None and self._pos.shape == obs.pos.shape and obs.t > self._t:
+            vel = (obs.pos - self._pos) / (obs.t - self._t)
+        self._pos, self._t = obs.pos.copy(), obs.t
+        return replace(obs, vel=vel)
