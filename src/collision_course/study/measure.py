@@ -17,6 +17,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable
 
+from pydantic import ValidationError
+
 from ..errors import PluginError, UserError
 from ..predictors.hysteresis import Hysteresis, ThresholdLatch, WarningHysteresis
 from ..predictors.pairs import PairFilter
@@ -110,8 +112,10 @@ class Watcher:
             opts["velocity"] = entry.velocity
         try:
             options = cls.Options.model_validate(opts)
-        except ValueError as exc:
-            raise UserError(f"predictor {entry.label} at horizon {horizon:g}: {exc}") from None
+        except ValidationError as exc:         # one line: the first problem, with its field
+            err = exc.errors(include_url=False)[0]
+            where = ".".join(str(x) for x in err["loc"]) or "options"
+            raise UserError(f"predictor {entry.label} at horizon {horizon:g}: {where}: {err['msg']}") from None
         self.entry, self.horizon, self.n = entry, horizon, ctx.table.n
         self.options = options
         self.predictor = cls.build(options, ctx)
