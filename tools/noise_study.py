@@ -44,7 +44,9 @@ def variant(family: str, scale: float, seed: int, out: Path) -> Path:
     return path
 
 
-def run(path: Path, predictors: str, out: Path, seeds: int) -> dict:
+def run(path: Path, predictors: str, out: Path, seeds: int, report_only: bool = False) -> dict:
+    if report_only:                      # re-tabulate the measure.json files already written
+        return json.loads((out / "measure.json").read_text())
     from collision_course.cli.main import main
 
     code = main(["measure", str(path), "--out", str(out), "--predictors", predictors, "--horizons", "2",
@@ -70,6 +72,7 @@ def main() -> int:
     ap.add_argument("--out", required=True)
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--quick", action="store_true", help="one seed set, crossing only, no rollout")
+    ap.add_argument("--report-only", action="store_true", help="only re-tabulate OUT's measure.json files")
     args = ap.parse_args()
     out = Path(args.out)
     families = ["gen_crossing_noisy"] if args.quick else list(FAMILIES)
@@ -80,25 +83,35 @@ def main() -> int:
              f"range {BASE_SENSING['range']} m. Goal (collision_probability, velocity: tracked): recall >= "
              f"{GOAL['recall']}, precision >= {GOAL['precision']}, median lead >= {GOAL['lead_median']} s, "
              f"warnings per robot-minute <= {GOAL['rate_factor']:g}x noiseless cpa's.", ""]
+    summary = ["| family | seeds | noise | contacts | recall | precision | lead median s | "
+               "warnings /robot-min | 3x noiseless cpa | verdict |", "|---|---|---|---|---|---|---|---|---|---|"]
+    body: list[str] = []
     for family in families:
         for s0 in seed_sets:
-            clean = run(variant(family, 0.0, s0, out), "cpa", out / f"{family}_x0_s{s0}", args.seeds)
+            clean = run(variant(family, 0.0, s0, out), "cpa", out / f"{family}_x0_s{s0}", args.seeds,
+                        args.report_only)
             base_rate = clean["results"][0]["warnings_per_robot_minute"]
             seeds = clean["seeds"]
             noiseless = row(dict(clean["results"][0], predictor="cpa, noiseless"))
-            lines += [f"## {family}, seeds {seeds[0]}-{seeds[-1]}", "",
+            body += [f"## {family}, seeds {seeds[0]}-{seeds[-1]}", "",
                       f"3x noiseless cpa's alert rate = {3 * base_rate:.1f} warnings per robot-minute.", ""]
             for scale in SCALES[1:]:
                 preds = WITH_ROLLOUT if scale == 1.0 and not args.quick else NOISY
-                rep = run(variant(family, scale, s0, out), preds, out / f"{family}_x{scale:g}_s{s0}", args.seeds)
+                rep = run(variant(family, scale, s0, out), preds, out / f"{family}_x{scale:g}_s{s0}", args.seeds,
+                          args.report_only)
                 cp = next(r for r in rep["results"] if r["predictor"] == "collision_probability")
                 ok = {"recall": (cp["recall"] or 0) >= GOAL["recall"],
                       "precision": (cp["precision"] or 0) >= GOAL["precision"],
                       "lead": (cp["lead_median"] or 0) >= GOAL["lead_median"],
                       "rate": cp["warnings_per_robot_minute"] <= GOAL["rate_factor"] * base_rate}
                 verdict = "goal met" if all(ok.values()) else "goal missed on " + ", ".join(k for k, v in ok.items() if not v)
-                lines += [f"### noise x{scale:g} ({sum(rep['contacts_per_seed'])} contacts): {verdict}", "",
+                f = lambda x, p="{:.2f}": "n/a" if x is None else p.format(x)  # noqa: E731
+                summary.append(f"| {family} | {seeds[0]}-{seeds[-1]} | x{scale:g} | {sum(rep['contacts_per_seed'])} | "
+                               f"{f(cp['recall'], '{:.3f}')} | {f(cp['precision'])} | {f(cp['lead_median'])} | "
+                               f"{f(cp['warnings_per_robot_minute'], '{:.1f}')} | {f(3 * base_rate, '{:.1f}')} | {verdict} |")
+                body += [f"### noise x{scale:g} ({sum(rep['contacts_per_seed'])} contacts): {verdict}", "",
                           HEAD, noiseless] + [row(r) for r in rep["results"]] + [""]
+    lines += ["## collision_probability (velocity: tracked, defaults) against the goal", ""] + summary + [""] + body
     (out / "study.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0
