@@ -187,14 +187,30 @@ def plot_operating_curves(report: dict, path: Path) -> bool:
                 ax_lead.plot([xr], [yl], "o", ms=11, mfc="none", mec=line.get_color(), mew=2)
                 ax_pr.annotate(f"{p['threshold']:g}", (x, y), textcoords="offset points", xytext=(6, 6),
                                fontsize="small", color=line.get_color())
+    # predictors with no curve of their own (one horizon, no score): one point each
+    swept = {c["predictor"] for c in curves if c["parameter"] == "horizon"}
+    markers = "sD^vP*X"
+    k0 = len(curves)
+    for m, r in enumerate(x for x in report["results"] if x["predictor"] not in swept
+                          and not any(c["predictor"] == x["predictor"] and c["parameter"] == "p_on" for c in curves)):
+        color = f"C{(k0 + m) % 10}"
+        lab = f"{r['predictor']} @ {r['horizon']:g} s"
+        if r["recall"] is not None and r["precision"] is not None:
+            ax_pr.plot([r["recall"]], [r["precision"]], markers[m % len(markers)], color=color, label=lab)
+        if r["lead_median"] is not None:
+            ax_lead.plot([r["warnings_per_robot_minute"]], [r["lead_median"]], markers[m % len(markers)], color=color)
     ax_pr.set(xlabel="recall", ylabel="precision", title="Precision against recall", xlim=(-0.02, 1.02),
               ylim=(-0.02, 1.02))
     ax_lead.set(xlabel="warnings per robot-minute", ylabel="median lead (s)",
                 title="Lead time against alert rate")
     ax_lead.set_xscale("log")
+    from matplotlib.ticker import LogFormatter
+
+    ax_lead.xaxis.set_major_formatter(LogFormatter(labelOnlyBase=False, minor_thresholds=(0, 0)))
+    ax_lead.xaxis.set_minor_formatter(LogFormatter(labelOnlyBase=False, minor_thresholds=(2, 0.5)))
     for ax in (ax_pr, ax_lead):
         ax.grid(alpha=0.3)
-    ax_pr.legend(fontsize="x-small", loc="lower left")
+    ax_pr.legend(fontsize="x-small", loc="center left")        # recall near 1 is where the points are
     fig.suptitle(f"Operating curves, {report['scenario']} ({len(report['seeds'])} seed(s)); "
                  "ringed: the scenario's choice", fontsize="medium")
     _save(fig, path)
