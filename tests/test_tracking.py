@@ -122,3 +122,37 @@ def test_tracked_velocity_is_accepted_by_every_predictor():
             fc = pred.predict(Observation(k * DT, k, pos + vel * k * DT, vel, tab, None, 0.0, 0.0))
         if kind != "none":
             assert len(fc) == 1, kind                    # a head-on pair 2 m apart at 2 m/s
+
+
+CLOSED = """
+name: noisy_pair_loop
+world: {bounds: [-6, -6, 6, 6], dt: 0.05, duration: 4}
+robots:
+  - {id: a, position: [-3, 0.05], heading: 0, goal: [5, 0.05], speed: 1.0, radius: 0.2, priority: 2}
+  - {id: b, position: [3, -0.05], heading: 180, goal: [-5, -0.05], speed: 1.0, radius: 0.2, priority: 1}
+sensing: {range: 6.0, position_noise: 0.05, velocity_noise: 0.2}
+predictor: {kind: collision_probability, horizon: 2.0}
+"""
+
+
+@pytest.mark.parametrize("policy", ["priority", "priority_orca"])
+def test_policies_act_on_tracked_states_deterministically(tmp_path, policy):
+    from collision_course.scenario import load_scenario
+    from collision_course.scenario.schema import PluginSpec
+    from collision_course.sim.simulation import Simulation
+
+    path = tmp_path / "loop.yaml"
+    path.write_text(CLOSED + f"avoidance: {{kind: {policy}, velocity: tracked}}\n")
+    sc = load_scenario(path)
+
+    def run():
+        sim = Simulation(sc).run()
+        return sim, [(e["t"], e["type"]) for e in sim.events]
+
+    sim, events = run()
+    tracker = sim.policy.velocity.tracker
+    assert tracker is not None and tracker.valid.all()           # both robots tracked to the end
+    assert not any(kind == "contact" for _, kind in events)      # and they still avoid each other
+    assert run()[1] == events
+    measured = Simulation(sc, policy=PluginSpec(kind=policy)).run()
+    assert measured.policy.velocity.tracker is None
