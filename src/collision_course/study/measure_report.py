@@ -211,8 +211,10 @@ def plot_operating_curves(report: dict, path: Path) -> bool:
     for ax in (ax_pr, ax_lead):
         ax.grid(alpha=0.3)
     ax_pr.legend(fontsize="x-small", loc="center left")        # recall near 1 is where the points are
-    fig.suptitle(f"Operating curves, {report['scenario']} ({len(report['seeds'])} seed(s)); "
-                 "ringed: the scenario's choice", fontsize="medium")
+    seeds = report["seeds"]
+    which = f"seed {seeds[0]}" if len(seeds) == 1 else f"seeds {seeds[0]}-{seeds[-1]}"
+    fig.suptitle(f"Operating curves, {report['scenario']} ({which}); ringed: the scenario's choice",
+                 fontsize="medium")
     _save(fig, path)
     return True
 
