@@ -110,7 +110,8 @@ def test_untracked_bodies_are_unknown_not_zero_noise():
 
 def test_tracked_velocity_is_accepted_by_every_predictor():
     tab = table(2)
-    for kind in PREDICTORS.names():
+    for kind in ("none", "los", "cpa", "cone", "rollout", "collision_probability"):   # the built-ins
+
         opts = PREDICTORS.get(kind).Options.model_validate({"velocity": "tracked"})
         assert opts.velocity == "tracked"
         if kind == "rollout":
