@@ -3,7 +3,11 @@ import numpy as np
 import pytest
 
 from collision_course.predictors.collision_probability import (
-    CollisionProbabilityOptions, CollisionProbabilityPredictor, normal_draws, pair_probability)
+    CollisionProbabilityOptions,
+    CollisionProbabilityPredictor,
+    normal_draws,
+    pair_probability,
+)
 from collision_course.sim.geometry import contact_time
 from collision_course.sim.state import BodyTable, Observation
 

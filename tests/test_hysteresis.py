@@ -1,9 +1,9 @@
-"""Generic hold / confirm hysteresis and the two-threshold latch (predictors/hysteresis.py)."""
+"""Generic hold / confirm hysteresis and the two-threshold latch (sim/hysteresis.py)."""
 import numpy as np
 import pytest
 
 from collision_course.predictors import PREDICTORS
-from collision_course.predictors.hysteresis import Hysteresis, ThresholdLatch, WarningHysteresis
+from collision_course.sim.hysteresis import Hysteresis, ThresholdLatch, WarningHysteresis
 from collision_course.sim.state import BodyTable, Observation
 from collision_course.study.scoring import EpisodeTracker
 

@@ -1,11 +1,12 @@
 """The Kalman tracker behind `velocity: tracked`: convergence, stated covariance, range edges."""
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from collision_course.predictors import PREDICTORS
-from collision_course.sim.tracking import Tracker, TrackingOptions
 from collision_course.sim.state import BodyTable, Observation
+from collision_course.sim.tracking import Tracker, TrackingOptions
 
 DT = 0.05
 

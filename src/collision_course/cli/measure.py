@@ -31,7 +31,7 @@ def main(args) -> int:
         raise UserError(f"--min-lead: expected a non-negative number of seconds, got {args.min_lead}")
     horizons = parse_horizons(args.horizons)
     if args.predictors:
-        entries, notes = parse_predictors(args.predictors), []
+        entries, notes = parse_predictors(args.predictors), list[str]()
         from ..scenario import load_scenario
         load_scenario(args.scenario)          # a bad file is reported before --out is touched
     else:
@@ -47,7 +47,8 @@ def main(args) -> int:
         write_json(out / "measure.json", {"complete": False, "seeds_requested": args.seeds, **report})
 
     with interruptible():
-        report, runs = measure(args.scenario, entries, horizons, args.seeds, args.min_lead, on_seed=partial)
+        report, runs = measure(args.scenario, entries, horizons, args.seeds, args.min_lead, on_seed=partial,
+                               freeze_gc=True)
     plots = []
     if not args.no_plots:
         from ..study.measure_report import write_plots

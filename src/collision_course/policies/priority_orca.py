@@ -32,11 +32,11 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
+from ..sim.tracking import TrackingOptions, VelocitySource
+from ..sim.types import Command
 from ..sim.walls import Walls
 from ..sim.world import substeps_for
 from . import orca_core
-from ..sim.types import Command
-from ..sim.tracking import TrackingOptions, VelocitySource
 from .base import Options, Policy
 from .deadlock import StuckDetector, rotate
 from .flags import deviation_flags
@@ -57,7 +57,7 @@ class PriorityORCAOptions(Options):
     velocity: Literal["measured", "estimated", "tracked"] = Field(
         "measured", description="what it acts on: the sensed states, finite differences, or the "
                                 "Kalman filter's (as the predictors' velocity option)")
-    tracking: TrackingOptions = Field(default_factory=TrackingOptions, description="the filter of velocity: tracked")
+    tracking: TrackingOptions = Field(default_factory=lambda: TrackingOptions.model_validate({}), description="the filter of velocity: tracked")
 
 
 def responsibility(pi, pj, j_free: np.ndarray, split: str) -> np.ndarray:

@@ -1,17 +1,16 @@
 """The predictor interface: observe pairs, say which are on collision course and how soon."""
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
 from typing import Any, ClassVar, Literal, Optional
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from ..registry import PREDICTORS, Plugin
-from ..sim.state import BodyTable, Observation
-from ..sim.types import BuildContext, Forecast
 from ..sim.geometry import pair_difference
+from ..sim.state import BodyTable, Observation
 from ..sim.tracking import TrackingOptions, VelocitySource
+from ..sim.types import BuildContext, Forecast
 
 
 class Options(BaseModel):
@@ -25,11 +24,11 @@ class Options(BaseModel):
                                 "tracked: a constant-velocity Kalman filter's estimates (tracking.py)")
     pairs: Optional[list[tuple[str, str]]] = Field(
         None, description="check only these pairs of body ids, e.g. [[r1, r2], [r3, r4]] (the "
-                          "thesis's fixed pairs, Figure 8); default: every pair (predictors/pairs.py)")
-    tracking: TrackingOptions = Field(default_factory=TrackingOptions,
+                          "thesis's fixed pairs, Figure 8); default: every pair (sim/pairs.py)")
+    tracking: TrackingOptions = Field(default_factory=lambda: TrackingOptions.model_validate({}),
                                       description="the filter behind velocity: tracked")
     hold: float = Field(0.0, ge=0, le=3600, description="s a warning persists after its condition "
-                                                         "last held (hysteresis.py)")
+                                                         "last held (sim/hysteresis.py)")
     confirm: int = Field(1, ge=1, le=1000, description="consecutive steps a condition must hold "
                                                         "before a warning starts")
 

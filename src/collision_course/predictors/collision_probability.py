@@ -22,7 +22,7 @@ horizon is farther than R + `cutoff` standard deviations of the relative positio
 its largest over the horizon), p is set to 0 (for cutoff 5 the 2-D Gaussian's tail beyond it
 is exp(-12.5) = 4e-6). Diverging pairs with tight tracks therefore get exactly 0.
 
-It warns when p reaches `p_on` and keeps warning until p falls below `p_off` (hysteresis.py's
+It warns when p reaches `p_on` and keeps warning until p falls below `p_off` (sim/hysteresis.py's
 ThresholdLatch), so one conflict is one warning episode, not a flicker. The reported time to
 contact is the median contact time of the colliding draws. Without tracks (`velocity:
 measured` / `estimated`) each observation is taken as one measurement with the sensing noise.
@@ -30,14 +30,15 @@ measured` / `estimated`) each observation is taken as one measurement with the s
 """
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 from pydantic import Field, model_validator
 
 from ..sim.geometry import contact_time
+from ..sim.hysteresis import ThresholdLatch
 from ..sim.types import Forecast
 from .base import Options, Predictor, VelocitySource
-from .hysteresis import ThresholdLatch
-from typing import Literal
 
 CHUNK = 1 << 16          # pair-samples per block: bounds memory on large scenarios
 

@@ -31,10 +31,10 @@ it has gone `coast` seconds without a measurement.
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
-from typing import Literal
 from scipy.spatial import cKDTree
 
 from .state import Observation, Tracks
@@ -98,7 +98,7 @@ class Tracker:
     PRIOR = (0.1, 0.5)   # stds used before an estimated noise has data (first two steps)
 
     def __init__(self, options: TrackingOptions | None = None):
-        self.options = options or TrackingOptions()
+        self.options = options if options is not None else TrackingOptions.model_validate({})
         self.noise = NoiseEstimate()
         self._t: float | None = None
         self._n = -1
@@ -244,7 +244,7 @@ class VelocitySource:
             tracks = self.tracker.update(obs)
             return replace(obs, pos=tracks.pos, vel=tracks.vel, tracks=tracks, _tree=None)
         vel = np.zeros_like(obs.pos)
-        if self._pos is not None and self._pos.shape == obs.pos.shape and obs.t > self._t:
+        if self._pos is not None and self._t is not None and self._pos.shape == obs.pos.shape and obs.t > self._t:
             vel = (obs.pos - self._pos) / (obs.t - self._t)
         self._pos, self._t = obs.pos.copy(), obs.t
         return replace(obs, vel=vel)

@@ -29,6 +29,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from .intervals import mean_interval
 
 EPS = 1e-9          # event times are sums of float steps; min_lead's edge must not flicker
 
@@ -107,12 +108,6 @@ def _catch(contact: Episode, warnings: list[Episode], horizon: float, min_lead: 
     return contact.start - max(ok) if ok else None
 
 
-def _catch_first(contact: Episode, warnings: list[Episode], horizon: float, min_lead: float) -> float | None:
-    """Lead time of the first warning among the episodes that caught this contact, or None."""
-    ok = _qualifying(contact, warnings, horizon, min_lead)
-    return contact.start - min(ok) if ok else None
-
-
 def _verdict(w: Episode, contacts: list[Episode], horizon: float, t_end: float) -> str:
     """'true', 'false' (false alarm) or 'censored' for one warning episode."""
     until = w.last + horizon
@@ -125,16 +120,19 @@ def score(warnings: list[Episode], contacts: list[Episode], *, horizon: float, m
           t_end: float, n_robots: int) -> Score:
     """Match warning episodes to contact episodes pair by pair (see the module docstring)."""
     w_by, c_by = _by_key(warnings), _by_key(contacts)
-    leads, firsts, errors, missed = [], [], {}, 0
+    leads: list[float] = []
+    firsts: list[float] = []
+    errors: dict[int, int] = {}
+    missed = 0
     for key, cs in c_by.items():
         for c in cs:
-            lead = _catch(c, w_by.get(key, []), horizon, min_lead)
-            if lead is None:
+            ok = _qualifying(c, w_by.get(key, []), horizon, min_lead)
+            if not ok:
                 missed += 1
                 errors[key] = errors.get(key, 0) + 1
             else:
-                leads.append(lead)
-                firsts.append(_catch_first(c, w_by[key], horizon, min_lead))
+                leads.append(c.start - max(ok))       # as _catch
+                firsts.append(c.start - min(ok))      # the first warning that caught it
     verdicts = {"true": 0, "false": 0, "censored": 0}
     for key, ws in w_by.items():
         for w in ws:
@@ -159,7 +157,7 @@ class EpisodeTracker:
         self.episodes: list[Episode] = []
         self._keys = np.empty(0, np.int64)
         self._start = np.empty(0)
-        self._t: float | None = None
+        self._t = -math.inf          # time of the last update; no episode is open before one
 
     def update(self, t: float, keys: np.ndarray) -> list[Episode]:
         """Record the pairs warned at `t`; returns the episodes this closed (last = previous t)."""
@@ -221,27 +219,6 @@ INTERVAL_FIELDS = ("precision", "recall", "f1", "lead_median", "warnings_per_rob
 RATES = {"precision": (0.0, 1.0), "recall": (0.0, 1.0), "f1": (0.0, 1.0)}
 
 
-def mean_ci(values: list[float | None], clip: tuple[float, float] | None = None) -> dict:
-    """Mean and 95% Student-t interval over seeds (None where fewer than two values).
-
-    `clip` bounds the interval to a quantity's range (a rate cannot exceed 1): with few
-    seeds the symmetric t interval can spill past it.
-    """
-    x = np.array([v for v in values if v is not None], float)
-    if len(x) == 0:
-        return {"mean": None, "lo": None, "hi": None, "n": 0}
-    if len(x) < 2:
-        return {"mean": float(x[0]), "lo": None, "hi": None, "n": 1}
-    from scipy.stats import t as student_t
-
-    half = float(student_t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x)))
-    m = float(x.mean())
-    lo, hi = m - half, m + half
-    if clip is not None:
-        lo, hi = max(lo, clip[0]), min(hi, clip[1])
-    return {"mean": m, "lo": lo, "hi": hi, "n": len(x)}
-
-
 def aggregate(per_seed: list[dict]) -> dict:
     """Pooled counts (and rates from them) plus per-seed means with 95% intervals."""
     counts = {k: sum(s[k] for s in per_seed)
@@ -255,7 +232,7 @@ def aggregate(per_seed: list[dict]) -> dict:
                     "lead_p10": p10, "lead_min": lo, "lead_first_median": lead_stats(firsts)[0],
                     "seeds": len(per_seed)}
     fields = INTERVAL_FIELDS + (("cost_ms_per_step",) if "cost_ms_per_step" in per_seed[0] else ())
-    out["intervals"] = {f: mean_ci([s.get(f) for s in per_seed], RATES.get(f)) for f in fields}
+    out["intervals"] = {f: mean_interval([s.get(f) for s in per_seed], RATES.get(f)) for f in fields}
     return out
 
 

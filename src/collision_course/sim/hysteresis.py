@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from ..sim.types import Forecast
+from .types import Forecast
 
 EPS = 1e-9
 
@@ -103,7 +103,7 @@ class WarningHysteresis:
         self.filter = Hysteresis(n_bodies, hold, confirm)
 
     @classmethod
-    def for_predictor(cls, options: Any, table) -> "WarningHysteresis":
+    def for_predictor(cls, options: Any, table) -> WarningHysteresis:
         return cls(table.n, getattr(options, "hold", 0.0), getattr(options, "confirm", 1))
 
     def __call__(self, t: float, fc: Forecast) -> Forecast:
