@@ -12,7 +12,8 @@ through each pair's covariance factor and tested with the exact constant-velocit
 Why sampled, not analytic or bounded: the short-encounter formula of orbital conjunction
 analysis (the miss distance at the closest approach taken as 1-D Gaussian) fails exactly where
 robots live, at close range, low relative speed and a horizon that cuts the encounter short;
-bounds (Chebyshev, Boole over time) are loose by large factors and would shift every threshold.
+bounds (Chebyshev, Boole over time) are conservative by construction, and their slack, which
+varies with the geometry, would shift every threshold.
 Sampling is exact up to its error, sqrt(p (1 - p) / M) <= 0.022 at M = 512 (less with
 quasi-random points), and because the same draws are used every step, p moves smoothly as the states do
 and the result is deterministic.
