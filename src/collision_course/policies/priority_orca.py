@@ -32,6 +32,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
+from ..sim.tracking import TrackingOptions, VelocitySource
 from ..sim.types import Command
 from ..sim.walls import Walls
 from ..sim.world import substeps_for
@@ -53,6 +54,10 @@ class PriorityORCAOptions(Options):
     deadlock_window: float = Field(2.0, gt=0, description="s without progress before a robot counts as stuck")
     deadlock_angle: float = Field(60.0, ge=0, le=120, description="deg the stuck robot turns its preferred velocity")
     turn_direction: Literal["right", "left"] = Field("right", description="side of the deadlock break")
+    velocity: Literal["measured", "estimated", "tracked"] = Field(
+        "measured", description="what it acts on: the sensed states, finite differences, or the "
+                                "Kalman filter's (as the predictors' velocity option)")
+    tracking: TrackingOptions = Field(default_factory=lambda: TrackingOptions.model_validate({}), description="the filter of velocity: tracked")
 
 
 def responsibility(pi, pj, j_free: np.ndarray, split: str) -> np.ndarray:
@@ -69,6 +74,7 @@ class PriorityORCA(Policy, name="priority_orca"):
 
     def __init__(self, options, table, scenario):
         self.options = options
+        self.velocity = VelocitySource(options.velocity, options.tracking)
         self.table = table
         self.walls = Walls.from_scenario(scenario)
         self._flags = np.zeros(table.n_robots, np.int8)
@@ -82,6 +88,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         self.lag = scenario.world.dt / substeps_for(scenario)
 
     def adjust(self, obs, preferred, forecast, ctx):
+        obs = self.velocity(obs)
         nr, o = self.table.n_robots, self.options
         vmax = (self.table.top_speed if o.max_speed == "top" else self.table.nominal_speed)[:nr].copy()
         vmax = np.maximum(vmax, preferred.speed)

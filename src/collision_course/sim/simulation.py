@@ -19,6 +19,7 @@ from pydantic import BaseModel
 from ..errors import PluginError
 from ..registry import POLICIES, PREDICTORS, Registry
 from ..scenario.schema import PluginSpec, Scenario
+from .hysteresis import WarningHysteresis
 from .keysets import member
 from .kinematics import Kinematics
 from .pairs import PairFilter
@@ -124,6 +125,7 @@ class Simulation:
         self.predictor_spec = spec_of(arg, self._predictor)
         self._horizon = getattr(self._predictor.options, "horizon", None)
         self.pair_filter = PairFilter.for_predictor(getattr(self._predictor, "options", None), self.table)
+        self.hysteresis = WarningHysteresis.for_predictor(getattr(self._predictor, "options", None), self.table)
 
     def _set_policy(self, arg: PluginArg) -> None:
         self._policy = resolve(POLICIES, arg, self.context, "adjust")
@@ -201,7 +203,8 @@ class Simulation:
         t, k = self.t, self.step_index
         pos, vel = self.world.state()
         obs = self._observe(t, k, pos, vel)
-        forecast = self.pair_filter(self._call(self.predictor_spec.kind, k, t, self._predictor.predict, obs))
+        forecast = self.hysteresis(t, self.pair_filter(self._call(self.predictor_spec.kind, k, t,
+                                                                   self._predictor.predict, obs)))
         forecast = self._with_walls(obs, forecast)
         preferred = self.steering.preferred(pos[: self.nr], self.done)
         ctx = Context(self.table, self.done, self.dt)
@@ -235,7 +238,8 @@ class Simulation:
             pos = pos + self.rng.normal(0.0, s.position_noise, pos.shape)
         if s.velocity_noise > 0:
             vel = vel + self.rng.normal(0.0, s.velocity_noise, vel.shape)
-        return Observation(t, k, pos, vel, self.table, s.range, neighbours=self.neighbours)
+        return Observation(t, k, pos, vel, self.table, s.range, s.position_noise, s.velocity_noise,
+                           neighbours=self.neighbours)
 
     def _obstacle_velocity(self) -> np.ndarray:
         h = self.obstacle_heading
