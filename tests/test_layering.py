@@ -8,7 +8,8 @@ A module may import its own package, any lower layer, never a higher one, and pr
 policies never each other (a policy reads the Forecast, not the predictor). Every import
 counts, also those inside functions and under `if TYPE_CHECKING:`: a function-local import
 that goes upward is a cycle hidden, not one removed. The package's `__init__` is the public
-facade and may import anything. Plug-ins reach the engine only through the registries'
+facade for users: it may import anything, and only `cli` and `__main__` may import it.
+Plug-ins reach the engine only through the registries'
 entry points, which are no import edge.
 """
 from __future__ import annotations
@@ -23,8 +24,11 @@ SRC = Path(__file__).resolve().parent.parent / "src" / "collision_course"
 PACKAGE = "collision_course"
 
 # Rank of each top-level part; a module may import parts of lower rank (and its own part).
+# The facade (collision_course/__init__.py, rank FACADE) re-exports from study, sim, scenario and
+# envs for users; only cli and `python -m collision_course` (__main__) sit above it.
+FACADE = 7.5
 RANKS = {"errors": 0, "registry": 1, "scenario": 2, "sim": 3, "predictors": 4, "policies": 4,
-         "study": 5, "render": 6, "envs": 7, "cli": 8}
+         "study": 5, "render": 6, "envs": 7, "cli": 8, "__main__": 9}
 
 
 def module_name(path: Path, root: Path) -> tuple[str, bool]:
@@ -50,12 +54,17 @@ def imports_of(path: Path, root: Path) -> list[tuple[str, int]]:
                 target = ".".join(base + ([node.module] if node.module else []))
             else:
                 target = node.module or ""
-            # `from . import x` imports the submodule x: judge it as x
-            if not node.module:
-                out += [(f"{target}.{alias.name}", node.lineno) for alias in node.names]
-            else:
-                out.append((target, node.lineno))
+            # `from . import x` imports the submodule x if there is one (judge it as x), else
+            # the name x of the package itself
+            for alias in node.names:
+                sub = f"{target}.{alias.name}"
+                out.append((sub if is_module(sub, root) else target, node.lineno))
     return [(t, line) for t, line in out if t == PACKAGE or t.startswith(PACKAGE + ".")]
+
+
+def is_module(dotted: str, root: Path) -> bool:
+    path = root.parent.joinpath(*dotted.split("."))
+    return path.with_suffix(".py").exists() or (path / "__init__.py").exists()
 
 
 def part_of(module: str) -> str | None:
@@ -79,7 +88,8 @@ def upward_imports(root: Path = SRC) -> list[str]:
             dst = part_of(target)
             where = f"{path.relative_to(root.parent)}:{line}: {name} -> {target}"
             if dst is None:
-                problems.append(f"{where} (the facade is for users, not for the package)")
+                if RANKS[src] < FACADE:
+                    problems.append(f"{where} (the facade is for users, not for the package)")
             elif dst == src:
                 continue
             elif dst not in RANKS:
@@ -133,3 +143,10 @@ def test_the_checker_resolves_relative_imports_of_submodules(tmp_package):
     (tmp_package / "sim" / "bad.py").write_text("from .. import study\nfrom . import world\n")
     (problem,) = upward_imports(tmp_package)
     assert f"{PACKAGE}.sim.bad -> {PACKAGE}.study (sim may not import study)" in problem
+
+
+def test_the_checker_tells_a_name_of_the_package_from_a_submodule(tmp_package):
+    (tmp_package / "sim" / "bad.py").write_text("from .. import __version__\n")
+    (tmp_package / "cli" / "ok.py").write_text("from .. import __version__\n")
+    (problem,) = upward_imports(tmp_package)
+    assert f"{PACKAGE}.sim.bad -> {PACKAGE} (the facade is for users" in problem
