@@ -171,15 +171,18 @@ def test_an_entry_point_must_match_the_declared_name(tmp_path):
 
 
 def test_builtins_come_from_this_projects_entry_points():
+    """Every built-in is an entry point of this project, and its class names itself the same."""
     from importlib import metadata
 
-    declared = {ep.name for ep in metadata.entry_points(group="collision_course.predictors")
-                if ep.value.startswith("collision_course.")}
-    assert declared == {"none", "cpa", "cone", "los", "rollout"} <= set(PREDICTORS.names())
-    assert {"none", "priority", "orca", "priority_orca"} <= set(POLICIES.names())
-    assert {"circle_swap", "crossing", "random", "corridor"} <= set(GENERATORS.names())
-    cpa = PREDICTORS.get("cpa")
-    assert cpa.name == "cpa" and cpa.__module__ == "collision_course.predictors.cpa"
+    groups = {"collision_course.predictors": (PREDICTORS, {"none", "cpa", "cone", "los", "rollout"}),
+              "collision_course.policies": (POLICIES, {"none", "priority", "orca", "priority_orca"}),
+              "collision_course.generators": (GENERATORS, {"circle_swap", "crossing", "random", "corridor"})}
+    for group, (registry, core) in groups.items():
+        ours = [ep for ep in metadata.entry_points(group=group) if ep.value.startswith("collision_course.")]
+        assert core <= {ep.name for ep in ours} <= set(registry.names()), group
+        for ep in ours:
+            cls = registry.get(ep.name)
+            assert cls.name == ep.name and f"{cls.__module__}:{cls.__qualname__}" == ep.value
 
 
 def test_a_class_statement_names_and_registers(monkeypatch):
