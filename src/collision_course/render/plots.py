@@ -10,6 +10,7 @@ changes no global backend and leaks no open figures.
 from __future__ import annotations
 
 import json
+import re
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -168,7 +169,6 @@ def _legend_outside(ax, **kw) -> None:
 
 def natural_key(name: str):
     """r2 before r10: digit runs compare as numbers."""
-    import re
     return [int(p) if p.isdigit() else p for p in re.split(r"(\d+)", name)]
 
 

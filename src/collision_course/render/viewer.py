@@ -29,7 +29,7 @@ from ..predictors import PREDICTORS
 from ..scenario.schema import PluginSpec, Scenario
 from ..sim.simulation import Simulation, StepRecord
 from .camera import View, pick
-from .draw import STYLE, Layers, draw_frame, draw_key_table, fitted_view, world_rect
+from .draw import AUTO_LABELS_UP_TO, STYLE, Layers, draw_frame, draw_key_table, fitted_view, world_rect
 from .pygame_canvas import PygameCanvas, new_surface, pygame
 from .replay import Recording
 from .scene import Facts, History
@@ -285,8 +285,6 @@ class Viewer:
             actions[k]()
 
     def toggle_labels(self) -> None:
-        from .draw import AUTO_LABELS_UP_TO
-
         nr = self.current_frame().facts.n_robots
         shown = self.layers.labels if self.layers.labels is not None else nr <= AUTO_LABELS_UP_TO
         self.layers.labels = not shown

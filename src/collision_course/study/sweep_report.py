@@ -11,6 +11,7 @@ import io
 import json
 import math
 import statistics
+import textwrap
 from pathlib import Path
 
 from .recording import write_atomic
@@ -100,8 +101,6 @@ def markdown(summary: list[dict]) -> str:
 
 def summary_labels(summary: list[dict], grid: list[str], width: int = 28) -> list[str]:
     """"scenario, key=value, ..." wrapped at `width` characters (long names break, never overprint)."""
-    import textwrap
-
     out = []
     for s in summary:
         parts = [Path(s["scenario"]).stem] + [f"{g}={s[f'param.{g}']}" for g in grid]
