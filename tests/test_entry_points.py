@@ -175,7 +175,9 @@ def test_builtins_come_from_this_projects_entry_points():
 
     declared = {ep.name for ep in metadata.entry_points(group="collision_course.predictors")
                 if ep.value.startswith("collision_course.")}
-    assert declared == {"none", "cpa", "cone", "los", "rollout"} <= set(PREDICTORS.names())
+    builtin = {name for name in PREDICTORS.names()
+               if PREDICTORS.get(name).__module__.startswith("collision_course.")}
+    assert {"none", "cpa", "cone", "los", "rollout"} <= declared == builtin
     assert {"none", "priority", "orca", "priority_orca"} <= set(POLICIES.names())
     assert {"circle_swap", "crossing", "random", "corridor"} <= set(GENERATORS.names())
     cpa = PREDICTORS.get("cpa")
