@@ -180,6 +180,8 @@ def test_builtins_come_from_this_projects_entry_points():
     for group, (registry, core) in groups.items():
         ours = [ep for ep in metadata.entry_points(group=group) if ep.value.startswith("collision_course.")]
         assert core <= {ep.name for ep in ours} <= set(registry.names()), group
+        builtin = {n for n in registry.names() if registry.get(n).__module__.startswith("collision_course.")}
+        assert {ep.name for ep in ours} == builtin, group       # no built-in left undeclared
         for ep in ours:
             cls = registry.get(ep.name)
             assert cls.name == ep.name and f"{cls.__module__}:{cls.__qualname__}" == ep.value
