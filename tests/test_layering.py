@@ -24,7 +24,7 @@ PACKAGE = "collision_course"
 
 # Rank of each top-level part; a module may import parts of lower rank (and its own part).
 RANKS = {"errors": 0, "registry": 1, "scenario": 2, "sim": 3, "predictors": 4, "policies": 4,
-         "study": 5, "render": 6, "envs": 7, "cli": 8}
+         "study": 5, "render": 6, "envs": 7, "cli": 8, "__main__": 9}   # `python -m`: runs the cli
 
 
 def module_name(path: Path, root: Path) -> tuple[str, bool]:

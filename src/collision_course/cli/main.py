@@ -13,14 +13,14 @@ COMMANDS = ["run", "validate", "view", "plot", "measure", "compare", "sweep", "s
 
 
 def version() -> str:
-    """The installed distribution's version (what pip shows), else the package's own."""
+    """The installed distribution's version, what pip shows (the CLI does not import the
+    package's facade, which sits above every layer)."""
     from importlib.metadata import PackageNotFoundError
     from importlib.metadata import version as dist_version
     try:
         return dist_version("collision-course")
-    except PackageNotFoundError:
-        from .. import __version__
-        return __version__
+    except PackageNotFoundError:        # a source tree on PYTHONPATH, never installed
+        return "unknown (not installed)"
 
 
 # for subcommands whose module does not end its own --help with examples
