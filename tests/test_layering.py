@@ -28,7 +28,7 @@ PACKAGE = "collision_course"
 # envs for users; only cli and `python -m collision_course` (__main__) sit above it.
 FACADE = 7.5
 RANKS = {"errors": 0, "registry": 1, "scenario": 2, "sim": 3, "predictors": 4, "policies": 4,
-         "study": 5, "render": 6, "envs": 7, "cli": 8, "__main__": 9}
+         "study": 5, "render": 6, "envs": 7, "cli": 8, "__main__": 9}   # `python -m`: runs the cli
 
 
 def module_name(path: Path, root: Path) -> tuple[str, bool]:
