@@ -4,8 +4,10 @@ Each robot's new velocity is the point nearest its preferred velocity inside its
 and every half-plane n . v >= b its neighbours impose. Instead of RVO2's incremental solver
 per robot, all robots are solved at once: the optimum of that small quadratic program lies at
 one of a few candidates (the preferred velocity clipped to the disc; its projection onto each
-line; each line's crossings with the circle; each pairwise line intersection), so we build
-them all as arrays, drop the infeasible ones and keep the nearest. `best` says where the
+line; each line's crossings with the circle; each pairwise line intersection). A compiled
+kernel (_orca_lp.py) walks them per robot in a fixed order and keeps the nearest feasible
+one, checking feasibility only for candidates nearer than the best so far and skipping line
+pairs that cannot be nearer (a pair's crossing is no nearer than either line). `best` says where the
 half-planes leave no room; what to do then (a shorter horizon, then stopping) is the policy's
 choice (priority_orca.py): a least-violation velocity was measured to be what made contacts.
 
@@ -80,40 +82,21 @@ def pack(owner: np.ndarray, n: np.ndarray, b: np.ndarray, weight: np.ndarray, m:
     return N, B, W, mask
 
 
-def _candidates(vpref, vmax, N, B, mask):
-    """All candidate optima (M, C, 2) and whether each is well defined (M, C)."""
-    M, K = B.shape
+def best(vpref, vmax, N, B, mask):
+    """Nearest feasible candidate per robot, and whether one exists.
+
+    The answer is the candidate an exhaustive enumeration would pick (the nearest one that
+    every real half-plane admits within EPS and the disc within 1e-9; the first of equals in
+    the fixed order preferred velocity, projections, circle crossings, line pairs), but found
+    by one compiled pass per robot with branch and bound, in O(K) memory instead of M*K^3.
+    """
+    vpref = np.ascontiguousarray(vpref, dtype=np.float64)
+    vmax = np.ascontiguousarray(vmax, dtype=np.float64)
     speed = np.hypot(vpref[:, 0], vpref[:, 1])
     c0 = vpref * np.minimum(1.0, vmax / np.maximum(speed, 1e-300))[:, None]
-    proj = vpref[:, None, :] + (B - (N * vpref[:, None, :]).sum(-1))[..., None] * N
-    foot = B[..., None] * N
-    half = np.sqrt(np.maximum(vmax[:, None] ** 2 - B * B, 0.0))
-    tangent = np.stack((-N[..., 1], N[..., 0]), axis=-1)
-    ok_circle = mask & (np.abs(B) <= vmax[:, None])
-    a, c = np.triu_indices(K, 1)
-    nk, nl, bk, bl = N[:, a], N[:, c], B[:, a], B[:, c]
-    det = _det(nk, nl)
-    good = np.abs(det) > 1e-9
-    sdet = np.where(good, det, 1.0)
-    cross = np.stack(((bk * nl[..., 1] - bl * nk[..., 1]) / sdet, (nk[..., 0] * bl - nl[..., 0] * bk) / sdet), -1)
-    cands = np.concatenate((c0[:, None], proj, foot + half[..., None] * tangent,
-                            foot - half[..., None] * tangent, cross), axis=1)
-    valid = np.concatenate((np.ones((M, 1), bool), mask, ok_circle, ok_circle,
-                            mask[:, a] & mask[:, c] & good), axis=1)
-    return cands, valid
-
-
-def best(vpref, vmax, N, B, mask):
-    """Nearest feasible candidate per robot, and whether one exists."""
-    cands, valid = _candidates(vpref, vmax, N, B, mask)
-    if B.shape[1]:
-        reach = np.matmul(cands, N.transpose(0, 2, 1))               # (M, C, K): n . v
-        worst = (np.where(mask, B, -np.inf)[:, None, :] - reach).max(-1)
-        ok = valid & (worst <= EPS)
-    else:
-        ok = valid.copy()
-    ok &= np.hypot(cands[..., 0], cands[..., 1]) <= vmax[:, None] * (1 + 1e-9) + EPS
-    cost = np.where(ok, ((cands - vpref[:, None, :]) ** 2).sum(-1), np.inf)
-    pick = np.argmin(cost, axis=1)
-    rows = np.arange(len(vpref))
-    return cands[rows, pick], ok[rows, pick]
+    if B.shape[1] == 0:
+        return c0, np.hypot(c0[:, 0], c0[:, 1]) <= vmax * (1 + 1e-9) + EPS
+    from ._orca_lp import nearest_feasible    # numba is imported (and compiled) on first use only
+    return nearest_feasible(vpref, c0, vmax, np.ascontiguousarray(N, dtype=np.float64),
+                            np.ascontiguousarray(B, dtype=np.float64),
+                            np.ascontiguousarray(mask, dtype=np.bool_))
