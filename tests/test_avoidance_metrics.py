@@ -1,6 +1,7 @@
 """The avoidance metrics on hand-made trajectories, where every number is known in advance."""
 from __future__ import annotations
 
+import json
 from types import SimpleNamespace
 
 import numpy as np
@@ -77,3 +78,19 @@ def test_metrics_of_three_known_paths():
 
 def test_passive_twin_of_the_thesis_scenario_touches_once():
     assert passive_twin_contacts(load_scenario(SCENARIOS / "thesis_two_robots.yaml")) == 1
+
+
+def test_run_simulates_the_passive_twin_only_when_asked(tmp_path):
+    from collision_course.study.runner import run_to_folder
+    from collision_course.study import avoidance_metrics
+
+    sc = load_scenario(SCENARIOS / "thesis_two_robots.yaml")
+    avoidance_metrics._TWINS.clear()
+    plain = run_to_folder(sc, tmp_path / "plain")
+    assert plain["risk_ratio"] is None and plain["passive_twin_contacts"] is None
+    assert plain["risk_ratio_source"].startswith("not computed")
+    assert not avoidance_metrics._TWINS                    # no second simulation was run
+    asked = run_to_folder(sc, tmp_path / "asked", risk_ratio=True)
+    assert asked["passive_twin_contacts"] == 1 and asked["risk_ratio"] == 0.0
+    assert asked["risk_ratio_source"] == avoidance_metrics.TWIN_SOURCE
+    assert json.loads((tmp_path / "asked" / "metrics.json").read_text())["risk_ratio_source"] == avoidance_metrics.TWIN_SOURCE

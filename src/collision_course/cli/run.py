@@ -18,6 +18,8 @@ def add_parser(sub) -> None:
     p.add_argument("--avoidance", metavar="KIND", help="replace the scenario's avoidance kind")
     p.add_argument("--trajectory-every", type=int, default=1, metavar="K",
                    help="write every K-th control step to trajectory.csv")
+    p.add_argument("--risk-ratio", action="store_true",
+                   help="also simulate the passive twin (no avoidance) for metrics.json's risk_ratio")
     add_render_arguments(p)
     p.set_defaults(func=main)
 
@@ -67,7 +69,7 @@ def main(args) -> int:
     listeners = render_listeners(args)
     with interruptible():
         summary = run_to_folder(sc, args.out, force=args.force, listeners=listeners,
-                                trajectory_every=args.trajectory_every)
+                                trajectory_every=args.trajectory_every, risk_ratio=args.risk_ratio)
     if args.plots:
         from ..render.plots import plot_run
         plot_run(args.out)

@@ -4,9 +4,10 @@ Definitions (per robot with a goal unless said otherwise):
 - robot_contacts: contact episodes between a robot and another robot or an obstacle (walls
   apart: robot_wall_contacts); contact_rate_per_robot_hour = robot_contacts / robot-hours.
 - risk_ratio: robot_contacts / those of the passive twin (same scenario and seed, avoidance
-  and predictor none), ACAS X's figure of merit. The twin is simulated at the end of the run
-  (once per scenario and seed per process: compare's own `none` run fills the cache); null
-  when the twin has no contacts (the ratio is undefined), with its count given beside it.
+  and predictor none), ACAS X's figure of merit. The twin is a second simulation, so it runs
+  only when asked (`run --risk-ratio`; always in `compare`, whose own `none` run fills the
+  cache); a run without avoidance is its own twin for free. Null when not computed or when
+  the twin has no contacts (undefined), with risk_ratio_source saying which.
 - success: every goal reached within the duration (null without goals).
 - time_to_goal: the goal_reached time; straight = |goal - start| - goal tolerance (arrival
   is within the tolerance); nominal_time = straight / nominal speed; extra_time_ratio = time_to_goal /
@@ -29,6 +30,7 @@ from .metrics import METRIC_EXTENSIONS
 
 DEADLOCK_WINDOW = 5.0      # s
 DEADLOCK_PROGRESS = 0.25   # m
+TWIN_SOURCE = "passive twin: same scenario and seed, predictor and avoidance none"
 TWIN_CACHE = 256           # passive-twin counts remembered per process (a sweep worker runs thousands)
 
 
@@ -97,9 +99,11 @@ def passive_twin_contacts(scenario) -> int:
 class AvoidanceMetrics:
     """Accumulates per-robot paths, arrival times, maneuvers and stalls step by step."""
 
-    def __init__(self):
+    def __init__(self, *, risk_ratio: bool = False, **_run_options):
         self.started = False
+        self.want_twin = risk_ratio
         self.twin: int | None = None
+        self.twin_source = "not computed (run --risk-ratio to simulate the passive twin)"
 
     def _start(self, sim, record) -> None:
         nr = sim.nr
@@ -169,10 +173,12 @@ class AvoidanceMetrics:
             return
         pos, _ = sim.world.state()
         self._move(pos[: sim.nr], sim.done)
-        if complete and sim.avoidance_spec.kind != "none":
-            self.twin = passive_twin_contacts(sim.scenario)
-        elif complete:
+        if complete and sim.avoidance_spec.kind == "none":
             self.twin = _TWINS.setdefault(_twin_key(sim.scenario), self.body)
+            self.twin_source = "this run: no avoidance, so it is its own passive twin"
+        elif complete and self.want_twin:
+            self.twin = passive_twin_contacts(sim.scenario)
+            self.twin_source = TWIN_SOURCE
 
     def metrics(self, sim) -> dict:
         if not self.started:
@@ -197,7 +203,7 @@ class AvoidanceMetrics:
             "contact_rate_per_robot_hour": self.body / robot_hours,
             "passive_twin_contacts": self.twin,
             "risk_ratio": (self.body / self.twin) if self.twin else None,
-            "risk_ratio_source": "passive twin: same scenario and seed, predictor and avoidance none",
+            "risk_ratio_source": self.twin_source,
             "success": bool(reached[g].all()) if g.any() else None,
             "goal_robots": int(g.sum()), "arrived": int(reached.sum()),
             "time_to_goal_mean": _mean(self.t_goal[reached]), "time_to_goal_max": _max(self.t_goal[reached]),

@@ -47,7 +47,7 @@ def with_policy(sc: Scenario, policy: str, seed: int) -> Scenario:
 
 
 def run_one(sc: Scenario) -> dict:
-    collector = MetricsCollector()
+    collector = MetricsCollector(risk_ratio=True)
     sim = Simulation(sc, listeners=[collector], keep_events=False).run()
     out = collector.summary(sim)
     out.pop("per_robot", None)

@@ -45,7 +45,9 @@ def finite_or_none(x: float) -> float | None:
 
 # Factories of further metric listeners (each with on_step, on_finish and metrics(sim) -> dict).
 # A module adds one with `METRIC_EXTENSIONS.append(Factory)` and lists itself in
-# EXTENSION_MODULES, so that every run, from the CLI or the API, reports it.
+# EXTENSION_MODULES, so that every run, from the CLI or the API, reports it. Factories are
+# called with the run's metric options as keywords (risk_ratio: simulate the passive twin)
+# and take **_ for those they do not use.
 METRIC_EXTENSIONS: list[Callable[[], Any]] = []
 EXTENSION_MODULES: list[str] = ["collision_course.study.scoring", "collision_course.study.avoidance_metrics"]
 
@@ -60,9 +62,10 @@ def _load_extensions() -> None:
 class MetricsCollector:
     """A simulation listener that counts contacts, warnings, maneuvers and goals."""
 
-    def __init__(self, extensions: list | None = None):
+    def __init__(self, extensions: list | None = None, *, risk_ratio: bool = False):
         _load_extensions()
-        self.extensions = [make() for make in METRIC_EXTENSIONS] if extensions is None else extensions
+        self.extensions = ([make(risk_ratio=risk_ratio) for make in METRIC_EXTENSIONS]
+                           if extensions is None else extensions)
         self.started = time.perf_counter()
         self.contacts = self.robot_robot = self.robot_obstacle = 0
         self.obstacle_obstacle = self.wall_contacts = 0

@@ -24,15 +24,16 @@ def write_scenario(scenario: Scenario, path: Path) -> None:
 
 def run_to_folder(scenario: Scenario, out: str | Path, *, force: bool = False,
                   listeners: Iterable[Listener] = (), trajectory_every: int = 1,
-                  on_start: Callable[[Simulation], None] | None = None) -> dict:
+                  on_start: Callable[[Simulation], None] | None = None, risk_ratio: bool = False) -> dict:
     """Run `scenario`, writing scenario.yaml, events.jsonl, trajectory.csv and metrics.json.
 
     On an exception (including an interrupt) the files written so far are closed valid, with
-    metrics.json saying "complete": false, and the exception propagates.
+    metrics.json saying "complete": false, and the exception propagates. `risk_ratio`
+    simulates the passive twin at the end (a second run of the scenario without avoidance).
     """
     out = prepare_out_dir(out, force)
     write_scenario(scenario, out / "scenario.yaml")
-    collector = MetricsCollector()
+    collector = MetricsCollector(risk_ratio=risk_ratio)
     metrics = MetricsFile(out / "metrics.json", collector)
     sim = Simulation(scenario, keep_events=False)
     sim.listeners = [collector, EventLog(out / "events.jsonl"),

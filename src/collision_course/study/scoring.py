@@ -384,7 +384,7 @@ class RunPredictionScore:
     """Listener: caught / missed contacts, false alarms and lead time of the run's predictor,
     scored as the run goes (StreamingScore), so a long run's memory stays flat."""
 
-    def __init__(self):
+    def __init__(self, **_run_options):
         self.stream: StreamingScore | None = None
         self.horizon = 0.0
 
