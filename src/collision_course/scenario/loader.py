@@ -6,8 +6,10 @@ so a tag that would construct a Python object is an error and is never executed.
 """
 from __future__ import annotations
 
+import gc
 import math
 import re
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Callable
 
@@ -21,15 +23,26 @@ from .schema import FieldProblem, Scenario
 MAX_BYTES = 50 * 1024 * 1024
 
 
-class SafeLoader(yaml.SafeLoader):
+_FLOAT_E = re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$")
+
+
+class PySafeLoader(yaml.SafeLoader):
     """PyYAML's safe loader, also reading `1e9` and `2E-3` as numbers (YAML 1.1 wants a dot,
     which surprises everyone who writes scientific notation)."""
 
 
-SafeLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"))
+PySafeLoader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_E, list("-+0123456789"))
+
+if getattr(yaml, "__with_libyaml__", False):
+    class CSafeLoader(yaml.CSafeLoader):
+        """The same safe loader on libyaml's parser and composer (five times faster: a
+        10,000-robot file in about a second); implicit tags still resolve in Python, so the
+        float rule above applies."""
+
+    CSafeLoader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_E, list("-+0123456789"))
+    SafeLoader: type = CSafeLoader
+else:                         # pyyaml built without libyaml: same results, pure Python
+    SafeLoader = PySafeLoader
 
 
 def format_path(loc: tuple) -> str:
@@ -64,10 +77,29 @@ def read_yaml(path: str | Path) -> tuple[Any, yaml.Node | None, str]:
     return parse_yaml_text(text, src)
 
 
+@contextmanager
+def gc_paused():
+    """No cyclic garbage collection while a document's hundreds of thousands of acyclic
+    nodes and values are allocated: the collector would rescan them again and again (it
+    took 60% of parsing a 10,000-robot file)."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
+
+
 def parse_yaml_text(text: str, src: str) -> tuple[Any, yaml.Node | None, str]:
     try:
-        node = yaml.compose(text, Loader=SafeLoader)
-        data = yaml.load(text, Loader=SafeLoader)
+        with gc_paused():
+            loader = SafeLoader(text)
+            try:                      # compose once, construct the data from that node tree
+                node = loader.get_single_node()
+                data = construct(loader, node) if node is not None else None
+            finally:
+                loader.dispose()
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark else None
@@ -81,6 +113,65 @@ def parse_yaml_text(text: str, src: str) -> tuple[Any, yaml.Node | None, str]:
     except RecursionError:
         raise ScenarioError(src, "", "YAML nested too deeply") from None
     return data, node, src
+
+
+_STR, _INT, _FLOAT = "tag:yaml.org,2002:str", "tag:yaml.org,2002:int", "tag:yaml.org,2002:float"
+_BOOL, _NULL = "tag:yaml.org,2002:bool", "tag:yaml.org,2002:null"
+_MAP, _SEQ = "tag:yaml.org,2002:map", "tag:yaml.org,2002:seq"
+_DECIMAL = re.compile(r"[-+]?(?:0|[1-9][0-9]*)\Z")
+
+
+class _Unusual(Exception):
+    """A node the fast path leaves to PyYAML's own constructor (aliases, merge keys, tags)."""
+
+
+def construct(loader, node: yaml.Node) -> Any:
+    """The document's data, as loader.construct_document(node) would build it.
+
+    Why not just that: PyYAML's constructor is generic (a generator per container, a
+    dispatch per node) and takes most of the time of a 10,000-robot file. Scenario files are
+    plain maps, lists, strings and numbers, built here directly; anything else (an alias,
+    a merge key, another tag, an int that is not plain decimal) falls back to PyYAML so the
+    result, and every error, is exactly PyYAML's.
+    """
+    seen: set[int] = set()
+
+    def build(n):
+        if id(n) in seen:                      # an alias: shared or recursive objects
+            raise _Unusual
+        seen.add(id(n))
+        tag = n.tag
+        if isinstance(n, yaml.ScalarNode):
+            v = n.value
+            if tag == _STR:
+                return v
+            if tag == _FLOAT:
+                try:
+                    return float(v)            # '.inf', '1:30' and the like fall back
+                except ValueError:
+                    return loader.construct_yaml_float(n)
+            if tag == _INT:
+                return int(v) if _DECIMAL.match(v) else loader.construct_yaml_int(n)
+            if tag == _BOOL:
+                return loader.construct_yaml_bool(n)
+            if tag == _NULL:
+                return None
+            raise _Unusual
+        if isinstance(n, yaml.SequenceNode) and tag == _SEQ:
+            return [build(c) for c in n.value]
+        if isinstance(n, yaml.MappingNode) and tag == _MAP:
+            out = {}
+            for k, v in n.value:
+                if not isinstance(k, yaml.ScalarNode) or k.tag not in (_STR, _INT, _FLOAT, _BOOL, _NULL):
+                    raise _Unusual                 # merge keys '<<', '=' keys, complex keys
+                out[build(k)] = build(v)
+            return out
+        raise _Unusual
+
+    try:
+        return build(node)
+    except _Unusual:
+        return loader.construct_document(node)
 
 
 def line_of(node: yaml.Node | None, loc: tuple) -> int | None:

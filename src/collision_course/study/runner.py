@@ -11,15 +11,23 @@ import yaml
 
 from .metrics import MetricsCollector
 from .recording import EventLog, MetricsFile, TrajectoryLog, prepare_out_dir, write_atomic
+from ..scenario.loader import gc_paused
 from ..scenario.schema import Scenario
 from ..sim.simulation import Listener, Simulation
+
+
+# libyaml's emitter writes the same bytes as PyYAML's (checked on every shipped scenario)
+# in half the time; pure Python where pyyaml was built without it
+SafeDumper = yaml.CSafeDumper if getattr(yaml, "__with_libyaml__", False) else yaml.SafeDumper
 
 
 def write_scenario(scenario: Scenario, path: Path) -> None:
     """The resolved scenario (generators expanded, defaults filled): the run can be repeated
     from this file alone, and plots know radii, goals and bounds."""
-    data = scenario.model_dump(mode="json", exclude_none=True)
-    write_atomic(path, yaml.safe_dump(data, sort_keys=False, allow_unicode=True, default_flow_style=None))
+    with gc_paused():
+        data = scenario.model_dump(mode="json", exclude_none=True)
+        text = yaml.dump(data, Dumper=SafeDumper, sort_keys=False, allow_unicode=True, default_flow_style=None)
+    write_atomic(path, text)
 
 
 def run_to_folder(scenario: Scenario, out: str | Path, *, force: bool = False,
