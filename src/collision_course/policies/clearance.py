@@ -69,23 +69,13 @@ def body_margin(pos, vel, radius, me, rows, other, V, horizon: float, clearance:
     score = np.full((m, V.shape[1]), np.inf)
     if len(rows) == 0:
         return score
-    r = me[rows]
-    # column by column, (M, 1) against (M, C): strided (M, C, 2) views cost four times as much
-    x, y, vx, vy = pos[:, 0], pos[:, 1], vel[:, 0], vel[:, 1]
-    dpx, dpy = (x[other] - x[r])[:, None], (y[other] - y[r])[:, None]
-    R = radius[r] + radius[other]
-    now = np.hypot(dpx[:, 0], dpy[:, 0]) - R
-    dvx = vx[other][:, None] - V[..., 0][rows]
-    dvy = vy[other][:, None] - V[..., 1][rows]
-    h = horizon
-    if static_horizon is not None:
-        still = np.hypot(vx[other], vy[other]) < 0.05
-        h = np.where(still, static_horizon, horizon)[:, None]
-    vv = dvx * dvx + dvy * dvy
-    t = np.clip(-(dpx * dvx + dpy * dvy) / np.maximum(vv, 1e-300), 0.0, h)
-    gap = np.hypot(dpx + dvx * t, dpy + dvy * t) - R[:, None]
-    _reduce_rows(score, rows, gap - np.minimum(clearance, now - EPS)[:, None])
-    return score
+    from ._clearance_kernel import body_margin_kernel   # numba: imported on first use only
+    f = np.ascontiguousarray
+    return body_margin_kernel(f(pos[:, 0]), f(pos[:, 1]), f(vel[:, 0]), f(vel[:, 1]), f(radius, dtype=float),
+                              f(me, dtype=np.int64), f(rows, dtype=np.int64), f(other, dtype=np.int64),
+                              f(V, dtype=float), float(horizon),
+                              float(horizon if static_horizon is None else static_horizon),
+                              static_horizon is not None, float(clearance), EPS, score)
 
 
 class Neighbours:

@@ -1,0 +1,43 @@
+"""Compiled kernel of clearance.body_margin: one pass over (pair, candidate), min into rows.
+
+Why: in dense traffic a turning robot checks ~20 candidate velocities against ~30 nearby
+bodies; as numpy that is a dozen (pairs x candidates) temporaries and a sort to reduce them
+by row, 80% of the priority policy's step. Here each pair's candidates are evaluated in
+registers and folded straight into the row's minimum. The arithmetic is the numpy version's,
+operation for operation (no fastmath), and a minimum does not depend on order, so margins are
+bit-identical (tests/test_clearance_kernel.py).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def body_margin_kernel(x, y, vx, vy, radius, me, rows, other, V, horizon, static_horizon,
+                       use_static, clearance, eps, score):
+    """score[rows[k], c] = min(score, margin of candidate c of robot me[rows[k]] against other[k])."""
+    C = V.shape[1]
+    for k in range(len(rows)):
+        row = rows[k]
+        r, o = me[row], other[k]
+        dpx, dpy = x[o] - x[r], y[o] - y[r]
+        R = radius[r] + radius[o]
+        now = math.hypot(dpx, dpy) - R
+        accept = min(clearance, now - eps)
+        h = horizon
+        if use_static and math.hypot(vx[o], vy[o]) < 0.05:
+            h = static_horizon
+        for c in range(C):
+            dvx = vx[o] - V[row, c, 0]
+            dvy = vy[o] - V[row, c, 1]
+            vv = dvx * dvx + dvy * dvy
+            t = -(dpx * dvx + dpy * dvy) / max(vv, 1e-300)
+            t = min(max(t, 0.0), h)
+            gap = math.hypot(dpx + dvx * t, dpy + dvy * t) - R
+            value = gap - accept
+            if value < score[row, c]:
+                score[row, c] = value
+    return score

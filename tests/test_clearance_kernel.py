@@ -1,0 +1,66 @@
+"""The compiled body_margin equals the numpy formulation it replaced, bit for bit."""
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings, strategies as st
+
+from collision_course.policies import clearance
+from collision_course.policies import clearance as cl
+
+
+def body_margin_numpy(pos, vel, radius, me, rows, other, V, horizon: float, clearance: float,
+                      m: int, static_horizon: float | None = None) -> np.ndarray:
+    """The former numpy body_margin, kept as the reference."""
+    score = np.full((m, V.shape[1]), np.inf)
+    if len(rows) == 0:
+        return score
+    r = me[rows]
+    # column by column, (M, 1) against (M, C): strided (M, C, 2) views cost four times as much
+    x, y, vx, vy = pos[:, 0], pos[:, 1], vel[:, 0], vel[:, 1]
+    dpx, dpy = (x[other] - x[r])[:, None], (y[other] - y[r])[:, None]
+    R = radius[r] + radius[other]
+    now = np.hypot(dpx[:, 0], dpy[:, 0]) - R
+    dvx = vx[other][:, None] - V[..., 0][rows]
+    dvy = vy[other][:, None] - V[..., 1][rows]
+    h = horizon
+    if static_horizon is not None:
+        still = np.hypot(vx[other], vy[other]) < 0.05
+        h = np.where(still, static_horizon, horizon)[:, None]
+    vv = dvx * dvx + dvy * dvy
+    t = np.clip(-(dpx * dvx + dpy * dvy) / np.maximum(vv, 1e-300), 0.0, h)
+    gap = np.hypot(dpx + dvx * t, dpy + dvy * t) - R[:, None]
+    cl._reduce_rows(score, rows, gap - np.minimum(clearance, now - cl.EPS)[:, None])
+    return score
+
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31), n=st.integers(2, 60), C=st.integers(1, 22),
+       static=st.booleans(), clearance_m=st.floats(0, 0.5))
+def test_kernel_margins_equal_numpy(seed, n, C, static, clearance_m):
+    rng = np.random.default_rng(seed)
+    pos = rng.uniform(-4, 4, (n, 2))
+    vel = rng.uniform(-1.5, 1.5, (n, 2))
+    vel[rng.uniform(size=n) < 0.2] = 0.0                       # some stand still
+    radius = rng.uniform(0.1, 0.5, n)
+    me = np.sort(rng.choice(n, size=rng.integers(1, n + 1), replace=False))
+    m = len(me)
+    pairs = [(r, o) for r in range(m) for o in range(n) if o != me[r] and rng.uniform() < 0.5]
+    rows = np.array([p[0] for p in pairs], np.int64)
+    other = np.array([p[1] for p in pairs], np.int64)
+    perm = rng.permutation(len(rows))                          # any order
+    rows, other = rows[perm], other[perm]
+    V = rng.uniform(-1.5, 1.5, (m, C, 2))
+    sh = 1.5 if static else None
+    got = clearance.body_margin(pos, vel, radius, me, rows, other, V, 3.0, clearance_m, m, static_horizon=sh)
+    want = body_margin_numpy(pos, vel, radius, me, rows, other, V, 3.0, clearance_m, m, static_horizon=sh)
+    assert np.array_equal(got, want)
+
+
+def test_rows_without_pairs_stay_clear():
+    pos = np.array([[0.0, 0.0], [1.0, 0.0], [9.0, 9.0]])
+    vel = np.zeros((3, 2))
+    V = np.array([[[1.0, 0.0], [-1.0, 0.0]], [[0.0, 0.0], [0.0, 0.0]]])
+    got = clearance.body_margin(pos, vel, np.full(3, 0.2), np.array([0, 2]), np.array([0]), np.array([1]),
+                                V, 3.0, 0.1, 2)
+    assert got[0, 0] < 0 < got[0, 1] and np.isinf(got[1]).all()   # toward the body fails, away clears
