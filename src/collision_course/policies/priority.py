@@ -178,13 +178,13 @@ class PriorityAvoidance:
         rows, other = self.neighbours(obs, me, reach)
         # the thesis's turn first, for all; the other candidates only where it does not clear
         margin = np.full(S.shape, -np.inf)
-        margin[:, :1] = self._margin(obs, vel, me, rows, other, V[:, :1])
+        margin[:, :1] = self._margin(obs, vel, me, rows, other, V[:, :1], o.wall_horizon)
         rest = np.flatnonzero(margin[:, 0] < 0)
         if len(rest):
             row = np.full(len(me), -1)
             row[rest] = np.arange(len(rest))
             sub = row[rows] >= 0
-            margin[rest] = self._margin(obs, vel, me[rest], row[rows[sub]], other[sub], V[rest])
+            margin[rest] = self._margin(obs, vel, me[rest], row[rows[sub]], other[sub], V[rest], o.wall_horizon)
         pick = first_clear(margin)
         k = np.arange(len(me))
         cmd.heading[me] = H[k, pick]
@@ -195,11 +195,12 @@ class PriorityAvoidance:
         blocked[me[slower | (margin[k, pick] < 0)]] = True
         return blocked
 
-    def _margin(self, obs, vel, me, rows, other, V):
-        """(len(me), C) clearance margins of candidate velocities V against bodies and walls."""
+    def _margin(self, obs, vel, me, rows, other, V, static_horizon=None):
+        """(len(me), C) clearance margins of candidate velocities V against bodies and walls:
+        the smaller of the two, the one place every closed-loop check takes it from."""
         o, t = self.options, self.table
         margin = body_margin(obs.pos, vel, t.radius, me, rows, other, V, o.horizon, o.clearance, len(me),
-                             static_horizon=o.wall_horizon)
+                             static_horizon=static_horizon)
         if len(self.walls):
             margin = np.minimum(margin, wall_margin(self.walls, obs.pos[me], t.radius[me], V,
                                                     o.wall_horizon, o.clearance))
@@ -240,11 +241,7 @@ class PriorityAvoidance:
         levels = np.array([o.factor, o.factor ** 2, 0.0])
         dirs = np.column_stack((np.cos(cmd.heading[me]), np.sin(cmd.heading[me])))
         V = (cmd.speed[me][:, None, None] * levels[None, :, None]) * dirs[:, None, :]
-        margin = body_margin(obs.pos, vel, t.radius, me, row[partner], turner, V,
-                             o.horizon, o.clearance, len(me))
-        if len(self.walls):
-            margin = np.minimum(margin, wall_margin(self.walls, obs.pos[me], t.radius[me], V,
-                                                    o.wall_horizon, o.clearance))
+        margin = self._margin(obs, vel, me, row[partner], turner, V)
         cmd.speed[me] *= levels[first_clear(margin)]
         flags[me] |= SLOW
 
@@ -279,11 +276,7 @@ class PriorityAvoidance:
         dirs = np.column_stack((np.cos(cmd.heading[me]), np.sin(cmd.heading[me])))
         V = (cmd.speed[me][:, None, None] * levels[None, :, None]) * dirs[:, None, :]
         vel = self._velocities(obs, done)
-        margin = body_margin(obs.pos, vel, self.table.radius, me, row[who], other, V,
-                             o.horizon, o.clearance, len(me))
-        if len(self.walls):
-            margin = np.minimum(margin, wall_margin(self.walls, obs.pos[me], self.table.radius[me], V,
-                                                    o.wall_horizon, o.clearance))
+        margin = self._margin(obs, vel, me, row[who], other, V)
         cmd.speed[me] *= levels[first_clear(margin)]
 
     def _yield_pairs(self, i, j, slow):

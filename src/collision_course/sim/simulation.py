@@ -200,36 +200,39 @@ class Simulation:
         return dataclasses.replace(fc, wall_i=i, wall=w, wall_ttc=ttc)
 
     def _warning_events(self, t: float, fc: Forecast) -> list[dict]:
+        """Pairs that started or stopped being warned: array work, then one dict per event."""
         n = self.table.n
         keys = fc.keys(n)
         order = np.argsort(keys, kind="stable")
         keys = keys[order]
-        new = ~member(keys, self._warn_keys)
+        new = order[~member(keys, self._warn_keys)]
         gone = self._warn_keys[~member(self._warn_keys, keys)]
-        ids, name = self.table.ids, fc.predictor
-        out = [{"t": _t(t), "type": "warning_end", "a": ids[key // n], "b": ids[key % n], "predictor": name}
-               for key in gone.tolist()]
-        for idx in np.flatnonzero(new):
-            m = order[idx]
-            ttc = float(fc.ttc[m])
-            out.append({"t": _t(t), "type": "warning", "a": ids[int(fc.i[m])], "b": ids[int(fc.j[m])],
-                        "predictor": name, "ttc": round(ttc, 6) if math.isfinite(ttc) else None})
+        ids, name, now = self.table.ids, fc.predictor, _t(t)
+        out = [{"t": now, "type": "warning_end", "a": ids[a], "b": ids[b], "predictor": name}
+               for a, b in zip((gone // n).tolist(), (gone % n).tolist())]
+        out += [{"t": now, "type": "warning", "a": ids[a], "b": ids[b], "predictor": name,
+                 "ttc": round(x, 6) if math.isfinite(x) else None}     # Python's round: exact decimal
+                for a, b, x in zip(fc.i[new].tolist(), fc.j[new].tolist(), fc.ttc[new].tolist())]
         self._warn_keys = keys
         return out
 
     def _maneuver_events(self, t: float, flags: np.ndarray) -> list[dict]:
+        """Maneuvers started (one event per flag bit) and ended (restore), robot by robot in
+        index order, restore first: built from arrays, with no loop over robots."""
         flags = np.asarray(flags, dtype=np.int8)
         started = flags & ~self._flags
         ended = (self._flags != 0) & (flags == 0)
-        out = []
-        for r in np.flatnonzero((started != 0) | ended):
-            if ended[r]:
-                out.append({"t": _t(t), "type": "maneuver", "robot": self.table.ids[r], "action": "restore"})
-            for bit, action in ACTIONS:
-                if started[r] & bit:
-                    out.append({"t": _t(t), "type": "maneuver", "robot": self.table.ids[r], "action": action})
         self._flags = flags
-        return out
+        robot = [np.flatnonzero(ended)] + [np.flatnonzero(started & bit) for bit, _ in ACTIONS]
+        if not sum(len(r) for r in robot):
+            return []
+        kind = np.concatenate([np.full(len(r), q) for q, r in enumerate(robot)])
+        robot = np.concatenate(robot)
+        order = np.lexsort((kind, robot))
+        actions = ["restore"] + [a for _, a in ACTIONS]
+        ids, now = self.table.ids, _t(t)
+        return [{"t": now, "type": "maneuver", "robot": ids[r], "action": actions[q]}
+                for r, q in zip(robot[order].tolist(), kind[order].tolist())]
 
     def _contact_event(self, c: Contact) -> dict:
         ev = {"t": _t(c.t), "type": "contact_end" if c.end else "contact", "a": self.table.ids[c.a],
