@@ -64,3 +64,22 @@ def test_rows_without_pairs_stay_clear():
     got = clearance.body_margin(pos, vel, np.full(3, 0.2), np.array([0, 2]), np.array([0]), np.array([1]),
                                 V, 3.0, 0.1, 2)
     assert got[0, 0] < 0 < got[0, 1] and np.isinf(got[1]).all()   # toward the body fails, away clears
+
+
+def test_neighbour_cache_around_is_every_body_within_reach_both_ways():
+    from collision_course.sim.state import NeighbourCache
+
+    rng = np.random.default_rng(5)
+    cache = NeighbourCache()
+    n, nr = 300, 250                                          # robots first, then obstacles
+    pos = rng.uniform(0, 20, (n, 2))
+    for step in range(6):
+        pos = pos + rng.uniform(-0.1, 0.1, pos.shape)         # small moves: the list is reused
+        me = np.sort(rng.choice(nr, 60, replace=False))
+        reach = 2.0 + 0.2 * step
+        rows, other = cache.around(pos, me, reach, nr)
+        got = sorted(zip(me[rows].tolist(), other.tolist()))
+        d = np.hypot(*(pos[None, :, :] - pos[me][:, None, :]).transpose(2, 0, 1))
+        want = sorted((int(me[a]), int(b)) for a, b in zip(*np.nonzero(d <= reach)) if me[a] != b)
+        assert got == want
+    assert cache.builds < 6

@@ -11,7 +11,6 @@ candidate it is the minimum over every body and wall checked.
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ..sim.walls import Walls
 
@@ -76,44 +75,6 @@ def body_margin(pos, vel, radius, me, rows, other, V, horizon: float, clearance:
                               f(V, dtype=float), float(horizon),
                               float(horizon if static_horizon is None else static_horizon),
                               static_horizon is not None, float(clearance), EPS, score)
-
-
-class Neighbours:
-    """(row into me, body) for every other body within `reach` of each robot in `me`.
-
-    A private Verlet list (the idea of state.NeighbourCache, at this policy's radius): all pairs
-    within reach + skin, both ways, rebuilt only when some body has moved skin / 2 or the reach
-    grew. A query takes the few rows of the robots asked for and filters them by distance, so
-    a step costs a mask over the list, not a KD-tree.
-    """
-
-    SKIN = 0.25
-
-    def __init__(self):
-        self.pos0 = None
-        self.built = -1.0
-        self.src = self.dst = np.empty(0, np.int64)
-
-    def __call__(self, obs, me: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
-        pos = obs.pos
-        if len(me) == 0 or len(pos) < 2:
-            return np.empty(0, np.int64), np.empty(0, np.int64)
-        disp = 0.0 if self.pos0 is None or self.pos0.shape != pos.shape else \
-            float(np.sqrt(((pos - self.pos0) ** 2).sum(axis=1).max()))
-        if self.pos0 is None or self.pos0.shape != pos.shape or reach + 2.0 * disp > self.built:
-            self.built = reach * (1.0 + self.SKIN)
-            ij = cKDTree(pos).query_pairs(self.built, output_type="ndarray").astype(np.int64)
-            self.src = np.concatenate((ij[:, 0], ij[:, 1]))
-            self.dst = np.concatenate((ij[:, 1], ij[:, 0]))
-            self.pos0 = pos.copy()
-        row = np.full(len(pos), -1)
-        row[me] = np.arange(len(me))
-        r = row[self.src]
-        sel = r >= 0
-        r, other = r[sel], self.dst[sel]
-        d = pos[other] - pos[me[r]]
-        near = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] <= reach * reach
-        return r[near], other[near]
 
 
 def wall_margin(walls: Walls, pos, radius, V, horizon: float, clearance: float) -> np.ndarray:

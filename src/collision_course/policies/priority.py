@@ -41,10 +41,11 @@ import numpy as np
 from pydantic import Field
 
 from ..sim.geometry import pair_difference
+from ..sim.state import NeighbourCache
 from ..sim.walls import Walls
 from ..sim.types import SLOW, SPEED_UP, TURN
 from .base import POLICIES, Options
-from .clearance import Neighbours, body_margin, closest_gap, first_clear, wall_margin
+from .clearance import body_margin, closest_gap, first_clear, wall_margin
 from .deadlock import StuckDetector
 from .latch import Latch
 
@@ -106,7 +107,7 @@ class PriorityAvoidance:
         self._turn = sign * np.radians(options.turn_angle)
         self._break = sign * np.radians(options.deadlock_angle)
         self.walls = Walls.from_scenario(scenario)
-        self.neighbours = Neighbours()
+        self.neighbours = NeighbourCache()   # at this policy's reach, not the predictor's
         self.pairs = Latch(options.hold)
         self.wall_pairs = Latch(options.hold)
         nr = table.n_robots
@@ -175,7 +176,7 @@ class PriorityAvoidance:
         vel = self._velocities(obs, done)
         vmax = float(np.sqrt((vel ** 2).sum(axis=1).max())) if t.n else 0.0
         reach = (float(S.max()) + vmax) * o.horizon + 2 * float(t.radius.max()) + o.clearance
-        rows, other = self.neighbours(obs, me, reach)
+        rows, other = self.neighbours.around(obs.pos, me, reach, t.n_robots)
         # the thesis's turn first, for all; the other candidates only where it does not clear
         margin = np.full(S.shape, -np.inf)
         margin[:, :1] = self._margin(obs, vel, me, rows, other, V[:, :1], o.wall_horizon)

@@ -73,6 +73,7 @@ class NeighbourCache:
         self._built_r = -1.0
         self._n_robots = -1
         self._i = self._j = np.empty(0, np.int64)
+        self._both: tuple[np.ndarray, np.ndarray] | None = None
         self.builds = 0
 
     def _valid_for(self, pos: np.ndarray, r: float, n_robots: int) -> bool:
@@ -82,17 +83,40 @@ class NeighbourCache:
         max_disp = float(np.sqrt((dx * dx + dy * dy).max()))
         return r + 2.0 * max_disp <= self._built_r
 
-    def pairs_within(self, pos: np.ndarray, r: float, n_robots: int) -> tuple[np.ndarray, np.ndarray]:
-        """Pairs (i < j, i a robot) with |p_i - p_j| <= r now, sorted by (i, j)."""
+    def _refresh(self, pos: np.ndarray, r: float, n_robots: int) -> None:
         if not self._valid_for(pos, r, n_robots):
             built = r * (1.0 + self.SKIN)
             self._i, self._j = _robot_pairs(cKDTree(pos), built, n_robots)
             self._pos0, self._built_r, self._n_robots = pos.copy(), built, n_robots
+            self._both = None
             self.builds += 1
+
+    def pairs_within(self, pos: np.ndarray, r: float, n_robots: int) -> tuple[np.ndarray, np.ndarray]:
+        """Pairs (i < j, i a robot) with |p_i - p_j| <= r now, sorted by (i, j)."""
+        self._refresh(pos, r, n_robots)
         x, y = pos[:, 0], pos[:, 1]          # per column: (M, 2).sum(axis=1) is 3x slower
         dx, dy = x[self._j] - x[self._i], y[self._j] - y[self._i]
         near = dx * dx + dy * dy <= r * r
         return self._i[near], self._j[near]
+
+    def around(self, pos: np.ndarray, me: np.ndarray, r: float, n_robots: int) -> tuple[np.ndarray, np.ndarray]:
+        """(row into me, body) for every body within r of each robot in `me` (robots only):
+        the same list read both ways, so a policy's closed-loop checks cost a mask, not a tree."""
+        if len(me) == 0 or len(pos) < 2:
+            return np.empty(0, np.int64), np.empty(0, np.int64)
+        self._refresh(pos, r, n_robots)
+        if self._both is None:
+            self._both = (np.concatenate((self._i, self._j)), np.concatenate((self._j, self._i)))
+        src, dst = self._both
+        row = np.full(len(pos), -1)
+        row[me] = np.arange(len(me))
+        rows = row[src]
+        sel = rows >= 0
+        rows, other = rows[sel], dst[sel]
+        x, y = pos[:, 0], pos[:, 1]
+        dx, dy = x[other] - x[me[rows]], y[other] - y[me[rows]]
+        near = dx * dx + dy * dy <= r * r
+        return rows[near], other[near]
 
 
 @dataclass
