@@ -3,7 +3,8 @@
 Why: in dense traffic a turning robot checks ~20 candidate velocities against ~30 nearby
 bodies; as numpy that is a dozen (pairs x candidates) temporaries and a sort to reduce them
 by row, 80% of the priority policy's step. Here each pair's candidates are evaluated in
-registers and folded straight into the row's minimum. The arithmetic is the numpy version's,
+registers and folded straight into the row's minimum; the exact distance (hypot) is taken
+only where the squared one says the pair might lower that minimum. The arithmetic is the numpy version's,
 operation for operation (no fastmath), and a minimum does not depend on order, so margins are
 bit-identical (tests/test_clearance_kernel.py).
 """
@@ -36,8 +37,13 @@ def body_margin_kernel(x, y, vx, vy, radius, me, rows, other, V, horizon, static
             vv = dvx * dvx + dvy * dvy
             t = -(dpx * dvx + dpy * dvy) / max(vv, 1e-300)
             t = min(max(t, 0.0), h)
-            gap = math.hypot(dpx + dvx * t, dpy + dvy * t) - R
-            value = gap - accept
+            ex, ey = dpx + dvx * t, dpy + dvy * t
+            # most pairs do not lower the minimum: tell that from the squared distance, with a
+            # margin far above rounding, and pay for the exact hypot only where it might
+            bound = score[row, c] + accept + R
+            if bound > 0.0 and ex * ex + ey * ey > bound * bound * (1.0 + 1e-9):
+                continue
+            value = (math.hypot(ex, ey) - R) - accept
             if value < score[row, c]:
                 score[row, c] = value
     return score
