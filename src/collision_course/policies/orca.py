@@ -92,12 +92,17 @@ class ORCAPolicy:
     def adjust(self, obs, preferred, forecast, ctx):
         nr = self.table.n_robots
         pref = np.vstack([self._nudged(preferred.velocity), obs.vel[nr:]])
-        for k in range(self.table.n):
-            self.sim.set_agent_position(k, obs.pos[k].tolist())
-            self.sim.set_agent_velocity(k, obs.vel[k].tolist())
-            self.sim.set_agent_pref_velocity(k, pref[k].tolist())
-        self.sim.do_step()
-        v = np.array([self.sim.get_agent_velocity(k).to_tuple() for k in range(nr)], float)
+        # pyrvo has only per-agent calls: convert each array to lists once and bind the
+        # methods once, so the loop is the calls themselves (a third of what it was)
+        sim = self.sim
+        put_pos, put_vel, put_pref = sim.set_agent_position, sim.set_agent_velocity, sim.set_agent_pref_velocity
+        for k, p, u, w in zip(range(self.table.n), obs.pos.tolist(), obs.vel.tolist(), pref.tolist()):
+            put_pos(k, p)
+            put_vel(k, u)
+            put_pref(k, w)
+        sim.do_step()
+        get = sim.get_agent_velocity
+        v = np.array([get(k).to_tuple() for k in range(nr)], float)
         cmd = Command.from_velocity(v, preferred.heading)
         cmd.speed[ctx.done] = 0.0
         cmd.heading[ctx.done] = preferred.heading[ctx.done]
