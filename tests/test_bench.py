@@ -7,24 +7,33 @@ import sys
 from conftest import ROOT
 
 
-def test_bench_quick_prints_the_table():
-    out = subprocess.run([sys.executable, str(ROOT / "tools" / "bench.py"), "--quick"],
-                         capture_output=True, text=True, timeout=120, check=True).stdout
+def test_bench_quick_prints_both_densities_side_by_side():
+    out = subprocess.run([sys.executable, str(ROOT / "tools" / "bench.py"), "--quick", "--no-targets",
+                          "--sizes", "30"], capture_output=True, text=True, timeout=240, check=True).stdout
     rows = [line for line in out.splitlines() if line.startswith("| ") and line[2].isdigit()]
-    assert [r.split("|")[1].strip() for r in rows] == ["30", "120"]
+    assert [tuple(c.strip() for c in r.split("|")[1:3]) for r in rows] == \
+        [("30", "sparse"), ("30", "dense")]
     for row in rows:
         cells = [c.strip() for c in row.split("|")[1:-1]]
-        assert len(cells) == 9
-        assert all(float(c) > 0 for c in cells[2:5] + cells[6:8])   # every pipeline measured
-    assert "real-time capacity" in out
+        assert len(cells) == 11
+        assert all(float(c) > 0 for c in cells[3:6])             # bare, pyrvo, step measured
+        float(cells[6])                                          # the whole run, differenced (may be noise)
+    assert "real-time capacity, dense" in out
 
 
-def test_crowd_world_is_valid_at_constant_density():
+def test_worlds_are_valid_at_their_density():
     sys.path.insert(0, str(ROOT / "tools"))
     import bench
 
-    small, big = bench.crowd(50), bench.crowd(800)
-    area = [(b[2] - b[0]) * (b[3] - b[1]) / len(sc.robots)
-            for sc, b in ((small, small.world.bounds), (big, big.world.bounds))]
-    assert abs(area[0] - area[1]) / area[1] < 0.25                   # same density, +- grid rounding
-    assert all(r.goal is not None for r in big.robots) and big.world.dt == 0.05
+    for density, (area_per_robot, speeds) in bench.DENSITIES.items():
+        small, big = bench.world(50, density), bench.world(800, density)
+        area = [(b[2] - b[0]) * (b[3] - b[1]) / len(sc.robots)
+                for sc, b in ((small, small.world.bounds), (big, big.world.bounds))]
+        assert abs(area[0] - area[1]) / area[1] < 0.25               # same density, +- grid rounding
+        assert abs(area[1] - area_per_robot) / area_per_robot < 0.1
+        v = [r.speed for r in big.robots]
+        lo, hi = speeds or (bench.SPEED, bench.SPEED)
+        assert lo <= min(v) and max(v) <= hi
+        assert all(r.goal is not None for r in big.robots) and big.world.dt == 0.05
+    assert bench.verdict("x", 2.0, 4.0).endswith("= 0.50 (met)")
+    assert "MISSED" in bench.verdict("x", 5.0, 4.0)

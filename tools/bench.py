@@ -1,31 +1,48 @@
 #!/usr/bin/env python3
-"""Benchmark the control step against the physical limit, ORCA and the thesis's naive loop.
+"""Benchmark the control step and the whole `run` against pymunk alone and pyrvo alone.
 
-Every column is measured in this one run on the same generated world (robots on a jittered
-grid at constant density, 20 Hz control, each heading for a random goal), so the ratios are
-meaningful even on a busy machine where the absolute times are not. Blocks of steps of the
-four pipelines are interleaved and repeated; the table shows medians over the repeats.
+Every column is measured in this one run on the same generated worlds (robots on a jittered
+grid, 20 Hz control, each heading for a random goal), so the ratios are meaningful even on a
+busy machine where the absolute times are not. Blocks of steps of the pipelines are
+interleaved and repeated; the tables show medians over the repeats.
 
-    .venv/bin/python tools/bench.py            # N = 100, 1,000, 5,000, 10,000 (a few minutes)
+Two densities (`--density sparse,dense`): sparse is 9 m^2 per robot at 1.0 m/s, where few
+robots meet; dense is 2.25 m^2 per robot at 1.0-1.5 m/s, where avoidance is exercised.
+
+    .venv/bin/python tools/bench.py            # N = 1,000, 5,000, 10,000, both densities
     .venv/bin/python tools/bench.py --quick    # tiny sizes, seconds: checks that it works
 
 Columns:
 - bare: pymunk alone with our bodies (dynamic circle + kinematic control body + PivotJoint
   servo, same spatial hash, same substeps), one bulk state read and one bulk velocity write per
   control step. The physical limit of this design.
-- full: `Simulation.step()` with the cpa predictor (2 s horizon), priority avoidance, physics,
-  contact and event recording (events streamed to a file, as `run` does).
-- orca: pyrvo (RVO2) on the same robots: per-agent position read, preferred velocities
-  toward the goals, per-agent write, do_step. RVO2 integrates positions itself (no physics).
-- naive: the thesis's structure in pure Python: every pair's LOS angle and distance against the
-  previous sample, E = asin(R/D), then the priority rules robot by robot (N <= 1,000).
+- pyrvo: RVO2 alone on the same robots, at the `orca` policy's neighbourhood (neighbor_dist,
+  max_neighbors, time horizons): per-agent position read, preferred velocities toward the
+  goals, per-agent write, do_step. RVO2 integrates positions itself (no physics).
+- step: `Simulation.step()` with the cpa predictor (2 s horizon) and priority avoidance,
+  physics, contacts and events streamed to a file.
+- run: the whole `collision-course run` per step (CLI, scenario.yaml, events, trajectory and
+  metrics, everything it does by default), from the wall time of a short and a long run of
+  the same world as subprocesses: (t_long - t_short) / (steps_long - steps_short), so start-up
+  cancels out.
+- naive (sparse, N <= 1,000): the thesis's structure in pure Python: every pair's LOS angle
+  and distance against the previous sample, E = asin(R/D), then the priority rules robot by
+  robot.
+
+Then, on the dense world at --target-n (1,000), each of the issue's targets as measured/target:
+the whole run with priority and with priority_orca against bare and pyrvo, the `orca` policy's
+own `adjust` against pyrvo, RSS of priority_orca at max_neighbors 10 and 64, N = 10,000 in
+real time, and loading + validating a 10,000-robot file against the start-up on a 2-robot one.
 """
 from __future__ import annotations
 
 import argparse
 import gc
+import json
 import math
+import os
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -34,24 +51,34 @@ from pathlib import Path
 import numpy as np
 import pymunk
 import pymunk.batch as pb
+import yaml
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "src"))
 
 from collision_course import Simulation, scenario_from_data  # noqa: E402
+from collision_course.policies.orca import ORCAOptions  # noqa: E402
 from collision_course.study.recording import EventLog  # noqa: E402
 from collision_course.sim.world import DRIVE_ACCEL, substeps_for  # noqa: E402
 
 DT = 0.05                   # 20 Hz control
-AREA_PER_ROBOT = 9.0        # m^2: 3 m mean spacing, a busy warehouse floor
+AREA_PER_ROBOT = 9.0        # m^2: 3 m mean spacing
 RADIUS = 0.2
 SPEED = 1.0
 HORIZON = 2.0
+DENSITIES = {               # name: (m^2 per robot, speed range or None for SPEED)
+    "sparse": (9.0, None),
+    "dense": (2.25, (1.0, 1.5)),
+}
+CLI = [sys.executable, "-m", "collision_course.cli.main"]
 
 
 # --- the world ------------------------------------------------------------------------------
 def crowd_data(n: int, seed: int = 0, *, area_per_robot: float = AREA_PER_ROBOT,
-               duration: float = 3600.0, predictor: str = "cpa", avoidance: str = "priority") -> dict:
-    """A scenario document: n robots on a jittered grid, each heading for a random goal."""
+               duration: float = 3600.0, predictor: str = "cpa", avoidance: str = "priority",
+               speeds: tuple[float, float] | None = None, avoidance_options: dict | None = None) -> dict:
+    """A scenario document: n robots on a jittered grid, each heading for a random goal
+    (at SPEED, or at speeds drawn uniformly from `speeds`)."""
     rng = np.random.default_rng(seed)
     cols = math.ceil(math.sqrt(n))
     spacing = math.sqrt(area_per_robot)
@@ -62,29 +89,40 @@ def crowd_data(n: int, seed: int = 0, *, area_per_robot: float = AREA_PER_ROBOT,
     goals = rng.uniform(-side / 2 + 1, side / 2 - 1, (n, 2))
     heading = np.degrees(np.arctan2(*(goals - pos).T[::-1]))
     prio = rng.integers(0, 4, n)
+    speed = np.full(n, SPEED) if speeds is None else rng.uniform(speeds[0], speeds[1], n)
     robots = [{"id": f"r{k:05d}", "position": [float(pos[k, 0]), float(pos[k, 1])],
-               "heading": float(heading[k]), "speed": SPEED, "radius": RADIUS,
+               "heading": float(heading[k]), "speed": float(speed[k]), "radius": RADIUS,
                "priority": int(prio[k]), "goal": [float(goals[k, 0]), float(goals[k, 1])]}
               for k in range(n)]
     half = side / 2
+    avoid = {"kind": avoidance, **(avoidance_options or {})}
     return {"name": f"crowd_{n}", "seed": seed,
             "world": {"bounds": [-half, -half, half, half], "dt": DT, "duration": duration},
             "robots": robots, "predictor": {"kind": predictor, "horizon": HORIZON},
-            "avoidance": {"kind": avoidance}}
+            "avoidance": avoid}
+
+
+def world_data(n: int, density: str, **kw) -> dict:
+    area, speeds = DENSITIES[density]
+    return crowd_data(n, area_per_robot=area, speeds=speeds, **kw)
 
 
 def crowd(n: int, seed: int = 0, **kw):
     return scenario_from_data(crowd_data(n, seed, **kw), f"<crowd {n}>")
 
 
-def goal_velocity(pos: np.ndarray, goals: np.ndarray) -> np.ndarray:
+def world(n: int, density: str, **kw):
+    return scenario_from_data(world_data(n, density, **kw), f"<{density} crowd {n}>")
+
+
+def goal_velocity(pos: np.ndarray, goals: np.ndarray, speed: np.ndarray | float = SPEED) -> np.ndarray:
     d = goals - pos
     dist = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-9)
-    speed = np.minimum(SPEED, dist / DT)
-    return d * (speed / dist)[:, None]
+    v = np.minimum(speed, dist / DT)
+    return d * (v / dist)[:, None]
 
 
-# --- the four pipelines ---------------------------------------------------------------------
+# --- the pipelines --------------------------------------------------------------------------
 class Bare:
     """pymunk with our bodies and servos, driven in bulk: the floor our step cannot go under."""
 
@@ -96,6 +134,7 @@ class Bare:
         n = len(sc.robots)
         self.space.use_spatial_hash(max(2 * RADIUS, math.sqrt((xmax - xmin) * (ymax - ymin) / n)), 2 * n)
         self.goals = np.array([r.goal for r in sc.robots], dtype=float)
+        self.speed = np.array([r.speed for r in sc.robots], dtype=float)
         bodies = [self._add(r) for r in sc.robots]
         corners = [(xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)]
         for k in range(4):
@@ -127,7 +166,7 @@ class Bare:
         state = self._read(pb.BodyFields.POSITION | pb.BodyFields.VELOCITY)
         pos = state[self.dyn, 0:2]
         vel = state[:, 2:4].copy()
-        vel[self.ctrl] = goal_velocity(pos, self.goals)
+        vel[self.ctrl] = goal_velocity(pos, self.goals, self.speed)
         self.wbuf.set_float_buf(vel.tobytes())
         pb.set_space_bodies(self.space, pb.BodyFields.VELOCITY, self.wbuf)
         for _ in range(self.substeps):
@@ -135,37 +174,76 @@ class Bare:
 
 
 class Full:
-    """Our whole control step, events streamed to a file as `collision-course run` does."""
+    """`Simulation.step()`, events streamed to a file as `collision-course run` does."""
 
     def __init__(self, sc, folder: Path):
-        self.log = EventLog(folder / f"events_{len(sc.robots)}.jsonl")
+        self.log = EventLog(folder / f"events_{len(sc.robots)}_{id(self)}.jsonl")
         self.sim = Simulation(sc, keep_events=False, listeners=[self.log])
 
     def step(self) -> None:
         self.sim.step()
 
+    def close(self) -> None:
+        self.log.fh.close()
+
 
 class Orca:
-    """pyrvo's ORCA on the same robots; per-agent calls are the only interface it has."""
+    """pyrvo's ORCA alone on the same robots, at the orca policy's neighbourhood; per-agent
+    calls are the only interface pyrvo has."""
 
     def __init__(self, sc):
         import pyrvo
 
+        o = ORCAOptions()
         n = len(sc.robots)
-        self.sim = pyrvo.RVOSimulator(DT, 2 * SPEED * HORIZON + 2 * RADIUS, 10, HORIZON, HORIZON,
-                                      RADIUS, 2 * SPEED)
+        self.sim = pyrvo.RVOSimulator(DT, o.neighbor_dist, o.max_neighbors, o.time_horizon,
+                                      o.time_horizon_obst, RADIUS + o.safety_margin / 2, SPEED)
         self.agents = [self.sim.add_agent(list(r.position)) for r in sc.robots]
+        for a, r in zip(self.agents, sc.robots):
+            self.sim.set_agent_max_speed(a, float(r.top_speed))
         self.goals = np.array([r.goal for r in sc.robots], dtype=float)
+        self.speed = np.array([r.speed for r in sc.robots], dtype=float)
         self.pos = np.empty((n, 2))
 
     def step(self) -> None:
         sim = self.sim
+        get = sim.get_agent_position
         for k, a in enumerate(self.agents):
-            self.pos[k] = sim.get_agent_position(a).to_tuple()
-        pref = goal_velocity(self.pos, self.goals).tolist()
-        for a, v in zip(self.agents, pref):
-            sim.set_agent_pref_velocity(a, v)
+            self.pos[k] = get(a).to_tuple()
+        put = sim.set_agent_pref_velocity
+        for a, v in zip(self.agents, goal_velocity(self.pos, self.goals, self.speed).tolist()):
+            put(a, v)
         sim.do_step()
+
+
+class PolicyShare:
+    """`Simulation.step()` with the `orca` policy, timing its `adjust` call alone: the policy
+    is wrapped in a timer (an instrument of this benchmark, not how the simulator is built)."""
+
+    class _Timed:
+        def __init__(self, policy):
+            self.policy, self.seconds, self.calls = policy, 0.0, 0
+
+        def adjust(self, *args):
+            t0 = time.perf_counter()
+            out = self.policy.adjust(*args)
+            self.seconds += time.perf_counter() - t0
+            self.calls += 1
+            return out
+
+    def __init__(self, sc):
+        self.sim = Simulation(sc, keep_events=False)
+        self.timer = self._Timed(self.sim.policy)
+        self.sim.policy = self.timer
+
+    def step(self) -> None:
+        self.sim.step()
+
+    def take(self) -> float:
+        """Seconds per adjust since the last take."""
+        out = self.timer.seconds / max(self.timer.calls, 1)
+        self.timer.seconds, self.timer.calls = 0.0, 0
+        return out
 
 
 class Naive:
@@ -217,33 +295,149 @@ def time_block(pipe, steps: int) -> float:
     return (time.perf_counter() - t0) / steps
 
 
-def measure(n: int, repeats: int, steps: int, naive_max: int, folder: Path) -> dict:
-    sc = crowd(n)
-    pipes = {"bare": Bare(sc), "full": Full(sc, folder), "orca": Orca(sc)}
-    if n <= naive_max:
-        pipes["naive"] = Naive(sc)
+def interleaved(pipes: dict, repeats: int, steps: int, warm: int = 3) -> dict[str, list[float]]:
+    """ms per step of each pipeline, block by block in turn, so load spikes hit all alike."""
     gc.collect()
     gc.freeze()                                   # set-up objects are never rescanned
-    for name, p in pipes.items():                 # warm-up: caches, first contacts, LOS history
-        time_block(p, 1 if name == "naive" else 3)
+    for name, p in pipes.items():                 # warm-up: caches, compiles, LOS history
+        time_block(p, 1 if name == "naive" else warm)
     times: dict[str, list[float]] = {k: [] for k in pipes}
-    for _ in range(repeats):                      # interleaved, so load spikes hit all alike
+    for _ in range(repeats):
         for name, p in pipes.items():
-            times[name].append(time_block(p, 1 if name == "naive" else steps))
+            times[name].append(time_block(p, 1 if name == "naive" else steps) * 1e3)
     gc.unfreeze()
-    out = {k: statistics.median(v) * 1e3 for k, v in times.items()}
-    out["substeps"] = pipes["bare"].substeps
-    pipes["full"].log.fh.close()
+    return times
+
+
+def _timed_cli(args: list[str]) -> float:
+    t0 = time.perf_counter()
+    subprocess.run(CLI + args, check=True, stdout=subprocess.DEVNULL, cwd=ROOT,
+                   env=dict(os.environ, PYTHONPATH=str(ROOT / "src")))
+    return time.perf_counter() - t0
+
+
+def run_per_step(data: dict, folder: Path, short: int, long: int, repeats: int) -> list[float]:
+    """ms per step of the whole `collision-course run`, start-up differenced away: the same
+    world for `short` and `long` steps, run alternately `repeats` times."""
+    files = {}
+    for k in (short, long):
+        doc = dict(data, world=dict(data["world"], duration=k * DT))
+        files[k] = folder / f"run_{data['name']}_{k}.yaml"
+        files[k].write_text(yaml.safe_dump(doc, sort_keys=False, default_flow_style=None))
+    out = []
+    for _ in range(repeats):
+        t = {k: _timed_cli(["run", str(files[k]), "--out", str(folder / f"out_{k}"), "--force"])
+             for k in (short, long)}
+        out.append((t[long] - t[short]) / (long - short) * 1e3)
     return out
 
 
-def capacity(rows: dict[int, dict], budget_ms: float = DT * 1e3) -> int:
-    """Largest N with full <= budget, interpolated log-log between (or past) measured sizes."""
+def rss_of_priority_orca(n: int, max_neighbors: int, steps: int) -> float:
+    """Peak RSS (MB) of a process that runs `steps` steps of priority_orca on the dense world."""
+    code = ("import sys, resource; sys.path.insert(0, 'tools'); import bench; "
+            "from collision_course import Simulation; "
+            f"sc = bench.world({n}, 'dense', avoidance='priority_orca', "
+            f"avoidance_options={{'max_neighbors': {max_neighbors}}}); "
+            f"sim = Simulation(sc, keep_events=False); sim.run({steps}); "
+            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)")
+    res = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True, cwd=ROOT,
+                         env=dict(os.environ, PYTHONPATH=str(ROOT / "src")))
+    return float(res.stdout.split()[-1])
+
+
+def load_ratio(folder: Path, n: int, repeats: int) -> tuple[float, float, float]:
+    """(validate of an n-robot file, validate of a 2-robot file, median ratio), alternately."""
+    big, small = folder / "load_big.yaml", folder / "load_small.yaml"
+    big.write_text(yaml.safe_dump(world_data(n, "dense"), sort_keys=False, default_flow_style=None))
+    small.write_text(yaml.safe_dump(world_data(2, "dense"), sort_keys=False, default_flow_style=None))
+    tb, ts = [], []
+    for _ in range(repeats):
+        ts.append(_timed_cli(["validate", str(small)]))
+        tb.append(_timed_cli(["validate", str(big)]))
+    return (statistics.median(tb), statistics.median(ts),
+            statistics.median(b / s for b, s in zip(tb, ts)))
+
+
+def med(x: list[float]) -> float:
+    return statistics.median(x)
+
+
+def measure(n: int, density: str, repeats: int, steps: int, naive_max: int, run_steps: tuple[int, int],
+            run_repeats: int, folder: Path) -> dict:
+    sc = world(n, density)
+    pipes = {"bare": Bare(sc), "pyrvo": Orca(sc), "step": Full(sc, folder)}
+    if n <= naive_max and density == "sparse":
+        pipes["naive"] = Naive(sc)
+    times = interleaved(pipes, repeats, steps)
+    pipes["step"].close()
+    out = {k: med(v) for k, v in times.items()}
+    # per-repeat ratios (same block of time) are steadier than ratios of medians
+    out["step/bare"] = med([a / b for a, b in zip(times["step"], times["bare"])])
+    out["substeps"] = pipes["bare"].substeps
+    del pipes
+    run = run_per_step(world_data(n, density), folder, *run_steps, run_repeats)
+    out["run"] = med(run)
+    return out
+
+
+def dense_targets(n: int, repeats: int, steps: int, run_steps: tuple[int, int], run_repeats: int,
+                  folder: Path) -> dict:
+    """The issue's dense-world targets at N = n, each reference measured right beside it."""
+    sc = world(n, "dense")
+    orca_sc = world(n, "dense", avoidance="orca")
+    ref = {"bare": Bare(sc), "pyrvo": Orca(sc), "orca policy": PolicyShare(orca_sc)}
+    gc.collect()
+    for p in ref.values():
+        time_block(p, 3)
+    ref["orca policy"].take()
+    t: dict[str, list[float]] = {"bare": [], "pyrvo": [], "orca step": [], "orca adjust": [],
+                                 "run priority": [], "run priority_orca": []}
+    runs = {"run priority": world_data(n, "dense"),
+            "run priority_orca": world_data(n, "dense", avoidance="priority_orca")}
+    ratios: dict[str, list[float]] = {k: [] for k in ("prio/bare", "prio/pyrvo", "porca/pyrvo", "adjust/pyrvo")}
+    for _ in range(run_repeats):                  # each repeat: references, then both runs
+        for name in ("bare", "pyrvo"):
+            t[name].append(med([time_block(ref[name], steps) * 1e3 for _ in range(repeats)]))
+        t["orca step"].append(time_block(ref["orca policy"], steps) * 1e3)
+        t["orca adjust"].append(ref["orca policy"].take() * 1e3)
+        for name, data in runs.items():
+            t[name].append(run_per_step(data, folder, *run_steps, 1)[0])
+        ratios["prio/bare"].append(t["run priority"][-1] / t["bare"][-1])
+        ratios["prio/pyrvo"].append(t["run priority"][-1] / t["pyrvo"][-1])
+        ratios["porca/pyrvo"].append(t["run priority_orca"][-1] / t["pyrvo"][-1])
+        ratios["adjust/pyrvo"].append(t["orca adjust"][-1] / t["pyrvo"][-1])
+    return {k: med(v) for k, v in t.items()} | {k: med(v) for k, v in ratios.items()}
+
+
+def fmt(x: float | None) -> str:
+    return "-" if x is None else (f"{x:.3g}" if x < 10 else f"{x:.1f}")
+
+
+def table(rows: dict[tuple[int, str], dict]) -> str:
+    head = ("| N | density | substeps | bare pymunk ms | pyrvo ms | step ms | run ms/step "
+            "| run/bare | run/pyrvo | step/bare | naive ms |")
+    lines = [head, "|" + "---|" * 11]
+    order = sorted(rows, key=lambda k: (k[0], list(DENSITIES).index(k[1])))
+    for n, d in order:
+        r = rows[(n, d)]
+        lines.append(f"| {n:,} | {d} | {r['substeps']} | {fmt(r['bare'])} | {fmt(r['pyrvo'])} | {fmt(r['step'])} "
+                     f"| {fmt(r['run'])} | {r['run'] / r['bare']:.2f} | {r['run'] / r['pyrvo']:.2f} "
+                     f"| {r['step/bare']:.2f} | {fmt(r.get('naive'))} |")
+    return "\n".join(lines)
+
+
+def verdict(name: str, measured: float, target: float, unit: str = "") -> str:
+    ok = "n/a: start-up noise exceeded the difference" if measured <= 0 else "met" if measured <= target else "MISSED"
+    return f"{name}: {measured:.3g}{unit} / {target:g}{unit} = {measured / target:.2f} ({ok})"
+
+
+def capacity(rows: dict[int, float], budget_ms: float = DT * 1e3) -> int:
+    """Largest N with ms <= budget, interpolated log-log between (or past) measured sizes."""
     ns = sorted(rows)
-    logs = [(math.log(n), math.log(rows[n]["full"])) for n in ns]
+    logs = [(math.log(n), math.log(rows[n])) for n in ns]
     target = math.log(budget_ms)
     if len(logs) == 1:                            # one size: assume linear scaling
-        return int(ns[0] * budget_ms / rows[ns[0]]["full"])
+        return int(ns[0] * budget_ms / rows[ns[0]])
     for (a, ta), (b, tb) in zip(logs, logs[1:]):
         if ta <= target <= tb:
             return int(math.exp(a + (target - ta) * (b - a) / (tb - ta)))
@@ -254,74 +448,85 @@ def capacity(rows: dict[int, dict], budget_ms: float = DT * 1e3) -> int:
     return int(math.exp(logs[0][0] + (target - logs[0][1])))
 
 
-def verify_capacity(n: int, repeats: int, steps: int, folder: Path) -> float:
-    """Median ms of our full step at N = n, measured on its own world."""
-    full = Full(crowd(n), folder)
-    gc.collect()
-    gc.freeze()
-    time_block(full, 3)
-    ms = statistics.median(time_block(full, steps) for _ in range(repeats)) * 1e3
-    gc.unfreeze()
-    full.log.fh.close()
-    return ms
-
-
-def fmt(x: float | None) -> str:
-    return "-" if x is None else (f"{x:.3g}" if x < 10 else f"{x:.1f}")
-
-
-def table(rows: dict[int, dict]) -> str:
-    head = ("| N | substeps | bare pymunk ms | full step ms | pyrvo ORCA ms | naive loop ms "
-            "| full/bare | full/orca | naive/full |")
-    lines = [head, "|" + "---|" * 9]
-    for n, r in sorted(rows.items()):
-        naive = r.get("naive")
-        lines.append(f"| {n:,} | {r['substeps']} | {fmt(r['bare'])} | {fmt(r['full'])} | {fmt(r['orca'])} "
-                     f"| {fmt(naive)} | {r['full'] / r['bare']:.2f} | {r['full'] / r['orca']:.2f} "
-                     f"| {fmt(naive / r['full']) if naive else '-'} |")
-    return "\n".join(lines)
-
-
-def targets(rows: dict[int, dict]) -> list[str]:
-    """The issue's targets, each with its measured value (only where the sizes were run)."""
-    out = []
-    if 1000 in rows:
-        r = rows[1000]
-        out.append(f"N=1,000 full/bare = {r['full'] / r['bare']:.2f} (target <= 3)")
-        out.append(f"N=1,000 full/orca = {r['full'] / r['orca']:.2f} (target <= 0.5)")
-        if "naive" in r:
-            out.append(f"N=1,000 naive/full = {r['naive'] / r['full']:.0f}x (target >= 100)")
-    if 10000 in rows:
-        out.append(f"N=10,000 full = {rows[10000]['full']:.1f} ms (target <= 25)")
-        if 1000 in rows:
-            out.append(f"t(10,000)/t(1,000) = {rows[10000]['full'] / rows[1000]['full']:.1f} (target <= 11)")
-    return out
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="tiny sizes and few repeats: a smoke test")
     ap.add_argument("--sizes", type=lambda s: [int(x) for x in s.split(",")], default=None)
+    ap.add_argument("--density", type=lambda s: s.split(","), default=list(DENSITIES),
+                    help="comma list of sparse (9 m^2 a robot) and dense (2.25 m^2, 1.0-1.5 m/s)")
     ap.add_argument("--repeats", type=int, default=None)
     ap.add_argument("--steps", type=int, default=None, help="steps per timed block")
+    ap.add_argument("--target-n", type=int, default=None, help="N of the dense targets (default 1,000)")
+    ap.add_argument("--no-targets", action="store_true", help="the table only")
+    ap.add_argument("--json", metavar="FILE", help="also write every number measured to FILE")
     args = ap.parse_args(argv)
-    sizes = args.sizes or ([30, 120] if args.quick else [100, 1000, 5000, 10000])
-    repeats = args.repeats or (2 if args.quick else 7)
+    bad = [d for d in args.density if d not in DENSITIES]
+    if bad:
+        ap.error(f"--density: unknown {', '.join(bad)}; expected sparse and/or dense")
+    sizes = args.sizes or ([30, 120] if args.quick else [1000, 5000, 10000])
+    repeats = args.repeats or (2 if args.quick else 5)
     steps = args.steps or (3 if args.quick else 10)
+    run_steps = (3, 13) if args.quick else (10, 110)
+    run_repeats = 1 if args.quick else 3
+    target_n = args.target_n or (120 if args.quick else 1000)
     naive_max = 120 if args.quick else 1000
-    rows = {}
+    rows: dict[tuple[int, str], dict] = {}
+    result: dict = {"rows": {}, "targets": {}}
     with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
         for n in sizes:
-            rows[n] = measure(n, repeats, steps, naive_max, Path(tmp))
-            print(f"measured N={n:,}", file=sys.stderr, flush=True)
+            for d in args.density:
+                extra = run_steps[1] - run_steps[0]      # fewer at large N: each step costs more
+                long = run_steps[0] + (extra if n <= 1000 else max(extra * 1000 // n * 4, 30))
+                rows[(n, d)] = measure(n, d, repeats, steps, naive_max, (run_steps[0], long),
+                                       run_repeats, folder)
+                result["rows"][f"{n} {d}"] = rows[(n, d)]
+                print(f"measured N={n:,} {d}", file=sys.stderr, flush=True)
         print(table(rows))
         print()
-        for line in targets(rows):
-            print(line)
-        cap = capacity(rows)
-        check = "" if args.quick else f"; measured there: {verify_capacity(cap, repeats, steps, Path(tmp)):.1f} ms"
-        print(f"real-time capacity (full step <= {DT * 1e3:.0f} ms at 20 Hz): about N = {cap:,}{check}")
+        if not args.no_targets:
+            lines = targets(rows, target_n, repeats, steps, run_steps, run_repeats, folder, args.quick, result)
+            print("\n".join(lines))
+        for d in args.density:
+            by_n = {n: rows[(n, d)]["run"] for n in sizes if (n, d) in rows and rows[(n, d)]["run"] > 0}
+            cap = f"about N = {capacity(by_n):,} (interpolated)" if by_n else "n/a (runs too short to tell)"
+            print(f"real-time capacity, {d} (whole run <= {DT * 1e3:.0f} ms a step at 20 Hz): {cap}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(result, indent=1, default=float))
     return 0
+
+
+def targets(rows, n, repeats, steps, run_steps, run_repeats, folder, quick, result) -> list[str]:
+    """Every dense target as measured / target, from this run."""
+    out = [f"Targets (dense world, N = {n:,}; measured / target; ratios are per repeat, then medians):"]
+    d = dense_targets(n, max(repeats // 2, 1), steps, run_steps, run_repeats, folder)
+    result["targets"]["dense"] = d
+    out.append(f"  references: bare pymunk {fmt(d['bare'])} ms, pyrvo {fmt(d['pyrvo'])} ms; whole run: "
+               f"priority {fmt(d['run priority'])} ms, priority_orca {fmt(d['run priority_orca'])} ms; "
+               f"orca policy adjust {fmt(d['orca adjust'])} ms of a {fmt(d['orca step'])} ms step")
+    out.append("  " + verdict("run cpa+priority / bare pymunk", d["prio/bare"], 3.0, "x"))
+    out.append("  " + verdict("run cpa+priority / pyrvo", d["prio/pyrvo"], 0.5, "x"))
+    out.append("  " + verdict("run cpa+priority_orca / pyrvo (stretch)", d["porca/pyrvo"], 1.0, "x"))
+    out.append("  " + verdict("orca adjust / pyrvo", d["adjust/pyrvo"], 1.5, "x"))
+    big = 120 if quick else 10000
+    small = 30 if quick else 1000
+    if (big, "dense") in rows and (small, "dense") in rows:
+        t_big, t_small = rows[(big, "dense")], rows[(small, "dense")]
+        out.append("  " + verdict(f"N={big:,} dense whole run cpa+priority", t_big["run"], 50.0, " ms"))
+        out.append("  " + verdict(f"N={big:,} dense Simulation.step cpa+priority", t_big["step"], 50.0, " ms"))
+        out.append(f"  t({big:,})/t({small:,}) dense: whole run {t_big['run'] / t_small['run']:.1f}, "
+                   f"step {t_big['step'] / t_small['step']:.1f} (x{big // small} robots)")
+    mem_n, mem_steps = (120, 3) if quick else (n, 10)
+    rss = {k: rss_of_priority_orca(mem_n, k, mem_steps) for k in (10, 64)}
+    result["targets"]["rss_mb"] = rss
+    out.append(f"  priority_orca peak RSS, N={mem_n:,} dense, {mem_steps} steps: max_neighbors 10: "
+               f"{rss[10]:.0f} MB, 64: {rss[64]:.0f} MB (bounded: no M*K^3 arrays)")
+    load_n = 500 if quick else 10000
+    tb, ts, ratio = load_ratio(folder, load_n, 2 if quick else 5)
+    result["targets"]["load"] = {"big_s": tb, "small_s": ts, "ratio": ratio}
+    out.append("  " + verdict(f"validate {load_n:,}-robot file ({tb:.2f} s) / 2-robot file ({ts:.2f} s)",
+                              ratio, 3.0, "x"))
+    return out
 
 
 if __name__ == "__main__":
