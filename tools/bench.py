@@ -324,6 +324,7 @@ def run_per_step(data: dict, folder: Path, short: int, long: int, repeats: int) 
         doc = dict(data, world=dict(data["world"], duration=k * DT))
         files[k] = folder / f"run_{data['name']}_{k}.yaml"
         files[k].write_text(yaml.safe_dump(doc, sort_keys=False, default_flow_style=None))
+    _timed_cli(["run", str(files[short]), "--out", str(folder / "out_warm"), "--force"])  # compile caches
     out = []
     for _ in range(repeats):
         t = {k: _timed_cli(["run", str(files[k]), "--out", str(folder / f"out_{k}"), "--force"])
