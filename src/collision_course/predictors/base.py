@@ -91,10 +91,15 @@ class ConstantVelocityPredictor(Predictor):
         i, j = obs.pairs_within(obs.candidate_radius(self.options.horizon))
         if len(i) == 0:
             return Forecast.empty(self.name)
-        R = self.table.radius[i] + self.table.radius[j]
-        on_course, ttc = self.judge(pair_difference(obs.pos, i, j), pair_difference(obs.vel, i, j), R)
+        on_course, ttc = self.judge_pairs(obs, i, j)
         hit = on_course & (ttc <= self.options.horizon)
         return Forecast(self.name, i[hit], j[hit], ttc[hit])
+
+    def judge_pairs(self, obs: Observation, i: np.ndarray, j: np.ndarray):
+        """judge() on the candidate pairs (i, j); a predictor with a compiled kernel fuses the
+        gathering of pair differences into it (cpa)."""
+        R = self.table.radius[i] + self.table.radius[j]
+        return self.judge(pair_difference(obs.pos, i, j), pair_difference(obs.vel, i, j), R)
 
     def judge(self, dp: np.ndarray, dv: np.ndarray, R: np.ndarray):
         raise NotImplementedError

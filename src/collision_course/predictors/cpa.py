@@ -13,6 +13,14 @@ from .base import ConstantVelocityPredictor
 
 
 class CPAPredictor(ConstantVelocityPredictor, name="cpa"):
+    def judge_pairs(self, obs, i, j):
+        """The same judgement as judge(), compiled over the pairs (_cpa_kernel.py)."""
+        from ._cpa_kernel import cpa_pairs          # numba: imported on first use only
+        f = np.ascontiguousarray
+        return cpa_pairs(f(obs.pos[:, 0]), f(obs.pos[:, 1]),
+                         f(obs.vel[:, 0]), f(obs.vel[:, 1]), f(self.table.radius, dtype=float),
+                         f(i, dtype=np.int64), f(j, dtype=np.int64))
+
     def judge(self, dp, dv, R):
         keep = _may_touch(dp, dv, R)
         t = np.full(len(R), np.inf)

@@ -1,0 +1,44 @@
+"""Compiled kernel of `cpa`: gather, screen and time every candidate pair in one pass.
+
+Why: in dense traffic a robot has dozens of candidate pairs and many warn; as numpy the
+predictor gathers pair differences into (M, 2) arrays, masks the pairs moving apart, then
+evaluates the closed form on the rest, a dozen temporaries of M each. Here each pair is read
+from the position and velocity columns and judged in registers. The arithmetic is that of
+CPAPredictor.judge and geometry.contact_time, operation for operation (no fastmath), so the
+times are bit-identical (tests/test_cpa_kernel.py).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def cpa_pairs(x, y, vx, vy, radius, i, j):
+    """(may touch, contact time) per pair (i[k], j[k]); inf where it never touches."""
+    n = len(i)
+    keep = np.empty(n, np.bool_)
+    ttc = np.empty(n)
+    for k in range(n):
+        a, b = i[k], j[k]
+        dpx, dpy = x[b] - x[a], y[b] - y[a]
+        dvx, dvy = vx[b] - vx[a], vy[b] - vy[a]
+        R = radius[a] + radius[b]
+        closing = dpx * dvx + dpy * dvy <= 1e-9
+        near = dpx * dpx + dpy * dpy <= R * R + 1e-9
+        keep[k] = closing or near
+        t = np.inf
+        if keep[k]:
+            qa = dvx * dvx + dvy * dvy
+            qb = 2.0 * (dpx * dvx + dpy * dvy)
+            qc = dpx * dpx + dpy * dpy - R * R
+            if qc <= 0:
+                t = 0.0
+            else:
+                disc = qb * qb - 4.0 * qa * qc
+                if qb < 0 and disc >= 0 and qa > 0:
+                    t = max((-qb - math.sqrt(disc)) / (2.0 * qa), 0.0)
+        ttc[k] = t
+    return keep, ttc

@@ -1,0 +1,50 @@
+"""The compiled cpa pass equals the numpy judgement (pair differences, screen, closed form)."""
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings, strategies as st
+
+from collision_course.predictors.base import ConstantVelocityPredictor
+from collision_course.predictors.cpa import CPAPredictor
+
+
+class _Obs:
+    def __init__(self, pos, vel):
+        self.pos, self.vel = pos, vel
+
+
+class _Table:
+    def __init__(self, radius):
+        self.radius = radius
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31), n=st.integers(2, 80), still=st.floats(0, 1), grid=st.booleans())
+def test_kernel_equals_numpy_judgement(seed, n, still, grid):
+    rng = np.random.default_rng(seed)
+    pos = rng.uniform(-3, 3, (n, 2))
+    if grid:                                   # exact ties: overlaps, parallel and head-on motion
+        pos = np.round(pos * 2) / 2
+    vel = rng.uniform(-1.5, 1.5, (n, 2))
+    vel[rng.uniform(size=n) < still] = 0.0
+    if grid:
+        vel = np.round(vel)
+    radius = rng.uniform(0.1, 0.6, n)
+    i, j = np.triu_indices(n, 1)
+    p = CPAPredictor.__new__(CPAPredictor)
+    p.table = _Table(radius)
+    obs = _Obs(pos, vel)
+    got = p.judge_pairs(obs, i, j)
+    want = ConstantVelocityPredictor.judge_pairs(p, obs, i, j)      # numpy: pair_difference + judge
+    assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
+
+
+def test_kernel_times_known_pairs():
+    pos = np.array([[0.0, 0.0], [3.0, 0.0], [0.1, 0.0], [0.0, 5.0]])
+    vel = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 0.0], [0.0, 1.0]])
+    p = CPAPredictor.__new__(CPAPredictor)
+    p.table = _Table(np.full(4, 0.5))
+    keep, t = p.judge_pairs(_Obs(pos, vel), np.array([0, 0, 0]), np.array([1, 2, 3]))
+    assert keep[0] and t[0] == 1.0                 # head-on: gap 2 m closing at 2 m/s
+    assert keep[1] and t[1] == 0.0                 # overlapping now
+    assert not keep[2] and np.isinf(t[2])          # moving apart
