@@ -52,6 +52,7 @@ def nearest_feasible(vpref, c0, vmax, N, B, mask):
     out = np.empty((M, 2))
     ok = np.zeros(M, np.bool_)
     lines = np.empty(K, np.int64)
+    order = np.empty(K, np.int64)
     dist = np.empty(K)
     hint = np.full(1, -1, np.int64)
     for m in range(M):
@@ -102,7 +103,12 @@ def nearest_feasible(vpref, c0, vmax, N, B, mask):
                         if good:
                             best_cost, best_idx, bx, by = cost, idx, x, y
         # line pairs, nearest lines first; a crossing is no nearer than its farther line
-        order = lines[:count][np.argsort(dist[lines[:count]], kind="mergesort")]
+        for q in range(count):                 # insertion sort: K is small, and numba's
+            order[q] = lines[q]                # argsort would triple the first compile
+            u = q
+            while u > 0 and dist[order[u - 1]] > dist[order[u]]:
+                order[u - 1], order[u] = order[u], order[u - 1]
+                u -= 1
         for u in range(1, count):
             far = order[u]
             if dist[far] > best_cost * (1 + 1e-9) + 1e-300:
