@@ -105,10 +105,11 @@ def test_sigterm_leaves_valid_partial_outputs(tmp_path):
     env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
     proc = subprocess.Popen([sys.executable, "-m", "collision_course.cli.main", "run", str(path), "--out", str(out)],
                             env=env, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 30
-    while time.time() < deadline and not (out / "trajectory.csv").exists():
+    deadline = time.time() + 60
+    traj = out / "trajectory.csv"
+    # wait for steps, not for a fixed time: the first step may load compiled kernels first
+    while time.time() < deadline and not (traj.exists() and traj.read_text().count("\n") > 8):
         time.sleep(0.05)
-    time.sleep(0.5)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=30)
     assert proc.returncode == 143, err
