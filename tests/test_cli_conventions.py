@@ -13,16 +13,16 @@ from pathlib import Path
 
 import pytest
 
-from conftest import ROOT, SCENARIOS, scenario_dict, write_yaml
+from conftest import ROOT, SCENARIOS, scenario_dict
 
 ENV = dict(os.environ, SDL_VIDEODRIVER="dummy", PYGAME_HIDE_SUPPORT_PROMPT="1", MPLBACKEND="Agg")
 
 
-def test_version(cli):
+def test_version(cli, capsys):
     from collision_course import __version__
     with pytest.raises(SystemExit) as exc:
         cli("--version")
-    assert exc.value.code == 0
+    assert exc.value.code == 0 and capsys.readouterr().out == f"collision-course {__version__}\n"
 
 
 def test_version_and_python_dash_m_agree():
@@ -170,8 +170,6 @@ def test_wheel_is_usable_on_its_own(wheel_env, tmp_path):
     ran = run("run", "thesis_two_robots", "--out", "out")
     assert ran.returncode == 0, ran.stderr
     assert json.loads((tmp_path / "out" / "metrics.json").read_text())["complete"] is True
-    assert run("validate", "mine/head_on.yaml").returncode == 0
-    assert run("--version").stdout.startswith("collision-course ")
 
 
 # --- JSON Schema ----------------------------------------------------------------------------

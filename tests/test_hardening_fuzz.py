@@ -8,14 +8,14 @@ duration of 1e6 s, say) is only loaded, never run.
 from __future__ import annotations
 
 import json
-import os
 
 import pytest
-from hypothesis import HealthCheck, assume, event, given, settings, strategies as st
+from hypothesis import HealthCheck, assume, event, given, settings
+from hypothesis import strategies as st
 
 from collision_course.errors import ScenarioError
-from test_hardening_input import JUNK, finite, mutated
 from conftest import scenario_dict, write_yaml
+from test_hardening_input import JUNK, finite, mutated
 
 FIXTURE = [HealthCheck.function_scoped_fixture, HealthCheck.too_slow]
 BUDGET = 3000           # control steps x substeps x bodies that a fuzzed run may cost
@@ -82,7 +82,10 @@ def test_view_refuses_bad_overrides_before_a_window(tmp_path, cli):
                         (["--seed", "-1"], "seed")):
         code, _, err = cli("view", path, *argv)
         assert code == 2 and words in err, err
-        one_clear_line(err, path)
+        if argv[0] == "--seed":          # lands in the document: the file's field is named
+            one_clear_line(err, path)
+        else:                            # a mistyped kind is the flag's fault (issue 15, item 9)
+            one_clear_line(err, argv[0])
 
 
 # --- sweep specs ----------------------------------------------------------------------------

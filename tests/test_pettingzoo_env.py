@@ -119,6 +119,20 @@ def test_progress_and_termination_at_the_goal():
 def test_max_cycles_truncates_everyone():
     env = CollisionCourseParallelEnv(head_on(), max_cycles=5)
     env.reset(seed=1)
-    for k in range(5):
-        _, _, term, trunc, _ = env.step({a: np.zeros(2, np.float32) for a in env.agents})
+    for _ in range(5):
+        _, _, _, trunc, _ = env.step({a: np.zeros(2, np.float32) for a in env.agents})
     assert all(trunc.values()) and env.agents == []
+
+
+def test_docs_api_example_runs_as_written(monkeypatch):
+    import re
+
+    from conftest import ROOT
+    text = (ROOT / "docs" / "api.md").read_text()
+    section = text[text.index("## PettingZoo environment"):]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    monkeypatch.chdir(ROOT)
+    scope: dict = {}
+    exec(compile(code, "docs/api.md", "exec"), scope)
+    env = scope["env"]
+    assert env.agents == [] and set(scope["rewards"]) <= set(env.possible_agents)

@@ -103,8 +103,8 @@ def render_listeners(args) -> list:
 
 
 def main(args) -> int:
-    from ..sim.simulation import n_steps
     from ..render.plots import parse_pairs
+    from ..sim.simulation import n_steps
     from .common import warn_big_outputs, warn_long_run
 
     if args.trajectory_every < 1:

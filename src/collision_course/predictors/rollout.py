@@ -52,7 +52,7 @@ class RolloutPredictor(Predictor, name="rollout"):
             raise UserError(message)
         self.options = options
         self.table = table
-        self.velocity = VelocitySource(options.velocity)
+        self.velocity = VelocitySource(options.velocity, options.tracking)
         self.world = world              # forked every step, never stepped itself
 
     @classmethod

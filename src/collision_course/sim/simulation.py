@@ -5,24 +5,27 @@ no I/O: listeners (file writers, metrics, renderers) receive one `StepRecord` pe
 """
 from __future__ import annotations
 
-import gc
 import dataclasses
+import gc
 import math
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterable, Iterator, Protocol, Union
+from typing import Any, Protocol, Union
 
 import numpy as np
+from pydantic import BaseModel
 
 from ..errors import PluginError
-from ..predictors.pairs import PairFilter
 from ..registry import POLICIES, PREDICTORS, Registry
-from .types import ACTIONS, BuildContext, Command, Context, Forecast
 from ..scenario.schema import PluginSpec, Scenario
-from .state import BodyTable, NeighbourCache, Observation
+from .hysteresis import WarningHysteresis
 from .keysets import member
 from .kinematics import Kinematics
+from .pairs import PairFilter
+from .state import BodyTable, NeighbourCache, Observation
 from .steering import Steering
+from .types import ACTIONS, BuildContext, Command, Context, Forecast
 from .walls import Walls, WallWarnings
 from .world import WALL, Contact, World
 
@@ -48,9 +51,9 @@ class StepRecord:
 
 
 class Listener(Protocol):
-    def on_step(self, sim: "Simulation", record: StepRecord) -> None: ...
+    def on_step(self, sim: Simulation, record: StepRecord) -> None: ...
 
-    def on_finish(self, sim: "Simulation", complete: bool) -> None: ...
+    def on_finish(self, sim: Simulation, complete: bool) -> None: ...
 
 
 def n_steps(duration: float, dt: float) -> int:
@@ -106,7 +109,7 @@ class Simulation:
         self._set_policy(policy if policy is not None else scenario.avoidance)
         self.walls = Walls.from_scenario(scenario)
         self._wall_warnings = WallWarnings(self.walls, self.table.n)
-        self.listeners: tuple[Listener, ...] = tuple(listeners)
+        self._listeners: tuple[Listener, ...] = tuple(listeners)
         self.keep_events = keep_events
         self.events: list[dict] = []
         self.step_index = 0
@@ -118,14 +121,29 @@ class Simulation:
                                for k in np.flatnonzero(self.done)]
 
     def _set_predictor(self, arg: PluginArg) -> None:
-        self.predictor = resolve(PREDICTORS, arg, self.context, "predict")
-        self.predictor_spec = spec_of(arg, self.predictor)
-        self._horizon = getattr(self.predictor.options, "horizon", None)
-        self.pair_filter = PairFilter.for_predictor(getattr(self.predictor, "options", None), self.table)
+        self._predictor = resolve(PREDICTORS, arg, self.context, "predict")
+        self.predictor_spec = spec_of(arg, self._predictor)
+        self._horizon = getattr(self._predictor.options, "horizon", None)
+        self.pair_filter = PairFilter.for_predictor(getattr(self._predictor, "options", None), self.table)
+        self.hysteresis = WarningHysteresis.for_predictor(getattr(self._predictor, "options", None), self.table)
 
     def _set_policy(self, arg: PluginArg) -> None:
-        self.policy = resolve(POLICIES, arg, self.context, "adjust")
-        self.avoidance_spec = spec_of(arg, self.policy)
+        self._policy = resolve(POLICIES, arg, self.context, "adjust")
+        self.avoidance_spec = spec_of(arg, self._policy)
+
+    # Read-only: collaborators are given at construction (or swapped by replace_plugins), so an
+    # assignment from outside is an AttributeError, not a silent patch.
+    @property
+    def predictor(self) -> Any:
+        return self._predictor
+
+    @property
+    def policy(self) -> Any:
+        return self._policy
+
+    @property
+    def listeners(self) -> tuple[Listener, ...]:
+        return self._listeners
 
     # --- public API -----------------------------------------------------------------------
     @property
@@ -178,18 +196,19 @@ class Simulation:
         return self
 
     def finish(self, complete: bool) -> None:
-        for listener in self.listeners:
+        for listener in self._listeners:
             listener.on_finish(self, complete)
 
     def step(self) -> StepRecord:
         t, k = self.t, self.step_index
         pos, vel = self.world.state()
         obs = self._observe(t, k, pos, vel)
-        forecast = self.pair_filter(self._call(self.predictor_spec.kind, k, t, self.predictor.predict, obs))
+        forecast = self.hysteresis(t, self.pair_filter(self._call(self.predictor_spec.kind, k, t,
+                                                                   self._predictor.predict, obs)))
         forecast = self._with_walls(obs, forecast)
         preferred = self.steering.preferred(pos[: self.nr], self.done)
         ctx = Context(self.table, self.done, self.dt)
-        command, flags = self._call(self.avoidance_spec.kind, k, t, self.policy.adjust,
+        command, flags = self._call(self.avoidance_spec.kind, k, t, self._policy.adjust,
                                     obs, preferred, forecast, ctx)
         command = self.kinematics.limit(command, self.done, self.dt)
         self.heading = np.where(self.done, self.heading, command.heading)
@@ -208,7 +227,7 @@ class Simulation:
                             st.goal.copy(), st.has_goal, st.tolerance)
         if self.keep_events:
             self.events.extend(events)
-        for listener in self.listeners:
+        for listener in self._listeners:
             listener.on_step(self, record)
         return record
 
@@ -219,7 +238,8 @@ class Simulation:
             pos = pos + self.rng.normal(0.0, s.position_noise, pos.shape)
         if s.velocity_noise > 0:
             vel = vel + self.rng.normal(0.0, s.velocity_noise, vel.shape)
-        return Observation(t, k, pos, vel, self.table, s.range, neighbours=self.neighbours)
+        return Observation(t, k, pos, vel, self.table, s.range, s.position_noise, s.velocity_noise,
+                           neighbours=self.neighbours)
 
     def _obstacle_velocity(self) -> np.ndarray:
         h = self.obstacle_heading
@@ -278,7 +298,7 @@ class Simulation:
                 for r, q in zip(robot[order].tolist(), kind[order].tolist())]
 
     def _contact_event(self, c: Contact) -> dict:
-        ev = {"t": _t(c.t), "type": "contact_end" if c.end else "contact", "a": self.table.ids[c.a],
+        ev: dict[str, Any] = {"t": _t(c.t), "type": "contact_end" if c.end else "contact", "a": self.table.ids[c.a],
               "b": "wall" if c.b == WALL else self.table.ids[c.b],
               "point": [round(c.point[0], 6), round(c.point[1], 6)]}
         if c.b == WALL:
@@ -333,5 +353,5 @@ def spec_of(arg: PluginArg, plugin: Any) -> PluginSpec:
     if isinstance(arg, PluginSpec):
         return arg
     options = getattr(plugin, "options", None)
-    dumped = options.model_dump() if hasattr(options, "model_dump") else {}
+    dumped = options.model_dump() if isinstance(options, BaseModel) else {}
     return PluginSpec(kind=plugin.name, **{k: v for k, v in dumped.items() if k != "kind"})

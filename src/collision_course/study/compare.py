@@ -11,16 +11,16 @@ Intervals: mean +/- t(0.975, n-1) s / sqrt(n) over seeds (Student t), null for o
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
-from scipy import stats
 
-from .metrics import MetricsCollector
-from .recording import prepare_out_dir, write_atomic, write_json
 from ..scenario.schema import PluginSpec, Scenario
 from ..sim.simulation import Simulation
+from .intervals import mean_interval
+from .metrics import MetricsCollector
+from .recording import prepare_out_dir, write_atomic, write_json
 
 # (metrics.json key, column title, lower is better?)
 COLUMNS = [
@@ -46,9 +46,9 @@ def with_policy(sc: Scenario, policy: str, seed: int) -> Scenario:
     return sc.model_copy(update={"avoidance": spec, "seed": seed})
 
 
-def run_one(sc: Scenario) -> dict:
+def run_one(sc: Scenario, freeze_gc: bool = False) -> dict:
     collector = MetricsCollector(risk_ratio=True)
-    sim = Simulation(sc, listeners=[collector], keep_events=False).run()
+    sim = Simulation(sc, listeners=[collector], keep_events=False).run(freeze_gc=freeze_gc)
     out = collector.summary(sim)
     out.pop("per_robot", None)
     return out
@@ -56,17 +56,18 @@ def run_one(sc: Scenario) -> dict:
 
 def compare(scenarios: list[Scenario], policies: list[str], seeds: int,
             progress: Callable[[str], None] | None = None,
-            on_row: Callable[[list[dict]], None] | None = None) -> list[dict]:
+            on_row: Callable[[list[dict]], None] | None = None, freeze_gc: bool = False) -> list[dict]:
     """One row per (scenario, policy, seed); `none` first so the twins are cached.
 
     `on_row` receives the rows so far after each run (the CLI keeps a partial compare.json).
+    `freeze_gc` is passed to every `Simulation.run` (the CLI opts in).
     """
     order = sorted(policies, key=lambda p: p != "none")
     rows = []
     for sc in scenarios:
         for k in range(seeds):
             for policy in order:
-                m = run_one(with_policy(sc, policy, sc.seed + k))
+                m = run_one(with_policy(sc, policy, sc.seed + k), freeze_gc)
                 rows.append({"scenario": sc.name, "policy": policy, "seed": sc.seed + k, "metrics": m})
                 if on_row:
                     on_row(rows)
@@ -76,18 +77,6 @@ def compare(scenarios: list[Scenario], policies: list[str], seeds: int,
     return rows
 
 
-def interval(values: list) -> dict:
-    """Mean and 95% Student-t interval of the finite values (booleans count as 0/1)."""
-    x = np.array([float(v) for v in values if v is not None and math.isfinite(float(v))])
-    if len(x) == 0:
-        return {"mean": None, "lo": None, "hi": None, "n": 0}
-    mean = float(x.mean())
-    if len(x) < 2:
-        return {"mean": mean, "lo": None, "hi": None, "n": 1}
-    half = float(stats.t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x)))
-    return {"mean": mean, "lo": mean - half, "hi": mean + half, "n": int(len(x))}
-
-
 def aggregate(rows: list[dict], policies: list[str]) -> dict:
     """{scenario: {policy: {metric: interval}}} in the order given."""
     out: dict = {}
@@ -95,7 +84,7 @@ def aggregate(rows: list[dict], policies: list[str]) -> dict:
         out[name] = {}
         for p in policies:
             mine = [r["metrics"] for r in rows if r["scenario"] == name and r["policy"] == p]
-            out[name][p] = {key: interval([m.get(key) for m in mine]) for key, _, _ in COLUMNS}
+            out[name][p] = {key: mean_interval([m.get(key) for m in mine]) for key, _, _ in COLUMNS}
     return out
 
 
@@ -122,14 +111,13 @@ def markdown(agg: dict, seeds: int) -> str:
 
 def plot(agg: dict, out: Path) -> list[Path]:
     """contacts_vs_extra_time.png: one panel per scenario, a point per policy with its intervals."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # deferred: matplotlib is slow to import
 
     names = list(agg)
     cols = min(3, len(names))
     rows = math.ceil(len(names) / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(4.6 * cols, 3.8 * rows), squeeze=False)
+    fig = Figure(figsize=(4.6 * cols, 3.8 * rows))   # its own canvas: no pyplot, no global backend
+    axes = fig.subplots(rows, cols, squeeze=False)
     for ax, name in zip(axes.flat, names):
         _panel(ax, name, agg[name])
     for ax in list(axes.flat)[len(names):]:
@@ -137,31 +125,65 @@ def plot(agg: dict, out: Path) -> list[Path]:
     fig.tight_layout()
     path = out / "contacts_vs_extra_time.png"
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return [path]
 
 
 MARKERS = "osD^v<>"
 
 
+def spread(xs: list[float], ys: list[float], x_tol: float, y_tol: float, step: float) -> list[float]:
+    """x offsets that set apart points lying on top of each other (within the tolerances).
+
+    Deterministic (no random jitter): each cluster of coinciding points is fanned out
+    symmetrically around its true x by `step`, so the picture is the same on every run.
+    """
+    offsets = [0.0] * len(xs)
+    clusters: list[list[int]] = []
+    for k, (x, y) in enumerate(zip(xs, ys)):
+        for cl in clusters:
+            j = cl[0]
+            if abs(xs[j] - x) <= x_tol and abs(ys[j] - y) <= y_tol:
+                cl.append(k)
+                break
+        else:
+            clusters.append([k])
+    for cl in clusters:
+        for rank, k in enumerate(cl):
+            offsets[k] = (rank - (len(cl) - 1) / 2) * step
+    return offsets
+
+
 def _panel(ax, name: str, by_policy: dict) -> None:
+    """A point per policy (mean, with its interval), labelled; coinciding points fanned out."""
+    pts = []
     for k, (p, cols) in enumerate(by_policy.items()):
         x, y = cols["extra_time_ratio_mean"], cols["robot_contacts"]
-        if x["mean"] is None or y["mean"] is None:
-            continue
-        xerr = None if x["lo"] is None else [[x["mean"] - x["lo"]], [x["hi"] - x["mean"]]]
+        if x["mean"] is not None and y["mean"] is not None:
+            pts.append((k, p, x, y))
+    xs = [100 * x["mean"] for _, _, x, _ in pts]
+    ys = [y["mean"] for _, _, _, y in pts]
+    span_x = (max(xs) - min(xs)) if xs else 0.0
+    span_y = (max(ys) - min(ys)) if ys else 0.0
+    step = max(0.08 * span_x, 0.8)          # about a marker and a half at the panel's width
+    x_tol, y_tol = max(0.02 * span_x, 0.05), max(0.02 * span_y, 0.05)
+    offsets = spread(xs, ys, x_tol, y_tol, step)
+    moved = any(abs(o) > 0 for o in offsets)
+    for n, ((k, p, x, y), px, py, dx) in enumerate(zip(pts, xs, ys, offsets)):
+        rank = sum(abs(xs[m] - px) <= x_tol and abs(ys[m] - py) <= y_tol for m in range(n))
+        xerr = None if x["lo"] is None else 100 * np.array([[x["mean"] - x["lo"]], [x["hi"] - x["mean"]]])
         yerr = None if y["lo"] is None else [[y["mean"] - y["lo"]], [y["hi"] - y["mean"]]]
-        # distinct markers and sizes: policies that land on the same point stay visible
-        ax.errorbar(100 * x["mean"], y["mean"], xerr=None if xerr is None else np.array(xerr) * 100,
-                    yerr=yerr, fmt=MARKERS[k % len(MARKERS)], ms=11 - 2 * (k % 4), capsize=3,
-                    color=f"C{k}", alpha=0.85, label=p)
-    ax.set_title(name, fontsize=10)
+        ax.errorbar(px + dx, py, xerr=xerr, yerr=yerr, fmt=MARKERS[k % len(MARKERS)], ms=8, capsize=3,
+                    color=f"C{k}", alpha=0.9, label=p)
+        ax.annotate(p, (px + dx, py), textcoords="offset points", xytext=(6, 6 + 10 * rank), fontsize=7,
+                    color=f"C{k}")       # labels of a cluster stacked, not printed over each other
+    ax.set_title(name + ("\n(coinciding points set apart sideways)" if moved else ""), fontsize=10)
     ax.set_xlabel("extra time vs straight line (%)")
-    ax.set_ylabel("robot contacts")
+    ax.set_ylabel("robot contacts per run (mean)")
     ax.set_ylim(bottom=-0.5 if ax.get_ylim()[1] < 5 else None)
+    ax.margins(x=0.15, y=0.15)
     ax.grid(alpha=0.3)
     if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=7, loc="best")
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     else:   # robots without goals have no nominal time to be late against
         ax.text(0.5, 0.5, "no goals: no extra time", ha="center", va="center", transform=ax.transAxes)
 
