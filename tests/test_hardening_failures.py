@@ -37,9 +37,10 @@ def test_signal_during_run(tmp_path, sig, code):
     proc = subprocess.Popen([sys.executable, "-m", "collision_course.cli.main", "run", str(path),
                              "--out", str(out)], env=env, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 60
-    while time.time() < deadline and not (out / "events.jsonl").exists():
+    traj = out / "trajectory.csv"
+    # wait for steps, not for a fixed time: the first step may load compiled kernels first
+    while time.time() < deadline and not (traj.exists() and traj.read_text().count("\n") > 8):
         time.sleep(0.05)
-    time.sleep(0.5)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == code, err
