@@ -89,8 +89,8 @@ def test_passive_twin_of_the_thesis_scenario_touches_once():
 
 
 def test_run_simulates_the_passive_twin_only_when_asked(tmp_path):
-    from collision_course.study.runner import run_to_folder
     from collision_course.study import avoidance_metrics
+    from collision_course.study.runner import run_to_folder
 
     sc = load_scenario(SCENARIOS / "thesis_two_robots.yaml")
     avoidance_metrics._TWINS.clear()

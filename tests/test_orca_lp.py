@@ -7,7 +7,8 @@ kept. The kernel must pick the very same candidate, bit for bit, and the same fl
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from collision_course.policies import orca_core
 

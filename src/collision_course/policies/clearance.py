@@ -68,7 +68,7 @@ def body_margin(pos, vel, radius, me, rows, other, V, horizon: float, clearance:
     score = np.full((m, V.shape[1]), np.inf)
     if len(rows) == 0:
         return score
-    from ._clearance_kernel import body_margin_kernel   # numba: imported on first use only
+    from ._clearance_kernel import body_margin_kernel  # numba: imported on first use only
     f = np.ascontiguousarray
     return body_margin_kernel(f(pos[:, 0]), f(pos[:, 1]), f(vel[:, 0]), f(vel[:, 1]), f(radius, dtype=float),
                               f(me, dtype=np.int64), f(rows, dtype=np.int64), f(other, dtype=np.int64),

@@ -96,7 +96,7 @@ def best(vpref, vmax, N, B, mask):
     c0 = vpref * np.minimum(1.0, vmax / np.maximum(speed, 1e-300))[:, None]
     if B.shape[1] == 0:
         return c0, np.hypot(c0[:, 0], c0[:, 1]) <= vmax * (1 + 1e-9) + EPS
-    from ._orca_lp import nearest_feasible    # numba is imported (and compiled) on first use only
+    from ._orca_lp import nearest_feasible  # numba is imported (and compiled) on first use only
     return nearest_feasible(vpref, c0, vmax, np.ascontiguousarray(N, dtype=np.float64),
                             np.ascontiguousarray(B, dtype=np.float64),
                             np.ascontiguousarray(mask, dtype=np.bool_))

@@ -15,7 +15,7 @@ from .base import ConstantVelocityPredictor
 class CPAPredictor(ConstantVelocityPredictor, name="cpa"):
     def judge_pairs(self, obs, i, j):
         """The same judgement as judge(), compiled over the pairs (_cpa_kernel.py)."""
-        from ._cpa_kernel import cpa_pairs          # numba: imported on first use only
+        from ._cpa_kernel import cpa_pairs  # numba: imported on first use only
         f = np.ascontiguousarray
         return cpa_pairs(f(obs.pos[:, 0]), f(obs.pos[:, 1]),
                          f(obs.vel[:, 0]), f(obs.vel[:, 1]), f(self.table.radius, dtype=float),

@@ -286,11 +286,11 @@ class Simulation:
         started = flags & ~self._flags
         ended = (self._flags != 0) & (flags == 0)
         self._flags = flags
-        robot = [np.flatnonzero(ended)] + [np.flatnonzero(started & bit) for bit, _ in ACTIONS]
-        if not sum(len(r) for r in robot):
+        per_kind = [np.flatnonzero(ended)] + [np.flatnonzero(started & bit) for bit, _ in ACTIONS]
+        if not sum(len(r) for r in per_kind):
             return []
-        kind = np.concatenate([np.full(len(r), q) for q, r in enumerate(robot)])
-        robot = np.concatenate(robot)
+        kind = np.concatenate([np.full(len(r), q) for q, r in enumerate(per_kind)])
+        robot = np.concatenate(per_kind)
         order = np.lexsort((kind, robot))
         actions = ["restore"] + [a for _, a in ACTIONS]
         ids, now = self.table.ids, _t(t)

@@ -51,7 +51,7 @@ def finite_or_none(x: float) -> float | None:
 # and one entry here (or pass `extensions=` to choose per collector). Each is called with
 # the run's metric options as keywords (risk_ratio: simulate the passive twin) and takes
 # **_ for those it does not use.
-DEFAULT_EXTENSIONS: tuple[Callable[[], Any], ...] = (RunPredictionScore, AvoidanceMetrics)
+DEFAULT_EXTENSIONS: tuple[Callable[..., Any], ...] = (RunPredictionScore, AvoidanceMetrics)
 
 
 class MetricsCollector:

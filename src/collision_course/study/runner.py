@@ -15,7 +15,6 @@ from ..sim.simulation import Listener, Simulation
 from .metrics import MetricsCollector
 from .recording import EventLog, MetricsFile, TrajectoryLog, prepare_out_dir, write_atomic
 
-
 # libyaml's emitter writes the same bytes as PyYAML's (checked on every shipped scenario)
 # in half the time; pure Python where pyyaml was built without it
 SafeDumper = yaml.CSafeDumper if getattr(yaml, "__with_libyaml__", False) else yaml.SafeDumper
