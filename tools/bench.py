@@ -218,23 +218,24 @@ class Orca:
 
 class PolicyShare:
     """`Simulation.step()` with the `orca` policy, timing its `adjust` call alone: the policy
-    is wrapped in a timer (an instrument of this benchmark, not how the simulator is built)."""
+    object's adjust is wrapped in a timer (an instrument of this benchmark, not how the
+    simulator is built; the simulation's own plug-ins are read-only)."""
 
     class _Timed:
-        def __init__(self, policy):
-            self.policy, self.seconds, self.calls = policy, 0.0, 0
+        def __init__(self, adjust):
+            self.inner, self.seconds, self.calls = adjust, 0.0, 0
 
-        def adjust(self, *args):
+        def __call__(self, *args):
             t0 = time.perf_counter()
-            out = self.policy.adjust(*args)
+            out = self.inner(*args)
             self.seconds += time.perf_counter() - t0
             self.calls += 1
             return out
 
     def __init__(self, sc):
         self.sim = Simulation(sc, keep_events=False)
-        self.timer = self._Timed(self.sim.policy)
-        self.sim.policy = self.timer
+        self.timer = self._Timed(self.sim.policy.adjust)
+        self.sim.policy.adjust = self.timer
 
     def step(self) -> None:
         self.sim.step()
