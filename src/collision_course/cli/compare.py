@@ -6,7 +6,6 @@ import sys
 from ..errors import UserError
 from ..policies import POLICIES
 from ..registry import did_you_mean
-from ..scenario import load_scenario
 from .common import interruptible
 
 
@@ -34,12 +33,13 @@ def parse_policies(text: str) -> list[str]:
 
 
 def main(args) -> int:
-    from ..study.compare import PARTIAL, compare, write, write_partial
+    from ..study.compare import PARTIAL, Source, compare, write, write_partial
     from ..study.recording import prepare_out_dir
     policies = parse_policies(args.policies)
     if args.seeds < 1 or args.seeds > 10_000:
         raise UserError(f"--seeds: expected 1 to 10000, got {args.seeds}")
-    scenarios = [load_scenario(path) for path in args.scenarios]
+    # each seed re-validates the document with that seed, so generated layouts differ per seed
+    scenarios = [Source.from_path(path) for path in args.scenarios]
     say = None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
     # the folder is checked before any run, and compare.json is valid (and says complete:
     # false) at every moment until the end, so an interrupt or a failing plug-in keeps the runs

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ..sim.liveness import MOVING_SPEED
 from ..sim.walls import Walls
 
 EPS = 1e-9
@@ -63,7 +64,7 @@ def body_margin(pos, vel, radius, me, rows, other, V, horizon: float, clearance:
     """(m, C) margin of candidate velocities V (m, C, 2) of robots `me` (m,) against bodies.
 
     Each checked pair is (rows[k], other[k]): row into `me`, body index; `vel` holds the
-    velocities assumed for the other bodies. A body standing still (below 0.05 m/s) is checked
+    velocities assumed for the other bodies. A body standing still (below MOVING_SPEED) is checked
     over `static_horizon` if given, as a wall is: it will not come closer by itself.
     """
     score = np.full((m, V.shape[1]), np.inf)
@@ -79,7 +80,7 @@ def body_margin(pos, vel, radius, me, rows, other, V, horizon: float, clearance:
     dvy = vy[other][:, None] - V[..., 1][rows]
     h = horizon
     if static_horizon is not None:
-        still = np.hypot(vx[other], vy[other]) < 0.05
+        still = np.hypot(vx[other], vy[other]) < MOVING_SPEED
         h = np.where(still, static_horizon, horizon)[:, None]
     vv = dvx * dvx + dvy * dvy
     t = np.clip(-(dpx * dvx + dpy * dvy) / np.maximum(vv, 1e-300), 0.0, h)

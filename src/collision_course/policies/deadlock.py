@@ -1,39 +1,37 @@
-"""Deadlock detection and breaking, shared by the policies that need it.
+"""Deadlock breaking, shared by the policies that need it.
 
-A robot is stuck when it wants to move (preferred speed above 0.05 m/s) but has covered less
-than `fraction` of the distance its nominal speed would cover over the last `window` seconds.
-Symmetric jams (a circle swap with reciprocal avoidance, an equal-priority pair that keeps
-yielding into each other) do not dissolve by themselves. The break is a convention every robot
-shares, as traffic rules are: a stuck robot turns its preferred velocity by `angle` to the
-chosen side for `hold` seconds, so the jam turns into a roundabout.
+What counts as deadlocked is written once, in sim/liveness.py (the metrics count the same
+rule). Symmetric jams (a circle swap with reciprocal avoidance, an equal-priority pair that
+keeps yielding into each other) do not dissolve by themselves. The break is a convention every
+robot shares, as traffic rules are: a stuck robot changes its preferred velocity for `hold`
+seconds (what it changes to is the policy's choice), and its window starts afresh after it.
 """
 from __future__ import annotations
 
 import numpy as np
 
+from ..sim.liveness import DEADLOCK_FRACTION, DEADLOCK_WINDOW, MOVING_SPEED, ProgressWindow
+
 
 class StuckDetector:
-    def __init__(self, n: int, dt: float, nominal: np.ndarray, window: float = 2.0,
-                 fraction: float = 0.2, hold: float = 1.5):
-        self.size = max(2, int(round(window / dt)) + 1)
-        self.history = np.full((self.size, n, 2), np.nan)
-        self.k = 0
-        self.need = fraction * nominal * window
+    """Who is deadlocked (sim/liveness.py's rule) and whose break is active this step."""
+
+    def __init__(self, n: int, dt: float, nominal: np.ndarray, window: float = DEADLOCK_WINDOW,
+                 fraction: float = DEADLOCK_FRACTION, hold: float = 1.5):
+        self.window = ProgressWindow(n, dt, nominal, window, fraction)
         self.hold_steps = max(1, int(round(hold / dt)))
         self.until = np.zeros(n, np.int64)
         self.step = 0
+        self.stuck = np.zeros(n, bool)
 
-    def update(self, pos: np.ndarray, pref_speed: np.ndarray, done: np.ndarray) -> np.ndarray:
-        """Record this step's positions; return the robots whose break is active now."""
-        self.history[self.k % self.size] = pos
-        oldest = self.history[(self.k + 1) % self.size]
-        self.k += 1
+    def update(self, progress_of: np.ndarray, pref_speed: np.ndarray, done: np.ndarray) -> np.ndarray:
+        """Record this step (positions (N, 2), or distances to the goal (N,) to judge progress
+        toward it); return the robots whose break is active now."""
         self.step += 1
-        moved = np.hypot(*(pos - oldest).T)
-        stuck = (moved < self.need) & (pref_speed > 0.05) & ~done & ~np.isnan(moved)
-        start = stuck & (self.until <= self.step)
+        self.stuck = self.window.update(progress_of, (pref_speed > MOVING_SPEED) & ~done)
+        start = self.stuck & (self.until <= self.step)
         self.until = np.where(start, self.step + self.hold_steps, self.until)
-        self.history[:, start] = pos[start]            # a fresh window after each break
+        self.window.restart(np.flatnonzero(start))      # a fresh window after each break
         return (self.until > self.step) & ~done
 
 

@@ -7,17 +7,17 @@ at one threshold would emit a maneuver and a restore every step.
 
 Thresholds: SLOW when speed < (1 - 0.10) x preferred (off again above 1 - 0.05); SPEED_UP when
 speed > 1.10 x preferred (off below 1.05); TURN when the heading differs by more than 10 deg
-(off below 5 deg), judged only while both speeds exceed 0.05 m/s (a parked heading means nothing).
+(off below 5 deg), judged only while both speeds exceed MOVING_SPEED (sim/liveness.py; a parked heading means nothing).
 """
 from __future__ import annotations
 
 import numpy as np
 
+from ..sim.liveness import MOVING_SPEED as MOVING
 from ..sim.types import SLOW, SPEED_UP, TURN, Command
 
 SPEED_ON, SPEED_OFF = 0.10, 0.05
 TURN_ON, TURN_OFF = np.radians(10.0), np.radians(5.0)
-MOVING = 0.05
 
 
 def deviation_flags(cmd: Command, pref: Command, previous: np.ndarray, done: np.ndarray) -> np.ndarray:

@@ -36,8 +36,11 @@ Vec2 = tuple[Annotated[float, Field(allow_inf_nan=False)], Annotated[float, Fiel
 class Common(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
     robot_radius: Len = Field(0.2, description="radius of every generated robot, m")
-    priority: Literal["equal", "index", "random"] = Field(
-        "equal", description="equal: all 0; index: robot k gets k; random: a seeded permutation")
+    priority: Literal["equal", "index", "random", "levels"] = Field(
+        "equal", description="equal: all 0; index: robot k gets k; random: a seeded permutation; "
+                             "levels: robot k gets 1 + k mod `levels` (1, 2, 3, 1, 2, 3, ...)")
+    levels: Annotated[int, Field(strict=True, ge=1, le=1000)] = Field(
+        3, description="how many priority levels `priority: levels` cycles through")
     clearance: NonNeg = Field(0.05, description="least free gap between bodies at start, m")
     id_prefix: Annotated[str, Field(min_length=1, max_length=50)] = "r"
 
@@ -53,6 +56,8 @@ class Layout:
     heading: np.ndarray        # (N,) degrees
     speed: np.ndarray          # (N,)
     goal: Optional[np.ndarray]  # (N, 2) or None
+    walls: tuple = ()          # wall documents the generator adds (`walls:` entries)
+    obstacles: tuple = ()      # obstacle documents the generator adds (`obstacles:` entries)
 
 
 def _centre(bounds, centre) -> np.ndarray:
@@ -95,7 +100,8 @@ class CircleSwap:
 
 
 class CrossingOptions(Cruise):
-    streams: Literal[2, 4] = Field(2, description="2: two streams crossing; 4: both also reversed")
+    streams: Literal[2, 3, 4] = Field(2, description="2: two streams crossing; 3: headings 0, "
+                                      "angle and 2 x angle (angle 120: three-way); 4: the first two also reversed")
     per_stream: Count = 5
     angle: Annotated[float, Field(gt=0, lt=180, allow_inf_nan=False)] = Field(
         90.0, description="angle between the first two streams, deg")
@@ -115,7 +121,8 @@ class Crossing:
 
     @staticmethod
     def layout(o: CrossingOptions, rng, bounds) -> Layout:
-        dirs = np.array([0.0, o.angle] + ([180.0, 180.0 + o.angle] if o.streams == 4 else []))
+        extra = {2: [], 3: [2 * o.angle], 4: [180.0, 180.0 + o.angle]}[o.streams]
+        dirs = np.array([0.0, o.angle] + extra)
         heading = np.repeat(dirs, o.per_stream)
         u = _unit(heading)
         right = np.column_stack((u[:, 1], -u[:, 0]))
@@ -163,6 +170,8 @@ class CorridorOptions(Cruise):
     margin: NonNeg = Field(0.5, description="free space between the flows' ends and the end walls, m")
     offset_lanes: bool = Field(False, description="shift one flow's lanes by half a lane (no head-on)")
     jitter: NonNeg = Field(0.0, description="random displacement of each start, m")
+    side_walls: bool = Field(False, description="add the corridor's two sides (the bounds' y) as "
+                             "walls, so policies plan against them (the bounds alone are not planned against)")
 
 
 @GENERATORS.register("corridor")
@@ -186,7 +195,65 @@ class Corridor:
         pos = pos + rng.uniform(-o.jitter, o.jitter, pos.shape)
         goal = np.column_stack((xmin + xmax - pos[:, 0], pos[:, 1]))
         heading = np.repeat([0.0, 180.0], o.per_side)
-        return Layout(pos, heading, _speeds(o, rng, 2 * o.per_side), goal)
+        walls = tuple({"id": f"{side}_wall", "kind": "segment", "points": [[xmin, y], [xmax, y]]}
+                      for side, y in (("south", ymin), ("north", ymax))) if o.side_walls else ()
+        return Layout(pos, heading, _speeds(o, rng, 2 * o.per_side), goal, walls)
+
+
+class IntersectionOptions(Cruise):
+    per_arm: Count = Field(3, description="robots entering from each of the four arms")
+    width: Len = Field(4.0, description="width of each street, m")
+    spacing: Len = Field(1.4, description="distance between robots of an arm, m")
+    distance: Len = Field(6.0, description="from the centre to each arm's first robot, m")
+    carts: Annotated[int, Field(strict=True, ge=0, le=1000)] = Field(
+        2, description="non-cooperative carts (obstacles: they never give way) crossing the junction")
+    cart_speed: Annotated[float, Field(strict=False, allow_inf_nan=False, ge=0, le=1e5)] = Field(
+        0.8, description="carts' speed, m/s (faster than every robot makes the case infeasible)")
+    cart_radius: Len = Field(0.4, description="carts' radius, m")
+    jitter: NonNeg = Field(0.0, description="random along-track displacement of each robot, m")
+
+
+@GENERATORS.register("intersection")
+class Intersection:
+    """Two streets crossing between four square blocks (convex polygon walls); a flow of robots
+    keeps to the right from each arm to the opposite one, and carts (obstacles, which never
+    yield) drive down the middle of the streets, timed to cross the junction with the flows.
+    A cart bounces off the arena bounds like any body: keep the duration short of its return."""
+
+    Options = IntersectionOptions
+    crowding_field, bounds_field = "spacing", "distance"
+
+    @staticmethod
+    def layout(o: IntersectionOptions, rng, bounds) -> Layout:
+        c = _centre(bounds, None)
+        xmin, ymin, xmax, ymax = bounds
+        reach = min(xmax - c[0], c[0] - xmin, ymax - c[1], c[1] - ymin)
+        dirs = np.repeat([0.0, 90.0, 180.0, 270.0], o.per_arm)
+        u = _unit(dirs)
+        right = np.column_stack((u[:, 1], -u[:, 0]))
+        lane = o.width / 4
+        along = o.distance + o.spacing * np.tile(np.arange(o.per_arm), 4)
+        along = along + rng.uniform(-o.jitter, o.jitter, len(along))
+        start = c - along[:, None] * u + lane * right
+        goal = c + along[:, None] * u + lane * right       # mirrors the start, as in `crossing`
+        half, far = o.width / 2, reach + 1.0
+        walls = tuple({"id": f"block_{name}", "kind": "polygon",
+                       "points": [[c[0] + sx * half, c[1] + sy * half], [c[0] + sx * far, c[1] + sy * half],
+                                  [c[0] + sx * far, c[1] + sy * far], [c[0] + sx * half, c[1] + sy * far]]}
+                      for name, sx, sy in (("ne", 1, 1), ("nw", -1, 1), ("sw", -1, -1), ("se", 1, -1)))
+        carts = []
+        for k in range(o.carts):
+            d = 90.0 * (k % 4)
+            uc = _unit(np.array([d]))[0]
+            # the cart keeps to the middle of its street and reaches the centre while the flows
+            # cross there: the first with the leaders, each next one 2.5 s later (so carts do
+            # not meet each other), the seed shifting each by up to a second
+            t_meet = o.distance / max(o.speed, 1e-9) + 2.5 * k + rng.uniform(-1.0, 1.0)
+            back = min(max(o.cart_speed, 1e-9) * t_meet, reach - o.cart_radius - 0.1)
+            p = c - back * uc
+            carts.append({"id": f"cart{k + 1}", "position": _pt(np.round(p, 6)), "heading": float(d),
+                          "speed": float(o.cart_speed), "radius": float(o.cart_radius)})
+        return Layout(start, dirs, _speeds(o, rng, len(dirs)), goal, walls, tuple(carts))
 
 
 # --- shared checks and the expander -----------------------------------------------------
@@ -259,8 +326,9 @@ def _id(o: Common, k: int, n: int) -> str:
 
 def _robots(lay: Layout, o: Common, rng) -> list[dict]:
     n = len(lay.pos)
-    prio = {"equal": np.zeros(n), "index": np.arange(n, dtype=float),
-            "random": rng.permutation(n).astype(float)}[o.priority]
+    prio = {"equal": lambda: np.zeros(n), "index": lambda: np.arange(n, dtype=float),
+            "random": lambda: rng.permutation(n).astype(float),
+            "levels": lambda: 1.0 + np.arange(n) % o.levels}[o.priority]()
     out = []
     for k in range(n):
         robot = {"id": _id(o, k, n), "position": _pt(lay.pos[k]),
@@ -278,7 +346,8 @@ def _pt(p) -> list[float]:
 
 def _rounded(lay: Layout) -> Layout:
     """Micrometres in the document; the checks then judge exactly what the schema will see."""
-    return Layout(np.round(lay.pos, 6), lay.heading, lay.speed, None if lay.goal is None else np.round(lay.goal, 6))
+    return Layout(np.round(lay.pos, 6), lay.heading, lay.speed, None if lay.goal is None else np.round(lay.goal, 6),
+                  lay.walls, lay.obstacles)
 
 
 class _Seed(BaseModel):
@@ -333,6 +402,10 @@ def generate(data: dict, src: str = "<scenario>", node=None) -> dict:
         raise ScenarioError(src, f"generate.{field}", exc.message, line_of(node, ("generate", field))) from None
     out = {k: v for k, v in data.items() if k != "generate"}
     out["robots"] = _robots(lay, opts, rng)
+    if lay.walls:
+        out["walls"] = list(data.get("walls") or []) + [dict(w) for w in lay.walls]
+    if lay.obstacles:
+        out["obstacles"] = list(data.get("obstacles") or []) + [dict(ob) for ob in lay.obstacles]
     return out
 
 

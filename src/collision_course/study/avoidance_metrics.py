@@ -13,8 +13,10 @@ Definitions (per robot with a goal unless said otherwise):
   nominal_time - 1 (robots that never arrive are counted with the run's end as their time).
 - path_length_ratio: distance travelled until arrival (or the end) / straight.
 - maneuvers_per_robot: maneuver events other than restore, over all robots.
-- deadlocks: episodes of a robot with a goal, not arrived, getting less than
-  DEADLOCK_PROGRESS m closer to its goal over DEADLOCK_WINDOW s.
+- deadlocks: episodes of the deadlock rule of sim/liveness.py (the one the policies break):
+  a robot with a goal, not arrived, getting less than DEADLOCK_FRACTION of its nominal speed
+  x DEADLOCK_WINDOW closer to its goal over the last DEADLOCK_WINDOW s; deadlocked_robots
+  counts robots with at least one, stuck_at_end those still deadlocked when the run ends.
 - efficacy: mean over robots of (progress toward the goal / active time) / nominal speed.
 """
 from __future__ import annotations
@@ -25,10 +27,9 @@ from collections import OrderedDict
 
 import numpy as np
 
+from ..sim.liveness import ProgressWindow, deadlock_rule_text
 from .metrics import METRIC_EXTENSIONS
 
-DEADLOCK_WINDOW = 5.0      # s
-DEADLOCK_PROGRESS = 0.25   # m
 TWIN_CACHE = 256           # passive-twin counts remembered per process (a sweep worker runs thousands)
 
 
@@ -120,9 +121,7 @@ class AvoidanceMetrics:
         self.t_goal = np.full(nr, np.nan)
         self.maneuvers = np.zeros(nr, np.int64)
         self.body = self.wall = 0
-        window = max(1, int(round(DEADLOCK_WINDOW / sim.dt)))
-        self.history = np.full((window, nr), np.nan)
-        self.k = 0
+        self.window = ProgressWindow(nr, sim.dt, self.nominal)
         self.stuck = np.zeros(nr, bool)
         self.deadlocks = 0
         self.ever_stuck = np.zeros(nr, bool)
@@ -155,11 +154,7 @@ class AvoidanceMetrics:
         self.parked, self.arrived_last = self.arrived_last, done.copy()
 
     def _stalls(self, pos, done) -> None:
-        d = np.hypot(*(self.goal - pos).T)
-        old = self.history[self.k % len(self.history)].copy()
-        self.history[self.k % len(self.history)] = d
-        self.k += 1
-        stuck = self.has_goal & ~done & ~np.isnan(old) & (old - d < DEADLOCK_PROGRESS)
+        stuck = self.window.update(np.hypot(*(self.goal - pos).T), self.has_goal & ~done)
         self.deadlocks += int((stuck & ~self.stuck).sum())
         self.ever_stuck |= stuck
         self.stuck = stuck
@@ -206,7 +201,7 @@ class AvoidanceMetrics:
             "path_length_ratio_mean": _mean(self.path[g] / np.maximum(self.straight[g], 1e-12)),
             "maneuvers_per_robot": float(self.maneuvers.sum()) / sim.nr,
             "deadlocks": self.deadlocks, "deadlocked_robots": int(self.ever_stuck.sum()),
-            "deadlock_rule": f"less than {DEADLOCK_PROGRESS} m closer to the goal in {DEADLOCK_WINDOW} s",
+            "stuck_at_end": int(self.stuck.sum()), "deadlock_rule": deadlock_rule_text(),
             "efficacy": _mean(efficacy[g]),
         }
 

@@ -2,9 +2,11 @@
 
 Every (scenario, policy, seed) is one headless run with the full metrics (avoidance_metrics.py
 included). `none` runs first for each scenario and seed, so its contacts are the passive twin
-the other policies' risk ratios divide by. Seeds are scenario.seed, +1, ... +N-1; a scenario
-without randomness (no sensing noise, no generator) gives the same run for every seed, and
-its intervals have zero width, which is the truth rather than a defect.
+the other policies' risk ratios divide by. Seeds are scenario.seed, +1, ... +N-1, and each seed is
+validated again from the scenario's document with that seed (a `Source`), as `measure`,
+`sweep` and the Gym env do: a generated scenario (`generate:`) gets its own layout for every
+seed. A scenario without randomness (no sensing noise, no generator) gives the same run for
+every seed, and its intervals have zero width, which is the truth rather than a defect.
 
 Intervals: mean +/- t(0.975, n-1) s / sqrt(n) over seeds (Student t), null for one seed.
 """
@@ -19,6 +21,7 @@ from scipy import stats
 
 from .metrics import MetricsCollector
 from .recording import prepare_out_dir, write_atomic, write_json
+from ..scenario.loader import read_yaml, scenario_from_data
 from ..scenario.schema import PluginSpec, Scenario
 from ..sim.simulation import Simulation
 
@@ -40,10 +43,45 @@ COLUMNS = [
 ]
 
 
-def with_policy(sc: Scenario, policy: str, seed: int) -> Scenario:
-    """The scenario under `policy` (its own options kept if it already names that policy)."""
+class Source:
+    """A scenario document that is validated again for every seed, so `generate:` re-draws.
+
+    `first` is the document at its own seed, validated at once (with line numbers in any
+    error), before a single run starts.
+    """
+
+    def __init__(self, data: dict, src: str, node=None):
+        self.data, self.src = data, src
+        self.first = scenario_from_data(data, src, node)
+
+    @classmethod
+    def from_path(cls, path: str | Path) -> "Source":
+        data, node, src = read_yaml(path)
+        return cls(data, src, node)
+
+    @property
+    def name(self) -> str:
+        return self.first.name
+
+    @property
+    def seed(self) -> int:
+        return self.first.seed
+
+    def at(self, seed: int) -> Scenario:
+        """The scenario with this seed: its own layout when it is generated."""
+        if seed == self.first.seed:
+            return self.first
+        return scenario_from_data(dict(self.data, seed=seed), self.src)
+
+
+def with_policy(sc: Scenario, policy: str, seed: int | None = None) -> Scenario:
+    """The scenario under `policy` (its own options kept if it already names that policy).
+
+    A new `seed` here only changes the noise draws, never a generated layout: re-seed through
+    `Source.at` for that.
+    """
     spec = sc.avoidance if sc.avoidance.kind == policy else PluginSpec(kind=policy)
-    return sc.model_copy(update={"avoidance": spec, "seed": seed})
+    return sc.model_copy(update={"avoidance": spec, "seed": sc.seed if seed is None else seed})
 
 
 def run_one(sc: Scenario) -> dict:
@@ -54,24 +92,27 @@ def run_one(sc: Scenario) -> dict:
     return out
 
 
-def compare(scenarios: list[Scenario], policies: list[str], seeds: int,
+def compare(scenarios: list[Source], policies: list[str], seeds: int,
             progress: Callable[[str], None] | None = None,
             on_row: Callable[[list[dict]], None] | None = None) -> list[dict]:
     """One row per (scenario, policy, seed); `none` first so the twins are cached.
 
-    `on_row` receives the rows so far after each run (the CLI keeps a partial compare.json).
+    Each seed is its own validation of the document (`Source.at`): generated robots are drawn
+    again. `on_row` receives the rows so far after each run (the CLI keeps a partial
+    compare.json).
     """
     order = sorted(policies, key=lambda p: p != "none")
     rows = []
-    for sc in scenarios:
+    for source in scenarios:
         for k in range(seeds):
+            sc = source.at(source.seed + k)
             for policy in order:
-                m = run_one(with_policy(sc, policy, sc.seed + k))
-                rows.append({"scenario": sc.name, "policy": policy, "seed": sc.seed + k, "metrics": m})
+                m = run_one(with_policy(sc, policy))
+                rows.append({"scenario": sc.name, "policy": policy, "seed": sc.seed, "metrics": m})
                 if on_row:
                     on_row(rows)
                 if progress:
-                    progress(f"{sc.name} seed {sc.seed + k} {policy}: contacts {m['robot_contacts']}, "
+                    progress(f"{sc.name} seed {sc.seed} {policy}: contacts {m['robot_contacts']}, "
                              f"success {m['success']}, {m['wall_time_s']:.2f} s")
     return rows
 
