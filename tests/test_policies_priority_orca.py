@@ -81,7 +81,8 @@ def test_deadlock_breaking_dissolves_the_symmetric_swap():
     sim = Simulation(sc, avoidance=PluginSpec(kind="priority_orca")).run()
     assert not [e for e in sim.events if e["type"] == "contact"]
     assert len([e for e in sim.events if e["type"] == "goal_reached"]) == 12
-    jammed = Simulation(sc, avoidance=PluginSpec(kind="priority_orca", deadlock_angle=0)).run()
+    # without the keep-right rule and the deadlock break, the same swap jams
+    jammed = Simulation(sc, avoidance=PluginSpec(kind="priority_orca", deadlock_angle=0, keep_right=0)).run()
     assert len([e for e in jammed.events if e["type"] == "goal_reached"]) < 12
 
 
@@ -127,7 +128,9 @@ def test_fifty_robot_swap_has_no_contact_although_the_programs_run_out_of_room()
     sim = Simulation(sc, avoidance=PluginSpec(kind="priority_orca"), listeners=[seen], keep_events=True).run()
     assert not [e for e in sim.events if e["type"] == "contact"]
     assert len([e for e in sim.events if e["type"] == "goal_reached"]) == 50
-    assert seen.shrunk > 20 and seen.stopped > 5          # both fallbacks were needed
+    # the horizon fallback was needed; since the keep-right rule turns the swap into a
+    # roundabout, no robot has to stop any more (it took more than 5 stopped steps before)
+    assert seen.shrunk > 20
     assert seen.gap > 0.04                                 # the 0.05 m margin held, at every step
 
 

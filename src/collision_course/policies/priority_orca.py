@@ -32,6 +32,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
+from ..sim.liveness import MOVING_SPEED
 from ..sim.walls import Walls
 from ..sim.world import substeps_for
 from . import orca_core
@@ -52,7 +53,12 @@ class PriorityORCAOptions(Options):
     max_speed: Literal["top", "nominal"] = Field("top", description="speed disc: max_speed or nominal")
     deadlock_window: float = Field(2.0, gt=0, description="s without progress before a robot counts as stuck")
     deadlock_angle: float = Field(60.0, ge=0, le=120, description="deg the stuck robot turns its preferred velocity")
-    turn_direction: Literal["right", "left"] = Field("right", description="side of the deadlock break")
+    turn_direction: Literal["right", "left"] = Field("right", description="side of the deadlock break "
+                                                     "and of the keep-right rule")
+    keep_right: float = Field(60.0, ge=0, le=90, description="deg: most a robot turns its preferred "
+                              "velocity to `turn_direction` for an oncoming robot ahead (0: off)")
+    keep_right_dist: float = Field(3.0, gt=0, description="m: free gap ahead below which the keep-right "
+                                   "turn starts (it grows linearly to `keep_right` at contact)")
 
 
 def responsibility(pi, pj, j_free: np.ndarray, split: str) -> np.ndarray:
@@ -75,8 +81,8 @@ class PriorityORCA:
         self._flags = np.zeros(table.n_robots, np.int8)
         self.stuck = StuckDetector(table.n_robots, scenario.world.dt, table.nominal_speed[: table.n_robots],
                                    window=options.deadlock_window)
-        sign = -1.0 if options.turn_direction == "right" else 1.0
-        self._break = sign * np.radians(options.deadlock_angle)
+        self._sign = -1.0 if options.turn_direction == "right" else 1.0
+        self._break = self._sign * np.radians(options.deadlock_angle)
         self.stopped = np.zeros(table.n_robots, bool)
         # The physics integrates positions before it applies the servo's impulse, so the first
         # substep of every control step still runs at the old velocity: plan from there.
@@ -88,15 +94,81 @@ class PriorityORCA:
         vmax = np.maximum(vmax, preferred.speed)
         breaking = self.stuck.update(obs.pos[:nr], preferred.speed, ctx.done)
         vpref = preferred.velocity
-        vpref[breaking] = rotate(vpref[breaking], np.full(int(breaking.sum()), self._break))
-        velocity, self.stopped = self._solve(obs, vpref, vmax, ctx.done, ctx.dt)
+        i, j = self._neighbours(obs, ctx.done)
+        if o.keep_right > 0:
+            vpref = self._wall_safe_turn(obs, vpref, self._keep_right(obs, vpref, i, j, ctx.done))
+        if breaking.any():
+            # the break turns to `turn_direction` where no wall is in the way, else the other side
+            angle = np.where(breaking, abs(self._break), 0.0)
+            turned = self._wall_safe_turn(obs, vpref, angle)
+            blocked = breaking & np.all(turned == vpref, axis=1)
+            if blocked.any():
+                other = self._wall_safe_turn(obs, vpref, np.where(blocked, abs(self._break), 0.0), -1.0)
+                turned[blocked] = other[blocked]
+            vpref = turned
+        velocity, self.stopped = self._solve(obs, vpref, vmax, ctx.done, ctx.dt, i, j)
         cmd = Command.from_velocity(velocity, preferred.heading)
         cmd.speed[ctx.done] = 0.0
         cmd.heading[ctx.done] = preferred.heading[ctx.done]
         self._flags = deviation_flags(cmd, preferred, self._flags, ctx.done)
         return cmd, self._flags
 
-    def _solve(self, obs, vpref, vmax, done, dt):
+    def _keep_right(self, obs, vpref, i, j, done) -> np.ndarray:
+        """Angle (rad, >= 0) each robot turns its preferred velocity to `turn_direction`.
+
+        The traffic convention that breaks ORCA's symmetric jams before they form: a robot with
+        an oncoming body ahead of it (within 60 deg of its preferred direction, closing on it,
+        of equal or higher priority: lower ones clear its path themselves) turns right, more the
+        nearer it is. Two robots head-on both turn right and pass; a circle swap turns into a
+        roundabout. Deterministic: the rule depends only on the state, never on the robot's id.
+        """
+        nr, o, t = self.table.n_robots, self.options, self.table
+        angle = np.zeros(nr)
+        if not len(i):
+            return angle
+        speed = np.hypot(vpref[:, 0], vpref[:, 1])
+        u = vpref / np.maximum(speed, 1e-12)[:, None]
+        rel = obs.pos[j] - obs.pos[i]
+        d = np.hypot(rel[:, 0], rel[:, 1])
+        gap = d - t.radius[i] - t.radius[j]
+        ahead = (rel * u[i]).sum(-1) > 0.5 * d
+        jr = np.minimum(j, nr - 1)
+        v_j = np.where(((j < nr) & done[jr])[:, None], 0.0, obs.vel[j])
+        closing = ((v_j - vpref[i]) * rel).sum(-1) < 0
+        counts = t.priority[j] >= t.priority[i]
+        hit = ahead & closing & counts & (gap < o.keep_right_dist) & (speed[i] > MOVING_SPEED)
+        strength = np.clip(1.0 - gap / o.keep_right_dist, 0.0, 1.0)
+        np.maximum.at(angle, i[hit], strength[hit] * np.radians(o.keep_right))
+        return angle
+
+    def _wall_safe_turn(self, obs, vpref, angle, side: float = 1.0):
+        """vpref turned by `angle` to `turn_direction`, or by half of it, or not at all: the
+        first that does not approach a wall faster than its gap over the robot time horizon
+        (keeping right must never steer a robot into a wall it is driving along)."""
+        o, nr = self.options, self.table.n_robots
+        turning = np.flatnonzero(angle > 0)
+        if not len(turning):
+            return vpref
+        reach = float(self.table.top_speed[:nr].max()) * o.time_horizon + o.safety_margin
+        wi, _, gap, normal, _ = self.walls.nearest(obs.pos, self.table.radius, reach, nr)
+        out = vpref.copy()
+        for scale in (1.0, 0.5):
+            v = rotate(vpref[turning], side * self._sign * angle[turning] * scale)
+            trial = vpref.copy()
+            trial[turning] = v
+            bad = np.zeros(nr, bool)
+            if len(wi):
+                # n points from the wall to the robot: approaching means n . v < 0
+                fast = (normal * trial[wi]).sum(-1) < -(gap - o.safety_margin) / o.time_horizon
+                np.logical_or.at(bad, wi, fast)
+            ok = turning[~bad[turning]]
+            out[ok] = trial[ok]
+            turning = turning[bad[turning]]
+            if not len(turning):
+                break
+        return out
+
+    def _solve(self, obs, vpref, vmax, done, dt, i, j):
         """Every active robot's velocity, and which robots were stopped (module doc, "Safety").
 
         One pass solves the robots in waves: a robot's wave comes after those of all its
@@ -109,7 +181,6 @@ class PriorityORCA:
         shrink and the stopped set only grows, so this ends.
         """
         nr, o, t = self.table.n_robots, self.options, self.table
-        i, j = self._neighbours(obs, done)
         robot_j = j < nr
         jr = np.minimum(j, nr - 1)
         parked = robot_j & done[jr]

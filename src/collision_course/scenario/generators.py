@@ -80,6 +80,8 @@ class CircleSwapOptions(Cruise):
     radius: Len = Field(description="circle radius, m")
     center: Optional[Vec2] = None
     jitter: NonNeg = Field(0.0, description="random displacement of each start, m")
+    random_phase: bool = Field(False, description="turn the whole ring by a seeded random angle: "
+                               "each seed is a new layout, and with no jitter still perfectly symmetric")
 
 
 @GENERATORS.register("circle_swap")
@@ -93,6 +95,8 @@ class CircleSwap:
     def layout(o: CircleSwapOptions, rng, bounds) -> Layout:
         c = _centre(bounds, o.center)
         ang = 360.0 * np.arange(o.count) / o.count
+        if o.random_phase:
+            ang = ang + rng.uniform(0.0, 360.0 / o.count)
         pos = c + o.radius * _unit(ang) + rng.uniform(-o.jitter, o.jitter, (o.count, 2))
         goal = 2 * c - pos
         to_goal = goal - pos
@@ -138,6 +142,9 @@ class RandomOptions(Common):
     speed_range: tuple[NonNeg, NonNeg] = Field((0.5, 1.5), description="speeds uniform in [lo, hi], m/s")
     goals: bool = Field(True, description="random goals; false: keep the random heading")
     margin: NonNeg = Field(0.0, description="keep starts and goals this far off the bounds, m")
+    spread_goals: bool = Field(False, description="draw goals as starts are drawn (no two within 2 x "
+                               "radius + clearance): otherwise two goals may overlap, and one robot can "
+                               "never reach its goal while the other is parked on it")
 
 
 @GENERATORS.register("random")
@@ -159,7 +166,10 @@ class RandomCrowd:
         pos = _scatter(rng, o.count, lo, hi, o.robot_radius, o.clearance, avoid)
         heading = rng.uniform(0.0, 360.0, o.count)
         speed = rng.uniform(lo_s, hi_s, o.count)
-        goal = rng.uniform(lo, hi, (o.count, 2)) if o.goals else None
+        if o.goals and o.spread_goals:
+            goal = _scatter(rng, o.count, lo, hi, o.robot_radius, o.clearance, avoid)
+        else:
+            goal = rng.uniform(lo, hi, (o.count, 2)) if o.goals else None
         return Layout(pos, heading, speed, goal)
 
 

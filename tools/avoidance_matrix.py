@@ -1,0 +1,234 @@
+#!/usr/bin/env python3
+"""Every avoidance policy on every scenario family over seeds: the liveness matrix (issue 11).
+
+    .venv/bin/python tools/avoidance_matrix.py --seeds 0-9 --out out/matrix_0-9.md
+    .venv/bin/python tools/avoidance_matrix.py --seeds 100-109 --jobs 2 --out out/matrix_100.md
+    .venv/bin/python tools/avoidance_matrix.py --quick --seeds 0-1      # small families (tests)
+
+Families are `generate:` documents (scenario/generators.py), built here so each seed is its
+own layout (circle swaps turn the whole ring by a seeded angle and stay perfectly symmetric).
+Every family is also run with sensing noise (`--noise`), reported in its own table. Per
+(family, policy) over the seeds: robot-robot contacts, robot-obstacle contacts (carts never
+yield), robot-wall contacts, success (runs where every robot arrived), robots arrived, mean
+extra time per priority level (lowest first), deadlock episodes and robots still deadlocked
+at the end (the rule of sim/liveness.py), wall time. Where no policy can do it (a cart faster
+than every robot), the row says `infeasible: ...` rather than folding it into the score.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "src"))
+
+POLICIES = ["none", "priority", "orca", "priority_orca"]
+NOISE = {"position_noise": 0.02, "velocity_noise": 0.05}
+
+
+def _doc(name, bounds, duration, gen, dt=0.1):
+    return {"name": name, "seed": 0, "world": {"bounds": bounds, "dt": dt, "duration": duration},
+            "generate": gen, "predictor": {"kind": "cpa", "horizon": 3.0}, "avoidance": {"kind": "none"}}
+
+
+def _swap(n, ring, prio, duration):
+    b = ring + 2
+    return _doc(f"swap{n}_{prio}", [-b, -b, b, b], duration,
+                {"kind": "circle_swap", "count": n, "radius": ring, "robot_radius": 0.25, "speed": 1.0,
+                 "random_phase": True, "priority": "equal" if prio == "equal" else "levels", "levels": 3})
+
+
+def families(quick: bool) -> list[dict]:
+    """The scenario documents, one per family (quick: a few small ones for tests)."""
+    if quick:
+        return [_swap(8, 3.0, "equal", 20), _swap(9, 3.0, "mixed", 20),
+                _doc("crossing2", [-7, -7, 7, 7], 16, {"kind": "crossing", "streams": 2, "per_stream": 3,
+                                                       "robot_radius": 0.25, "jitter": 0.2})]
+    out = [_swap(20, 8.0, "equal", 40), _swap(20, 8.0, "mixed", 40),
+           _swap(40, 12.0, "equal", 50), _swap(40, 12.0, "mixed", 50),
+           _swap(100, 18.0, "equal", 70), _swap(100, 18.0, "mixed", 70)]
+    for k, angle in ((2, 90.0), (3, 120.0), (4, 90.0)):
+        out.append(_doc(f"crossing{k}", [-11, -11, 11, 11], 30,
+                        {"kind": "crossing", "streams": k, "angle": angle, "per_stream": 6, "spacing": 1.0,
+                         "distance": 3.0, "robot_radius": 0.25, "jitter": 0.2, "priority": "levels"}))
+    for per in (16, 8, 4):     # m^2 per robot in a 16 m x 16 m room
+        n = 256 // per
+        room = _doc(f"random_1per{per}m2", [-8, -8, 8, 8], 40,
+                    {"kind": "random", "count": n, "robot_radius": 0.25, "speed_range": [0.8, 1.2],
+                     "margin": 0.3, "priority": "levels", "spread_goals": True})
+        # the room's sides as walls, so policies plan against them (bounds alone are not)
+        corners = [[-8, -8], [8, -8], [8, 8], [-8, 8]]
+        room["walls"] = [{"id": f"side{k}", "kind": "segment", "points": [corners[k], corners[(k + 1) % 4]]}
+                         for k in range(4)]
+        out.append(room)
+    out.append(_doc("corridor", [-10, -1.6, 10, 1.6], 45,
+                    {"kind": "corridor", "per_side": 8, "lanes": 2, "spacing": 1.2, "margin": 0.5,
+                     "jitter": 0.1, "robot_radius": 0.25, "speed": 1.0, "side_walls": True}))
+    out.append(_doc("intersection", [-12, -12, 12, 12], 30,
+                    {"kind": "intersection", "per_arm": 3, "robot_radius": 0.25, "carts": 2,
+                     "cart_speed": 0.8, "jitter": 0.3}))
+    return out
+
+
+def noisy(doc: dict) -> dict:
+    return dict(doc, name=doc["name"] + "+noise", sensing=dict(NOISE))
+
+
+def parse_seeds(text: str) -> list[int]:
+    out: list[int] = []
+    for part in text.split(","):
+        part = part.strip()
+        if "-" in part:
+            lo, hi = (int(x) for x in part.split("-", 1))
+            out += list(range(lo, hi + 1))
+        elif part:
+            out.append(int(part))
+    if not out:
+        raise SystemExit("--seeds: expected e.g. 0-9 or 0,3,7")
+    return out
+
+
+def run_one(task) -> dict:
+    """One (family document, policy, seed) headless run; the row of numbers the table needs."""
+    doc, policy, seed = task
+    from collision_course.scenario import scenario_from_data
+    from collision_course.scenario.schema import PluginSpec
+    from collision_course.sim.simulation import Simulation
+    from collision_course.study.metrics import MetricsCollector
+    sc = scenario_from_data(dict(doc, seed=seed, avoidance={"kind": policy}), doc["name"])
+    collector = MetricsCollector()
+    t0 = time.perf_counter()
+    sim = Simulation(sc, avoidance=PluginSpec(kind=policy), listeners=[collector], keep_events=True).run()
+    wall = time.perf_counter() - t0
+    m = collector.summary(sim)
+    nr = sim.nr
+    ids = sim.table.ids
+    obstacle = set(ids[nr:])
+    robot = set(ids[:nr])
+    rr = ro = rw = 0
+    for ev in sim.events:
+        if ev["type"] != "contact" or ev["a"] not in robot:
+            continue
+        if ev["b"] == "wall":
+            rw += 1
+        elif ev["b"] in obstacle:
+            ro += 1
+        else:
+            rr += 1
+    prio = sim.table.priority[:nr]
+    extra = np.array([m["per_robot"][r]["extra_time_ratio"] if m["per_robot"][r]["extra_time_ratio"] is not None
+                      else np.nan for r in ids[:nr]], float)
+    levels = {float(p): float(np.nanmean(extra[prio == p])) for p in np.unique(prio)}
+    top_speed = float(sim.table.top_speed[:nr].max())
+    fast = [ids[k] for k in range(nr, sim.table.n) if sim.table.nominal_speed[k] > top_speed]
+    return {"family": doc["name"], "policy": policy, "seed": seed, "rr": rr, "ro": ro, "rw": rw,
+            "success": bool(m["success"]), "arrived": m["arrived"], "robots": m["goal_robots"],
+            "levels": levels, "deadlocks": m["deadlocks"], "stuck_at_end": m["stuck_at_end"],
+            "min_sep": m.get("min_separation"), "wall_s": wall, "infeasible": fast}
+
+
+def _fmt(x, digits=3) -> str:
+    return "n/a" if x is None or not np.isfinite(x) else f"{x:.{digits}g}"
+
+
+def table(rows: list[dict], fams: list[str], seeds: list[int]) -> list[str]:
+    lines = ["| family | policy | contacts r-r | r-cart | r-wall | success | arrived | "
+             "extra time by priority (low -> high) | deadlocks | stuck at end | wall s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for fam in fams:
+        for p in POLICIES:
+            mine = [r for r in rows if r["family"] == fam and r["policy"] == p]
+            if not mine:
+                continue
+            levels = sorted({lv for r in mine for lv in r["levels"]})
+            by = [np.nanmean([r["levels"].get(lv, np.nan) for r in mine]) for lv in levels]
+            ordered = all(by[k + 1] <= by[k] + 1e-9 for k in range(len(by) - 1))
+            extra = " / ".join(_fmt(x, 2) for x in by) + ("" if len(by) < 2 or ordered else " (not ordered)")
+            infeasible = sorted({c for r in mine for c in r["infeasible"]})
+            note = f" **infeasible: {', '.join(infeasible)} faster than every robot**" if infeasible else ""
+            lines.append(
+                f"| {fam}{note} | {p} | {sum(r['rr'] for r in mine)} | {sum(r['ro'] for r in mine)} | "
+                f"{sum(r['rw'] for r in mine)} | {sum(r['success'] for r in mine)}/{len(mine)} | "
+                f"{sum(r['arrived'] for r in mine)}/{sum(r['robots'] for r in mine)} | {extra} | "
+                f"{sum(r['deadlocks'] for r in mine)} | {sum(r['stuck_at_end'] for r in mine)} | "
+                f"{np.mean([r['wall_s'] for r in mine]):.2f} |")
+    return lines
+
+
+def misses(rows: list[dict]) -> list[str]:
+    """Every run of priority_orca that missed the goal, with what explains it."""
+    out = []
+    for r in rows:
+        if r["policy"] != "priority_orca":
+            continue
+        why = []
+        if r["rr"] or r["ro"] or r["rw"]:
+            why.append(f"contacts r-r {r['rr']}, r-cart {r['ro']}, r-wall {r['rw']}")
+        if not r["success"]:
+            why.append(f"{r['robots'] - r['arrived']} of {r['robots']} robots not at their goal, "
+                       f"{r['stuck_at_end']} deadlocked at the end")
+        lv = [r["levels"][k] for k in sorted(r["levels"])]
+        if any(lv[k + 1] > lv[k] + 1e-9 for k in range(len(lv) - 1)):
+            why.append("extra time not ordered by priority: " + " / ".join(_fmt(x, 2) for x in lv))
+        if why:
+            out.append(f"- {r['family']} seed {r['seed']}: " + "; ".join(why))
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", default="0-9", help="seed list, e.g. 0-9 or 100-109 or 0,4,7")
+    ap.add_argument("--quick", action="store_true", help="three small families (for tests)")
+    ap.add_argument("--no-noise", action="store_true", help="skip the sensing-noise variants")
+    ap.add_argument("--families", default="", help="comma-separated family names to keep (default all)")
+    ap.add_argument("--policies", default=",".join(POLICIES))
+    ap.add_argument("--jobs", type=int, default=1, help="worker processes (at most 2 on a shared machine)")
+    ap.add_argument("--out", default="out/avoidance_matrix.md", help="markdown file (a .json beside it)")
+    args = ap.parse_args(argv)
+    seeds = parse_seeds(args.seeds)
+    policies = [p for p in args.policies.split(",") if p]
+    docs = families(args.quick)
+    if args.families:
+        keep = set(args.families.split(","))
+        docs = [d for d in docs if d["name"] in keep]
+    variants = docs + ([] if args.no_noise else [noisy(d) for d in docs])
+    tasks = [(d, p, s) for d in variants for s in seeds for p in policies]
+    t0 = time.perf_counter()
+    if args.jobs > 1:
+        with ProcessPoolExecutor(max_workers=min(args.jobs, 2)) as ex:
+            rows = list(ex.map(run_one, tasks, chunksize=1))
+    else:
+        rows = [run_one(t) for t in tasks]
+    wall = time.perf_counter() - t0
+    names = [d["name"] for d in docs]
+    seed_text = args.seeds
+    md = [f"Seeds {seed_text} ({len(seeds)} per family); contacts summed over seeds; success = runs where "
+          f"every robot arrived; extra time = mean over seeds of the per-level mean; "
+          f"{len(tasks)} runs in {wall:.0f} s wall with {args.jobs} process(es).", "",
+          "### Without sensing noise", ""] + table(rows, names, seeds)
+    if not args.no_noise:
+        md += ["", f"### With sensing noise (position {NOISE['position_noise']} m, velocity "
+               f"{NOISE['velocity_noise']} m/s)", ""] + table(rows, [n + "+noise" for n in names], seeds)
+    miss = misses(rows)
+    md += ["", "### priority_orca runs that missed the goal", ""] + (miss or ["- none"])
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_suffix(".tmp")
+    tmp.write_text("\n".join(md) + "\n")
+    os.replace(tmp, out)
+    js = out.with_suffix(".json")
+    js.with_suffix(".tmp").write_text(json.dumps({"seeds": seeds, "rows": rows}, indent=1))
+    os.replace(js.with_suffix(".tmp"), js)
+    print("\n".join(md))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
