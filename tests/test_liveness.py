@@ -50,3 +50,55 @@ def test_deadlock_rule_is_progress_toward_the_goal():
         dist = np.array([20.0 - k * dt, 20.0 - k * dt * need / DEADLOCK_WINDOW / 10, 20.0])
         stuck = w.update(dist, np.array([True, True, False]))
     assert stuck.tolist() == [False, True, False]
+
+
+def _run(doc, policy="priority_orca", **options):
+    from collision_course.scenario import scenario_from_data
+    from collision_course.scenario.schema import PluginSpec
+    from collision_course.sim.simulation import Simulation
+    from collision_course.study.metrics import MetricsCollector
+    sc = scenario_from_data(doc, "<test>")
+    collector = MetricsCollector()
+    sim = Simulation(sc, avoidance=PluginSpec(kind=policy, **options), listeners=[collector]).run()
+    contacts = [e for e in sim.events if e["type"] == "contact"]
+    return sim, contacts, collector.summary(sim)
+
+
+def swap(count, ring, priority="equal", duration=30.0):
+    b = ring + 2
+    return {"name": "swap", "seed": 0, "world": {"bounds": [-b, -b, b, b], "dt": 0.1, "duration": duration},
+            "generate": {"kind": "circle_swap", "count": count, "radius": ring, "robot_radius": 0.25,
+                         "speed": 1.0, "priority": priority, "levels": 3},
+            "predictor": {"kind": "cpa", "horizon": 3.0}, "avoidance": {"kind": "priority_orca"}}
+
+
+def test_perfectly_symmetric_swap_all_arrive_without_contact():
+    """The case ORCA is known to jam: exact symmetry, equal priorities."""
+    sim, contacts, m = _run(swap(12, 4.0))
+    assert contacts == []                                   # robot-robot and robot-wall
+    assert m["success"] is True and m["arrived"] == 12
+    # the same swap with the keep-right rule and the deadlock break switched off jams
+    _, _, jammed = _run(swap(12, 4.0), keep_right=0, deadlock_angle=0, detour=False)
+    assert jammed["arrived"] < 12
+
+
+def test_higher_priority_is_never_delayed_more_than_lower():
+    sim, contacts, m = _run(swap(15, 5.0, priority="levels"))
+    assert contacts == [] and m["success"] is True
+    prio = sim.table.priority[: sim.nr]
+    extra = np.array([m["per_robot"][r]["extra_time_ratio"] for r in sim.table.ids[: sim.nr]])
+    by_level = [extra[prio == p].mean() for p in sorted(set(prio))]
+    assert all(hi <= lo + 1e-9 for lo, hi in zip(by_level, by_level[1:])), by_level
+
+
+def test_a_robot_behind_parked_ones_plans_round_them():
+    """Opposing flows in a walled corridor: the last robots meet the first ones parked on
+    their goals; the detour (policies/detour.py) gets them round, where sliding along jammed."""
+    doc = {"name": "corridor", "seed": 1, "world": {"bounds": [-10, -1.6, 10, 1.6], "dt": 0.1, "duration": 45},
+           "generate": {"kind": "corridor", "per_side": 8, "lanes": 2, "spacing": 1.2, "margin": 0.5,
+                        "jitter": 0.1, "robot_radius": 0.25, "side_walls": True},
+           "predictor": {"kind": "cpa", "horizon": 3.0}, "avoidance": {"kind": "priority_orca"}}
+    sim, contacts, m = _run(doc)
+    assert contacts == [] and m["success"] is True
+    _, _, without = _run(doc, detour=False)
+    assert without["arrived"] < 16

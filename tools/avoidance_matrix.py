@@ -187,9 +187,11 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", default="0-9", help="seed list, e.g. 0-9 or 100-109 or 0,4,7")
     ap.add_argument("--quick", action="store_true", help="three small families (for tests)")
     ap.add_argument("--no-noise", action="store_true", help="skip the sensing-noise variants")
+    ap.add_argument("--noise-only", action="store_true", help="only the sensing-noise variants")
     ap.add_argument("--families", default="", help="comma-separated family names to keep (default all)")
     ap.add_argument("--policies", default=",".join(POLICIES))
     ap.add_argument("--jobs", type=int, default=1, help="worker processes (at most 2 on a shared machine)")
+    ap.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     ap.add_argument("--out", default="out/avoidance_matrix.md", help="markdown file (a .json beside it)")
     args = ap.parse_args(argv)
     seeds = parse_seeds(args.seeds)
@@ -198,21 +200,30 @@ def main(argv=None) -> int:
     if args.families:
         keep = set(args.families.split(","))
         docs = [d for d in docs if d["name"] in keep]
-    variants = docs + ([] if args.no_noise else [noisy(d) for d in docs])
+    variants = ([] if args.noise_only else docs) + ([] if args.no_noise else [noisy(d) for d in docs])
     tasks = [(d, p, s) for d in variants for s in seeds for p in policies]
     t0 = time.perf_counter()
+    rows = []
+
+    def done(r):
+        rows.append(r)
+        if not args.quiet:
+            print(f"[{len(rows)}/{len(tasks)}] {r['family']} {r['policy']} seed {r['seed']}: r-r {r['rr']}, "
+                  f"arrived {r['arrived']}/{r['robots']}, {r['wall_s']:.1f} s", file=sys.stderr, flush=True)
     if args.jobs > 1:
         with ProcessPoolExecutor(max_workers=min(args.jobs, 2)) as ex:
-            rows = list(ex.map(run_one, tasks, chunksize=1))
+            for r in ex.map(run_one, tasks, chunksize=1):
+                done(r)
     else:
-        rows = [run_one(t) for t in tasks]
+        for t in tasks:
+            done(run_one(t))
     wall = time.perf_counter() - t0
     names = [d["name"] for d in docs]
     seed_text = args.seeds
     md = [f"Seeds {seed_text} ({len(seeds)} per family); contacts summed over seeds; success = runs where "
           f"every robot arrived; extra time = mean over seeds of the per-level mean; "
           f"{len(tasks)} runs in {wall:.0f} s wall with {args.jobs} process(es).", "",
-          "### Without sensing noise", ""] + table(rows, names, seeds)
+          ] + ([] if args.noise_only else ["### Without sensing noise", ""] + table(rows, names, seeds))
     if not args.no_noise:
         md += ["", f"### With sensing noise (position {NOISE['position_noise']} m, velocity "
                f"{NOISE['velocity_noise']} m/s)", ""] + table(rows, [n + "+noise" for n in names], seeds)

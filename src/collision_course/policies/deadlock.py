@@ -23,6 +23,7 @@ class StuckDetector:
         self.until = np.zeros(n, np.int64)
         self.step = 0
         self.stuck = np.zeros(n, bool)
+        self.started = np.zeros(n, bool)        # whose break starts this step
 
     def update(self, progress_of: np.ndarray, pref_speed: np.ndarray, done: np.ndarray) -> np.ndarray:
         """Record this step (positions (N, 2), or distances to the goal (N,) to judge progress
@@ -30,6 +31,7 @@ class StuckDetector:
         self.step += 1
         self.stuck = self.window.update(progress_of, (pref_speed > MOVING_SPEED) & ~done)
         start = self.stuck & (self.until <= self.step)
+        self.started = start
         self.until = np.where(start, self.step + self.hold_steps, self.until)
         self.window.restart(np.flatnonzero(start))      # a fresh window after each break
         return (self.until > self.step) & ~done

@@ -39,6 +39,7 @@ from . import orca_core
 from ..sim.types import Command
 from .base import POLICIES, Options
 from .deadlock import StuckDetector, rotate
+from .detour import DetourPlanner
 from .flags import deviation_flags
 
 
@@ -55,8 +56,13 @@ class PriorityORCAOptions(Options):
     deadlock_angle: float = Field(60.0, ge=0, le=120, description="deg the stuck robot turns its preferred velocity")
     turn_direction: Literal["right", "left"] = Field("right", description="side of the deadlock break "
                                                      "and of the keep-right rule")
+    detour: bool = Field(True, description="a deadlocked robot plans a path round parked robots, "
+                         "still obstacles and walls (policies/detour.py) and follows it")
+    detour_cell: float = Field(0.2, gt=0, description="m: cell of the detour's occupancy grid")
     keep_right: float = Field(60.0, ge=0, le=90, description="deg: most a robot turns its preferred "
                               "velocity to `turn_direction` for an oncoming robot ahead (0: off)")
+    head_on: float = Field(45.0, ge=0, le=90, description="deg from opposite within which a body "
+                           "ahead counts as oncoming for the keep-right rule")
     keep_right_dist: float = Field(3.0, gt=0, description="m: free gap ahead below which the keep-right "
                                    "turn starts (it grows linearly to `keep_right` at contact)")
 
@@ -84,6 +90,11 @@ class PriorityORCA:
         self._sign = -1.0 if options.turn_direction == "right" else 1.0
         self._break = self._sign * np.radians(options.deadlock_angle)
         self.stopped = np.zeros(table.n_robots, bool)
+        robots = scenario.robots
+        self.has_goal = np.array([r.goal is not None for r in robots])
+        self.goal = np.array([r.goal if r.goal is not None else r.position for r in robots], float)
+        self.planner = DetourPlanner(scenario.world.bounds, self.walls, options.detour_cell,
+                                     options.safety_margin + 0.05, options.deadlock_window, scenario.world.dt)
         # The physics integrates positions before it applies the servo's impulse, so the first
         # substep of every control step still runs at the old velocity: plan from there.
         self.lag = scenario.world.dt / substeps_for(scenario)
@@ -92,8 +103,15 @@ class PriorityORCA:
         nr, o = self.table.n_robots, self.options
         vmax = (self.table.top_speed if o.max_speed == "top" else self.table.nominal_speed)[:nr].copy()
         vmax = np.maximum(vmax, preferred.speed)
-        breaking = self.stuck.update(obs.pos[:nr], preferred.speed, ctx.done)
+        if self.has_goal.any():
+            # deadlock = no progress toward the goal (sim/liveness.py); goal-less robots cruise
+            dist = np.hypot(*(self.goal - obs.pos[:nr]).T)
+            breaking = self.stuck.update(dist, np.where(self.has_goal, preferred.speed, 0.0), ctx.done)
+        else:
+            breaking = self.stuck.update(obs.pos[:nr], preferred.speed, ctx.done)
         vpref = preferred.velocity
+        if o.detour:
+            vpref, breaking = self._detours(obs, vpref, preferred.speed, breaking, ctx.done)
         i, j = self._neighbours(obs, ctx.done)
         if o.keep_right > 0:
             vpref = self._wall_safe_turn(obs, vpref, self._keep_right(obs, vpref, i, j, ctx.done))
@@ -113,14 +131,29 @@ class PriorityORCA:
         self._flags = deviation_flags(cmd, preferred, self._flags, ctx.done)
         return cmd, self._flags
 
+    def _detours(self, obs, vpref, speed, breaking, done):
+        """Robots whose deadlock starts now plan a path round what stands still; robots on a
+        path aim at it (and take no turning break meanwhile)."""
+        nr, t = self.table.n_robots, self.table
+        for k in np.flatnonzero(self.stuck.started & self.has_goal):
+            moving = np.hypot(*obs.vel.T) > MOVING_SPEED
+            still = np.flatnonzero(np.r_[done, np.zeros(t.n - nr, bool)] | ((np.arange(t.n) >= nr) & ~moving))
+            self.planner.plan(int(k), obs.pos, np.vstack([self.goal, obs.pos[nr:]]), t.radius, still)
+        vpref = self.planner.steer(obs.pos, vpref, speed, done)
+        on_path = np.zeros(nr, bool)
+        on_path[list(self.planner.paths)] = True
+        return vpref, breaking & ~on_path
+
     def _keep_right(self, obs, vpref, i, j, done) -> np.ndarray:
         """Angle (rad, >= 0) each robot turns its preferred velocity to `turn_direction`.
 
-        The traffic convention that breaks ORCA's symmetric jams before they form: a robot with
-        an oncoming body ahead of it (within 60 deg of its preferred direction, closing on it,
-        of equal or higher priority: lower ones clear its path themselves) turns right, more the
-        nearer it is. Two robots head-on both turn right and pass; a circle swap turns into a
-        roundabout. Deterministic: the rule depends only on the state, never on the robot's id.
+        The traffic convention that breaks ORCA's symmetric jams before they form: a robot
+        with a body on a head-on course ahead of it (in front, within `head_on` deg of
+        opposite or standing still, its centre line within two combined radii of the robot's
+        path, closing, of equal or higher priority: lower ones clear its path themselves) turns
+        right, more the nearer it is. Two robots head-on both turn right and pass left side to
+        left side; a circle swap turns into a roundabout. Crossing traffic does not trigger it
+        (ORCA solves crossings well). Deterministic: the rule depends only on the state.
         """
         nr, o, t = self.table.n_robots, self.options, self.table
         angle = np.zeros(nr)
@@ -129,14 +162,18 @@ class PriorityORCA:
         speed = np.hypot(vpref[:, 0], vpref[:, 1])
         u = vpref / np.maximum(speed, 1e-12)[:, None]
         rel = obs.pos[j] - obs.pos[i]
-        d = np.hypot(rel[:, 0], rel[:, 1])
-        gap = d - t.radius[i] - t.radius[j]
-        ahead = (rel * u[i]).sum(-1) > 0.5 * d
+        along = (rel * u[i]).sum(-1)
+        lateral = np.abs(rel[:, 0] * u[i, 1] - rel[:, 1] * u[i, 0])
+        R = t.radius[i] + t.radius[j] + o.safety_margin
+        gap = np.hypot(rel[:, 0], rel[:, 1]) - R
         jr = np.minimum(j, nr - 1)
         v_j = np.where(((j < nr) & done[jr])[:, None], 0.0, obs.vel[j])
+        s_j = np.hypot(v_j[:, 0], v_j[:, 1])
+        oncoming = ((v_j * u[i]).sum(-1) < -np.cos(np.radians(o.head_on)) * s_j) | (s_j <= MOVING_SPEED)
         closing = ((v_j - vpref[i]) * rel).sum(-1) < 0
-        counts = t.priority[j] >= t.priority[i]
-        hit = ahead & closing & counts & (gap < o.keep_right_dist) & (speed[i] > MOVING_SPEED)
+        counts = (t.priority[j] >= t.priority[i]) & ((j >= nr) | ~done[jr])
+        hit = ((along > 0) & (lateral < 2 * R) & oncoming & closing & counts
+               & (gap < o.keep_right_dist) & (speed[i] > MOVING_SPEED))
         strength = np.clip(1.0 - gap / o.keep_right_dist, 0.0, 1.0)
         np.maximum.at(angle, i[hit], strength[hit] * np.radians(o.keep_right))
         return angle
