@@ -74,6 +74,10 @@ def families(quick: bool) -> list[dict]:
     out.append(_doc("intersection", [-12, -12, 12, 12], 30,
                     {"kind": "intersection", "per_arm": 3, "robot_radius": 0.25, "carts": 2,
                      "cart_speed": 0.8, "jitter": 0.3}))
+    # the infeasible case, on purpose: carts faster than every robot (kept out of the default set)
+    out.append(_doc("intersection_fast_carts", [-12, -12, 12, 12], 30,
+                    {"kind": "intersection", "per_arm": 3, "robot_radius": 0.25, "carts": 2,
+                     "cart_speed": 2.5, "jitter": 0.3}))
     return out
 
 
@@ -138,27 +142,29 @@ def _fmt(x, digits=3) -> str:
     return "n/a" if x is None or not np.isfinite(x) else f"{x:.{digits}g}"
 
 
-def table(rows: list[dict], fams: list[str], seeds: list[int]) -> list[str]:
-    lines = ["| family | policy | contacts r-r | r-cart | r-wall | success | arrived | "
-             "extra time by priority (low -> high) | deadlocks | stuck at end | wall s |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for fam in fams:
-        for p in POLICIES:
-            mine = [r for r in rows if r["family"] == fam and r["policy"] == p]
-            if not mine:
-                continue
-            levels = sorted({lv for r in mine for lv in r["levels"]})
-            by = [np.nanmean([r["levels"].get(lv, np.nan) for r in mine]) for lv in levels]
-            ordered = all(by[k + 1] <= by[k] + 1e-9 for k in range(len(by) - 1))
-            extra = " / ".join(_fmt(x, 2) for x in by) + ("" if len(by) < 2 or ordered else " (not ordered)")
-            infeasible = sorted({c for r in mine for c in r["infeasible"]})
-            note = f" **infeasible: {', '.join(infeasible)} faster than every robot**" if infeasible else ""
-            lines.append(
-                f"| {fam}{note} | {p} | {sum(r['rr'] for r in mine)} | {sum(r['ro'] for r in mine)} | "
-                f"{sum(r['rw'] for r in mine)} | {sum(r['success'] for r in mine)}/{len(mine)} | "
-                f"{sum(r['arrived'] for r in mine)}/{sum(r['robots'] for r in mine)} | {extra} | "
-                f"{sum(r['deadlocks'] for r in mine)} | {sum(r['stuck_at_end'] for r in mine)} | "
-                f"{np.mean([r['wall_s'] for r in mine]):.2f} |")
+def table(rows: list[dict], fams: list[str], seeds: list[int], sets: list[str] | None = None) -> list[str]:
+    """One row per (family, policy), or per (family, policy, seed set) when rows carry `set`."""
+    split = sets is not None
+    lines = ["| family | policy | " + ("seeds | " if split else "") + "contacts r-r | r-cart | r-wall | "
+             "success | arrived | extra time by priority (low -> high) | deadlocks | stuck at end | wall s |",
+             "|---|---|" + ("---|" if split else "") + "---|---|---|---|---|---|---|---|---|"]
+    combos = [(fam, p, label) for fam in fams for p in POLICIES for label in (sets or [None])]
+    for fam, p, label in combos:
+        mine = [r for r in rows if r["family"] == fam and r["policy"] == p and r.get("set") == label]
+        if not mine:
+            continue
+        levels = sorted({lv for r in mine for lv in r["levels"]})
+        by = [np.nanmean([r["levels"].get(lv, np.nan) for r in mine]) for lv in levels]
+        ordered = all(by[k + 1] <= by[k] + 1e-9 for k in range(len(by) - 1))
+        extra = " / ".join(_fmt(x, 2) for x in by) + ("" if len(by) < 2 or ordered else " (not ordered)")
+        infeasible = sorted({c for r in mine for c in r["infeasible"]})
+        note = f" **infeasible: {', '.join(infeasible)} faster than every robot**" if infeasible else ""
+        lines.append(
+            f"| {fam}{note} | {p} | " + (f"{label} | " if split else "") + f"{sum(r['rr'] for r in mine)} | {sum(r['ro'] for r in mine)} | "
+            f"{sum(r['rw'] for r in mine)} | {sum(r['success'] for r in mine)}/{len(mine)} | "
+            f"{sum(r['arrived'] for r in mine)}/{sum(r['robots'] for r in mine)} | {extra} | "
+            f"{sum(r['deadlocks'] for r in mine)} | {sum(r['stuck_at_end'] for r in mine)} | "
+            f"{np.mean([r['wall_s'] for r in mine]):.2f} |")
     return lines
 
 
@@ -182,8 +188,34 @@ def misses(rows: list[dict]) -> list[str]:
     return out
 
 
+def combine(paths: list[str], out: Path) -> str:
+    """The tables of several runs of this tool (e.g. seeds 0-9 and 100-109), side by side:
+    each (family, policy) gets one row per seed set, adjacent."""
+    rows, sets = [], []
+    for path in paths:
+        data = json.loads(Path(path).read_text())
+        s = data["seeds"]
+        label = f"{min(s)}-{max(s)}" if s == list(range(min(s), max(s) + 1)) else ",".join(map(str, s))
+        sets.append(label)
+        rows += [dict(r, set=label, levels={float(k): v for k, v in r["levels"].items()}) for r in data["rows"]]
+    fams = list(dict.fromkeys(r["family"] for r in rows))
+    md = table(rows, fams, [], sets)
+    misses_by_set = []
+    for label in sets:
+        miss = misses([r for r in rows if r["set"] == label])
+        misses_by_set += ["", f"priority_orca runs that missed the goal, seeds {label}:", ""] + (miss or ["- none"])
+    text = "\n".join(md + misses_by_set) + "\n"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_suffix(".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, out)
+    return text
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--combine", nargs="+", metavar="RUN.json",
+                    help="only render the .json files of earlier runs side by side into --out")
     ap.add_argument("--seeds", default="0-9", help="seed list, e.g. 0-9 or 100-109 or 0,4,7")
     ap.add_argument("--quick", action="store_true", help="three small families (for tests)")
     ap.add_argument("--no-noise", action="store_true", help="skip the sensing-noise variants")
@@ -194,6 +226,9 @@ def main(argv=None) -> int:
     ap.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     ap.add_argument("--out", default="out/avoidance_matrix.md", help="markdown file (a .json beside it)")
     args = ap.parse_args(argv)
+    if args.combine:
+        print(combine(args.combine, Path(args.out)), end="")
+        return 0
     seeds = parse_seeds(args.seeds)
     policies = [p for p in args.policies.split(",") if p]
     docs = families(args.quick)

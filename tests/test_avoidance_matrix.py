@@ -1,0 +1,36 @@
+"""tools/avoidance_matrix.py in its quick mode: every policy on small families, a real table."""
+from __future__ import annotations
+
+import importlib.util
+import json
+
+from conftest import ROOT
+
+
+def _tool():
+    spec = importlib.util.spec_from_file_location("avoidance_matrix", ROOT / "tools" / "avoidance_matrix.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_seed_lists():
+    tool = _tool()
+    assert tool.parse_seeds("0-3") == [0, 1, 2, 3]
+    assert tool.parse_seeds("100-101,7") == [100, 101, 7]
+
+
+def test_quick_matrix_writes_the_table(tmp_path):
+    tool = _tool()
+    out = tmp_path / "m.md"
+    assert tool.main(["--quick", "--seeds", "0", "--no-noise", "--policies", "none,priority_orca",
+                      "--families", "swap8_equal,swap9_mixed", "--quiet", "--out", str(out)]) == 0
+    md = out.read_text()
+    assert "| swap8_equal | none |" in md and "| swap9_mixed | priority_orca |" in md
+    rows = json.loads(out.with_suffix(".json").read_text())["rows"]
+    assert len(rows) == 4
+    passive = [r for r in rows if r["policy"] == "none"]
+    ours = [r for r in rows if r["policy"] == "priority_orca"]
+    assert sum(r["rr"] for r in passive) > 0               # the swaps do collide without avoidance
+    assert all(r["rr"] == r["rw"] == 0 and r["success"] for r in ours)
+    assert set(ours[1]["levels"]) == {"1.0", "2.0", "3.0"}   # per-level extra time, three levels
