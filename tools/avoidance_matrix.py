@@ -195,9 +195,12 @@ def combine(paths: list[str], out: Path) -> str:
     for path in paths:
         data = json.loads(Path(path).read_text())
         s = data["seeds"]
-        label = f"{min(s)}-{max(s)}" if s == list(range(min(s), max(s) + 1)) else ",".join(map(str, s))
-        sets.append(label)
-        rows += [dict(r, set=label, levels={float(k): v for k, v in r["levels"].items()}) for r in data["rows"]]
+        contiguous = s == list(range(min(s), max(s) + 1))
+        # a contiguous range is one set; scattered seeds (0 and 100) get a row each
+        labels = [f"{min(s)}-{max(s)}"] if contiguous else [str(x) for x in s]
+        sets += labels
+        rows += [dict(r, set=labels[0] if contiguous else str(r["seed"]),
+                      levels={float(k): v for k, v in r["levels"].items()}) for r in data["rows"]]
     fams = list(dict.fromkeys(r["family"] for r in rows))
     md = table(rows, fams, [], sets)
     misses_by_set = []
