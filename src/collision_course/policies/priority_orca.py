@@ -23,6 +23,17 @@ robots are told is what happens once the servo has taken it: the physics integra
 before it applies the servo's impulse, so the first substep of each control step still runs at
 the old velocity, and the programs are built from the positions at the end of that substep.
 
+Liveness (why robots get through, not only apart): ORCA alone jams in symmetric scenes (a
+circle swap packs into a still ring) and slides into pockets in front of bodies that stand.
+Both remedies change only the preferred velocity, so the safety argument above is untouched:
+- keep-right: a body on a head-on course ahead turns the preferred velocity to
+  `turn_direction`, more the nearer it is, never into a wall (`_keep_right`);
+- a robot that is deadlocked by the one rule of sim/liveness.py plans a grid path round the
+  parked robots, still obstacles and walls and follows it (detour.py); without a path it turns
+  its preferred velocity by `deadlock_angle` for a while.
+Known gap (docs/avoidance.md): the detour ignores moving robots, so in a jam of robots that are
+all still active it plans straight through them and replaces the turning break.
+
 `split: equal` gives plain ORCA on the same solver, which is how the tests compare the two.
 """
 from __future__ import annotations
