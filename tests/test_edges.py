@@ -43,6 +43,15 @@ def test_output_path_under_a_file_is_one_line_exit_2(cli, tmp_path, flag, target
     assert not (tmp_path / "o").exists()          # refused before any work
 
 
+@pytest.mark.parametrize("argv", [["measure", HEAD_ON, "--out"], ["compare", HEAD_ON, "--out"],
+                                  ["plot", SCENARIOS, "--out"], ["scenarios", "copy", "head_on"]])
+def test_other_commands_refuse_a_folder_under_a_file(cli, tmp_path, argv):
+    blocker = tmp_path / "afile.txt"
+    blocker.write_text("x")
+    code, _, err = cli(*argv, blocker / "d")
+    assert code == 2 and "afile.txt is a file, not a folder" in one_error_line(err)
+
+
 def test_output_deeper_under_a_file_is_refused_too(cli, tmp_path):
     (tmp_path / "f").write_text("x")
     code, _, err = cli("run", HEAD_ON, "--out", tmp_path / "o", "--gif", tmp_path / "f" / "a" / "b.gif")
@@ -306,7 +315,7 @@ def _modes(folder: Path) -> dict:
     return {p.name: stat.S_IMODE(p.stat().st_mode) for p in folder.iterdir() if p.is_file()}
 
 
-@pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o027, 0o640)])
+@pytest.mark.parametrize("umask, mode", [(0o027, 0o640)])     # not the usual 022: it must be read
 def test_outputs_get_the_users_umask(tmp_path, umask, mode):
     spec = write_yaml(tmp_path, {"scenarios": [str(HEAD_ON)], "grid": {"avoidance.kind": ["none"]}},
                       "spec.yaml")

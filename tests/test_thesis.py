@@ -6,10 +6,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 from collision_course.errors import ScenarioError, UserError
-from collision_course.policies.priority_thesis import ThesisPriority
 from collision_course.policies.priority import PriorityOptions
+from collision_course.policies.priority_thesis import ThesisPriority
 from collision_course.predictors.pairs import PairFilter
 from collision_course.scenario import load_scenario
 from collision_course.scenario.loader import parse_yaml_text, scenario_from_data
@@ -203,7 +205,7 @@ def _matlab(n_iter=19):
     vch, tch = np.zeros(10, bool), np.zeros(10, bool)
     prev = [None] * 5
     warned = []
-    for it in range(n_iter):
+    for _ in range(n_iter):
         X, Y = X + 0.5 * nv * np.cos(nt), Y + 0.5 * nv * np.sin(nt)
         now = set()
         for p in range(5):
@@ -272,24 +274,73 @@ def test_reproduction_tool_quick_writes_every_figure(tmp_path):
     assert "bugs_avoidance" not in res                      # --quick
 
 
-def test_run_plots_los_angle_for_chosen_pairs(tmp_path):
+def test_run_plots_los_angle_for_chosen_pairs(tmp_path, cli):
     """`run --plots --pairs`: los_angle.png with the thesis variant's own window (R = 0.2)."""
-    import os
-    import subprocess
-    import sys
-
     from collision_course.render.plots import _los_window
 
     assert _los_window(TEN) == 0.2
     assert _los_window(ROOT / "scenarios" / "thesis_ten_robots.yaml") is None     # sum of radii
-    exe = [str(Path(sys.executable).parent / "collision-course")]
-    env = dict(os.environ, MPLBACKEND="Agg")
     out = tmp_path / "run"
-    ok = subprocess.run(exe + ["run", str(TEN), "--out", str(out), "--plots", "--pairs", "r9:r10"],
-                        capture_output=True, text=True, env=env)
-    assert ok.returncode == 0, ok.stderr
+    code, _, err = cli("run", TEN, "--out", out, "--plots", "--pairs", "r9:r10")
+    assert code == 0, err
     assert (out / "plots" / "los_angle.png").stat().st_size > 10_000
-    bad = subprocess.run(exe + ["run", str(TEN), "--out", str(tmp_path / "bad"), "--plots", "--pairs", "r9-r10"],
-                         capture_output=True, text=True, env=env)
-    assert bad.returncode == 2 and "expected A:B" in bad.stderr and "Traceback" not in bad.stderr
+    code, _, err = cli("run", TEN, "--out", tmp_path / "bad", "--plots", "--pairs", "r9-r10")
+    assert code == 2 and "expected A:B" in err and "Traceback" not in err
     assert not (tmp_path / "bad").exists()                  # refused before running
+
+
+def _collision_m(cur_min, cur_max, prev_min, prev_max) -> int:
+    """Collision.M as printed."""
+    if prev_min > prev_max:
+        prev_min, prev_max = prev_max, prev_min
+    if cur_min > cur_max:
+        cur_min, cur_max = cur_max, cur_min
+    if cur_min >= prev_min and cur_min <= prev_max:
+        return 1
+    elif cur_max >= prev_min and cur_max <= prev_max:
+        return 1
+    elif prev_min >= cur_min and prev_min <= cur_max:
+        return 1
+    elif prev_max >= cur_min and prev_max <= cur_max:
+        return 1
+    return 0
+
+
+coord = st.floats(-20, 20, allow_nan=False)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(coord, coord, coord, coord), min_size=3, max_size=3))
+def test_thesis_los_is_collision_m_on_lambda_m(track):
+    """Any two-robot track: the variant warns exactly when Lambda.M + Collision.M say 1."""
+    from collision_course.predictors.los import LOSOptions, LOSPredictor
+    from collision_course.sim.state import Observation
+
+    # r < R: asin(R/r) is complex in MATLAB (the variant clips E to pi/2); bodies never get there
+    assume(all(math.hypot(x2 - x1, y2 - y1) >= 0.2 for x1, y1, x2, y2 in track))
+    table, _ = _table(2)
+    pred = LOSPredictor(LOSOptions(variant="thesis"), table)
+    prev = None
+    for k, (x1, y1, x2, y2) in enumerate([(0.0, 0.0, 5.0, 5.0)] + track):
+        pos = np.array([[x1, y1], [x2, y2]])
+        got = len(pred.predict(Observation(0.5 * k, k, pos, np.zeros((2, 2)), table)))
+        if k == 0:
+            assert got == 0                 # Top.M never samples the start
+            continue
+        r = math.sqrt(abs(x2 - x1) ** 2 + abs(y2 - y1) ** 2)
+        sigma, e = math.atan2(y2 - y1, x2 - x1), math.asin(0.2 / r)
+        cur = (sigma - e, sigma + e)
+        if prev is None:
+            prev = (cur[0] + 1, cur[1] + 1)
+        assert got == _collision_m(*cur, *prev)
+        prev = cur
+
+
+def test_thesis_check_respects_range_and_sensing_range(ten):
+    """The MATLAB has no range; the variant takes `range` or the scenario's sensing range."""
+    _, rec = _run(ten, {"kind": "los", "variant": "thesis", "range": 8.0}, {"kind": "none"})
+    near = set().union(*rec.warned)
+    assert FIXED_PAIRS <= near and len(near) < 45
+    sensed = ten.model_copy(update={"sensing": ten.sensing.model_copy(update={"range": 8.0})})
+    _, rec = _run(sensed, {"kind": "los", "variant": "thesis"}, {"kind": "none"})
+    assert set().union(*rec.warned) == near

@@ -224,7 +224,7 @@ def _closest_marks(ax, run: Run, names) -> None:
         pts.append(p)
     pts = np.array(pts)
     ax.plot(pts[:, 0], pts[:, 1], "k:", lw=1)
-    ax.annotate(f"closest {dist:.3f} m\nat t = {at * run.dt:.2f} s", pts.mean(axis=0), xytext=(12, 12),
+    ax.annotate(f"closest {dist:.3f} m\nat t = {at * run.dt:.2f} s", pts.mean(axis=0), xytext=(28, 28),
                 textcoords="offset points", fontsize=8)
 
 
@@ -361,6 +361,10 @@ def main(argv=None) -> int:
     ap.add_argument("--docs", metavar="MD", help="update the generated blocks of this markdown file")
     args = ap.parse_args(argv)
     out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        ap.exit(2, f"reproduce_thesis: error: --out {out}: exists and is not a directory\n")
+    if args.docs and not Path(args.docs).is_file():
+        ap.exit(2, f"reproduce_thesis: error: --docs {args.docs}: no such markdown file\n")
     out.mkdir(parents=True, exist_ok=True)
 
     ten, two = load_scenario(TEN), load_scenario(TWO)
@@ -434,7 +438,7 @@ def main(argv=None) -> int:
 
 def render_blocks(res: dict) -> dict[str, str]:
     b = {"summary": md_table(res["summary"], SUM_COLS[:-1])}
-    for key, title in (("ten_pub_none", "as published, no avoidance"), ("ten_fix_none", "as fixed, no avoidance"),
+    for key, _title in (("ten_pub_none", "as published, no avoidance"), ("ten_fix_none", "as fixed, no avoidance"),
                        ("ten_pub", "as published, avoidance"), ("ten_fix", "as fixed, avoidance")):
         b[f"pairs_{key}"] = md_table(res["pairs"][key], PAIR_COLS)
     b["all_pairs_replay"] = md_table(res["all_pairs_replay"], [
@@ -456,7 +460,7 @@ def update_docs(md: Path, blocks: dict[str, str], figs: list[Path]) -> None:
     text = md.read_text()
     for name, body in blocks.items():
         pat = re.compile(rf"(<!-- reproduce_thesis: {re.escape(name)} -->\n).*?(<!-- /reproduce_thesis -->)", re.S)
-        text = pat.sub(lambda m: m.group(1) + body + "\n" + m.group(2), text)
+        text = pat.sub(lambda m, body=body: m.group(1) + body + "\n" + m.group(2), text)
     _atomic_text(md, text)
     dest = md.parent / md.stem
     dest.mkdir(exist_ok=True)

@@ -5,6 +5,7 @@ import os
 import sys
 from pathlib import Path
 
+from ..errors import UserError
 from ..study.sweep import CONNECT_TIMEOUT
 from .common import Bar, interruptible, with_examples
 
@@ -28,7 +29,6 @@ def add_parser(sub) -> None:
 
 
 def main(args) -> int:
-    from ..errors import UserError
     if args.workers is not None and args.workers < 1:
         raise UserError(f"--workers {args.workers}: expected at least 1")
     if not (0 < args.connect_timeout <= 3600):

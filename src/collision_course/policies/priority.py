@@ -41,8 +41,9 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from ..sim.geometry import pair_difference
-from ..sim.walls import Walls
+from ..sim.tracking import TrackingOptions, VelocitySource
 from ..sim.types import SLOW, SPEED_UP, TURN
+from ..sim.walls import Walls
 from .base import Options, Policy
 from .clearance import Neighbours, body_margin, closest_gap, first_clear, wall_margin
 from .deadlock import StuckDetector
@@ -55,6 +56,10 @@ class PriorityOptions(Options):
     factor: float = Field(0.5, gt=0, lt=1, description="speed multiplier for the yielding robot")
     turn_angle: float = Field(30.0, gt=0, le=180, description="heading change at equal priority, deg")
     turn_direction: Literal["right", "left"] = "right"
+    velocity: Literal["measured", "estimated", "tracked"] = Field(
+        "measured", description="what it acts on: the sensed states, finite differences, or the "
+                                "Kalman filter's (as the predictors' velocity option)")
+    tracking: TrackingOptions = Field(default_factory=lambda: TrackingOptions.model_validate({}), description="the filter of velocity: tracked")
     hold: float = Field(0.5, ge=0, description="s a conflict stays latched after its last warning")
     release_clearance: float = Field(0.25, ge=0, description="m of gap the preferred velocities must "
                                      "keep before a latched conflict is released (hysteresis)")
@@ -118,12 +123,14 @@ class PriorityAvoidance(Policy, name="priority"):
         self.walls = Walls.from_scenario(scenario)
         self.neighbours = Neighbours()
         self.pairs = Latch(options.hold)
+        self.velocity = VelocitySource(options.velocity, options.tracking)
         self.wall_pairs = Latch(options.hold)
         nr = table.n_robots
         self.stuck = StuckDetector(nr, scenario.world.dt, table.nominal_speed[:nr],
                                    window=options.deadlock_window, hold=2.0)
 
     def adjust(self, obs, preferred, forecast, ctx):
+        obs = self.velocity(obs)
         if self._thesis is not None:
             return self._thesis.adjust(obs, preferred, forecast, ctx)
         n, nr = self.table.n, self.table.n_robots
@@ -177,8 +184,9 @@ class PriorityAvoidance(Policy, name="priority"):
         S = np.concatenate((S.reshape(len(heading), -1), np.zeros((len(heading), 1))), axis=1)
         return H, S
 
-    def _turn_closed_loop(self, cmd, flags, turn, away, obs, done) -> None:
-        """Each turning robot takes the first candidate that keeps clear of bodies and walls."""
+    def _turn_closed_loop(self, cmd, flags, turn, away, obs, done) -> np.ndarray:
+        """Each turning robot takes the first candidate that keeps clear of bodies and walls;
+        returns the robots (n_robots,) that could only slow down or found no clear candidate."""
         o, t = self.options, self.table
         me = np.flatnonzero(turn)
         first_side = np.where(away[me] != 0, away[me], np.sign(self._turn))

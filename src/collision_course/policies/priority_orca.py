@@ -44,10 +44,11 @@ import numpy as np
 from pydantic import Field
 
 from ..sim.liveness import MOVING_SPEED
+from ..sim.tracking import TrackingOptions, VelocitySource
+from ..sim.types import Command
 from ..sim.walls import Walls
 from ..sim.world import substeps_for
 from . import orca_core
-from ..sim.types import Command
 from .base import Options, Policy
 from .deadlock import StuckDetector, rotate
 from .detour import DetourPlanner
@@ -76,6 +77,10 @@ class PriorityORCAOptions(Options):
                            "ahead counts as oncoming for the keep-right rule")
     keep_right_dist: float = Field(3.0, gt=0, description="m: free gap ahead below which the keep-right "
                                    "turn starts (it grows linearly to `keep_right` at contact)")
+    velocity: Literal["measured", "estimated", "tracked"] = Field(
+        "measured", description="what it acts on: the sensed states, finite differences, or the "
+                                "Kalman filter's (as the predictors' velocity option)")
+    tracking: TrackingOptions = Field(default_factory=lambda: TrackingOptions.model_validate({}), description="the filter of velocity: tracked")
 
 
 def responsibility(pi, pj, j_free: np.ndarray, split: str) -> np.ndarray:
@@ -92,6 +97,7 @@ class PriorityORCA(Policy, name="priority_orca"):
 
     def __init__(self, options, table, scenario):
         self.options = options
+        self.velocity = VelocitySource(options.velocity, options.tracking)
         self.table = table
         self.walls = Walls.from_scenario(scenario)
         self._flags = np.zeros(table.n_robots, np.int8)
@@ -110,6 +116,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         self.lag = scenario.world.dt / substeps_for(scenario)
 
     def adjust(self, obs, preferred, forecast, ctx):
+        obs = self.velocity(obs)
         nr, o = self.table.n_robots, self.options
         vmax = (self.table.top_speed if o.max_speed == "top" else self.table.nominal_speed)[:nr].copy()
         vmax = np.maximum(vmax, preferred.speed)

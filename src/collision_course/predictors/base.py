@@ -1,16 +1,16 @@
 """The predictor interface: observe pairs, say which are on collision course and how soon."""
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
 from typing import Any, ClassVar, Literal, Optional
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from ..registry import PREDICTORS, Plugin
-from ..sim.state import BodyTable, Observation
-from ..sim.types import BuildContext, Forecast
 from ..sim.geometry import pair_difference
+from ..sim.state import BodyTable, Observation
+from ..sim.tracking import TrackingOptions, VelocitySource
+from ..sim.types import BuildContext, Forecast
 
 
 class Options(BaseModel):
@@ -18,12 +18,19 @@ class Options(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
     horizon: float = Field(3.0, gt=0, strict=False, description="look-ahead, s")
-    velocity: Literal["measured", "estimated"] = Field(
+    velocity: Literal["measured", "estimated", "tracked"] = Field(
         "measured", description="measured: the sensed velocities; estimated: finite differences "
-                                "of the observed positions only (all the thesis's robot has)")
+                                "of the observed positions only (all the thesis's robot has); "
+                                "tracked: a constant-velocity Kalman filter's estimates (tracking.py)")
     pairs: Optional[list[tuple[str, str]]] = Field(
         None, description="check only these pairs of body ids, e.g. [[r1, r2], [r3, r4]] (the "
-                          "thesis's fixed pairs, Figure 8); default: every pair (predictors/pairs.py)")
+                          "thesis's fixed pairs, Figure 8); default: every pair (sim/pairs.py)")
+    tracking: TrackingOptions = Field(default_factory=lambda: TrackingOptions.model_validate({}),
+                                      description="the filter behind velocity: tracked")
+    hold: float = Field(0.0, ge=0, le=3600, description="s a warning persists after its condition "
+                                                         "last held (sim/hysteresis.py)")
+    confirm: int = Field(1, ge=1, le=1000, description="consecutive steps a condition must hold "
+                                                        "before a warning starts")
 
 
 class Predictor(Plugin, registry=PREDICTORS):
@@ -48,31 +55,6 @@ class Predictor(Plugin, registry=PREDICTORS):
         raise NotImplementedError
 
 
-class VelocitySource:
-    """Gives a predictor the velocities its `velocity` option allows it to use.
-
-    `measured` passes the observation through. `estimated` replaces every velocity with
-    (p_now - p_prev) / (t_now - t_prev) of the *observed* positions, so sensing noise is
-    differentiated too, as it would be on a real robot. With no earlier sample (the first
-    step, or a repeated time) the estimate is zero: nothing is known to move yet.
-    One instance per predictor instance: the previous sample is private state.
-    """
-
-    def __init__(self, mode: str):
-        self.mode = mode
-        self._pos: np.ndarray | None = None
-        self._t: float | None = None
-
-    def __call__(self, obs: Observation) -> Observation:
-        if self.mode == "measured":
-            return obs
-        vel = np.zeros_like(obs.pos)
-        if self._pos is not None and self._pos.shape == obs.pos.shape and obs.t > self._t:
-            vel = (obs.pos - self._pos) / (obs.t - self._t)
-        self._pos, self._t = obs.pos.copy(), obs.t
-        return replace(obs, vel=vel)
-
-
 class ConstantVelocityPredictor(Predictor):
     """Shared frame of the predictors that judge pairs from positions and velocities alone.
 
@@ -84,7 +66,7 @@ class ConstantVelocityPredictor(Predictor):
     def __init__(self, options, table):
         self.options = options
         self.table = table
-        self.velocity = VelocitySource(options.velocity)
+        self.velocity = VelocitySource(options.velocity, options.tracking)
 
     def predict(self, obs: Observation) -> Forecast:
         obs = self.velocity(obs)

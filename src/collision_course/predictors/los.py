@@ -8,7 +8,8 @@ Unlike the thesis's MATLAB, every pair in range is examined (not one fixed partn
 compared modulo 2 pi, and E is taken from the earlier sample, the one the window is built on.
 
 The test uses positions only (even its default range comes from speed bounds), so
-`velocity: measured | estimated` is accepted, as every predictor takes it, and changes nothing.
+`velocity: measured | estimated` is accepted, as every predictor takes it, and changes nothing;
+`velocity: tracked` makes it test the Kalman filter's positions instead of the raw ones.
 """
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from ..sim.types import Forecast
-from .base import Options, Predictor
+from .base import Options, Predictor, VelocitySource
 from .los_thesis import Fix, ThesisLOS
 
 
@@ -52,6 +53,7 @@ class LOSPredictor(Predictor, name="los"):
         self._dist = np.empty(0)
         self._t: float | None = None
         self._thesis = ThesisLOS(options, table, self.name) if options.variant == "thesis" else None
+        self.velocity = VelocitySource(options.velocity, options.tracking)
 
     def _range(self, obs) -> float:
         """Default: the farthest two bodies at their top speeds can be and still touch within
@@ -62,6 +64,7 @@ class LOSPredictor(Predictor, name="los"):
         return 2.0 * vmax * self.options.horizon + 2.0 * float(self.table.radius.max())
 
     def predict(self, obs) -> Forecast:
+        obs = self.velocity(obs)
         if self._thesis is not None:
             return self._thesis.predict(obs)
         i, j = obs.pairs_within(self._range(obs))

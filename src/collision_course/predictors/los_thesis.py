@@ -17,7 +17,7 @@ Lambda.M and Collision.M (Pancholi 2011, appendix), read line by line:
 No time to contact is computed anywhere in the MATLAB: warnings carry ttc = inf.
 
 `fix:` turns single bugs off, so each one's effect can be measured alone (docs/thesis.md):
-`window` (|wrap(lambda - lambda_prev)| <= E_prev), `distance` (D must decrease), `wrap` (compare
+`window` (|lambda - lambda_prev| <= E_prev, the written window), `distance` (D must decrease), `wrap` (compare
 modulo 2 pi), `first` (no offset: the first sample is only remembered), `radius` (the pair's sum
 of radii), `start` (sample the starting positions too).
 """
@@ -38,8 +38,8 @@ Fix = Literal["window", "distance", "wrap", "first", "radius", "start"]
 class ThesisLOS:
     """Per-pair memory of the previous interval, like Top.M's previous_sigma_min/max.
 
-    All robot pairs are judged (pairs: narrows them to the MATLAB's five, predictors/pairs.py);
-    with `range` set, only pairs closer than it. The MATLAB has no range: its five pairs are
+    All robot pairs are judged (pairs: narrows them to the MATLAB's five, sim/pairs.py);
+    with `range` set (or a sensing range), only pairs closer than it. The MATLAB has no range: its five pairs are
     tested at any distance, so the default is every pair, which is O(N^2) and meant for
     thesis-sized scenes.
     """
@@ -56,8 +56,8 @@ class ThesisLOS:
         self._dist = np.empty(0)
 
     def _pairs(self, obs):
-        if self.options.range:
-            return obs.pairs_within(self.options.range)
+        if self.options.range or obs.sensing_range is not None:
+            return obs.pairs_within(self.options.range or np.inf)     # capped by the sensing range
         nr, n = self.table.n_robots, self.table.n
         i, j = np.triu_indices(n, 1)
         keep = i < nr

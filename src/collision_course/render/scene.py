@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .style import Style
+from .style import Style, robot_groups
 
 
 @dataclass(frozen=True)
@@ -33,20 +33,73 @@ class Facts:
     bounds: tuple[float, float, float, float]
     walls: tuple[Wall, ...]
     dt: float
+    groups: np.ndarray | None = None                        # robots' hue groups (style.robot_groups)
+    extent: tuple[float, float, float, float] | None = None  # what the default view fits; None: bounds
+
+    def __post_init__(self):
+        if self.groups is None:       # facts built by hand (tests, plug-ins): hue groups from ids
+            nr = self.n_robots
+            starts = np.full((nr, 2), np.nan)
+            object.__setattr__(self, "groups", robot_groups(self.ids[:nr], starts, self.goals))
 
     @classmethod
-    def from_sim(cls, sim) -> "Facts":
-        sc = sim.scenario
+    def from_sim(cls, sim) -> Facts:
+        return cls.from_scenario(sim.scenario, sim.table)
+
+    @classmethod
+    def from_scenario(cls, sc, table=None, extent=None) -> Facts:
+        """The facts of a scenario (its BodyTable is built when not given: the replay has none)."""
+        if table is None:
+            from ..sim.state import BodyTable
+            table = BodyTable.from_scenario(sc)
         goals = np.array([r.goal if r.goal is not None else (math.nan, math.nan) for r in sc.robots], float)
+        goals = goals.reshape(-1, 2)
         walls = tuple(Wall(w.kind, np.array(w.points, float), float(w.thickness)) for w in sc.walls)
-        table = sim.table
+        bounds = _bounds(sc.world.bounds)
+        starts = np.array([b.position for b in sc.bodies()], float).reshape(-1, 2)
+        groups = robot_groups(table.ids[: table.n_robots], starts[: table.n_robots], goals)
+        if extent is None:
+            extent = scenario_extent(sc, starts, goals, walls, float(table.radius.max(initial=0.0)))
         return cls(sc.name, tuple(table.ids), table.n_robots, table.radius.copy(),
-                   table.priority[: table.n_robots].copy(), goals.reshape(-1, 2),
-                   tuple(float(b) for b in sc.world.bounds), walls, float(sim.dt))
+                   table.priority[: table.n_robots].copy(), goals, bounds, walls,
+                   float(sc.world.dt), groups, extent)
+
+    @property
+    def view_box(self) -> tuple[float, float, float, float]:
+        return self.extent if self.extent is not None else self.bounds
 
     @property
     def index(self) -> dict[str, int]:
         return {name: k for k, name in enumerate(self.ids)}
+
+
+def padded_extent(points: np.ndarray, bounds, pad: float) -> tuple[float, float, float, float]:
+    """The box around `points`, `pad` metres wider each side, inside `bounds`."""
+    xmin, ymin, xmax, ymax = bounds
+    pts = points[np.isfinite(points).all(axis=1)]
+    if not len(pts):
+        return _bounds(bounds)
+    lo, hi = pts.min(axis=0) - pad, pts.max(axis=0) + pad
+    box = (float(max(xmin, lo[0])), float(max(ymin, lo[1])), float(min(xmax, hi[0])), float(min(ymax, hi[1])))
+    return box if box[0] < box[2] and box[1] < box[3] else _bounds(bounds)
+
+
+def scenario_extent(sc, starts, goals, walls, radius: float) -> tuple[float, float, float, float]:
+    """Where a run happens: starts, goals, walls and obstacles' straight paths, padded.
+
+    Worlds are often drawn much larger than the robots' business (dense_crossing has 24 m
+    bounds around a 10 m crossing); fitting this box instead of the bounds makes robots
+    several times larger on screen. The padding leaves room for avoidance detours.
+    """
+    bounds = tuple(float(b) for b in sc.world.bounds)
+    pts = [starts, goals] + [w.points for w in walls]
+    for o in sc.obstacles:
+        a = math.radians(o.heading)
+        end = np.array(o.position) + o.speed * sc.world.duration * np.array([math.cos(a), math.sin(a)])
+        pts.append(np.array([o.position, end]))
+    points = np.concatenate([np.asarray(p, float).reshape(-1, 2) for p in pts])
+    span = float(np.ptp(points[np.isfinite(points).all(axis=1)], axis=0).max(initial=0.0))
+    return padded_extent(points, bounds, max(1.0, 6 * radius, 0.12 * span))
 
 
 @dataclass
@@ -75,7 +128,7 @@ class Frame:
 class History:
     """Trails (a ring buffer of positions), contact counts and recent contacts of one run."""
 
-    def __init__(self, facts: Facts, style: Style = Style()):
+    def __init__(self, facts: Facts, style: Style = Style()):  # noqa: B008  (a frozen value)
         self.facts, self.style = facts, style
         self.stride = max(1, round(0.1 / facts.dt))              # a trail point every ~0.1 s
         self.length = max(2, math.ceil(style.trail_seconds / (self.stride * facts.dt)))
@@ -93,7 +146,8 @@ class History:
         for ev in record.events:
             if ev.get("type") == "contact":
                 self._count_contact(ev)
-                self._recent.append((float(ev["t"]), *map(float, ev["point"])))
+                x, y = ev["point"]
+                self._recent.append((float(ev["t"]), float(x), float(y)))
         span = self.style.flash_seconds
         self._recent = [c for c in self._recent if record.t - c[0] <= span]
 
@@ -131,3 +185,8 @@ class History:
                      np.zeros(nr, np.int8), st["done"], z, z, np.empty(0), sim.predictor_spec.kind,
                      sim.avoidance_spec.kind, self.contacts, self.wall_contacts,
                      self.trails(st["pos"]), self.flashes(st["t"]))
+
+
+def _bounds(b) -> tuple[float, float, float, float]:
+    xmin, ymin, xmax, ymax = b
+    return (float(xmin), float(ymin), float(xmax), float(ymax))

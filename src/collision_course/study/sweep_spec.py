@@ -63,7 +63,7 @@ def set_path(doc: Any, parts: list, value: Any) -> list[str]:
     if head == "*":
         if not isinstance(doc, list):
             return ["'[*]' needs a list"]
-        targets = range(len(doc))
+        targets: list[int | str] = list(range(len(doc)))
     elif isinstance(head, int):
         if not isinstance(doc, list) or head >= len(doc):
             return [f"no element [{head}]" + (f" (there are {len(doc)})" if isinstance(doc, list) else "")]
@@ -150,7 +150,7 @@ class Expander:
         kinds = {d: v for d, v in params.items()
                  if split_path(d)[1:] == ["kind"] and split_path(d)[0] in PLUGIN_BLOCKS}
         for dotted, value in kinds.items():
-            data = replace_kind(data, split_path(dotted)[0], value)
+            data = replace_kind(data, str(split_path(dotted)[0]), value)
         for dotted, value in params.items():
             if dotted in kinds:
                 continue
