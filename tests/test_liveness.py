@@ -102,3 +102,16 @@ def test_a_robot_behind_parked_ones_plans_round_them():
     assert contacts == [] and m["success"] is True
     _, _, without = _run(doc, detour=False)
     assert without["arrived"] < 16
+
+
+def test_an_obstacle_faster_than_every_robot_is_named_as_infeasible():
+    doc = {"name": "fast", "seed": 0, "world": {"bounds": [-8, -8, 8, 8], "dt": 0.1, "duration": 6},
+           "robots": [{"id": "a", "position": [-3.0, 0.0], "heading": 0, "speed": 1.0, "radius": 0.25,
+                       "goal": [3.0, 0.0], "max_speed": 1.5}],
+           "obstacles": [{"id": "cart", "position": [0.0, -7.5], "heading": 90, "speed": 2.5, "radius": 0.4},
+                         {"id": "slow", "position": [6.0, 6.0], "heading": 0, "speed": 0.5, "radius": 0.3}],
+           "predictor": {"kind": "cpa", "horizon": 3.0}, "avoidance": {"kind": "priority_orca"}}
+    _, _, m = _run(doc, "none")
+    assert m["infeasible_obstacles"] == ["cart"]
+    # the cart meets the passive robot head-on at t = 3 s: that contact is the infeasible kind
+    assert m["infeasible_contacts"] == m["robot_contacts"] >= 1

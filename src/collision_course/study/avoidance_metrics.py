@@ -3,6 +3,9 @@
 Definitions (per robot with a goal unless said otherwise):
 - robot_contacts: contact episodes between a robot and another robot or an obstacle (walls
   apart: robot_wall_contacts); contact_rate_per_robot_hour = robot_contacts / robot-hours.
+- infeasible_obstacles: obstacles faster than every robot's top speed (no policy can be held to
+  avoiding them), and infeasible_contacts: robot_contacts with those; the case is named rather
+  than folded into the score.
 - risk_ratio: robot_contacts / those of the passive twin (same scenario and seed, avoidance
   and predictor none), ACAS X's figure of merit. The twin is simulated at the end of the run
   (once per scenario and seed per process: compare's own `none` run fills the cache); null
@@ -124,6 +127,11 @@ class AvoidanceMetrics:
         self.deadlocks = 0
         self.ever_stuck = np.zeros(nr, bool)
         self.index = {i: k for k, i in enumerate(sim.table.ids)}
+        # obstacles faster than every robot can go: no policy can be held to avoiding them
+        t = sim.table
+        top = float(t.top_speed[:nr].max()) if nr else 0.0
+        self.fast = {t.ids[k] for k in range(nr, t.n) if t.nominal_speed[k] > top}
+        self.fast_contacts = 0
         self.started = True
 
     def on_step(self, sim, record) -> None:
@@ -137,6 +145,9 @@ class AvoidanceMetrics:
             elif ev["type"] == "maneuver" and ev["action"] != "restore":
                 self.maneuvers[self.index[ev["robot"]]] += 1
         body, wall = robot_contacts_of(record.events, sim.nr, self.index)
+        if self.fast and body:
+            self.fast_contacts += sum(1 for ev in record.events if ev["type"] == "contact"
+                                      and ev["b"] in self.fast and self.index.get(ev["a"], sim.nr) < sim.nr)
         self.body += body
         self.wall += wall
 
@@ -187,6 +198,7 @@ class AvoidanceMetrics:
         top = g & (sim.table.priority[: sim.nr] == sim.table.priority[: sim.nr][g].max()) if g.any() else g
         return {
             "robot_contacts": self.body, "robot_wall_contacts": self.wall,
+            "infeasible_obstacles": sorted(self.fast), "infeasible_contacts": self.fast_contacts,
             "contact_rate_per_robot_hour": self.body / robot_hours,
             "passive_twin_contacts": self.twin,
             "risk_ratio": (self.body / self.twin) if self.twin else None,
