@@ -26,6 +26,8 @@ def add_parser(sub) -> None:
                    help=f"replace the scenario's avoidance kind: {', '.join(POLICIES.names())}")
     p.add_argument("--trajectory-every", type=int, default=1, metavar="K",
                    help="write every K-th control step to trajectory.csv (default 1: every step)")
+    p.add_argument("--risk-ratio", action="store_true",
+                   help="also simulate the passive twin (no avoidance) for metrics.json's risk_ratio")
     add_render_arguments(p)
     with_examples(p, "collision-course run head_on --out out/head_on --gif out/head_on/run.gif",
                   "collision-course run dense_crossing --out out/dense "
@@ -120,7 +122,8 @@ def main(args) -> int:
     try:
         with interruptible():
             summary = run_to_folder(sc, args.out, force=args.force, listeners=listeners,
-                                    trajectory_every=args.trajectory_every, freeze_gc=True)
+                                    trajectory_every=args.trajectory_every, freeze_gc=True,
+                                    risk_ratio=args.risk_ratio)
     finally:
         if bar is not None:
             bar.stop()

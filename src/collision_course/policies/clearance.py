@@ -11,9 +11,7 @@ candidate it is the minimum over every body and wall checked.
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
-from ..sim.liveness import MOVING_SPEED
 from ..sim.walls import Walls
 
 EPS = 1e-9
@@ -64,67 +62,19 @@ def body_margin(pos, vel, radius, me, rows, other, V, horizon: float, clearance:
     """(m, C) margin of candidate velocities V (m, C, 2) of robots `me` (m,) against bodies.
 
     Each checked pair is (rows[k], other[k]): row into `me`, body index; `vel` holds the
-    velocities assumed for the other bodies. A body standing still (below MOVING_SPEED) is checked
+    velocities assumed for the other bodies. A body standing still (below MOVING_SPEED, sim/liveness.py) is checked
     over `static_horizon` if given, as a wall is: it will not come closer by itself.
     """
     score = np.full((m, V.shape[1]), np.inf)
     if len(rows) == 0:
         return score
-    r = me[rows]
-    # column by column, (M, 1) against (M, C): strided (M, C, 2) views cost four times as much
-    x, y, vx, vy = pos[:, 0], pos[:, 1], vel[:, 0], vel[:, 1]
-    dpx, dpy = (x[other] - x[r])[:, None], (y[other] - y[r])[:, None]
-    R = radius[r] + radius[other]
-    now = np.hypot(dpx[:, 0], dpy[:, 0]) - R
-    dvx = vx[other][:, None] - V[..., 0][rows]
-    dvy = vy[other][:, None] - V[..., 1][rows]
-    h: float | np.ndarray = horizon
-    if static_horizon is not None:
-        still = np.hypot(vx[other], vy[other]) < MOVING_SPEED
-        h = np.where(still, static_horizon, horizon)[:, None]
-    vv = dvx * dvx + dvy * dvy
-    t = np.clip(-(dpx * dvx + dpy * dvy) / np.maximum(vv, 1e-300), 0.0, h)
-    gap = np.hypot(dpx + dvx * t, dpy + dvy * t) - R[:, None]
-    _reduce_rows(score, rows, gap - np.minimum(clearance, now - EPS)[:, None])
-    return score
-
-
-class Neighbours:
-    """(row into me, body) for every other body within `reach` of each robot in `me`.
-
-    A private Verlet list (the idea of state.NeighbourCache, at this policy's radius): all pairs
-    within reach + skin, both ways, rebuilt only when some body has moved skin / 2 or the reach
-    grew. A query takes the few rows of the robots asked for and filters them by distance, so
-    a step costs a mask over the list, not a KD-tree.
-    """
-
-    SKIN = 0.25
-
-    def __init__(self):
-        self.pos0 = None
-        self.built = -1.0
-        self.src = self.dst = np.empty(0, np.int64)
-
-    def __call__(self, obs, me: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
-        pos = obs.pos
-        if len(me) == 0 or len(pos) < 2:
-            return np.empty(0, np.int64), np.empty(0, np.int64)
-        disp = 0.0 if self.pos0 is None or self.pos0.shape != pos.shape else \
-            float(np.sqrt(((pos - self.pos0) ** 2).sum(axis=1).max()))
-        if self.pos0 is None or self.pos0.shape != pos.shape or reach + 2.0 * disp > self.built:
-            self.built = reach * (1.0 + self.SKIN)
-            ij = cKDTree(pos).query_pairs(self.built, output_type="ndarray").astype(np.int64)
-            self.src = np.concatenate((ij[:, 0], ij[:, 1]))
-            self.dst = np.concatenate((ij[:, 1], ij[:, 0]))
-            self.pos0 = pos.copy()
-        row = np.full(len(pos), -1)
-        row[me] = np.arange(len(me))
-        r = row[self.src]
-        sel = r >= 0
-        r, other = r[sel], self.dst[sel]
-        d = pos[other] - pos[me[r]]
-        near = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] <= reach * reach
-        return r[near], other[near]
+    from ._clearance_kernel import body_margin_kernel  # numba: imported on first use only
+    f = np.ascontiguousarray
+    return body_margin_kernel(f(pos[:, 0]), f(pos[:, 1]), f(vel[:, 0]), f(vel[:, 1]), f(radius, dtype=float),
+                              f(me, dtype=np.int64), f(rows, dtype=np.int64), f(other, dtype=np.int64),
+                              f(V, dtype=float), float(horizon),
+                              float(horizon if static_horizon is None else static_horizon),
+                              static_horizon is not None, float(clearance), EPS, score)
 
 
 def wall_margin(walls: Walls, pos, radius, V, horizon: float, clearance: float) -> np.ndarray:

@@ -41,11 +41,12 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from ..sim.geometry import pair_difference
+from ..sim.state import NeighbourCache
 from ..sim.tracking import TrackingOptions, VelocitySource
 from ..sim.types import SLOW, SPEED_UP, TURN
 from ..sim.walls import Walls
 from .base import Options, Policy
-from .clearance import Neighbours, body_margin, closest_gap, first_clear, wall_margin
+from .clearance import body_margin, closest_gap, first_clear, wall_margin
 from .deadlock import StuckDetector
 from .latch import Latch
 from .priority_thesis import Fix, ThesisPriority
@@ -121,7 +122,7 @@ class PriorityAvoidance(Policy, name="priority"):
         self._turn = sign * np.radians(options.turn_angle)
         self._break = sign * np.radians(options.deadlock_angle)
         self.walls = Walls.from_scenario(scenario)
-        self.neighbours = Neighbours()
+        self.neighbours = NeighbourCache()   # at this policy's reach, not the predictor's
         self.pairs = Latch(options.hold)
         self.velocity = VelocitySource(options.velocity, options.tracking)
         self.wall_pairs = Latch(options.hold)
@@ -195,16 +196,16 @@ class PriorityAvoidance(Policy, name="priority"):
         vel = self._velocities(obs, done)
         vmax = float(np.sqrt((vel ** 2).sum(axis=1).max())) if t.n else 0.0
         reach = (float(S.max()) + vmax) * o.horizon + 2 * float(t.radius.max()) + o.clearance
-        rows, other = self.neighbours(obs, me, reach)
+        rows, other = self.neighbours.around(obs.pos, me, reach, t.n_robots)
         # the thesis's turn first, for all; the other candidates only where it does not clear
         margin = np.full(S.shape, -np.inf)
-        margin[:, :1] = self._margin(obs, vel, me, rows, other, V[:, :1])
+        margin[:, :1] = self._margin(obs, vel, me, rows, other, V[:, :1], o.wall_horizon)
         rest = np.flatnonzero(margin[:, 0] < 0)
         if len(rest):
             row = np.full(len(me), -1)
             row[rest] = np.arange(len(rest))
             sub = row[rows] >= 0
-            margin[rest] = self._margin(obs, vel, me[rest], row[rows[sub]], other[sub], V[rest])
+            margin[rest] = self._margin(obs, vel, me[rest], row[rows[sub]], other[sub], V[rest], o.wall_horizon)
         pick = first_clear(margin)
         k = np.arange(len(me))
         cmd.heading[me] = H[k, pick]
@@ -215,11 +216,12 @@ class PriorityAvoidance(Policy, name="priority"):
         blocked[me[slower | (margin[k, pick] < 0)]] = True
         return blocked
 
-    def _margin(self, obs, vel, me, rows, other, V):
-        """(len(me), C) clearance margins of candidate velocities V against bodies and walls."""
+    def _margin(self, obs, vel, me, rows, other, V, static_horizon=None):
+        """(len(me), C) clearance margins of candidate velocities V against bodies and walls:
+        the smaller of the two, the one place every closed-loop check takes it from."""
         o, t = self.options, self.table
         margin = body_margin(obs.pos, vel, t.radius, me, rows, other, V, o.horizon, o.clearance, len(me),
-                             static_horizon=o.wall_horizon)
+                             static_horizon=static_horizon)
         if len(self.walls):
             margin = np.minimum(margin, wall_margin(self.walls, obs.pos[me], t.radius[me], V,
                                                     o.wall_horizon, o.clearance))
@@ -260,11 +262,7 @@ class PriorityAvoidance(Policy, name="priority"):
         levels = np.array([o.factor, o.factor ** 2, 0.0])
         dirs = np.column_stack((np.cos(cmd.heading[me]), np.sin(cmd.heading[me])))
         V = (cmd.speed[me][:, None, None] * levels[None, :, None]) * dirs[:, None, :]
-        margin = body_margin(obs.pos, vel, t.radius, me, row[partner], turner, V,
-                             o.horizon, o.clearance, len(me))
-        if len(self.walls):
-            margin = np.minimum(margin, wall_margin(self.walls, obs.pos[me], t.radius[me], V,
-                                                    o.wall_horizon, o.clearance))
+        margin = self._margin(obs, vel, me, row[partner], turner, V)
         cmd.speed[me] *= levels[first_clear(margin)]
         flags[me] |= SLOW
 
@@ -299,11 +297,7 @@ class PriorityAvoidance(Policy, name="priority"):
         dirs = np.column_stack((np.cos(cmd.heading[me]), np.sin(cmd.heading[me])))
         V = (cmd.speed[me][:, None, None] * levels[None, :, None]) * dirs[:, None, :]
         vel = self._velocities(obs, done)
-        margin = body_margin(obs.pos, vel, self.table.radius, me, row[who], other, V,
-                             o.horizon, o.clearance, len(me))
-        if len(self.walls):
-            margin = np.minimum(margin, wall_margin(self.walls, obs.pos[me], self.table.radius[me], V,
-                                                    o.wall_horizon, o.clearance))
+        margin = self._margin(obs, vel, me, row[who], other, V)
         cmd.speed[me] *= levels[first_clear(margin)]
 
     def _yield_pairs(self, i, j, slow):

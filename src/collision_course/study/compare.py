@@ -85,7 +85,7 @@ def with_policy(sc: Scenario, policy: str, seed: int | None = None) -> Scenario:
 
 
 def run_one(sc: Scenario, freeze_gc: bool = False) -> dict:
-    collector = MetricsCollector()
+    collector = MetricsCollector(risk_ratio=True)
     sim = Simulation(sc, listeners=[collector], keep_events=False).run(freeze_gc=freeze_gc)
     out = collector.summary(sim)
     out.pop("per_robot", None)

@@ -48,15 +48,18 @@ def finite_or_none(x: float) -> float | None:
 
 # The metric listeners every run reports besides the counts below, in metrics.json's order.
 # Each has on_step, on_finish and metrics(sim) -> dict; a new metric is one module in study/
-# and one entry here (or pass `extensions=` to choose per collector).
-DEFAULT_EXTENSIONS: tuple[Callable[[], Any], ...] = (RunPredictionScore, AvoidanceMetrics)
+# and one entry here (or pass `extensions=` to choose per collector). Each is called with
+# the run's metric options as keywords (risk_ratio: simulate the passive twin) and takes
+# **_ for those it does not use.
+DEFAULT_EXTENSIONS: tuple[Callable[..., Any], ...] = (RunPredictionScore, AvoidanceMetrics)
 
 
 class MetricsCollector:
     """A simulation listener that counts contacts, warnings, maneuvers and goals."""
 
-    def __init__(self, extensions: list | None = None):
-        self.extensions = [make() for make in DEFAULT_EXTENSIONS] if extensions is None else extensions
+    def __init__(self, extensions: list | None = None, *, risk_ratio: bool = False):
+        self.extensions = ([make(risk_ratio=risk_ratio) for make in DEFAULT_EXTENSIONS]
+                           if extensions is None else extensions)
         self.started = time.perf_counter()
         self.contacts = self.robot_robot = self.robot_obstacle = 0
         self.obstacle_obstacle = self.wall_contacts = 0

@@ -9,32 +9,41 @@ from pathlib import Path
 
 import yaml
 
+from ..scenario.loader import gc_paused
 from ..scenario.schema import Scenario
 from ..sim.simulation import Listener, Simulation
 from .metrics import MetricsCollector
 from .recording import EventLog, MetricsFile, TrajectoryLog, prepare_out_dir, write_atomic
 
+# libyaml's emitter writes the same bytes as PyYAML's (checked on every shipped scenario)
+# in half the time; pure Python where pyyaml was built without it
+SafeDumper = yaml.CSafeDumper if getattr(yaml, "__with_libyaml__", False) else yaml.SafeDumper
+
 
 def write_scenario(scenario: Scenario, path: Path) -> None:
     """The resolved scenario (generators expanded, defaults filled): the run can be repeated
     from this file alone, and plots know radii, goals and bounds."""
-    data = scenario.model_dump(mode="json", exclude_none=True)
-    write_atomic(path, yaml.safe_dump(data, sort_keys=False, allow_unicode=True, default_flow_style=None))
+    with gc_paused():
+        data = scenario.model_dump(mode="json", exclude_none=True)
+        text = yaml.dump(data, Dumper=SafeDumper, sort_keys=False, allow_unicode=True, default_flow_style=None)
+    write_atomic(path, text)
 
 
 def run_to_folder(scenario: Scenario, out: str | Path, *, force: bool = False,
                   listeners: Iterable[Listener] = (), trajectory_every: int = 1,
-                  on_start: Callable[[Simulation], None] | None = None, freeze_gc: bool = False) -> dict:
+                  on_start: Callable[[Simulation], None] | None = None, freeze_gc: bool = False,
+                  risk_ratio: bool = False) -> dict:
     """Run `scenario`, writing scenario.yaml, events.jsonl, trajectory.csv and metrics.json.
 
     `freeze_gc` is passed to `Simulation.run` (a process-wide setting: applications opt in).
 
     On an exception (including an interrupt) the files written so far are closed valid, with
-    metrics.json saying "complete": false, and the exception propagates.
+    metrics.json saying "complete": false, and the exception propagates. `risk_ratio`
+    simulates the passive twin at the end (a second run of the scenario without avoidance).
     """
     out = prepare_out_dir(out, force)
     write_scenario(scenario, out / "scenario.yaml")
-    collector = MetricsCollector()
+    collector = MetricsCollector(risk_ratio=risk_ratio)
     metrics = MetricsFile(out / "metrics.json", collector)
     sim = Simulation(scenario, keep_events=False,
                      listeners=[collector, EventLog(out / "events.jsonl"),
