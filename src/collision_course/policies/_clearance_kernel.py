@@ -14,6 +14,8 @@ import math
 
 from numba import njit
 
+from ..sim.liveness import MOVING_SPEED    # a global: numba freezes it into the kernel
+
 
 @njit(cache=True)
 def body_margin_kernel(x, y, vx, vy, radius, me, rows, other, V, horizon, static_horizon,
@@ -28,7 +30,7 @@ def body_margin_kernel(x, y, vx, vy, radius, me, rows, other, V, horizon, static
         now = math.hypot(dpx, dpy) - R
         accept = min(clearance, now - eps)
         h = horizon
-        if use_static and math.hypot(vx[o], vy[o]) < 0.05:
+        if use_static and math.hypot(vx[o], vy[o]) < MOVING_SPEED:
             h = static_horizon
         for c in range(C):
             dvx = vx[o] - V[row, c, 0]

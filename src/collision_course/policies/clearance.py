@@ -62,7 +62,7 @@ def body_margin(pos, vel, radius, me, rows, other, V, horizon: float, clearance:
     """(m, C) margin of candidate velocities V (m, C, 2) of robots `me` (m,) against bodies.
 
     Each checked pair is (rows[k], other[k]): row into `me`, body index; `vel` holds the
-    velocities assumed for the other bodies. A body standing still (below 0.05 m/s) is checked
+    velocities assumed for the other bodies. A body standing still (below MOVING_SPEED, sim/liveness.py) is checked
     over `static_horizon` if given, as a wall is: it will not come closer by itself.
     """
     score = np.full((m, V.shape[1]), np.inf)

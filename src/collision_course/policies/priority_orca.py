@@ -23,6 +23,17 @@ robots are told is what happens once the servo has taken it: the physics integra
 before it applies the servo's impulse, so the first substep of each control step still runs at
 the old velocity, and the programs are built from the positions at the end of that substep.
 
+Liveness (why robots get through, not only apart): ORCA alone jams in symmetric scenes (a
+circle swap packs into a still ring) and slides into pockets in front of bodies that stand.
+Both remedies change only the preferred velocity, so the safety argument above is untouched:
+- keep-right: a body on a head-on course ahead turns the preferred velocity to
+  `turn_direction`, more the nearer it is, never into a wall (`_keep_right`);
+- a robot that is deadlocked by the one rule of sim/liveness.py plans a grid path round the
+  parked robots, still obstacles and walls and follows it (detour.py); without a path it turns
+  its preferred velocity by `deadlock_angle` for a while.
+Known gap (docs/avoidance.md): the detour ignores moving robots, so in a jam of robots that are
+all still active it plans straight through them and replaces the turning break.
+
 `split: equal` gives plain ORCA on the same solver, which is how the tests compare the two.
 """
 from __future__ import annotations
@@ -32,6 +43,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
+from ..sim.liveness import MOVING_SPEED
 from ..sim.tracking import TrackingOptions, VelocitySource
 from ..sim.types import Command
 from ..sim.walls import Walls
@@ -39,6 +51,7 @@ from ..sim.world import substeps_for
 from . import orca_core
 from .base import Options, Policy
 from .deadlock import StuckDetector, rotate
+from .detour import DetourPlanner
 from .flags import deviation_flags
 
 
@@ -53,7 +66,17 @@ class PriorityORCAOptions(Options):
     max_speed: Literal["top", "nominal"] = Field("top", description="speed disc: max_speed or nominal")
     deadlock_window: float = Field(2.0, gt=0, description="s without progress before a robot counts as stuck")
     deadlock_angle: float = Field(60.0, ge=0, le=120, description="deg the stuck robot turns its preferred velocity")
-    turn_direction: Literal["right", "left"] = Field("right", description="side of the deadlock break")
+    turn_direction: Literal["right", "left"] = Field("right", description="side of the deadlock break "
+                                                     "and of the keep-right rule")
+    detour: bool = Field(True, description="a deadlocked robot plans a path round parked robots, "
+                         "still obstacles and walls (policies/detour.py) and follows it")
+    detour_cell: float = Field(0.2, gt=0, description="m: cell of the detour's occupancy grid")
+    keep_right: float = Field(60.0, ge=0, le=90, description="deg: most a robot turns its preferred "
+                              "velocity to `turn_direction` for an oncoming robot ahead (0: off)")
+    head_on: float = Field(45.0, ge=0, le=90, description="deg from opposite within which a body "
+                           "ahead counts as oncoming for the keep-right rule")
+    keep_right_dist: float = Field(3.0, gt=0, description="m: free gap ahead below which the keep-right "
+                                   "turn starts (it grows linearly to `keep_right` at contact)")
     velocity: Literal["measured", "estimated", "tracked"] = Field(
         "measured", description="what it acts on: the sensed states, finite differences, or the "
                                 "Kalman filter's (as the predictors' velocity option)")
@@ -80,9 +103,14 @@ class PriorityORCA(Policy, name="priority_orca"):
         self._flags = np.zeros(table.n_robots, np.int8)
         self.stuck = StuckDetector(table.n_robots, scenario.world.dt, table.nominal_speed[: table.n_robots],
                                    window=options.deadlock_window)
-        sign = -1.0 if options.turn_direction == "right" else 1.0
-        self._break = sign * np.radians(options.deadlock_angle)
+        self._sign = -1.0 if options.turn_direction == "right" else 1.0
+        self._break = self._sign * np.radians(options.deadlock_angle)
         self.stopped = np.zeros(table.n_robots, bool)
+        robots = scenario.robots
+        self.has_goal = np.array([r.goal is not None for r in robots])
+        self.goal = np.array([r.goal if r.goal is not None else r.position for r in robots], float)
+        self.planner = DetourPlanner(scenario.world.bounds, self.walls, options.detour_cell,
+                                     options.safety_margin + 0.05, options.deadlock_window, scenario.world.dt)
         # The physics integrates positions before it applies the servo's impulse, so the first
         # substep of every control step still runs at the old velocity: plan from there.
         self.lag = scenario.world.dt / substeps_for(scenario)
@@ -92,17 +120,109 @@ class PriorityORCA(Policy, name="priority_orca"):
         nr, o = self.table.n_robots, self.options
         vmax = (self.table.top_speed if o.max_speed == "top" else self.table.nominal_speed)[:nr].copy()
         vmax = np.maximum(vmax, preferred.speed)
-        breaking = self.stuck.update(obs.pos[:nr], preferred.speed, ctx.done)
+        if self.has_goal.any():
+            # deadlock = no progress toward the goal (sim/liveness.py); goal-less robots cruise
+            dist = np.hypot(*(self.goal - obs.pos[:nr]).T)
+            breaking = self.stuck.update(dist, np.where(self.has_goal, preferred.speed, 0.0), ctx.done)
+        else:
+            breaking = self.stuck.update(obs.pos[:nr], preferred.speed, ctx.done)
         vpref = preferred.velocity
-        vpref[breaking] = rotate(vpref[breaking], np.full(int(breaking.sum()), self._break))
-        velocity, self.stopped = self._solve(obs, vpref, vmax, ctx.done, ctx.dt)
+        if o.detour:
+            vpref, breaking = self._detours(obs, vpref, preferred.speed, breaking, ctx.done)
+        i, j = self._neighbours(obs, ctx.done)
+        if o.keep_right > 0:
+            vpref = self._wall_safe_turn(obs, vpref, self._keep_right(obs, vpref, i, j, ctx.done))
+        if breaking.any():
+            # the break turns to `turn_direction` where no wall is in the way, else the other side
+            angle = np.where(breaking, abs(self._break), 0.0)
+            turned = self._wall_safe_turn(obs, vpref, angle)
+            blocked = breaking & np.all(turned == vpref, axis=1)
+            if blocked.any():
+                other = self._wall_safe_turn(obs, vpref, np.where(blocked, abs(self._break), 0.0), -1.0)
+                turned[blocked] = other[blocked]
+            vpref = turned
+        velocity, self.stopped = self._solve(obs, vpref, vmax, ctx.done, ctx.dt, i, j)
         cmd = Command.from_velocity(velocity, preferred.heading)
         cmd.speed[ctx.done] = 0.0
         cmd.heading[ctx.done] = preferred.heading[ctx.done]
         self._flags = deviation_flags(cmd, preferred, self._flags, ctx.done)
         return cmd, self._flags
 
-    def _solve(self, obs, vpref, vmax, done, dt):
+    def _detours(self, obs, vpref, speed, breaking, done):
+        """Robots whose deadlock starts now plan a path round what stands still; robots on a
+        path aim at it (and take no turning break meanwhile)."""
+        nr, t = self.table.n_robots, self.table
+        for k in np.flatnonzero(self.stuck.started & self.has_goal):
+            moving = np.hypot(*obs.vel.T) > MOVING_SPEED
+            still = np.flatnonzero(np.r_[done, np.zeros(t.n - nr, bool)] | ((np.arange(t.n) >= nr) & ~moving))
+            self.planner.plan(int(k), obs.pos, np.vstack([self.goal, obs.pos[nr:]]), t.radius, still)
+        vpref = self.planner.steer(obs.pos, vpref, speed, done)
+        on_path = np.zeros(nr, bool)
+        on_path[list(self.planner.paths)] = True
+        return vpref, breaking & ~on_path
+
+    def _keep_right(self, obs, vpref, i, j, done) -> np.ndarray:
+        """Angle (rad, >= 0) each robot turns its preferred velocity to `turn_direction`.
+
+        The traffic convention that breaks ORCA's symmetric jams before they form: a robot
+        with a body on a head-on course ahead of it (in front, within `head_on` deg of
+        opposite or standing still, its centre line within two combined radii of the robot's
+        path, closing, of equal or higher priority: lower ones clear its path themselves) turns
+        right, more the nearer it is. Two robots head-on both turn right and pass left side to
+        left side; a circle swap turns into a roundabout. Crossing traffic does not trigger it
+        (ORCA solves crossings well). Deterministic: the rule depends only on the state.
+        """
+        nr, o, t = self.table.n_robots, self.options, self.table
+        angle = np.zeros(nr)
+        if not len(i):
+            return angle
+        speed = np.hypot(vpref[:, 0], vpref[:, 1])
+        u = vpref / np.maximum(speed, 1e-12)[:, None]
+        rel = obs.pos[j] - obs.pos[i]
+        along = (rel * u[i]).sum(-1)
+        lateral = np.abs(rel[:, 0] * u[i, 1] - rel[:, 1] * u[i, 0])
+        R = t.radius[i] + t.radius[j] + o.safety_margin
+        gap = np.hypot(rel[:, 0], rel[:, 1]) - R
+        jr = np.minimum(j, nr - 1)
+        v_j = np.where(((j < nr) & done[jr])[:, None], 0.0, obs.vel[j])
+        s_j = np.hypot(v_j[:, 0], v_j[:, 1])
+        oncoming = ((v_j * u[i]).sum(-1) < -np.cos(np.radians(o.head_on)) * s_j) | (s_j <= MOVING_SPEED)
+        closing = ((v_j - vpref[i]) * rel).sum(-1) < 0
+        counts = (t.priority[j] >= t.priority[i]) & ((j >= nr) | ~done[jr])
+        hit = ((along > 0) & (lateral < 2 * R) & oncoming & closing & counts
+               & (gap < o.keep_right_dist) & (speed[i] > MOVING_SPEED))
+        strength = np.clip(1.0 - gap / o.keep_right_dist, 0.0, 1.0)
+        np.maximum.at(angle, i[hit], strength[hit] * np.radians(o.keep_right))
+        return angle
+
+    def _wall_safe_turn(self, obs, vpref, angle, side: float = 1.0):
+        """vpref turned by `angle` to `turn_direction`, or by half of it, or not at all: the
+        first that does not approach a wall faster than its gap over the robot time horizon
+        (keeping right must never steer a robot into a wall it is driving along)."""
+        o, nr = self.options, self.table.n_robots
+        turning = np.flatnonzero(angle > 0)
+        if not len(turning):
+            return vpref
+        reach = float(self.table.top_speed[:nr].max()) * o.time_horizon + o.safety_margin
+        wi, _, gap, normal, _ = self.walls.nearest(obs.pos, self.table.radius, reach, nr)
+        out = vpref.copy()
+        for scale in (1.0, 0.5):
+            v = rotate(vpref[turning], side * self._sign * angle[turning] * scale)
+            trial = vpref.copy()
+            trial[turning] = v
+            bad = np.zeros(nr, bool)
+            if len(wi):
+                # n points from the wall to the robot: approaching means n . v < 0
+                fast = (normal * trial[wi]).sum(-1) < -(gap - o.safety_margin) / o.time_horizon
+                np.logical_or.at(bad, wi, fast)
+            ok = turning[~bad[turning]]
+            out[ok] = trial[ok]
+            turning = turning[bad[turning]]
+            if not len(turning):
+                break
+        return out
+
+    def _solve(self, obs, vpref, vmax, done, dt, i, j):
         """Every active robot's velocity, and which robots were stopped (module doc, "Safety").
 
         One pass solves the robots in waves: a robot's wave comes after those of all its
@@ -115,7 +235,6 @@ class PriorityORCA(Policy, name="priority_orca"):
         shrink and the stopped set only grows, so this ends.
         """
         nr, o, t = self.table.n_robots, self.options, self.table
-        i, j = self._neighbours(obs, done)
         robot_j = j < nr
         jr = np.minimum(j, nr - 1)
         parked = robot_j & done[jr]

@@ -3,6 +3,9 @@
 Definitions (per robot with a goal unless said otherwise):
 - robot_contacts: contact episodes between a robot and another robot or an obstacle (walls
   apart: robot_wall_contacts); contact_rate_per_robot_hour = robot_contacts / robot-hours.
+- infeasible_obstacles: obstacles faster than every robot's top speed (no policy can be held to
+  avoiding them), and infeasible_contacts: robot_contacts with those; the case is named rather
+  than folded into the score.
 - risk_ratio: robot_contacts / those of the passive twin (same scenario and seed, avoidance
   and predictor none), ACAS X's figure of merit. The twin is a second simulation, so it runs
   only when asked (`run --risk-ratio`; always in `compare`, whose own `none` run fills the
@@ -14,8 +17,10 @@ Definitions (per robot with a goal unless said otherwise):
   nominal_time - 1 (robots that never arrive are counted with the run's end as their time).
 - path_length_ratio: distance travelled until arrival (or the end) / straight.
 - maneuvers_per_robot: maneuver events other than restore, over all robots.
-- deadlocks: episodes of a robot with a goal, not arrived, getting less than
-  DEADLOCK_PROGRESS m closer to its goal over DEADLOCK_WINDOW s.
+- deadlocks: episodes of the deadlock rule of sim/liveness.py (the one the policies break):
+  a robot with a goal, not arrived, getting less than DEADLOCK_FRACTION of its nominal speed
+  x DEADLOCK_WINDOW closer to its goal over the last DEADLOCK_WINDOW s; deadlocked_robots
+  counts robots with at least one, stuck_at_end those still deadlocked when the run ends.
 - efficacy: mean over robots of (progress toward the goal / active time) / nominal speed.
 """
 from __future__ import annotations
@@ -27,10 +32,9 @@ from collections import OrderedDict
 import numpy as np
 
 from ..scenario.schema import PluginSpec
+from ..sim.liveness import ProgressWindow, deadlock_rule_text
 from ..sim.simulation import Simulation
 
-DEADLOCK_WINDOW = 5.0      # s
-DEADLOCK_PROGRESS = 0.25   # m
 TWIN_SOURCE = "passive twin: same scenario and seed, predictor and avoidance none"
 TWIN_CACHE = 256           # passive-twin counts remembered per process (a sweep worker runs thousands)
 
@@ -122,13 +126,16 @@ class AvoidanceMetrics:
         self.t_goal = np.full(nr, np.nan)
         self.maneuvers = np.zeros(nr, np.int64)
         self.body = self.wall = 0
-        window = max(1, int(round(DEADLOCK_WINDOW / sim.dt)))
-        self.history = np.full((window, nr), np.nan)
-        self.k = 0
+        self.window = ProgressWindow(nr, sim.dt, self.nominal)
         self.stuck = np.zeros(nr, bool)
         self.deadlocks = 0
         self.ever_stuck = np.zeros(nr, bool)
         self.index = {i: k for k, i in enumerate(sim.table.ids)}
+        # obstacles faster than every robot can go: no policy can be held to avoiding them
+        t = sim.table
+        top = float(t.top_speed[:nr].max()) if nr else 0.0
+        self.fast = {t.ids[k] for k in range(nr, t.n) if t.nominal_speed[k] > top}
+        self.fast_contacts = 0
         self.started = True
 
     def on_step(self, sim, record) -> None:
@@ -142,6 +149,9 @@ class AvoidanceMetrics:
             elif ev["type"] == "maneuver" and ev["action"] != "restore":
                 self.maneuvers[self.index[ev["robot"]]] += 1
         body, wall = robot_contacts_of(record.events, sim.nr, self.index)
+        if self.fast and body:
+            self.fast_contacts += sum(1 for ev in record.events if ev["type"] == "contact"
+                                      and ev["b"] in self.fast and self.index.get(ev["a"], sim.nr) < sim.nr)
         self.body += body
         self.wall += wall
 
@@ -157,11 +167,7 @@ class AvoidanceMetrics:
         self.parked, self.arrived_last = self.arrived_last, done.copy()
 
     def _stalls(self, pos, done) -> None:
-        d = np.hypot(*(self.goal - pos).T)
-        old = self.history[self.k % len(self.history)].copy()
-        self.history[self.k % len(self.history)] = d
-        self.k += 1
-        stuck = self.has_goal & ~done & ~np.isnan(old) & (old - d < DEADLOCK_PROGRESS)
+        stuck = self.window.update(np.hypot(*(self.goal - pos).T), self.has_goal & ~done)
         self.deadlocks += int((stuck & ~self.stuck).sum())
         self.ever_stuck |= stuck
         self.stuck = stuck
@@ -198,6 +204,7 @@ class AvoidanceMetrics:
         top = g & (sim.table.priority[: sim.nr] == sim.table.priority[: sim.nr][g].max()) if g.any() else g
         return {
             "robot_contacts": self.body, "robot_wall_contacts": self.wall,
+            "infeasible_obstacles": sorted(self.fast), "infeasible_contacts": self.fast_contacts,
             "contact_rate_per_robot_hour": self.body / robot_hours,
             "passive_twin_contacts": self.twin,
             "risk_ratio": (self.body / self.twin) if self.twin else None,
@@ -210,7 +217,7 @@ class AvoidanceMetrics:
             "path_length_ratio_mean": _mean(self.path[g] / np.maximum(self.straight[g], 1e-12)),
             "maneuvers_per_robot": float(self.maneuvers.sum()) / sim.nr,
             "deadlocks": self.deadlocks, "deadlocked_robots": int(self.ever_stuck.sum()),
-            "deadlock_rule": f"less than {DEADLOCK_PROGRESS} m closer to the goal in {DEADLOCK_WINDOW} s",
+            "stuck_at_end": int(self.stuck.sum()), "deadlock_rule": deadlock_rule_text(),
             "efficacy": _mean(efficacy[g]),
         }
 
