@@ -14,7 +14,7 @@ import math
 
 from numba import njit
 
-from ..sim.liveness import MOVING_SPEED    # a global: numba freezes it into the kernel
+from ..sim.liveness import MOVING_SPEED  # a global: numba freezes it into the kernel
 
 
 @njit(cache=True)

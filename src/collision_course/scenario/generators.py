@@ -171,10 +171,11 @@ class RandomCrowd(Generator, name="random"):
         pos = _scatter(rng, o.count, lo, hi, o.robot_radius, o.clearance, avoid)
         heading = rng.uniform(0.0, 360.0, o.count)
         speed = rng.uniform(lo_s, hi_s, o.count)
+        goal: np.ndarray | None = None
         if o.goals and o.spread_goals:
             goal = _scatter(rng, o.count, lo, hi, o.robot_radius, o.clearance, avoid)
-        else:
-            goal = rng.uniform(lo, hi, (o.count, 2)) if o.goals else None
+        elif o.goals:
+            goal = rng.uniform(lo, hi, (o.count, 2))
         return Layout(pos, heading, speed, goal)
 
 

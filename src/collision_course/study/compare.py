@@ -55,7 +55,7 @@ class Source:
         self.first = scenario_from_data(data, src, node)
 
     @classmethod
-    def from_path(cls, path: str | Path) -> "Source":
+    def from_path(cls, path: str | Path) -> Source:
         data, node, src = read_yaml(path)
         return cls(data, src, node)
 
