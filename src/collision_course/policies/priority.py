@@ -38,12 +38,13 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import Field
 
 from ..sim.geometry import pair_difference
 from ..sim.state import NeighbourCache
 from ..sim.tracking import TrackingOptions, VelocitySource
 from ..sim.types import SLOW, SPEED_UP, TURN
+from ..sim.variant import ThesisVariant
 from ..sim.walls import Walls
 from .base import Options, Policy
 from .clearance import body_margin, closest_gap, first_clear, wall_margin
@@ -52,7 +53,7 @@ from .latch import Latch
 from .priority_thesis import Fix, ThesisPriority
 
 
-class PriorityOptions(Options):
+class PriorityOptions(Options, ThesisVariant):
     mode: Literal["slow", "speed_up"] = Field("slow", description="who changes speed")
     factor: float = Field(0.5, gt=0, lt=1, description="speed multiplier for the yielding robot")
     turn_angle: float = Field(30.0, gt=0, le=180, description="heading change at equal priority, deg")
@@ -77,15 +78,7 @@ class PriorityOptions(Options):
                             "its partner (the higher id) also turns, or slows, or does nothing")
     wall_horizon: float = Field(1.5, gt=0, description="s over which a command must keep `clearance` "
                                 "from the walls (re-checked every step)")
-    variant: Literal["fixed", "thesis"] = Field("fixed", description="thesis: the appendix MATLAB's "
-                                                "avoidance as printed, bugs included (policies/priority_thesis.py)")
     fix: list[Fix] = Field([], description="variant thesis only: bugs to fix one at a time")
-
-    @model_validator(mode="after")
-    def _fix_needs_thesis(self):
-        if self.fix and self.variant != "thesis":
-            raise ValueError("`fix` applies to variant: thesis only")
-        return self
 
 
 def conflict_flags(i, j, table, mode: str) -> np.ndarray:

@@ -13,28 +13,21 @@ The test uses positions only (even its default range comes from speed bounds), s
 """
 from __future__ import annotations
 
-from typing import Literal, Optional
+from typing import Optional
 
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import Field
 
 from ..sim.types import Forecast
+from ..sim.variant import ThesisVariant
 from .base import Options, Predictor, VelocitySource
 from .los_thesis import Fix, ThesisLOS
 
 
-class LOSOptions(Options):
+class LOSOptions(Options, ThesisVariant):
     range: Optional[float] = Field(None, gt=0, description="only pairs closer than this (m); "
                                    "default: the farthest a pair can be and touch within the horizon")
-    variant: Literal["fixed", "thesis"] = Field("fixed", description="thesis: the appendix MATLAB's "
-                                                "test as printed, bugs included (predictors/los_thesis.py)")
     fix: list[Fix] = Field([], description="variant thesis only: bugs to fix one at a time")
-
-    @model_validator(mode="after")
-    def _fix_needs_thesis(self):
-        if self.fix and self.variant != "thesis":
-            raise ValueError("`fix` applies to variant: thesis only")
-        return self
 
 
 def wrap(angle: np.ndarray) -> np.ndarray:
