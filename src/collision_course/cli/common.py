@@ -178,7 +178,7 @@ class StepBar:
 STEPS_PER_S = 3_000.0
 BODY_SUBSTEPS_PER_S = 40_000.0
 LONG_RUN_S = 3600.0
-BIG_OUTPUT_BYTES = 1 << 30
+BIG_OUTPUT_BYTES = 100_000_000   # the issue's example: 20,000 robots write 100 MB of trajectory in 20 s
 TRAJECTORY_ROW_BYTES = 48       # "t,id,x,y,heading,speed" at 6 decimals, measured on shipped runs
 
 
@@ -211,7 +211,7 @@ def warn_long_run(sc) -> None:
 
 
 def warn_big_outputs(sc, trajectory_every: int) -> None:
-    """Once per run: trajectory.csv past a gigabyte, with the flag that thins it."""
+    """Once per run: trajectory.csv past 100 MB, with the flag that thins it."""
     from ..sim.simulation import n_steps
 
     steps = n_steps(sc.world.duration, sc.world.dt)
@@ -219,5 +219,9 @@ def warn_big_outputs(sc, trajectory_every: int) -> None:
     size = rows * TRAJECTORY_ROW_BYTES
     if size >= BIG_OUTPUT_BYTES:
         k = max(2, trajectory_every * 10)
-        warn(f"trajectory.csv will be about {size / 1e9:.1f} GB ({rows:,} rows); --trajectory-every K "
-             f"writes every K-th step (K={k} makes it about {size * trajectory_every / k / 1e9:.2f} GB)")
+        warn(f"trajectory.csv will be about {_megabytes(size)} ({rows:,} rows); --trajectory-every K "
+             f"writes every K-th step (K={k} makes it about {_megabytes(size * trajectory_every / k)})")
+
+
+def _megabytes(size: float) -> str:
+    return f"{size / 1e9:.1f} GB" if size >= 1e9 else f"{size / 1e6:.0f} MB"
