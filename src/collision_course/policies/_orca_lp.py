@@ -47,6 +47,18 @@ def _better(cost, idx, best_cost, best_idx):
 
 
 @njit(cache=True)
+def _offer(x, y, idx, px, py, best_cost, best_idx, bx, by, vlim, n, b, lines, count, hint):
+    """Candidate `idx` at (x, y) replaces the best if nearer (ties: lower idx) and feasible."""
+    dx, dy = x - px, y - py
+    cost = dx * dx + dy * dy
+    if _better(cost, idx, best_cost, best_idx):
+        good, hint[0] = _feasible(x, y, vlim, n, b, lines, count, hint)
+        if good:
+            return cost, idx, x, y
+    return best_cost, best_idx, bx, by
+
+
+@njit(cache=True)
 def nearest_feasible(vpref, c0, vmax, N, B, mask):
     M, K = B.shape
     out = np.empty((M, 2))
@@ -80,13 +92,8 @@ def nearest_feasible(vpref, c0, vmax, N, B, mask):
             nx, ny, bk = n[k, 0], n[k, 1], b[k]
             s = bk - (nx * px + ny * py)
             dist[k] = s * s
-            x, y = px + s * nx, py + s * ny
-            dx, dy = x - px, y - py
-            cost = dx * dx + dy * dy
-            if _better(cost, 1 + k, best_cost, best_idx):
-                good, hint[0] = _feasible(x, y, vlim, n, b, lines, count, hint)
-                if good:
-                    best_cost, best_idx, bx, by = cost, 1 + k, x, y
+            best_cost, best_idx, bx, by = _offer(px + s * nx, py + s * ny, 1 + k, px, py, best_cost, best_idx,
+                                                 bx, by, vlim, n, b, lines, count, hint)
             if abs(bk) <= vm:
                 half = math.sqrt(max(vm * vm - bk * bk, 0.0))
                 fx, fy = bk * nx, bk * ny
@@ -96,12 +103,8 @@ def nearest_feasible(vpref, c0, vmax, N, B, mask):
                         x, y, idx = fx + half * tx, fy + half * ty, 1 + K + k
                     else:
                         x, y, idx = fx - half * tx, fy - half * ty, 1 + 2 * K + k
-                    dx, dy = x - px, y - py
-                    cost = dx * dx + dy * dy
-                    if _better(cost, idx, best_cost, best_idx):
-                        good, hint[0] = _feasible(x, y, vlim, n, b, lines, count, hint)
-                        if good:
-                            best_cost, best_idx, bx, by = cost, idx, x, y
+                    best_cost, best_idx, bx, by = _offer(x, y, idx, px, py, best_cost, best_idx, bx, by,
+                                                         vlim, n, b, lines, count, hint)
         # line pairs, nearest lines first; a crossing is no nearer than its farther line
         for q in range(count):                 # insertion sort: K is small, and numba's
             order[q] = lines[q]                # argsort would triple the first compile
@@ -124,12 +127,8 @@ def nearest_feasible(vpref, c0, vmax, N, B, mask):
                 x = (bk * nly - bl * nky) / det
                 y = (nkx * bl - nlx * bk) / det
                 idx = 1 + 3 * K + a * K - a * (a + 1) // 2 + (c - a - 1)
-                dx, dy = x - px, y - py
-                cost = dx * dx + dy * dy
-                if _better(cost, idx, best_cost, best_idx):
-                    good, hint[0] = _feasible(x, y, vlim, n, b, lines, count, hint)
-                    if good:
-                        best_cost, best_idx, bx, by = cost, idx, x, y
+                best_cost, best_idx, bx, by = _offer(x, y, idx, px, py, best_cost, best_idx, bx, by,
+                                                     vlim, n, b, lines, count, hint)
         out[m, 0], out[m, 1] = bx, by
         ok[m] = best_cost < np.inf
     return out, ok
