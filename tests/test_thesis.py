@@ -12,10 +12,10 @@ from hypothesis import strategies as st
 from collision_course.errors import ScenarioError, UserError
 from collision_course.policies.priority import PriorityOptions
 from collision_course.policies.priority_thesis import ThesisPriority
-from collision_course.predictors.pairs import PairFilter
 from collision_course.scenario import load_scenario
 from collision_course.scenario.loader import parse_yaml_text, scenario_from_data
 from collision_course.scenario.schema import PluginSpec
+from collision_course.sim.pairs import PairFilter
 from collision_course.sim.simulation import Simulation
 from collision_course.sim.state import BodyTable
 from collision_course.sim.types import SLOW, TURN, Command, Context, Forecast

@@ -95,7 +95,7 @@ class ThresholdLatch:
 
 class WarningHysteresis:
     """The run's collaborator for `hold` / `confirm`, applied after the pair filter, the way
-    predictors/pairs.py applies `pairs:`: the predictor itself is untouched, so its own
+    sim/pairs.py applies `pairs:`: the predictor itself is untouched, so its own
     per-pair state stays what it would be. Inactive (the defaults): passes forecasts through."""
 
     def __init__(self, n_bodies: int, hold: float = 0.0, confirm: int = 1):
