@@ -91,17 +91,61 @@ def test_higher_priority_is_never_delayed_more_than_lower():
     assert all(hi <= lo + 1e-9 for lo, hi in zip(by_level, by_level[1:])), by_level
 
 
-def test_a_robot_behind_parked_ones_plans_round_them():
-    """Opposing flows in a walled corridor: the last robots meet the first ones parked on
-    their goals; the detour (policies/detour.py) gets them round, where sliding along jammed."""
+def test_parked_robots_make_way_for_the_last_of_opposing_corridor_flows():
+    """Opposing flows in a walled corridor: the last robots meet the first ones, arrived on
+    their goals; those step aside (the lowest priority of all) where, parked for good, they
+    held one robot short of its goal to the end."""
     doc = {"name": "corridor", "seed": 1, "world": {"bounds": [-10, -1.6, 10, 1.6], "dt": 0.1, "duration": 45},
            "generate": {"kind": "corridor", "per_side": 8, "lanes": 2, "spacing": 1.2, "margin": 0.5,
                         "jitter": 0.1, "robot_radius": 0.25, "side_walls": True},
            "predictor": {"kind": "cpa", "horizon": 3.0}, "avoidance": {"kind": "priority_orca"}}
     sim, contacts, m = _run(doc)
-    assert contacts == [] and m["success"] is True
-    _, _, without = _run(doc, detour=False)
-    assert without["arrived"] < 16
+    assert contacts == [] and m["success"] is True          # no wall contact either
+    _, _, still = _run(doc, parked="still")
+    assert still["arrived"] < 16
+
+
+DOOR = {"name": "door", "seed": 0, "world": {"bounds": [-5, -4, 5, 4], "dt": 0.1, "duration": 20},
+        "walls": [{"id": "below", "kind": "segment", "points": [[0, -4], [0, -0.35]]},
+                  {"id": "above", "kind": "segment", "points": [[0, 0.35], [0, 4]]}],
+        "robots": [{"id": "keeper", "position": [0.0, 0.0], "heading": 0, "speed": 1.0, "radius": 0.25,
+                    "goal": [0.0, 0.0]},
+                   {"id": "walker", "position": [-3.0, 0.0], "heading": 0, "speed": 1.0, "radius": 0.25,
+                    "goal": [3.0, 0.0]}],
+        "predictor": {"kind": "cpa", "horizon": 3.0}, "avoidance": {"kind": "priority_orca"}}
+
+
+def test_a_parked_robot_yields_its_cell_and_returns_to_its_goal():
+    """A robot parked on its goal in the only door (0.7 m, robots 0.5 m wide) of a wall: the
+    robot that must pass gets through, the parked one steps out of the door and comes back."""
+    from collision_course.scenario import scenario_from_data
+    from collision_course.sim.simulation import Simulation
+    sim = Simulation(scenario_from_data(DOOR, "<test>"))
+    farthest = 0.0
+    while not sim.finished:
+        sim.step()
+        farthest = max(farthest, float(np.hypot(*sim.state()["pos"][0])))
+    assert not [e for e in sim.events if e["type"] == "contact"]
+    assert [e["robot"] for e in sim.events if e["type"] == "goal_reached"] == ["keeper", "walker"]
+    assert farthest > 0.4                                   # out of the walker's way
+    keeper = sim.state()["pos"][0]
+    assert np.hypot(*keeper) <= 0.25                        # back within its goal tolerance
+    # parked for good, it holds the door shut
+    _, contacts, m = _run(DOOR, parked="still")
+    assert contacts == [] and m["per_robot"]["walker"]["time_to_goal"] is None
+
+
+def test_the_symmetric_swap_that_jammed_in_lockstep_gets_through():
+    """swap20_equal of tools/avoidance_matrix.py, seed 4: the ring's 20 robots slowed in lockstep,
+    packed round the centre and stayed there (0 of 20 arrived) when a deadlocked robot followed
+    a grid path straight back into the jam of moving robots instead of turning out of it."""
+    doc = swap(20, 8.0, duration=40.0)
+    doc["seed"] = 4
+    doc["generate"]["random_phase"] = True
+    sim, contacts, m = _run(doc)
+    assert contacts == []
+    assert m["success"] is True and m["arrived"] == 20
+    assert m["stuck_at_end"] == 0
 
 
 def test_an_obstacle_faster_than_every_robot_is_named_as_infeasible():

@@ -25,6 +25,10 @@ class Policy(Plugin, registry=POLICIES):
 
     Options: ClassVar[type[BaseModel]] = Options
     options: Any
+    # Whether this policy goes on commanding robots that have arrived (so one can step aside for
+    # a robot that needs its cell, and come back). False, the default: the simulation brakes an
+    # arrived robot to zero whatever the policy commands (kinematics.py). Set once, when built.
+    commands_parked: bool = False
 
     def __init__(self, options: Any, table: BodyTable, scenario: Scenario) -> None:
         self.options = options
@@ -51,6 +55,10 @@ class PolicyWrapper(Policy):
         self.policy = policy
         self.options = policy.options
         self.name = policy.name    # type: ignore[misc]  # events and metrics name the wrapped policy
+
+    @property
+    def commands_parked(self) -> bool:  # type: ignore[override]
+        return self.policy.commands_parked
 
     @property
     def unwrapped(self) -> Policy:

@@ -9,6 +9,8 @@ moving robots are ignored (they will have moved), and Dijkstra from the goal giv
 cell its distance to it. The robot's path is the descent from the free cell near it that is
 cheapest to leave from; its preferred velocity then aims at the path, a waypoint at a time,
 until it has used the path up or the plan's time has run out. ORCA still keeps it safe.
+A path as short as on an empty grid is no plan: nothing that stands is in the way, so the robot is jammed among moving ones, which the path would lead it
+straight back into; the caller's turning break is what unpacks that.
 """
 from __future__ import annotations
 
@@ -94,9 +96,18 @@ class DetourPlanner:
             if nxt < 0:
                 break
             path.append(nxt)
+        if dist[start] <= self._octile(start, g) + 0.5 * self.cell:
+            # as short as on an empty grid: nothing that stands is in the way, so what blocks
+            # the robot moves, and the path would only lead it back into the jam
+            return False
         self.paths[k] = np.vstack([self.centres[path], goal[k][None]])
         self.until[k] = self.step + max(self.hold_steps, int(len(path) * 2))
         return True
+
+    def _octile(self, a: int, b: int) -> float:
+        """Length of the shortest 8-connected path between cells a and b on an empty grid."""
+        dx, dy = abs(a % self.nx - b % self.nx), abs(a // self.nx - b // self.nx)
+        return (max(dx, dy) + (np.sqrt(2) - 1) * min(dx, dy)) * self.cell
 
     def _cell_of(self, p) -> int:
         xmin, ymin = self.centres[0] - self.cell / 2
@@ -124,3 +135,4 @@ class DetourPlanner:
                 out = vpref.copy()
             out[k] = aim / max(float(np.hypot(*aim)), 1e-12) * speed[k]
         return out
+

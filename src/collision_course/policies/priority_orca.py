@@ -3,11 +3,20 @@
 RVO2 gives each robot of a pair half of the avoidance. Here, for robot i against neighbour j:
 - j has higher priority than i: i takes all of it (alpha = 1) against j's *new* velocity,
   which is known because higher-priority robots are solved first (see Safety);
-- j is an obstacle (priority +inf), a parked robot or a stopped one: i takes all of it
-  against j's known velocity (its own for an obstacle, zero for a parked or stopped robot);
+- j is an obstacle (priority +inf) or a stopped robot: i takes all of it against j's known
+  velocity (its own for an obstacle, zero for a stopped robot);
 - equal priority: half (alpha = 1/2), plain ORCA on current velocities;
 - i has higher priority: none (the pair imposes no constraint on i at all), so an emergency
   robot drives its preferred velocity while the others clear its path.
+Parked robots (arrived on their goals) are the lowest priority of all (`parked: yield`, the
+default): they stay in the programs, take all of every pair with a robot still on its way
+(against its new velocity, solved first) and half of a pair with another parked robot, and
+their preferred velocity leads back to the goal once they are pushed beyond its tolerance. So
+a parked robot steps out of the way of a robot that needs its cell, as RVO2's agents at their
+goals do, and comes back; the simulation does not brake them, since the policy declares
+`commands_parked`. `parked: still` brakes them for good, and everyone else treats them as
+obstacles. The arena's sides (`boundary: walls`) count as walls here, so a robot is never
+pushed into the edge of the world.
 Walls have infinite priority too: a locally flat half-plane per nearby wall. Neighbour sets
 are symmetric (if j counts i, i counts j). The program is solved for all robots of a wave at
 once (orca_core), with no per-robot Python loop.
@@ -15,7 +24,8 @@ once (orca_core), with no per-robot Python loop.
 Safety (why no pair touches, given that robots do what they are told): every pair is covered
 by one of three cases, (a) both robots satisfy reciprocal half-planes built from the same
 current velocities, (b) one robot avoids the other's known new velocity outright, (c) both are
-still. A robot whose program has no room would break (a), so it does not take a least-violation
+still. A yielding parked robot is the lower party of (b) against every robot on its way, and
+a party of (a) with the other parked ones. A robot whose program has no room would break (a), so it does not take a least-violation
 velocity: it first halves its time horizon (the pair uses the shorter of the two horizons on
 both sides), down to the control step, and with no room even then it stops and becomes case
 (c) for the other stopped robots and case (b) for everyone else, who are solved again. What
@@ -25,14 +35,18 @@ the old velocity, and the programs are built from the positions at the end of th
 
 Liveness (why robots get through, not only apart): ORCA alone jams in symmetric scenes (a
 circle swap packs into a still ring) and slides into pockets in front of bodies that stand.
-Both remedies change only the preferred velocity, so the safety argument above is untouched:
+The remedies change only preferred velocities (and, for parked robots, who yields), so the
+safety argument above is untouched:
 - keep-right: a body on a head-on course ahead turns the preferred velocity to
   `turn_direction`, more the nearer it is, never into a wall (`_keep_right`);
 - a robot that is deadlocked by the one rule of sim/liveness.py plans a grid path round the
-  parked robots, still obstacles and walls and follows it (detour.py); without a path it turns
-  its preferred velocity by `deadlock_angle` for a while.
-Known gap (docs/avoidance.md): the detour ignores moving robots, so in a jam of robots that are
-all still active it plans straight through them and replaces the turning break.
+  still obstacles, walls (and braked parked robots) and follows it (detour.py), but only when
+  the path is longer than on an empty grid: when it is not, nothing that stands is in the
+  way and the robot is jammed among moving ones, which the path would lead it straight back
+  into. Otherwise it turns its preferred velocity by `deadlock_angle`, plus a seeded draw
+  within +-`deadlock_jitter` (robots that jam in lockstep, as in an exactly symmetric swap,
+  would otherwise break in lockstep), for a while. A robot held back only by moving robots of
+  higher priority takes no break: they pass, and it then goes on.
 
 `split: equal` gives plain ORCA on the same solver, which is how the tests compare the two.
 """
@@ -44,6 +58,7 @@ import numpy as np
 from pydantic import Field
 
 from ..sim.liveness import MOVING_SPEED
+from ..sim.steering import Steering
 from ..sim.tracking import TrackingOptions, VelocitySource
 from ..sim.types import Command
 from ..sim.walls import Walls
@@ -66,10 +81,16 @@ class PriorityORCAOptions(Options):
     max_speed: Literal["top", "nominal"] = Field("top", description="speed disc: max_speed or nominal")
     deadlock_window: float = Field(2.0, gt=0, description="s without progress before a robot counts as stuck")
     deadlock_angle: float = Field(60.0, ge=0, le=120, description="deg the stuck robot turns its preferred velocity")
+    deadlock_jitter: float = Field(30.0, ge=0, le=180, description="deg: each deadlock break turns by "
+                                   "`deadlock_angle` plus a seeded uniform draw within +-this")
     turn_direction: Literal["right", "left"] = Field("right", description="side of the deadlock break "
                                                      "and of the keep-right rule")
-    detour: bool = Field(True, description="a deadlocked robot plans a path round parked robots, "
-                         "still obstacles and walls (policies/detour.py) and follows it")
+    parked: Literal["yield", "still"] = Field(
+        "yield", description="arrived robots: `yield` keeps them in the programs as the lowest "
+        "priority (they step aside for any moving robot and return to their goal), `still` parks "
+        "them for good (braked; everyone else goes round them)")
+    detour: bool = Field(True, description="a deadlocked robot plans a path round still obstacles, "
+                         "walls and braked parked robots (policies/detour.py) and follows it")
     detour_cell: float = Field(0.2, gt=0, description="m: cell of the detour's occupancy grid")
     keep_right: float = Field(60.0, ge=0, le=90, description="deg: most a robot turns its preferred "
                               "velocity to `turn_direction` for an oncoming robot ahead (0: off)")
@@ -99,16 +120,21 @@ class PriorityORCA(Policy, name="priority_orca"):
         self.options = options
         self.velocity = VelocitySource(options.velocity, options.tracking)
         self.table = table
-        self.walls = Walls.from_scenario(scenario)
+        self.walls = Walls.from_scenario(scenario, bounds=True)    # the arena edge stops bodies too
         self._flags = np.zeros(table.n_robots, np.int8)
         self.stuck = StuckDetector(table.n_robots, scenario.world.dt, table.nominal_speed[: table.n_robots],
                                    window=options.deadlock_window)
         self._sign = -1.0 if options.turn_direction == "right" else 1.0
         self._break = self._sign * np.radians(options.deadlock_angle)
+        self._angle = np.full(table.n_robots, abs(self._break))
+        self._rng = np.random.default_rng([scenario.seed, 11])
         self.stopped = np.zeros(table.n_robots, bool)
-        robots = scenario.robots
-        self.has_goal = np.array([r.goal is not None for r in robots])
-        self.goal = np.array([r.goal if r.goal is not None else r.position for r in robots], float)
+        goals = Steering(scenario, scenario.world.dt)
+        self.has_goal, self.goal, self.tolerance = goals.has_goal, goals.goal, goals.tolerance
+        # arrived robots stay in the programs, as the lowest priority (see "Parked robots")
+        self.commands_parked = options.parked == "yield"
+        self._yielding = np.zeros(table.n_robots, bool)
+        self._heading = np.radians([r.heading for r in scenario.robots]).astype(float)
         self.planner = DetourPlanner(scenario.world.bounds, self.walls, options.detour_cell,
                                      options.safety_margin + 0.05, options.deadlock_window, scenario.world.dt)
         # The physics integrates positions before it applies the servo's impulse, so the first
@@ -127,26 +153,57 @@ class PriorityORCA(Policy, name="priority_orca"):
         else:
             breaking = self.stuck.update(obs.pos[:nr], preferred.speed, ctx.done)
         vpref = preferred.velocity
+        # `frozen`: arrived robots that are braked (parked: still); `_yielding`: arrived robots
+        # that stay in the programs below everyone else and head back to their goal
+        self._yielding = ctx.done if self.commands_parked else np.zeros(nr, bool)
+        frozen = ctx.done & ~self._yielding
+        if self._yielding.any():
+            vpref = self._home(obs, vpref, ctx.dt)
         if o.detour:
-            vpref, breaking = self._detours(obs, vpref, preferred.speed, breaking, ctx.done)
-        i, j = self._neighbours(obs, ctx.done)
+            vpref, breaking = self._detours(obs, vpref, preferred.speed, breaking, frozen)
+        i, j = self._neighbours(obs, frozen)
         if o.keep_right > 0:
             vpref = self._wall_safe_turn(obs, vpref, self._keep_right(obs, vpref, i, j, ctx.done))
+        # the break is for jams among peers (reciprocal avoidance that holds both still, or a
+        # body that will not make way): a robot held back only by moving higher-priority ones
+        # has only to wait until they have passed
+        breaking = breaking & self._held_by_peers(obs, i, j, ctx.done)
+        if o.deadlock_jitter > 0:
+            start = np.flatnonzero(self.stuck.started)
+            if len(start):
+                draw = self._rng.uniform(-1.0, 1.0, len(start)) * np.radians(o.deadlock_jitter)
+                self._angle[start] = np.clip(abs(self._break) + draw, 0.0, np.pi)
         if breaking.any():
             # the break turns to `turn_direction` where no wall is in the way, else the other side
-            angle = np.where(breaking, abs(self._break), 0.0)
+            angle = np.where(breaking, self._angle, 0.0)
             turned = self._wall_safe_turn(obs, vpref, angle)
             blocked = breaking & np.all(turned == vpref, axis=1)
             if blocked.any():
-                other = self._wall_safe_turn(obs, vpref, np.where(blocked, abs(self._break), 0.0), -1.0)
+                other = self._wall_safe_turn(obs, vpref, np.where(blocked, self._angle, 0.0), -1.0)
                 turned[blocked] = other[blocked]
             vpref = turned
-        velocity, self.stopped = self._solve(obs, vpref, vmax, ctx.done, ctx.dt, i, j)
-        cmd = Command.from_velocity(velocity, preferred.heading)
-        cmd.speed[ctx.done] = 0.0
-        cmd.heading[ctx.done] = preferred.heading[ctx.done]
+        velocity, self.stopped = self._solve(obs, vpref, vmax, frozen, ctx.dt, i, j)
+        # a robot that stands keeps its heading; one still on its way faces its goal
+        cmd = Command.from_velocity(velocity, np.where(ctx.done, self._heading, preferred.heading))
+        cmd.speed[frozen] = 0.0
+        cmd.heading[frozen] = preferred.heading[frozen]
+        self._heading = cmd.heading.copy()
         self._flags = deviation_flags(cmd, preferred, self._flags, ctx.done)
         return cmd, self._flags
+
+    def _home(self, obs, vpref, dt):
+        """Preferred velocities with every yielding arrived robot headed back to its goal: still
+        while it is within its goal tolerance (where it arrived), else back to half of it at
+        nominal speed, at most the rest of the way in one step."""
+        nr, y = self.table.n_robots, self._yielding
+        out = vpref.copy()
+        to_goal = self.goal - obs.pos[:nr]
+        dist = np.hypot(to_goal[:, 0], to_goal[:, 1])
+        away = y & self.has_goal & (dist > self.tolerance)
+        speed = np.minimum(self.table.nominal_speed[:nr], (dist - 0.5 * self.tolerance) / dt)
+        out[y] = 0.0
+        out[away] = to_goal[away] / dist[away, None] * speed[away, None]
+        return out
 
     def _detours(self, obs, vpref, speed, breaking, done):
         """Robots whose deadlock starts now plan a path round what stands still; robots on a
@@ -160,6 +217,20 @@ class PriorityORCA(Policy, name="priority_orca"):
         on_path = np.zeros(nr, bool)
         on_path[list(self.planner.paths)] = True
         return vpref, breaking & ~on_path
+
+    def _held_by_peers(self, obs, i, j, done) -> np.ndarray:
+        """Robots with a body within a metre of free gap that is not a moving robot of higher
+        priority: an active robot of equal or lower priority, an arrived robot, a still obstacle."""
+        nr, t, o = self.table.n_robots, self.table, self.options
+        out = np.zeros(nr, bool)
+        jr = np.minimum(j, nr - 1)
+        gap = np.hypot(*(obs.pos[j] - obs.pos[i]).T) - t.radius[i] - t.radius[j] - o.safety_margin
+        robot = j < nr
+        peer = robot & (done[jr] | (t.priority[j] <= t.priority[i]))
+        still = ~robot & (np.hypot(*obs.vel[j].T) <= MOVING_SPEED)
+        near = (peer | still) & (gap < 1.0)
+        out[i[near]] = True
+        return out
 
     def _keep_right(self, obs, vpref, i, j, done) -> np.ndarray:
         """Angle (rad, >= 0) each robot turns its preferred velocity to `turn_direction`.
@@ -239,7 +310,9 @@ class PriorityORCA(Policy, name="priority_orca"):
         jr = np.minimum(j, nr - 1)
         parked = robot_j & done[jr]
         free = ~robot_j | parked
-        alpha0 = responsibility(t.priority[i], t.priority[j], free, o.split)
+        prio = t.priority.copy()
+        prio[:nr][self._yielding] = -np.inf              # yielding arrived robots: lowest of all
+        alpha0 = responsibility(prio[i], prio[j], free, o.split)
         higher = robot_j & ~free & (alpha0 == 1.0)         # j's new velocity is solved first
         pos = obs.pos + self.lag * obs.vel                  # where the new command takes effect
         rel_pos = pos[j] - pos[i]

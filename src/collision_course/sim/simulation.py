@@ -130,6 +130,8 @@ class Simulation:
     def _set_policy(self, arg: PluginArg) -> None:
         self._policy = resolve(POLICIES, arg, self.context, "adjust")
         self.avoidance_spec = spec_of(arg, self._policy)
+        # arrived robots are braked, unless the policy goes on commanding them (base.Policy)
+        self._brakes_parked = not getattr(self._policy, "commands_parked", False)
 
     # Read-only: collaborators are given at construction (or swapped by replace_plugins), so an
     # assignment from outside is an AttributeError, not a silent patch.
@@ -210,8 +212,9 @@ class Simulation:
         ctx = Context(self.table, self.done, self.dt)
         command, flags = self._call(self.avoidance_spec.kind, k, t, self._policy.adjust,
                                     obs, preferred, forecast, ctx)
-        command = self.kinematics.limit(command, self.done, self.dt)
-        self.heading = np.where(self.done, self.heading, command.heading)
+        braked = self.done if self._brakes_parked else np.zeros(self.nr, bool)
+        command = self.kinematics.limit(command, braked, self.dt)
+        self.heading = np.where(braked, self.heading, command.heading)
         events = self._initial_goals if k == 0 else []
         events = events + self._warning_events(t, forecast) + self._maneuver_events(t, flags)
         events += self._wall_warnings.events(_t(t), forecast, self.table.ids)

@@ -40,8 +40,26 @@ class Walls:
     polygons: tuple[np.ndarray, ...]   # per wall: vertices (CCW) of a polygon, or the 2 segment ends
 
     @classmethod
-    def from_scenario(cls, scenario) -> Walls:
-        a, b, rad, owner, names, polys = [], [], [], [], [], []
+    def from_scenario(cls, scenario, bounds: bool = False) -> Walls:
+        """The scenario's walls; with `bounds`, also the arena's sides where the world has them
+        as walls (`boundary: walls`), as four segments named "bounds" (for a policy that moves
+        robots out of the way and must not push them into the edge of the world)."""
+        a: list[np.ndarray] = []
+        b: list[np.ndarray] = []
+        rad: list[np.ndarray] = []
+        owner: list[np.ndarray] = []
+        names: list[str] = []
+        polys: list[np.ndarray] = []
+        if bounds and scenario.world.boundary == "walls":
+            xmin, ymin, xmax, ymax = scenario.world.bounds
+            c = np.array([(xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)], float)
+            for k in range(4):
+                a.append(c[k][None])
+                b.append(c[(k + 1) % 4][None])
+                rad.append(np.zeros(1))
+                owner.append(np.full(1, len(names)))
+                names.append("bounds")
+                polys.append(np.vstack([c[k], c[(k + 1) % 4]]))
         for k, w in enumerate(scenario.walls):
             pts = np.array(w.points, dtype=float)
             if w.kind == "polygon":
@@ -53,7 +71,7 @@ class Walls:
             a.append(pts)
             b.append(ends)
             rad.append(np.full(len(pts), w.thickness / 2))
-            owner.append(np.full(len(pts), k))
+            owner.append(np.full(len(pts), len(names)))
             names.append(w.id or f"walls[{k}]")
             polys.append(counterclockwise(np.array(w.points, float)) if w.kind == "polygon" else np.array(w.points, float))
         if not names:
