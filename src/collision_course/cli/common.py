@@ -12,6 +12,8 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from rich.progress import TaskID
 
+    from ..scenario.schema import Scenario
+
 from ..errors import PluginError, UserError
 
 
@@ -204,8 +206,31 @@ def long_run_note(sc) -> str | None:
             f"world.duration if that is not what you meant")
 
 
+def long_job_note(command: str, jobs: list[tuple[Scenario, int]], workers: int = 1) -> str | None:
+    """The same warning for a command that runs many scenarios: `jobs` are (scenario, runs of
+    it). One run may be short while a hundred seeds of four policies take the night, so the
+    estimate is the sum over runs, spread over `workers` processes."""
+    if not jobs:
+        return None
+    seconds = sum(run_cost(sc)[2] * runs for sc, runs in jobs) / max(1, workers)
+    if seconds < LONG_RUN_S:
+        return None
+    runs = sum(runs for _, runs in jobs)
+    slowest = max(jobs, key=lambda job: run_cost(job[0])[2])[0]
+    return (f"{command} is {plural(runs, 'run')}, about {seconds / 3600:.1f} hours in all"
+            f"{f' on {workers} workers' if workers > 1 else ''} (the longest is {slowest.name!r}, "
+            f"about {run_cost(slowest)[2] / 60:,.1f} min a run); fewer seeds, a larger world.dt or a "
+            f"shorter world.duration cut it, if that is not what you meant")
+
+
 def warn_long_run(sc) -> None:
     note = long_run_note(sc)
+    if note:
+        warn(note)
+
+
+def warn_long_job(command: str, jobs: list[tuple[Scenario, int]], workers: int = 1) -> None:
+    note = long_job_note(command, jobs, workers)
     if note:
         warn(note)
 

@@ -7,19 +7,20 @@ from ..errors import UserError
 from ..policies import POLICIES
 from ..registry import did_you_mean
 from ..study.recording import prepare_out_dir
-from .common import interruptible, with_examples
+from .common import interruptible, warn_long_job, with_examples
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser("compare", help="run scenarios under several policies and tabulate the metrics")
-    p.add_argument("scenarios", nargs="+", metavar="SCENARIO.yaml")
+    p.add_argument("scenarios", nargs="+", metavar="SCENARIO.yaml",
+                   help="scenario files, or names of shipped examples (`collision-course scenarios`)")
     p.add_argument("--policies", default="none,priority,orca,priority_orca",
                    help="comma-separated avoidance policies (default: %(default)s)")
     p.add_argument("--seeds", type=int, default=1, metavar="N", help="seeds per scenario (default 1)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--force", action="store_true", help="write into a non-empty foreign folder")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
-    with_examples(p, "collision-course compare scenarios/head_on.yaml scenarios/dense_crossing.yaml --out out/cmp",
+    with_examples(p, "collision-course compare head_on dense_crossing --out out/cmp",
                   "collision-course compare scenarios/gen_crossing.yaml --policies none,orca --seeds 5 --out out/cmp5")
     p.set_defaults(func=main)
 
@@ -41,7 +42,9 @@ def main(args) -> int:
     if args.seeds < 1 or args.seeds > 10_000:
         raise UserError(f"--seeds: expected 1 to 10000, got {args.seeds}")
     # each seed re-validates the document with that seed, so generated layouts differ per seed
-    scenarios = [Source.from_path(path) for path in args.scenarios]
+    from .scenarios import resolve_scenario
+    scenarios = [Source.from_path(resolve_scenario(path)) for path in args.scenarios]
+    warn_long_job("compare", [(s.first, len(policies) * args.seeds) for s in scenarios])
     say = None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
     # the folder is checked before any run, and compare.json is valid (and says complete:
     # false) at every moment until the end, so an interrupt or a failing plug-in keeps the runs

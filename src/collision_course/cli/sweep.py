@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ..errors import UserError
 from ..study.sweep import CONNECT_TIMEOUT
-from .common import Bar, interruptible, with_examples
+from .common import Bar, interruptible, warn_long_job, with_examples
 
 
 def add_parser(sub) -> None:
@@ -37,11 +37,29 @@ def main(args) -> int:
     from ..study.sweep_report import summarise
 
     bar = Bar("sweep", "runs")
+
+    def estimate(runs) -> None:
+        """The long-job warning, from one validated run per scenario file and grid point (a
+        grid over world.dt changes the cost; seeds do not). A --resume was warned when the
+        sweep first started."""
+        from ..scenario import scenario_from_data
+        if args.resume:
+            return
+        count: dict[str, int] = {}
+        first: dict[str, dict] = {}
+        for t in runs:
+            key = f"{t.scenario} {sorted(t.params.items())}"
+            count[key] = count.get(key, 0) + 1
+            first.setdefault(key, t.data)
+        jobs = [(scenario_from_data(first[k], k), n) for k, n in count.items()]
+        workers = 1 if args.scheduler else (args.workers or os.cpu_count() or 1)
+        warn_long_job("sweep", jobs, workers)
+
     try:
         with interruptible():
             rows = sweep(args.spec, args.out, workers=args.workers, scheduler=args.scheduler,
                          resume=args.resume, keep_outputs=args.keep_outputs, progress=bar,
-                         force=args.force, connect_timeout=args.connect_timeout)
+                         force=args.force, connect_timeout=args.connect_timeout, on_plan=estimate)
     finally:
         bar.stop()
     grid = sorted({k[6:] for r in rows for k in r if k.startswith("param.")})

@@ -248,9 +248,15 @@ def plan(runs, plugins: list[str], out: Path, resume: bool, keep_outputs: bool) 
 def sweep(spec_path: str | Path, out: str | Path, *, workers: int | None = None,
           scheduler=None, resume: bool = False, keep_outputs: bool = False,
           progress: Callable[[int, int], None] | None = None, force: bool = False,
-          connect_timeout: float = CONNECT_TIMEOUT) -> list[dict]:
-    """Validate the spec, run what is left, and write results.csv and the summary; the rows."""
+          connect_timeout: float = CONNECT_TIMEOUT,
+          on_plan: Callable[[list], None] | None = None) -> list[dict]:
+    """Validate the spec, run what is left, and write results.csv and the summary; the rows.
+
+    `on_plan` sees every run of the spec once it is validated, before the output folder is
+    touched, so the command can say how long they will take before the first one starts."""
     spec, runs = load_spec(spec_path)
+    if on_plan:
+        on_plan(runs)
     out = prepare_out_dir(out, force)
     tasks, done = plan(runs, spec.plugins, out, resume, keep_outputs)
     count = [len(runs) - len(tasks)]
