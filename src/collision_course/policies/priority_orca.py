@@ -32,6 +32,8 @@ both sides), down to the control step, and with no room even then it stops and b
 robots are told is what happens once the servo has taken it: the physics integrates positions
 before it applies the servo's impulse, so the first substep of each control step still runs at
 the old velocity, and the programs are built from the positions at the end of that substep.
+The argument assumes exact states. With noisy sensing (`sensing:` position_noise) the combined
+radius grows by `noise_margin` standard deviations of the sensed relative position.
 
 Liveness (why robots get through, not only apart): ORCA alone jams in symmetric scenes (a
 circle swap packs into a still ring) and slides into pockets in front of bodies that stand.
@@ -77,6 +79,9 @@ class PriorityORCAOptions(Options):
     max_neighbors: int = Field(10, ge=1, le=64, description="nearest neighbours considered per robot")
     safety_margin: float = Field(0.05, ge=0, description="m added to every combined radius: it "
                                  "absorbs the velocity servo's lag and the control period")
+    noise_margin: float = Field(3.0, ge=0, description="standard deviations of the sensed relative "
+                                "position (sqrt 2 x position_noise) added to safety_margin when the "
+                                "sensing is noisy: the programs trust the observation")
     split: Literal["priority", "equal"] = Field("priority", description="how a pair's avoidance is shared")
     max_speed: Literal["top", "nominal"] = Field("top", description="speed disc: max_speed or nominal")
     deadlock_window: float = Field(2.0, gt=0, description="s without progress before a robot counts as stuck")
@@ -134,6 +139,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         # arrived robots stay in the programs, as the lowest priority (see "Parked robots")
         self.commands_parked = options.parked == "yield"
         self._yielding = np.zeros(table.n_robots, bool)
+        self._margin = options.safety_margin
         self._heading = np.radians([r.heading for r in scenario.robots]).astype(float)
         self.planner = DetourPlanner(scenario.world.bounds, self.walls, options.detour_cell,
                                      options.safety_margin + 0.05, options.deadlock_window, scenario.world.dt)
@@ -144,6 +150,7 @@ class PriorityORCA(Policy, name="priority_orca"):
     def adjust(self, obs, preferred, forecast, ctx):
         obs = self.velocity(obs)
         nr, o = self.table.n_robots, self.options
+        self._margin = o.safety_margin + o.noise_margin * np.sqrt(2.0) * (obs.position_noise or 0.0)
         vmax = (self.table.top_speed if o.max_speed == "top" else self.table.nominal_speed)[:nr].copy()
         vmax = np.maximum(vmax, preferred.speed)
         if self.has_goal.any():
@@ -316,7 +323,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         higher = robot_j & ~free & (alpha0 == 1.0)         # j's new velocity is solved first
         pos = obs.pos + self.lag * obs.vel                  # where the new command takes effect
         rel_pos = pos[j] - pos[i]
-        R = t.radius[i] + t.radius[j] + o.safety_margin
+        R = t.radius[i] + t.radius[j] + self._margin
         vel_i = obs.vel[i]
         vel_j = np.where(parked[:, None], 0.0, obs.vel[j])  # parked robots are braked to zero
         wo, wn, wb, ww = self._wall_constraints(pos, dt)
@@ -389,9 +396,9 @@ class PriorityORCA(Policy, name="priority_orca"):
 
     def _wall_constraints(self, pos, dt):
         o, nr = self.options, self.table.n_robots
-        reach = float(self.table.top_speed[:nr].max()) * o.time_horizon_obst + o.safety_margin
+        reach = float(self.table.top_speed[:nr].max()) * o.time_horizon_obst + self._margin
         i, _, gap, normal, _ = self.walls.nearest(pos, self.table.radius, reach, nr)
-        n, b = orca_core.wall_halfplanes(gap - o.safety_margin, normal, o.time_horizon_obst, dt)
+        n, b = orca_core.wall_halfplanes(gap - self._margin, normal, o.time_horizon_obst, dt)
         return i, n, b, np.zeros(len(i))
 
 
