@@ -91,6 +91,21 @@ def test_higher_priority_is_never_delayed_more_than_lower():
     assert all(hi <= lo + 1e-9 for lo, hi in zip(by_level, by_level[1:])), by_level
 
 
+def test_delays_are_ordered_by_priority_in_a_four_way_crossing():
+    """crossing4 of tools/avoidance_matrix.py, seed 6, where levels 1-3 used to be delayed
+    0.76 / 0.30 / 0.33 (the top level more than the middle one)."""
+    doc = {"name": "crossing4", "seed": 6, "world": {"bounds": [-11, -11, 11, 11], "dt": 0.1, "duration": 30},
+           "generate": {"kind": "crossing", "streams": 4, "angle": 90.0, "per_stream": 6, "spacing": 1.0,
+                        "distance": 3.0, "robot_radius": 0.25, "jitter": 0.2, "priority": "levels"},
+           "predictor": {"kind": "cpa", "horizon": 3.0}, "avoidance": {"kind": "priority_orca"}}
+    sim, contacts, m = _run(doc)
+    assert contacts == [] and m["success"] is True
+    prio = sim.table.priority[: sim.nr]
+    extra = np.array([m["per_robot"][r]["extra_time_ratio"] for r in sim.table.ids[: sim.nr]])
+    by_level = [extra[prio == p].mean() for p in sorted(set(prio))]
+    assert all(hi <= lo for lo, hi in zip(by_level, by_level[1:])), by_level
+
+
 def test_parked_robots_make_way_for_the_last_of_opposing_corridor_flows():
     """Opposing flows in a walled corridor: the last robots meet the first ones, arrived on
     their goals; those step aside (the lowest priority of all) where, parked for good, they
