@@ -17,7 +17,10 @@ class StuckDetector:
     """Who is deadlocked (sim/liveness.py's rule) and whose break is active this step."""
 
     def __init__(self, n: int, dt: float, nominal: np.ndarray, window: float = DEADLOCK_WINDOW,
-                 fraction: float = DEADLOCK_FRACTION, hold: float = 1.5):
+                 fraction: float = DEADLOCK_FRACTION, hold: float = 1.5, forget: bool = False):
+        # forget: after a break the robot is judged again only once a whole window has passed
+        # (a robot that a break has turned away from its goal is otherwise stuck at once)
+        self.forget = forget
         self.window = ProgressWindow(n, dt, nominal, window, fraction)
         self.hold_steps = max(1, int(round(hold / dt)))
         self.until = np.zeros(n, np.int64)
@@ -33,7 +36,7 @@ class StuckDetector:
         start = self.stuck & (self.until <= self.step)
         self.started = start
         self.until = np.where(start, self.step + self.hold_steps, self.until)
-        self.window.restart(np.flatnonzero(start))      # a fresh window after each break
+        self.window.restart(np.flatnonzero(start), self.forget)   # a fresh window after each break
         return (self.until > self.step) & ~done
 
 

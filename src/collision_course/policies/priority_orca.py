@@ -128,7 +128,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         self.walls = Walls.from_scenario(scenario, bounds=True)    # the arena edge stops bodies too
         self._flags = np.zeros(table.n_robots, np.int8)
         self.stuck = StuckDetector(table.n_robots, scenario.world.dt, table.nominal_speed[: table.n_robots],
-                                   window=options.deadlock_window)
+                                   window=options.deadlock_window, forget=True)
         self._sign = -1.0 if options.turn_direction == "right" else 1.0
         self._break = self._sign * np.radians(options.deadlock_angle)
         self._angle = np.full(table.n_robots, abs(self._break))

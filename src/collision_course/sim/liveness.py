@@ -57,7 +57,8 @@ class ProgressWindow:
             progress = np.hypot(*(value - oldest).T)
         return (progress < self.need) & wants & ~np.isnan(progress)
 
-    def restart(self, rows: np.ndarray) -> None:
-        """A fresh window for these robots (after a deadlock break has been started)."""
+    def restart(self, rows: np.ndarray, forget: bool = False) -> None:
+        """A fresh window for these robots (after a deadlock break has been started): progress
+        counted from now on, or (`forget`) no judgement at all until a whole window has passed."""
         if self.history is not None:
-            self.history[:, rows] = self.history[(self.k - 1) % self.size, rows]
+            self.history[:, rows] = np.nan if forget else self.history[(self.k - 1) % self.size, rows]
