@@ -129,6 +129,17 @@ def test_acceleration_limit_ramps_speed():
     assert kin.limit(stop, np.array([True]), 0.1).speed[0] == 0.0     # parked on arrival at once
 
 
+def test_braked_robots_stop_whatever_the_policy_commands_even_without_limits():
+    from collision_course.sim.kinematics import Kinematics
+    sc = make(scenario_dict(robots=[robot("a", (0.0, 0.0), 0), robot("b", (0.0, 3.0), 0)]))
+    kin = Kinematics(sc)
+    assert not kin.active
+    cmd = Command(np.array([0.0, 1.0]), np.array([1.0, 1.0]))
+    out = kin.limit(cmd, np.array([True, False]), 0.1)
+    assert out.speed.tolist() == [0.0, 1.0] and cmd.speed.tolist() == [1.0, 1.0]   # a copy
+    assert kin.limit(cmd, np.array([False, False]), 0.1) is cmd                   # nothing to brake
+
+
 def one_step(robots, pos, vel, pairs, walls=(), **options):
     """One `adjust` of `priority` on a hand-made observation; preferred = the current velocities."""
     sc = make(scenario_dict(robots=robots, walls=list(walls)))

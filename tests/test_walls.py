@@ -88,3 +88,16 @@ def test_predictor_none_warns_of_nothing():
                         walls=[DOOR], predictor={"kind": "none"})
     sim = Simulation(make(doc)).run()
     assert not [e for e in sim.events if e["type"] == "warning"]
+
+
+def test_the_arena_sides_are_walls_only_when_asked_and_where_the_world_has_them():
+    doc = scenario_dict(walls=[DOOR])
+    plain, sided = Walls.from_scenario(make(doc)), Walls.from_scenario(make(doc), bounds=True)
+    assert plain.names == ("door",)
+    assert sided.names == ("bounds",) * 4 + ("door",) and sided.n_segments == 5
+    xmin, ymin, xmax, ymax = doc["world"]["bounds"]
+    # a body 0.1 m inside the right edge: 0.1 m minus its radius from the "bounds" side
+    body, wall, gap, _, _ = sided.nearest(np.array([[xmax - 0.1, 0.0]]), np.array([0.05]), 0.5)
+    assert [sided.names[w] for w in wall] == ["bounds"] and gap[0] == pytest.approx(0.05)
+    doc["world"]["boundary"] = "open"
+    assert Walls.from_scenario(make(doc), bounds=True).names == ("door",)
