@@ -34,3 +34,23 @@ def test_quick_matrix_writes_the_table(tmp_path):
     assert sum(r["rr"] for r in passive) > 0               # the swaps do collide without avoidance
     assert all(r["rr"] == r["rw"] == 0 and r["success"] for r in ours)
     assert set(ours[1]["levels"]) == {"1.0", "2.0", "3.0"}   # per-level extra time, three levels
+
+
+def test_combine_merges_runs_of_one_seed_set_and_puts_sets_side_by_side(tmp_path):
+    tool = _tool()
+
+    def row(policy, seed, rr):
+        return {"family": "f", "policy": policy, "seed": seed, "rr": rr, "ro": 0, "rw": 0, "success": True,
+                "arrived": 2, "robots": 2, "levels": {"1.0": 0.1}, "deadlocks": 0, "stuck_at_end": 0,
+                "wall_s": 1.0, "infeasible": []}
+    paths = []
+    for name, policy, seeds, rr in (("a", "orca", [0, 1], 3), ("b", "priority_orca", [0, 1], 0),
+                                     ("c", "orca", [5, 6], 4)):
+        p = tmp_path / f"{name}.json"
+        p.write_text(json.dumps({"seeds": seeds, "rows": [row(policy, s, rr) for s in seeds]}))
+        paths.append(str(p))
+    text = tool.combine(paths, tmp_path / "c.md")
+    lines = [x for x in text.splitlines() if x.startswith("| f |")]
+    assert len(lines) == 3                               # one row per (family, policy, set): no duplicates
+    assert lines[0].startswith("| f | orca | 0-1 | 6 |") and lines[1].startswith("| f | orca | 5-6 | 8 |")
+    assert lines[2].startswith("| f | priority_orca | 0-1 | 0 |")

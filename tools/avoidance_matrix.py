@@ -190,7 +190,8 @@ def misses(rows: list[dict]) -> list[str]:
 
 def combine(paths: list[str], out: Path) -> str:
     """The tables of several runs of this tool (e.g. seeds 0-9 and 100-109), side by side:
-    each (family, policy) gets one row per seed set, adjacent."""
+    each (family, policy) gets one row per seed set, adjacent. Runs of the same seed set (say,
+    one per policy) are merged into that set's rows."""
     rows, sets = [], []
     for path in paths:
         data = json.loads(Path(path).read_text())
@@ -202,6 +203,7 @@ def combine(paths: list[str], out: Path) -> str:
         rows += [dict(r, set=labels[0] if contiguous else str(r["seed"]),
                       levels={float(k): v for k, v in r["levels"].items()}) for r in data["rows"]]
     fams = list(dict.fromkeys(r["family"] for r in rows))
+    sets = list(dict.fromkeys(sets))        # several runs of one seed set (other policies) merge
     md = table(rows, fams, [], sets)
     misses_by_set = []
     for label in sets:
