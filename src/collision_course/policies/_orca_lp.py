@@ -68,67 +68,72 @@ def nearest_feasible(vpref, c0, vmax, N, B, mask):
     dist = np.empty(K)
     hint = np.full(1, -1, np.int64)
     for m in range(M):
-        n, b = N[m], B[m]
-        px, py = vpref[m, 0], vpref[m, 1]
-        vm = vmax[m]
-        vlim = vm * (1 + 1e-9) + EPS
         count = 0
         for k in range(K):
             if mask[m, k]:
                 lines[count] = k
                 count += 1
-        hint[0] = -1
-        best_cost, best_idx = np.inf, 0
-        bx, by = c0[m, 0], c0[m, 1]
-        # 0: the preferred velocity clipped to the disc
-        dx, dy = bx - px, by - py
-        cost = dx * dx + dy * dy
-        good, hint[0] = _feasible(bx, by, vlim, n, b, lines, count, hint)
-        if good:
-            best_cost = cost
-        # one line: projection and the two circle crossings
-        for q in range(count):
-            k = lines[q]
-            nx, ny, bk = n[k, 0], n[k, 1], b[k]
-            s = bk - (nx * px + ny * py)
-            dist[k] = s * s
-            best_cost, best_idx, bx, by = _offer(px + s * nx, py + s * ny, 1 + k, px, py, best_cost, best_idx,
-                                                 bx, by, vlim, n, b, lines, count, hint)
-            if abs(bk) <= vm:
-                half = math.sqrt(max(vm * vm - bk * bk, 0.0))
-                fx, fy = bk * nx, bk * ny
-                tx, ty = -ny, nx
-                for sign in range(2):
-                    if sign == 0:
-                        x, y, idx = fx + half * tx, fy + half * ty, 1 + K + k
-                    else:
-                        x, y, idx = fx - half * tx, fy - half * ty, 1 + 2 * K + k
-                    best_cost, best_idx, bx, by = _offer(x, y, idx, px, py, best_cost, best_idx, bx, by,
-                                                         vlim, n, b, lines, count, hint)
-        # line pairs, nearest lines first; a crossing is no nearer than its farther line
-        for q in range(count):                 # insertion sort: K is small, and numba's
-            order[q] = lines[q]                # argsort would triple the first compile
-            u = q
-            while u > 0 and dist[order[u - 1]] > dist[order[u]]:
-                order[u - 1], order[u] = order[u], order[u - 1]
-                u -= 1
-        for u in range(1, count):
-            far = order[u]
-            if dist[far] > best_cost * (1 + 1e-9) + 1e-300:
-                break
-            for w in range(u):
-                a, c = order[w], far
-                if a > c:
-                    a, c = c, a
-                nkx, nky, nlx, nly, bk, bl = n[a, 0], n[a, 1], n[c, 0], n[c, 1], b[a], b[c]
-                det = nkx * nly - nky * nlx
-                if not abs(det) > 1e-9:
-                    continue
-                x = (bk * nly - bl * nky) / det
-                y = (nkx * bl - nlx * bk) / det
-                idx = 1 + 3 * K + a * K - a * (a + 1) // 2 + (c - a - 1)
+        out[m, 0], out[m, 1], ok[m] = nearest_one(vpref[m, 0], vpref[m, 1], c0[m, 0], c0[m, 1], vmax[m],
+                                                  N[m], B[m], K, lines, count, order, dist, hint)
+    return out, ok
+
+
+@njit(cache=True)
+def nearest_one(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist, hint):
+    """One robot's program: lines[:count] index its real rows of n, b (K rows, K >= count;
+    the candidate order, hence the first of equals, does not depend on K). order, dist and
+    hint are scratch of K, K and 1 entries. Returns the velocity and whether it had room."""
+    vlim = vm * (1 + 1e-9) + EPS
+    hint[0] = -1
+    best_cost, best_idx = np.inf, 0
+    bx, by = c0x, c0y
+    # 0: the preferred velocity clipped to the disc
+    dx, dy = bx - px, by - py
+    cost = dx * dx + dy * dy
+    good, hint[0] = _feasible(bx, by, vlim, n, b, lines, count, hint)
+    if good:
+        best_cost = cost
+    # one line: projection and the two circle crossings
+    for q in range(count):
+        k = lines[q]
+        nx, ny, bk = n[k, 0], n[k, 1], b[k]
+        s = bk - (nx * px + ny * py)
+        dist[k] = s * s
+        best_cost, best_idx, bx, by = _offer(px + s * nx, py + s * ny, 1 + k, px, py, best_cost, best_idx,
+                                             bx, by, vlim, n, b, lines, count, hint)
+        if abs(bk) <= vm:
+            half = math.sqrt(max(vm * vm - bk * bk, 0.0))
+            fx, fy = bk * nx, bk * ny
+            tx, ty = -ny, nx
+            for sign in range(2):
+                if sign == 0:
+                    x, y, idx = fx + half * tx, fy + half * ty, 1 + K + k
+                else:
+                    x, y, idx = fx - half * tx, fy - half * ty, 1 + 2 * K + k
                 best_cost, best_idx, bx, by = _offer(x, y, idx, px, py, best_cost, best_idx, bx, by,
                                                      vlim, n, b, lines, count, hint)
-        out[m, 0], out[m, 1] = bx, by
-        ok[m] = best_cost < np.inf
-    return out, ok
+    # line pairs, nearest lines first; a crossing is no nearer than its farther line
+    for q in range(count):                 # insertion sort: K is small, and numba's
+        order[q] = lines[q]                # argsort would triple the first compile
+        u = q
+        while u > 0 and dist[order[u - 1]] > dist[order[u]]:
+            order[u - 1], order[u] = order[u], order[u - 1]
+            u -= 1
+    for u in range(1, count):
+        far = order[u]
+        if dist[far] > best_cost * (1 + 1e-9) + 1e-300:
+            break
+        for w in range(u):
+            a, c = order[w], far
+            if a > c:
+                a, c = c, a
+            nkx, nky, nlx, nly, bk, bl = n[a, 0], n[a, 1], n[c, 0], n[c, 1], b[a], b[c]
+            det = nkx * nly - nky * nlx
+            if not abs(det) > 1e-9:
+                continue
+            x = (bk * nly - bl * nky) / det
+            y = (nkx * bl - nlx * bk) / det
+            idx = 1 + 3 * K + a * K - a * (a + 1) // 2 + (c - a - 1)
+            best_cost, best_idx, bx, by = _offer(x, y, idx, px, py, best_cost, best_idx, bx, by,
+                                                 vlim, n, b, lines, count, hint)
+    return bx, by, best_cost < np.inf

@@ -82,6 +82,12 @@ def pack(owner: np.ndarray, n: np.ndarray, b: np.ndarray, weight: np.ndarray, m:
     return N, B, W, mask
 
 
+def clipped(vpref, vmax):
+    """The preferred velocity clipped to the speed disc: candidate 0 of every program."""
+    speed = np.hypot(vpref[:, 0], vpref[:, 1])
+    return vpref * np.minimum(1.0, vmax / np.maximum(speed, 1e-300))[:, None]
+
+
 def best(vpref, vmax, N, B, mask):
     """Nearest feasible candidate per robot, and whether one exists.
 
@@ -92,11 +98,34 @@ def best(vpref, vmax, N, B, mask):
     """
     vpref = np.ascontiguousarray(vpref, dtype=np.float64)
     vmax = np.ascontiguousarray(vmax, dtype=np.float64)
-    speed = np.hypot(vpref[:, 0], vpref[:, 1])
-    c0 = vpref * np.minimum(1.0, vmax / np.maximum(speed, 1e-300))[:, None]
+    c0 = clipped(vpref, vmax)
     if B.shape[1] == 0:
         return c0, np.hypot(c0[:, 0], c0[:, 1]) <= vmax * (1 + 1e-9) + EPS
     from ._orca_lp import nearest_feasible  # numba is imported (and compiled) on first use only
     return nearest_feasible(vpref, c0, vmax, np.ascontiguousarray(N, dtype=np.float64),
                             np.ascontiguousarray(B, dtype=np.float64),
                             np.ascontiguousarray(mask, dtype=np.bool_))
+
+
+def solve_waves(i, j, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j, walls,
+                vpref, vmax, done, tau: float, tau_min: float, dt: float):
+    """priority_orca's whole solve (waves, programs, horizon halving, stops) in one compiled call.
+
+    Pairs (i, j) of robot i and neighbour j (clipped to robot indices: j only counts where
+    robot_j) with their per-pair arrays, walls as (owner, n, b), per robot vpref, vmax, done;
+    every robot starts at horizon `tau`, halved down to `tau_min` before it stops. Returns
+    (velocity, stopped, tau). The rules are priority_orca._solve's; _orca_waves.py says why
+    the kernel returns what the per-wave numpy programs returned, bit for bit.
+    """
+    from ._orca_waves import solve_waves as kernel  # numba is imported (and compiled) on first use only
+
+    f8, b1, i8 = np.float64, np.bool_, np.int64
+    vpref = np.ascontiguousarray(vpref, dtype=f8)
+    vmax = np.ascontiguousarray(vmax, dtype=f8)
+    wo, wn, wb = walls
+    c = np.ascontiguousarray
+    return kernel(c(i, dtype=i8), c(j, dtype=i8), c(robot_j, dtype=b1), c(free, dtype=b1), c(higher, dtype=b1),
+                  c(alpha0, dtype=f8), c(rel_pos, dtype=f8).reshape(-1, 2), c(R, dtype=f8),
+                  c(vel_i, dtype=f8).reshape(-1, 2), c(vel_j, dtype=f8).reshape(-1, 2),
+                  c(wo, dtype=i8), c(wn, dtype=f8).reshape(-1, 2), c(wb, dtype=f8),
+                  vpref, clipped(vpref, vmax), vmax, c(done, dtype=b1), float(tau), float(tau_min), float(dt))

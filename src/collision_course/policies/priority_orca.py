@@ -246,54 +246,11 @@ class PriorityORCA(Policy, name="priority_orca"):
         R = t.radius[i] + t.radius[j] + o.safety_margin
         vel_i = obs.vel[i]
         vel_j = np.where(parked[:, None], 0.0, obs.vel[j])  # parked robots are braked to zero
-        wo, wn, wb, ww = self._wall_constraints(pos, dt)
-        tau = np.full(nr, o.time_horizon)
-        tau_min = min(dt, o.time_horizon)
-        stopped = np.zeros(nr, bool)
-        while True:
-            velocity = np.zeros((nr, 2))
-            halted = robot_j & stopped[jr]
-            live = ~done & ~stopped
-            wave = _waves(i, jr, higher & ~halted & live[i], nr)
-            pair_tau = np.where(robot_j & ~free & ~halted & ~higher, np.minimum(tau[i], tau[jr]), tau[i])
-            bad = []
-            for w in range(int(wave[live].max()) + 1 if live.any() else 0):
-                rows = np.flatnonzero(live & (wave == w))
-                known = halted | higher                     # j's velocity this step is known
-                v_other = np.where(halted[:, None], 0.0, np.where(higher[:, None], velocity[jr], vel_j))
-                alpha = np.where(known, 1.0, alpha0)
-                v, ok = self._program(rows, i, alpha, rel_pos, vel_i - v_other, R, vel_i, pair_tau,
-                                      (wo, wn, wb, ww), vpref, vmax, dt)
-                velocity[rows] = np.where(ok[:, None], v, 0.0)
-                bad.append(rows[~ok])
-            bad = np.concatenate(bad) if bad else np.empty(0, np.int64)
-            if not len(bad):
-                break
-            shrink = tau[bad] > tau_min * (1 + 1e-9)
-            tau[bad[shrink]] = np.maximum(tau[bad[shrink]] / 2, tau_min)
-            stopped[bad[~shrink]] = True
-        self.tau = tau
+        wo, wn, wb, _ = self._wall_constraints(pos, dt)
+        velocity, stopped, self.tau = orca_core.solve_waves(
+            i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j, (wo, wn, wb), vpref, vmax, done,
+            o.time_horizon, min(dt, o.time_horizon), dt)
         return velocity, stopped
-
-    def _program(self, rows, i, alpha, rel_pos, rel_vel, R, v_self, tau, walls, vpref, vmax, dt):
-        """The ORCA programs of robots `rows` (sorted): velocities and whether each had room."""
-        nr, o = self.table.n_robots, self.options
-        solve_me = np.zeros(nr, bool)
-        solve_me[rows] = True
-        keep = (alpha > 0) & solve_me[i]
-        n, b = orca_core.pair_halfplanes(rel_pos[keep], rel_vel[keep], R[keep], v_self[keep],
-                                         alpha[keep], tau[keep], dt)
-        wo, wn, wb, ww = walls
-        wk = solve_me[wo]
-        owner = np.concatenate((i[keep], wo[wk]))
-        order = np.argsort(owner, kind="stable")
-        slot = np.full(nr, -1)
-        slot[rows] = np.arange(len(rows))
-        N, B, W, mask = orca_core.pack(slot[owner[order]], np.concatenate((n, wn[wk]))[order],
-                                       np.concatenate((b, wb[wk]))[order],
-                                       np.concatenate((np.ones(len(n)), ww[wk]))[order],
-                                       len(rows), o.max_neighbors)
-        return orca_core.best(vpref[rows], vmax[rows], N, B, mask)
 
     def _neighbours(self, obs, done):
         """(i, j) for each active robot i and its nearest bodies within neighbor_dist, made
@@ -324,13 +281,8 @@ class PriorityORCA(Policy, name="priority_orca"):
 
 def _waves(i: np.ndarray, j: np.ndarray, edge: np.ndarray, n: int) -> np.ndarray:
     """Wave of each robot: 0 without higher-priority neighbours (edges i <- j), else one more
-    than the latest of theirs. Priorities are strict along edges, so there are no cycles."""
-    wave = np.zeros(n, np.int64)
-    src, dst = j[edge], i[edge]
-    for _ in range(n):
-        new = wave.copy()
-        np.maximum.at(new, dst, wave[src] + 1)
-        if np.array_equal(new, wave):
-            break
-        wave = new
-    return wave
+    than the latest of theirs. Priorities are strict along edges, so there are no cycles.
+    (The solver computes them inside its kernel; this is that same function, for callers.)"""
+    from ._orca_waves import _waves as kernel
+    return kernel(np.ascontiguousarray(i, np.int64), np.ascontiguousarray(j, np.int64),
+                  np.ascontiguousarray(edge, np.bool_), int(n))[0]

@@ -1,0 +1,240 @@
+"""Compiled kernel of priority_orca's solver: waves, per-robot ORCA programs and the retries
+(halve the horizon, then stop) for all robots in one call.
+
+Why a kernel: the numpy version built every wave's half-planes, masked all pairs and packed
+the constraints into padded arrays once per wave and again for every retry pass: about 18
+such calls a step on the dense bench world, each touching every pair. Here each robot's
+program is built straight into O(K) scratch from its own rows (pairs grouped by robot once),
+and a retry pass solves again only the robots whose program can have changed:
+- the robot itself was bad (its horizon was halved);
+- a neighbour's horizon or stopped state changed (the pair's horizon, share and velocity
+  depend on them);
+- a higher-priority neighbour's new velocity changed in this pass (robots are visited in
+  wave order, so it is final by then).
+Every other robot's program is the same as in the previous pass, bit for bit, so its answer
+is too. Should the higher-priority edges ever form a cycle (they cannot while priorities are
+strict along them), the waves do not settle and every pass solves every robot from zero
+velocities, as the numpy version did.
+
+Same formulas in the same order as orca_core.pair_halfplanes (no fastmath, no contraction:
+numba leaves IEEE operations as written), the constraints of each robot in the order the
+numpy version packed them (its pairs in input order, then its walls), and the same program
+(_orca_lp.nearest_one), so the velocities are identical to the last bit
+(tests/test_orca_waves.py checks this against the numpy version on random inputs).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ._orca_lp import nearest_one
+
+
+@njit(cache=True)
+def _group(owner, n):
+    """Stable counting sort of rows by owner: start (n + 1) and the rows in that order."""
+    start = np.zeros(n + 1, np.int64)
+    for q in range(len(owner)):
+        start[owner[q] + 1] += 1
+    for r in range(n):
+        start[r + 1] += start[r]
+    fill = start[:n].copy()
+    rows = np.empty(len(owner), np.int64)
+    for q in range(len(owner)):
+        rows[fill[owner[q]]] = q
+        fill[owner[q]] += 1
+    return start, rows
+
+
+@njit(cache=True)
+def _halfplane(px, py, rvx, rvy, R, vsx, vsy, alpha, tau, dt):
+    """orca_core.pair_halfplanes for one pair, operation for operation: (nx, ny, b)."""
+    dist_sq = px * px + py * py
+    R_sq = R * R
+    apart = dist_sq > R_sq
+    inv = 1.0 / tau if apart else 1.0 / dt
+    wx = rvx - inv * px
+    wy = rvy - inv * py
+    w_len_sq = wx * wx + wy * wy
+    dot1 = wx * px + wy * py
+    if (not apart) or (dot1 < 0 and dot1 * dot1 > R_sq * w_len_sq):
+        w_len = math.sqrt(max(w_len_sq, 1e-300))
+        nx = wx / w_len
+        ny = wy / w_len
+        s = R * inv - w_len
+        ux = s * nx
+        uy = s * ny
+    else:
+        leg = math.sqrt(max(dist_sq - R_sq, 0.0))
+        if px * wy - py * wx > 0:
+            dx = px * leg - py * R
+            dy = px * R + py * leg
+        else:
+            dx = -(px * leg + py * R)
+            dy = -(-px * R + py * leg)
+        d_sq = max(dist_sq, 1e-300)
+        dx = dx / d_sq
+        dy = dy / d_sq
+        proj = rvx * dx + rvy * dy
+        ux = proj * dx - rvx
+        uy = proj * dy - rvy
+        nx = -dy
+        ny = dx
+    pointx = vsx + alpha * ux
+    pointy = vsy + alpha * uy
+    return nx, ny, nx * pointx + ny * pointy
+
+
+@njit(cache=True)
+def _waves(i, j, edge, n):
+    """priority_orca._waves (Jacobi sweeps to the fixed point, at most n), and whether it settled."""
+    wave = np.zeros(n, np.int64)
+    new = np.zeros(n, np.int64)
+    for _ in range(n):
+        new[:] = wave
+        for q in range(len(i)):
+            if edge[q] and wave[j[q]] + 1 > new[i[q]]:
+                new[i[q]] = wave[j[q]] + 1
+        same = True
+        for r in range(n):
+            if new[r] != wave[r]:
+                same = False
+                break
+        if same:
+            return wave, True
+        wave[:] = new
+    return wave, n == 0
+
+
+@njit(cache=True)
+def _same(a, b):
+    """Bitwise equality of two floats as far as later arithmetic can tell (signed zeros too)."""
+    return a == b and math.copysign(1.0, a) == math.copysign(1.0, b)
+
+
+@njit(cache=True)
+def solve_waves(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j,
+                wo, wn, wb, vpref, c0, vmax, done, tau0, tau_min, dt):
+    """(velocity, stopped, tau) of priority_orca._solve's loop; see the module doc.
+
+    Pairs (i, jr) with the preamble's per-pair arrays; walls as rows (wo, wn, wb) of robot wo;
+    per robot vpref, c0 (vpref clipped to the disc, as orca_core.best computes it), vmax, done.
+    """
+    nr = len(vmax)
+    P = len(i)
+    pstart, prow = _group(i, nr)
+    wstart, wrow = _group(wo, nr)
+    cap = 1
+    for r in range(nr):
+        c = pstart[r + 1] - pstart[r] + wstart[r + 1] - wstart[r]
+        if c > cap:
+            cap = c
+    n = np.zeros((cap, 2))
+    b = np.zeros(cap)
+    lines = np.arange(cap)
+    order = np.empty(cap, np.int64)
+    dist = np.empty(cap)
+    hint = np.full(1, -1, np.int64)
+
+    tau = np.full(nr, tau0)
+    stopped = np.zeros(nr, np.bool_)
+    velocity = np.zeros((nr, 2))
+    ok = np.ones(nr, np.bool_)
+    live = np.zeros(nr, np.bool_)
+    dirty = np.zeros(nr, np.bool_)
+    changed = np.zeros(nr, np.bool_)
+    moved = np.zeros(nr, np.bool_)          # horizon or stopped state changed after a pass
+    halted = np.zeros(P, np.bool_)
+    edge = np.zeros(P, np.bool_)
+    new_v = np.zeros((nr, 2))
+    new_ok = np.zeros(nr, np.bool_)
+    for r in range(nr):
+        dirty[r] = not done[r]
+    while True:
+        for r in range(nr):
+            live[r] = not done[r] and not stopped[r]
+        for q in range(P):
+            halted[q] = robot_j[q] and stopped[jr[q]]
+            edge[q] = higher[q] and not halted[q] and live[i[q]]
+        wave, settled = _waves(i, jr, edge, nr)
+        if not settled:                       # the numpy version's pass, from scratch
+            velocity[:] = 0.0
+            for r in range(nr):
+                dirty[r] = live[r]
+        top = -1
+        for r in range(nr):
+            if live[r] and wave[r] > top:
+                top = wave[r]
+        wstart_, wrows = _group(np.where(live, wave, top + 1), top + 2)
+        changed[:] = False
+        for w in range(top + 1):
+            for t in range(wstart_[w], wstart_[w + 1]):
+                r = wrows[t]
+                need = dirty[r]
+                if not need:
+                    for u in range(pstart[r], pstart[r + 1]):
+                        q = prow[u]
+                        if higher[q] and not halted[q] and changed[jr[q]]:
+                            need = True
+                            break
+                if not need:
+                    continue
+                cnt = 0
+                for u in range(pstart[r], pstart[r + 1]):
+                    q = prow[u]
+                    known = halted[q] or higher[q]
+                    alpha = 1.0 if known else alpha0[q]
+                    if not alpha > 0:
+                        continue
+                    if halted[q]:
+                        ox, oy = 0.0, 0.0
+                    elif higher[q]:
+                        ox, oy = velocity[jr[q], 0], velocity[jr[q], 1]
+                    else:
+                        ox, oy = vel_j[q, 0], vel_j[q, 1]
+                    if robot_j[q] and not free[q] and not halted[q] and not higher[q]:
+                        ptau = min(tau[r], tau[jr[q]])
+                    else:
+                        ptau = tau[r]
+                    n[cnt, 0], n[cnt, 1], b[cnt] = _halfplane(
+                        rel_pos[q, 0], rel_pos[q, 1], vel_i[q, 0] - ox, vel_i[q, 1] - oy, R[q],
+                        vel_i[q, 0], vel_i[q, 1], alpha, ptau, dt)
+                    cnt += 1
+                for u in range(wstart[r], wstart[r + 1]):
+                    k = wrow[u]
+                    n[cnt, 0], n[cnt, 1], b[cnt] = wn[k, 0], wn[k, 1], wb[k]
+                    cnt += 1
+                vx, vy, good = nearest_one(vpref[r, 0], vpref[r, 1], c0[r, 0], c0[r, 1], vmax[r],
+                                           n, b, cap, lines, cnt, order, dist, hint)
+                if not good:
+                    vx, vy = 0.0, 0.0
+                new_v[r, 0], new_v[r, 1], new_ok[r] = vx, vy, good
+                dirty[r] = True               # marks this wave's solved robots until committed
+            # commit after the wave: robots of one wave read only earlier waves' velocities
+            for t in range(wstart_[w], wstart_[w + 1]):
+                r = wrows[t]
+                if dirty[r]:
+                    changed[r] = not (_same(new_v[r, 0], velocity[r, 0]) and _same(new_v[r, 1], velocity[r, 1]))
+                    velocity[r, 0], velocity[r, 1], ok[r] = new_v[r, 0], new_v[r, 1], new_ok[r]
+                    dirty[r] = False
+        any_bad = False
+        moved[:] = False
+        for r in range(nr):
+            if live[r] and not ok[r]:
+                any_bad = True
+                moved[r] = True
+                if tau[r] > tau_min * (1 + 1e-9):
+                    tau[r] = max(tau[r] / 2, tau_min)
+                else:
+                    stopped[r] = True
+                    velocity[r, 0], velocity[r, 1] = 0.0, 0.0
+        if not any_bad:
+            break
+        for r in range(nr):
+            dirty[r] = moved[r]
+        for q in range(P):
+            if robot_j[q] and moved[jr[q]]:
+                dirty[i[q]] = True
+    return velocity, stopped, tau
