@@ -13,8 +13,8 @@ and a retry pass solves again only the robots whose program can have changed:
   wave order, so it is final by then).
 Every other robot's program is the same as in the previous pass, bit for bit, so its answer
 is too. Should the higher-priority edges ever form a cycle (they cannot while priorities are
-strict along them), the waves do not settle and every pass solves every robot from zero
-velocities, as the numpy version did.
+strict along them), the waves do not settle and that pass and all later ones solve every
+robot from zero velocities, as the numpy version did.
 
 Same formulas in the same order as orca_core.pair_halfplanes (no fastmath, no contraction:
 numba leaves IEEE operations as written), the constraints of each robot in the order the
@@ -152,6 +152,7 @@ def solve_waves(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j,
     new_ok = np.zeros(nr, np.bool_)
     for r in range(nr):
         dirty[r] = not done[r]
+    scratch = False
     while True:
         for r in range(nr):
             live[r] = not done[r] and not stopped[r]
@@ -159,7 +160,8 @@ def solve_waves(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j,
             halted[q] = robot_j[q] and stopped[jr[q]]
             edge[q] = higher[q] and not halted[q] and live[i[q]]
         wave, settled = _waves(i, jr, edge, nr)
-        if not settled:                       # the numpy version's pass, from scratch
+        scratch = scratch or not settled      # answers of an unsettled pass are no cache
+        if scratch:                           # the numpy version's pass, from zero velocities
             velocity[:] = 0.0
             for r in range(nr):
                 dirty[r] = live[r]

@@ -1,0 +1,167 @@
+"""priority_orca's compiled solver (orca_core.solve_waves) against the numpy loop it replaced.
+
+The oracle below is the former body of PriorityORCA._solve and _program: wave by wave, every
+wave's half-planes built and packed as arrays, the batched program solved, and every retry
+pass (halved horizons, stopped robots) made again from scratch. The kernel must give the
+same velocities, stopped set and horizons, bit for bit (signed zeros included).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from collision_course.policies import orca_core
+from collision_course.policies.priority_orca import _waves, responsibility
+
+
+def _numpy_waves(i, j, edge, n):
+    wave = np.zeros(n, np.int64)
+    src, dst = j[edge], i[edge]
+    for _ in range(n):
+        new = wave.copy()
+        np.maximum.at(new, dst, wave[src] + 1)
+        if np.array_equal(new, wave):
+            break
+        wave = new
+    return wave
+
+
+def _program(rows, nr, k_max, i, alpha, rel_pos, rel_vel, R, v_self, tau, walls, vpref, vmax, dt):
+    solve_me = np.zeros(nr, bool)
+    solve_me[rows] = True
+    keep = (alpha > 0) & solve_me[i]
+    n, b = orca_core.pair_halfplanes(rel_pos[keep], rel_vel[keep], R[keep], v_self[keep],
+                                     alpha[keep], tau[keep], dt)
+    wo, wn, wb = walls
+    wk = solve_me[wo]
+    owner = np.concatenate((i[keep], wo[wk]))
+    order = np.argsort(owner, kind="stable")
+    slot = np.full(nr, -1)
+    slot[rows] = np.arange(len(rows))
+    N, B, _, mask = orca_core.pack(slot[owner[order]], np.concatenate((n, wn[wk]))[order],
+                                   np.concatenate((b, wb[wk]))[order], np.ones(len(owner)),
+                                   len(rows), k_max)
+    return orca_core.best(vpref[rows], vmax[rows], N, B, mask)
+
+
+def numpy_solve(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j, walls, vpref, vmax, done,
+                tau0, tau_min, dt):
+    nr = len(vmax)
+    tau = np.full(nr, tau0)
+    stopped = np.zeros(nr, bool)
+    while True:
+        velocity = np.zeros((nr, 2))
+        halted = robot_j & stopped[jr]
+        live = ~done & ~stopped
+        wave = _numpy_waves(i, jr, higher & ~halted & live[i], nr)
+        pair_tau = np.where(robot_j & ~free & ~halted & ~higher, np.minimum(tau[i], tau[jr]), tau[i])
+        bad = []
+        for w in range(int(wave[live].max()) + 1 if live.any() else 0):
+            rows = np.flatnonzero(live & (wave == w))
+            known = halted | higher
+            v_other = np.where(halted[:, None], 0.0, np.where(higher[:, None], velocity[jr], vel_j))
+            alpha = np.where(known, 1.0, alpha0)
+            v, ok = _program(rows, nr, 10, i, alpha, rel_pos, vel_i - v_other, R, vel_i, pair_tau, walls,
+                             vpref, vmax, dt)
+            velocity[rows] = np.where(ok[:, None], v, 0.0)
+            bad.append(rows[~ok])
+        bad = np.concatenate(bad) if bad else np.empty(0, np.int64)
+        if not len(bad):
+            break
+        shrink = tau[bad] > tau_min * (1 + 1e-9)
+        tau[bad[shrink]] = np.maximum(tau[bad[shrink]] / 2, tau_min)
+        stopped[bad[~shrink]] = True
+    return velocity, stopped, tau
+
+
+def crowd(seed, nr, n_obst, side, levels, done_share, walls, any_higher=False):
+    """The preamble of PriorityORCA._solve on a random crowd: symmetric nearest-neighbour pairs."""
+    rng = np.random.default_rng(seed)
+    n = nr + n_obst
+    pos = rng.uniform(0, side, (n, 2))
+    vel = rng.uniform(-1.5, 1.5, (n, 2))
+    radius = rng.uniform(0.15, 0.35, n)
+    priority = np.r_[rng.integers(0, levels, nr).astype(float), np.full(n_obst, np.inf)]
+    done = rng.uniform(size=nr) < done_share
+    d = np.hypot(*(pos[:nr, None] - pos[None]).transpose(2, 0, 1))
+    np.fill_diagonal(d, np.inf)
+    k = min(6, n - 1)
+    near = np.argsort(d, axis=1, kind="stable")[:, :k]
+    i = np.repeat(np.arange(nr), k)
+    j = near.reshape(-1)
+    keep = (d[i, j] < 3.0) & ~done[i]
+    i, j = i[keep], j[keep]
+    mirror = (j < nr) & ~done[np.minimum(j, nr - 1)]
+    keys = np.unique(np.concatenate((i * n + j, j[mirror] * n + i[mirror])))
+    i, j = keys // n, keys % n
+    robot_j = j < nr
+    jr = np.minimum(j, nr - 1)
+    parked = robot_j & done[jr]
+    free = ~robot_j | parked
+    alpha0 = responsibility(priority[i], priority[j], free, "priority")
+    higher = robot_j & ~free & (alpha0 == 1.0)
+    if any_higher:                           # arbitrary edges: cycles, the kernel's fallback
+        higher = robot_j & ~free & (rng.uniform(size=len(i)) < 0.5)
+    rel_pos = pos[j] - pos[i]
+    R = radius[i] + radius[j] + 0.05
+    vel_i = vel[i]
+    vel_j = np.where(parked[:, None], 0.0, vel[j])
+    wo = rng.integers(0, nr, walls)
+    ang = rng.uniform(0, 2 * np.pi, walls)
+    wn = np.column_stack((np.cos(ang), np.sin(ang)))
+    wn, wb = orca_core.wall_halfplanes(rng.uniform(-0.1, 1.0, walls), wn, 1.0, 0.05)
+    vpref = rng.uniform(-1.5, 1.5, (nr, 2))
+    vmax = np.maximum(rng.uniform(0.8, 1.6, nr), np.hypot(vpref[:, 0], vpref[:, 1]) * rng.uniform(0, 1.2, nr))
+    return (i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j, (wo, wn, wb), vpref, vmax, done,
+            3.0, 0.05, 0.05)
+
+
+def assert_same(got, want):
+    for g, w in zip(got, want):
+        assert g.dtype == w.dtype and g.shape == w.shape
+        assert np.array_equal(g, w)
+        assert np.array_equal(np.signbit(g), np.signbit(w))
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**31), nr=st.integers(1, 60), n_obst=st.integers(0, 5),
+       side=st.floats(2.0, 12.0), levels=st.integers(1, 4), done_share=st.floats(0, 0.3),
+       walls=st.integers(0, 12))
+def test_kernel_matches_the_numpy_waves(seed, nr, n_obst, side, levels, done_share, walls):
+    args = crowd(seed, nr, n_obst, side, levels, done_share, walls)
+    assert_same(orca_core.solve_waves(*args), numpy_solve(*args))
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**31), nr=st.integers(2, 40))
+def test_kernel_matches_with_cyclic_edges(seed, nr):
+    """Edges that are not strict priorities may cycle: the kernel must fall back to full passes."""
+    args = crowd(seed, nr, 0, 4.0, 1, 0.0, 3, any_higher=True)
+    assert_same(orca_core.solve_waves(*args), numpy_solve(*args))
+
+
+@pytest.mark.parametrize("side", [3.5, 8.0])
+def test_crowded_programs_exercise_the_retries(side):
+    """Crowds where horizons are halved and robots stopped. In the packed one nearly everyone
+    is re-solved; in the looser one a retry changes a robot's velocity and only the chain of
+    lower-priority robots behind it (not its neighbours' neighbours) must be solved again."""
+    hit = np.zeros(2, bool)
+    for seed in range(8):
+        args = crowd(seed, 80, 3, side, 8, 0.05, 10)
+        got = orca_core.solve_waves(*args)
+        assert_same(got, numpy_solve(*args))
+        hit |= [bool((got[2] < 3.0).any()), bool(got[1].any())]
+    assert hit.all()
+
+
+def test_waves_match_the_numpy_sweeps():
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        n = int(rng.integers(1, 30))
+        i, j = rng.integers(0, n, (2, 60))
+        edge = (rng.uniform(size=60) < 0.3) & (i < j)      # acyclic: i < j
+        assert np.array_equal(_waves(i, j, edge, n), _numpy_waves(i, j, edge, n))
+        edge = rng.uniform(size=60) < 0.3                  # may cycle: stops after n sweeps
+        assert np.array_equal(_waves(i, j, edge, n), _numpy_waves(i, j, edge, n))
