@@ -10,7 +10,11 @@ order), so trajectories stay byte-identical; its bounds make it output-sensitive
 - lines are visited in order of their distance from the preferred velocity, and the pair
   loop stops once that distance exceeds the best: a crossing lies on both lines, so it is
   no nearer than the farther one;
-- the constraint that rejected the last candidate is tried first (it usually rejects the next).
+- the constraint that rejected the last candidate is tried first (it usually rejects the next);
+- a preferred velocity inside the disc that every constraint admits ends the walk at once
+  (cost 0 at index 0: nothing can be nearer, and ties go to the lower index).
+Only the pair loop's order matters to its bound; the single-line candidates may be visited
+in any order, since the answer is the minimum of (cost, index) over the feasible ones.
 
 Candidate order (as before): 0 the clipped preferred velocity; 1+k the projection onto line
 k; 1+K+k and 1+2K+k the two crossings of line k with the speed circle; 1+3K+p the crossing
@@ -27,38 +31,6 @@ EPS = 1e-7
 
 
 @njit(cache=True)
-def _feasible(x, y, vlim, n, b, lines, count, hint):
-    """Whether (x, y) is in the disc and every real half-plane within EPS; -1 or the violator."""
-    if math.hypot(x, y) > vlim:
-        return False, hint[0]
-    h = hint[0]
-    if h >= 0 and b[h] - (n[h, 0] * x + n[h, 1] * y) > EPS:
-        return False, h
-    for q in range(count):
-        k = lines[q]
-        if b[k] - (n[k, 0] * x + n[k, 1] * y) > EPS:
-            return False, k
-    return True, h
-
-
-@njit(cache=True)
-def _better(cost, idx, best_cost, best_idx):
-    return cost < best_cost or (cost == best_cost and idx < best_idx)
-
-
-@njit(cache=True)
-def _offer(x, y, idx, px, py, best_cost, best_idx, bx, by, vlim, n, b, lines, count, hint):
-    """Candidate `idx` at (x, y) replaces the best if nearer (ties: lower idx) and feasible."""
-    dx, dy = x - px, y - py
-    cost = dx * dx + dy * dy
-    if _better(cost, idx, best_cost, best_idx):
-        good, hint[0] = _feasible(x, y, vlim, n, b, lines, count, hint)
-        if good:
-            return cost, idx, x, y
-    return best_cost, best_idx, bx, by
-
-
-@njit(cache=True)
 def nearest_feasible(vpref, c0, vmax, N, B, mask):
     M, K = B.shape
     out = np.empty((M, 2))
@@ -66,7 +38,6 @@ def nearest_feasible(vpref, c0, vmax, N, B, mask):
     lines = np.empty(K, np.int64)
     order = np.empty(K, np.int64)
     dist = np.empty(K)
-    hint = np.full(1, -1, np.int64)
     for m in range(M):
         count = 0
         for k in range(K):
@@ -74,44 +45,64 @@ def nearest_feasible(vpref, c0, vmax, N, B, mask):
                 lines[count] = k
                 count += 1
         out[m, 0], out[m, 1], ok[m] = nearest_one(vpref[m, 0], vpref[m, 1], c0[m, 0], c0[m, 1], vmax[m],
-                                                  N[m], B[m], K, lines, count, order, dist, hint)
+                                                  N[m], B[m], K, lines, count, order, dist)
     return out, ok
 
 
 @njit(cache=True)
-def nearest_one(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist, hint):
+def nearest_one(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist):
     """One robot's program: lines[:count] index its real rows of n, b (K rows, K >= count;
-    the candidate order, hence the first of equals, does not depend on K). order, dist and
-    hint are scratch of K, K and 1 entries. Returns the velocity and whether it had room."""
+    the candidate order, hence the first of equals, does not depend on K). order and dist
+    are scratch of K entries. Returns the velocity and whether it had room.
+
+    One function with the feasibility test written out where it is needed: helpers that
+    take the arrays cost numba a reference count per call, which was most of the time."""
     vlim = vm * (1 + 1e-9) + EPS
-    hint[0] = -1
+    h = -1                                  # the line that rejected the last candidate
     best_cost, best_idx = np.inf, 0
     bx, by = c0x, c0y
-    # 0: the preferred velocity clipped to the disc
-    dx, dy = bx - px, by - py
-    cost = dx * dx + dy * dy
-    good, hint[0] = _feasible(bx, by, vlim, n, b, lines, count, hint)
-    if good:
-        best_cost = cost
-    # one line: projection and the two circle crossings
-    for q in range(count):
-        k = lines[q]
-        nx, ny, bk = n[k, 0], n[k, 1], b[k]
-        s = bk - (nx * px + ny * py)
-        dist[k] = s * s
-        best_cost, best_idx, bx, by = _offer(px + s * nx, py + s * ny, 1 + k, px, py, best_cost, best_idx,
-                                             bx, by, vlim, n, b, lines, count, hint)
-        if abs(bk) <= vm:
-            half = math.sqrt(max(vm * vm - bk * bk, 0.0))
-            fx, fy = bk * nx, bk * ny
-            tx, ty = -ny, nx
-            for sign in range(2):
-                if sign == 0:
+    # candidates on at most one line: 0 the preferred velocity clipped to the disc, then per
+    # line its projection and its two crossings with the speed circle
+    for t in range(1 + 3 * count):
+        if t == 0:
+            x, y, idx = c0x, c0y, 0
+        else:
+            q, kind = (t - 1) // 3, (t - 1) % 3
+            k = lines[q]
+            nx, ny, bk = n[k, 0], n[k, 1], b[k]
+            if kind == 0:
+                s = bk - (nx * px + ny * py)
+                dist[k] = s * s
+                x, y, idx = px + s * nx, py + s * ny, 1 + k
+            else:
+                if not abs(bk) <= vm:
+                    continue
+                half = math.sqrt(max(vm * vm - bk * bk, 0.0))
+                fx, fy = bk * nx, bk * ny
+                tx, ty = -ny, nx
+                if kind == 1:
                     x, y, idx = fx + half * tx, fy + half * ty, 1 + K + k
                 else:
                     x, y, idx = fx - half * tx, fy - half * ty, 1 + 2 * K + k
-                best_cost, best_idx, bx, by = _offer(x, y, idx, px, py, best_cost, best_idx, bx, by,
-                                                     vlim, n, b, lines, count, hint)
+        dx, dy = x - px, y - py
+        cost = dx * dx + dy * dy
+        if not (cost < best_cost or (cost == best_cost and idx < best_idx)):
+            continue
+        if math.hypot(x, y) > vlim:
+            continue
+        if h >= 0 and b[h] - (n[h, 0] * x + n[h, 1] * y) > EPS:
+            continue
+        good = True
+        for u in range(count):
+            k = lines[u]
+            if b[k] - (n[k, 0] * x + n[k, 1] * y) > EPS:
+                h = k
+                good = False
+                break
+        if good:
+            best_cost, best_idx, bx, by = cost, idx, x, y
+            if cost == 0.0 and idx == 0:       # nothing is nearer, and ties go to index 0
+                return bx, by, True
     # line pairs, nearest lines first; a crossing is no nearer than its farther line
     for q in range(count):                 # insertion sort: K is small, and numba's
         order[q] = lines[q]                # argsort would triple the first compile
@@ -134,6 +125,21 @@ def nearest_one(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist, hint):
             x = (bk * nly - bl * nky) / det
             y = (nkx * bl - nlx * bk) / det
             idx = 1 + 3 * K + a * K - a * (a + 1) // 2 + (c - a - 1)
-            best_cost, best_idx, bx, by = _offer(x, y, idx, px, py, best_cost, best_idx, bx, by,
-                                                 vlim, n, b, lines, count, hint)
+            dx, dy = x - px, y - py
+            cost = dx * dx + dy * dy
+            if not (cost < best_cost or (cost == best_cost and idx < best_idx)):
+                continue
+            if math.hypot(x, y) > vlim:
+                continue
+            if h >= 0 and b[h] - (n[h, 0] * x + n[h, 1] * y) > EPS:
+                continue
+            good = True
+            for v in range(count):
+                k = lines[v]
+                if b[k] - (n[k, 0] * x + n[k, 1] * y) > EPS:
+                    h = k
+                    good = False
+                    break
+            if good:
+                best_cost, best_idx, bx, by = cost, idx, x, y
     return bx, by, best_cost < np.inf

@@ -136,7 +136,6 @@ def solve_waves(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j,
     lines = np.arange(cap)
     order = np.empty(cap, np.int64)
     dist = np.empty(cap)
-    hint = np.full(1, -1, np.int64)
 
     tau = np.full(nr, tau0)
     stopped = np.zeros(nr, np.bool_)
@@ -153,27 +152,37 @@ def solve_waves(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j,
     for r in range(nr):
         dirty[r] = not done[r]
     scratch = False
+    first = True
+    top = -1
+    wstart_ = np.zeros(1, np.int64)
+    wrows = np.zeros(0, np.int64)
     while True:
         for r in range(nr):
             live[r] = not done[r] and not stopped[r]
         for q in range(P):
             halted[q] = robot_j[q] and stopped[jr[q]]
             edge[q] = higher[q] and not halted[q] and live[i[q]]
-        wave, settled = _waves(i, jr, edge, nr)
-        scratch = scratch or not settled      # answers of an unsettled pass are no cache
+        if first or scratch:
+            # later passes only lose edges, so once settled the first waves stay an order in
+            # which every robot comes after its higher-priority neighbours
+            wave, settled = _waves(i, jr, edge, nr)
+            first = False
+            scratch = scratch or not settled  # answers of an unsettled pass are no cache
+            top = -1
+            for r in range(nr):
+                if live[r] and wave[r] > top:
+                    top = wave[r]
+            wstart_, wrows = _group(np.where(live, wave, top + 1), top + 2)
         if scratch:                           # the numpy version's pass, from zero velocities
             velocity[:] = 0.0
             for r in range(nr):
                 dirty[r] = live[r]
-        top = -1
-        for r in range(nr):
-            if live[r] and wave[r] > top:
-                top = wave[r]
-        wstart_, wrows = _group(np.where(live, wave, top + 1), top + 2)
         changed[:] = False
         for w in range(top + 1):
             for t in range(wstart_[w], wstart_[w + 1]):
                 r = wrows[t]
+                if not live[r]:
+                    continue
                 need = dirty[r]
                 if not need:
                     for u in range(pstart[r], pstart[r + 1]):
@@ -209,7 +218,7 @@ def solve_waves(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j,
                     n[cnt, 0], n[cnt, 1], b[cnt] = wn[k, 0], wn[k, 1], wb[k]
                     cnt += 1
                 vx, vy, good = nearest_one(vpref[r, 0], vpref[r, 1], c0[r, 0], c0[r, 1], vmax[r],
-                                           n, b, cap, lines, cnt, order, dist, hint)
+                                           n, b, cap, lines, cnt, order, dist)
                 if not good:
                     vx, vy = 0.0, 0.0
                 new_v[r, 0], new_v[r, 1], new_ok[r] = vx, vy, good
