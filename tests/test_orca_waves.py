@@ -165,3 +165,32 @@ def test_waves_match_the_numpy_sweeps():
         assert np.array_equal(_waves(i, j, edge, n), _numpy_waves(i, j, edge, n))
         edge = rng.uniform(size=60) < 0.3                  # may cycle: stops after n sweeps
         assert np.array_equal(_waves(i, j, edge, n), _numpy_waves(i, j, edge, n))
+
+
+def _numpy_neighbours(idx, n, done):
+    nr, k = idx.shape
+    i = np.repeat(np.arange(nr), k)
+    j = idx.reshape(-1)
+    keep = (j < n) & (j != i) & ~done[i]
+    i, j = i[keep], j[keep].astype(np.int64)
+    mirror = (j < nr) & ~done[np.minimum(j, nr - 1)]
+    keys = np.unique(np.concatenate((i * n + j, j[mirror] * n + i[mirror])))
+    return keys // n, keys % n
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31), nr=st.integers(1, 50), n_obst=st.integers(0, 6), k=st.integers(2, 12),
+       done_share=st.floats(0, 0.5))
+def test_symmetric_pairs_match_the_numpy_union(seed, nr, n_obst, k, done_share):
+    """The compiled neighbour pairs of priority_orca: the tree's answer (n where no neighbour),
+    the robot itself dropped, mirrored between active robots, repeats removed, sorted."""
+    from collision_course.policies._orca_waves import symmetric_pairs
+    rng = np.random.default_rng(seed)
+    n = nr + n_obst
+    idx = rng.integers(0, n + 1, (nr, k))                  # n: fewer than k within reach
+    own = rng.uniform(size=nr) < 0.7
+    idx[own, 0] = np.flatnonzero(own)                      # the robot itself, usually first
+    done = rng.uniform(size=nr) < done_share
+    got = symmetric_pairs(idx, n, done)
+    want = _numpy_neighbours(idx, n, done)
+    assert all(g.dtype == np.int64 and np.array_equal(g, w) for g, w in zip(got, want))

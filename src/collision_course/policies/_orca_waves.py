@@ -249,3 +249,56 @@ def solve_waves(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j,
             if robot_j[q] and moved[jr[q]]:
                 dirty[i[q]] = True
     return velocity, stopped, tau
+
+
+@njit(cache=True)
+def symmetric_pairs(idx, n, done):
+    """priority_orca._neighbours' pairs from the tree's (robots, k) nearest indices (n where
+    none): each active robot's neighbours other than itself, plus the mirror of every pair of
+    two active robots, without repeats, sorted by (i, j), as numpy.unique of i * n + j was."""
+    nr, k = idx.shape
+    start = np.zeros(nr + 1, np.int64)
+    for a in range(nr):
+        if done[a]:
+            continue
+        for c in range(k):
+            j = idx[a, c]
+            if j >= n or j == a:
+                continue
+            start[a + 1] += 1
+            if j < nr and not done[j]:
+                start[j + 1] += 1
+    for a in range(nr):
+        start[a + 1] += start[a]
+    fill = start[:nr].copy()
+    buf = np.empty(start[nr], np.int64)
+    for a in range(nr):
+        if done[a]:
+            continue
+        for c in range(k):
+            j = idx[a, c]
+            if j >= n or j == a:
+                continue
+            buf[fill[a]] = j
+            fill[a] += 1
+            if j < nr and not done[j]:
+                buf[fill[j]] = a
+                fill[j] += 1
+    out_i = np.empty(start[nr], np.int64)
+    out_j = np.empty(start[nr], np.int64)
+    m = 0
+    for a in range(nr):
+        lo, hi = start[a], start[a + 1]
+        for u in range(lo + 1, hi):          # insertion sort: a row is about 2k long
+            v = buf[u]
+            w = u
+            while w > lo and buf[w - 1] > v:
+                buf[w] = buf[w - 1]
+                w -= 1
+            buf[w] = v
+        for u in range(lo, hi):
+            if u == lo or buf[u] != buf[u - 1]:
+                out_i[m] = a
+                out_j[m] = buf[u]
+                m += 1
+    return out_i[:m].copy(), out_j[:m].copy()

@@ -262,14 +262,9 @@ class PriorityORCA(Policy, name="priority_orca"):
         if k < 2:
             return np.empty(0, np.int64), np.empty(0, np.int64)
         _, idx = obs.tree.query(obs.pos[:nr], k=k, distance_upper_bound=reach)
-        i = np.repeat(np.arange(nr), k)
-        j = idx.reshape(-1)
-        keep = (j < self.table.n) & (j != i) & ~done[i]
-        i, j = i[keep], j[keep].astype(np.int64)
-        mirror = (j < nr) & ~done[np.minimum(j, nr - 1)]
-        n = self.table.n
-        keys = np.unique(np.concatenate((i * n + j, j[mirror] * n + i[mirror])))
-        return keys // n, keys % n
+        from ._orca_waves import symmetric_pairs  # compiled: numba is imported on first use
+        return symmetric_pairs(np.ascontiguousarray(idx, np.int64).reshape(nr, k), self.table.n,
+                               np.ascontiguousarray(done, np.bool_))
 
     def _wall_constraints(self, pos, dt):
         o, nr = self.options, self.table.n_robots
