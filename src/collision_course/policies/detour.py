@@ -38,6 +38,7 @@ class DetourPlanner:
         self.until: dict[int, int] = {}
         self.step = 0
         self._wall_cache: dict[float, np.ndarray] = {}
+        self._tree: cKDTree | None = None
         # 8-connected grid edges (each once), as index pairs and lengths
         idx = np.arange(self.nx * self.ny).reshape(self.ny, self.nx)
         pairs = []
@@ -60,13 +61,19 @@ class DetourPlanner:
             self._wall_cache[key] = blocked
         return self._wall_cache[key]
 
+    def _cell_tree(self) -> cKDTree:
+        """The grid's cell centres never move: their tree is built once (10 ms at 57,600 cells)."""
+        if self._tree is None:
+            self._tree = cKDTree(self.centres)
+        return self._tree
+
     def plan(self, k: int, pos: np.ndarray, goal: np.ndarray, radius: np.ndarray, still: np.ndarray) -> bool:
         """Plan robot k's detour round the still bodies (indices `still`) and the walls."""
         clearance = float(radius[k]) + self.margin
         blocked = self._wall_blocked(clearance).copy()
         others = still[still != k]
         if len(others):
-            tree = cKDTree(self.centres)
+            tree = self._cell_tree()
             for r in np.unique(radius[others]):
                 sel = others[radius[others] == r]
                 hits = tree.query_ball_point(pos[sel], clearance + float(r))
