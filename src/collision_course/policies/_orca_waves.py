@@ -93,7 +93,8 @@ def _waves(i, j, edge, n):
     wave = np.zeros(n, np.int64)
     new = np.zeros(n, np.int64)
     for _ in range(n):
-        new[:] = wave
+        for r in range(n):
+            new[r] = wave[r]
         for q in range(len(i)):
             if edge[q] and wave[j[q]] + 1 > new[i[q]]:
                 new[i[q]] = wave[j[q]] + 1
@@ -104,7 +105,8 @@ def _waves(i, j, edge, n):
                 break
         if same:
             return wave, True
-        wave[:] = new
+        for r in range(n):
+            wave[r] = new[r]
     return wave, n == 0
 
 
@@ -137,7 +139,9 @@ def solve_waves(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j,
     order = np.empty(cap, np.int64)
     dist = np.empty(cap)
 
-    tau = np.full(nr, tau0)
+    tau = np.empty(nr)
+    for r in range(nr):
+        tau[r] = tau0
     stopped = np.zeros(nr, np.bool_)
     velocity = np.zeros((nr, 2))
     ok = np.ones(nr, np.bool_)
@@ -172,12 +176,16 @@ def solve_waves(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j,
             for r in range(nr):
                 if live[r] and wave[r] > top:
                     top = wave[r]
-            wstart_, wrows = _group(np.where(live, wave, top + 1), top + 2)
-        if scratch:                           # the numpy version's pass, from zero velocities
-            velocity[:] = 0.0
             for r in range(nr):
+                if not live[r]:
+                    wave[r] = top + 1
+            wstart_, wrows = _group(wave, top + 2)
+        if scratch:                           # the numpy version's pass, from zero velocities
+            for r in range(nr):
+                velocity[r, 0], velocity[r, 1] = 0.0, 0.0
                 dirty[r] = live[r]
-        changed[:] = False
+        for r in range(nr):
+            changed[r] = False
         for w in range(top + 1):
             for t in range(wstart_[w], wstart_[w + 1]):
                 r = wrows[t]
@@ -231,7 +239,8 @@ def solve_waves(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j,
                     velocity[r, 0], velocity[r, 1], ok[r] = new_v[r, 0], new_v[r, 1], new_ok[r]
                     dirty[r] = False
         any_bad = False
-        moved[:] = False
+        for r in range(nr):
+            moved[r] = False
         for r in range(nr):
             if live[r] and not ok[r]:
                 any_bad = True
