@@ -7,8 +7,8 @@ such calls a step on the dense bench world, each touching every pair. Here each 
 program is built straight into O(K) scratch from its own rows (pairs grouped by robot once),
 and a retry pass solves again only the robots whose program can have changed:
 - the robot itself was bad (its horizon was halved);
-- a neighbour's horizon or stopped state changed (the pair's horizon, share and velocity
-  depend on them);
+- a neighbour stopped (the pair then counts it as halted), or an equal-share neighbour's
+  horizon became shorter than the robot's own (the pair uses the shorter one);
 - a higher-priority neighbour's new velocity changed in this pass (robots are visited in
   wave order, so it is final by then).
 Every other robot's program is the same as in the previous pass, bit for bit, so its answer
@@ -254,9 +254,18 @@ def solve_waves(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j,
             break
         for r in range(nr):
             dirty[r] = moved[r]
+        # a neighbour's program changed only through a pair that the move touches: a robot
+        # that stopped now counts as halted to all; a shorter horizon matters only to an
+        # equal-share pair (the pair's horizon is the shorter of the two) where it is shorter
+        # than the neighbour's own (a higher-priority robot's new velocity is tracked as
+        # `changed`; a lower-priority one imposes nothing)
         for q in range(P):
-            if robot_j[q] and moved[jr[q]]:
-                dirty[i[q]] = True
+            b_ = jr[q]
+            if robot_j[q] and moved[b_]:
+                if stopped[b_]:
+                    dirty[i[q]] = True
+                elif not free[q] and not higher[q] and alpha0[q] > 0 and tau[b_] < tau[i[q]]:
+                    dirty[i[q]] = True
     return velocity, stopped, tau
 
 
