@@ -13,6 +13,12 @@ choice (priority_orca.py): a least-violation velocity was measured to be what ma
 
 Half-planes are kept as (n, b) with |n| = 1. Padded (M, K) arrays carry K constraints per
 robot; `mask` marks the real ones.
+
+priority_orca does not go through these batched arrays any more: `solve_waves` makes its
+whole solve (waves, programs, retries) one compiled call (_orca_waves.py) that builds each
+robot's program straight into scratch with pair_halfplanes' operations and solves it with
+the same walk as `best`. The batched functions stay the reference the kernels are tested
+against (tests/test_orca_waves.py, tests/test_orca_lp.py).
 """
 from __future__ import annotations
 

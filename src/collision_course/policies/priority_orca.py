@@ -9,8 +9,8 @@ RVO2 gives each robot of a pair half of the avoidance. Here, for robot i against
 - i has higher priority: none (the pair imposes no constraint on i at all), so an emergency
   robot drives its preferred velocity while the others clear its path.
 Walls have infinite priority too: a locally flat half-plane per nearby wall. Neighbour sets
-are symmetric (if j counts i, i counts j). The program is solved for all robots of a wave at
-once (orca_core), with no per-robot Python loop.
+are symmetric (if j counts i, i counts j). All programs of a step, wave by wave with the
+retries below, are one compiled call (orca_core.solve_waves), with no per-robot Python loop.
 
 Safety (why no pair touches, given that robots do what they are told): every pair is covered
 by one of three cases, (a) both robots satisfy reciprocal half-planes built from the same
