@@ -194,3 +194,42 @@ def test_symmetric_pairs_match_the_numpy_union(seed, nr, n_obst, k, done_share):
     got = symmetric_pairs(idx, n, done)
     want = _numpy_neighbours(idx, n, done)
     assert all(g.dtype == np.int64 and np.array_equal(g, w) for g, w in zip(got, want))
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31), n=st.integers(1, 200), k=st.integers(2, 14),
+       layout=st.sampled_from(["uniform", "lattice", "clusters"]),
+       reach=st.sampled_from([0.5, 1.0, 1.5, 2.0, 6.0, 1e3]))
+def test_nearest_within_is_the_trees_answer_where_it_is_unambiguous(seed, n, k, layout, reach):
+    """priority_orca's neighbour query: the k nearest bodies below `reach` as the cKDTree finds
+    them, as sets, on every row not flagged as a tie at the k-th distance; lattices put many
+    bodies at exactly equal distances and exactly at `reach`, clusters put some on one spot."""
+    from scipy.spatial import cKDTree
+
+    from collision_course.policies._orca_waves import nearest_within
+    rng = np.random.default_rng(seed)
+    if layout == "uniform":
+        pos = rng.uniform(-20, 20, (n, 2))
+    elif layout == "lattice":
+        g = int(np.ceil(np.sqrt(n)))
+        pos = np.stack(np.meshgrid(np.arange(g), np.arange(g)), -1).reshape(-1, 2)[:n] * rng.choice([0.5, 1.0, 1.5])
+    else:
+        pos = np.round(rng.uniform(-3, 3, (n, 2)), 1)
+    pos = np.ascontiguousarray(pos, np.float64)
+    nr, k = int(rng.integers(1, n + 1)), min(k, n)
+    idx, tie = nearest_within(pos, nr, k, reach)
+    want = np.asarray(cKDTree(pos).query(pos[:nr], k=k, distance_upper_bound=reach)[1]).reshape(nr, k)
+    assert np.array_equal(np.sort(idx[~tie], axis=1), np.sort(want[~tie], axis=1))
+
+
+def test_nearest_within_flags_a_tie_at_the_kth_distance():
+    """The centre of a unit lattice: itself, then four bodies at distance 1; k = 3 keeps two of
+    the four, which the tree chooses by its visiting order: the row is flagged, its corner
+    rows (two at distance 1 for k = 3) are not."""
+    from collision_course.policies._orca_waves import nearest_within
+    pos = np.stack(np.meshgrid(np.arange(5.0), np.arange(5.0)), -1).reshape(-1, 2)
+    centre, corner = 12, 0
+    order = np.r_[centre, corner, np.delete(np.arange(25), [centre, corner])]
+    idx, tie = nearest_within(np.ascontiguousarray(pos[order]), 2, 3, 10.0)
+    assert tie.tolist() == [True, False]
+    assert sorted(order[idx[1]]) == [0, 1, 5]

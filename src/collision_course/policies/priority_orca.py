@@ -261,8 +261,17 @@ class PriorityORCA(Policy, name="priority_orca"):
         k = min(o.max_neighbors + 1, self.table.n)
         if k < 2:
             return np.empty(0, np.int64), np.empty(0, np.int64)
-        _, idx = obs.tree.query(obs.pos[:nr], k=k, distance_upper_bound=reach)
-        from ._orca_waves import symmetric_pairs  # compiled: numba is imported on first use
+        from ._orca_waves import nearest_within, symmetric_pairs  # compiled: numba loads on first use
+        pos = np.ascontiguousarray(obs.pos, np.float64)
+        if np.isfinite(pos).all():
+            # the tree's answer without the tree; rows with a tie at the k-th distance, which
+            # the tree breaks by its own visiting order, are still asked of the tree
+            idx, tie = nearest_within(pos, nr, k, float(reach))
+            if tie.any():
+                rows = np.flatnonzero(tie)
+                idx[rows] = obs.tree.query(obs.pos[rows], k=k, distance_upper_bound=reach)[1]
+        else:
+            idx = obs.tree.query(obs.pos[:nr], k=k, distance_upper_bound=reach)[1]
         return symmetric_pairs(np.ascontiguousarray(idx, np.int64).reshape(nr, k), self.table.n,
                                np.ascontiguousarray(done, np.bool_))
 
