@@ -21,6 +21,10 @@ numba leaves IEEE operations as written), the constraints of each robot in the o
 numpy version packed them (its pairs in input order, then its walls), and the same program
 (_orca_lp.nearest_one), so the velocities are identical to the last bit
 (tests/test_orca_waves.py checks this against the numpy version on random inputs).
+
+Also here, for the same policy: its neighbour sets (`nearest_within`, the k nearest bodies
+without a KD-tree; `symmetric_pairs`, those pairs made symmetric), each one pass over all
+robots with O(k) scratch a robot.
 """
 from __future__ import annotations
 
