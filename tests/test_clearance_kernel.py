@@ -67,7 +67,16 @@ def test_rows_without_pairs_stay_clear():
     assert got[0, 0] < 0 < got[0, 1] and np.isinf(got[1]).all()   # toward the body fails, away clears
 
 
-def test_neighbour_cache_around_is_every_body_within_reach_both_ways():
+def _within(pos, me, reach):
+    """(row into me, body) for every other body within reach, by brute force."""
+    d = pos[None, :, :] - pos[me][:, None, :]
+    near = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] <= reach * reach
+    near[np.arange(len(me)), me] = False
+    rows, other = np.nonzero(near)
+    return rows.astype(np.int64), other.astype(np.int64)
+
+
+def test_neighbour_cache_adjacency_holds_every_body_within_reach_both_ways():
     from collision_course.sim.state import NeighbourCache
 
     rng = np.random.default_rng(5)
@@ -78,9 +87,42 @@ def test_neighbour_cache_around_is_every_body_within_reach_both_ways():
         pos = pos + rng.uniform(-0.1, 0.1, pos.shape)         # small moves: the list is reused
         me = np.sort(rng.choice(nr, 60, replace=False))
         reach = 2.0 + 0.2 * step
-        rows, other = cache.around(pos, me, reach, nr)
-        got = sorted(zip(me[rows].tolist(), other.tolist()))
-        d = np.hypot(*(pos[None, :, :] - pos[me][:, None, :]).transpose(2, 0, 1))
-        want = sorted((int(me[a]), int(b)) for a, b in zip(*np.nonzero(d <= reach)) if me[a] != b)
-        assert got == want
+        start, nbr = cache.adjacency(pos, reach, nr)
+        rows, other = _within(pos, me, reach)
+        for k, b in enumerate(me):
+            listed = set(nbr[start[b]:start[b + 1]].tolist())
+            assert set(other[rows == k].tolist()) <= listed        # a superset, filtered by the caller
+            assert b not in listed
     assert cache.builds < 6
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31), n=st.integers(2, 60), C=st.integers(1, 22), clearance_m=st.floats(0, 0.5),
+       reach=st.floats(0.5, 8.0), walls=st.booleans(), crowd=st.floats(0.5, 6.0))
+def test_first_clear_pass_picks_what_every_margin_would(seed, n, C, clearance_m, reach, walls, crowd):
+    """The compiled pick (candidates in order, early exits) equals first_clear over the full
+    min(body_margin, wall) of every body within reach, and says when even the pick fails."""
+    from collision_course.sim.state import NeighbourCache
+
+    rng = np.random.default_rng(seed)
+    pos = rng.uniform(-crowd, crowd, (n, 2))
+    vel = rng.uniform(-1.5, 1.5, (n, 2))
+    vel[rng.uniform(size=n) < 0.2] = 0.0                       # some stand still
+    radius = rng.uniform(0.1, 0.5, n)
+    nr = int(rng.integers(1, n + 1))
+    me = np.sort(rng.choice(nr, size=rng.integers(1, nr + 1), replace=False))
+    m = len(me)
+    V = rng.uniform(-1.5, 1.5, (m, C, 2))
+    wall = np.full((m, C), np.inf)
+    if walls:
+        hit = rng.uniform(size=(m, C)) < 0.3
+        wall[hit] = rng.uniform(-0.5, 0.5, hit.sum())
+    rows, other = _within(pos, me, reach)
+    margin = np.minimum(clearance.body_margin(pos, vel, radius, me, rows, other, V, 3.0, clearance_m, m,
+                                              static_horizon=1.5), wall)
+    want = clearance.first_clear(margin)
+    adjacency = NeighbourCache().adjacency(pos, reach, nr)
+    pick, blocked = clearance.first_clear_against(pos, vel, radius, me, adjacency, reach, V, 3.0, clearance_m,
+                                                  1.5, wall)
+    assert np.array_equal(pick, want)
+    assert np.array_equal(blocked, margin[np.arange(m), want] < 0)

@@ -77,6 +77,30 @@ def body_margin(pos, vel, radius, me, rows, other, V, horizon: float, clearance:
                               static_horizon is not None, float(clearance), EPS, score)
 
 
+def first_clear_against(pos, vel, radius, me, adjacency, reach: float, V, horizon: float, clearance: float,
+                        static_horizon: float, wall: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(pick, blocked) per robot of `me`: `first_clear` of min(body_margin, wall) over every
+    body within `reach`, and whether even the pick does not clear, in one compiled pass.
+
+    `adjacency` is (start, nbr) of `NeighbourCache.adjacency` (a superset of the bodies within
+    reach, filtered here); `wall` (m, C) the wall margins of the candidates (+inf: no wall).
+    The same pick as computing every margin (tests/test_clearance_kernel.py), at a fraction
+    of the work: most candidates fail at one of the first bodies tried, and once one clears
+    the rest need not be checked.
+    """
+    m, C = V.shape[:2]
+    pick, blocked = np.zeros(m, np.int64), np.zeros(m, bool)
+    if m == 0:
+        return pick, blocked
+    from ._clearance_kernel import first_clear_kernel  # numba: imported on first use only
+    f = np.ascontiguousarray
+    start, nbr = adjacency
+    return first_clear_kernel(f(pos[:, 0]), f(pos[:, 1]), f(vel[:, 0]), f(vel[:, 1]), f(radius, dtype=float),
+                              f(me, dtype=np.int64), start, nbr, float(reach) * float(reach),
+                              f(V, dtype=float), float(horizon), float(static_horizon), float(clearance),
+                              EPS, f(wall, dtype=float), pick, blocked)
+
+
 def wall_margin(walls: Walls, pos, radius, V, horizon: float, clearance: float) -> np.ndarray:
     """(m, C) margin of candidate velocities V (m, C, 2) from robots at pos (m, 2) to the walls."""
     m, C = V.shape[:2]

@@ -47,7 +47,7 @@ from ..sim.types import SLOW, SPEED_UP, TURN
 from ..sim.variant import ThesisVariant
 from ..sim.walls import Walls
 from .base import Options, Policy
-from .clearance import body_margin, closest_gap, first_clear, wall_margin
+from .clearance import body_margin, closest_gap, first_clear, first_clear_against, wall_margin
 from .deadlock import StuckDetector
 from .latch import Latch
 from .priority_thesis import Fix, ThesisPriority
@@ -189,36 +189,34 @@ class PriorityAvoidance(Policy, name="priority"):
         vel = self._velocities(obs, done)
         vmax = float(np.sqrt((vel ** 2).sum(axis=1).max())) if t.n else 0.0
         reach = (float(S.max()) + vmax) * o.horizon + 2 * float(t.radius.max()) + o.clearance
-        rows, other = self.neighbours.around(obs.pos, me, reach, t.n_robots)
-        # the thesis's turn first, for all; the other candidates only where it does not clear
-        margin = np.full(S.shape, -np.inf)
-        margin[:, :1] = self._margin(obs, vel, me, rows, other, V[:, :1], o.wall_horizon)
-        rest = np.flatnonzero(margin[:, 0] < 0)
-        if len(rest):
-            row = np.full(len(me), -1)
-            row[rest] = np.arange(len(rest))
-            sub = row[rows] >= 0
-            margin[rest] = self._margin(obs, vel, me[rest], row[rows[sub]], other[sub], V[rest], o.wall_horizon)
-        pick = first_clear(margin)
+        adjacency = self.neighbours.adjacency(obs.pos, reach, t.n_robots)
+        wall = self._wall_margin(obs, me, V, o.wall_horizon)
+        # the thesis's turn first, then the others in order, the first that clears; one pass
+        pick, none_clear = first_clear_against(obs.pos, vel, t.radius, me, adjacency, reach, V, o.horizon,
+                                               o.clearance, o.wall_horizon, wall)
         k = np.arange(len(me))
         cmd.heading[me] = H[k, pick]
         slower = S[k, pick] < cmd.speed[me] - 1e-12
         cmd.speed[me] = S[k, pick]
         flags[me[slower]] = (flags[me[slower]] | SLOW) & ~np.int8(SPEED_UP)
         blocked = np.zeros(t.n_robots, bool)
-        blocked[me[slower | (margin[k, pick] < 0)]] = True
+        blocked[me[slower | none_clear]] = True
         return blocked
 
     def _margin(self, obs, vel, me, rows, other, V, static_horizon=None):
         """(len(me), C) clearance margins of candidate velocities V against bodies and walls:
-        the smaller of the two, the one place every closed-loop check takes it from."""
+        the smaller of the two, the one place every closed-loop check takes it from (the
+        turn's pick takes the same minimum inside its compiled pass)."""
         o, t = self.options, self.table
         margin = body_margin(obs.pos, vel, t.radius, me, rows, other, V, o.horizon, o.clearance, len(me),
                              static_horizon=static_horizon)
-        if len(self.walls):
-            margin = np.minimum(margin, wall_margin(self.walls, obs.pos[me], t.radius[me], V,
-                                                    o.wall_horizon, o.clearance))
-        return margin
+        return np.minimum(margin, self._wall_margin(obs, me, V, o.wall_horizon)) if len(self.walls) else margin
+
+    def _wall_margin(self, obs, me, V, horizon) -> np.ndarray:
+        """(len(me), C) margins of V from the walls; +inf without walls."""
+        if not len(self.walls):
+            return np.full(V.shape[:2], np.inf)
+        return wall_margin(self.walls, obs.pos[me], self.table.radius[me], V, horizon, self.options.clearance)
 
     def _partners_yield(self, cmd, flags, i, j, blocked, obs, done, away) -> None:
         """A turner with no clear turn: its equal-priority partner slows for it (rule 1 for the pair).

@@ -44,11 +44,21 @@ class BodyTable:
                    prio, nominal, top, rank)
 
 
+# Pair lists at least this long are sorted and filtered by compiled passes
+# (_neighbour_kernel.py); shorter ones by numpy, which is as quick there, so a small run never
+# imports numba for them. Both give the same pairs in the same order.
+COMPILED_FROM = 4096
+
+
 def _robot_pairs(tree: cKDTree, r: float, n_robots: int) -> tuple[np.ndarray, np.ndarray]:
     """Pairs (i < j, i a robot) with |p_i - p_j| <= r, sorted by (i, j): one cKDTree query."""
-    pairs = tree.query_pairs(r, output_type="ndarray").astype(np.int64)
+    pairs = tree.query_pairs(r, output_type="ndarray")
     if len(pairs) == 0:
         return np.empty(0, np.int64), np.empty(0, np.int64)
+    if len(pairs) >= COMPILED_FROM:
+        from ._neighbour_kernel import sorted_pairs  # numba: imported on first use only
+        return sorted_pairs(np.ascontiguousarray(pairs, dtype=np.int64), n_robots, tree.n)
+    pairs = pairs.astype(np.int64)
     pairs.sort(axis=1)
     pairs = pairs[pairs[:, 0] < n_robots]
     order = np.lexsort((pairs[:, 1], pairs[:, 0]))
@@ -94,29 +104,24 @@ class NeighbourCache:
     def pairs_within(self, pos: np.ndarray, r: float, n_robots: int) -> tuple[np.ndarray, np.ndarray]:
         """Pairs (i < j, i a robot) with |p_i - p_j| <= r now, sorted by (i, j)."""
         self._refresh(pos, r, n_robots)
+        if len(self._i) >= COMPILED_FROM:
+            from ._neighbour_kernel import filter_pairs  # numba: imported on first use only
+            f = np.ascontiguousarray
+            return filter_pairs(f(pos[:, 0]), f(pos[:, 1]), self._i, self._j, float(r) * float(r))
         x, y = pos[:, 0], pos[:, 1]          # per column: (M, 2).sum(axis=1) is 3x slower
         dx, dy = x[self._j] - x[self._i], y[self._j] - y[self._i]
         near = dx * dx + dy * dy <= r * r
         return self._i[near], self._j[near]
 
-    def around(self, pos: np.ndarray, me: np.ndarray, r: float, n_robots: int) -> tuple[np.ndarray, np.ndarray]:
-        """(row into me, body) for every body within r of each robot in `me` (robots only):
-        the same list read both ways, so a policy's closed-loop checks cost a mask, not a tree."""
-        if len(me) == 0 or len(pos) < 2:
-            return np.empty(0, np.int64), np.empty(0, np.int64)
+    def adjacency(self, pos: np.ndarray, r: float, n_robots: int) -> tuple[np.ndarray, np.ndarray]:
+        """(start, nbr): every body within r of body b now is among nbr[start[b]:start[b + 1]]
+        (the cached list read both ways, CSR; a superset: the caller filters by exact distance,
+        as a compiled kernel does in the same pass as its own work)."""
         self._refresh(pos, r, n_robots)
         if self._both is None:
-            self._both = (np.concatenate((self._i, self._j)), np.concatenate((self._j, self._i)))
-        src, dst = self._both
-        row = np.full(len(pos), -1)
-        row[me] = np.arange(len(me))
-        rows = row[src]
-        sel = rows >= 0
-        rows, other = rows[sel], dst[sel]
-        x, y = pos[:, 0], pos[:, 1]
-        dx, dy = x[other] - x[me[rows]], y[other] - y[me[rows]]
-        near = dx * dx + dy * dy <= r * r
-        return rows[near], other[near]
+            from ._neighbour_kernel import adjacency  # numba: imported on first use only
+            self._both = adjacency(self._i, self._j, len(pos))
+        return self._both
 
 
 @dataclass(frozen=True)

@@ -132,18 +132,44 @@ class TrajectoryLog:
     """Streams trajectory.csv: t, id, x, y, heading (deg), speed for every body at every step."""
 
     HEADER = "t,id,x,y,heading,speed\n"
+    # From this many bodies a step's rows are formatted by one compiled pass
+    # (_trajectory_kernel.py, the same bytes); fewer are quick in Python and need no numba.
+    COMPILED_FROM = 256
 
     def __init__(self, path: str | Path, every: int = 1):
         self.fh = open(path, "w", encoding="utf-8", newline="\n")
         self.fh.write(self.HEADER)
         self.every = max(1, every)
-        self._ids: list[str] | None = None
+        self._ids: tuple[str, ...] | None = None
+        self._id_bytes = np.empty(0, np.uint8)
+        self._id_start = np.zeros(1, np.int64)
+        self._buf = np.empty(0, np.uint8)
 
     def _rows(self, t: float, ids, pos, heading, speed) -> str:
         deg = (np.degrees(heading) + 180.0) % 360.0 - 180.0
-        cols = np.column_stack((pos, deg, speed)).round(6).tolist()
+        cols = np.column_stack((pos, deg, speed))
         ts = f"{t:.6f}"
-        return "".join(f"{ts},{i},{r[0]!r},{r[1]!r},{r[2]!r},{r[3]!r}\n" for i, r in zip(ids, cols))
+        if len(cols) >= self.COMPILED_FROM:
+            from ._trajectory_kernel import LIMIT
+            if np.isfinite(cols).all() and float(np.abs(cols).max()) < LIMIT:
+                return self._compiled_rows(ts, ids, cols)
+        rows = cols.round(6).tolist()
+        return "".join(f"{ts},{i},{r[0]!r},{r[1]!r},{r[2]!r},{r[3]!r}\n" for i, r in zip(ids, rows))
+
+    def _compiled_rows(self, ts: str, ids, cols: np.ndarray) -> str:
+        from ._trajectory_kernel import format_rows  # numba: imported on first use only
+        if self._ids is None or tuple(ids) != self._ids:      # ids never change during a run
+            self._ids = tuple(ids)
+            encoded = [i.encode("utf-8") for i in self._ids]
+            self._id_bytes = np.frombuffer(b"".join(encoded), np.uint8)
+            self._id_start = np.concatenate(([0], np.cumsum([len(e) for e in encoded]))).astype(np.int64)
+        t = np.frombuffer(ts.encode("ascii"), np.uint8)
+        # per row: t, id, 4 values of at most 17 characters (sign, 8 + 6 digits, point), 5 separators
+        size = len(cols) * (len(t) + 4 * 17 + 5) + len(self._id_bytes)
+        if len(self._buf) < size:
+            self._buf = np.empty(size, np.uint8)
+        end = format_rows(t, self._id_bytes, self._id_start, np.ascontiguousarray(cols, dtype=float), self._buf)
+        return self._buf[:end].tobytes().decode("utf-8")
 
     def on_step(self, sim, record) -> None:
         if record.step % self.every:

@@ -1,0 +1,78 @@
+"""Compiled passes over the Verlet pair list of `state.NeighbourCache`.
+
+Why: the cached list holds every pair within the built radius (at N = 1,000 in dense traffic,
+45,000 at the predictor's reach and 100,000 at the priority policy's), and every step it is
+filtered by exact distance two or three times (predictor, metrics' smallest gap, the
+policy). As numpy that is four gathers, a product, a mask and two compressions per call over
+the whole list; here it is one pass in registers. The arithmetic is the numpy filter's,
+operation for operation (no fastmath), so the pairs kept are exactly the same, in the same
+order (tests/test_neighbour_kernel.py).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def filter_pairs(x, y, i, j, r2):
+    """(i[k], j[k]) for the pairs with dx^2 + dy^2 <= r2 (dx = x[j] - x[i]), in list order."""
+    n = len(i)
+    oi = np.empty(n, np.int64)
+    oj = np.empty(n, np.int64)
+    m = 0
+    for k in range(n):
+        a, b = i[k], j[k]
+        dx, dy = x[b] - x[a], y[b] - y[a]
+        if dx * dx + dy * dy <= r2:
+            oi[m] = a
+            oj[m] = b
+            m += 1
+    return oi[:m].copy(), oj[:m].copy()
+
+
+@njit(cache=True)
+def adjacency(i, j, n):
+    """Both directions of the pair list as CSR: the neighbours of body b are
+    nbr[start[b]:start[b + 1]], those it pairs with as i (ascending j) then as j (ascending i)."""
+    count = np.zeros(n + 1, np.int64)
+    for k in range(len(i)):
+        count[i[k] + 1] += 1
+        count[j[k] + 1] += 1
+    start = np.cumsum(count)
+    fill = start[:-1].copy()
+    nbr = np.empty(2 * len(i), np.int64)
+    for k in range(len(i)):
+        nbr[fill[i[k]]] = j[k]
+        fill[i[k]] += 1
+    for k in range(len(i)):
+        nbr[fill[j[k]]] = i[k]
+        fill[j[k]] += 1
+    return start, nbr
+
+
+@njit(cache=True)
+def sorted_pairs(pairs, n_robots, n):
+    """The rows (a, b) of a KD-tree's pair query as (i < j, i a robot) sorted by (i, j):
+    a counting sort by i, then each i's few j sorted, instead of a lexsort of the whole list."""
+    count = np.zeros(n + 1, np.int64)
+    for k in range(len(pairs)):
+        a = min(pairs[k, 0], pairs[k, 1])
+        if a < n_robots:
+            count[a + 1] += 1
+    start = np.cumsum(count)
+    fill = start[:-1].copy()
+    j = np.empty(start[-1], np.int64)
+    for k in range(len(pairs)):
+        a, b = pairs[k, 0], pairs[k, 1]
+        if b < a:
+            a, b = b, a
+        if a < n_robots:
+            j[fill[a]] = b
+            fill[a] += 1
+    i = np.empty(start[-1], np.int64)
+    for a in range(n):
+        s, e = start[a], start[a + 1]
+        i[s:e] = a
+        j[s:e] = np.sort(j[s:e])
+    return i, j
