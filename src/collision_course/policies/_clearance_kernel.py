@@ -65,31 +65,43 @@ def _closest(dpx, dpy, ovx, ovy, h, Vx, Vy):
 
 
 @njit(cache=True)
+def _fails(bpx, bpy, bvx, bvy, bR, bacc, bh, k, Vx, Vy, below):
+    """Margin of candidate (Vx, Vy) against body k if it is below `below`, else `below`:
+    the squared-distance screen of body_margin_kernel, then its exact arithmetic."""
+    ex, ey = _closest(bpx[k], bpy[k], bvx[k], bvy[k], bh[k], Vx, Vy)
+    bound = below + bacc[k] + bR[k]
+    if bound > 0.0 and ex * ex + ey * ey > bound * bound * (1.0 + 1e-9):
+        return below
+    value = (math.hypot(ex, ey) - bR[k]) - bacc[k]
+    return value if value < below else below
+
+
+@njit(cache=True)
 def first_clear_kernel(x, y, vx, vy, radius, me, start, nbr, reach2, V, horizon, static_horizon,
                        clearance, eps, wall, pick, blocked):
     """Per robot me[row]: the first candidate V[row, c] that keeps clear of every body within
     sqrt(reach2) (read from the CSR list start/nbr) and of the walls (wall: (m, C) margins,
     +inf where none), else the one with the largest margin; blocked[row] when none clears.
 
-    The same choice as first_clear(min(body_margin(...), wall)) over the bodies `around`
-    returned, without computing every margin: candidates are tried in order and a candidate
-    fails at its first body with a negative margin (the body that failed the previous
-    candidate is tried first: it usually fails the next as well). Only a robot none of whose
-    candidates clears needs its exact margins, for the largest; those are computed as
-    body_margin_kernel does, and a minimum does not depend on order, so the pick is the same.
+    The same choice as first_clear(min(body_margin(...), wall)) over every body within
+    reach, without computing every margin. Candidates are tried in order, and each fails at
+    its first body with a negative margin (the body that failed the previous candidate is
+    tried first: it usually fails the next too). Only for a
+    robot none of whose candidates clears are margins needed, for the largest: a candidate
+    is dropped as soon as its running minimum is no larger than the best so far (it cannot
+    be the first of the largest), the others are computed exactly as body_margin_kernel
+    does. A minimum does not depend on order, so the pick is the same.
     """
     m, C = V.shape[0], V.shape[1]
     deg = 0
     for row in range(m):
         deg = max(deg, start[me[row] + 1] - start[me[row]])
-    bpx = np.empty(deg)
-    bpy = np.empty(deg)
-    bvx = np.empty(deg)
-    bvy = np.empty(deg)
-    bR = np.empty(deg)
-    bacc = np.empty(deg)
-    bh = np.empty(deg)
-    score = np.empty(C)
+    still = np.empty(len(x), np.bool_)          # once per body, not once per pair
+    for o in range(len(x)):
+        still[o] = math.hypot(vx[o], vy[o]) < MOVING_SPEED
+    bpx, bpy, bvx, bvy = np.empty(deg), np.empty(deg), np.empty(deg), np.empty(deg)
+    bR, bacc, bh = np.empty(deg), np.empty(deg), np.empty(deg)
+    failed_at = np.empty(C, np.int64)
     for row in range(m):
         r = me[row]
         xr, yr = x[r], y[r]
@@ -97,61 +109,60 @@ def first_clear_kernel(x, y, vx, vy, radius, me, start, nbr, reach2, V, horizon,
         for q in range(start[r], start[r + 1]):
             o = nbr[q]
             dpx, dpy = x[o] - xr, y[o] - yr
-            if dpx * dpx + dpy * dpy > reach2:
+            d2 = dpx * dpx + dpy * dpy
+            if d2 > reach2:
                 continue
             R = radius[r] + radius[o]
-            now = math.hypot(dpx, dpy) - R
             bpx[K], bpy[K], bvx[K], bvy[K], bR[K] = dpx, dpy, vx[o], vy[o], R
-            bacc[K] = min(clearance, now - eps)
-            bh[K] = static_horizon if math.hypot(vx[o], vy[o]) < MOVING_SPEED else horizon
+            # accept = min(clearance, gap now - eps): plainly clearance for a body well
+            # beyond it (the squared screen's margin is far above rounding), so the exact
+            # distance is taken only for the near ones
+            far = R + clearance + eps
+            if d2 > far * far * (1.0 + 1e-9):
+                bacc[K] = clearance
+            else:
+                bacc[K] = min(clearance, (math.hypot(dpx, dpy) - R) - eps)
+            bh[K] = static_horizon if still[o] else horizon
             K += 1
         witness = -1
         found = -1
         for c in range(C):
+            failed_at[c] = -1
             if not wall[row, c] >= 0.0:
                 continue
             Vx, Vy = V[row, c, 0], V[row, c, 1]
-            ok = True
-            if witness >= 0:
-                k = witness
-                ex, ey = _closest(bpx[k], bpy[k], bvx[k], bvy[k], bh[k], Vx, Vy)
-                if (math.hypot(ex, ey) - bR[k]) - bacc[k] < 0.0:
-                    ok = False
-            if ok:
-                for k in range(K):
-                    if k == witness:
-                        continue
-                    ex, ey = _closest(bpx[k], bpy[k], bvx[k], bvy[k], bh[k], Vx, Vy)
-                    bound = bacc[k] + bR[k]
-                    if bound > 0.0 and ex * ex + ey * ey > bound * bound * (1.0 + 1e-9):
-                        continue
-                    if (math.hypot(ex, ey) - bR[k]) - bacc[k] < 0.0:
-                        ok = False
-                        witness = k
-                        break
-            if ok:
+            if witness >= 0 and _fails(bpx, bpy, bvx, bvy, bR, bacc, bh, witness, Vx, Vy, 0.0) < 0.0:
+                failed_at[c] = witness
+                continue
+            for k in range(K):
+                if k != witness and _fails(bpx, bpy, bvx, bvy, bR, bacc, bh, k, Vx, Vy, 0.0) < 0.0:
+                    failed_at[c] = witness = k
+                    break
+            if failed_at[c] < 0:
                 found = c
                 break
         if found >= 0:
             pick[row] = found
             blocked[row] = False
             continue
-        # none clears: exact margins (body_margin_kernel's fold), then the largest, first of ties
+        # none clears: the first of the largest margins, each candidate dropped once it
+        # cannot be that
+        best, top = -1, -np.inf
         for c in range(C):
-            score[c] = wall[row, c]
-        for k in range(K):
-            for c in range(C):
-                ex, ey = _closest(bpx[k], bpy[k], bvx[k], bvy[k], bh[k], V[row, c, 0], V[row, c, 1])
-                bound = score[c] + bacc[k] + bR[k]
-                if bound > 0.0 and ex * ex + ey * ey > bound * bound * (1.0 + 1e-9):
-                    continue
-                value = (math.hypot(ex, ey) - bR[k]) - bacc[k]
-                if value < score[c]:
-                    score[c] = value
-        best = 0
-        for c in range(1, C):
-            if score[c] > score[best]:
-                best = c
+            Vx, Vy = V[row, c, 0], V[row, c, 1]
+            score = wall[row, c]
+            first = failed_at[c]
+            if first >= 0:
+                score = _fails(bpx, bpy, bvx, bvy, bR, bacc, bh, first, Vx, Vy, score)
+            if best >= 0 and score <= top:
+                continue
+            for k in range(K):
+                if k != first:
+                    score = _fails(bpx, bpy, bvx, bvy, bR, bacc, bh, k, Vx, Vy, score)
+                    if best >= 0 and score <= top:
+                        break
+            if best < 0 or score > top:
+                best, top = c, score
         pick[row] = best
         blocked[row] = True
     return pick, blocked
