@@ -49,3 +49,26 @@ def test_kernel_times_known_pairs():
     assert keep[0] and t[0] == 1.0                 # head-on: gap 2 m closing at 2 m/s
     assert keep[1] and t[1] == 0.0                 # overlapping now
     assert not keep[2] and np.isinf(t[2])          # moving apart
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31), n=st.integers(2, 80), r=st.floats(0.2, 8.0), grid=st.booleans(),
+       cached=st.booleans())
+def test_fused_pass_warns_the_pairs_of_filter_then_judge(seed, n, r, grid, cached):
+    """cpa's one pass over the candidate list = pairs_within, then judge, then the horizon."""
+    from collision_course.sim.state import NeighbourCache, Observation
+
+    rng = np.random.default_rng(seed)
+    pos = rng.uniform(-5, 5, (n, 2))
+    vel = rng.uniform(-1.5, 1.5, (n, 2))
+    if grid:
+        pos, vel = np.round(pos * 2) / 2, np.round(vel)
+    radius = rng.uniform(0.1, 0.6, n)
+    table = type("T", (), {"radius": radius, "n": n, "n_robots": int(rng.integers(1, n + 1))})()
+    obs = Observation(0.0, 0, pos, vel, table, neighbours=NeighbourCache() if cached else None)
+    p = CPAPredictor.__new__(CPAPredictor)
+    p.table = table
+    p.options = type("O", (), {"horizon": 2.0})()
+    got = p.warned_pairs(obs, r)
+    want = ConstantVelocityPredictor.warned_pairs(p, obs, r)
+    assert all(np.array_equal(a, b) and a.dtype == b.dtype for a, b in zip(got, want))

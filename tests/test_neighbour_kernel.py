@@ -76,6 +76,20 @@ def test_neighbour_cache_gives_fresh_pairs_either_way(monkeypatch, compiled_from
     assert cache.builds < 6
 
 
+@pytest.mark.parametrize("compiled_from", [0, 10**9])
+def test_smallest_gap_is_the_minimum_over_the_pairs_within(monkeypatch, compiled_from):
+    monkeypatch.setattr(state, "COMPILED_FROM", compiled_from)
+    rng = np.random.default_rng(8)
+    n, nr = 200, 150
+    pos = rng.uniform(0, 15, (n, 2))
+    radius = rng.uniform(0.1, 0.4, n)
+    cache = state.NeighbourCache()
+    for r in (1.5, 0.9, 0.01):
+        i, j = state._robot_pairs(cKDTree(pos), r, nr)
+        want = float((np.hypot(*(pos[i] - pos[j]).T) - radius[i] - radius[j]).min()) if len(i) else None
+        assert cache.smallest_gap(pos, radius, r, nr) == want
+
+
 # Shipped scenarios of each compiled path: priority with walls and without, with sensing
 # noise, generated crowds, priority_orca with walls, LOS.
 FORCED = ["gen_corridor", "gen_random", "gen_crossing_noisy", "circle_swap_12", "corridor_flows",

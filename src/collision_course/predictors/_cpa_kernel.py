@@ -16,6 +16,26 @@ from numba import njit
 
 
 @njit(cache=True)
+def _judge(dpx, dpy, dvx, dvy, R):
+    """(may touch, contact time) of one pair: CPAPredictor.judge and geometry.contact_time."""
+    closing = dpx * dvx + dpy * dvy <= 1e-9
+    near = dpx * dpx + dpy * dpy <= R * R + 1e-9
+    keep = closing or near
+    t = np.inf
+    if keep:
+        qa = dvx * dvx + dvy * dvy
+        qb = 2.0 * (dpx * dvx + dpy * dvy)
+        qc = dpx * dpx + dpy * dpy - R * R
+        if qc <= 0:
+            t = 0.0
+        else:
+            disc = qb * qb - 4.0 * qa * qc
+            if qb < 0 and disc >= 0 and qa > 0:
+                t = max((-qb - math.sqrt(disc)) / (2.0 * qa), 0.0)
+    return keep, t
+
+
+@njit(cache=True)
 def cpa_pairs(x, y, vx, vy, radius, i, j):
     """(may touch, contact time) per pair (i[k], j[k]); inf where it never touches."""
     n = len(i)
@@ -23,22 +43,27 @@ def cpa_pairs(x, y, vx, vy, radius, i, j):
     ttc = np.empty(n)
     for k in range(n):
         a, b = i[k], j[k]
-        dpx, dpy = x[b] - x[a], y[b] - y[a]
-        dvx, dvy = vx[b] - vx[a], vy[b] - vy[a]
-        R = radius[a] + radius[b]
-        closing = dpx * dvx + dpy * dvy <= 1e-9
-        near = dpx * dpx + dpy * dpy <= R * R + 1e-9
-        keep[k] = closing or near
-        t = np.inf
-        if keep[k]:
-            qa = dvx * dvx + dvy * dvy
-            qb = 2.0 * (dpx * dvx + dpy * dvy)
-            qc = dpx * dpx + dpy * dpy - R * R
-            if qc <= 0:
-                t = 0.0
-            else:
-                disc = qb * qb - 4.0 * qa * qc
-                if qb < 0 and disc >= 0 and qa > 0:
-                    t = max((-qb - math.sqrt(disc)) / (2.0 * qa), 0.0)
-        ttc[k] = t
+        keep[k], ttc[k] = _judge(x[b] - x[a], y[b] - y[a], vx[b] - vx[a], vy[b] - vy[a], radius[a] + radius[b])
     return keep, ttc
+
+
+@njit(cache=True)
+def cpa_within(x, y, vx, vy, radius, i, j, r2, horizon):
+    """(i, j, ttc) of the pairs of the list within sqrt(r2) (the broad phase's exact filter,
+    NeighbourCache.pairs_within's arithmetic) that may touch within `horizon`, in list order:
+    filter, judgement and selection in one pass, with no arrays of every candidate."""
+    n = len(i)
+    oi = np.empty(n, np.int64)
+    oj = np.empty(n, np.int64)
+    ot = np.empty(n)
+    m = 0
+    for k in range(n):
+        a, b = i[k], j[k]
+        dpx, dpy = x[b] - x[a], y[b] - y[a]
+        if dpx * dpx + dpy * dpy > r2:
+            continue
+        keep, t = _judge(dpx, dpy, vx[b] - vx[a], vy[b] - vy[a], radius[a] + radius[b])
+        if keep and t <= horizon:
+            oi[m], oj[m], ot[m] = a, b, t
+            m += 1
+    return oi[:m].copy(), oj[:m].copy(), ot[:m].copy()

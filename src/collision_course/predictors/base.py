@@ -70,12 +70,20 @@ class ConstantVelocityPredictor(Predictor):
 
     def predict(self, obs: Observation) -> Forecast:
         obs = self.velocity(obs)
-        i, j = obs.pairs_within(obs.candidate_radius(self.options.horizon))
+        i, j, ttc = self.warned_pairs(obs, obs.candidate_radius(self.options.horizon))
         if len(i) == 0:
             return Forecast.empty(self.name)
+        return Forecast(self.name, i, j, ttc)
+
+    def warned_pairs(self, obs: Observation, r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(i, j, time to contact) of the pairs within r that may touch within the horizon,
+        sorted by (i, j); a predictor with a compiled kernel does it in one pass (cpa)."""
+        i, j = obs.pairs_within(r)
+        if len(i) == 0:
+            return i, j, np.empty(0)
         on_course, ttc = self.judge_pairs(obs, i, j)
         hit = on_course & (ttc <= self.options.horizon)
-        return Forecast(self.name, i[hit], j[hit], ttc[hit])
+        return i[hit], j[hit], ttc[hit]
 
     def judge_pairs(self, obs: Observation, i: np.ndarray, j: np.ndarray):
         """judge() on the candidate pairs (i, j); a predictor with a compiled kernel fuses the

@@ -13,6 +13,18 @@ from .base import ConstantVelocityPredictor
 
 
 class CPAPredictor(ConstantVelocityPredictor, name="cpa"):
+    def warned_pairs(self, obs, r):
+        """The broad phase's filter, judge() and the horizon in one compiled pass over the
+        candidate list (_cpa_kernel.cpa_within): the same pairs and times, in the same order."""
+        from ._cpa_kernel import cpa_within  # numba: imported on first use only
+        i, j, r2 = obs.pair_candidates(r)
+        if len(i) == 0:
+            return i, j, np.empty(0)
+        f = np.ascontiguousarray
+        return cpa_within(f(obs.pos[:, 0]), f(obs.pos[:, 1]), f(obs.vel[:, 0]), f(obs.vel[:, 1]),
+                          f(self.table.radius, dtype=float), f(i, dtype=np.int64), f(j, dtype=np.int64),
+                          r2, float(self.options.horizon))
+
     def judge_pairs(self, obs, i, j):
         """The same judgement as judge(), compiled over the pairs (_cpa_kernel.py)."""
         from ._cpa_kernel import cpa_pairs  # numba: imported on first use only

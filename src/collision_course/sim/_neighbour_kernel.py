@@ -10,6 +10,8 @@ order (tests/test_neighbour_kernel.py).
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -53,26 +55,54 @@ def adjacency(i, j, n):
 
 @njit(cache=True)
 def sorted_pairs(pairs, n_robots, n):
-    """The rows (a, b) of a KD-tree's pair query as (i < j, i a robot) sorted by (i, j):
-    a counting sort by i, then each i's few j sorted, instead of a lexsort of the whole list."""
-    count = np.zeros(n + 1, np.int64)
-    for k in range(len(pairs)):
-        a = min(pairs[k, 0], pairs[k, 1])
-        if a < n_robots:
-            count[a + 1] += 1
-    start = np.cumsum(count)
-    fill = start[:-1].copy()
-    j = np.empty(start[-1], np.int64)
+    """The rows (a, b) of a KD-tree's pair query as (i < j, i a robot) sorted by (i, j): two
+    stable counting sorts (by j, then by i), linear in the pairs, instead of a lexsort."""
+    m = 0
+    lo = np.empty(len(pairs), np.int64)
+    hi = np.empty(len(pairs), np.int64)
     for k in range(len(pairs)):
         a, b = pairs[k, 0], pairs[k, 1]
         if b < a:
             a, b = b, a
         if a < n_robots:
-            j[fill[a]] = b
-            fill[a] += 1
-    i = np.empty(start[-1], np.int64)
+            lo[m], hi[m] = a, b
+            m += 1
+    by_j = np.empty(m, np.int64)                 # indices into lo/hi, ordered by j
+    count = np.zeros(n + 1, np.int64)
+    for k in range(m):
+        count[hi[k] + 1] += 1
+    for b in range(n):
+        count[b + 1] += count[b]
+    for k in range(m):
+        by_j[count[hi[k]]] = k
+        count[hi[k]] += 1
+    count[:] = 0
+    for k in range(m):
+        count[lo[k] + 1] += 1
     for a in range(n):
-        s, e = start[a], start[a + 1]
-        i[s:e] = a
-        j[s:e] = np.sort(j[s:e])
+        count[a + 1] += count[a]
+    i = np.empty(m, np.int64)
+    j = np.empty(m, np.int64)
+    for q in range(m):                           # stable: equal i keep their order by j
+        k = by_j[q]
+        at = count[lo[k]]
+        i[at], j[at] = lo[k], hi[k]
+        count[lo[k]] += 1
     return i, j
+
+
+@njit(cache=True)
+def smallest_gap(x, y, radius, i, j, r2):
+    """(pairs within sqrt(r2), smallest surface gap |p_i - p_j| - r_i - r_j among them): the
+    filter and the reduction of metrics.min_gap in one pass, with no pair arrays."""
+    found = 0
+    best = np.inf
+    for k in range(len(i)):
+        a, b = i[k], j[k]
+        dx, dy = x[b] - x[a], y[b] - y[a]
+        if dx * dx + dy * dy <= r2:
+            found += 1
+            gap = (math.hypot(dx, dy) - radius[a]) - radius[b]
+            if gap < best:
+                best = gap
+    return found, best

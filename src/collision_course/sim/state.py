@@ -5,6 +5,7 @@ obstacles, so every predictor and policy is numpy over the same indices.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -113,6 +114,26 @@ class NeighbourCache:
         near = dx * dx + dy * dy <= r * r
         return self._i[near], self._j[near]
 
+    def candidates(self, pos: np.ndarray, r: float, n_robots: int) -> tuple[np.ndarray, np.ndarray]:
+        """The cached list itself, refreshed for r: every pair of pairs_within(pos, r, n_robots)
+        is in it, in the same order, among others up to the built radius (read-only)."""
+        self._refresh(pos, r, n_robots)
+        return self._i, self._j
+
+    def smallest_gap(self, pos: np.ndarray, radius: np.ndarray, r: float, n_robots: int) -> float | None:
+        """Smallest surface gap over the pairs of pairs_within(pos, r, n_robots); None if none."""
+        self._refresh(pos, r, n_robots)
+        if len(self._i) >= COMPILED_FROM:
+            from ._neighbour_kernel import smallest_gap  # numba: imported on first use only
+            f = np.ascontiguousarray
+            found, gap = smallest_gap(f(pos[:, 0]), f(pos[:, 1]), f(radius, dtype=float), self._i, self._j,
+                                      float(r) * float(r))
+            return float(gap) if found else None
+        i, j = self.pairs_within(pos, r, n_robots)
+        if not len(i):
+            return None
+        return float((np.hypot(*(pos[i] - pos[j]).T) - radius[i] - radius[j]).min())
+
     def adjacency(self, pos: np.ndarray, r: float, n_robots: int) -> tuple[np.ndarray, np.ndarray]:
         """(start, nbr): every body within r of body b now is among nbr[start[b]:start[b + 1]]
         (the cached list read both ways, CSR; a superset: the caller filters by exact distance,
@@ -189,6 +210,19 @@ class Observation:
         if self.neighbours is not None:
             return self.neighbours.pairs_within(self.pos, r, self.table.n_robots)
         return _robot_pairs(self.tree, r, self.table.n_robots)
+
+    def pair_candidates(self, r: float) -> tuple[np.ndarray, np.ndarray, float]:
+        """(i, j, r2): a list holding every pair of pairs_within(r), sorted the same way, and
+        the squared radius that selects exactly those (dx^2 + dy^2 <= r2), for a compiled
+        caller that filters in its own pass. The neighbour cache's list as it stands (no
+        filtering pass of its own), or the KD-tree's pairs, already exact (r2 = inf)."""
+        if self.sensing_range is not None:
+            r = min(r, self.sensing_range)
+        if self.table.n < 2 or not np.isfinite(r) or r <= 0:
+            return np.empty(0, np.int64), np.empty(0, np.int64), 0.0
+        if self.neighbours is not None:
+            return (*self.neighbours.candidates(self.pos, r, self.table.n_robots), float(r) * float(r))
+        return (*_robot_pairs(self.tree, r, self.table.n_robots), math.inf)
 
     def candidate_radius(self, horizon: float) -> float:
         """No pair farther apart than this can touch within `horizon` at current speeds."""

@@ -26,11 +26,9 @@ def min_gap(pos: np.ndarray, radius: np.ndarray, n_robots: int, neighbours=None)
     if n < 2 or n_robots == 0:
         return math.inf
     if neighbours is not None:
-        i, j = neighbours.pairs_within(pos, 2.0 * float(radius.max()) + GAP_REACH, n_robots)
-        if len(i):
-            gap = float((np.hypot(*(pos[i] - pos[j]).T) - radius[i] - radius[j]).min())
-            if gap <= GAP_REACH:
-                return gap
+        gap = neighbours.smallest_gap(pos, radius, 2.0 * float(radius.max()) + GAP_REACH, n_robots)
+        if gap is not None and gap <= GAP_REACH:
+            return gap
     tree = cKDTree(pos)
     d, nn = tree.query(pos[:n_robots], k=2)
     upper = float(np.min(d[:, 1] - radius[:n_robots] - radius[nn[:, 1]]))
