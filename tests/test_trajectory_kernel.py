@@ -41,3 +41,18 @@ def test_out_of_range_values_take_the_python_path(tmp_path):
     cols = np.array([[LIMIT * 2, np.nan, 3.0, -np.inf], [1.0, 2.0, 3.0, 4.0]])
     fast, slow = _both(tmp_path, 0.05, ["a", "b"], cols)
     assert fast == slow and "nan" in fast and "200000000.0" in fast
+
+
+def test_event_lines_are_json_dumps_of_the_safe_event():
+    """The once-built C encoder writes json.dumps' text; NaN, inf and numpy scalars become
+    null / plain numbers through the slow path, as before."""
+    import json
+
+    from collision_course.study.recording import event_line, json_safe
+
+    events = [{"t": 0.05, "type": "warning", "a": "r1", "b": "ロボ\"2", "predictor": "cpa", "ttc": 1.25},
+              {"t": 1e-07, "type": "contact", "a": "a", "b": "wall", "point": [-0.0, 3.5], "wall": "w"},
+              {"t": 2.0, "type": "warning", "a": "a", "b": "b", "predictor": "los", "ttc": float("inf")},
+              {"t": np.float64(0.1), "type": "goal_reached", "robot": "x", "n": np.int64(3), "ok": True, "v": None}]
+    for ev in events:
+        assert event_line(ev) == json.dumps(json_safe(ev), separators=(", ", ": "), allow_nan=False)

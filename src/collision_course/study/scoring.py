@@ -29,6 +29,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from ..sim.keysets import member, sorted_unique
 from .intervals import mean_interval
 
 EPS = 1e-9          # event times are sums of float steps; min_lead's edge must not flicker
@@ -161,11 +162,11 @@ class EpisodeTracker:
 
     def update(self, t: float, keys: np.ndarray) -> list[Episode]:
         """Record the pairs warned at `t`; returns the episodes this closed (last = previous t)."""
-        keys = np.unique(np.asarray(keys, np.int64))
-        stay = np.isin(self._keys, keys)
+        keys = sorted_unique(keys)                   # both sides sorted: binary search, no sort
+        stay = member(self._keys, keys)
         closed = self._close(~stay) if len(self._keys) else []
         pos = np.searchsorted(self._keys, keys)
-        known = np.isin(keys, self._keys)
+        known = member(keys, self._keys)
         start = np.full(len(keys), float(t))
         start[known] = self._start[pos[known]]
         self._keys, self._start, self._t = keys, start, float(t)
