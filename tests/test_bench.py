@@ -37,3 +37,12 @@ def test_worlds_are_valid_at_their_density():
         assert all(r.goal is not None for r in big.robots) and big.world.dt == 0.05
     assert bench.verdict("x", 2.0, 4.0).endswith("= 0.50 (met)")
     assert "MISSED" in bench.verdict("x", 5.0, 4.0)
+
+
+def test_floor_line_says_when_the_physics_alone_exceeds_a_target():
+    sys.path.insert(0, str(ROOT / "tools"))
+    import bench
+
+    assert "out of reach" in bench.floor_line(0.62, 0.5, "x", " pyrvo")
+    reachable = bench.floor_line(30.0, 50.0, " ms")
+    assert "out of reach" not in reachable and "leaving 20 ms" in reachable

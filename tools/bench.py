@@ -396,7 +396,8 @@ def dense_targets(n: int, repeats: int, steps: int, run_steps: tuple[int, int], 
                                  "run priority": [], "run priority_orca": []}
     runs = {"run priority": world_data(n, "dense"),
             "run priority_orca": world_data(n, "dense", avoidance="priority_orca")}
-    ratios: dict[str, list[float]] = {k: [] for k in ("prio/bare", "prio/pyrvo", "porca/pyrvo", "adjust/pyrvo")}
+    ratios: dict[str, list[float]] = {k: [] for k in ("prio/bare", "prio/pyrvo", "porca/pyrvo", "adjust/pyrvo",
+                                                       "bare/pyrvo")}
     for _ in range(run_repeats):                  # each repeat: references, then both runs
         for name in ("bare", "pyrvo"):
             t[name].append(med([time_block(ref[name], steps) * 1e3 for _ in range(repeats)]))
@@ -408,6 +409,7 @@ def dense_targets(n: int, repeats: int, steps: int, run_steps: tuple[int, int], 
         ratios["prio/pyrvo"].append(t["run priority"][-1] / t["pyrvo"][-1])
         ratios["porca/pyrvo"].append(t["run priority_orca"][-1] / t["pyrvo"][-1])
         ratios["adjust/pyrvo"].append(t["orca adjust"][-1] / t["pyrvo"][-1])
+        ratios["bare/pyrvo"].append(t["bare"][-1] / t["pyrvo"][-1])
     return {k: med(v) for k, v in t.items()} | {k: med(v) for k, v in ratios.items()}
 
 
@@ -431,6 +433,16 @@ def table(rows: dict[tuple[int, str], dict]) -> str:
 def verdict(name: str, measured: float, target: float, unit: str = "") -> str:
     ok = "n/a: start-up noise exceeded the difference" if measured <= 0 else "met" if measured <= target else "MISSED"
     return f"{name}: {measured:.3g}{unit} / {target:g}{unit} = {measured / target:.2f} ({ok})"
+
+
+def floor_line(bare: float, target: float, unit: str, of: str = "") -> str:
+    """What the physics alone already costs against a target: a pipeline that keeps pymunk's
+    contacts as ground truth cannot be cheaper than the bare pymunk step, so a target below it
+    is out of reach of any such pipeline, whatever prediction and avoidance cost."""
+    head = f"floor: bare pymunk alone is {bare:.3g}{unit}{of} against the {target:g}{unit} target"
+    if bare >= target:
+        return head + ": out of reach of any pipeline that includes the physics ground truth"
+    return head + f", leaving {target - bare:.3g}{unit} for prediction, avoidance and recording"
 
 
 def capacity(rows: dict[int, float], budget_ms: float = DT * 1e3) -> int:
@@ -508,7 +520,9 @@ def targets(rows, n, repeats, steps, run_steps, run_repeats, folder, quick, resu
                f"orca policy adjust {fmt(d['orca adjust'])} ms of a {fmt(d['orca step'])} ms step")
     out.append("  " + verdict("run cpa+priority / bare pymunk", d["prio/bare"], 3.0, "x"))
     out.append("  " + verdict("run cpa+priority / pyrvo", d["prio/pyrvo"], 0.5, "x"))
+    out.append("    " + floor_line(d["bare/pyrvo"], 0.5, "x", " pyrvo"))
     out.append("  " + verdict("run cpa+priority_orca / pyrvo (stretch)", d["porca/pyrvo"], 1.0, "x"))
+    out.append("    " + floor_line(d["bare/pyrvo"], 1.0, "x", " pyrvo"))
     out.append("  " + verdict("orca adjust / pyrvo", d["adjust/pyrvo"], 1.5, "x"))
     big = 120 if quick else 10000
     small = 30 if quick else 1000
@@ -516,6 +530,7 @@ def targets(rows, n, repeats, steps, run_steps, run_repeats, folder, quick, resu
         t_big, t_small = rows[(big, "dense")], rows[(small, "dense")]
         out.append("  " + verdict(f"N={big:,} dense whole run cpa+priority", t_big["run"], 50.0, " ms"))
         out.append("  " + verdict(f"N={big:,} dense Simulation.step cpa+priority", t_big["step"], 50.0, " ms"))
+        out.append("    " + floor_line(t_big["bare"], 50.0, " ms"))
         out.append(f"  t({big:,})/t({small:,}) dense: whole run {t_big['run'] / t_small['run']:.1f}, "
                    f"step {t_big['step'] / t_small['step']:.1f} (x{big // small} robots)")
     mem_n, mem_steps = (120, 3) if quick else (n, 10)
