@@ -54,7 +54,10 @@ def test_filter_and_adjacency_equal_numpy(seed, n, r, grid):
     near = dx * dx + dy * dy <= r * r
     gi, gj = filter_pairs(x, y, i, j, r * r)
     assert np.array_equal(gi, i[near]) and np.array_equal(gj, j[near])
-    start, nbr = adjacency(gi, gj, n)
+    rows = np.column_stack((gi, gj))
+    swap = rng.uniform(size=len(rows)) < 0.5                     # either way round
+    rows[swap] = rows[swap][:, ::-1]
+    start, nbr = adjacency(np.ascontiguousarray(rows), n, n)
     for b in range(n):
         want = sorted(gj[gi == b].tolist() + gi[gj == b].tolist())
         assert sorted(nbr[start[b]:start[b + 1]].tolist()) == want

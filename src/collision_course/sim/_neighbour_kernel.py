@@ -34,22 +34,25 @@ def filter_pairs(x, y, i, j, r2):
 
 
 @njit(cache=True)
-def adjacency(i, j, n):
-    """Both directions of the pair list as CSR: the neighbours of body b are
-    nbr[start[b]:start[b + 1]], those it pairs with as i (ascending j) then as j (ascending i)."""
+def adjacency(pairs, n_robots, n):
+    """The pair rows (a, b) that involve a robot, both directions, as CSR: the neighbours of
+    body k are nbr[start[k]:start[k + 1]] (in the rows' order)."""
     count = np.zeros(n + 1, np.int64)
-    for k in range(len(i)):
-        count[i[k] + 1] += 1
-        count[j[k] + 1] += 1
+    for k in range(len(pairs)):
+        a, b = pairs[k, 0], pairs[k, 1]
+        if min(a, b) < n_robots:
+            count[a + 1] += 1
+            count[b + 1] += 1
     start = np.cumsum(count)
     fill = start[:-1].copy()
-    nbr = np.empty(2 * len(i), np.int64)
-    for k in range(len(i)):
-        nbr[fill[i[k]]] = j[k]
-        fill[i[k]] += 1
-    for k in range(len(i)):
-        nbr[fill[j[k]]] = i[k]
-        fill[j[k]] += 1
+    nbr = np.empty(start[-1], np.int64)
+    for k in range(len(pairs)):
+        a, b = pairs[k, 0], pairs[k, 1]
+        if min(a, b) < n_robots:
+            nbr[fill[a]] = b
+            fill[a] += 1
+            nbr[fill[b]] = a
+            fill[b] += 1
     return start, nbr
 
 

@@ -53,12 +53,16 @@ COMPILED_FROM = 4096
 
 def _robot_pairs(tree: cKDTree, r: float, n_robots: int) -> tuple[np.ndarray, np.ndarray]:
     """Pairs (i < j, i a robot) with |p_i - p_j| <= r, sorted by (i, j): one cKDTree query."""
-    pairs = tree.query_pairs(r, output_type="ndarray")
+    return _sorted_robot_pairs(tree.query_pairs(r, output_type="ndarray"), n_robots, tree.n)
+
+
+def _sorted_robot_pairs(pairs: np.ndarray, n_robots: int, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """A KD-tree's pair rows (either way round, any order) as (i < j, i a robot) sorted by (i, j)."""
     if len(pairs) == 0:
         return np.empty(0, np.int64), np.empty(0, np.int64)
     if len(pairs) >= COMPILED_FROM:
         from ._neighbour_kernel import sorted_pairs  # numba: imported on first use only
-        return sorted_pairs(np.ascontiguousarray(pairs, dtype=np.int64), n_robots, tree.n)
+        return sorted_pairs(np.ascontiguousarray(pairs, dtype=np.int64), n_robots, n)
     pairs = pairs.astype(np.int64)
     pairs.sort(axis=1)
     pairs = pairs[pairs[:, 0] < n_robots]
@@ -83,7 +87,8 @@ class NeighbourCache:
         self._pos0: np.ndarray | None = None
         self._built_r = -1.0
         self._n_robots = -1
-        self._i = self._j = np.empty(0, np.int64)
+        self._raw = np.empty((0, 2), np.int64)    # the tree's pairs, as it returned them
+        self._sorted: tuple[np.ndarray, np.ndarray] | None = None
         self._both: tuple[np.ndarray, np.ndarray] | None = None
         self.builds = 0
 
@@ -97,37 +102,46 @@ class NeighbourCache:
     def _refresh(self, pos: np.ndarray, r: float, n_robots: int) -> None:
         if not self._valid_for(pos, r, n_robots):
             built = r * (1.0 + self.SKIN)
-            self._i, self._j = _robot_pairs(cKDTree(pos), built, n_robots)
+            self._raw = cKDTree(pos).query_pairs(built, output_type="ndarray")
             self._pos0, self._built_r, self._n_robots = pos.copy(), built, n_robots
-            self._both = None
+            self._sorted = self._both = None      # each form is made when first asked for
             self.builds += 1
+
+    @property
+    def _ij(self) -> tuple[np.ndarray, np.ndarray]:
+        """The cached list as (i < j, i a robot) sorted by (i, j)."""
+        if self._sorted is None:
+            n = 0 if self._pos0 is None else len(self._pos0)
+            self._sorted = _sorted_robot_pairs(self._raw, self._n_robots, n)
+        return self._sorted
 
     def pairs_within(self, pos: np.ndarray, r: float, n_robots: int) -> tuple[np.ndarray, np.ndarray]:
         """Pairs (i < j, i a robot) with |p_i - p_j| <= r now, sorted by (i, j)."""
         self._refresh(pos, r, n_robots)
-        if len(self._i) >= COMPILED_FROM:
+        i, j = self._ij
+        if len(i) >= COMPILED_FROM:
             from ._neighbour_kernel import filter_pairs  # numba: imported on first use only
             f = np.ascontiguousarray
-            return filter_pairs(f(pos[:, 0]), f(pos[:, 1]), self._i, self._j, float(r) * float(r))
+            return filter_pairs(f(pos[:, 0]), f(pos[:, 1]), i, j, float(r) * float(r))
         x, y = pos[:, 0], pos[:, 1]          # per column: (M, 2).sum(axis=1) is 3x slower
-        dx, dy = x[self._j] - x[self._i], y[self._j] - y[self._i]
+        dx, dy = x[j] - x[i], y[j] - y[i]
         near = dx * dx + dy * dy <= r * r
-        return self._i[near], self._j[near]
+        return i[near], j[near]
 
     def candidates(self, pos: np.ndarray, r: float, n_robots: int) -> tuple[np.ndarray, np.ndarray]:
         """The cached list itself, refreshed for r: every pair of pairs_within(pos, r, n_robots)
         is in it, in the same order, among others up to the built radius (read-only)."""
         self._refresh(pos, r, n_robots)
-        return self._i, self._j
+        return self._ij
 
     def smallest_gap(self, pos: np.ndarray, radius: np.ndarray, r: float, n_robots: int) -> float | None:
         """Smallest surface gap over the pairs of pairs_within(pos, r, n_robots); None if none."""
         self._refresh(pos, r, n_robots)
-        if len(self._i) >= COMPILED_FROM:
+        i, j = self._ij
+        if len(i) >= COMPILED_FROM:
             from ._neighbour_kernel import smallest_gap  # numba: imported on first use only
             f = np.ascontiguousarray
-            found, gap = smallest_gap(f(pos[:, 0]), f(pos[:, 1]), f(radius, dtype=float), self._i, self._j,
-                                      float(r) * float(r))
+            found, gap = smallest_gap(f(pos[:, 0]), f(pos[:, 1]), f(radius, dtype=float), i, j, float(r) * float(r))
             return float(gap) if found else None
         i, j = self.pairs_within(pos, r, n_robots)
         if not len(i):
@@ -136,12 +150,13 @@ class NeighbourCache:
 
     def adjacency(self, pos: np.ndarray, r: float, n_robots: int) -> tuple[np.ndarray, np.ndarray]:
         """(start, nbr): every body within r of body b now is among nbr[start[b]:start[b + 1]]
-        (the cached list read both ways, CSR; a superset: the caller filters by exact distance,
-        as a compiled kernel does in the same pass as its own work)."""
+        (the cached list read both ways, CSR, straight from the tree's pairs: no sorted list
+        is made for a cache only read this way; a superset: the caller filters by exact
+        distance, as a compiled kernel does in the same pass as its own work)."""
         self._refresh(pos, r, n_robots)
         if self._both is None:
             from ._neighbour_kernel import adjacency  # numba: imported on first use only
-            self._both = adjacency(self._i, self._j, len(pos))
+            self._both = adjacency(np.ascontiguousarray(self._raw, dtype=np.int64), n_robots, len(pos))
         return self._both
 
 
