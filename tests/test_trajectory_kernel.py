@@ -40,7 +40,7 @@ def test_compiled_rows_equal_python(tmp_path_factory, seed, n, scale, t, edges):
 def test_out_of_range_values_take_the_python_path(tmp_path):
     cols = np.array([[LIMIT * 2, np.nan, 3.0, -np.inf], [1.0, 2.0, 3.0, 4.0]])
     fast, slow = _both(tmp_path, 0.05, ["a", "b"], cols)
-    assert fast == slow and "nan" in fast and "200000000.0" in fast
+    assert fast == slow and b"nan" in fast and b"200000000.0" in fast
 
 
 def test_event_lines_are_json_dumps_of_the_safe_event():

@@ -142,15 +142,15 @@ class TrajectoryLog:
     COMPILED_FROM = 256
 
     def __init__(self, path: str | Path, every: int = 1):
-        self.fh = open(path, "w", encoding="utf-8", newline="\n")
-        self.fh.write(self.HEADER)
+        self.fh = open(path, "wb")               # UTF-8 bytes, made once (no text layer)
+        self.fh.write(self.HEADER.encode())
         self.every = max(1, every)
         self._ids: tuple[str, ...] | None = None
         self._id_bytes = np.empty(0, np.uint8)
         self._id_start = np.zeros(1, np.int64)
         self._buf = np.empty(0, np.uint8)
 
-    def _rows(self, t: float, ids, pos, heading, speed) -> str:
+    def _rows(self, t: float, ids, pos, heading, speed) -> bytes:
         deg = (np.degrees(heading) + 180.0) % 360.0 - 180.0
         cols = np.column_stack((pos, deg, speed))
         ts = f"{t:.6f}"
@@ -159,9 +159,9 @@ class TrajectoryLog:
             if np.isfinite(cols).all() and float(np.abs(cols).max()) < LIMIT:
                 return self._compiled_rows(ts, ids, cols)
         rows = cols.round(6).tolist()
-        return "".join(f"{ts},{i},{r[0]!r},{r[1]!r},{r[2]!r},{r[3]!r}\n" for i, r in zip(ids, rows))
+        return "".join(f"{ts},{i},{r[0]!r},{r[1]!r},{r[2]!r},{r[3]!r}\n" for i, r in zip(ids, rows)).encode()
 
-    def _compiled_rows(self, ts: str, ids, cols: np.ndarray) -> str:
+    def _compiled_rows(self, ts: str, ids, cols: np.ndarray) -> bytes:
         from ._trajectory_kernel import format_rows  # numba: imported on first use only
         if self._ids is None or tuple(ids) != self._ids:      # ids never change during a run
             self._ids = tuple(ids)
@@ -174,7 +174,7 @@ class TrajectoryLog:
         if len(self._buf) < size:
             self._buf = np.empty(size, np.uint8)
         end = format_rows(t, self._id_bytes, self._id_start, np.ascontiguousarray(cols, dtype=float), self._buf)
-        return self._buf[:end].tobytes().decode("utf-8")
+        return self._buf[:end].tobytes()
 
     def on_step(self, sim, record) -> None:
         if record.step % self.every:
