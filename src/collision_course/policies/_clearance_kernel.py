@@ -96,15 +96,21 @@ def first_clear_kernel(x, y, vx, vy, radius, me, start, nbr, reach2, V, horizon,
     deg = 0
     for row in range(m):
         deg = max(deg, start[me[row] + 1] - start[me[row]])
-    still = np.empty(len(x), np.bool_)          # once per body, not once per pair
+    speed = np.empty(len(x))                    # once per body, not once per pair
     for o in range(len(x)):
-        still[o] = math.hypot(vx[o], vy[o]) < MOVING_SPEED
+        speed[o] = math.hypot(vx[o], vy[o])
     bpx, bpy, bvx, bvy = np.empty(deg), np.empty(deg), np.empty(deg), np.empty(deg)
     bR, bacc, bh = np.empty(deg), np.empty(deg), np.empty(deg)
     failed_at = np.empty(C, np.int64)
+    upper = np.empty(C)
+    order = np.empty(C, np.int64)
     for row in range(m):
         r = me[row]
         xr, yr = x[r], y[r]
+        fastest = 0.0
+        for c in range(C):
+            fastest = max(fastest, V[row, c, 0] * V[row, c, 0] + V[row, c, 1] * V[row, c, 1])
+        fastest = math.sqrt(fastest)
         K = 0
         for q in range(start[r], start[r + 1]):
             o = nbr[q]
@@ -113,7 +119,14 @@ def first_clear_kernel(x, y, vx, vy, radius, me, start, nbr, reach2, V, horizon,
             if d2 > reach2:
                 continue
             R = radius[r] + radius[o]
-            bpx[K], bpy[K], bvx[K], bvy[K], bR[K] = dpx, dpy, vx[o], vy[o], R
+            h = static_horizon if speed[o] < MOVING_SPEED else horizon
+            # no candidate of this robot brings a body this far within clearance in h: its
+            # margin is positive for all of them (by a micrometre, far beyond rounding), so it
+            # can neither fail one nor be the smallest margin of one that fails
+            out = (fastest + speed[o]) * h + clearance + R + 1e-6
+            if d2 > out * out:
+                continue
+            bpx[K], bpy[K], bvx[K], bvy[K], bR[K], bh[K] = dpx, dpy, vx[o], vy[o], R, h
             # accept = min(clearance, gap now - eps): plainly clearance for a body well
             # beyond it (the squared screen's margin is far above rounding), so the exact
             # distance is taken only for the near ones
@@ -122,22 +135,27 @@ def first_clear_kernel(x, y, vx, vy, radius, me, start, nbr, reach2, V, horizon,
                 bacc[K] = clearance
             else:
                 bacc[K] = min(clearance, (math.hypot(dpx, dpy) - R) - eps)
-            bh[K] = static_horizon if still[o] else horizon
             K += 1
         witness = -1
         found = -1
         for c in range(C):
             failed_at[c] = -1
+            upper[c] = wall[row, c]                 # an upper bound of the margin, once it fails
             if not wall[row, c] >= 0.0:
                 continue
             Vx, Vy = V[row, c, 0], V[row, c, 1]
-            if witness >= 0 and _fails(bpx, bpy, bvx, bvy, bR, bacc, bh, witness, Vx, Vy, 0.0) < 0.0:
-                failed_at[c] = witness
-                continue
+            if witness >= 0:
+                value = _fails(bpx, bpy, bvx, bvy, bR, bacc, bh, witness, Vx, Vy, 0.0)
+                if value < 0.0:
+                    failed_at[c], upper[c] = witness, value
+                    continue
             for k in range(K):
-                if k != witness and _fails(bpx, bpy, bvx, bvy, bR, bacc, bh, k, Vx, Vy, 0.0) < 0.0:
-                    failed_at[c] = witness = k
-                    break
+                if k != witness:
+                    value = _fails(bpx, bpy, bvx, bvy, bR, bacc, bh, k, Vx, Vy, 0.0)
+                    if value < 0.0:
+                        failed_at[c] = witness = k
+                        upper[c] = value
+                        break
             if failed_at[c] < 0:
                 found = c
                 break
@@ -145,23 +163,38 @@ def first_clear_kernel(x, y, vx, vy, radius, me, start, nbr, reach2, V, horizon,
             pick[row] = found
             blocked[row] = False
             continue
-        # none clears: the first of the largest margins, each candidate dropped once it
-        # cannot be that
-        best, top = -1, -np.inf
+        # none clears: the first of the largest margins. Candidates are computed the least
+        # bad first (by the bound their first failure gave), so that a large best is known
+        # early; one is dropped as soon as its running minimum shows it cannot beat the best
+        # (smaller, or equal and later: ties go to the first, as argmax's)
         for c in range(C):
+            order[c] = c
+        for a in range(1, C):                       # insertion sort, upper descending, stable
+            c = order[a]
+            b = a - 1
+            while b >= 0 and upper[order[b]] < upper[c]:
+                order[b + 1] = order[b]
+                b -= 1
+            order[b + 1] = c
+        best, top = -1, -np.inf
+        for a in range(C):
+            c = order[a]
+            if best >= 0 and (upper[c] < top or (upper[c] == top and c > best)):
+                continue
             Vx, Vy = V[row, c, 0], V[row, c, 1]
             score = wall[row, c]
             first = failed_at[c]
             if first >= 0:
                 score = _fails(bpx, bpy, bvx, bvy, bR, bacc, bh, first, Vx, Vy, score)
-            if best >= 0 and score <= top:
-                continue
-            for k in range(K):
-                if k != first:
-                    score = _fails(bpx, bpy, bvx, bvy, bR, bacc, bh, k, Vx, Vy, score)
-                    if best >= 0 and score <= top:
-                        break
-            if best < 0 or score > top:
+            dropped = best >= 0 and (score < top or (score == top and c > best))
+            if not dropped:
+                for k in range(K):
+                    if k != first:
+                        score = _fails(bpx, bpy, bvx, bvy, bR, bacc, bh, k, Vx, Vy, score)
+                        if best >= 0 and (score < top or (score == top and c > best)):
+                            dropped = True
+                            break
+            if not dropped:
                 best, top = c, score
         pick[row] = best
         blocked[row] = True
