@@ -98,8 +98,8 @@ def test_neighbour_cache_adjacency_holds_every_body_within_reach_both_ways():
 
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 2**31), n=st.integers(2, 60), C=st.integers(1, 22), clearance_m=st.floats(0, 0.5),
-       reach=st.floats(0.5, 8.0), walls=st.booleans(), crowd=st.floats(0.5, 6.0))
-def test_first_clear_pass_picks_what_every_margin_would(seed, n, C, clearance_m, reach, walls, crowd):
+       reach=st.floats(0.5, 8.0), walls=st.booleans(), crowd=st.floats(0.5, 6.0), ties=st.booleans())
+def test_first_clear_pass_picks_what_every_margin_would(seed, n, C, clearance_m, reach, walls, crowd, ties):
     """The compiled pick (candidates in order, early exits) equals first_clear over the full
     min(body_margin, wall) of every body within reach, and says when even the pick fails."""
     from collision_course.sim.state import NeighbourCache
@@ -113,6 +113,8 @@ def test_first_clear_pass_picks_what_every_margin_would(seed, n, C, clearance_m,
     me = np.sort(rng.choice(nr, size=rng.integers(1, nr + 1), replace=False))
     m = len(me)
     V = rng.uniform(-1.5, 1.5, (m, C, 2))
+    if ties:                                                   # equal candidates: equal margins
+        V[:, rng.integers(0, C, C)] = V[:, rng.integers(0, C, C)]
     wall = np.full((m, C), np.inf)
     if walls:
         hit = rng.uniform(size=(m, C)) < 0.3
