@@ -51,19 +51,32 @@ def cpa_pairs(x, y, vx, vy, radius, i, j):
 def cpa_within(x, y, vx, vy, radius, i, j, r2, horizon):
     """(i, j, ttc) of the pairs of the list within sqrt(r2) (the broad phase's exact filter,
     NeighbourCache.pairs_within's arithmetic) that may touch within `horizon`, in list order:
-    filter, judgement and selection in one pass, with no arrays of every candidate."""
+    filter, judgement and selection with no arrays of every candidate.
+
+    Two passes: a screen without branches (within reach, and closing or touching: the pairs
+    `_judge` keeps) that lists the few survivors, then the contact time of those. Most pairs
+    fail the screen one way or the other, unpredictably, which a branch per pair paid for.
+    """
     n = len(i)
-    oi = np.empty(n, np.int64)
-    oj = np.empty(n, np.int64)
-    ot = np.empty(n)
+    survivors = np.empty(n, np.int64)
     m = 0
     for k in range(n):
         a, b = i[k], j[k]
         dpx, dpy = x[b] - x[a], y[b] - y[a]
-        if dpx * dpx + dpy * dpy > r2:
-            continue
-        keep, t = _judge(dpx, dpy, vx[b] - vx[a], vy[b] - vy[a], radius[a] + radius[b])
+        dvx, dvy = vx[b] - vx[a], vy[b] - vy[a]
+        R = radius[a] + radius[b]
+        d2 = dpx * dpx + dpy * dpy
+        survivors[m] = k
+        m += (d2 <= r2) & ((dpx * dvx + dpy * dvy <= 1e-9) | (d2 <= R * R + 1e-9))
+    oi = np.empty(m, np.int64)
+    oj = np.empty(m, np.int64)
+    ot = np.empty(m)
+    hits = 0
+    for q in range(m):
+        k = survivors[q]
+        a, b = i[k], j[k]
+        keep, t = _judge(x[b] - x[a], y[b] - y[a], vx[b] - vx[a], vy[b] - vy[a], radius[a] + radius[b])
         if keep and t <= horizon:
-            oi[m], oj[m], ot[m] = a, b, t
-            m += 1
-    return oi[:m].copy(), oj[:m].copy(), ot[:m].copy()
+            oi[hits], oj[hits], ot[hits] = a, b, t
+            hits += 1
+    return oi[:hits].copy(), oj[:hits].copy(), ot[:hits].copy()
