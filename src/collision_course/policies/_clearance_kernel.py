@@ -112,30 +112,27 @@ def first_clear_kernel(x, y, vx, vy, radius, me, start, nbr, reach2, V, horizon,
             fastest = max(fastest, V[row, c, 0] * V[row, c, 0] + V[row, c, 1] * V[row, c, 1])
         fastest = math.sqrt(fastest)
         K = 0
-        for q in range(start[r], start[r + 1]):
+        for q in range(start[r], start[r + 1]):    # listed without a branch: kept if K moves on
             o = nbr[q]
             dpx, dpy = x[o] - xr, y[o] - yr
             d2 = dpx * dpx + dpy * dpy
-            if d2 > reach2:
-                continue
             R = radius[r] + radius[o]
             h = static_horizon if speed[o] < MOVING_SPEED else horizon
-            # no candidate of this robot brings a body this far within clearance in h: its
-            # margin is positive for all of them (by a micrometre, far beyond rounding), so it
-            # can neither fail one nor be the smallest margin of one that fails
+            # a body farther than `out` cannot come within clearance in h under any candidate
+            # of this robot: its margin is positive for all of them (by a micrometre, far
+            # beyond rounding), so it can neither fail one nor be the smallest of one that fails
             out = (fastest + speed[o]) * h + clearance + R + 1e-6
-            if d2 > out * out:
-                continue
             bpx[K], bpy[K], bvx[K], bvy[K], bR[K], bh[K] = dpx, dpy, vx[o], vy[o], R, h
+            K += (d2 <= reach2) & (d2 <= out * out)
+        for k in range(K):
             # accept = min(clearance, gap now - eps): plainly clearance for a body well
             # beyond it (the squared screen's margin is far above rounding), so the exact
             # distance is taken only for the near ones
-            far = R + clearance + eps
-            if d2 > far * far * (1.0 + 1e-9):
-                bacc[K] = clearance
+            far = bR[k] + clearance + eps
+            if bpx[k] * bpx[k] + bpy[k] * bpy[k] > far * far * (1.0 + 1e-9):
+                bacc[k] = clearance
             else:
-                bacc[K] = min(clearance, (math.hypot(dpx, dpy) - R) - eps)
-            K += 1
+                bacc[k] = min(clearance, (math.hypot(bpx[k], bpy[k]) - bR[k]) - eps)
         witness = -1
         found = -1
         for c in range(C):
