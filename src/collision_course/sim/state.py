@@ -83,7 +83,8 @@ class NeighbourCache:
 
     SKIN = 0.25   # extra radius, as a fraction of the radius asked for
 
-    def __init__(self) -> None:
+    def __init__(self, skin: float = SKIN) -> None:
+        self.skin = skin
         self._pos0: np.ndarray | None = None
         self._built_r = -1.0
         self._n_robots = -1
@@ -101,7 +102,7 @@ class NeighbourCache:
 
     def _refresh(self, pos: np.ndarray, r: float, n_robots: int) -> None:
         if not self._valid_for(pos, r, n_robots):
-            built = r * (1.0 + self.SKIN)
+            built = r * (1.0 + self.skin)
             self._raw = cKDTree(pos).query_pairs(built, output_type="ndarray")
             self._pos0, self._built_r, self._n_robots = pos.copy(), built, n_robots
             self._sorted = self._both = None      # each form is made when first asked for

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ..sim.state import NeighbourCache
 from .avoidance_metrics import AvoidanceMetrics
 from .scoring import RunPredictionScore
 
@@ -18,8 +19,8 @@ GAP_REACH = 1.0   # m: gaps up to this are found in the shared neighbour list, n
 def min_gap(pos: np.ndarray, radius: np.ndarray, n_robots: int, neighbours=None) -> float:
     """Smallest surface-to-surface gap over pairs involving a robot (negative: overlap).
 
-    With the simulation's `NeighbourCache`, the pairs within 2 r_max + GAP_REACH come from its
-    list (no KD-tree of its own each step); when the smallest gap among them is within reach,
+    With a `NeighbourCache` (the collector keeps its own), the pairs within 2 r_max + GAP_REACH
+    come from its list (no KD-tree each step); when the smallest gap among them is within reach,
     no pair outside can be smaller, so the answer is exact. Otherwise it falls back to a tree.
     """
     n = len(pos)
@@ -69,13 +70,17 @@ class MetricsCollector:
         self.complete = False
         self.extra: dict[str, Any] = {}
         self._index: dict[str, int] | None = None
+        # Its own neighbour list at the gap's short reach, with a wide skin: rebuilt about as
+        # rarely as the simulation's, but a tenth of its length to scan (at N = 10,000 dense,
+        # scanning the simulation's 8 m list for pairs within 1.4 m cost 2 ms a step).
+        self._gaps = NeighbourCache(skin=1.5)
 
     def on_step(self, sim, record) -> None:
         self.steps += 1
         self.t_reached = sim.t
         for ext in self.extensions:
             ext.on_step(sim, record)
-        gap = min_gap(record.pos, sim.table.radius, sim.nr, getattr(sim, "neighbours", None))
+        gap = min_gap(record.pos, sim.table.radius, sim.nr, self._gaps)
         self.min_separation = min(self.min_separation, gap)
         nr = sim.nr
         if self._index is None:                  # ids never change during a run
