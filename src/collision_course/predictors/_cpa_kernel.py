@@ -48,35 +48,39 @@ def cpa_pairs(x, y, vx, vy, radius, i, j):
 
 
 @njit(cache=True)
-def cpa_within(x, y, vx, vy, radius, i, j, r2, horizon):
-    """(i, j, ttc) of the pairs of the list within sqrt(r2) (the broad phase's exact filter,
-    NeighbourCache.pairs_within's arithmetic) that may touch within `horizon`, in list order:
-    filter, judgement and selection with no arrays of every candidate.
+def cpa_within(x, y, vx, vy, radius, pairs, n_robots, r2, horizon):
+    """(i, j, ttc) of the pairs (i < j, i a robot) among the rows `pairs` (either way round,
+    any order) within sqrt(r2) (the broad phase's exact filter, NeighbourCache.pairs_within's
+    arithmetic) that may touch within `horizon`, sorted by (i, j): what filtering the sorted
+    list and judging it gives, with no sorted list of every candidate and no array of them.
 
-    Two passes: a screen without branches (within reach, and closing or touching: the pairs
-    `_judge` keeps) that lists the few survivors, then the contact time of those. Most pairs
-    fail the screen one way or the other, unpredictably, which a branch per pair paid for.
+    Two passes: a screen without branches (a robot's pair, within reach, closing or touching:
+    the pairs `_judge` keeps) lists the survivors, then their contact times; the few hits are
+    sorted at the end. Most pairs fail the screen one way or another, unpredictably, which a
+    branch per pair paid for. A pair's differences only change sign with its orientation, so
+    every product, and so every result, is the same either way round.
     """
-    n = len(i)
+    n = len(pairs)
     survivors = np.empty(n, np.int64)
     m = 0
     for k in range(n):
-        a, b = i[k], j[k]
+        a, b = pairs[k, 0], pairs[k, 1]
         dpx, dpy = x[b] - x[a], y[b] - y[a]
         dvx, dvy = vx[b] - vx[a], vy[b] - vy[a]
         R = radius[a] + radius[b]
         d2 = dpx * dpx + dpy * dpy
         survivors[m] = k
-        m += (d2 <= r2) & ((dpx * dvx + dpy * dvy <= 1e-9) | (d2 <= R * R + 1e-9))
+        m += (min(a, b) < n_robots) & (d2 <= r2) & ((dpx * dvx + dpy * dvy <= 1e-9) | (d2 <= R * R + 1e-9))
     oi = np.empty(m, np.int64)
     oj = np.empty(m, np.int64)
     ot = np.empty(m)
     hits = 0
     for q in range(m):
         k = survivors[q]
-        a, b = i[k], j[k]
+        a, b = min(pairs[k, 0], pairs[k, 1]), max(pairs[k, 0], pairs[k, 1])
         keep, t = _judge(x[b] - x[a], y[b] - y[a], vx[b] - vx[a], vy[b] - vy[a], radius[a] + radius[b])
         if keep and t <= horizon:
             oi[hits], oj[hits], ot[hits] = a, b, t
             hits += 1
-    return oi[:hits].copy(), oj[:hits].copy(), ot[:hits].copy()
+    order = np.argsort(oi[:hits] * len(x) + oj[:hits])
+    return oi[order], oj[order], ot[order]

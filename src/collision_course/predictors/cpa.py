@@ -17,21 +17,13 @@ class CPAPredictor(ConstantVelocityPredictor, name="cpa"):
         """The broad phase's filter, judge() and the horizon in one compiled pass over the
         candidate list (_cpa_kernel.cpa_within): the same pairs and times, in the same order."""
         from ._cpa_kernel import cpa_within  # numba: imported on first use only
-        i, j, r2 = obs.pair_candidates(r)
-        if len(i) == 0:
-            return i, j, np.empty(0)
+        pairs, r2 = obs.pair_candidates(r)
+        if len(pairs) == 0:
+            return np.empty(0, np.int64), np.empty(0, np.int64), np.empty(0)
         f = np.ascontiguousarray
         return cpa_within(f(obs.pos[:, 0]), f(obs.pos[:, 1]), f(obs.vel[:, 0]), f(obs.vel[:, 1]),
-                          f(self.table.radius, dtype=float), f(i, dtype=np.int64), f(j, dtype=np.int64),
+                          f(self.table.radius, dtype=float), f(pairs, dtype=np.int64), self.table.n_robots,
                           r2, float(self.options.horizon))
-
-    def judge_pairs(self, obs, i, j):
-        """The same judgement as judge(), compiled over the pairs (_cpa_kernel.py)."""
-        from ._cpa_kernel import cpa_pairs  # numba: imported on first use only
-        f = np.ascontiguousarray
-        return cpa_pairs(f(obs.pos[:, 0]), f(obs.pos[:, 1]),
-                         f(obs.vel[:, 0]), f(obs.vel[:, 1]), f(self.table.radius, dtype=float),
-                         f(i, dtype=np.int64), f(j, dtype=np.int64))
 
     def judge(self, dp, dv, R):
         keep = _may_touch(dp, dv, R)

@@ -129,11 +129,12 @@ class NeighbourCache:
         near = dx * dx + dy * dy <= r * r
         return i[near], j[near]
 
-    def candidates(self, pos: np.ndarray, r: float, n_robots: int) -> tuple[np.ndarray, np.ndarray]:
-        """The cached list itself, refreshed for r: every pair of pairs_within(pos, r, n_robots)
-        is in it, in the same order, among others up to the built radius (read-only)."""
+    def candidates(self, pos: np.ndarray, r: float, n_robots: int) -> np.ndarray:
+        """The cached pairs as the KD-tree returned them, refreshed for r: (M, 2) rows (a, b),
+        either way round, in no order, some of two non-robots; every pair of
+        pairs_within(pos, r, n_robots) is among them (read-only)."""
         self._refresh(pos, r, n_robots)
-        return self._ij
+        return self._raw
 
     def smallest_gap(self, pos: np.ndarray, radius: np.ndarray, r: float, n_robots: int) -> float | None:
         """Smallest surface gap over the pairs of pairs_within(pos, r, n_robots); None if none."""
@@ -227,18 +228,19 @@ class Observation:
             return self.neighbours.pairs_within(self.pos, r, self.table.n_robots)
         return _robot_pairs(self.tree, r, self.table.n_robots)
 
-    def pair_candidates(self, r: float) -> tuple[np.ndarray, np.ndarray, float]:
-        """(i, j, r2): a list holding every pair of pairs_within(r), sorted the same way, and
-        the squared radius that selects exactly those (dx^2 + dy^2 <= r2), for a compiled
-        caller that filters in its own pass. The neighbour cache's list as it stands (no
-        filtering pass of its own), or the KD-tree's pairs, already exact (r2 = inf)."""
+    def pair_candidates(self, r: float) -> tuple[np.ndarray, float]:
+        """(pairs, r2): rows (a, b) holding every pair of pairs_within(r) and others (either
+        way round, in no order, some of two obstacles), and the squared radius that selects
+        exactly those (dx^2 + dy^2 <= r2), for a compiled caller that filters, orients and
+        orders in its own pass. The neighbour cache's list as the tree returned it (no pass
+        of its own over it), or a fresh KD-tree query at r, already exact (r2 = inf)."""
         if self.sensing_range is not None:
             r = min(r, self.sensing_range)
         if self.table.n < 2 or not np.isfinite(r) or r <= 0:
-            return np.empty(0, np.int64), np.empty(0, np.int64), 0.0
+            return np.empty((0, 2), np.int64), 0.0
         if self.neighbours is not None:
-            return (*self.neighbours.candidates(self.pos, r, self.table.n_robots), float(r) * float(r))
-        return (*_robot_pairs(self.tree, r, self.table.n_robots), math.inf)
+            return self.neighbours.candidates(self.pos, r, self.table.n_robots), float(r) * float(r)
+        return self.tree.query_pairs(r, output_type="ndarray"), math.inf
 
     def candidate_radius(self, horizon: float) -> float:
         """No pair farther apart than this can touch within `horizon` at current speeds."""
