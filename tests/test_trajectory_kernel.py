@@ -53,6 +53,8 @@ def test_event_lines_are_json_dumps_of_the_safe_event():
     events = [{"t": 0.05, "type": "warning", "a": "r1", "b": "ロボ\"2", "predictor": "cpa", "ttc": 1.25},
               {"t": 1e-07, "type": "contact", "a": "a", "b": "wall", "point": [-0.0, 3.5], "wall": "w"},
               {"t": 2.0, "type": "warning", "a": "a", "b": "b", "predictor": "los", "ttc": float("inf")},
-              {"t": np.float64(0.1), "type": "goal_reached", "robot": "x", "n": np.int64(3), "ok": True, "v": None}]
-    for ev in events:
+              {"t": np.float64(0.1), "type": "goal_reached", "robot": "x", "n": np.int64(3), "ok": True, "v": None},
+              {"t": 0.5, "type": "x%d", "a%s": "5%s", "b": None, "c": 7, "d": False},
+              {"t": 0.5, "type": "x%d", "a%s": "5%s", "b": 1.5, "c": 7.0, "d": "é\n"}]
+    for ev in events + events:                 # the second time from the templates and quotes kept
         assert event_line(ev) == json.dumps(json_safe(ev), separators=(", ", ": "), allow_nan=False)

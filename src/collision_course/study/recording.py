@@ -103,19 +103,53 @@ def prepare_out_dir(out: str | Path, force: bool = False) -> Path:
 
 _ENCODER = json.JSONEncoder(allow_nan=False, separators=(", ", ": "))
 # The C encoder JSONEncoder.encode builds for every call, built once: events are never
-# circular, so it needs no markers; the same text, a third less time an event.
+# circular, so it needs no markers.
 _C_ENCODE = (c_make_encoder(None, _ENCODER.default, encode_basestring_ascii, None, ": ", ", ", False, False, False)
              if c_make_encoder is not None else None)
+_TEMPLATES: dict[tuple[str, ...], str] = {}    # per key sequence: '{"t": %s, "type": %s, ...}'
+_STRINGS: dict[str, str] = {}                   # ids, types, names: JSON-quoted once
 
 
-def event_line(ev: dict) -> str:
-    """One event as JSON. Events are nearly always plain and finite, so they are encoded as they
-    are (a reused C encoder, about 3x faster than json.dumps); only one that the encoder refuses
-    (NaN, inf, a numpy integer) takes the slow path through `json_safe`, giving the same text."""
+def _slow_line(ev: dict) -> str:
     try:
         return "".join(_C_ENCODE(ev, 0)) if _C_ENCODE is not None else _ENCODER.encode(ev)
     except (ValueError, TypeError):
         return _ENCODER.encode(json_safe(ev))
+
+
+def event_line(ev: dict) -> str:
+    """One event as JSON, the text json.dumps(json_safe(ev), separators=(", ", ": ")) gives.
+
+    Events come in a handful of shapes whose values are strings (ids, types, names, which
+    repeat), finite floats and None: those fill a template of the event's keys, with each
+    string quoted once per run, in half the time of the C encoder. Anything else in a value
+    (a list, NaN, inf, a numpy scalar, an int) is left to the encoder, and what it refuses to
+    `json_safe`."""
+    keys = tuple(ev)
+    template = _TEMPLATES.get(keys)
+    if template is None:
+        template = _TEMPLATES.setdefault(
+            keys, "{" + ", ".join(encode_basestring_ascii(k).replace("%", "%%") + ": %s" for k in keys) + "}"
+            if all(type(k) is str for k in keys) else "")
+    if not template:
+        return _slow_line(ev)
+    values = []
+    for v in ev.values():
+        kind = type(v)
+        if kind is str:
+            text = _STRINGS.get(v)
+            if text is None:
+                if len(_STRINGS) > 1_000_000:   # a long-lived process (a sweep worker): stay bounded
+                    _STRINGS.clear()
+                text = _STRINGS[v] = encode_basestring_ascii(v)
+        elif kind is float and v - v == 0.0:     # finite
+            text = float.__repr__(v)
+        elif v is None:
+            text = "null"
+        else:
+            return _slow_line(ev)
+        values.append(text)
+    return template % tuple(values)
 
 
 class EventLog:
