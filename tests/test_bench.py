@@ -46,3 +46,13 @@ def test_floor_line_says_when_the_physics_alone_exceeds_a_target():
     assert "out of reach" in bench.floor_line(0.62, 0.5, "x", " pyrvo")
     reachable = bench.floor_line(30.0, 50.0, " ms")
     assert "out of reach" not in reachable and "leaving 20 ms" in reachable
+
+
+def test_profile_run_breaks_a_step_into_its_parts():
+    out = subprocess.run([sys.executable, str(ROOT / "tools" / "profile_run.py"), "--n", "40", "--steps", "3",
+                          "--warm", "2"], capture_output=True, text=True, timeout=240, check=True).stdout
+    rows = {r.split("|")[1].strip(): float(r.split("|")[2]) for r in out.splitlines()
+            if r.startswith("| ") and r.split("|")[2].strip()[:1].isdigit()}
+    assert {"physics: World.step (pymunk substeps, contact callbacks)", "prediction: cpa",
+            "avoidance: priority adjust", "trajectory.csv (TrajectoryLog.on_step)"} <= set(rows)
+    assert rows["physics: World.step (pymunk substeps, contact callbacks)"] > 0   # profiled, found
