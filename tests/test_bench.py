@@ -15,9 +15,10 @@ def test_bench_quick_prints_both_densities_side_by_side():
         [("30", "sparse"), ("30", "dense")]
     for row in rows:
         cells = [c.strip() for c in row.split("|")[1:-1]]
-        assert len(cells) == 11
+        assert len(cells) == 13
         assert all(float(c) > 0 for c in cells[3:6])             # bare, pyrvo, step measured
         float(cells[6])                                          # the whole run, differenced (may be noise)
+        assert float(cells[10]) > 0                              # the whole run in process
     assert "real-time capacity, dense" in out
 
 

@@ -24,7 +24,10 @@ Columns:
 - run: the whole `collision-course run` per step (CLI, scenario.yaml, events, trajectory and
   metrics, everything it does by default), from the wall time of a short and a long run of
   the same world as subprocesses: (t_long - t_short) / (steps_long - steps_short), so start-up
-  cancels out.
+  cancels out. On a shared machine the start-up of a 10,000-robot file varies by seconds,
+  at times more than the difference (negative values are that noise); then read:
+- run in-process: the same listeners on `Simulation.step()` in this process (the whole run
+  per step without start-up), timed in the interleaved blocks beside bare and pyrvo.
 - naive (sparse, N <= 1,000): the thesis's structure in pure Python: every pair's LOS angle
   and distance against the previous sample, E = asin(R/D), then the priority rules robot by
   robot.
@@ -59,7 +62,8 @@ sys.path.insert(0, str(ROOT / "src"))
 from collision_course import Simulation, scenario_from_data  # noqa: E402
 from collision_course.policies.orca import ORCAOptions  # noqa: E402
 from collision_course.sim.world import DRIVE_ACCEL, substeps_for  # noqa: E402
-from collision_course.study.recording import EventLog  # noqa: E402
+from collision_course.study.metrics import MetricsCollector  # noqa: E402
+from collision_course.study.recording import EventLog, MetricsFile, TrajectoryLog  # noqa: E402
 
 DT = 0.05                   # 20 Hz control
 AREA_PER_ROBOT = 9.0        # m^2: 3 m mean spacing
@@ -185,6 +189,28 @@ class Full:
 
     def close(self) -> None:
         self.log.fh.close()
+
+
+class RunInProcess:
+    """`Simulation.step()` with every listener `collision-course run` attaches (metrics,
+    events.jsonl, trajectory.csv, metrics.json), in this process: the whole run's per-step
+    cost without start-up, timed in the same interleaved blocks as bare and pyrvo, so far
+    steadier on a shared machine than the differenced subprocesses of the `run` column."""
+
+    def __init__(self, sc, folder: Path):
+        out = folder / f"inproc_{len(sc.robots)}_{id(self)}"
+        out.mkdir()
+        self.collector = MetricsCollector()
+        metrics = MetricsFile(out / "metrics.json", self.collector)
+        self.sim = Simulation(sc, keep_events=False, listeners=[
+            self.collector, EventLog(out / "events.jsonl"), TrajectoryLog(out / "trajectory.csv"), metrics])
+        metrics.start(self.sim)
+
+    def step(self) -> None:
+        self.sim.step()
+
+    def close(self) -> None:
+        self.sim.finish(True)
 
 
 class Orca:
@@ -367,14 +393,16 @@ def med(x: list[float]) -> float:
 def measure(n: int, density: str, repeats: int, steps: int, naive_max: int, run_steps: tuple[int, int],
             run_repeats: int, folder: Path) -> dict:
     sc = world(n, density)
-    pipes = {"bare": Bare(sc), "pyrvo": Orca(sc), "step": Full(sc, folder)}
+    pipes = {"bare": Bare(sc), "pyrvo": Orca(sc), "step": Full(sc, folder), "inproc": RunInProcess(sc, folder)}
     if n <= naive_max and density == "sparse":
         pipes["naive"] = Naive(sc)
     times = interleaved(pipes, repeats, steps)
     pipes["step"].close()
+    pipes["inproc"].close()
     out = {k: med(v) for k, v in times.items()}
     # per-repeat ratios (same block of time) are steadier than ratios of medians
     out["step/bare"] = med([a / b for a, b in zip(times["step"], times["bare"])])
+    out["inproc/bare"] = med([a / b for a, b in zip(times["inproc"], times["bare"])])
     out["substeps"] = pipes["bare"].substeps
     del pipes
     run = run_per_step(world_data(n, density), folder, *run_steps, run_repeats)
@@ -387,19 +415,20 @@ def dense_targets(n: int, repeats: int, steps: int, run_steps: tuple[int, int], 
     """The issue's dense-world targets at N = n, each reference measured right beside it."""
     sc = world(n, "dense")
     orca_sc = world(n, "dense", avoidance="orca")
-    ref = {"bare": Bare(sc), "pyrvo": Orca(sc), "orca policy": PolicyShare(orca_sc)}
+    ref = {"bare": Bare(sc), "pyrvo": Orca(sc), "orca policy": PolicyShare(orca_sc),
+           "inproc": RunInProcess(sc, folder)}
     gc.collect()
     for p in ref.values():
         time_block(p, 3)
     ref["orca policy"].take()
-    t: dict[str, list[float]] = {"bare": [], "pyrvo": [], "orca step": [], "orca adjust": [],
+    t: dict[str, list[float]] = {"bare": [], "pyrvo": [], "orca step": [], "orca adjust": [], "inproc": [],
                                  "run priority": [], "run priority_orca": []}
     runs = {"run priority": world_data(n, "dense"),
             "run priority_orca": world_data(n, "dense", avoidance="priority_orca")}
     ratios: dict[str, list[float]] = {k: [] for k in ("prio/bare", "prio/pyrvo", "porca/pyrvo", "adjust/pyrvo",
-                                                       "bare/pyrvo")}
+                                                       "bare/pyrvo", "inproc/bare", "inproc/pyrvo")}
     for _ in range(run_repeats):                  # each repeat: references, then both runs
-        for name in ("bare", "pyrvo"):
+        for name in ("bare", "pyrvo", "inproc"):
             t[name].append(med([time_block(ref[name], steps) * 1e3 for _ in range(repeats)]))
         t["orca step"].append(time_block(ref["orca policy"], steps) * 1e3)
         t["orca adjust"].append(ref["orca policy"].take() * 1e3)
@@ -410,6 +439,9 @@ def dense_targets(n: int, repeats: int, steps: int, run_steps: tuple[int, int], 
         ratios["porca/pyrvo"].append(t["run priority_orca"][-1] / t["pyrvo"][-1])
         ratios["adjust/pyrvo"].append(t["orca adjust"][-1] / t["pyrvo"][-1])
         ratios["bare/pyrvo"].append(t["bare"][-1] / t["pyrvo"][-1])
+        ratios["inproc/bare"].append(t["inproc"][-1] / t["bare"][-1])
+        ratios["inproc/pyrvo"].append(t["inproc"][-1] / t["pyrvo"][-1])
+    ref["inproc"].close()
     return {k: med(v) for k, v in t.items()} | {k: med(v) for k, v in ratios.items()}
 
 
@@ -419,14 +451,14 @@ def fmt(x: float | None) -> str:
 
 def table(rows: dict[tuple[int, str], dict]) -> str:
     head = ("| N | density | substeps | bare pymunk ms | pyrvo ms | step ms | run ms/step "
-            "| run/bare | run/pyrvo | step/bare | naive ms |")
-    lines = [head, "|" + "---|" * 11]
+            "| run/bare | run/pyrvo | step/bare | run in-process ms | in-process/bare | naive ms |")
+    lines = [head, "|" + "---|" * 13]
     order = sorted(rows, key=lambda k: (k[0], list(DENSITIES).index(k[1])))
     for n, d in order:
         r = rows[(n, d)]
         lines.append(f"| {n:,} | {d} | {r['substeps']} | {fmt(r['bare'])} | {fmt(r['pyrvo'])} | {fmt(r['step'])} "
                      f"| {fmt(r['run'])} | {r['run'] / r['bare']:.2f} | {r['run'] / r['pyrvo']:.2f} "
-                     f"| {r['step/bare']:.2f} | {fmt(r.get('naive'))} |")
+                     f"| {r['step/bare']:.2f} | {fmt(r['inproc'])} | {r['inproc/bare']:.2f} | {fmt(r.get('naive'))} |")
     return "\n".join(lines)
 
 
@@ -480,7 +512,7 @@ def main(argv: list[str] | None = None) -> int:
     sizes = args.sizes or ([30, 120] if args.quick else [1000, 5000, 10000])
     repeats = args.repeats or (2 if args.quick else 5)
     steps = args.steps or (3 if args.quick else 10)
-    run_steps = (3, 13) if args.quick else (10, 110)
+    run_steps = (3, 13) if args.quick else (10, 210)   # long runs: start-up noise is seconds
     run_repeats = 1 if args.quick else 3
     target_n = args.target_n or (120 if args.quick else 1000)
     naive_max = 120 if args.quick else 1000
@@ -491,7 +523,7 @@ def main(argv: list[str] | None = None) -> int:
         for n in sizes:
             for d in args.density:
                 extra = run_steps[1] - run_steps[0]      # fewer at large N: each step costs more
-                long = run_steps[0] + (extra if n <= 1000 else max(extra * 1000 // n * 4, 30))
+                long = run_steps[0] + (extra if n <= 1000 else max(extra * 1000 // n * 4, 60))
                 rows[(n, d)] = measure(n, d, repeats, steps, naive_max, (run_steps[0], long),
                                        run_repeats, folder)
                 result["rows"][f"{n} {d}"] = rows[(n, d)]
@@ -502,9 +534,9 @@ def main(argv: list[str] | None = None) -> int:
             lines = targets(rows, target_n, repeats, steps, run_steps, run_repeats, folder, args.quick, result)
             print("\n".join(lines))
         for d in args.density:
-            by_n = {n: rows[(n, d)]["run"] for n in sizes if (n, d) in rows and rows[(n, d)]["run"] > 0}
-            cap = f"about N = {capacity(by_n):,} (interpolated)" if by_n else "n/a (runs too short to tell)"
-            print(f"real-time capacity, {d} (whole run <= {DT * 1e3:.0f} ms a step at 20 Hz): {cap}")
+            by_n = {n: rows[(n, d)]["inproc"] for n in sizes if (n, d) in rows}
+            cap = f"about N = {capacity(by_n):,} (interpolated)" if by_n else "n/a"
+            print(f"real-time capacity, {d} (whole run in process <= {DT * 1e3:.0f} ms a step at 20 Hz): {cap}")
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=1, default=float))
     return 0
@@ -519,6 +551,8 @@ def targets(rows, n, repeats, steps, run_steps, run_repeats, folder, quick, resu
                f"priority {fmt(d['run priority'])} ms, priority_orca {fmt(d['run priority_orca'])} ms; "
                f"orca policy adjust {fmt(d['orca adjust'])} ms of a {fmt(d['orca step'])} ms step")
     out.append("  " + verdict("run cpa+priority / bare pymunk", d["prio/bare"], 3.0, "x"))
+    out.append(f"    in process (the run's listeners, no start-up to difference away): {d['inproc/bare']:.2f}x bare, "
+               f"{d['inproc/pyrvo']:.2f}x pyrvo ({fmt(d['inproc'])} ms a step)")
     out.append("  " + verdict("run cpa+priority / pyrvo", d["prio/pyrvo"], 0.5, "x"))
     out.append("    " + floor_line(d["bare/pyrvo"], 0.5, "x", " pyrvo"))
     out.append("  " + verdict("run cpa+priority_orca / pyrvo (stretch)", d["porca/pyrvo"], 1.0, "x"))
@@ -529,10 +563,13 @@ def targets(rows, n, repeats, steps, run_steps, run_repeats, folder, quick, resu
     if (big, "dense") in rows and (small, "dense") in rows:
         t_big, t_small = rows[(big, "dense")], rows[(small, "dense")]
         out.append("  " + verdict(f"N={big:,} dense whole run cpa+priority", t_big["run"], 50.0, " ms"))
+        out.append("  " + verdict(f"N={big:,} dense whole run in process", t_big["inproc"], 50.0, " ms"))
         out.append("  " + verdict(f"N={big:,} dense Simulation.step cpa+priority", t_big["step"], 50.0, " ms"))
         out.append("    " + floor_line(t_big["bare"], 50.0, " ms"))
-        out.append(f"  t({big:,})/t({small:,}) dense: whole run {t_big['run'] / t_small['run']:.1f}, "
-                   f"step {t_big['step'] / t_small['step']:.1f} (x{big // small} robots)")
+        out.append(f"  t({big:,})/t({small:,}) dense: whole run {t_big['run'] / t_small['run']:.1f} "
+                   f"(in process {t_big['inproc'] / t_small['inproc']:.1f}), "
+                   f"step {t_big['step'] / t_small['step']:.1f}, bare pymunk {t_big['bare'] / t_small['bare']:.1f} "
+                   f"(x{big // small} robots)")
     mem_n, mem_steps = (120, 3) if quick else (n, 10)
     rss = {k: rss_of_priority_orca(mem_n, k, mem_steps) for k in (10, 64)}
     result["targets"]["rss_mb"] = rss
