@@ -15,9 +15,10 @@ def test_bench_quick_prints_both_densities_side_by_side():
         [("30", "sparse"), ("30", "dense")]
     for row in rows:
         cells = [c.strip() for c in row.split("|")[1:-1]]
-        assert len(cells) == 11
+        assert len(cells) == 13
         assert all(float(c) > 0 for c in cells[3:6])             # bare, pyrvo, step measured
         float(cells[6])                                          # the whole run, differenced (may be noise)
+        assert float(cells[10]) > 0                              # the whole run in process
     assert "real-time capacity, dense" in out
 
 
@@ -37,3 +38,22 @@ def test_worlds_are_valid_at_their_density():
         assert all(r.goal is not None for r in big.robots) and big.world.dt == 0.05
     assert bench.verdict("x", 2.0, 4.0).endswith("= 0.50 (met)")
     assert "MISSED" in bench.verdict("x", 5.0, 4.0)
+
+
+def test_floor_line_says_when_the_physics_alone_exceeds_a_target():
+    sys.path.insert(0, str(ROOT / "tools"))
+    import bench
+
+    assert "out of reach" in bench.floor_line(0.62, 0.5, "x", " pyrvo")
+    reachable = bench.floor_line(30.0, 50.0, " ms")
+    assert "out of reach" not in reachable and "leaving 20 ms" in reachable
+
+
+def test_profile_run_breaks_a_step_into_its_parts():
+    out = subprocess.run([sys.executable, str(ROOT / "tools" / "profile_run.py"), "--n", "40", "--steps", "3",
+                          "--warm", "2"], capture_output=True, text=True, timeout=240, check=True).stdout
+    rows = {r.split("|")[1].strip(): float(r.split("|")[2]) for r in out.splitlines()
+            if r.startswith("| ") and r.split("|")[2].strip()[:1].isdigit()}
+    assert {"physics: World.step (pymunk substeps, contact callbacks)", "prediction: cpa",
+            "avoidance: priority adjust", "trajectory.csv (TrajectoryLog.on_step)"} <= set(rows)
+    assert rows["physics: World.step (pymunk substeps, contact callbacks)"] > 0   # profiled, found

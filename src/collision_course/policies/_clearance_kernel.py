@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from ..sim.liveness import MOVING_SPEED  # a global: numba freezes it into the kernel
@@ -48,3 +49,150 @@ def body_margin_kernel(x, y, vx, vy, radius, me, rows, other, V, horizon, static
             if value < score[row, c]:
                 score[row, c] = value
     return score
+
+
+@njit(cache=True)
+def _closest(dpx, dpy, ovx, ovy, h, Vx, Vy):
+    """The offset at closest approach within h of a body at dp moving at ov, from a robot
+    moving at V: body_margin_kernel's arithmetic, operation for operation."""
+    dvx = ovx - Vx
+    dvy = ovy - Vy
+    vv = dvx * dvx + dvy * dvy
+    t = -(dpx * dvx + dpy * dvy) / max(vv, 1e-300)
+    t = min(max(t, 0.0), h)
+    ex, ey = dpx + dvx * t, dpy + dvy * t
+    return ex, ey
+
+
+@njit(cache=True)
+def _fails(bpx, bpy, bvx, bvy, bR, bacc, bh, k, Vx, Vy, below):
+    """Margin of candidate (Vx, Vy) against body k if it is below `below`, else `below`:
+    the squared-distance screen of body_margin_kernel, then its exact arithmetic."""
+    ex, ey = _closest(bpx[k], bpy[k], bvx[k], bvy[k], bh[k], Vx, Vy)
+    bound = below + bacc[k] + bR[k]
+    if bound > 0.0 and ex * ex + ey * ey > bound * bound * (1.0 + 1e-9):
+        return below
+    value = (math.hypot(ex, ey) - bR[k]) - bacc[k]
+    return value if value < below else below
+
+
+@njit(cache=True)
+def first_clear_kernel(x, y, vx, vy, radius, me, start, nbr, reach2, V, horizon, static_horizon,
+                       clearance, eps, wall, pick, blocked):
+    """Per robot me[row]: the first candidate V[row, c] that keeps clear of every body within
+    sqrt(reach2) (read from the CSR list start/nbr) and of the walls (wall: (m, C) margins,
+    +inf where none), else the one with the largest margin; blocked[row] when none clears.
+
+    The same choice as first_clear(min(body_margin(...), wall)) over every body within
+    reach, without computing every margin. Candidates are tried in order, and each fails at
+    its first body with a negative margin (the body that failed the previous candidate is
+    tried first: it usually fails the next too). Only for a
+    robot none of whose candidates clears are margins needed, for the largest: a candidate
+    is dropped as soon as its running minimum is no larger than the best so far (it cannot
+    be the first of the largest), the others are computed exactly as body_margin_kernel
+    does. A minimum does not depend on order, so the pick is the same.
+    """
+    m, C = V.shape[0], V.shape[1]
+    deg = 0
+    for row in range(m):
+        deg = max(deg, start[me[row] + 1] - start[me[row]])
+    speed = np.empty(len(x))                    # once per body, not once per pair
+    for o in range(len(x)):
+        speed[o] = math.hypot(vx[o], vy[o])
+    bpx, bpy, bvx, bvy = np.empty(deg), np.empty(deg), np.empty(deg), np.empty(deg)
+    bR, bacc, bh = np.empty(deg), np.empty(deg), np.empty(deg)
+    failed_at = np.empty(C, np.int64)
+    upper = np.empty(C)
+    order = np.empty(C, np.int64)
+    for row in range(m):
+        r = me[row]
+        xr, yr = x[r], y[r]
+        fastest = 0.0
+        for c in range(C):
+            fastest = max(fastest, V[row, c, 0] * V[row, c, 0] + V[row, c, 1] * V[row, c, 1])
+        fastest = math.sqrt(fastest)
+        K = 0
+        for q in range(start[r], start[r + 1]):    # listed without a branch: kept if K moves on
+            o = nbr[q]
+            dpx, dpy = x[o] - xr, y[o] - yr
+            d2 = dpx * dpx + dpy * dpy
+            R = radius[r] + radius[o]
+            h = static_horizon if speed[o] < MOVING_SPEED else horizon
+            # a body farther than `out` cannot come within clearance in h under any candidate
+            # of this robot: its margin is positive for all of them (by a micrometre, far
+            # beyond rounding), so it can neither fail one nor be the smallest of one that fails
+            out = (fastest + speed[o]) * h + clearance + R + 1e-6
+            bpx[K], bpy[K], bvx[K], bvy[K], bR[K], bh[K] = dpx, dpy, vx[o], vy[o], R, h
+            K += (d2 <= reach2) & (d2 <= out * out)
+        for k in range(K):
+            # accept = min(clearance, gap now - eps): plainly clearance for a body well
+            # beyond it (the squared screen's margin is far above rounding), so the exact
+            # distance is taken only for the near ones
+            far = bR[k] + clearance + eps
+            if bpx[k] * bpx[k] + bpy[k] * bpy[k] > far * far * (1.0 + 1e-9):
+                bacc[k] = clearance
+            else:
+                bacc[k] = min(clearance, (math.hypot(bpx[k], bpy[k]) - bR[k]) - eps)
+        witness = -1
+        found = -1
+        for c in range(C):
+            failed_at[c] = -1
+            upper[c] = wall[row, c]                 # an upper bound of the margin, once it fails
+            if not wall[row, c] >= 0.0:
+                continue
+            Vx, Vy = V[row, c, 0], V[row, c, 1]
+            if witness >= 0:
+                value = _fails(bpx, bpy, bvx, bvy, bR, bacc, bh, witness, Vx, Vy, 0.0)
+                if value < 0.0:
+                    failed_at[c], upper[c] = witness, value
+                    continue
+            for k in range(K):
+                if k != witness:
+                    value = _fails(bpx, bpy, bvx, bvy, bR, bacc, bh, k, Vx, Vy, 0.0)
+                    if value < 0.0:
+                        failed_at[c] = witness = k
+                        upper[c] = value
+                        break
+            if failed_at[c] < 0:
+                found = c
+                break
+        if found >= 0:
+            pick[row] = found
+            blocked[row] = False
+            continue
+        # none clears: the first of the largest margins. Candidates are computed the least
+        # bad first (by the bound their first failure gave), so that a large best is known
+        # early; one is dropped as soon as its running minimum shows it cannot beat the best
+        # (smaller, or equal and later: ties go to the first, as argmax's)
+        for c in range(C):
+            order[c] = c
+        for a in range(1, C):                       # insertion sort, upper descending, stable
+            c = order[a]
+            b = a - 1
+            while b >= 0 and upper[order[b]] < upper[c]:
+                order[b + 1] = order[b]
+                b -= 1
+            order[b + 1] = c
+        best, top = -1, -np.inf
+        for a in range(C):
+            c = order[a]
+            if best >= 0 and (upper[c] < top or (upper[c] == top and c > best)):
+                continue
+            Vx, Vy = V[row, c, 0], V[row, c, 1]
+            score = wall[row, c]
+            first = failed_at[c]
+            if first >= 0:
+                score = _fails(bpx, bpy, bvx, bvy, bR, bacc, bh, first, Vx, Vy, score)
+            dropped = best >= 0 and (score < top or (score == top and c > best))
+            if not dropped:
+                for k in range(K):
+                    if k != first:
+                        score = _fails(bpx, bpy, bvx, bvy, bR, bacc, bh, k, Vx, Vy, score)
+                        if best >= 0 and (score < top or (score == top and c > best)):
+                            dropped = True
+                            break
+            if not dropped:
+                best, top = c, score
+        pick[row] = best
+        blocked[row] = True
+    return pick, blocked

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ..sim.state import NeighbourCache
 from .avoidance_metrics import AvoidanceMetrics
 from .scoring import RunPredictionScore
 
@@ -18,19 +19,17 @@ GAP_REACH = 1.0   # m: gaps up to this are found in the shared neighbour list, n
 def min_gap(pos: np.ndarray, radius: np.ndarray, n_robots: int, neighbours=None) -> float:
     """Smallest surface-to-surface gap over pairs involving a robot (negative: overlap).
 
-    With the simulation's `NeighbourCache`, the pairs within 2 r_max + GAP_REACH come from its
-    list (no KD-tree of its own each step); when the smallest gap among them is within reach,
+    With a `NeighbourCache` (the collector keeps its own), the pairs within 2 r_max + GAP_REACH
+    come from its list (no KD-tree each step); when the smallest gap among them is within reach,
     no pair outside can be smaller, so the answer is exact. Otherwise it falls back to a tree.
     """
     n = len(pos)
     if n < 2 or n_robots == 0:
         return math.inf
     if neighbours is not None:
-        i, j = neighbours.pairs_within(pos, 2.0 * float(radius.max()) + GAP_REACH, n_robots)
-        if len(i):
-            gap = float((np.hypot(*(pos[i] - pos[j]).T) - radius[i] - radius[j]).min())
-            if gap <= GAP_REACH:
-                return gap
+        gap = neighbours.smallest_gap(pos, radius, 2.0 * float(radius.max()) + GAP_REACH, n_robots)
+        if gap is not None and gap <= GAP_REACH:
+            return gap
     tree = cKDTree(pos)
     d, nn = tree.query(pos[:n_robots], k=2)
     upper = float(np.min(d[:, 1] - radius[:n_robots] - radius[nn[:, 1]]))
@@ -71,13 +70,17 @@ class MetricsCollector:
         self.complete = False
         self.extra: dict[str, Any] = {}
         self._index: dict[str, int] | None = None
+        # Its own neighbour list at the gap's short reach, with a wide skin: rebuilt about as
+        # rarely as the simulation's, but a tenth of its length to scan (at N = 10,000 dense,
+        # scanning the simulation's 8 m list for pairs within 1.4 m cost 2 ms a step).
+        self._gaps = NeighbourCache(skin=1.5)
 
     def on_step(self, sim, record) -> None:
         self.steps += 1
         self.t_reached = sim.t
         for ext in self.extensions:
             ext.on_step(sim, record)
-        gap = min_gap(record.pos, sim.table.radius, sim.nr, getattr(sim, "neighbours", None))
+        gap = min_gap(record.pos, sim.table.radius, sim.nr, self._gaps)
         self.min_separation = min(self.min_separation, gap)
         nr = sim.nr
         if self._index is None:                  # ids never change during a run

@@ -1,0 +1,111 @@
+"""Compiled passes over the Verlet pair list of `state.NeighbourCache`.
+
+Why: the cached list holds every pair within the built radius (at N = 1,000 in dense traffic,
+45,000 at the predictor's reach and 100,000 at the priority policy's), and every step it is
+filtered by exact distance two or three times (predictor, metrics' smallest gap, the
+policy). As numpy that is four gathers, a product, a mask and two compressions per call over
+the whole list; here it is one pass in registers. The arithmetic is the numpy filter's,
+operation for operation (no fastmath), so the pairs kept are exactly the same, in the same
+order (tests/test_neighbour_kernel.py).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def filter_pairs(x, y, i, j, r2):
+    """(i[k], j[k]) for the pairs with dx^2 + dy^2 <= r2 (dx = x[j] - x[i]), in list order."""
+    n = len(i)
+    oi = np.empty(n, np.int64)
+    oj = np.empty(n, np.int64)
+    m = 0
+    for k in range(n):
+        a, b = i[k], j[k]
+        dx, dy = x[b] - x[a], y[b] - y[a]
+        if dx * dx + dy * dy <= r2:
+            oi[m] = a
+            oj[m] = b
+            m += 1
+    return oi[:m].copy(), oj[:m].copy()
+
+
+@njit(cache=True)
+def adjacency(pairs, n_robots, n):
+    """The pair rows (a, b) that involve a robot, both directions, as CSR: the neighbours of
+    body k are nbr[start[k]:start[k + 1]] (in the rows' order)."""
+    count = np.zeros(n + 1, np.int64)
+    for k in range(len(pairs)):
+        a, b = pairs[k, 0], pairs[k, 1]
+        if min(a, b) < n_robots:
+            count[a + 1] += 1
+            count[b + 1] += 1
+    start = np.cumsum(count)
+    fill = start[:-1].copy()
+    nbr = np.empty(start[-1], np.int64)
+    for k in range(len(pairs)):
+        a, b = pairs[k, 0], pairs[k, 1]
+        if min(a, b) < n_robots:
+            nbr[fill[a]] = b
+            fill[a] += 1
+            nbr[fill[b]] = a
+            fill[b] += 1
+    return start, nbr
+
+
+@njit(cache=True)
+def sorted_pairs(pairs, n_robots, n):
+    """The rows (a, b) of a KD-tree's pair query as (i < j, i a robot) sorted by (i, j): two
+    stable counting sorts (by j, then by i), linear in the pairs, instead of a lexsort."""
+    m = 0
+    lo = np.empty(len(pairs), np.int64)
+    hi = np.empty(len(pairs), np.int64)
+    for k in range(len(pairs)):
+        a, b = pairs[k, 0], pairs[k, 1]
+        if b < a:
+            a, b = b, a
+        if a < n_robots:
+            lo[m], hi[m] = a, b
+            m += 1
+    by_j = np.empty(m, np.int64)                 # indices into lo/hi, ordered by j
+    count = np.zeros(n + 1, np.int64)
+    for k in range(m):
+        count[hi[k] + 1] += 1
+    for b in range(n):
+        count[b + 1] += count[b]
+    for k in range(m):
+        by_j[count[hi[k]]] = k
+        count[hi[k]] += 1
+    count[:] = 0
+    for k in range(m):
+        count[lo[k] + 1] += 1
+    for a in range(n):
+        count[a + 1] += count[a]
+    i = np.empty(m, np.int64)
+    j = np.empty(m, np.int64)
+    for q in range(m):                           # stable: equal i keep their order by j
+        k = by_j[q]
+        at = count[lo[k]]
+        i[at], j[at] = lo[k], hi[k]
+        count[lo[k]] += 1
+    return i, j
+
+
+@njit(cache=True)
+def smallest_gap(x, y, radius, i, j, r2):
+    """(pairs within sqrt(r2), smallest surface gap |p_i - p_j| - r_i - r_j among them): the
+    filter and the reduction of metrics.min_gap in one pass, with no pair arrays."""
+    found = 0
+    best = np.inf
+    for k in range(len(i)):
+        a, b = i[k], j[k]
+        dx, dy = x[b] - x[a], y[b] - y[a]
+        if dx * dx + dy * dy <= r2:
+            found += 1
+            gap = (math.hypot(dx, dy) - radius[a]) - radius[b]
+            if gap < best:
+                best = gap
+    return found, best
