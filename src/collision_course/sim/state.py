@@ -5,6 +5,7 @@ obstacles, so every predictor and policy is numpy over the same indices.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -44,11 +45,25 @@ class BodyTable:
                    prio, nominal, top, rank)
 
 
+# Pair lists at least this long are sorted and filtered by compiled passes
+# (_neighbour_kernel.py); shorter ones by numpy, which is as quick there, so a small run never
+# imports numba for them. Both give the same pairs in the same order.
+COMPILED_FROM = 4096
+
+
 def _robot_pairs(tree: cKDTree, r: float, n_robots: int) -> tuple[np.ndarray, np.ndarray]:
     """Pairs (i < j, i a robot) with |p_i - p_j| <= r, sorted by (i, j): one cKDTree query."""
-    pairs = tree.query_pairs(r, output_type="ndarray").astype(np.int64)
+    return _sorted_robot_pairs(tree.query_pairs(r, output_type="ndarray"), n_robots, tree.n)
+
+
+def _sorted_robot_pairs(pairs: np.ndarray, n_robots: int, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """A KD-tree's pair rows (either way round, any order) as (i < j, i a robot) sorted by (i, j)."""
     if len(pairs) == 0:
         return np.empty(0, np.int64), np.empty(0, np.int64)
+    if len(pairs) >= COMPILED_FROM:
+        from ._neighbour_kernel import sorted_pairs  # numba: imported on first use only
+        return sorted_pairs(np.ascontiguousarray(pairs, dtype=np.int64), n_robots, n)
+    pairs = pairs.astype(np.int64)
     pairs.sort(axis=1)
     pairs = pairs[pairs[:, 0] < n_robots]
     order = np.lexsort((pairs[:, 1], pairs[:, 0]))
@@ -68,11 +83,13 @@ class NeighbourCache:
 
     SKIN = 0.25   # extra radius, as a fraction of the radius asked for
 
-    def __init__(self) -> None:
+    def __init__(self, skin: float = SKIN) -> None:
+        self.skin = skin
         self._pos0: np.ndarray | None = None
         self._built_r = -1.0
         self._n_robots = -1
-        self._i = self._j = np.empty(0, np.int64)
+        self._raw = np.empty((0, 2), np.int64)    # the tree's pairs, as it returned them
+        self._sorted: tuple[np.ndarray, np.ndarray] | None = None
         self._both: tuple[np.ndarray, np.ndarray] | None = None
         self.builds = 0
 
@@ -85,38 +102,64 @@ class NeighbourCache:
 
     def _refresh(self, pos: np.ndarray, r: float, n_robots: int) -> None:
         if not self._valid_for(pos, r, n_robots):
-            built = r * (1.0 + self.SKIN)
-            self._i, self._j = _robot_pairs(cKDTree(pos), built, n_robots)
+            built = r * (1.0 + self.skin)
+            self._raw = cKDTree(pos).query_pairs(built, output_type="ndarray")
             self._pos0, self._built_r, self._n_robots = pos.copy(), built, n_robots
-            self._both = None
+            self._sorted = self._both = None      # each form is made when first asked for
             self.builds += 1
+
+    @property
+    def _ij(self) -> tuple[np.ndarray, np.ndarray]:
+        """The cached list as (i < j, i a robot) sorted by (i, j)."""
+        if self._sorted is None:
+            n = 0 if self._pos0 is None else len(self._pos0)
+            self._sorted = _sorted_robot_pairs(self._raw, self._n_robots, n)
+        return self._sorted
 
     def pairs_within(self, pos: np.ndarray, r: float, n_robots: int) -> tuple[np.ndarray, np.ndarray]:
         """Pairs (i < j, i a robot) with |p_i - p_j| <= r now, sorted by (i, j)."""
         self._refresh(pos, r, n_robots)
+        i, j = self._ij
+        if len(i) >= COMPILED_FROM:
+            from ._neighbour_kernel import filter_pairs  # numba: imported on first use only
+            f = np.ascontiguousarray
+            return filter_pairs(f(pos[:, 0]), f(pos[:, 1]), i, j, float(r) * float(r))
         x, y = pos[:, 0], pos[:, 1]          # per column: (M, 2).sum(axis=1) is 3x slower
-        dx, dy = x[self._j] - x[self._i], y[self._j] - y[self._i]
+        dx, dy = x[j] - x[i], y[j] - y[i]
         near = dx * dx + dy * dy <= r * r
-        return self._i[near], self._j[near]
+        return i[near], j[near]
 
-    def around(self, pos: np.ndarray, me: np.ndarray, r: float, n_robots: int) -> tuple[np.ndarray, np.ndarray]:
-        """(row into me, body) for every body within r of each robot in `me` (robots only):
-        the same list read both ways, so a policy's closed-loop checks cost a mask, not a tree."""
-        if len(me) == 0 or len(pos) < 2:
-            return np.empty(0, np.int64), np.empty(0, np.int64)
+    def candidates(self, pos: np.ndarray, r: float, n_robots: int) -> np.ndarray:
+        """The cached pairs as the KD-tree returned them, refreshed for r: (M, 2) rows (a, b),
+        either way round, in no order, some of two non-robots; every pair of
+        pairs_within(pos, r, n_robots) is among them (read-only)."""
+        self._refresh(pos, r, n_robots)
+        return self._raw
+
+    def smallest_gap(self, pos: np.ndarray, radius: np.ndarray, r: float, n_robots: int) -> float | None:
+        """Smallest surface gap over the pairs of pairs_within(pos, r, n_robots); None if none."""
+        self._refresh(pos, r, n_robots)
+        i, j = self._ij
+        if len(i) >= COMPILED_FROM:
+            from ._neighbour_kernel import smallest_gap  # numba: imported on first use only
+            f = np.ascontiguousarray
+            found, gap = smallest_gap(f(pos[:, 0]), f(pos[:, 1]), f(radius, dtype=float), i, j, float(r) * float(r))
+            return float(gap) if found else None
+        i, j = self.pairs_within(pos, r, n_robots)
+        if not len(i):
+            return None
+        return float((np.hypot(*(pos[i] - pos[j]).T) - radius[i] - radius[j]).min())
+
+    def adjacency(self, pos: np.ndarray, r: float, n_robots: int) -> tuple[np.ndarray, np.ndarray]:
+        """(start, nbr): every body within r of body b now is among nbr[start[b]:start[b + 1]]
+        (the cached list read both ways, CSR, straight from the tree's pairs: no sorted list
+        is made for a cache only read this way; a superset: the caller filters by exact
+        distance, as a compiled kernel does in the same pass as its own work)."""
         self._refresh(pos, r, n_robots)
         if self._both is None:
-            self._both = (np.concatenate((self._i, self._j)), np.concatenate((self._j, self._i)))
-        src, dst = self._both
-        row = np.full(len(pos), -1)
-        row[me] = np.arange(len(me))
-        rows = row[src]
-        sel = rows >= 0
-        rows, other = rows[sel], dst[sel]
-        x, y = pos[:, 0], pos[:, 1]
-        dx, dy = x[other] - x[me[rows]], y[other] - y[me[rows]]
-        near = dx * dx + dy * dy <= r * r
-        return rows[near], other[near]
+            from ._neighbour_kernel import adjacency  # numba: imported on first use only
+            self._both = adjacency(np.ascontiguousarray(self._raw, dtype=np.int64), n_robots, len(pos))
+        return self._both
 
 
 @dataclass(frozen=True)
@@ -184,6 +227,20 @@ class Observation:
         if self.neighbours is not None:
             return self.neighbours.pairs_within(self.pos, r, self.table.n_robots)
         return _robot_pairs(self.tree, r, self.table.n_robots)
+
+    def pair_candidates(self, r: float) -> tuple[np.ndarray, float]:
+        """(pairs, r2): rows (a, b) holding every pair of pairs_within(r) and others (either
+        way round, in no order, some of two obstacles), and the squared radius that selects
+        exactly those (dx^2 + dy^2 <= r2), for a compiled caller that filters, orients and
+        orders in its own pass. The neighbour cache's list as the tree returned it (no pass
+        of its own over it), or a fresh KD-tree query at r, already exact (r2 = inf)."""
+        if self.sensing_range is not None:
+            r = min(r, self.sensing_range)
+        if self.table.n < 2 or not np.isfinite(r) or r <= 0:
+            return np.empty((0, 2), np.int64), 0.0
+        if self.neighbours is not None:
+            return self.neighbours.candidates(self.pos, r, self.table.n_robots), float(r) * float(r)
+        return self.tree.query_pairs(r, output_type="ndarray"), math.inf
 
     def candidate_radius(self, horizon: float) -> float:
         """No pair farther apart than this can touch within `horizon` at current speeds."""

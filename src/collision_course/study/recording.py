@@ -10,6 +10,7 @@ import json
 import math
 import os
 import tempfile
+from json.encoder import c_make_encoder, encode_basestring_ascii  # type: ignore[attr-defined]
 from pathlib import Path
 from typing import Any
 
@@ -101,16 +102,54 @@ def prepare_out_dir(out: str | Path, force: bool = False) -> Path:
 
 
 _ENCODER = json.JSONEncoder(allow_nan=False, separators=(", ", ": "))
+# The C encoder JSONEncoder.encode builds for every call, built once: events are never
+# circular, so it needs no markers.
+_C_ENCODE = (c_make_encoder(None, _ENCODER.default, encode_basestring_ascii, None, ": ", ", ", False, False, False)
+             if c_make_encoder is not None else None)
+_TEMPLATES: dict[tuple[str, ...], str] = {}    # per key sequence: '{"t": %s, "type": %s, ...}'
+_STRINGS: dict[str, str] = {}                   # ids, types, names: JSON-quoted once
+
+
+def _slow_line(ev: dict) -> str:
+    try:
+        return "".join(_C_ENCODE(ev, 0)) if _C_ENCODE is not None else _ENCODER.encode(ev)
+    except (ValueError, TypeError):
+        return _ENCODER.encode(json_safe(ev))
 
 
 def event_line(ev: dict) -> str:
-    """One event as JSON. Events are nearly always plain and finite, so they are encoded as they
-    are (a reused C encoder, about 2x faster than json.dumps); only one that the encoder refuses
-    (NaN, inf, a numpy integer) takes the slow path through `json_safe`, giving the same text."""
-    try:
-        return _ENCODER.encode(ev)
-    except (ValueError, TypeError):
-        return _ENCODER.encode(json_safe(ev))
+    """One event as JSON, the text json.dumps(json_safe(ev), separators=(", ", ": ")) gives.
+
+    Events come in a handful of shapes whose values are strings (ids, types, names, which
+    repeat), finite floats and None: those fill a template of the event's keys, with each
+    string quoted once per run, in half the time of the C encoder. Anything else in a value
+    (a list, NaN, inf, a numpy scalar, an int) is left to the encoder, and what it refuses to
+    `json_safe`."""
+    keys = tuple(ev)
+    template = _TEMPLATES.get(keys)
+    if template is None:
+        template = _TEMPLATES.setdefault(
+            keys, "{" + ", ".join(encode_basestring_ascii(k).replace("%", "%%") + ": %s" for k in keys) + "}"
+            if all(type(k) is str for k in keys) else "")
+    if not template:
+        return _slow_line(ev)
+    values = []
+    for v in ev.values():
+        kind = type(v)
+        if kind is str:
+            text = _STRINGS.get(v)
+            if text is None:
+                if len(_STRINGS) > 1_000_000:   # a long-lived process (a sweep worker): stay bounded
+                    _STRINGS.clear()
+                text = _STRINGS[v] = encode_basestring_ascii(v)
+        elif kind is float and v - v == 0.0:     # finite
+            text = float.__repr__(v)
+        elif v is None:
+            text = "null"
+        else:
+            return _slow_line(ev)
+        values.append(text)
+    return template % tuple(values)
 
 
 class EventLog:
@@ -132,18 +171,44 @@ class TrajectoryLog:
     """Streams trajectory.csv: t, id, x, y, heading (deg), speed for every body at every step."""
 
     HEADER = "t,id,x,y,heading,speed\n"
+    # From this many bodies a step's rows are formatted by one compiled pass
+    # (_trajectory_kernel.py, the same bytes); fewer are quick in Python and need no numba.
+    COMPILED_FROM = 256
 
     def __init__(self, path: str | Path, every: int = 1):
-        self.fh = open(path, "w", encoding="utf-8", newline="\n")
-        self.fh.write(self.HEADER)
+        self.fh = open(path, "wb")               # UTF-8 bytes, made once (no text layer)
+        self.fh.write(self.HEADER.encode())
         self.every = max(1, every)
-        self._ids: list[str] | None = None
+        self._ids: tuple[str, ...] | None = None
+        self._id_bytes = np.empty(0, np.uint8)
+        self._id_start = np.zeros(1, np.int64)
+        self._buf = np.empty(0, np.uint8)
 
-    def _rows(self, t: float, ids, pos, heading, speed) -> str:
+    def _rows(self, t: float, ids, pos, heading, speed) -> bytes:
         deg = (np.degrees(heading) + 180.0) % 360.0 - 180.0
-        cols = np.column_stack((pos, deg, speed)).round(6).tolist()
+        cols = np.column_stack((pos, deg, speed))
         ts = f"{t:.6f}"
-        return "".join(f"{ts},{i},{r[0]!r},{r[1]!r},{r[2]!r},{r[3]!r}\n" for i, r in zip(ids, cols))
+        if len(cols) >= self.COMPILED_FROM:
+            from ._trajectory_kernel import LIMIT
+            if np.isfinite(cols).all() and float(np.abs(cols).max()) < LIMIT:
+                return self._compiled_rows(ts, ids, cols)
+        rows = cols.round(6).tolist()
+        return "".join(f"{ts},{i},{r[0]!r},{r[1]!r},{r[2]!r},{r[3]!r}\n" for i, r in zip(ids, rows)).encode()
+
+    def _compiled_rows(self, ts: str, ids, cols: np.ndarray) -> bytes:
+        from ._trajectory_kernel import format_rows  # numba: imported on first use only
+        if self._ids is None or tuple(ids) != self._ids:      # ids never change during a run
+            self._ids = tuple(ids)
+            encoded = [i.encode("utf-8") for i in self._ids]
+            self._id_bytes = np.frombuffer(b"".join(encoded), np.uint8)
+            self._id_start = np.concatenate(([0], np.cumsum([len(e) for e in encoded]))).astype(np.int64)
+        t = np.frombuffer(ts.encode("ascii"), np.uint8)
+        # per row: t, id, 4 values of at most 17 characters (sign, 8 + 6 digits, point), 5 separators
+        size = len(cols) * (len(t) + 4 * 17 + 5) + len(self._id_bytes)
+        if len(self._buf) < size:
+            self._buf = np.empty(size, np.uint8)
+        end = format_rows(t, self._id_bytes, self._id_start, np.ascontiguousarray(cols, dtype=float), self._buf)
+        return self._buf[:end].tobytes()
 
     def on_step(self, sim, record) -> None:
         if record.step % self.every:
