@@ -207,3 +207,14 @@ def test_duplicates_and_huge_expansions_are_refused(tmp_path, cli, doc, field):
     code, _, err = cli("sweep", spec, "--out", tmp_path / "o", "--workers", "1")
     assert code == 2 and f": {field}: " in err, err
     one_clear_line(err, spec)
+
+
+@pytest.mark.parametrize("key", ["\r", "a\nb", "tab\there", "\x1e", "\u2028"])
+def test_a_grid_key_with_a_line_break_stays_one_line(tmp_path, cli, key):
+    """Found by test_sweep_specs: a grid key of "\\r" split the error over two lines."""
+    sweep_inputs(tmp_path)
+    spec = write_yaml(tmp_path, {"scenarios": ["s.yaml"], "grid": {key: []}}, "spec.yaml")
+    code, _, err = cli("sweep", spec, "--out", tmp_path / "o", "--workers", "1")
+    assert code == 2, err
+    one_clear_line(err, spec)
+    assert "expected a non-empty list of values" in err

@@ -11,11 +11,21 @@ class UserError(Exception):
     exit_code = 2
 
 
+def one_line(text: str) -> str:
+    """`text` with every unprintable character (line breaks, tabs, controls) as its escape."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 class ScenarioError(UserError):
     """A scenario or spec file that cannot be used, with the field that is wrong."""
 
     def __init__(self, source: str, path: str, message: str, line: int | None = None,
                  problems: list[ScenarioError] | None = None):
+        # a key or value from the file may hold a line break or a control character; written
+        # out it would split the one-line message, so such characters are shown escaped
+        source, path, message = one_line(source), one_line(path), one_line(message)
         self.source, self.path, self.message, self.line = source, path, message, line
         # every problem found in the same pass (`validate` prints them all), this one first
         self.problems: list[ScenarioError] = problems or [self]
