@@ -5,8 +5,9 @@ goal runs into bodies that will not move (robots parked on their goals, walls, s
 slides along them into a pocket and stays there: the deadlock rule (sim/liveness.py) sees it.
 Then, and only then, the robot plans once on a coarse occupancy grid of the arena: cells whose
 centre is within the robot's radius plus a margin of a wall or of a still body are blocked,
-moving robots are ignored (they will have moved), and Dijkstra from the goal gives every free
-cell its distance to it. The robot's path is the descent from the free cell near it that is
+moving robots are ignored (they will have moved), and Dijkstra from the goal gives the free
+cells near the robot their distance to it (compiled, _detour_kernel.py: the grid is implicit,
+and the search stops once those cells are settled). The robot's path is the descent from the free cell near it that is
 cheapest to leave from; its preferred velocity then aims at the path, a waypoint at a time,
 until it has used the path up or the plan's time has run out. ORCA still keeps it safe.
 A path as short as on an empty grid is no plan: nothing that stands is in the way, so the robot is jammed among moving ones, which the path would lead it
@@ -15,9 +16,6 @@ straight back into; the caller's turning break is what unpacks that.
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import dijkstra
-from scipy.spatial import cKDTree
 
 from ..sim.liveness import MOVING_SPEED
 
@@ -34,23 +32,13 @@ class DetourPlanner:
         gy = ymin + (np.arange(self.ny) + 0.5) * self.cell
         X, Y = np.meshgrid(gx, gy)
         self.centres = np.column_stack((X.ravel(), Y.ravel()))
+        self._gx, self._gy = gx, gy
         self.walls, self.margin = walls, margin
         self.hold_steps = max(1, int(round(hold / dt)))
         self.paths: dict[int, np.ndarray] = {}
         self.until: dict[int, int] = {}
         self.step = 0
         self._wall_cache: dict[float, np.ndarray] = {}
-        self._tree: cKDTree | None = None
-        # 8-connected grid edges (each once), as index pairs and lengths
-        idx = np.arange(self.nx * self.ny).reshape(self.ny, self.nx)
-        pairs = []
-        for dy, dx in ((0, 1), (1, 0), (1, 1), (1, -1)):
-            a = idx[: self.ny - dy, max(0, -dx): self.nx - max(0, dx)]
-            b = idx[dy:, max(0, dx): self.nx - max(0, -dx)]
-            pairs.append((a.ravel(), b.ravel(), np.hypot(dx, dy) * self.cell))
-        self.ea = np.concatenate([p[0] for p in pairs])
-        self.eb = np.concatenate([p[1] for p in pairs])
-        self.ew = np.concatenate([np.full(len(p[0]), p[2]) for p in pairs])
 
     def _wall_blocked(self, clearance: float) -> np.ndarray:
         key = round(clearance, 6)
@@ -63,40 +51,37 @@ class DetourPlanner:
             self._wall_cache[key] = blocked
         return self._wall_cache[key]
 
-    def _cell_tree(self) -> cKDTree:
-        """The grid's cell centres never move: their tree is built once (10 ms at 57,600 cells)."""
-        if self._tree is None:
-            self._tree = cKDTree(self.centres)
-        return self._tree
-
     def plan(self, k: int, pos: np.ndarray, goal: np.ndarray, radius: np.ndarray, still: np.ndarray) -> bool:
         """Plan robot k's detour round the still bodies (indices `still`) and the walls."""
+        from ._detour_kernel import block_discs, grid_dijkstra  # numba loads on first use
         clearance = float(radius[k]) + self.margin
         blocked = self._wall_blocked(clearance).copy()
         others = still[still != k]
         if len(others):
-            tree = self._cell_tree()
-            for r in np.unique(radius[others]):
-                sel = others[radius[others] == r]
-                hits = tree.query_ball_point(pos[sel], clearance + float(r))
-                for h in hits:
-                    blocked[h] = True
+            # cells within clearance + the body's radius of a still body's centre
+            reach = clearance + radius[others].astype(np.float64)
+            block_discs(blocked, float(self.centres[0, 0] - self.cell / 2), float(self.centres[0, 1] - self.cell / 2),
+                        float(self.cell), self.nx, self.ny, self._gx, self._gy,
+                        np.ascontiguousarray(pos[others, 0], np.float64),
+                        np.ascontiguousarray(pos[others, 1], np.float64), reach)
         free = ~blocked
         g = self._cell_of(goal[k])
         if not free[g]:
             return False
-        keep = free[self.ea] & free[self.eb]
-        n = len(self.centres)
-        graph = coo_matrix((self.ew[keep], (self.ea[keep], self.eb[keep])), shape=(n, n)).tocsr()
-        dist, pred = dijkstra(graph, directed=False, indices=g, return_predecessors=True)
         # the free cell nearest the robot (its own may be blocked: it is pressed against what
         # blocks it); the nearest, not the cheapest, so the path never starts beyond a body
-        off = np.hypot(*(self.centres - pos[k]).T)
-        near = np.flatnonzero(off <= 3 * self.cell + clearance)
-        near = near[np.isfinite(dist[near])]
+        window = self._window(pos[k], 3 * self.cell + clearance)
+        off = np.hypot(*(self.centres[window] - pos[k]).T)
+        near = window[off <= 3 * self.cell + clearance]
+        off = off[off <= 3 * self.cell + clearance]
+        # Dijkstra from the goal, stopped once every free cell the robot may start from is settled
+        dist, pred = grid_dijkstra(free, self.nx, self.ny, float(self.cell), g, near[free[near]])
+        reached = np.isfinite(dist[near])
+        near, off = near[reached], off[reached]
         if not len(near):
             return False
-        start = near[np.lexsort((dist[near], np.round(off[near] / self.cell * 4)))[0]]
+        start = near[np.lexsort((dist[near], np.round(off / self.cell * 4)))[0]]
+        n = len(self.centres)
         path = [start]
         while path[-1] != g and len(path) < n:
             nxt = pred[path[-1]]
@@ -110,6 +95,19 @@ class DetourPlanner:
         self.paths[k] = np.vstack([self.centres[path], goal[k][None]])
         self.until[k] = self.step + max(self.hold_steps, int(len(path) * 2))
         return True
+
+    def _window(self, p, r: float) -> np.ndarray:
+        """Indices (ascending) of the cells in the square of half-side r (plus a cell) round p:
+        a superset of the cells whose centre is within r of p."""
+        x0, y0 = self.centres[0] - self.cell / 2
+        lo_x = max(0, int(np.floor((p[0] - r - x0) / self.cell)) - 1)
+        hi_x = min(self.nx - 1, int(np.floor((p[0] + r - x0) / self.cell)) + 1)
+        lo_y = max(0, int(np.floor((p[1] - r - y0) / self.cell)) - 1)
+        hi_y = min(self.ny - 1, int(np.floor((p[1] + r - y0) / self.cell)) + 1)
+        if lo_x > hi_x or lo_y > hi_y:
+            return np.empty(0, np.int64)
+        iy, ix = np.mgrid[lo_y: hi_y + 1, lo_x: hi_x + 1]
+        return (iy * self.nx + ix).ravel()
 
     def _octile(self, a: int, b: int) -> float:
         """Length of the shortest 8-connected path between cells a and b on an empty grid."""

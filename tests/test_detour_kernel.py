@@ -1,0 +1,161 @@
+"""The detour planner's compiled grid search against scipy, and the planner against its former
+scipy / KD-tree version: same blocked cells, distances, predecessors and paths, bit for bit."""
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+from scipy.spatial import cKDTree
+
+from collision_course.policies._detour_kernel import block_discs, grid_dijkstra
+from collision_course.policies.detour import DetourPlanner
+from collision_course.sim.walls import Walls
+
+
+def _edges(nx: int, ny: int, cell: float):
+    """The 8-connected grid's edges, each once, as the former planner listed them."""
+    idx = np.arange(nx * ny).reshape(ny, nx)
+    pairs = []
+    for dy, dx in ((0, 1), (1, 0), (1, 1), (1, -1)):
+        a = idx[: ny - dy, max(0, -dx): nx - max(0, dx)]
+        b = idx[dy:, max(0, dx): nx - max(0, -dx)]
+        pairs.append((a.ravel(), b.ravel(), np.hypot(dx, dy) * cell))
+    return (np.concatenate([p[0] for p in pairs]), np.concatenate([p[1] for p in pairs]),
+            np.concatenate([np.full(len(p[0]), p[2]) for p in pairs]))
+
+
+def scipy_search(free, nx, ny, cell, g):
+    ea, eb, ew = _edges(nx, ny, cell)
+    keep = free[ea] & free[eb]
+    n = nx * ny
+    graph = coo_matrix((ew[keep], (ea[keep], eb[keep])), shape=(n, n)).tocsr()
+    return dijkstra(graph, directed=False, indices=g, return_predecessors=True)
+
+
+grids = st.tuples(st.integers(2, 30), st.integers(2, 30), st.floats(0.0, 0.6), st.integers(0, 2**31 - 1),
+                  st.sampled_from([0.2, 0.25, 0.1, 0.3, 1.0]))
+
+
+@settings(max_examples=150, deadline=None)
+@given(grids)
+def test_grid_search_is_scipys_dijkstra(case):
+    nx, ny, fill, seed, cell = case
+    rng = np.random.default_rng(seed)
+    free = rng.random(nx * ny) >= fill
+    g = int(rng.integers(nx * ny))
+    free[g] = True
+    want_d, want_p = scipy_search(free, nx, ny, cell, g)
+    # every free cell a target: the whole search, every distance and predecessor
+    d, p = grid_dijkstra(free, nx, ny, cell, g, np.flatnonzero(free))
+    assert np.array_equal(d, want_d) and np.array_equal(p, want_p)
+    # a few targets: stopped early, but every settled cell (and every target) as in the full search
+    targets = rng.choice(np.flatnonzero(free), size=min(3, int(free.sum())), replace=False)
+    d, p = grid_dijkstra(free, nx, ny, cell, g, targets)
+    settled = np.isfinite(d)
+    assert np.array_equal(d[targets], want_d[targets])
+    assert np.array_equal(d[settled], want_d[settled]) and np.array_equal(p[settled], want_p[settled])
+
+
+def test_empty_grid_ties_follow_scipy():
+    """An empty grid is all ties (many equal-length paths): the predecessors still agree."""
+    for nx, ny in ((40, 40), (57, 23), (2, 50)):
+        free = np.ones(nx * ny, bool)
+        for g in (0, nx * ny // 2 + nx // 3, nx * ny - 1):
+            want_d, want_p = scipy_search(free, nx, ny, 0.2, g)
+            d, p = grid_dijkstra(free, nx, ny, 0.2, g, np.flatnonzero(free))
+            assert np.array_equal(d, want_d) and np.array_equal(p, want_p)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(1, 40))
+def test_blocked_cells_are_the_ball_query(seed, bodies):
+    rng = np.random.default_rng(seed)
+    nx, ny, cell = int(rng.integers(5, 60)), int(rng.integers(5, 60)), float(rng.choice([0.2, 0.25, 0.13]))
+    x0, y0 = float(rng.uniform(-10, 0)), float(rng.uniform(-10, 0))
+    gx = x0 + (np.arange(nx) + 0.5) * cell
+    gy = y0 + (np.arange(ny) + 0.5) * cell
+    X, Y = np.meshgrid(gx, gy)
+    centres = np.column_stack((X.ravel(), Y.ravel()))
+    # bodies anywhere, some outside the grid, some with centres exactly on cell centres
+    pos = np.column_stack((rng.uniform(x0 - 1, x0 + nx * cell + 1, bodies), rng.uniform(y0 - 1, y0 + ny * cell + 1, bodies)))
+    pos[: bodies // 3] = centres[rng.integers(len(centres), size=bodies // 3)]
+    reach = rng.choice([0.25, 0.5, 0.3 + 0.25, cell], size=bodies).astype(float)
+    want = np.zeros(len(centres), bool)
+    tree = cKDTree(centres)
+    for k in range(bodies):
+        want[tree.query_ball_point(pos[k], float(reach[k]))] = True
+    got = np.zeros(len(centres), bool)
+    block_discs(got, x0, y0, cell, nx, ny, gx, gy, pos[:, 0].copy(), pos[:, 1].copy(), reach)
+    assert np.array_equal(got, want)
+
+
+class FormerPlanner(DetourPlanner):
+    """plan() as it was before the compiled search: KD-tree ball queries, the grid's edge list,
+    scipy's Dijkstra over every cell, the nearest cells over the whole grid."""
+
+    def plan(self, k, pos, goal, radius, still):
+        clearance = float(radius[k]) + self.margin
+        blocked = self._wall_blocked(clearance).copy()
+        others = still[still != k]
+        if len(others):
+            tree = cKDTree(self.centres)
+            for r in np.unique(radius[others]):
+                sel = others[radius[others] == r]
+                for h in tree.query_ball_point(pos[sel], clearance + float(r)):
+                    blocked[h] = True
+        free = ~blocked
+        g = self._cell_of(goal[k])
+        if not free[g]:
+            return False
+        dist, pred = scipy_search(free, self.nx, self.ny, self.cell, g)
+        off = np.hypot(*(self.centres - pos[k]).T)
+        near = np.flatnonzero(off <= 3 * self.cell + clearance)
+        near = near[np.isfinite(dist[near])]
+        if not len(near):
+            return False
+        n = len(self.centres)
+        start = near[np.lexsort((dist[near], np.round(off[near] / self.cell * 4)))[0]]
+        path = [start]
+        while path[-1] != g and len(path) < n:
+            nxt = pred[path[-1]]
+            if nxt < 0:
+                break
+            path.append(nxt)
+        if dist[start] <= self._octile(start, g) + 0.5 * self.cell:
+            return False
+        self.paths[k] = np.vstack([self.centres[path], goal[k][None]])
+        self.until[k] = self.step + max(self.hold_steps, int(len(path) * 2))
+        return True
+
+
+class _Walls:
+    """A room's sides and one wall across part of it, as the planner sees walls."""
+
+    def __init__(self, half: float):
+        a = np.array([[-half, -half], [half, -half], [half, half], [-half, half], [-half / 2, -half]], float)
+        b = np.array([[half, -half], [half, half], [-half, half], [-half, -half], [-half / 2, half / 3]], float)
+        self.walls = Walls(a, b, np.full(5, 0.05), np.arange(5), tuple(f"w{k}" for k in range(5)),
+                           tuple(np.vstack([a[k], b[k]]) for k in range(5)))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.sampled_from([0.2, 0.25]), st.booleans())
+def test_plans_are_the_former_planners(seed, cell, walled):
+    rng = np.random.default_rng(seed)
+    half = float(rng.uniform(3, 8))
+    walls = _Walls(half).walls if walled else Walls(np.empty((0, 2)), np.empty((0, 2)), np.empty(0),
+                                                    np.empty(0, np.int64), (), ())
+    n = int(rng.integers(5, 120))
+    pos = rng.uniform(-half + 0.3, half - 0.3, (n, 2))
+    goal = rng.uniform(-half + 0.3, half - 0.3, (n, 2))
+    radius = rng.choice([0.2, 0.25, 0.5], size=n)
+    still = np.flatnonzero(rng.random(n) < 0.6)
+    bounds = (-half, -half, half, half)
+    new, old = (P(bounds, walls, cell, 0.1, 2.0, 0.1) for P in (DetourPlanner, FormerPlanner))
+    for k in range(min(n, 12)):
+        assert new.plan(k, pos, goal, radius, still) == old.plan(k, pos, goal, radius, still)
+        assert new.paths.keys() == old.paths.keys() and new.until == old.until
+        for key in new.paths:
+            assert np.array_equal(new.paths[key], old.paths[key])
