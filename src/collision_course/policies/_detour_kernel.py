@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+
 @njit(cache=True)
 def block_discs(blocked, x0, y0, cell, nx, ny, cx, cy, px, py, reach):
     """Mark every cell whose centre (cx[ix], cy[iy]) lies within reach[b] of (px[b], py[b]):
