@@ -146,10 +146,12 @@ class PriorityORCA(Policy, name="priority_orca"):
         # The physics integrates positions before it applies the servo's impulse, so the first
         # substep of every control step still runs at the old velocity: plan from there.
         self.lag = scenario.world.dt / substeps_for(scenario)
+        self._walls_near: tuple | None = None     # this step's walls near each robot (_wall_safe_turn)
 
     def adjust(self, obs, preferred, forecast, ctx):
         obs = self.velocity(obs)
         nr, o = self.table.n_robots, self.options
+        self._walls_near = None
         self._margin = o.safety_margin + o.noise_margin * np.sqrt(2.0) * (obs.position_noise or 0.0)
         vmax = (self.table.top_speed if o.max_speed == "top" else self.table.nominal_speed)[:nr].copy()
         vmax = np.maximum(vmax, preferred.speed)
@@ -228,16 +230,16 @@ class PriorityORCA(Policy, name="priority_orca"):
     def _held_by_peers(self, obs, i, j, done) -> np.ndarray:
         """Robots with a body within a metre of free gap that is not a moving robot of higher
         priority: an active robot of equal or lower priority, an arrived robot, a still obstacle."""
-        nr, t, o = self.table.n_robots, self.table, self.options
-        out = np.zeros(nr, bool)
-        jr = np.minimum(j, nr - 1)
-        gap = np.hypot(*(obs.pos[j] - obs.pos[i]).T) - t.radius[i] - t.radius[j] - o.safety_margin
-        robot = j < nr
-        peer = robot & (done[jr] | (t.priority[j] <= t.priority[i]))
-        still = ~robot & (np.hypot(*obs.vel[j].T) <= MOVING_SPEED)
-        near = (peer | still) & (gap < 1.0)
-        out[i[near]] = True
-        return out
+        from ._pair_rules_kernel import held_by_peers   # compiled: numba loads on first use
+        t = self.table
+        return held_by_peers(i, j, t.n_robots, *self._pair_arrays(obs, done), float(self.options.safety_margin),
+                             MOVING_SPEED)
+
+    def _pair_arrays(self, obs, done):
+        """pos, vel, radius, priority, done as the pair kernels take them."""
+        t, c = self.table, np.ascontiguousarray
+        return (c(obs.pos, np.float64), c(obs.vel, np.float64), c(t.radius, np.float64),
+                c(t.priority, np.float64), c(done, np.bool_))
 
     def _keep_right(self, obs, vpref, i, j, done) -> np.ndarray:
         """Angle (rad, >= 0) each robot turns its preferred velocity to `turn_direction`.
@@ -250,28 +252,14 @@ class PriorityORCA(Policy, name="priority_orca"):
         left side; a circle swap turns into a roundabout. Crossing traffic does not trigger it
         (ORCA solves crossings well). Deterministic: the rule depends only on the state.
         """
-        nr, o, t = self.table.n_robots, self.options, self.table
-        angle = np.zeros(nr)
+        from ._pair_rules_kernel import keep_right_angles   # compiled: numba loads on first use
+        o, t = self.options, self.table
         if not len(i):
-            return angle
-        speed = np.hypot(vpref[:, 0], vpref[:, 1])
-        u = vpref / np.maximum(speed, 1e-12)[:, None]
-        rel = obs.pos[j] - obs.pos[i]
-        along = (rel * u[i]).sum(-1)
-        lateral = np.abs(rel[:, 0] * u[i, 1] - rel[:, 1] * u[i, 0])
-        R = t.radius[i] + t.radius[j] + o.safety_margin
-        gap = np.hypot(rel[:, 0], rel[:, 1]) - R
-        jr = np.minimum(j, nr - 1)
-        v_j = np.where(((j < nr) & done[jr])[:, None], 0.0, obs.vel[j])
-        s_j = np.hypot(v_j[:, 0], v_j[:, 1])
-        oncoming = ((v_j * u[i]).sum(-1) < -np.cos(np.radians(o.head_on)) * s_j) | (s_j <= MOVING_SPEED)
-        closing = ((v_j - vpref[i]) * rel).sum(-1) < 0
-        counts = (t.priority[j] >= t.priority[i]) & ((j >= nr) | ~done[jr])
-        hit = ((along > 0) & (lateral < 2 * R) & oncoming & closing & counts
-               & (gap < o.keep_right_dist) & (speed[i] > MOVING_SPEED))
-        strength = np.clip(1.0 - gap / o.keep_right_dist, 0.0, 1.0)
-        np.maximum.at(angle, i[hit], strength[hit] * np.radians(o.keep_right))
-        return angle
+            return np.zeros(t.n_robots)
+        pos, vel, radius, priority, done = self._pair_arrays(obs, done)
+        return keep_right_angles(i, j, t.n_robots, pos, vel, np.ascontiguousarray(vpref, np.float64), radius,
+                                 priority, done, float(o.safety_margin), float(-np.cos(np.radians(o.head_on))),
+                                 float(o.keep_right_dist), float(np.radians(o.keep_right)), MOVING_SPEED)
 
     def _wall_safe_turn(self, obs, vpref, angle, side: float = 1.0):
         """vpref turned by `angle` to `turn_direction`, or by half of it, or not at all: the
@@ -281,8 +269,10 @@ class PriorityORCA(Policy, name="priority_orca"):
         turning = np.flatnonzero(angle > 0)
         if not len(turning):
             return vpref
-        reach = float(self.table.top_speed[:nr].max()) * o.time_horizon + o.safety_margin
-        wi, _, gap, normal, _ = self.walls.nearest(obs.pos, self.table.radius, reach, nr)
+        if self._walls_near is None:   # the same query for every turn of the step: asked once
+            reach = float(self.table.top_speed[:nr].max()) * o.time_horizon + o.safety_margin
+            self._walls_near = self.walls.nearest(obs.pos, self.table.radius, reach, nr)
+        wi, _, gap, normal, _ = self._walls_near
         out = vpref.copy()
         for scale in (1.0, 0.5):
             v = rotate(vpref[turning], side * self._sign * angle[turning] * scale)

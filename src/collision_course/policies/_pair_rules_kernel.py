@@ -1,0 +1,82 @@
+"""Compiled per-pair rules of priority_orca: keep-right and held-by-peers, one pass each.
+
+Both rules look at every (robot, neighbour) pair of the step, about 11,000 on the bench's
+dense world at N = 1,000; in numpy each was some 25 whole-array operations (3 ms a step
+together). Here each is one loop over the pairs with the numpy version's operations in its
+order (the same sums of two products, the same hypot, the same comparisons), so the answers
+are the same bit for bit (tests/test_pair_rules_kernel.py checks them against the numpy
+version on random crowds). The rules themselves are documented in priority_orca.py.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def keep_right_angles(i, j, nr, pos, vel, vpref, radius, priority, done, margin, cos_term, reach,
+                      max_turn, moving):
+    """Angle (rad, >= 0) each robot turns its preferred velocity for an oncoming body ahead.
+    cos_term = -cos(head_on), reach = keep_right_dist, max_turn = radians(keep_right)."""
+    angle = np.zeros(nr)
+    speed = np.empty(nr)
+    ux = np.empty(nr)
+    uy = np.empty(nr)
+    for r in range(nr):
+        s = np.hypot(vpref[r, 0], vpref[r, 1])
+        speed[r] = s
+        d = max(s, 1e-12)
+        ux[r] = vpref[r, 0] / d
+        uy[r] = vpref[r, 1] / d
+    for p in range(len(i)):
+        a, b = i[p], j[p]
+        if not speed[a] > moving:
+            continue
+        if b < nr and done[b]:
+            continue                      # an arrived robot does not count
+        if not priority[b] >= priority[a]:
+            continue                      # lower priorities clear the path themselves
+        rx = pos[b, 0] - pos[a, 0]
+        ry = pos[b, 1] - pos[a, 1]
+        along = rx * ux[a] + ry * uy[a]
+        if not along > 0:
+            continue
+        lateral = abs(rx * uy[a] - ry * ux[a])
+        R = radius[a] + radius[b] + margin
+        if not lateral < 2 * R:
+            continue
+        gap = np.hypot(rx, ry) - R
+        if not gap < reach:
+            continue
+        vx, vy = vel[b, 0], vel[b, 1]
+        s_j = np.hypot(vx, vy)
+        if not ((vx * ux[a] + vy * uy[a]) < cos_term * s_j or s_j <= moving):
+            continue
+        if not ((vx - vpref[a, 0]) * rx + (vy - vpref[a, 1]) * ry) < 0:
+            continue
+        strength = 1.0 - gap / reach
+        strength = min(max(strength, 0.0), 1.0)
+        value = strength * max_turn
+        if value > angle[a]:
+            angle[a] = value
+    return angle
+
+
+@njit(cache=True)
+def held_by_peers(i, j, nr, pos, vel, radius, priority, done, margin, moving):
+    """Robots with a body within a metre of free gap that is not a moving robot of higher
+    priority: an active robot of equal or lower priority, an arrived robot, a still obstacle."""
+    out = np.zeros(nr, np.bool_)
+    for p in range(len(i)):
+        a, b = i[p], j[p]
+        if out[a]:
+            continue
+        if b < nr:
+            if not (done[b] or priority[b] <= priority[a]):
+                continue
+        elif not np.hypot(vel[b, 0], vel[b, 1]) <= moving:
+            continue
+        gap = np.hypot(pos[b, 0] - pos[a, 0], pos[b, 1] - pos[a, 1]) - radius[a] - radius[b] - margin
+        if gap < 1.0:
+            out[a] = True
+    return out
