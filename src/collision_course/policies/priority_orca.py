@@ -230,7 +230,7 @@ class PriorityORCA(Policy, name="priority_orca"):
     def _held_by_peers(self, obs, i, j, done) -> np.ndarray:
         """Robots with a body within a metre of free gap that is not a moving robot of higher
         priority: an active robot of equal or lower priority, an arrived robot, a still obstacle."""
-        from ._pair_rules_kernel import held_by_peers   # compiled: numba loads on first use
+        from ._pair_rules_kernel import held_by_peers  # compiled: numba loads on first use
         t = self.table
         return held_by_peers(i, j, t.n_robots, *self._pair_arrays(obs, done), float(self.options.safety_margin),
                              MOVING_SPEED)
@@ -252,7 +252,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         left side; a circle swap turns into a roundabout. Crossing traffic does not trigger it
         (ORCA solves crossings well). Deterministic: the rule depends only on the state.
         """
-        from ._pair_rules_kernel import keep_right_angles   # compiled: numba loads on first use
+        from ._pair_rules_kernel import keep_right_angles  # compiled: numba loads on first use
         o, t = self.options, self.table
         if not len(i):
             return np.zeros(t.n_robots)
