@@ -231,9 +231,9 @@ class PriorityORCA(Policy, name="priority_orca"):
         """Robots with a body within a metre of free gap that is not a moving robot of higher
         priority: an active robot of equal or lower priority, an arrived robot, a still obstacle."""
         from ._pair_rules_kernel import held_by_peers  # compiled: numba loads on first use
-        t = self.table
-        return held_by_peers(i, j, t.n_robots, *self._pair_arrays(obs, done), float(self.options.safety_margin),
-                             MOVING_SPEED)
+        pos, vel, radius, priority, done = self._pair_arrays(obs, done)
+        return held_by_peers(i, j, self.table.n_robots, pos, vel, radius, priority, done,
+                             float(self.options.safety_margin), MOVING_SPEED)
 
     def _pair_arrays(self, obs, done):
         """pos, vel, radius, priority, done as the pair kernels take them."""

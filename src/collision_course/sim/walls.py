@@ -19,6 +19,7 @@ from scipy.spatial import cKDTree
 from .geometry import contact_time
 
 EMPTY_I = np.empty(0, np.int64)
+FEW_SEGMENTS = 32     # up to this many segments, nearest() looks at every (body, segment) pair
 
 
 def counterclockwise(points: np.ndarray) -> np.ndarray:
@@ -169,6 +170,17 @@ class Walls:
         if self.n_segments == 0 or n == 0:
             z = np.empty((0, 2))
             return EMPTY_I, EMPTY_I, np.empty(0), z, z
+        if self.n_segments <= FEW_SEGMENTS:
+            # every (body, segment) pair, compiled: cheaper than the broad phase, same answer
+            from ._walls_kernel import nearest_all  # numba loads on first use
+            c = np.ascontiguousarray
+            return nearest_all(c(pos[:n], np.float64).reshape(-1, 2), c(radius[:n], np.float64), n,
+                               c(self.a, np.float64), c(self.b, np.float64), c(self.radius, np.float64),
+                               c(self.wall, np.int64), len(self.names), float(reach))
+        return self._nearest_broad(pos, radius, reach, n)
+
+    def _nearest_broad(self, pos, radius, reach: float, n: int):
+        """nearest() through the broad phase (many segments)."""
         body, seg = self.candidates(pos[:n], reach + float(radius[:n].max()) + float(self.radius.max()))
         if len(body) == 0:
             z = np.empty((0, 2))
