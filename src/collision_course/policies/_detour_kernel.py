@@ -43,17 +43,14 @@ def block_discs(blocked, x0, y0, cell, nx, ny, cx, cy, px, py, reach):
 
 
 @njit(cache=True)
-def _before(d, c, i, j):
-    """Heap entry i leaves before entry j: nearer first, then the higher cell index."""
-    return d[i] < d[j] or (d[i] == d[j] and c[i] > c[j])
-
-
-@njit(cache=True)
 def grid_dijkstra(free, nx, ny, cell, source, targets):
     """Distances to `source` over the free cells of an nx x ny 8-connected grid, and each
     cell's predecessor on its shortest path (-9999 where none), as scipy's dijkstra(directed=
     False) returns them for the grid's edge list; the search stops once every cell of
-    `targets` is settled (the others keep what they have by then)."""
+    `targets` is settled (the others keep what they have by then).
+
+    The queue is a binary heap of (distance, cell) entries ordered nearer first, then higher
+    cell index (scipy's order); entries move into the hole rather than being swapped."""
     n = nx * ny
     dist = np.full(n, np.inf)
     pred = np.full(n, -9999, np.int32)
@@ -72,28 +69,25 @@ def grid_dijkstra(free, nx, ny, cell, source, targets):
     size = 1
     hd[0], hc[0] = 0.0, source
     dist[source] = 0.0
-    offs = np.empty(8, np.int64)
-    wts = np.empty(8)
-    ok = np.empty(8, np.bool_)
     while size > 0:
         dv, v = hd[0], hc[0]
         size -= 1
-        if size > 0:                      # sift the last entry down from the root
-            hd[0], hc[0] = hd[size], hc[size]
+        if size > 0:                      # the last entry sinks from the root
+            ld, lc = hd[size], hc[size]
             k = 0
             while True:
                 a = 2 * k + 1
                 if a >= size:
                     break
                 b = a + 1
-                if b < size and _before(hd, hc, b, a):
+                if b < size and (hd[b] < hd[a] or (hd[b] == hd[a] and hc[b] > hc[a])):
                     a = b
-                if _before(hd, hc, a, k):
-                    hd[a], hd[k] = hd[k], hd[a]
-                    hc[a], hc[k] = hc[k], hc[a]
+                if hd[a] < ld or (hd[a] == ld and hc[a] > lc):
+                    hd[k], hc[k] = hd[a], hc[a]
                     k = a
                 else:
                     break
+            hd[k], hc[k] = ld, lc
         if dist[v] < dv:                  # stale: v was settled at a shorter distance
             continue
         done[v] = True
@@ -101,35 +95,56 @@ def grid_dijkstra(free, nx, ny, cell, source, targets):
             waiting -= 1
             if waiting == 0:
                 break
-        x, y = v % nx, v // nx
-        offs[0], wts[0], ok[0] = 1, straight, x + 1 < nx
-        offs[1], wts[1], ok[1] = nx - 1, diag, y + 1 < ny and x >= 1
-        offs[2], wts[2], ok[2] = nx, straight, y + 1 < ny
-        offs[3], wts[3], ok[3] = nx + 1, diag, y + 1 < ny and x + 1 < nx
-        offs[4], wts[4], ok[4] = -nx - 1, diag, y >= 1 and x >= 1
-        offs[5], wts[5], ok[5] = -nx, straight, y >= 1
-        offs[6], wts[6], ok[6] = -nx + 1, diag, y >= 1 and x + 1 < nx
-        offs[7], wts[7], ok[7] = -1, straight, x >= 1
-        for e in range(8):
-            if not ok[e]:
-                continue
-            u = v + offs[e]
+        x = v % nx
+        y = v // nx
+        for e in range(8):                # neighbours; the order does not change the answer
+            if e == 0:
+                if x + 1 >= nx:
+                    continue
+                u, w = v + 1, straight
+            elif e == 1:
+                if y + 1 >= ny or x < 1:
+                    continue
+                u, w = v + nx - 1, diag
+            elif e == 2:
+                if y + 1 >= ny:
+                    continue
+                u, w = v + nx, straight
+            elif e == 3:
+                if y + 1 >= ny or x + 1 >= nx:
+                    continue
+                u, w = v + nx + 1, diag
+            elif e == 4:
+                if y < 1 or x < 1:
+                    continue
+                u, w = v - nx - 1, diag
+            elif e == 5:
+                if y < 1:
+                    continue
+                u, w = v - nx, straight
+            elif e == 6:
+                if y < 1 or x + 1 >= nx:
+                    continue
+                u, w = v - nx + 1, diag
+            else:
+                if x < 1:
+                    continue
+                u, w = v - 1, straight
             if not free[u]:
                 continue
-            nxt = dv + wts[e]
+            nxt = dv + w
             if dist[u] > nxt:
                 dist[u] = nxt
                 pred[u] = v
-                k = size                  # push, sift up
+                k = size                  # push: the new entry rises from the end
                 size += 1
-                hd[k], hc[k] = nxt, u
                 while k > 0:
                     p = (k - 1) // 2
-                    if _before(hd, hc, k, p):
-                        hd[p], hd[k] = hd[k], hd[p]
-                        hc[p], hc[k] = hc[k], hc[p]
+                    if nxt < hd[p] or (nxt == hd[p] and u > hc[p]):
+                        hd[k], hc[k] = hd[p], hc[p]
                         k = p
                     else:
                         break
+                hd[k], hc[k] = nxt, u
     dist[~done] = np.inf
     return dist, pred
