@@ -159,3 +159,16 @@ def test_plans_are_the_former_planners(seed, cell, walled):
         assert new.paths.keys() == old.paths.keys() and new.until == old.until
         for key in new.paths:
             assert np.array_equal(new.paths[key], old.paths[key])
+
+
+def test_nothing_standing_is_no_plan_as_before():
+    """With no wall and no still body the planner answers at once; the former full search
+    gave the same answer (no plan: every path is as short as on an empty grid)."""
+    rng = np.random.default_rng(3)
+    empty = Walls(np.empty((0, 2)), np.empty((0, 2)), np.empty(0), np.empty(0, np.int64), (), ())
+    pos, goal = rng.uniform(-7, 7, (30, 2)), rng.uniform(-7, 7, (30, 2))
+    radius = np.full(30, 0.25)
+    new, old = (P((-8, -8, 8, 8), empty, 0.2, 0.1, 2.0, 0.1) for P in (DetourPlanner, FormerPlanner))
+    for k in range(30):
+        assert new.plan(k, pos, goal, radius, np.array([k])) is False
+        assert old.plan(k, pos, goal, radius, np.array([k])) is False

@@ -64,6 +64,11 @@ class DetourPlanner:
                         float(self.cell), self.nx, self.ny, self._gx, self._gy,
                         np.ascontiguousarray(pos[others, 0], np.float64),
                         np.ascontiguousarray(pos[others, 1], np.float64), reach)
+        if not blocked.any():
+            # nothing stands anywhere: every path is as short as on an empty grid (the sums of
+            # its steps are within rounding of the octile length, far inside the half-cell
+            # slack below), so the search could only end in "no plan"
+            return False
         free = ~blocked
         g = self._cell_of(goal[k])
         if not free[g]:
