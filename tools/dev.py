@@ -2,8 +2,9 @@
 """Set up `.venv/` from nothing and run the demo or the tests.
 
 Needs only python3: it creates (or reuses) `.venv/` at the repository root, installs the
-project with its test extras when pyproject.toml changed since the last install, then runs
-the requested job. Both README commands go through here so that CI and a new user take the
+project when pyproject.toml changed since the last install (the demo needs only the project;
+the test job adds its test extras, about half of the install's time), then runs the
+requested job. Both README commands go through here so that CI and a new user take the
 same path.
 
     python3 tools/dev.py demo   # thesis scenario headless -> out/demo (GIF, metrics, plots)
@@ -27,22 +28,37 @@ DEMO = ["run", "scenarios/thesis_two_robots.yaml", "--out", "out/demo", "--force
         "--gif", "out/demo/run.gif", "--plots"]
 
 
-def _wanted_stamp() -> str:
-    return hashlib.sha256((ROOT / "pyproject.toml").read_bytes()).hexdigest()
+def _wanted_stamp(extras: frozenset[str]) -> str:
+    """What an install covers: this pyproject.toml, and which extras it installed."""
+    digest = hashlib.sha256((ROOT / "pyproject.toml").read_bytes()).hexdigest()
+    return " ".join([digest, *sorted(extras)])
 
 
-def ensure_venv() -> None:
-    """Install only when needed, so the second command of a session starts at once."""
+def _installed() -> tuple[str, frozenset[str]]:
+    if not STAMP.exists() or not (BIN / "collision-course").exists():
+        return "", frozenset()
+    digest, *extras = STAMP.read_text().split() or [""]
+    return digest, frozenset(extras)
+
+
+def ensure_venv(extras: frozenset[str] = frozenset()) -> None:
+    """Install only when needed, so the second command of a session starts at once. Extras
+    once installed are kept (a demo after the tests does not uninstall them)."""
     if not (BIN / "python").exists():
         print("dev: creating .venv/", flush=True)
         venv.EnvBuilder(with_pip=True).create(VENV)
-    if STAMP.exists() and STAMP.read_text() == _wanted_stamp() and (BIN / "collision-course").exists():
+    digest, have = _installed()
+    current = _wanted_stamp(frozenset()).split()[0]
+    if digest == current and extras <= have:
         return
-    print("dev: installing collision-course and its test tools into .venv/", flush=True)
+    extras = extras | (have if digest == current else frozenset())
+    what = f"[{','.join(sorted(extras))}]" if extras else ""
+    print("dev: installing collision-course" + (" and its test tools" if "test" in extras else "")
+          + " into .venv/", flush=True)
     pip = [str(BIN / "python"), "-m", "pip", "--disable-pip-version-check", "-q"]
     subprocess.run(pip + ["install", "--upgrade", "pip"], check=True)
-    subprocess.run(pip + ["install", "-e", f"{ROOT}[test]"], check=True)
-    STAMP.write_text(_wanted_stamp())
+    subprocess.run(pip + ["install", "-e", f"{ROOT}{what}"], check=True)
+    STAMP.write_text(_wanted_stamp(extras))
 
 
 def main(argv: list[str]) -> int:
@@ -56,7 +72,8 @@ def main(argv: list[str]) -> int:
                     help="passed on to `collision-course run` (demo) or pytest (test)")
     args = ap.parse_args(argv)
     job, argv = args.job, [args.job, *args.rest]
-    ensure_venv()
+    # setup prepares for both jobs, as CI and a developer expect of it
+    ensure_venv(frozenset() if job == "demo" else frozenset({"test"}))
     env = dict(os.environ, SDL_VIDEODRIVER="dummy", PYGAME_HIDE_SUPPORT_PROMPT="1", MPLBACKEND="Agg")
     if job == "setup":
         return 0
