@@ -82,24 +82,25 @@ class PriorityOptions(Options, ThesisVariant):
 
 
 def conflict_flags(i, j, table, mode: str) -> np.ndarray:
-    """Per-robot flags from the warned pairs, combined over all conflicts of each robot."""
+    """Per-robot flags from the warned pairs, combined over all conflicts of each robot.
+
+    Each bit is set by a fancy-indexed `|=`: a robot listed twice gets the same constant bit
+    twice, so repeats need no `np.bitwise_or.at` (an unbuffered ufunc, ten times slower)."""
     flags = np.zeros(table.n_robots, dtype=np.int8)
     if len(i) == 0:
         return flags
     pi, pj = table.priority[i], table.priority[j]
-    robot_j = j < table.n_robots
-    lower = np.where(pi < pj, i, j)       # who yields
-    higher = np.where(pi < pj, j, i)
     unequal = pi != pj
+    i_yields = pi < pj
     if mode == "slow":
-        np.bitwise_or.at(flags, lower[unequal & (lower < table.n_robots)], SLOW)
+        lower = np.where(i_yields, i, j)[unequal]        # who yields
+        flags[lower[lower < table.n_robots]] |= SLOW
     else:
-        against_robot = unequal & robot_j
-        np.bitwise_or.at(flags, higher[against_robot], SPEED_UP)
-        np.bitwise_or.at(flags, lower[unequal & ~robot_j], SLOW)   # nobody yields for an obstacle
+        robot_j = j < table.n_robots
+        flags[np.where(i_yields, j, i)[unequal & robot_j]] |= SPEED_UP
+        flags[np.where(i_yields, i, j)[unequal & ~robot_j]] |= SLOW   # nobody yields for an obstacle
     equal = ~unequal
-    turner = np.where(table.id_rank[i] < table.id_rank[j], i, j)[equal]
-    np.bitwise_or.at(flags, turner, TURN)
+    flags[np.where(table.id_rank[i] < table.id_rank[j], i, j)[equal]] |= TURN
     flags[(flags & SLOW) != 0] &= ~np.int8(SPEED_UP)   # slowing is the more restrictive change
     return flags
 
@@ -133,7 +134,7 @@ class PriorityAvoidance(Policy, name="priority"):
         nw = max(len(self.walls), 1)
         wi, ww = self.wall_pairs.update(forecast.wall_i * nw + forecast.wall, obs.t, nw)
         flags = conflict_flags(i, j, self.table, self.options.mode)
-        np.bitwise_or.at(flags, wi, SLOW | TURN)
+        flags[wi] |= SLOW | TURN
         cmd = preferred.copy()
         fast = (flags & SPEED_UP) != 0
         top = self.table.top_speed[:nr]
@@ -258,13 +259,24 @@ class PriorityAvoidance(Policy, name="priority"):
         flags[me] |= SLOW
 
     def _unsafe_release(self, a, b, obs, preferred) -> np.ndarray:
-        """Would the pair come within `clearance` if its robots went back to their preferred velocities?"""
-        nr = self.table.n_robots
-        v = obs.vel.copy()
-        v[:nr] = preferred.velocity
+        """Would the pair come within `clearance` if its robots went back to their preferred velocities?
+
+        Only the pairs' own bodies are gathered: a robot's preferred velocity is taken from its
+        heading and speed, element by element as `Command.velocity` gives it."""
         R = self.table.radius[a] + self.table.radius[b]
-        gap = closest_gap(pair_difference(obs.pos, a, b), pair_difference(v, a, b), R, self.options.horizon)
+        dv = self._preferred_or_sensed(b, obs, preferred) - self._preferred_or_sensed(a, obs, preferred)
+        gap = closest_gap(pair_difference(obs.pos, a, b), dv, R, self.options.horizon)
         return gap < self.options.release_clearance
+
+    @staticmethod
+    def _preferred_or_sensed(k, obs, preferred) -> np.ndarray:
+        """(len(k), 2): robots' preferred velocities, other bodies' sensed ones."""
+        nr = len(preferred.speed)
+        robot = k < nr
+        r = np.where(robot, k, 0)
+        speed, heading = preferred.speed[r], preferred.heading[r]
+        v = speed[:, None] * np.column_stack((np.cos(heading), np.sin(heading)))
+        return np.where(robot[:, None], v, obs.vel[k])
 
     def _slow(self, cmd, flags, i, j, obs, done) -> None:
         """Slow each yielding robot by the mildest of factor, factor^2, stop that clears.
