@@ -120,7 +120,7 @@ def test_streaming_keeps_only_the_recent_past():
             events.append({"t": t + 0.05, "type": "contact_end", "a": ids[i], "b": ids[i + 1]})
         stream.update(t, keys, events)
         if k % 1000 == 999:
-            sizes.append(len(stream._closed) + sum(map(len, stream._c_by.values())) + len(stream._pending))
+            sizes.append(len(stream._wk) + sum(map(len, stream._c_by.values())) + len(stream._pending))
     assert max(sizes) < 200, sizes
     assert stream.result(2000.0)["contacts"] == len(stream.leads) + stream.missed
 

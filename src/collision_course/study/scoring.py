@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import math
 from array import array
-from collections import deque
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -162,15 +161,31 @@ class EpisodeTracker:
 
     def update(self, t: float, keys: np.ndarray) -> list[Episode]:
         """Record the pairs warned at `t`; returns the episodes this closed (last = previous t)."""
+        closed_keys, starts, last = self._step(t, keys)
+        closed = [Episode(key, s, last) for key, s in zip(closed_keys.tolist(), starts.tolist())]
+        if self.keep:
+            self.episodes.extend(closed)
+        return closed
+
+    def advance(self, t: float, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """`update` as arrays: the closed episodes' keys and starts, and their common `last`.
+        No Episode objects are made unless kept: the streaming scorer judges them in bulk."""
+        closed_keys, starts, last = self._step(t, keys)
+        if self.keep and len(closed_keys):
+            self.episodes.extend(Episode(key, s, last) for key, s in
+                                 zip(closed_keys.tolist(), starts.tolist()))
+        return closed_keys, starts, last
+
+    def _step(self, t: float, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         keys = sorted_unique(keys)                   # both sides sorted: binary search, no sort
-        stay = member(self._keys, keys)
-        closed = self._close(~stay) if len(self._keys) else []
+        gone = ~member(self._keys, keys)
+        closed_keys, starts, last = self._keys[gone], self._start[gone], self._t
         pos = np.searchsorted(self._keys, keys)
         known = member(keys, self._keys)
         start = np.full(len(keys), float(t))
         start[known] = self._start[pos[known]]
         self._keys, self._start, self._t = keys, start, float(t)
-        return closed
+        return closed_keys, starts, last
 
     def _close(self, mask: np.ndarray) -> list[Episode]:
         closed = [Episode(key, s, self._t) for key, s in
@@ -270,8 +285,11 @@ class StreamingScore:
         self.n, self.nr = len(ids), n_robots
         self.horizon, self.min_lead = horizon, min_lead
         self.tracker = EpisodeTracker(keep=False)
-        self._closed: deque[Episode] = deque()          # unjudged warning episodes, by `last`
-        self._w_by: dict[int, list[Episode]] = {}       # the same, by pair
+        # unjudged closed warning episodes as columns, in closing order (so `last` is sorted):
+        # judged a step's worth at a time, most of them (no contact of their pair) in bulk
+        self._wk = np.empty(0, np.int64)
+        self._ws = np.empty(0)
+        self._wl = np.empty(0)
         self._c_by: dict[int, list[list[float]]] = {}   # contact episodes [start, last] kept
         self._c_open: dict[int, list[float]] = {}
         self._pending: list[tuple[int, float]] = []     # contacts of the latest step, unjudged
@@ -280,26 +298,35 @@ class StreamingScore:
         self._steps = 0
 
     def update(self, t: float, keys: np.ndarray, events: list[dict]) -> None:
-        for e in self.tracker.update(t, keys):
-            self._closed.append(e)
-            self._w_by.setdefault(e.key, []).append(e)
+        closed_keys, starts, last = self.tracker.advance(t, keys)
+        if len(closed_keys):
+            self._wk = np.concatenate((self._wk, closed_keys))
+            self._ws = np.concatenate((self._ws, starts))
+            self._wl = np.concatenate((self._wl, np.full(len(closed_keys), last)))
         for key, tc in self._pending:                   # every claimant has started by now
             self._judge_contact(key, tc)
         self._pending = []
         self._contacts(events)
         until = t - self.horizon - EPS                  # judged: last + horizon + EPS < t
-        while self._closed and self._closed[0].last < until:
-            w = self._closed.popleft()
-            mine = self._w_by[w.key]
-            mine.remove(w)
-            if not mine:
-                del self._w_by[w.key]
-            if _verdict(w, self._contact_eps(w.key), self.horizon, math.inf) == "false":
-                self.false_alarms += 1
-            self.episodes += 1
+        due = int(np.searchsorted(self._wl, until, side="left"))
+        if due:
+            self._judge_warnings(due)
         self._steps += 1
         if self._steps % self.PRUNE_EVERY == 0:
             self._prune(t)
+
+    def _judge_warnings(self, due: int) -> None:
+        """Settle the first `due` closed warning episodes: a pair that never touched makes a
+        false alarm outright; only pairs with a contact episode kept are judged one by one."""
+        keys, starts, lasts = self._wk[:due], self._ws[:due], self._wl[:due]
+        self._wk, self._ws, self._wl = self._wk[due:], self._ws[due:], self._wl[due:]
+        self.episodes += due
+        touched = np.fromiter(self._c_by, np.int64, len(self._c_by))
+        near = np.isin(keys, touched) if len(touched) else np.zeros(due, bool)
+        self.false_alarms += due - int(near.sum())
+        for key, s, last in zip(keys[near].tolist(), starts[near].tolist(), lasts[near].tolist()):
+            if _verdict(Episode(key, s, last), self._contact_eps(key), self.horizon, math.inf) == "false":
+                self.false_alarms += 1
 
     def _contacts(self, events: list[dict]) -> None:
         for ev in events:
@@ -328,7 +355,9 @@ class StreamingScore:
         return []
 
     def _warnings_of(self, key: int) -> list[Episode]:
-        return self._w_by.get(key, []) + self._open_warning(key)
+        mine = self._wk == key
+        return [Episode(key, s, last) for s, last in
+                zip(self._ws[mine].tolist(), self._wl[mine].tolist())] + self._open_warning(key)
 
     def _contact_eps(self, key: int) -> list[Episode]:
         return [Episode(key, s, last) for s, last in self._c_by.get(key, ())]
@@ -362,7 +391,9 @@ class StreamingScore:
             else:
                 leads.append(lead)
         tr = self.tracker
-        still = list(self._closed) + [Episode(k, s, tr._t) for k, s in
+        still = [Episode(k, s, last) for k, s, last in
+                 zip(self._wk.tolist(), self._ws.tolist(), self._wl.tolist())]
+        still += [Episode(k, s, tr._t) for k, s in
                                       zip(tr._keys.tolist(), tr._start.tolist())]
         for w in still:
             v = _verdict(w, self._contact_eps(w.key), self.horizon, t_end)
