@@ -316,17 +316,40 @@ class StreamingScore:
             self._prune(t)
 
     def _judge_warnings(self, due: int) -> None:
-        """Settle the first `due` closed warning episodes: a pair that never touched makes a
-        false alarm outright; only pairs with a contact episode kept are judged one by one."""
+        """Settle the first `due` closed warning episodes in bulk, as `_verdict` would one by
+        one: true when a contact episode of the pair overlaps [start, last + horizon], else a
+        false alarm (nothing later can claim it). Pairs that never touched are false alarms
+        outright; the others are matched against their pairs' contact episodes as columns."""
         keys, starts, lasts = self._wk[:due], self._ws[:due], self._wl[:due]
         self._wk, self._ws, self._wl = self._wk[due:], self._ws[due:], self._wl[due:]
         self.episodes += due
-        touched = np.fromiter(self._c_by, np.int64, len(self._c_by))
-        near = np.isin(keys, touched) if len(touched) else np.zeros(due, bool)
+        touched = np.sort(np.fromiter(self._c_by, np.int64, len(self._c_by)))
+        near = member(keys, touched)                     # np.isin builds a table of the key range
         self.false_alarms += due - int(near.sum())
-        for key, s, last in zip(keys[near].tolist(), starts[near].tolist(), lasts[near].tolist()):
-            if _verdict(Episode(key, s, last), self._contact_eps(key), self.horizon, math.inf) == "false":
-                self.false_alarms += 1
+        if near.any():
+            self.false_alarms += int((~self._overlapped(keys[near], starts[near], lasts[near])).sum())
+
+    def _overlapped(self, keys: np.ndarray, starts: np.ndarray, lasts: np.ndarray) -> np.ndarray:
+        """(len(keys),) bool: some contact episode of the pair starts by last + horizon (+EPS)
+        and lasts until start (-EPS) or later; every key has contact episodes kept."""
+        ck: list[int] = []
+        cs: list[float] = []
+        cl: list[float] = []
+        for key in np.unique(keys).tolist():             # sorted, so ck is too
+            for start, last in self._c_by.get(key, ()):
+                ck.append(key)
+                cs.append(start)
+                cl.append(last)
+        c_key = np.array(ck, np.int64)
+        lo = np.searchsorted(c_key, keys, side="left")
+        count = np.searchsorted(c_key, keys, side="right") - lo
+        episode = np.repeat(np.arange(len(keys)), count)
+        row = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count - lo, count)
+        c_start, c_last = np.array(cs, float)[row], np.array(cl, float)[row]
+        hit = (c_start <= (lasts[episode] + self.horizon) + EPS) & (c_last >= starts[episode] - EPS)
+        out = np.zeros(len(keys), bool)
+        out[episode[hit]] = True
+        return out
 
     def _contacts(self, events: list[dict]) -> None:
         for ev in events:
