@@ -128,3 +128,24 @@ def test_first_clear_pass_picks_what_every_margin_would(seed, n, C, clearance_m,
                                                   1.5, wall)
     assert np.array_equal(pick, want)
     assert np.array_equal(blocked, margin[np.arange(m), want] < 0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**31), n=st.integers(2, 80), k=st.integers(0, 300),
+       still=st.floats(0, 1), horizon=st.floats(0.05, 10))
+def test_pair_closest_gap_compiled_equals_numpy(seed, n, k, still, horizon):
+    """The release check's compiled pass gives closest_gap's numbers bit for bit, including
+    pairs with no relative motion (vv = 0) and pairs already overlapping."""
+    rng = np.random.default_rng(seed)
+    pos = rng.uniform(-5, 5, (n, 2))
+    a, b = rng.integers(0, n, k), rng.integers(0, n, k)
+    dv = rng.normal(0, 2, (k, 2))
+    dv[rng.random(k) < still] = 0.0
+    R = rng.uniform(0.1, 1.5, k)
+    expect = clearance.closest_gap(pos[b] - pos[a], dv, R, horizon)
+    from collision_course.policies._clearance_kernel import pair_gap_kernel
+    got = pair_gap_kernel(np.ascontiguousarray(pos[:, 0]), np.ascontiguousarray(pos[:, 1]), a, b,
+                          np.ascontiguousarray(dv[:, 0]), np.ascontiguousarray(dv[:, 1]), R, horizon,
+                          np.empty(k))
+    assert np.array_equal(got, expect)
+    assert np.array_equal(clearance.pair_closest_gap(pos, a, b, dv, R, horizon), expect)

@@ -196,3 +196,17 @@ def first_clear_kernel(x, y, vx, vy, radius, me, start, nbr, reach2, V, horizon,
         pick[row] = best
         blocked[row] = True
     return pick, blocked
+
+
+@njit(cache=True)
+def pair_gap_kernel(x, y, a, b, dvx, dvy, R, horizon, out):
+    """out[k] = clearance.closest_gap of pair (a[k], b[k]) at relative velocity dv[k], with
+    the positions gathered inside: the numpy version's operations, in its order, per pair."""
+    for k in range(len(a)):
+        dpx, dpy = x[b[k]] - x[a[k]], y[b[k]] - y[a[k]]
+        ux, uy = dvx[k], dvy[k]
+        vv = ux * ux + uy * uy
+        t = -(dpx * ux + dpy * uy) / max(vv, 1e-300)
+        t = min(max(t, 0.0), horizon)
+        out[k] = math.hypot(dpx + ux * t, dpy + uy * t) - R[k]
+    return out

@@ -12,9 +12,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..sim.geometry import pair_difference
 from ..sim.walls import Walls
 
 EPS = 1e-9
+PAIRS_COMPILED_FROM = 64    # pairs from which pair_closest_gap runs compiled (numba loaded)
 
 
 def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -45,6 +47,21 @@ def closest_gap(dp: np.ndarray, dv: np.ndarray, R: np.ndarray, horizon: float) -
     vv = dvx * dvx + dvy * dvy
     t = np.clip(-(dpx * dvx + dpy * dvy) / np.maximum(vv, 1e-300), 0.0, horizon)
     return np.hypot(dpx + dvx * t, dpy + dvy * t) - R
+
+
+def pair_closest_gap(pos: np.ndarray, a: np.ndarray, b: np.ndarray, dv: np.ndarray, R: np.ndarray,
+                     horizon: float) -> np.ndarray:
+    """closest_gap(pair_difference(pos, a, b), dv, R, horizon), bit for bit.
+
+    The latched conflicts' release check runs it over a few hundred pairs every step in dense
+    traffic, where numpy's dozen calls over (k,) arrays cost ten times the arithmetic; from
+    PAIRS_COMPILED_FROM pairs one compiled pass does it (tests/test_clearance_kernel.py)."""
+    if len(a) < PAIRS_COMPILED_FROM:
+        return closest_gap(pair_difference(pos, a, b), dv, R, horizon)
+    from ._clearance_kernel import pair_gap_kernel  # numba: imported on first use only
+    f = np.ascontiguousarray
+    return pair_gap_kernel(f(pos[:, 0]), f(pos[:, 1]), f(a, dtype=np.int64), f(b, dtype=np.int64),
+                           f(dv[:, 0]), f(dv[:, 1]), f(R, dtype=float), float(horizon), np.empty(len(a)))
 
 
 def _reduce_rows(score: np.ndarray, rows: np.ndarray, value: np.ndarray) -> None:

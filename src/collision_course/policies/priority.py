@@ -40,14 +40,13 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from ..sim.geometry import pair_difference
 from ..sim.state import NeighbourCache
 from ..sim.tracking import TrackingOptions, VelocitySource
 from ..sim.types import SLOW, SPEED_UP, TURN
 from ..sim.variant import ThesisVariant
 from ..sim.walls import Walls
 from .base import Options, Policy
-from .clearance import body_margin, closest_gap, first_clear, first_clear_against, wall_margin
+from .clearance import body_margin, first_clear, first_clear_against, pair_closest_gap, wall_margin
 from .deadlock import StuckDetector
 from .latch import Latch
 from .priority_thesis import Fix, ThesisPriority
@@ -261,22 +260,26 @@ class PriorityAvoidance(Policy, name="priority"):
     def _unsafe_release(self, a, b, obs, preferred) -> np.ndarray:
         """Would the pair come within `clearance` if its robots went back to their preferred velocities?
 
-        Only the pairs' own bodies are gathered: a robot's preferred velocity is taken from its
-        heading and speed, element by element as `Command.velocity` gives it."""
+        Only the pairs' own bodies are gathered (both ends at once): a robot's preferred velocity
+        is taken from its heading and speed, element by element as `Command.velocity` gives it."""
         R = self.table.radius[a] + self.table.radius[b]
-        dv = self._preferred_or_sensed(b, obs, preferred) - self._preferred_or_sensed(a, obs, preferred)
-        gap = closest_gap(pair_difference(obs.pos, a, b), dv, R, self.options.horizon)
-        return gap < self.options.release_clearance
+        v = self._preferred_or_sensed(np.concatenate((a, b)), obs, preferred)
+        dv = v[len(a):] - v[:len(a)]
+        return pair_closest_gap(obs.pos, a, b, dv, R, self.options.horizon) < self.options.release_clearance
 
     @staticmethod
     def _preferred_or_sensed(k, obs, preferred) -> np.ndarray:
         """(len(k), 2): robots' preferred velocities, other bodies' sensed ones."""
-        nr = len(preferred.speed)
-        robot = k < nr
-        r = np.where(robot, k, 0)
+        robot = k < len(preferred.speed)
+        everyone = bool(robot.all())
+        r = k if everyone else np.where(robot, k, 0)
         speed, heading = preferred.speed[r], preferred.heading[r]
-        v = speed[:, None] * np.column_stack((np.cos(heading), np.sin(heading)))
-        return np.where(robot[:, None], v, obs.vel[k])
+        v = np.empty((len(k), 2))
+        v[:, 0] = speed * np.cos(heading)
+        v[:, 1] = speed * np.sin(heading)
+        if not everyone:
+            v[~robot] = obs.vel[k[~robot]]
+        return v
 
     def _slow(self, cmd, flags, i, j, obs, done) -> None:
         """Slow each yielding robot by the mildest of factor, factor^2, stop that clears.
