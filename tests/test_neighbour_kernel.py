@@ -11,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import cKDTree
 
+from collision_course.policies import clearance
 from collision_course.sim import state
 from collision_course.sim._neighbour_kernel import adjacency, filter_pairs, sorted_pairs
 from collision_course.study.recording import TrajectoryLog
@@ -104,5 +105,6 @@ def test_compiled_paths_forced_on_give_the_stored_bytes(tmp_path, monkeypatch, n
     """Small runs take numpy paths; forced through the compiled ones they must not move a byte."""
     monkeypatch.setattr(state, "COMPILED_FROM", 0)
     monkeypatch.setattr(TrajectoryLog, "COMPILED_FROM", 0)
+    monkeypatch.setattr(clearance, "PAIRS_COMPILED_FROM", 0)
     stored = json.loads(golden.STORE.read_text())[name]
     assert golden.fingerprint(SCENARIOS / f"{name}.yaml", tmp_path / name) == stored
