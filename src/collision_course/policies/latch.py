@@ -22,6 +22,9 @@ class Latch:
         A key past its hold is kept while `unsafe(a, b)` says releasing it would not be safe.
         """
         keys = sorted_unique(keys)
+        if not len(self.keys):                 # nothing latched (walls, most steps): no merge
+            self.keys, self.seen = keys, np.full(len(keys), t)
+            return keys // n, keys % n
         old = ~member(self.keys, keys)
         expired = old & (t - self.seen > self.hold + 1e-9)
         if unsafe is not None and expired.any():
