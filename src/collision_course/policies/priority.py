@@ -178,6 +178,15 @@ class PriorityAvoidance(Policy, name="priority"):
         S = np.concatenate((S.reshape(len(heading), -1), np.zeros((len(heading), 1))), axis=1)
         return H, S
 
+    def _candidate_velocities(self, H, S) -> np.ndarray:
+        """S[..., None] * (cos H, sin H), (m, C, 2), with the cosines and sines of the distinct
+        headings only: `_candidates` repeats its K turned headings at every speed level and
+        once more for the stop, so cos and sin run over (m, K), not (m, C) (the same values)."""
+        K = (H.shape[1] - 1) // 3
+        unit = np.stack((np.cos(H[:, :K]), np.sin(H[:, :K])), axis=-1)      # (m, K, 2)
+        unit = np.concatenate((unit, unit, unit, unit[:, :1]), axis=1)       # levels, then the stop
+        return S[..., None] * unit
+
     def _turn_closed_loop(self, cmd, flags, turn, away, obs, done) -> np.ndarray:
         """Each turning robot takes the first candidate that keeps clear of bodies and walls;
         returns the robots (n_robots,) that could only slow down or found no clear candidate."""
@@ -185,7 +194,7 @@ class PriorityAvoidance(Policy, name="priority"):
         me = np.flatnonzero(turn)
         first_side = np.where(away[me] != 0, away[me], np.sign(self._turn))
         H, S = self._candidates(cmd.heading[me], cmd.speed[me], first_side)
-        V = S[..., None] * np.stack((np.cos(H), np.sin(H)), axis=-1)        # (m, C, 2)
+        V = self._candidate_velocities(H, S)                                 # (m, C, 2)
         vel = self._velocities(obs, done)
         vmax = float(np.sqrt((vel ** 2).sum(axis=1).max())) if t.n else 0.0
         reach = (float(S.max()) + vmax) * o.horizon + 2 * float(t.radius.max()) + o.clearance

@@ -160,7 +160,7 @@ class EventLog:
 
     def on_step(self, sim, record) -> None:
         if record.events:
-            self.fh.write("".join(event_line(ev) + "\n" for ev in record.events))
+            self.fh.write("\n".join(map(event_line, record.events)) + "\n")
             self.fh.flush()
 
     def on_finish(self, sim, complete: bool) -> None:
