@@ -185,6 +185,8 @@ class WallWarnings:
         self._keys = EMPTY_I
 
     def events(self, t: float, fc, ids) -> list[dict]:
+        if not len(fc.wall_i) and not len(self._keys):      # no wall warned, now or before
+            return []
         keys = np.sort(fc.wall_i * self.n_walls + fc.wall)
         order = np.argsort(fc.wall_i * self.n_walls + fc.wall, kind="stable")
         gone = self._keys[~np.isin(self._keys, keys)]
