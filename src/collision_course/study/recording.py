@@ -125,12 +125,7 @@ def event_line(ev: dict) -> str:
     string quoted once per run, in half the time of the C encoder. Anything else in a value
     (a list, NaN, inf, a numpy scalar, an int) is left to the encoder, and what it refuses to
     `json_safe`."""
-    keys = tuple(ev)
-    template = _TEMPLATES.get(keys)
-    if template is None:
-        template = _TEMPLATES.setdefault(
-            keys, "{" + ", ".join(encode_basestring_ascii(k).replace("%", "%%") + ": %s" for k in keys) + "}"
-            if all(type(k) is str for k in keys) else "")
+    template = _template(tuple(ev))
     if not template:
         return _slow_line(ev)
     values = []
@@ -152,6 +147,70 @@ def event_line(ev: dict) -> str:
     return template % tuple(values)
 
 
+def _template(keys: tuple) -> str:
+    """'{"t": %s, "type": %s, ...}' for these keys ('' if a key is not a str: the encoder's)."""
+    template = _TEMPLATES.get(keys)
+    if template is None:
+        template = _TEMPLATES.setdefault(
+            keys, "{" + ", ".join(encode_basestring_ascii(k).replace("%", "%%") + ": %s" for k in keys) + "}"
+            if all(type(k) is str for k in keys) else "")
+    return template
+
+
+def _quoted(col: tuple) -> list[str]:
+    """JSON text of a column of strings, each quoted once per run (_STRINGS)."""
+    try:
+        return list(map(_STRINGS.__getitem__, col))
+    except KeyError:
+        if len(_STRINGS) > 1_000_000:
+            _STRINGS.clear()
+        for v in col:
+            if v not in _STRINGS:
+                _STRINGS[v] = encode_basestring_ascii(v)
+        return list(map(_STRINGS.__getitem__, col))
+
+
+def _column_text(col: tuple) -> list[str] | None:
+    """A column of one key's values as event_line writes them, or None if some value needs
+    the encoder (a list, an int, NaN, a numpy scalar...): then its events go one by one."""
+    kinds = set(map(type, col))
+    if kinds == {str}:
+        return _quoted(col)
+    if kinds == {float} and all(map(math.isfinite, col)):
+        distinct = set(col)
+        if len(distinct) * 2 < len(col) and 0.0 not in distinct:   # a step's times: one repr
+            text = {v: float.__repr__(v) for v in distinct}       # (no zero: -0.0 == 0.0)
+            return list(map(text.__getitem__, col))
+        return list(map(float.__repr__, col))
+    if kinds <= {float, type(None)} and all(v is None or v - v == 0.0 for v in col):
+        return ["null" if v is None else float.__repr__(v) for v in col]
+    return None
+
+
+def event_lines(events: list[dict]) -> str:
+    """Every event's `event_line` and a newline, the same text, made column by column.
+
+    A step's events come in runs of one shape (the warnings, then the maneuvers, ...), so
+    each run's values are converted a key at a time by C-level maps, and only the template
+    fill stays per event; a run with a value only the encoder can write goes one by one."""
+    out: list[str] = []
+    n, k = len(events), 0
+    shapes = [tuple(ev) for ev in events]
+    while k < n:
+        keys, end = shapes[k], k + 1
+        while end < n and shapes[end] == keys:
+            end += 1
+        run = events[k:end]
+        template = _template(keys)
+        cols = [_column_text(col) for col in zip(*(tuple(ev.values()) for ev in run))] if template and keys else [None]
+        if all(c is not None for c in cols):
+            out.extend(map(template.__mod__, zip(*cols)))
+        else:
+            out.extend(map(event_line, run))
+        k = end
+    return "\n".join(out) + "\n" if out else ""
+
+
 class EventLog:
     """Streams events.jsonl: one JSON object a line, flushed after every step."""
 
@@ -160,7 +219,7 @@ class EventLog:
 
     def on_step(self, sim, record) -> None:
         if record.events:
-            self.fh.write("\n".join(map(event_line, record.events)) + "\n")
+            self.fh.write(event_lines(record.events))
             self.fh.flush()
 
     def on_finish(self, sim, complete: bool) -> None:
