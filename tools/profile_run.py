@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Where a step of the whole `run` goes: cProfile over the bench's world, grouped by part.
 
-    .venv/bin/python tools/profile_run.py                 # dense, N = 1,000, 60 steps
+    .venv/bin/python tools/profile_run.py                 # dense, N = 1,000, 60 steps after 15
     .venv/bin/python tools/profile_run.py --n 10000 --steps 15 --density dense
 
 The run is wired as `collision-course run` wires it (metrics, events.jsonl, trajectory.csv,
@@ -72,7 +72,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--n", type=int, default=1000)
     ap.add_argument("--density", choices=list(bench.DENSITIES), default="dense")
     ap.add_argument("--steps", type=int, default=60)
-    ap.add_argument("--warm", type=int, default=5)
+    # 15: past the latches' 0.5 s hold, so the release check's kernel is loaded before profiling
+    ap.add_argument("--warm", type=int, default=15)
     args = ap.parse_args(argv)
     sc = bench.world(args.n, args.density)
     with tempfile.TemporaryDirectory() as tmp:
