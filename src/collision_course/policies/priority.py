@@ -40,14 +40,13 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from ..sim.geometry import pair_difference
 from ..sim.state import NeighbourCache
 from ..sim.tracking import TrackingOptions, VelocitySource
 from ..sim.types import SLOW, SPEED_UP, TURN
 from ..sim.variant import ThesisVariant
 from ..sim.walls import Walls
 from .base import Options, Policy
-from .clearance import body_margin, closest_gap, first_clear, first_clear_against, wall_margin
+from .clearance import body_margin, first_clear, first_clear_against, pair_closest_gap, wall_margin
 from .deadlock import StuckDetector
 from .latch import Latch
 from .priority_thesis import Fix, ThesisPriority
@@ -82,24 +81,25 @@ class PriorityOptions(Options, ThesisVariant):
 
 
 def conflict_flags(i, j, table, mode: str) -> np.ndarray:
-    """Per-robot flags from the warned pairs, combined over all conflicts of each robot."""
+    """Per-robot flags from the warned pairs, combined over all conflicts of each robot.
+
+    Each bit is set by a fancy-indexed `|=`: a robot listed twice gets the same constant bit
+    twice, so repeats need no `np.bitwise_or.at` (an unbuffered ufunc, ten times slower)."""
     flags = np.zeros(table.n_robots, dtype=np.int8)
     if len(i) == 0:
         return flags
     pi, pj = table.priority[i], table.priority[j]
-    robot_j = j < table.n_robots
-    lower = np.where(pi < pj, i, j)       # who yields
-    higher = np.where(pi < pj, j, i)
     unequal = pi != pj
+    i_yields = pi < pj
     if mode == "slow":
-        np.bitwise_or.at(flags, lower[unequal & (lower < table.n_robots)], SLOW)
+        lower = np.where(i_yields, i, j)[unequal]        # who yields
+        flags[lower[lower < table.n_robots]] |= SLOW
     else:
-        against_robot = unequal & robot_j
-        np.bitwise_or.at(flags, higher[against_robot], SPEED_UP)
-        np.bitwise_or.at(flags, lower[unequal & ~robot_j], SLOW)   # nobody yields for an obstacle
+        robot_j = j < table.n_robots
+        flags[np.where(i_yields, j, i)[unequal & robot_j]] |= SPEED_UP
+        flags[np.where(i_yields, i, j)[unequal & ~robot_j]] |= SLOW   # nobody yields for an obstacle
     equal = ~unequal
-    turner = np.where(table.id_rank[i] < table.id_rank[j], i, j)[equal]
-    np.bitwise_or.at(flags, turner, TURN)
+    flags[np.where(table.id_rank[i] < table.id_rank[j], i, j)[equal]] |= TURN
     flags[(flags & SLOW) != 0] &= ~np.int8(SPEED_UP)   # slowing is the more restrictive change
     return flags
 
@@ -133,7 +133,7 @@ class PriorityAvoidance(Policy, name="priority"):
         nw = max(len(self.walls), 1)
         wi, ww = self.wall_pairs.update(forecast.wall_i * nw + forecast.wall, obs.t, nw)
         flags = conflict_flags(i, j, self.table, self.options.mode)
-        np.bitwise_or.at(flags, wi, SLOW | TURN)
+        flags[wi] |= SLOW | TURN
         cmd = preferred.copy()
         fast = (flags & SPEED_UP) != 0
         top = self.table.top_speed[:nr]
@@ -178,6 +178,15 @@ class PriorityAvoidance(Policy, name="priority"):
         S = np.concatenate((S.reshape(len(heading), -1), np.zeros((len(heading), 1))), axis=1)
         return H, S
 
+    def _candidate_velocities(self, H, S) -> np.ndarray:
+        """S[..., None] * (cos H, sin H), (m, C, 2), with the cosines and sines of the distinct
+        headings only: `_candidates` repeats its K turned headings at every speed level and
+        once more for the stop, so cos and sin run over (m, K), not (m, C) (the same values)."""
+        K = (H.shape[1] - 1) // 3
+        unit = np.stack((np.cos(H[:, :K]), np.sin(H[:, :K])), axis=-1)      # (m, K, 2)
+        unit = np.concatenate((unit, unit, unit, unit[:, :1]), axis=1)       # levels, then the stop
+        return S[..., None] * unit
+
     def _turn_closed_loop(self, cmd, flags, turn, away, obs, done) -> np.ndarray:
         """Each turning robot takes the first candidate that keeps clear of bodies and walls;
         returns the robots (n_robots,) that could only slow down or found no clear candidate."""
@@ -185,7 +194,7 @@ class PriorityAvoidance(Policy, name="priority"):
         me = np.flatnonzero(turn)
         first_side = np.where(away[me] != 0, away[me], np.sign(self._turn))
         H, S = self._candidates(cmd.heading[me], cmd.speed[me], first_side)
-        V = S[..., None] * np.stack((np.cos(H), np.sin(H)), axis=-1)        # (m, C, 2)
+        V = self._candidate_velocities(H, S)                                 # (m, C, 2)
         vel = self._velocities(obs, done)
         vmax = float(np.sqrt((vel ** 2).sum(axis=1).max())) if t.n else 0.0
         reach = (float(S.max()) + vmax) * o.horizon + 2 * float(t.radius.max()) + o.clearance
@@ -258,13 +267,28 @@ class PriorityAvoidance(Policy, name="priority"):
         flags[me] |= SLOW
 
     def _unsafe_release(self, a, b, obs, preferred) -> np.ndarray:
-        """Would the pair come within `clearance` if its robots went back to their preferred velocities?"""
-        nr = self.table.n_robots
-        v = obs.vel.copy()
-        v[:nr] = preferred.velocity
+        """Would the pair come within `clearance` if its robots went back to their preferred velocities?
+
+        Only the pairs' own bodies are gathered (both ends at once): a robot's preferred velocity
+        is taken from its heading and speed, element by element as `Command.velocity` gives it."""
         R = self.table.radius[a] + self.table.radius[b]
-        gap = closest_gap(pair_difference(obs.pos, a, b), pair_difference(v, a, b), R, self.options.horizon)
-        return gap < self.options.release_clearance
+        v = self._preferred_or_sensed(np.concatenate((a, b)), obs, preferred)
+        dv = v[len(a):] - v[:len(a)]
+        return pair_closest_gap(obs.pos, a, b, dv, R, self.options.horizon) < self.options.release_clearance
+
+    @staticmethod
+    def _preferred_or_sensed(k, obs, preferred) -> np.ndarray:
+        """(len(k), 2): robots' preferred velocities, other bodies' sensed ones."""
+        robot = k < len(preferred.speed)
+        everyone = bool(robot.all())
+        r = k if everyone else np.where(robot, k, 0)
+        speed, heading = preferred.speed[r], preferred.heading[r]
+        v = np.empty((len(k), 2))
+        v[:, 0] = speed * np.cos(heading)
+        v[:, 1] = speed * np.sin(heading)
+        if not everyone:
+            v[~robot] = obs.vel[k[~robot]]
+        return v
 
     def _slow(self, cmd, flags, i, j, obs, done) -> None:
         """Slow each yielding robot by the mildest of factor, factor^2, stop that clears.
