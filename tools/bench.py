@@ -376,8 +376,10 @@ def rss_of_priority_orca(n: int, max_neighbors: int, steps: int) -> float:
 def load_ratio(folder: Path, n: int, repeats: int) -> tuple[float, float, float]:
     """(validate of an n-robot file, validate of a 2-robot file, median ratio), alternately."""
     big, small = folder / "load_big.yaml", folder / "load_small.yaml"
-    big.write_text(yaml.safe_dump(world_data(n, "dense"), sort_keys=False, default_flow_style=None))
-    small.write_text(yaml.safe_dump(world_data(2, "dense"), sort_keys=False, default_flow_style=None))
+    # a minute of simulated time, as a user's file would say: the bench's hour-long default
+    # would only add validate's long-run warning to every timing
+    big.write_text(yaml.safe_dump(world_data(n, "dense", duration=60.0), sort_keys=False, default_flow_style=None))
+    small.write_text(yaml.safe_dump(world_data(2, "dense", duration=60.0), sort_keys=False, default_flow_style=None))
     tb, ts = [], []
     for _ in range(repeats):
         ts.append(_timed_cli(["validate", str(small)]))
