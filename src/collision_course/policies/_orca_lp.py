@@ -55,8 +55,9 @@ def nearest_one(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist):
     the candidate order, hence the first of equals, does not depend on K). order and dist
     are scratch of K entries. Returns the velocity and whether it had room.
 
-    One function with the feasibility test written out where it is needed: helpers that
-    take the arrays cost numba a reference count per call, which was most of the time."""
+    The feasibility test is one helper inlined at numba's IR level (`inline="always"`): a
+    helper called as a function and taking the arrays cost a reference count per call, which
+    was most of the time."""
     vlim = vm * (1 + 1e-9) + EPS
     h = -1                                  # the line that rejected the last candidate
     best_cost, best_idx = np.inf, 0
@@ -88,17 +89,7 @@ def nearest_one(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist):
         cost = dx * dx + dy * dy
         if not (cost < best_cost or (cost == best_cost and idx < best_idx)):
             continue
-        if math.hypot(x, y) > vlim:
-            continue
-        if h >= 0 and b[h] - (n[h, 0] * x + n[h, 1] * y) > EPS:
-            continue
-        good = True
-        for u in range(count):
-            k = lines[u]
-            if b[k] - (n[k, 0] * x + n[k, 1] * y) > EPS:
-                h = k
-                good = False
-                break
+        good, h = _admits(x, y, vlim, n, b, lines, count, h)
         if good:
             best_cost, best_idx, bx, by = cost, idx, x, y
             if cost == 0.0 and idx == 0:       # nothing is nearer, and ties go to index 0
@@ -129,17 +120,23 @@ def nearest_one(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist):
             cost = dx * dx + dy * dy
             if not (cost < best_cost or (cost == best_cost and idx < best_idx)):
                 continue
-            if math.hypot(x, y) > vlim:
-                continue
-            if h >= 0 and b[h] - (n[h, 0] * x + n[h, 1] * y) > EPS:
-                continue
-            good = True
-            for v in range(count):
-                k = lines[v]
-                if b[k] - (n[k, 0] * x + n[k, 1] * y) > EPS:
-                    h = k
-                    good = False
-                    break
+            good, h = _admits(x, y, vlim, n, b, lines, count, h)
             if good:
                 best_cost, best_idx, bx, by = cost, idx, x, y
     return bx, by, best_cost < np.inf
+
+
+@njit(inline="always")
+def _admits(x, y, vlim, n, b, lines, count, h):
+    """Whether the speed disc and every line admit (x, y), and the line to try first next
+    time: h, the last one that rejected a candidate, is tried first here (it usually rejects
+    the next one too) and is replaced by whichever line rejects this one."""
+    if math.hypot(x, y) > vlim:
+        return False, h
+    if h >= 0 and b[h] - (n[h, 0] * x + n[h, 1] * y) > EPS:
+        return False, h
+    for u in range(count):
+        k = lines[u]
+        if b[k] - (n[k, 0] * x + n[k, 1] * y) > EPS:
+            return False, k
+    return True, h
