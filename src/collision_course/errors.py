@@ -42,3 +42,15 @@ class PluginError(Exception):
         self.plugin, self.step, self.t, self.cause = plugin, step, t, cause
         super().__init__(f"plug-in {plugin!r} failed at step {step} (t={t:g} s): "
                          f"{type(cause).__name__}: {cause}")
+
+
+def raised_by_signal(exc: BaseException) -> BaseException | None:
+    """The interrupt hidden in `exc`, if a signal handler raised one while compiled code ran.
+
+    A handler that raises (KeyboardInterrupt, the CLI's Interrupted: BaseExceptions, never
+    Exceptions) runs when control comes back from a numba kernel, and CPython then reports
+    "returned a result with an exception set" as a SystemError caused by the interrupt. That
+    is the user stopping the run, not a failing plug-in or a crash."""
+    cause = exc.__cause__ if isinstance(exc, SystemError) else None
+    return cause if cause is not None and not isinstance(cause, Exception) else None
+

@@ -14,7 +14,7 @@ if TYPE_CHECKING:
 
     from ..scenario.schema import Scenario
 
-from ..errors import PluginError, UserError
+from ..errors import PluginError, UserError, raised_by_signal
 
 
 class Interrupted(BaseException):
@@ -55,7 +55,13 @@ def fail(message: str, code: int) -> int:
 def guarded(fn, args) -> int:
     """Run a subcommand; known failures become one line on stderr and an exit status."""
     try:
-        return int(fn(args) or 0)
+        try:
+            return int(fn(args) or 0)
+        except SystemError as exc:      # an interrupt that landed in compiled code
+            interrupt = raised_by_signal(exc)
+            if interrupt is None:
+                raise
+            raise interrupt from None
     except UserError as exc:
         return fail(str(exc), exc.exit_code)
     except PluginError as exc:

@@ -16,7 +16,7 @@ from typing import Any, Protocol, Union
 import numpy as np
 from pydantic import BaseModel
 
-from ..errors import PluginError
+from ..errors import PluginError, raised_by_signal
 from ..registry import POLICIES, PREDICTORS, Registry
 from ..scenario.schema import PluginSpec, Scenario
 from .hysteresis import WarningHysteresis
@@ -252,6 +252,9 @@ class Simulation:
         try:
             return fn(*args)
         except Exception as exc:  # a plug-in bug must name itself and the step
+            interrupt = raised_by_signal(exc)
+            if interrupt is not None:
+                raise interrupt from None
             raise PluginError(plugin, k, t, exc) from exc
 
     def _with_walls(self, obs: Observation, fc: Forecast) -> Forecast:

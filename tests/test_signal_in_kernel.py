@@ -1,0 +1,44 @@
+"""A SIGTERM that lands while a compiled kernel runs is an interrupt, not a plug-in failure.
+
+When the handler's exception is raised inside the kernel's call, CPython reports it as a
+SystemError ("returned a result with an exception set") caused by it. Found by
+test_sigterm_leaves_valid_partial_outputs on a fresh clone: "plug-in 'cpa' failed at step 100
+... CPUDispatcher(<function cpa_within ...>) returned a result with an exception set", exit 1
+instead of 143. The errors are built here as CPython builds them.
+"""
+from __future__ import annotations
+
+import signal
+
+import pytest
+
+from collision_course.cli.common import Interrupted, guarded
+from collision_course.errors import PluginError, raised_by_signal
+from collision_course.sim.simulation import Simulation
+
+
+def _kernel_interrupted_by(interrupt: BaseException):
+    def call(*_):
+        raise SystemError("CPUDispatcher(<function k>) returned a result with an exception set") from interrupt
+    return call
+
+
+def test_guarded_reports_it_as_the_interrupt(capsys):
+    code = guarded(_kernel_interrupted_by(Interrupted(signal.SIGTERM)), None)
+    assert code == 143
+    err = capsys.readouterr().err
+    assert "interrupted by" in err and "partial outputs kept" in err
+
+
+def test_a_system_error_of_its_own_is_not_mistaken_for_one():
+    with pytest.raises(SystemError):
+        guarded(_kernel_interrupted_by(ValueError("a real bug")), None)
+    assert raised_by_signal(SystemError("no cause")) is None
+    assert raised_by_signal(ValueError()) is None
+
+
+def test_a_plugin_guard_lets_the_interrupt_through():
+    with pytest.raises(KeyboardInterrupt):
+        Simulation._call(None, "cpa", 3, 0.1, _kernel_interrupted_by(KeyboardInterrupt()))  # type: ignore[arg-type]
+    with pytest.raises(PluginError):
+        Simulation._call(None, "cpa", 3, 0.1, lambda: 1 / 0)  # type: ignore[arg-type]
