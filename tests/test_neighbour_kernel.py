@@ -2,7 +2,6 @@
 shipped scenarios give their stored bytes with every compiled path forced on."""
 from __future__ import annotations
 
-import json
 import sys
 
 import numpy as np
@@ -101,10 +100,11 @@ FORCED = ["gen_corridor", "gen_random", "gen_crossing_noisy", "circle_swap_12", 
 
 
 @pytest.mark.parametrize("name", FORCED)
-def test_compiled_paths_forced_on_give_the_stored_bytes(tmp_path, monkeypatch, name):
-    """Small runs take numpy paths; forced through the compiled ones they must not move a byte."""
+def test_compiled_paths_forced_on_give_the_same_bytes(tmp_path, monkeypatch, name):
+    """Small runs take numpy paths; forced through the compiled ones they must not move a byte
+    (both runs in this process: the claim is about one machine, whatever its CPU)."""
+    numpy_paths = golden.fingerprint(SCENARIOS / f"{name}.yaml", tmp_path / "numpy")
     monkeypatch.setattr(state, "COMPILED_FROM", 0)
     monkeypatch.setattr(TrajectoryLog, "COMPILED_FROM", 0)
     monkeypatch.setattr(clearance, "PAIRS_COMPILED_FROM", 0)
-    stored = json.loads(golden.STORE.read_text())[name]
-    assert golden.fingerprint(SCENARIOS / f"{name}.yaml", tmp_path / name) == stored
+    assert golden.fingerprint(SCENARIOS / f"{name}.yaml", tmp_path / "compiled") == numpy_paths
