@@ -120,6 +120,18 @@ def test_mp4_needs_even_sides():
     assert frame_listeners(render_args()) == []
 
 
+def test_mp4_without_the_video_extra_names_it_before_the_run(tmp_path, capsys, monkeypatch):
+    """imageio-ffmpeg is the `video` extra: without it --mp4 is one line with the pip command,
+    and nothing is simulated or written."""
+    monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)        # import raises ImportError
+    out = tmp_path / "o"
+    code = cli(["run", str(THESIS), "--out", str(out), "--mp4", str(tmp_path / "v.mp4")])
+    err = capsys.readouterr().err
+    assert code == 2 and "pip install 'collision-course[video]'" in err and "Traceback" not in err
+    assert not (tmp_path / "v.mp4").exists() and not (out / "trajectory.csv").exists()
+    assert cli(["run", str(THESIS), "--out", str(out), "--gif", str(tmp_path / "a.gif")]) == 0   # GIFs need no extra
+
+
 def test_the_core_never_imports_pygame():
     code = ("import sys, collision_course.sim.simulation, collision_course.study.runner, collision_course.render.plots, "
             "collision_course.render.draw, collision_course.cli.main as m; m.build_parser(); "

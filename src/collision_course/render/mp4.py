@@ -1,5 +1,8 @@
 """MP4 through the ffmpeg binary that imageio-ffmpeg ships (no system ffmpeg needed).
 
+imageio-ffmpeg is the optional `video` extra (its binary is most of an install's size), so it
+is imported only here, and `require_video()` turns its absence into one line before a run.
+
 Frames are piped to ffmpeg as they are drawn, so memory stays at one frame. The file is
 written under a temporary name and renamed on close, so a half-written video never carries
 the final name.
@@ -10,12 +13,20 @@ import os
 from pathlib import Path
 from typing import Any
 
-import imageio_ffmpeg
-
 from ..errors import UserError
 from .pygame_canvas import surface_bytes
 
 PIX_FMT = {"BGRX": "bgr0", "RGBX": "rgb0"}
+INSTALL_HINT = "pip install 'collision-course[video]'"
+
+
+def require_video() -> Any:
+    """imageio_ffmpeg, or a UserError naming the extra that brings it."""
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        raise UserError(f"--mp4 needs the optional video support, which is not installed: {INSTALL_HINT}") from None
+    return imageio_ffmpeg
 
 
 class Mp4Writer:
@@ -31,7 +42,7 @@ class Mp4Writer:
 
     def _start(self, layout: str) -> None:
         self._layout = layout
-        self._gen = imageio_ffmpeg.write_frames(
+        self._gen = require_video().write_frames(
             str(self._tmp), self.size, fps=self.fps, pix_fmt_in=PIX_FMT[layout], pix_fmt_out="yuv420p",
             codec="libx264", macro_block_size=1, ffmpeg_log_level="error", quality=7,
             output_params=["-preset", "veryfast"])   # 2-3x the default preset's speed, same look

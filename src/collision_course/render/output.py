@@ -121,4 +121,7 @@ def frame_listeners(args) -> list[FrameListener]:
     size = parse_size(args.size)
     if args.mp4 and (size[0] % 2 or size[1] % 2):
         raise UserError(f"--mp4 needs an even width and height, got --size {args.size}")
+    if args.mp4:
+        from .mp4 import require_video
+        require_video()
     return [FrameListener(writers_factory(args), size, args.every, args.fps)]
