@@ -66,15 +66,21 @@ def _free_port() -> int:
 
 
 def test_sweep_scheduler_with_nothing_listening(cli, tmp_path):
+    """Gives up after the 1 s asked for, not the default 10 s: timed against the cold start of
+    the same imports on this machine, so a slow or busy machine does not fail it."""
     spec = write_yaml(tmp_path, {"scenarios": [str(HEAD_ON)]}, "spec.yaml")
     address = f"tcp://127.0.0.1:{_free_port()}"
+    started = time.monotonic()
+    subprocess.run([sys.executable, "-c", "import collision_course.cli.main, collision_course.study.sweep, distributed"],
+                   check=True, capture_output=True)
+    cold_start = time.monotonic() - started
     started = time.monotonic()
     code, _, err = cli("sweep", spec, "--out", tmp_path / "o", "--scheduler", address, "--connect-timeout", "1")
     took = time.monotonic() - started
     assert code == 2
     line = one_error_line(err)
     assert address in line and "within 1 s" in line
-    assert took < 10
+    assert took < 1 + 2 * cold_start + 2       # the timeout, the imports (twice: a busy machine), the exit
 
 
 def test_sweep_connect_timeout_default_is_at_most_10_s():
