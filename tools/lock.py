@@ -84,7 +84,8 @@ def refresh(path: Path) -> None:
     major, minor = sys.version_info[:2]
     header = [f"# The versions `python3 tools/dev.py` installs on CPython {major}.{minor} (a pip constraints file).",
               f"# pip freeze of a fresh install of {PROJECT}[{','.join(extras())}]; refresh: python3 tools/lock.py",
-              "# Linux x86-64 and arm64: each pinned package publishes wheels for both."]
+              "# Linux x86-64 and arm64: every pin has wheels for both but pyrvo, which on arm64 builds",
+              "# from its sdist (needs a C++ compiler)."]
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp_path = path.with_suffix(".tmp")
     tmp_path.write_text("\n".join(header + lines) + "\n")
