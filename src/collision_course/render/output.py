@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
+from typing import Any, Protocol
 
 from ..errors import UserError
 from .camera import View
@@ -16,6 +17,14 @@ from .draw import STYLE, Layers, draw_frame, fitted_view
 from .scene import Facts, History
 
 MIN_SIDE, MAX_SIDE = 64, 8192
+
+
+class FrameWriter(Protocol):
+    """What the listener needs of a GIF, MP4 or PNG writer: a frame at a time, then close."""
+
+    def add(self, surface: Any) -> None: ...
+
+    def close(self) -> None: ...
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -99,7 +108,7 @@ def writers_factory(args):
         from .mp4 import Mp4Writer
         from .png import PngWriter
 
-        out = []
+        out: list[FrameWriter] = []
         if gif:
             out.append(GifWriter(gif, size, fps, STYLE.palette()))
         if mp4:
