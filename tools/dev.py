@@ -98,7 +98,7 @@ def main(argv: list[str]) -> int:
 # The test job, fastest first: each stops the job on failure, so a lint slip is reported in
 # seconds instead of after the whole suite.
 CHECKS = [
-    ("ruff", ["-m", "ruff", "check", "src", "tests", "tools"]),
+    ("ruff", ["-m", "ruff", "check", "src", "tests", "tools", "examples"]),
     ("mypy", ["-m", "mypy"]),                        # files and options: pyproject.toml [tool.mypy]
     ("lock", ["tools/lock.py", "--check"]),          # every dependency pinned
 ]
