@@ -49,7 +49,9 @@ DISCRETE_FIELDS = ("type", "a", "b", "robot", "action", "predictor", "wall")
 HOST_METRICS = ("wall_time_s",)
 # A calm run's continuous values may differ by one unit in the last written place (values are
 # written rounded to 6 decimals, and a last-bit difference can cross a rounding boundary):
-# the emulated other CPUs never moved a calm scenario's value by more than 1e-6.
+# over 14 emulated other CPUs no calm scenario's written value, in any row of its trajectory,
+# moved by more than 1e-6 (up to 197 of 5,136 rows of gen_circle_swap moved by that much),
+# and the unrounded min_separation by at most 1e-14.
 CALM_TOLERANCE = 1.5e-6
 # Emulated other CPUs (direction, mantissa bit; see emulated_other_libm): ENSEMBLE decides
 # which scenarios are calm and the bounds of the others when the record is written; HELD_OUT
