@@ -103,6 +103,35 @@ def test_imports_only_point_downward():
     assert upward_imports() == []
 
 
+PLUGIN_PARTS = ("predictors", "policies")
+
+
+def plugin_module_imports(root: Path = SRC) -> list[str]:
+    """Imports of one plug-in's own module from outside the plug-in packages: the rest of the
+    package reaches plug-ins through the registries and their packages' interface (base
+    classes, Forecast, flags), so no plot or window depends on one predictor's internals."""
+    problems = []
+    for path in sorted(root.rglob("*.py")):
+        name, _ = module_name(path, root)
+        if part_of(name) in PLUGIN_PARTS:
+            continue
+        for target, line in imports_of(path, root):
+            pieces = target.split(".")
+            if len(pieces) > 2 and pieces[1] in PLUGIN_PARTS:
+                problems.append(f"{path.relative_to(root.parent)}:{line}: {name} -> {target}")
+    return problems
+
+
+def test_no_part_imports_a_plugins_own_module():
+    assert plugin_module_imports() == []
+
+
+def test_the_checker_catches_a_plugin_module_import(tmp_package):
+    (tmp_package / "render" / "bad.py").write_text("from ..predictors.los_thesis import MATLAB_R\n")
+    (problem,) = plugin_module_imports(tmp_package)
+    assert problem.endswith(f"{PACKAGE}.render.bad -> {PACKAGE}.predictors.los_thesis")
+
+
 def test_every_part_of_the_package_has_a_layer():
     parts = {p.stem if p.is_file() else p.name for p in SRC.iterdir()
              if (p.is_dir() and (p / "__init__.py").exists()) or (p.suffix == ".py" and p.stem != "__init__")}

@@ -54,6 +54,13 @@ class Predictor(Plugin, registry=PREDICTORS):
     def predict(self, obs: Observation) -> Forecast:
         raise NotImplementedError
 
+    @classmethod
+    def window_radius(cls, options: Any) -> float | None:
+        """The combined radius R this predictor tests every pair against when it is not the
+        pair's sum of radii (the thesis's MATLAB uses 0.2 m for all), else None. Plots draw
+        the +/-E window with it, so they need not know any predictor's options."""
+        return None
+
 
 class ConstantVelocityPredictor(Predictor):
     """Shared frame of the predictors that judge pairs from positions and velocities alone.

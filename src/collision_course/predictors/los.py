@@ -21,7 +21,7 @@ from pydantic import Field
 from ..sim.types import Forecast
 from ..sim.variant import ThesisVariant
 from .base import Options, Predictor, VelocitySource
-from .los_thesis import Fix, ThesisLOS
+from .los_thesis import MATLAB_R, Fix, ThesisLOS
 
 
 class LOSOptions(Options, ThesisVariant):
@@ -47,6 +47,11 @@ class LOSPredictor(Predictor, name="los"):
         self._t: float | None = None
         self._thesis = ThesisLOS(options, table, self.name) if options.variant == "thesis" else None
         self.velocity = VelocitySource(options.velocity, options.tracking)
+
+    @classmethod
+    def window_radius(cls, options: LOSOptions) -> float | None:
+        """The MATLAB's R = 0.2 m for the thesis variant, unless its radius bug is fixed."""
+        return MATLAB_R if options.variant == "thesis" and "radius" not in options.fix else None
 
     def _range(self, obs) -> float:
         """Default: the farthest two bodies at their top speeds can be and still touch within

@@ -20,7 +20,7 @@ from matplotlib import colormaps
 from matplotlib.figure import Figure
 
 from ..errors import UserError
-from ..predictors.los_thesis import MATLAB_R
+from ..registry import PREDICTORS
 from ..scenario import load_scenario
 
 MAX_PAIRS = 4
@@ -245,10 +245,8 @@ def _los_window(scenario) -> float | None:
     if not hasattr(scenario, "predictor"):
         scenario = load_scenario(scenario)
     spec = scenario.predictor
-    opts = spec.options
-    if spec.kind == "los" and opts.get("variant") == "thesis" and "radius" not in opts.get("fix", []):
-        return MATLAB_R
-    return None
+    predictor = PREDICTORS.get(spec.kind)
+    return predictor.window_radius(predictor.Options.model_validate(spec.options))
 
 
 def plot_los_angles(run: RunData, pairs, path: Path, window_radius: float | None = None) -> Path:

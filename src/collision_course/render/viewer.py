@@ -24,8 +24,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..errors import UserError
-from ..policies import POLICIES
-from ..predictors import PREDICTORS
+from ..registry import POLICIES, PREDICTORS
 from ..scenario.schema import PluginSpec, Scenario
 from ..sim.simulation import Simulation, StepRecord
 from .camera import View, pick
