@@ -101,12 +101,44 @@ class Wall(Strict):
         return self
 
 
-class Sensing(Strict):
-    """What robots perceive; noise never touches the physics."""
+LIDAR_DEFAULTS = {"beams": 360, "fov": 360.0, "range": 8.0, "noise": 0.01, "rate": 10.0, "coast": 1.0,
+                  "accel": 1.0, "cluster_gap": 0.3, "track_events": False}
 
+
+class Sensing(Strict):
+    """What robots perceive; noise never touches the physics.
+
+    `model: ideal` gives every body within `range` (walls are glass); `model: lidar` gives what
+    each robot's scan shows, detected and tracked (sim/lidar.py). The lidar's own fields are
+    left unset (None) in an ideal scenario, so its resolved scenario.yaml says nothing of them;
+    `lidar()` gives their values in force.
+    """
+
+    model: Literal["ideal", "lidar"] = "ideal"
     range: Optional[Pos] = None
     position_noise: NonNeg = 0.0
     velocity_noise: NonNeg = 0.0
+    beams: Optional[Annotated[int, Field(strict=True, ge=1, le=4096)]] = None
+    fov: Optional[Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=360)]] = None
+    noise: Optional[NonNeg] = None
+    rate: Optional[Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=1e4)]] = None
+    coast: Optional[Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0, le=3600)]] = None
+    accel: Optional[Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0, le=100)]] = None
+    cluster_gap: Optional[Pos] = None
+    track_events: Optional[bool] = None
+
+    @model_validator(mode="after")
+    def _lidar_fields(self):
+        if self.model != "lidar":
+            for name in LIDAR_DEFAULTS:
+                if name != "range" and getattr(self, name) is not None:
+                    raise FieldProblem(("sensing", name), f"{name} is a lidar setting: it needs "
+                                       f"model: lidar (model is {self.model})")
+        return self
+
+    def lidar(self) -> dict[str, Any]:
+        """The lidar's settings in force: the scenario's, else the defaults."""
+        return {k: (v if (v := getattr(self, k)) is not None else d) for k, d in LIDAR_DEFAULTS.items()}
 
 
 class PluginSpec(BaseModel):

@@ -108,6 +108,8 @@ class Simulation:
         self._set_predictor(predictor if predictor is not None else scenario.predictor)
         self._set_policy(policy if policy is not None else scenario.avoidance)
         self.walls = Walls.from_scenario(scenario)
+        self.perception = _perception(scenario, self.table)
+        self._track_events: list[dict] = []
         self._wall_warnings = WallWarnings(self.walls, self.table.n)
         self._listeners: tuple[Listener, ...] = tuple(listeners)
         self.keep_events = keep_events
@@ -216,7 +218,7 @@ class Simulation:
         command = self.kinematics.limit(command, braked, self.dt)
         self.heading = np.where(braked, self.heading, command.heading)
         events = self._initial_goals if k == 0 else []
-        events = events + self._warning_events(t, forecast) + self._maneuver_events(t, flags)
+        events = events + self._track_events + self._warning_events(t, forecast) + self._maneuver_events(t, flags)
         events += self._wall_warnings.events(_t(t), forecast, self.table.ids)
         velocity = np.vstack([command.velocity, self._obstacle_velocity()])
         contacts = self.world.step(velocity, t)
@@ -237,12 +239,20 @@ class Simulation:
     # --- the parts of a step --------------------------------------------------------------
     def _observe(self, t, k, pos, vel) -> Observation:
         s = self.scenario.sensing
+        true_pos = pos
         if s.position_noise > 0:
             pos = pos + self.rng.normal(0.0, s.position_noise, pos.shape)
         if s.velocity_noise > 0:
             vel = vel + self.rng.normal(0.0, s.velocity_noise, vel.shape)
-        return Observation(t, k, pos, vel, self.table, s.range, s.position_noise, s.velocity_noise,
-                           neighbours=self.neighbours)
+        if self.perception is None:
+            return Observation(t, k, pos, vel, self.table, s.range, s.position_noise, s.velocity_noise,
+                               neighbours=self.neighbours)
+        # lidar: the scans' picture (sim/lidar.py); the ranges of what is tracked are its own
+        top = float(self.table.top_speed.max(initial=1.0))
+        pos, vel, tracks, visible, self._track_events = self.perception.update(
+            t, pos, vel, true_pos, self.heading, top, self.table.ids)
+        return Observation(t, k, pos, vel, self.table, None, None, None, tracks=tracks,
+                           neighbours=self.neighbours, visible=visible)
 
     def _obstacle_velocity(self) -> np.ndarray:
         h = self.obstacle_heading
@@ -317,6 +327,18 @@ class Simulation:
         self.done = self.done | arrived
         return [{"t": _t(self.t), "type": "goal_reached", "robot": self.table.ids[r]}
                 for r in np.flatnonzero(arrived)]
+
+
+def _perception(scenario: Scenario, table: BodyTable):
+    """The lidar pipeline for `sensing: {model: lidar}`, else None (ideal sensing)."""
+    s = scenario.sensing
+    if s.model != "lidar":
+        return None
+    from types import SimpleNamespace
+
+    from .lidar import Perception
+    return Perception(SimpleNamespace(**s.lidar()), Walls.from_scenario(scenario, bounds=True), table.radius,
+                      table.n_robots, scenario.seed)
 
 
 @contextmanager

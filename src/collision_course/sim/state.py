@@ -190,6 +190,36 @@ class Tracks:
         return out
 
 
+@dataclass(frozen=True)
+class Visible:
+    """Which robot tracks which body (lidar sensing): sorted keys robot * n + body.
+
+    Sparse, because a robot tracks only the few bodies its scan shows; a robot always knows
+    itself, which `has` adds."""
+
+    keys: np.ndarray            # (K,) int64, sorted
+    n: int
+    bits: np.ndarray | None = None   # the same as a bitmap over robot * n + body, when small
+
+    DENSE_UP_TO = 1 << 22       # robots x bodies up to this get the bitmap (1,000 x 1,000: 1 MB)
+
+    @classmethod
+    def of(cls, keys: np.ndarray, n: int, n_robots: int) -> Visible:
+        bits = None
+        if n_robots * n <= cls.DENSE_UP_TO:
+            bits = np.zeros(n_robots * n, bool)
+            bits[keys] = True
+        return cls(keys, n, bits)
+
+    def has(self, robot: np.ndarray, body: np.ndarray) -> np.ndarray:
+        """Per (robot, body): does the robot track the body (or is it the robot itself)?"""
+        q = robot.astype(np.int64) * self.n + body
+        if self.bits is not None:
+            return (robot == body) | self.bits[q]
+        from .keysets import member
+        return (robot == body) | member(q, self.keys)
+
+
 @dataclass
 class Observation:
     """Positions and velocities as the robots perceive them at time t (noisy if sensing says so).
@@ -197,7 +227,9 @@ class Observation:
     `position_noise` / `velocity_noise` are the sensing model's standard deviations when the
     source knows them (None: unknown, a tracker must estimate them); `tracks` is set once a
     tracker has filtered the observation (`velocity: tracked`), for policies as well as
-    predictors.
+    predictors. `visible` (lidar sensing, sim/lidar.py) says which robot has a track on
+    which body (a robot always knows itself); the broad phase then keeps only the pairs one of
+    whose robots tracks the other. None: every body is perceived (within the range).
     """
 
     t: float
@@ -211,6 +243,19 @@ class Observation:
     tracks: Tracks | None = None
     _tree: cKDTree | None = field(default=None, repr=False)
     neighbours: NeighbourCache | None = field(default=None, repr=False)   # kept across steps
+    visible: Visible | None = field(default=None, repr=False)
+
+    def perceived(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Per pair (a, b), either way round: does one of its robots track the other?"""
+        if self.visible is None:
+            return np.ones(len(a), bool)
+        nr = self.table.n_robots
+        v = self.visible
+        ar, br = a < nr, b < nr
+        out = np.zeros(len(a), bool)
+        out[ar] = v.has(a[ar], b[ar])
+        out[br] |= v.has(b[br], a[br])
+        return out
 
     @property
     def tree(self) -> cKDTree:
@@ -225,8 +270,13 @@ class Observation:
         if self.table.n < 2 or not np.isfinite(r) or r <= 0:
             return np.empty(0, np.int64), np.empty(0, np.int64)
         if self.neighbours is not None:
-            return self.neighbours.pairs_within(self.pos, r, self.table.n_robots)
-        return _robot_pairs(self.tree, r, self.table.n_robots)
+            i, j = self.neighbours.pairs_within(self.pos, r, self.table.n_robots)
+        else:
+            i, j = _robot_pairs(self.tree, r, self.table.n_robots)
+        if self.visible is not None:
+            keep = self.perceived(i, j)
+            i, j = i[keep], j[keep]
+        return i, j
 
     def pair_candidates(self, r: float) -> tuple[np.ndarray, float]:
         """(pairs, r2): rows (a, b) holding every pair of pairs_within(r) and others (either
@@ -239,8 +289,12 @@ class Observation:
         if self.table.n < 2 or not np.isfinite(r) or r <= 0:
             return np.empty((0, 2), np.int64), 0.0
         if self.neighbours is not None:
-            return self.neighbours.candidates(self.pos, r, self.table.n_robots), float(r) * float(r)
-        return self.tree.query_pairs(r, output_type="ndarray"), math.inf
+            rows, r2 = self.neighbours.candidates(self.pos, r, self.table.n_robots), float(r) * float(r)
+        else:
+            rows, r2 = self.tree.query_pairs(r, output_type="ndarray"), math.inf
+        if self.visible is not None and len(rows):
+            rows = rows[self.perceived(rows[:, 0].astype(np.int64), rows[:, 1].astype(np.int64))]
+        return rows, r2
 
     def candidate_radius(self, horizon: float) -> float:
         """No pair farther apart than this can touch within `horizon` at current speeds."""

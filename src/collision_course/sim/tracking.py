@@ -241,6 +241,8 @@ class VelocitySource:
         if self.mode == "measured":
             return obs
         if self.tracker is not None:
+            if obs.visible is not None and obs.tracks is not None:
+                return obs          # lidar sensing: the picture is already the scans' tracks
             tracks = self.tracker.update(obs)
             return replace(obs, pos=tracks.pos, vel=tracks.vel, tracks=tracks, _tree=None)
         vel = np.zeros_like(obs.pos)

@@ -1,0 +1,563 @@
+"""Compiled ray casting for the 2-D lidar (sim/lidar.py owns the model).
+
+Every robot casts `B` beams from its centre. Instead of marching each ray through a grid, the
+kernel turns the problem around, as a z-buffer does: for each body found near the robot in a
+uniform grid, and for each wall capsule within range, it works out the few beams whose
+direction can meet it (the angular interval the shape subtends, widened by one beam each
+side) and runs the exact ray test on those beams only, keeping the nearest hit per beam. A
+body at distance d with radius r covers about 2 asin(r / d) / step beams, so a scan costs the
+sum of the shapes' angular sizes, not beams x shapes.
+
+The interval only prunes: every beam that decides a hit is tested exactly, so the ranges equal
+a brute-force first hit over every shape (tests/test_lidar.py holds the kernel to that oracle).
+
+Hit codes: body index >= 0, -1 no return within range, -2 - s for wall segment s.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+TWO_PI = 2.0 * math.pi
+NO_HIT = -1
+
+
+@njit(cache=True)
+def ray_circle(ox, oy, c, s, cx, cy, r):
+    """Distance along the unit ray (c, s) from (ox, oy) to the circle; inf on a miss; 0 from inside."""
+    dx = cx - ox
+    dy = cy - oy
+    tca = dx * c + dy * s
+    d2 = dx * dx + dy * dy - tca * tca
+    r2 = r * r
+    if d2 > r2:
+        return np.inf
+    th = math.sqrt(r2 - d2)
+    if tca - th >= 0.0:
+        return tca - th
+    if tca + th >= 0.0:
+        return 0.0
+    return np.inf
+
+
+@njit(cache=True)
+def ray_segment(ox, oy, c, s, ax, ay, bx, by):
+    """Distance along the unit ray to the segment a-b; inf on a miss (or when parallel)."""
+    ex = bx - ax
+    ey = by - ay
+    den = c * ey - s * ex
+    if den == 0.0:
+        return np.inf
+    wx = ax - ox
+    wy = ay - oy
+    t = (wx * ey - wy * ex) / den
+    u = (wx * s - wy * c) / den
+    if t >= 0.0 and 0.0 <= u <= 1.0:
+        return t
+    return np.inf
+
+
+@njit(cache=True)
+def ray_capsule(ox, oy, c, s, ax, ay, bx, by, r):
+    """Distance along the unit ray to the capsule (segment a-b swept by radius r); 0 from inside."""
+    if r <= 0.0:
+        return ray_segment(ox, oy, c, s, ax, ay, bx, by)
+    if point_segment_distance(ox, oy, ax, ay, bx, by) <= r:
+        return 0.0
+    best = min(ray_circle(ox, oy, c, s, ax, ay, r), ray_circle(ox, oy, c, s, bx, by, r))
+    ex = bx - ax
+    ey = by - ay
+    L = math.sqrt(ex * ex + ey * ey)
+    if L > 0.0:
+        nx = -ey / L * r
+        ny = ex / L * r
+        best = min(best, ray_segment(ox, oy, c, s, ax + nx, ay + ny, bx + nx, by + ny))
+        best = min(best, ray_segment(ox, oy, c, s, ax - nx, ay - ny, bx - nx, by - ny))
+    return best
+
+
+@njit(cache=True)
+def point_segment_distance(px, py, ax, ay, bx, by):
+    ex = bx - ax
+    ey = by - ay
+    L2 = ex * ex + ey * ey
+    u = 0.0
+    if L2 > 0.0:
+        u = min(1.0, max(0.0, ((px - ax) * ex + (py - ay) * ey) / L2))
+    dx = px - (ax + u * ex)
+    dy = py - (ay + u * ey)
+    return math.sqrt(dx * dx + dy * dy)
+
+
+@njit(cache=True)
+def _wrap_pi(a):
+    return a - TWO_PI * math.floor((a + math.pi) / TWO_PI)
+
+
+@njit(cache=True)
+def build_grid(x, y, cell):
+    """Bodies bucketed in a uniform grid: (start, items, x0, y0, nx, ny, cell), CSR by cell.
+
+    The cell is the one asked for, coarsened so neither side has more than 2,048 cells (a
+    few far-flung bodies must not make the grid huge)."""
+    n = len(x)
+    x0 = x.min()
+    y0 = y.min()
+    cell = max(cell, (x.max() - x0) / 2048.0, (y.max() - y0) / 2048.0)
+    nx = int((x.max() - x0) / cell) + 1
+    ny = int((y.max() - y0) / cell) + 1
+    count = np.zeros(nx * ny + 1, np.int64)
+    cid = np.empty(n, np.int64)
+    for k in range(n):
+        c = int((x[k] - x0) / cell) * ny + int((y[k] - y0) / cell)
+        cid[k] = c
+        count[c + 1] += 1
+    for c in range(nx * ny):
+        count[c + 1] += count[c]
+    fill = count[:-1].copy()
+    items = np.empty(n, np.int64)
+    for k in range(n):
+        items[fill[cid[k]]] = k
+        fill[cid[k]] += 1
+    return count, items, x0, y0, nx, ny, cell
+
+
+@njit(cache=True)
+def _cover(ranges, hits, maps, row, code, ox, oy, cb, sb, ch, sh, centre, half, full, start, step, B,
+           shape, cx, cy, r, ax, ay, bx, by, near):
+    """Test the beams within `half` of direction `centre` (plus one each side) against a shape."""
+    if full:
+        rel = centre - start
+        k_lo = int(math.floor((rel - half) / step)) - 1
+        k_hi = int(math.ceil((rel + half) / step)) + 1
+        if k_hi - k_lo + 1 > B:
+            k_lo = 0
+            k_hi = B - 1
+        shifts = 1
+    else:
+        shifts = 3
+    for sh_i in range(shifts):
+        if not full:
+            rel = _wrap_pi(centre) - start + (sh_i - 1) * TWO_PI
+            k_lo = max(0, int(math.floor((rel - half) / step)) - 1)
+            k_hi = min(B - 1, int(math.ceil((rel + half) / step)) + 1)
+        for kk in range(k_lo, k_hi + 1):
+            k = kk % B
+            if ranges[row, k] <= near and (shape == 0 or maps[row, k] <= near):
+                continue            # already a return nearer than any point of this shape
+            # beam direction: heading rotation (ch, sh) applied to the beam's unit (cb, sb)
+            c = ch * cb[k] - sh * sb[k]
+            s = sh * cb[k] + ch * sb[k]
+            if shape == 0:
+                t = ray_circle(ox, oy, c, s, cx, cy, r)
+            else:
+                t = ray_capsule(ox, oy, c, s, ax, ay, bx, by, r)
+            if t < ranges[row, k]:
+                ranges[row, k] = t
+                hits[row, k] = code
+            if shape == 1 and t < maps[row, k]:
+                maps[row, k] = t
+
+
+@njit(cache=True)
+def cast(ox, oy, heading, self_index, B, fov, max_range, cx, cy, cr, seg_a, seg_b, seg_r, cell):
+    """Ranges (R, B), hit codes (R, B) and the map's own ranges (R, B: walls only) for robots at (ox, oy) with headings (rad).
+
+    Beam k points at heading + k 2pi/B for a full circle (fov >= 2pi), else at
+    heading - fov/2 + k fov/(B-1) (B = 1: the heading). `self_index[r]` is the robot's own
+    body, which its beams never hit. Beyond `max_range` a beam has no return (inf, -1).
+    """
+    R = len(ox)
+    full = fov >= TWO_PI - 1e-12
+    cb, sb, start, step = beam_units(B, fov)
+    ranges = np.full((R, B), np.inf)
+    maps = np.full((R, B), np.inf)
+    hits = np.full((R, B), NO_HIT, np.int64)
+    n = len(cx)
+    rmax = 0.0
+    for k in range(n):
+        rmax = max(rmax, cr[k])
+    reach = max_range + rmax
+    if n > 0:
+        start_c, items, x0, y0, nx, ny, cell = build_grid(cx, cy, cell)
+    else:
+        start_c = np.zeros(1, np.int64)
+        items = np.zeros(0, np.int64)
+        x0 = y0 = 0.0
+        nx = ny = 0
+    S = len(seg_r)
+    for row in range(R):
+        px = ox[row]
+        py = oy[row]
+        ch = math.cos(heading[row])
+        sh = math.sin(heading[row])
+        me = self_index[row]
+        if n > 0:
+            # cells in rings outward from the robot's: near bodies first, so the far ones
+            # behind them mostly fail the occlusion test before any exact ray test
+            gcx = int(math.floor((px - x0) / cell))
+            gcy = int(math.floor((py - y0) / cell))
+            K = int(math.ceil(reach / cell)) + 1
+            for ring in range(K + 1):
+                if ring >= 2:
+                    # every body of this ring and beyond is at least (ring - 1) cells away:
+                    # once every beam has a nearer return, they are all hidden
+                    far = 0.0
+                    for k in range(B):
+                        far = max(far, ranges[row, k])
+                    if far <= (ring - 1) * cell - rmax:
+                        break
+                m_cells = 1 if ring == 0 else 8 * ring
+                for e in range(m_cells):
+                    if ring == 0:
+                        gx = gcx
+                        gy = gcy
+                    elif e < 2 * ring + 1:
+                        gx = gcx - ring + e
+                        gy = gcy - ring
+                    elif e < 4 * ring + 2:
+                        gx = gcx - ring + (e - 2 * ring - 1)
+                        gy = gcy + ring
+                    elif e < 6 * ring + 1:
+                        gx = gcx - ring
+                        gy = gcy - ring + 1 + (e - 4 * ring - 2)
+                    else:
+                        gx = gcx + ring
+                        gy = gcy - ring + 1 + (e - 6 * ring - 1)
+                    if gx < 0 or gy < 0 or gx >= nx or gy >= ny:
+                        continue
+                    c = gx * ny + gy
+                    for q in range(start_c[c], start_c[c + 1]):
+                        j = items[q]
+                        if j == me:
+                            continue
+                        dx = cx[j] - px
+                        dy = cy[j] - py
+                        d = math.sqrt(dx * dx + dy * dy)
+                        if d - cr[j] > max_range:
+                            continue
+                        if d <= cr[j]:
+                            half = math.pi
+                        else:
+                            half = math.asin(cr[j] / d)
+                        _cover(ranges, hits, maps, row, j, px, py, cb, sb, ch, sh, math.atan2(dy, dx) - heading[row],
+                               half, full, start, step, B, 0, cx[j], cy[j], cr[j], 0.0, 0.0, 0.0, 0.0, d - cr[j])
+        for sg in range(S):
+            ax = seg_a[sg, 0]
+            ay = seg_a[sg, 1]
+            bx = seg_b[sg, 0]
+            by = seg_b[sg, 1]
+            r = seg_r[sg]
+            dmin = point_segment_distance(px, py, ax, ay, bx, by)
+            if dmin - r > max_range:
+                continue
+            if dmin <= r:
+                centre = 0.0
+                half = math.pi
+            else:
+                fa = math.atan2(ay - py, ax - px)
+                diff = _wrap_pi(math.atan2(by - py, bx - px) - fa)
+                centre = fa + 0.5 * diff
+                half = 0.5 * abs(diff) + math.asin(min(1.0, r / dmin))
+                if half >= math.pi:
+                    half = math.pi
+            _cover(ranges, hits, maps, row, -2 - sg, px, py, cb, sb, ch, sh, centre - heading[row], half, full,
+                   start, step, B, 1, 0.0, 0.0, r, ax, ay, bx, by, dmin - r)
+        for k in range(B):
+            if ranges[row, k] > max_range:
+                ranges[row, k] = np.inf
+                hits[row, k] = NO_HIT
+            if maps[row, k] > max_range:
+                maps[row, k] = np.inf
+    return ranges, hits, maps
+
+
+@njit(cache=True)
+def beam_units(B, fov):
+    """(cos, sin, start, step) of the beams relative to the heading (see cast)."""
+    full = fov >= TWO_PI - 1e-12
+    if full:
+        step = TWO_PI / B
+        start = 0.0
+    elif B > 1:
+        step = fov / (B - 1)
+        start = -0.5 * fov
+    else:
+        step = 1.0
+        start = 0.0
+    cb = np.empty(B)
+    sb = np.empty(B)
+    for k in range(B):
+        a = start + k * step
+        cb[k] = math.cos(a)
+        sb[k] = math.sin(a)
+    return cb, sb, start, step
+
+
+@njit(cache=True)
+def _fit_circle(px, py, m, ox, oy, step, noise, out, q):
+    """Fit a circle to the m points of one cluster seen from (ox, oy); write (cx, cy, rho,
+    sigma_centre, sigma_rho) to out[q].
+
+    Start from the geometry of the cluster's angular width w and nearest range r_min (a circle
+    of radius rho at distance D subtends 2 asin(rho / D), and r_min = D - rho), then refine by
+    Gauss-Newton on the geometric residuals |p - c| - rho with a weak prior on that starting
+    radius, which keeps a short arc (few beams) well posed. The covariance is the residual
+    variance (at least the range noise) times the inverse normal matrix, plus the beam's
+    angular quantisation at that distance.
+    """
+    rmin = np.inf
+    for k in range(m):
+        rmin = min(rmin, math.sqrt((px[k] - ox) ** 2 + (py[k] - oy) ** 2))
+    a0 = math.atan2(py[0] - oy, px[0] - ox)
+    a1 = math.atan2(py[m - 1] - oy, px[m - 1] - ox)
+    width = abs(_wrap_pi(a1 - a0)) + step          # each beam stands for one step of angle
+    sh = min(math.sin(0.5 * width), 0.9)
+    D = rmin / (1.0 - sh)
+    rho0 = max(D * sh, 1e-3)
+    mid = a0 + 0.5 * _wrap_pi(a1 - a0)
+    cx = ox + D * math.cos(mid)
+    cy = oy + D * math.sin(mid)
+    rho = rho0
+    sig2 = max(noise * noise, 1e-8)
+    wprior = sig2 / (rho0 * rho0)                  # prior std on rho: rho0 itself
+    ok = m >= 3
+    ok = m >= 3
+    a00 = a01 = a02 = a11 = a12 = a22 = 0.0
+    if ok:
+        for _ in range(8):
+            a00 = a01 = a02 = a11 = a12 = a22 = 0.0
+            g0 = g1 = g2 = 0.0
+            for k in range(m):
+                dx = px[k] - cx
+                dy = py[k] - cy
+                d = max(math.sqrt(dx * dx + dy * dy), 1e-12)
+                e = d - rho
+                j0 = -dx / d
+                j1 = -dy / d
+                a00 += j0 * j0
+                a01 += j0 * j1
+                a02 -= j0
+                a11 += j1 * j1
+                a12 -= j1
+                a22 += 1.0
+                g0 += j0 * e
+                g1 += j1 * e
+                g2 -= e
+            a22 += wprior
+            g2 += wprior * (rho - rho0)
+            # Cramer's rule on the symmetric 3 x 3 normal equations A delta = -g
+            m00 = a11 * a22 - a12 * a12
+            m01 = a01 * a22 - a12 * a02
+            m02 = a01 * a12 - a11 * a02
+            det = a00 * m00 - a01 * m01 + a02 * m02
+            if not (abs(det) > 1e-300):
+                ok = False
+                break
+            b0, b1, b2 = -g0, -g1, -g2
+            d0 = (b0 * m00 - a01 * (b1 * a22 - a12 * b2) + a02 * (b1 * a12 - a11 * b2)) / det
+            d1 = (a00 * (b1 * a22 - a12 * b2) - b0 * m01 + a02 * (a01 * b2 - b1 * a02)) / det
+            d2 = (a00 * (a11 * b2 - b1 * a12) - a01 * (a01 * b2 - b1 * a02) + b0 * m02) / det
+            cx += d0
+            cy += d1
+            rho += d2
+            if abs(d0) + abs(d1) + abs(d2) < 1e-9:
+                break
+        dc = math.sqrt((cx - ox) ** 2 + (cy - oy) ** 2)
+        if not (0.0 < rho < 4.0 * rho0 + 0.5) or dc < rmin or not math.isfinite(cx + cy + rho):
+            ok = False
+    if ok:
+        sse = 0.0
+        for k in range(m):
+            e = math.sqrt((px[k] - cx) ** 2 + (py[k] - cy) ** 2) - rho
+            sse += e * e
+        s2 = max(sig2, sse / max(m - 3, 1))
+        det = a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02) + a02 * (a01 * a12 - a11 * a02)
+        # diagonal of A^-1 from the adjugate (A is symmetric)
+        c00 = (a11 * a22 - a12 * a12) / det * s2
+        c11 = (a00 * a22 - a02 * a02) / det * s2
+        c22 = (a00 * a11 - a01 * a01) / det * s2
+        quant = (dc * step) ** 2 / 12.0
+        out[q, 0] = cx
+        out[q, 1] = cy
+        out[q, 2] = rho
+        out[q, 3] = math.sqrt(max(0.5 * (c00 + c11), 0.0) + quant)
+        out[q, 4] = math.sqrt(max(c22, 0.0) + quant)
+    else:
+        # too few points (or a degenerate arc): the width estimate, as uncertain as it is wide
+        cx = ox + D * math.cos(mid)
+        cy = oy + D * math.sin(mid)
+        out[q, 0] = cx
+        out[q, 1] = cy
+        out[q, 2] = rho0
+        out[q, 3] = rho0 + D * step
+        out[q, 4] = rho0 + D * step
+
+
+@njit(cache=True)
+def detect(ox, oy, heading, ranges, map_ranges, fov, wall_tol, gap, noise):
+    """Clusters of each scan fitted with circles.
+
+    A beam is an object return when it came back short of the map's own range for it (the
+    walls the robot knows, cast from its pose) by more than `wall_tol`; consecutive object
+    returns closer than `gap` to each other form a cluster (a full circle joins across beam
+    0). Returns (robot (M,), fit (M, 5): cx, cy, rho, sigma_centre, sigma_rho, points (M,)).
+    """
+    R, B = ranges.shape
+    cb, sb, start, step = beam_units(B, fov)
+    full = fov >= TWO_PI - 1e-12
+    cap = R * (B // 2 + 1)
+    robot = np.empty(cap, np.int64)
+    fit = np.empty((cap, 5))
+    npts = np.empty(cap, np.int64)
+    px = np.empty(B)
+    py = np.empty(B)
+    obj = np.empty(B, np.bool_)
+    q = 0
+    for row in range(R):
+        ch = math.cos(heading[row])
+        sh = math.sin(heading[row])
+        any_obj = False
+        for k in range(B):
+            r = ranges[row, k]
+            obj[k] = math.isfinite(r) and r < map_ranges[row, k] - wall_tol
+            any_obj = any_obj or obj[k]
+        if not any_obj:
+            continue
+        # start just after a break so a full circle's wrap-around cluster is not split
+        first = 0
+        if full:
+            first = -1
+            for k in range(B):
+                if not obj[k]:
+                    first = k + 1
+                    break
+            if first < 0:
+                first = 0
+        m = 0
+        lastx = 0.0
+        lasty = 0.0
+        for kk in range(B + 1):
+            k = (first + kk) % B
+            brk = kk == B
+            if not brk and obj[k]:
+                r = ranges[row, k]
+                c = ch * cb[k] - sh * sb[k]
+                s = sh * cb[k] + ch * sb[k]
+                x = ox[row] + r * c
+                y = oy[row] + r * s
+                if m > 0 and (x - lastx) ** 2 + (y - lasty) ** 2 > gap * gap:
+                    _fit_circle(px, py, m, ox[row], oy[row], step, noise, fit, q)
+                    robot[q] = row
+                    npts[q] = m
+                    q += 1
+                    m = 0
+                px[m] = x
+                py[m] = y
+                m += 1
+                lastx = x
+                lasty = y
+            elif m > 0:
+                _fit_circle(px, py, m, ox[row], oy[row], step, noise, fit, q)
+                robot[q] = row
+                npts[q] = m
+                q += 1
+                m = 0
+    return robot[:q], fit[:q], npts[:q]
+
+
+@njit(cache=True)
+def associate(det_robot, det_xy, det_sigma, keys, n, pred_xy, pred_sigma, gate_sigmas, gate_min, gate_max):
+    """Gated nearest-neighbour association of each robot's detections with its own tracks.
+
+    Detections are sorted by robot; `keys` (sorted r * n + b) are the (robot, body) tracks,
+    each body predicted at pred_xy with std pred_sigma. A (detection, track) pair is a
+    candidate within max(gate_min, gate_sigmas * sqrt(var sum)), at most gate_max; per robot
+    the closest candidates are taken first, each detection and each track once. The bodies
+    near a detection come from a uniform grid of the predictions (cell gate_max), and whether
+    the robot tracks one is a binary search in its slice of `keys`. Returns the body of each
+    detection (-1: unmatched).
+    """
+    M = len(det_robot)
+    out = np.full(M, -1, np.int64)
+    if M == 0 or len(keys) == 0:
+        return out
+    start_c, items, x0, y0, nx, ny, cs = build_grid(pred_xy[:, 0].copy(), pred_xy[:, 1].copy(), gate_max)
+    q = 0
+    cand_d = np.empty(64)
+    cand_a = np.empty(64, np.int64)
+    cand_b = np.empty(64, np.int64)
+    while q < M:
+        r = det_robot[q]
+        e = q
+        while e < M and det_robot[e] == r:
+            e += 1
+        lo = np.searchsorted(keys, r * n)
+        hi = np.searchsorted(keys, (r + 1) * n)
+        if hi > lo:
+            c = 0
+            for a in range(q, e):
+                gx = int(math.floor((det_xy[a, 0] - x0) / cs))
+                gy = int(math.floor((det_xy[a, 1] - y0) / cs))
+                for ix in range(max(gx - 1, 0), min(gx + 2, nx)):
+                    for iy in range(max(gy - 1, 0), min(gy + 2, ny)):
+                        cell = ix * ny + iy
+                        for u in range(start_c[cell], start_c[cell + 1]):
+                            b = items[u]
+                            dx = det_xy[a, 0] - pred_xy[b, 0]
+                            dy = det_xy[a, 1] - pred_xy[b, 1]
+                            d = math.sqrt(dx * dx + dy * dy)
+                            g = min(gate_max, max(gate_min, gate_sigmas * math.sqrt(det_sigma[a] ** 2
+                                                                                     + pred_sigma[b] ** 2)))
+                            if d > g:
+                                continue
+                            k = lo + np.searchsorted(keys[lo:hi], r * n + b)
+                            if k >= hi or keys[k] != r * n + b:
+                                continue
+                            if c == len(cand_d):
+                                cand_d = np.concatenate((cand_d, np.empty(c)))
+                                cand_a = np.concatenate((cand_a, np.empty(c, np.int64)))
+                                cand_b = np.concatenate((cand_b, np.empty(c, np.int64)))
+                            cand_d[c] = d
+                            cand_a[c] = a
+                            cand_b[c] = b
+                            c += 1
+            if c > 0:
+                order = np.argsort(cand_d[:c], kind="mergesort")
+                taken = np.zeros(hi - lo, np.bool_)
+                for o in order:
+                    a = cand_a[o]
+                    if out[a] >= 0:
+                        continue
+                    slot = np.searchsorted(keys[lo:hi], r * n + cand_b[o])
+                    if taken[slot]:
+                        continue
+                    taken[slot] = True
+                    out[a] = cand_b[o]
+        q = e
+    return out
+
+
+@njit(cache=True)
+def hit_keys(hits, n):
+    """Sorted distinct keys robot * n + body of the bodies each robot's beams hit."""
+    R, B = hits.shape
+    out = np.empty(R * B, np.int64)
+    q = 0
+    for row in range(R):
+        s = q
+        for k in range(B):
+            if hits[row, k] >= 0:
+                out[q] = row * n + hits[row, k]
+                q += 1
+        if q - s > 1:
+            part = np.sort(out[s:q])
+            w = s
+            for u in range(len(part)):
+                if u == 0 or part[u] != part[u - 1]:
+                    out[w] = part[u]
+                    w += 1
+            q = w
+    return out[:q].copy()

@@ -1,0 +1,184 @@
+"""The 2-D lidar: ranges against an exact oracle, detection, tracking, occlusion in a run."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from collision_course.sim._lidar_kernel import beam_units, cast
+from conftest import scenario_dict
+
+
+def _discs(o, d, px, py, r):
+    """First hit of every ray d (B, 2) from o on any of the discs (inf: none, 0: from inside)."""
+    dx, dy = px - o[0], py - o[1]
+    tca = d[:, :1] * dx[None] + d[:, 1:] * dy[None]
+    d2 = (dx * dx + dy * dy)[None] - tca ** 2
+    with np.errstate(invalid="ignore"):
+        th = np.sqrt(r[None] ** 2 - d2)
+    t = np.where(tca - th >= 0, tca - th, np.where(tca + th >= 0, 0.0, np.inf))
+    return np.where(d2 <= r[None] ** 2, t, np.inf).min(axis=1, initial=np.inf)
+
+
+def _segs(o, d, p, q):
+    """First hit of every ray on any of the segments p-q (parallel rays miss)."""
+    e = q - p
+    den = d[:, :1] * e[None, :, 1] - d[:, 1:] * e[None, :, 0]
+    w = p - o
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (w[None, :, 0] * e[None, :, 1] - w[None, :, 1] * e[None, :, 0]) / den
+        u = (w[None, :, 0] * d[:, 1:] - w[None, :, 1] * d[:, :1]) / den
+    ok = (den != 0) & (t >= 0) & (u >= 0) & (u <= 1)
+    return np.where(ok, t, np.inf).min(axis=1, initial=np.inf)
+
+
+def oracle(origin, heading, me, B, fov, max_range, cx, cy, cr, a, b, ra):
+    """Brute force: every ray against every circle and every capsule, written in numpy
+    independently of the kernel (capsule = two end discs + the two offset sides)."""
+    cb, sb, _, _ = beam_units(B, fov)
+    out = np.full((len(origin), B), np.inf)
+    for row, (o, h) in enumerate(zip(origin, heading)):
+        c = math.cos(h) * cb - math.sin(h) * sb
+        s = math.sin(h) * cb + math.cos(h) * sb
+        d = np.stack((c, s), axis=1)                      # (B, 2)
+        keep = np.arange(len(cx)) != me[row]
+        best = _discs(o, d, cx[keep], cy[keep], cr[keep])
+        for k in range(len(a)):
+            p, q, r = a[k], b[k], ra[k]
+            e = q - p
+            L2 = float(e @ e)
+            u = min(1.0, max(0.0, float((o - p) @ e) / L2)) if L2 > 0 else 0.0
+            if np.hypot(*(o - (p + u * e))) <= r and r > 0:
+                best = np.zeros(B)
+                continue
+            hit = _segs(o, d, p[None], q[None])
+            if r > 0:
+                n = np.array([-e[1], e[0]]) / math.sqrt(L2) * r
+                hit = np.minimum.reduce([hit, _segs(o, d, (p + n)[None], (q + n)[None]), _segs(o, d, (p - n)[None], (q - n)[None]),
+                                         _discs(o, d, np.array([p[0], q[0]]), np.array([p[1], q[1]]), np.array([r, r]))])
+            best = np.minimum(best, hit)
+        out[row] = np.where(best <= max_range, best, np.inf)
+    return out
+
+
+coord = st.floats(-6, 6, allow_nan=False)
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 30), walls=st.integers(0, 6),
+       B=st.sampled_from([1, 7, 90, 360]), fov=st.sampled_from([30.0, 180.0, 270.0, 360.0]),
+       max_range=st.floats(0.5, 12.0))
+def test_ranges_equal_the_exact_first_hit(seed, n, walls, B, fov, max_range):
+    rng = np.random.default_rng(seed)
+    cx, cy = rng.uniform(-6, 6, n), rng.uniform(-6, 6, n)
+    cr = rng.uniform(0.05, 1.0, n)
+    a = rng.uniform(-7, 7, (walls, 2))
+    b = a + rng.uniform(-4, 4, (walls, 2))
+    ra = np.where(rng.random(walls) < 0.5, 0.0, rng.uniform(0.01, 0.3, walls))
+    nr = max(1, n // 2)
+    heading = rng.uniform(-4, 4, nr)
+    got, hits, maps = cast(cx[:nr].copy(), cy[:nr].copy(), heading, np.arange(nr, dtype=np.int64), B,
+                           math.radians(fov), max_range, cx, cy, cr, a.reshape(-1, 2), b.reshape(-1, 2), ra,
+                           max(max_range, 2.0))
+    want = oracle(np.column_stack((cx[:nr], cy[:nr])), heading, np.arange(nr), B, math.radians(fov), max_range,
+                  cx, cy, cr, a, b, ra)
+    assert np.array_equal(np.isinf(got), np.isinf(want))
+    fin = np.isfinite(want)
+    np.testing.assert_allclose(got[fin], want[fin], rtol=1e-9, atol=1e-9)
+    # the hit code names a shape at that distance, and never the robot itself
+    assert not (hits == np.arange(nr)[:, None]).any()
+    assert ((hits == -1) == np.isinf(got)).all()
+    walls_only = oracle(np.column_stack((cx[:nr], cy[:nr])), heading, np.arange(nr), B, math.radians(fov),
+                        max_range, np.empty(0), np.empty(0), np.empty(0), a, b, ra)
+    assert np.array_equal(np.isinf(maps), np.isinf(walls_only))
+    np.testing.assert_allclose(maps[np.isfinite(maps)], walls_only[np.isfinite(walls_only)], rtol=1e-9, atol=1e-9)
+
+
+def test_beam_geometry():
+    cb, sb, start, step = beam_units(4, 2 * math.pi)
+    assert start == 0 and step == pytest.approx(math.pi / 2)
+    np.testing.assert_allclose(np.arctan2(sb, cb), [0, math.pi / 2, math.pi, -math.pi / 2], atol=1e-12)
+    cb, sb, start, step = beam_units(3, math.pi)
+    np.testing.assert_allclose(np.arctan2(sb, cb), [-math.pi / 2, 0, math.pi / 2], atol=1e-12)
+
+
+def _lidar_doc(**sensing):
+    robots = [{"id": "a", "position": [1.0, 5.0], "heading": 0.0, "speed": 1.0, "radius": 0.3, "goal": [9.0, 5.0]},
+              {"id": "b", "position": [9.0, 5.0], "heading": 180.0, "speed": 1.0, "radius": 0.3, "goal": [1.0, 5.0]}]
+    return scenario_dict(robots=robots, world={"bounds": [0, 0, 10, 10], "dt": 0.1, "duration": 2.0},
+                         sensing={"model": "lidar", "beams": 360, "noise": 0.01} | sensing)
+
+
+def test_detection_fits_the_circle_it_sees():
+    from collision_course.scenario.loader import scenario_from_data
+    from collision_course.sim.simulation import Simulation
+
+    sim = Simulation(scenario_from_data(_lidar_doc()))
+    sim.step()
+    det = sim.perception.detections
+    a = det.robot == 0
+    assert a.sum() == 1                                     # a sees b, the walls are background
+    np.testing.assert_allclose(det.centre[a][0], [9.0, 5.0], atol=max(0.05, 4 * det.sigma[a][0]))
+    assert det.radius[a][0] == pytest.approx(0.3, abs=0.08)
+    assert det.body[a][0] == 1
+
+
+def test_a_body_behind_a_wall_has_no_track_and_no_warning():
+    from collision_course.scenario.loader import scenario_from_data
+    from collision_course.sim.simulation import Simulation
+
+    doc = _lidar_doc(track_events=True)
+    doc["walls"] = [{"kind": "segment", "points": [[5.0, 3.0], [5.0, 7.0]], "thickness": 0.1}]
+    doc["predictor"] = {"kind": "cpa", "horizon": 5.0}
+    doc["avoidance"] = {"kind": "none"}
+    doc["world"]["duration"] = 1.0
+    sim = Simulation(scenario_from_data(doc))
+    sim.run()
+    assert not len(sim.perception.keys)
+    assert not [e for e in sim.events if e["type"] in ("warning", "track_start") and e.get("b") != "wall"]
+    assert [e for e in sim.events if e["type"] == "warning" and e["b"] == "wall"]     # walls: from the map
+    # the same run with ideal sensing sees through the wall
+    doc["sensing"] = {}
+    ideal = Simulation(scenario_from_data(doc)).run()
+    assert [e for e in ideal.events if e["type"] == "warning" and e["b"] != "wall"]
+
+
+def test_lidar_run_is_deterministic_and_tracks_start_once():
+    from collision_course.scenario.loader import scenario_from_data
+    from collision_course.sim.simulation import Simulation
+
+    runs = [Simulation(scenario_from_data(_lidar_doc(track_events=True))).run() for _ in range(2)]
+    assert runs[0].events == runs[1].events
+    starts = [e for e in runs[0].events if e["type"] == "track_start"]
+    assert {(e["robot"], e["body"]) for e in starts} == {("a", "b"), ("b", "a")}
+    assert len(starts) == 2
+    quiet = Simulation(scenario_from_data(_lidar_doc())).run()
+    assert not [e for e in quiet.events if e["type"].startswith("track_")]     # opt-in
+
+
+def test_tracked_velocity_converges():
+    from collision_course.scenario.loader import scenario_from_data
+    from collision_course.sim.simulation import Simulation
+
+    doc = _lidar_doc()
+    doc["avoidance"] = {"kind": "none"}
+    doc["world"]["contact"] = "ghost"
+    sim = Simulation(scenario_from_data(doc))
+    for _ in range(15):
+        sim.step()
+    tr = sim.perception
+    assert tr.kvalid.all()
+    np.testing.assert_allclose(tr.kvel[1], [-1.0, 0.0], atol=0.25)
+    np.testing.assert_allclose(tr.kvel[0], [1.0, 0.0], atol=0.25)
+
+
+def test_lidar_fields_need_model_lidar(tmp_path, cli):
+    from conftest import write_yaml
+
+    path = write_yaml(tmp_path, scenario_dict(sensing={"beams": 90}))
+    code, _, err = cli("validate", str(path))
+    assert code == 2
+    assert "sensing.beams" in err and "model: lidar" in err and "Traceback" not in err
