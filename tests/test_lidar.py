@@ -182,3 +182,38 @@ def test_lidar_fields_need_model_lidar(tmp_path, cli):
     code, _, err = cli("validate", str(path))
     assert code == 2
     assert "sensing.beams" in err and "model: lidar" in err and "Traceback" not in err
+
+
+BLIND = {"name": "blind", "seed": 0, "world": {"bounds": [-9, -9, 9, 9], "dt": 0.1, "duration": 7.0},
+         "generate": {"kind": "blind_corner", "distance": 6.0, "speed": 1.0, "robot_radius": 0.25},
+         "sensing": {"model": "lidar", "beams": 180, "range": 8.0},
+         "predictor": {"kind": "cpa", "horizon": 3.0}, "avoidance": {"kind": "none"}}
+
+
+def test_measure_reports_what_the_corner_hid(tmp_path):
+    from collision_course.study.measure import measure, parse_predictors
+    from conftest import write_yaml
+    path = write_yaml(tmp_path, BLIND)
+    report, _ = measure(path, parse_predictors("cpa"), [3.0, 5.0], sensings=["ideal", "lidar"])
+    res = {(r["predictor"], r["horizon"]): r for r in report["results"]}
+    ideal, lidar = res[("cpa@ideal", 5.0)], res[("cpa@lidar", 5.0)]
+    (ci,), (cl,) = ideal["contacts_seen"], lidar["contacts_seen"]
+    assert ci["t"] == cl["t"]                                # the same run, the same contact
+    assert cl["visible"] > ci["visible"] + 2.0               # the corner hid each from the other
+    assert cl["lead"] < ci["lead"]                           # so the warning came later
+    assert cl["lead"] <= cl["seen_for"] + 1e-9               # never before it could be seen
+    assert cl["visible_lead"] == pytest.approx(cl["first_warning"] - cl["visible"])
+    assert lidar["recall_at_lead"]["2"] == 0.0 and ideal["recall_at_lead"]["2"] == 1.0
+    curve = next(c for c in report["curves"] if c["predictor"] == "cpa@lidar" and c["parameter"] == "horizon")
+    assert all("recall_at_lead" in p for p in curve["points"])
+
+
+def test_blind_corner_and_parked_generators_are_valid():
+    from collision_course.scenario.loader import scenario_from_data
+
+    sc = scenario_from_data(BLIND)
+    assert [w.id for w in sc.walls] == ["inside_corner", "west_arm_north", "south_arm_east"]
+    assert [r.heading for r in sc.robots] == [0.0, 90.0]
+    doc = dict(BLIND, generate={"kind": "parked"})
+    sc = scenario_from_data(doc)
+    assert [o.id for o in sc.obstacles] == ["parked"] and sc.obstacles[0].speed == 0.0

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from ..errors import UserError
 from ..scenario import load_scenario
-from ..study.measure import DEFAULT_HORIZONS, default_entries, measure, parse_horizons, parse_predictors
+from ..study.measure import DEFAULT_HORIZONS, default_entries, measure, parse_horizons, parse_predictors, parse_sensings
 from ..study.recording import prepare_out_dir, write_atomic, write_json
 from .common import Bar, interruptible, progress_wanted, warn_long_job, with_examples
 
@@ -19,6 +19,8 @@ def add_parser(sub) -> None:
     p.add_argument("--seeds", type=int, default=1, metavar="N", help="seeds: the scenario's seed + 0..N-1")
     p.add_argument("--min-lead", type=float, default=None, metavar="S",
                    help="least warning lead that counts as caught (default: one control step)")
+    p.add_argument("--sensing", metavar="LIST", help="ideal,lidar: score every predictor on both pictures of "
+                   "the same run (default: the scenario's own sensing)")
     p.add_argument("--force", action="store_true", help="write into a non-empty foreign folder")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     with_examples(p, "collision-course measure thesis_two_robots --out out/measure",
@@ -35,6 +37,7 @@ def main(args) -> int:
     from .scenarios import resolve_scenario
     scenario = resolve_scenario(args.scenario)
     horizons = parse_horizons(args.horizons)
+    sensings = parse_sensings(args.sensing)
     if args.predictors:
         entries, notes = parse_predictors(args.predictors), list[str]()
     else:
@@ -62,7 +65,7 @@ def main(args) -> int:
     try:
         with interruptible():
             report, runs = measure(scenario, entries, horizons, args.seeds, args.min_lead, on_seed=partial,
-                                   freeze_gc=True)
+                                   freeze_gc=True, sensings=sensings)
     finally:
         if bar is not None:
             bar.stop()

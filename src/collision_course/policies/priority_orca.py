@@ -342,8 +342,8 @@ class PriorityORCA(Policy, name="priority_orca"):
                 idx[rows] = obs.tree.query(obs.pos[rows], k=k, distance_upper_bound=reach)[1]
         else:
             idx = obs.tree.query(obs.pos[:nr], k=k, distance_upper_bound=reach)[1]
-        return symmetric_pairs(np.ascontiguousarray(idx, np.int64).reshape(nr, k), self.table.n,
-                               np.ascontiguousarray(done, np.bool_))
+        return obs.seen_by(*symmetric_pairs(np.ascontiguousarray(idx, np.int64).reshape(nr, k), self.table.n,
+                                            np.ascontiguousarray(done, np.bool_)))   # lidar: tracked only
 
     def _wall_constraints(self, pos, dt):
         o, nr = self.options, self.table.n_robots

@@ -270,6 +270,84 @@ class Intersection(Generator, name="intersection"):
         return Layout(start, dirs, _speeds(o, rng, len(dirs)), goal, walls, tuple(carts))
 
 
+class BlindCornerOptions(Cruise):
+    per_arm: Count = Field(1, description="robots entering from each of the two arms")
+    width: Len = Field(2.0, description="width of each corridor, m")
+    spacing: Len = Field(1.5, description="distance between robots of an arm, m")
+    distance: Len = Field(6.0, description="from the junction's centre to each arm's first robot, m")
+    stagger: Annotated[float, Field(strict=False, allow_inf_nan=False, ge=-1e3, le=1e3)] = Field(
+        0.0, description="the north-bound arm starts this much farther back, m (0: both leaders "
+                         "reach the centre together)")
+    thickness: NonNeg = Field(0.1, description="walls' thickness, m")
+
+
+class BlindCorner(Generator, name="blind_corner"):
+    """Two corridors meeting at a right angle: one flow drives east, one north, through the
+    junction. The inside corner between the two arms is a solid block (a convex polygon), so
+    neither flow can see the other until both are near the junction; each corridor's outer
+    side is a wall. The case a lidar cannot see round and an ideal sensor sees through."""
+
+    Options = BlindCornerOptions
+    crowding_field, bounds_field = "spacing", "distance"
+
+    @staticmethod
+    def layout(o: BlindCornerOptions, rng, bounds) -> Layout:
+        c = _centre(bounds, None)
+        xmin, ymin, xmax, ymax = bounds
+        h = o.width / 2
+        k = np.arange(o.per_arm)
+        along_e = o.distance + o.spacing * k
+        along_n = o.distance + o.stagger + o.spacing * k
+        east = np.column_stack((c[0] - along_e, np.full(o.per_arm, c[1])))
+        north = np.column_stack((np.full(o.per_arm, c[0]), c[1] - along_n))
+        pos = np.vstack([east, north])
+        far = max(xmax - c[0], ymax - c[1]) - o.robot_radius - 0.1
+        goal = np.vstack([np.column_stack((np.full(o.per_arm, c[0] + far), east[:, 1])),
+                          np.column_stack((north[:, 0], np.full(o.per_arm, c[1] + far)))])
+        heading = np.repeat([0.0, 90.0], o.per_arm)
+        block = [[xmin, ymin], [c[0] - h, ymin], [c[0] - h, c[1] - h], [xmin, c[1] - h]]
+        walls = ({"id": "inside_corner", "kind": "polygon", "points": block},
+                 {"id": "west_arm_north", "kind": "segment", "thickness": o.thickness,
+                  "points": [[xmin, c[1] + h], [c[0] - h, c[1] + h]]},
+                 {"id": "south_arm_east", "kind": "segment", "thickness": o.thickness,
+                  "points": [[c[0] + h, ymin], [c[0] + h, c[1] - h]]})
+        return Layout(pos, heading, _speeds(o, rng, len(pos)), goal, walls)
+
+
+class ParkedOptions(Cruise):
+    distance: Len = Field(6.0, description="from the walker's start to the parked robot, along its path, m")
+    parked_radius: Len = Field(0.5, description="radius of the parked robot, m")
+    parked_offset: Len = Field(1.2, description="from the walker's path to the parked robot's centre, m")
+    emerge: Len = Field(0.1, description="free gap between the parked robot and the emerging one at start, m")
+
+
+class Parked(Generator, name="parked"):
+    """A robot emerging from behind a parked robot: `r0` drives east; a parked robot (an
+    obstacle of speed 0) stands beside its path; `r1` starts right behind it on r0's line of
+    sight, hidden, and drives north across r0's path at the speed that brings both to the
+    crossing point together if neither gives way."""
+
+    Options = ParkedOptions
+    crowding_field, bounds_field = "emerge", "distance"
+
+    @staticmethod
+    def layout(o: ParkedOptions, rng, bounds) -> Layout:
+        c = _centre(bounds, None)
+        xmin, ymin, xmax, ymax = bounds
+        walker = c - np.array([o.distance, 0.0])
+        parked = c - np.array([0.0, o.parked_offset])
+        sight = (parked - walker) / np.hypot(*(parked - walker))
+        emerger = parked + sight * (o.parked_radius + o.emerge + o.robot_radius)
+        meet = np.array([emerger[0], walker[1]])
+        speed = _speeds(o, rng, 1)[0]
+        speeds = np.array([speed, speed * (meet[1] - emerger[1]) / (meet[0] - walker[0])])
+        pos = np.vstack([walker, emerger])
+        goal = np.array([[xmax - o.robot_radius - 0.1, walker[1]], [emerger[0], ymax - o.robot_radius - 0.1]])
+        car = {"id": "parked", "position": _pt(np.round(parked, 6)), "heading": 90.0, "speed": 0.0,
+               "radius": float(o.parked_radius)}
+        return Layout(pos, np.array([0.0, 90.0]), speeds, goal, (), (car,))
+
+
 # --- shared checks and the expander -----------------------------------------------------
 class _Misfit(Exception):
     """A layout that breaks a rule; `which` names the generator's field to blame."""

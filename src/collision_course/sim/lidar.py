@@ -30,13 +30,13 @@ body was visible to each robot.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from .keysets import member
-from .state import Tracks, Visible
+from .state import Observation, Tracks, Visible
 from .walls import Walls
 
 GATE_SIGMAS = 3.0
@@ -153,6 +153,23 @@ class Perception:
         self.scan: Scan | None = None
         self.detections: Detections | None = None
         self.scans = 0
+
+    @classmethod
+    def for_scenario(cls, scenario, table, settings: dict | None = None) -> Perception:
+        """The pipeline for a scenario: its lidar settings (or `settings`), its walls and the
+        arena's sides, its bodies."""
+        from types import SimpleNamespace
+        cfg = SimpleNamespace(**(settings if settings is not None else scenario.sensing.lidar()))
+        return cls(cfg, Walls.from_scenario(scenario, bounds=True), table.radius, table.n_robots, scenario.seed)
+
+    def observe(self, obs: Observation, true_pos: np.ndarray, heading: np.ndarray) -> tuple[Observation, list[dict]]:
+        """The lidar picture of an ideal observation `obs` (its entries are the odometry a body
+        no robot tracks keeps), scanned from the true positions; and the track events."""
+        table = obs.table
+        top = float(table.top_speed.max(initial=1.0))
+        pos, vel, tracks, visible, events = self.update(obs.t, obs.pos, obs.vel, true_pos, heading, top, table.ids)
+        return replace(obs, pos=pos, vel=vel, sensing_range=None, position_noise=None, velocity_noise=None,
+                       tracks=tracks, visible=visible, _tree=None), events
 
     def due(self, t: float) -> bool:
         return math.floor(t * self.rate + 1e-9) > self._scan_index

@@ -244,15 +244,13 @@ class Simulation:
             pos = pos + self.rng.normal(0.0, s.position_noise, pos.shape)
         if s.velocity_noise > 0:
             vel = vel + self.rng.normal(0.0, s.velocity_noise, vel.shape)
+        obs = Observation(t, k, pos, vel, self.table, s.range, s.position_noise, s.velocity_noise,
+                          neighbours=self.neighbours)
         if self.perception is None:
-            return Observation(t, k, pos, vel, self.table, s.range, s.position_noise, s.velocity_noise,
-                               neighbours=self.neighbours)
-        # lidar: the scans' picture (sim/lidar.py); the ranges of what is tracked are its own
-        top = float(self.table.top_speed.max(initial=1.0))
-        pos, vel, tracks, visible, self._track_events = self.perception.update(
-            t, pos, vel, true_pos, self.heading, top, self.table.ids)
-        return Observation(t, k, pos, vel, self.table, None, None, None, tracks=tracks,
-                           neighbours=self.neighbours, visible=visible)
+            return obs
+        # lidar: the scans' picture (sim/lidar.py), scanned from where the robots truly are
+        obs, self._track_events = self.perception.observe(obs, true_pos, self.heading)
+        return obs
 
     def _obstacle_velocity(self) -> np.ndarray:
         h = self.obstacle_heading
@@ -331,14 +329,10 @@ class Simulation:
 
 def _perception(scenario: Scenario, table: BodyTable):
     """The lidar pipeline for `sensing: {model: lidar}`, else None (ideal sensing)."""
-    s = scenario.sensing
-    if s.model != "lidar":
+    if scenario.sensing.model != "lidar":
         return None
-    from types import SimpleNamespace
-
     from .lidar import Perception
-    return Perception(SimpleNamespace(**s.lidar()), Walls.from_scenario(scenario, bounds=True), table.radius,
-                      table.n_robots, scenario.seed)
+    return Perception.for_scenario(scenario, table)
 
 
 @contextmanager

@@ -245,6 +245,14 @@ class Observation:
     neighbours: NeighbourCache | None = field(default=None, repr=False)   # kept across steps
     visible: Visible | None = field(default=None, repr=False)
 
+    def seen_by(self, i: np.ndarray, j: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The pairs (robot i, body j) where robot i tracks j: what a policy that plans each
+        robot against its own neighbours may use (all of them without lidar)."""
+        if self.visible is None:
+            return i, j
+        keep = self.visible.has(i, j)
+        return i[keep], j[keep]
+
     def perceived(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Per pair (a, b), either way round: does one of its robots track the other?"""
         if self.visible is None:

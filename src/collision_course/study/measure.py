@@ -18,6 +18,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from pydantic import ValidationError
 
 from ..errors import PluginError, UserError
@@ -31,6 +32,7 @@ from ..sim.simulation import Simulation
 from ..sim.state import BodyTable, NeighbourCache
 from ..sim.types import BuildContext, Forecast
 from .scoring import ContactTracker, Episode, EpisodeTracker, aggregate, score
+from .visibility import RangeVisibility, contact_rows, summary
 
 DEFAULT_PREDICTORS = "los,cpa,cone,rollout"
 DEFAULT_HORIZONS = "1,2,3,5"
@@ -99,8 +101,10 @@ def parse_horizons(text: str) -> list[float]:
 class Watcher:
     """One predictor instance at one horizon, watching the passive run."""
 
-    def __init__(self, entry: Entry, horizon: float, base_options: dict, ctx: BuildContext):
+    def __init__(self, entry: Entry, horizon: float, base_options: dict, ctx: BuildContext,
+                 sensing: str | None = None):
         cls = PREDICTORS.get(entry.kind)
+        self.sensing = sensing            # None: the scenario's own observation
         opts = dict(base_options) | {"horizon": horizon}
         for name, value in entry.options:            # `tracking.accel=0.5` sets a nested option
             head, _, rest = name.partition(".")
@@ -171,19 +175,40 @@ class FanOut:
     """The passive run's predictor: every watcher sees the observation, none steers.
 
     It reports itself as `none` with `none`'s options, so the run adds no wall warnings and
-    its metrics name no predictor.
+    its metrics name no predictor. With `--sensing ideal,lidar` the run's own observation is
+    the ideal one and the fan-out makes the lidar picture of the same step beside it (the
+    scans from the world's true state, oriented along each robot's velocity), so both are
+    scored on the very same contacts. It also records what each sensing model let each robot
+    see (visibility.py).
     """
 
     name = "none"
 
-    def __init__(self, watchers: list[Watcher]):
+    def __init__(self, watchers: list[Watcher], ctx: BuildContext | None = None,
+                 lidar_settings: dict | None = None):
         self.watchers = watchers
         self.options = PREDICTORS.get("none").Options()
+        self.world = ctx.world if ctx is not None else None
+        self.perception = None
+        self.ideal_view = None
+        if ctx is not None and any(w.sensing == "lidar" for w in watchers):
+            from ..sim.lidar import Perception
+            self.perception = Perception.for_scenario(ctx.scenario, ctx.table, lidar_settings)
+        if ctx is not None:
+            s = ctx.scenario.sensing
+            self.ideal_view = RangeVisibility(ctx.table.n, ctx.table.n_robots, s.range)
 
     def predict(self, obs) -> Forecast:
+        views = {None: obs, "ideal": obs}
+        if self.ideal_view is not None and obs.visible is None:
+            self.ideal_view.update(obs)
+        if self.perception is not None and self.world is not None:
+            pos, vel = self.world.state()
+            heading = np.arctan2(vel[:, 1], vel[:, 0])
+            views["lidar"], _ = self.perception.observe(obs, pos, heading)
         for w in self.watchers:
             try:
-                w.watch(obs)
+                w.watch(views[w.sensing])
             except Exception as exc:  # name the watcher, not the fan-out's "none"
                 raise PluginError(f"{w.entry.label} (horizon {w.horizon:g} s)", obs.step, obs.t, exc) from exc
         return Forecast.empty(self.name)
@@ -223,14 +248,19 @@ def base_options(sc, kind: str) -> dict:
 
 
 def run_seed(data: dict, src: str, seed: int, entries: list[Entry], horizons: list[float],
-             min_lead: float | None, freeze_gc: bool = False) -> SeedRun:
+             min_lead: float | None, freeze_gc: bool = False, sensings: list[str] | None = None) -> SeedRun:
     sc = scenario_from_data(dict(data, seed=seed), src)
+    lidar_settings = sc.sensing.lidar()
+    if sensings:      # the run observes ideally; the fan-out adds the lidar picture beside it
+        ideal = {k: v for k, v in sc.sensing.model_dump().items() if k in ("range", "position_noise", "velocity_noise")}
+        sc = scenario_from_data(dict(data, seed=seed, sensing=ideal), src)
     watchers: list[Watcher] = []
 
     def fan_out(ctx: BuildContext) -> FanOut:
         """Built by the simulation, so the watchers get its world (rollout forks it)."""
-        watchers.extend(Watcher(e, h, base_options(sc, e.kind), ctx) for e in entries for h in horizons)
-        return FanOut(watchers)
+        for s in (sensings or [None]):  # type: ignore[list-item]
+            watchers.extend(Watcher(e, h, base_options(sc, e.kind), ctx, s) for e in entries for h in horizons)
+        return FanOut(watchers, ctx, lidar_settings)
 
     table = BodyTable.from_scenario(sc)
     contacts = ContactTracker(table.ids, table.n_robots)
@@ -243,13 +273,18 @@ def run_seed(data: dict, src: str, seed: int, entries: list[Entry], horizons: li
         raise (exc.cause if isinstance(exc.cause, PluginError) else exc) from None
     lead = sim.dt if min_lead is None else min_lead
     out = SeedRun(seed, sim.nr, sim.table.ids, sim.t, contacts.finish())
+    fan = sim.predictor
     for w in watchers:
         eps = w.tracker.finish()
         s = score(eps, out.contacts, horizon=w.horizon, min_lead=lead, t_end=sim.t, n_robots=sim.nr)
-        key = (w.entry.label, w.horizon)
+        label = w.entry.label if w.sensing is None else f"{w.entry.label}@{w.sensing}"
+        key = (label, w.horizon)
         out.episodes[key], out.errors[key] = eps, s.errors_by_pair
-        out.results.append({"predictor": w.entry.label, "horizon": w.horizon, **s.as_dict(),
-                            "cost_ms_per_step": 1000.0 * w.seconds / max(w.steps, 1)})
+        see = _seer(fan, sim, w.sensing)
+        rows = contact_rows(out.contacts, eps, see, sim.table.n, sim.nr, w.horizon, lead, sim.table.ids)
+        out.results.append({"predictor": label, "horizon": w.horizon, **s.as_dict(),
+                            "cost_ms_per_step": 1000.0 * w.seconds / max(w.steps, 1),
+                            "contacts_seen": rows})
         if w.sweep:
             out.sweeps[key] = [{"threshold": lv.level, "operating": lv.level == w.options.p_on,
                                 **score(lv.tracker.finish(), out.contacts, horizon=w.horizon, min_lead=lead,
@@ -257,10 +292,29 @@ def run_seed(data: dict, src: str, seed: int, entries: list[Entry], horizons: li
     return out
 
 
+def _seer(fan: FanOut, sim: Simulation, sensing: str | None):
+    """first_visible(robot, body) of the sensing a watcher saw."""
+    if sensing == "lidar" and fan.perception is not None:
+        return fan.perception.first_visible
+    if sensing is None and sim.perception is not None:
+        return sim.perception.first_visible
+    return fan.ideal_view.first_visible if fan.ideal_view is not None else (lambda r, b: 0.0)
+
+
+def parse_sensings(text: str | None) -> list[str] | None:
+    if not text:
+        return None
+    out = [s.strip() for s in text.split(",") if s.strip()]
+    bad = [s for s in out if s not in ("ideal", "lidar")]
+    if bad or not out or len(set(out)) < len(out):
+        raise UserError(f"--sensing: expected a comma list of ideal and/or lidar, got {text!r}")
+    return out
+
+
 def measure(path: str | Path, entries: list[Entry], horizons: list[float], seeds: int = 1,
             min_lead: float | None = None,
             on_seed: Callable[[dict], None] | None = None,
-            freeze_gc: bool = False) -> tuple[dict, list[SeedRun]]:
+            freeze_gc: bool = False, sensings: list[str] | None = None) -> tuple[dict, list[SeedRun]]:
     """Run and score; returns the report (measure.json's content) and the raw seed runs.
 
     `on_seed` receives the report over the seeds done so far after each seed (the CLI keeps
@@ -272,15 +326,23 @@ def measure(path: str | Path, entries: list[Entry], horizons: list[float], seeds
     base = first.seed
     runs = []
     for k in range(seeds):
-        runs.append(run_seed(data, src, base + k, entries, horizons, min_lead, freeze_gc))
+        runs.append(run_seed(data, src, base + k, entries, horizons, min_lead, freeze_gc, sensings))
         if on_seed is not None:
-            on_seed(report_of(first, path, entries, horizons, runs, min_lead))
-    return report_of(first, path, entries, horizons, runs, min_lead), runs
+            on_seed(report_of(first, path, entries, horizons, runs, min_lead, sensings))
+    return report_of(first, path, entries, horizons, runs, min_lead, sensings), runs
+
+
+def labelled(entries: list[Entry], sensings: list[str] | None) -> list[Entry]:
+    """The entries as the report names them: `cpa@lidar` beside `cpa@ideal` with --sensing."""
+    if not sensings:
+        return entries
+    return [replace(e, label=f"{e.label}@{s}") for s in sensings for e in entries]
 
 
 def report_of(first, path, entries: list[Entry], horizons: list[float], runs: list[SeedRun],
-              min_lead: float | None) -> dict:
+              min_lead: float | None, sensings: list[str] | None = None) -> dict:
     """measure.json's content for the seed runs given."""
+    entries = labelled(entries, sensings)
     lead = first.world.dt if min_lead is None else min_lead
     report: dict[str, Any] = {
         "scenario": first.name, "source": str(path), "seeds": [r.seed for r in runs],
@@ -294,10 +356,12 @@ def report_of(first, path, entries: list[Entry], horizons: list[float], runs: li
             agg = aggregate(per_seed)
             agg["cost_ms_per_step"] = sum(s["cost_ms_per_step"] for s in per_seed) / len(per_seed)
             agg["warnings_per_robot_minute"] = agg["intervals"]["warnings_per_robot_minute"]["mean"]
-            report["results"].append({"predictor": e.label, "horizon": h, **agg,
+            rows = [dict(c, seed=r.seed) for r, s in zip(runs, per_seed) for c in s["contacts_seen"]]
+            report["results"].append({"predictor": e.label, "horizon": h, **agg, **summary(rows),
                                       "lead_times": sorted(x for s in per_seed for x in s["lead_times"]),
+                                      "contacts_seen": rows,
                                       "per_seed": [{k: v for k, v in s.items()
-                                                    if k not in ("lead_times", "lead_first_times")}
+                                                    if k not in ("lead_times", "lead_first_times", "contacts_seen")}
                                                    for s in per_seed]})
     report["curves"] = curves_of(first, entries, horizons, runs)
     return report
@@ -311,6 +375,8 @@ def _point(per_seed: list[dict]) -> dict:
     agg = aggregate(per_seed)
     out = {k: agg[k] for k in CURVE_FIELDS if k in agg}
     out["warnings_per_robot_minute"] = agg["intervals"]["warnings_per_robot_minute"]["mean"]
+    if all("contacts_seen" in s for s in per_seed):
+        out["recall_at_lead"] = summary([c for s in per_seed for c in s["contacts_seen"]])["recall_at_lead"]
     return out
 
 

@@ -33,7 +33,8 @@ def _with_ci(r: dict, key: str) -> str:
 def markdown_table(report: dict) -> str:
     many = len(report["seeds"]) > 1
     head = ("| predictor | horizon s | caught | missed | false alarms | precision | warnings /robot-min | "
-            "recall | F1 | lead median s | first-warning lead median s | lead p10 s | lead min s | cost ms/step |")
+            "recall | F1 | lead median s | first-warning lead median s | lead p10 s | lead min s | "
+            "visible lead median s | recall at 1 s lead | cost ms/step |")
     rows = [head, "|" + "|".join(["---"] * (head.count("|") - 1)) + "|"]
     for r in report["results"]:
         p = _with_ci(r, "precision") if many else _num(r["precision"])
@@ -42,7 +43,8 @@ def markdown_table(report: dict) -> str:
         rows.append(f"| {r['predictor']} | {r['horizon']:g} | {r['caught']} | {r['missed']} | "
                     f"{r['false_alarms']} | {p} | {_num(r['warnings_per_robot_minute'])} | {rec} | {f1} | "
                     f"{_num(r['lead_median'])} | {_num(r.get('lead_first_median'))} | "
-                    f"{_num(r['lead_p10'])} | {_num(r['lead_min'])} | {_num(r['cost_ms_per_step'], '{:.3f}')} |")
+                    f"{_num(r['lead_p10'])} | {_num(r['lead_min'])} | {_num(r.get('visible_lead_median'))} | "
+                    f"{_num((r.get('recall_at_lead') or {}).get('1'))} | {_num(r['cost_ms_per_step'], '{:.3f}')} |")
     return "\n".join(rows) + "\n"
 
 
