@@ -42,6 +42,7 @@ class Common(BaseModel):
         3, description="how many priority levels `priority: levels` cycles through")
     clearance: NonNeg = Field(0.05, description="least free gap between bodies at start, m")
     id_prefix: Annotated[str, Field(min_length=1, max_length=50)] = "r"
+    max_accel: Optional[Len] = Field(None, description="every robot's speed-change limit, m/s^2 (default none)")
 
 
 class Cruise(Common):
@@ -428,6 +429,8 @@ def _robots(lay: Layout, o: Common, rng) -> list[dict]:
                  "radius": float(o.robot_radius), "priority": float(prio[k])}
         if lay.goal is not None:
             robot["goal"] = _pt(lay.goal[k])
+        if o.max_accel is not None:
+            robot["max_accel"] = float(o.max_accel)
         out.append(robot)
     return out
 
