@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from collision_course.sim._lidar_kernel import beam_units, cast
-from conftest import scenario_dict
+from conftest import scenario_dict, write_yaml
 
 
 def _discs(o, d, px, py, r):
@@ -176,7 +176,6 @@ def test_tracked_velocity_converges():
 
 
 def test_lidar_fields_need_model_lidar(tmp_path, cli):
-    from conftest import write_yaml
 
     path = write_yaml(tmp_path, scenario_dict(sensing={"beams": 90}))
     code, _, err = cli("validate", str(path))
@@ -192,7 +191,6 @@ BLIND = {"name": "blind", "seed": 0, "world": {"bounds": [-9, -9, 9, 9], "dt": 0
 
 def test_measure_reports_what_the_corner_hid(tmp_path):
     from collision_course.study.measure import measure, parse_predictors
-    from conftest import write_yaml
     path = write_yaml(tmp_path, BLIND)
     report, _ = measure(path, parse_predictors("cpa"), [3.0, 5.0], sensings=["ideal", "lidar"])
     res = {(r["predictor"], r["horizon"]): r for r in report["results"]}
@@ -217,3 +215,33 @@ def test_blind_corner_and_parked_generators_are_valid():
     doc = dict(BLIND, generate={"kind": "parked"})
     sc = scenario_from_data(doc)
     assert [o.id for o in sc.obstacles] == ["parked"] and sc.obstacles[0].speed == 0.0
+
+
+def test_scan_is_drawn_only_when_asked_and_ends_at_the_returns(tmp_path, cli):
+    from collision_course.render.canvas import RecordingCanvas
+    from collision_course.render.draw import Layers, draw_frame
+    from collision_course.render.scene import Facts, History
+    from collision_course.render.style import Style
+    from collision_course.scenario.loader import scenario_from_data
+    from collision_course.sim.simulation import Simulation
+
+    style = Style()
+    sim = Simulation(scenario_from_data(_lidar_doc()))
+    history = History(Facts.from_sim(sim), style)
+    record = sim.step()
+    history.observe(record)
+    plain, shown = RecordingCanvas(400, 400), RecordingCanvas(400, 400)
+    draw_frame(plain, history.frame(sim, record))
+    frame = history.frame(sim, record, "a")
+    draw_frame(shown, frame, layers=Layers(scan="a"))
+    assert not plain.of_kind("line", style.scan_ray) and not plain.of_kind("circle", style.track)
+    assert len(shown.of_kind("line", style.scan_ray)) == 360            # one ray a beam
+    assert len(shown.of_kind("circle", style.scan_hit)) == int(frame.sensor.hit.sum())
+    assert len(shown.of_kind("circle", style.track)) == 1                # a tracks b
+    np.testing.assert_allclose(frame.sensor.track_pos[0], [9.0, 5.0], atol=0.1)
+    # the option is checked before anything runs
+    path = write_yaml(tmp_path, scenario_dict())
+    code, _, err = cli("run", path, "--out", tmp_path / "o", "--gif", tmp_path / "g.gif", "--show-scan", "a")
+    assert code == 2 and "model: lidar" in err
+    code, _, err = cli("run", path, "--out", tmp_path / "o", "--gif", tmp_path / "g.gif", "--show-scan", "zz")
+    assert code == 2 and "no robot" in err

@@ -85,6 +85,23 @@ def noisy(doc: dict) -> dict:
     return dict(doc, name=doc["name"] + "+noise", sensing=dict(NOISE))
 
 
+LIDAR = {"model": "lidar", "beams": 360, "fov": 360.0, "range": 8.0, "noise": 0.01, "rate": 10.0}
+
+
+def lidar(doc: dict) -> dict:
+    """The family seen through a 360-beam lidar at 10 Hz (sim/lidar.py) instead of ideally."""
+    return dict(doc, name=doc["name"] + "+lidar", sensing=dict(LIDAR))
+
+
+def occlusion_families() -> list[dict]:
+    """Where occlusion matters: the blind corner and the robot behind a parked one."""
+    return [_doc("blind_corner", [-9, -9, 9, 9], 18,
+                 {"kind": "blind_corner", "per_arm": 2, "width": 2.0, "distance": 6.0, "spacing": 1.5,
+                  "speed": 1.0, "robot_radius": 0.25, "max_accel": 2.0}),
+            _doc("parked", [-9, -9, 9, 9], 34,
+                 {"kind": "parked", "distance": 6.0, "speed": 1.0, "robot_radius": 0.25, "max_accel": 2.0})]
+
+
 def parse_seeds(text: str) -> list[int]:
     out: list[int] = []
     for part in text.split(","):
@@ -225,6 +242,8 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="three small families (for tests)")
     ap.add_argument("--no-noise", action="store_true", help="skip the sensing-noise variants")
     ap.add_argument("--noise-only", action="store_true", help="only the sensing-noise variants")
+    ap.add_argument("--lidar", action="store_true", help="also every family seen through a lidar "
+                    "(and the occlusion families: blind corner, parked), in its own table")
     ap.add_argument("--families", default="", help="comma-separated family names to keep (default all)")
     ap.add_argument("--policies", default=",".join(POLICIES))
     ap.add_argument("--jobs", type=int, default=1, help="worker processes (at most 2 on a shared machine)")
@@ -236,11 +255,12 @@ def main(argv=None) -> int:
         return 0
     seeds = parse_seeds(args.seeds)
     policies = [p for p in args.policies.split(",") if p]
-    docs = families(args.quick)
+    docs = families(args.quick) + (occlusion_families() if args.lidar else [])
     if args.families:
         keep = set(args.families.split(","))
         docs = [d for d in docs if d["name"] in keep]
     variants = ([] if args.noise_only else docs) + ([] if args.no_noise else [noisy(d) for d in docs])
+    variants += [lidar(d) for d in docs] if args.lidar else []
     tasks = [(d, p, s) for d in variants for s in seeds for p in policies]
     t0 = time.perf_counter()
     rows = []
@@ -267,6 +287,9 @@ def main(argv=None) -> int:
     if not args.no_noise:
         md += ["", f"### With sensing noise (position {NOISE['position_noise']} m, velocity "
                f"{NOISE['velocity_noise']} m/s)", ""] + table(rows, [n + "+noise" for n in names], seeds)
+    if args.lidar:
+        md += ["", f"### Seen through a lidar ({LIDAR['beams']} beams, {LIDAR['range']:g} m, "
+               f"{LIDAR['rate']:g} Hz, noise {LIDAR['noise']} m)", ""] + table(rows, [n + "+lidar" for n in names], seeds)
     miss = misses(rows)
     md += ["", "### priority_orca runs that missed the goal", ""] + (miss or ["- none"])
     out = Path(args.out)

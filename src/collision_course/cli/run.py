@@ -44,6 +44,7 @@ def add_render_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--every", type=int, default=1, metavar="K", help="draw every K-th control step")
     g.add_argument("--size", default="640x640", metavar="WxH", help="frame size in pixels")
     g.add_argument("--plots", action="store_true", help="also write PNG plots")
+    g.add_argument("--show-scan", metavar="ID", help="draw this robot's lidar scan and tracks (sensing: lidar)")
     g.add_argument("--pairs", metavar="A:B[,C:D]", help="with --plots: pairs for the LOS and distance "
                    "plots (default: pairs that touched, then the most warned)")
 
@@ -112,6 +113,9 @@ def main(args) -> int:
     check_paths(args)
     plot_pairs = parse_pairs(getattr(args, "pairs", None))
     sc = load_with_overrides(args)
+    if getattr(args, "show_scan", None):
+        from ..render.output import check_show_scan
+        check_show_scan(sc, args.show_scan)
     warn_long_run(sc)
     warn_big_outputs(sc, args.trajectory_every)
     listeners = render_listeners(args)

@@ -31,6 +31,7 @@ def add_parser(sub) -> None:
     p.add_argument("--paused", action="store_true", help="start paused")
     p.add_argument("--frames", type=int, metavar="N", help="with --screenshot: steps to take before the picture")
     p.add_argument("--screenshot", metavar="F.png", help="draw headless (no window) and save the picture here")
+    p.add_argument("--show-scan", metavar="ID", help="draw this robot's lidar scan and tracks (live, sensing: lidar)")
     p.set_defaults(func=main)
 
 
@@ -50,21 +51,24 @@ def main(args) -> int:
         raise UserError(f"--screenshot {args.screenshot}: is a directory, expected a file name")
     size = parse_size(args.size or ("640x640" if args.screenshot else "900x900"))
     if source.is_dir():
-        if args.seed is not None or args.predictor or args.avoidance:
-            raise UserError(f"{source}: a recorded run is replayed as it was; --seed, --predictor and "
-                            f"--avoidance apply to a scenario file")
+        if args.seed is not None or args.predictor or args.avoidance or args.show_scan:
+            raise UserError(f"{source}: a recorded run is replayed as it was; --seed, --predictor, "
+                            f"--avoidance and --show-scan apply to a scenario file")
         recording, scenario = Recording(source), None
     else:
         # overrides go into the document before validation, as for `run`, so a bad
         # --predictor is exit 2 before any window
         recording, scenario = None, load_with_overrides(args)
+        from ..render.output import check_show_scan
+        check_show_scan(scenario, args.show_scan)
     if args.screenshot:
-        viewer = Viewer(scenario, size, recording=recording, headless=True)
+        viewer = Viewer(scenario, size, recording=recording, headless=True, show_scan=args.show_scan)
         path = viewer.run_headless(args.frames or 0, args.screenshot)
         print(f"view: saved {path} (step {viewer.step_index})")
         return 0
     with interruptible():       # SIGTERM: exit 143; closing the window: a normal exit 0
-        viewer = Viewer(scenario, size, out_dir=args.out_dir, paused=args.paused, recording=recording)
+        viewer = Viewer(scenario, size, out_dir=args.out_dir, paused=args.paused, recording=recording,
+                        show_scan=args.show_scan)
         print(f"view: {viewer.scenario.name}{' (replay)' if viewer.replay else ''}; press h for the keys",
               flush=True)
         viewer.run()

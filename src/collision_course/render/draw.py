@@ -41,6 +41,7 @@ class Layers:
     hud: bool = True
     legend: bool = True
     velocity: bool = False          # an arrow per robot: where it will be in 1 s
+    scan: str | None = None         # the robot whose lidar scan and tracks are drawn (lidar sensing)
     selected: int | None = None     # highlighted, described, its goal line drawn
     hovered: int | None = None      # always labelled
 
@@ -103,6 +104,7 @@ def draw_frame(canvas: Canvas, frame: Frame, view: View | None = None, layers: L
     if sel is not None and sel < nr:
         draw_goal_line(canvas, frame, sel, px, rad, view, colors, style)
     draw_bodies(canvas, frame, px, rad, colors, style)
+    draw_scan(canvas, frame, view, px, rad, style)
     if layers.velocity:
         draw_velocities(canvas, frame, px, rad, view, style)
     badges = draw_maneuvers(canvas, frame, px, rad, style)
@@ -270,6 +272,33 @@ def draw_bodies(canvas: Canvas, frame: Frame, px: np.ndarray, rad: np.ndarray, c
             canvas.circle(c, r, style.obstacle_edge, 2)
             if r >= 4:
                 canvas.line(c, tips[k], style.obstacle_edge, 1)
+
+
+def draw_scan(canvas: Canvas, frame: Frame, view: View, px: np.ndarray, rad: np.ndarray, style: Style) -> None:
+    """A robot's lidar scan and tracks: beams as faint rays from its rim to where each ended,
+    a dot where a beam came back, and each tracked body as an outlined circle with a tick
+    from its centre to where its tracked velocity takes it in half a second."""
+    s = frame.sensor
+    if s is None:
+        return
+    o = view.to_px(s.origin[None])[0]
+    ends = view.to_px(s.ends)
+    d = ends - o
+    n = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-9)
+    r0 = float(rad[s.robot]) if s.robot < len(rad) else 0.0
+    starts = o + d / n[:, None] * np.minimum(r0, n)[:, None]
+    for a, b in zip(starts.tolist(), ends.tolist()):
+        canvas.line(a, b, style.scan_ray, 1)
+    dot = max(1.5, line_px(canvas) * 1.2)
+    for e in ends[s.hit].tolist():
+        canvas.circle(e, dot, style.scan_hit)
+    if len(s.track_pos):
+        c = view.to_px(s.track_pos)
+        tips = view.to_px(s.track_pos + 0.5 * s.track_vel)
+        radii = np.maximum(s.track_radius * view.scale + 3.0, 4.0)
+        for a, b, r in zip(c.tolist(), tips.tolist(), radii.tolist()):
+            canvas.circle(a, r, style.track, 2)
+            canvas.line(a, b, style.track, 2)
 
 
 def is_light(color) -> bool:

@@ -65,7 +65,7 @@ class FrameListener:
         history = self.history or self._start(sim)
         history.observe(record)
         if record.step % self.every == 0:
-            self._emit(history.frame(sim, record))
+            self._emit(history.frame(sim, record, self.layers.scan))
 
     def _emit(self, frame) -> None:
         if self.view is None:
@@ -121,4 +121,18 @@ def frame_listeners(args) -> list[FrameListener]:
     size = parse_size(args.size)
     if args.mp4 and (size[0] % 2 or size[1] % 2):
         raise UserError(f"--mp4 needs an even width and height, got --size {args.size}")
-    return [FrameListener(writers_factory(args), size, args.every, args.fps)]
+    return [FrameListener(writers_factory(args), size, args.every, args.fps,
+                          Layers(scan=getattr(args, "show_scan", None)))]
+
+
+def check_show_scan(scenario, robot_id: str | None) -> None:
+    """`--show-scan ID` names a robot of a scenario that senses with a lidar."""
+    if robot_id is None:
+        return
+    ids = [r.id for r in scenario.robots]
+    if robot_id not in ids:
+        from ..registry import did_you_mean
+        raise UserError(f"--show-scan {robot_id}: no robot of that id{did_you_mean(robot_id, ids)}")
+    if scenario.sensing.model != "lidar":
+        raise UserError(f"--show-scan {robot_id}: the scenario senses ideally; a scan needs "
+                        f"sensing: {{model: lidar}}")

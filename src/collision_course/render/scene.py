@@ -102,6 +102,35 @@ def scenario_extent(sc, starts, goals, walls, radius: float) -> tuple[float, flo
     return padded_extent(points, bounds, max(1.0, 6 * radius, 0.12 * span))
 
 
+@dataclass(frozen=True)
+class Sensor:
+    """One robot's last lidar scan and its tracks, as `draw_scan` draws them (world units)."""
+
+    robot: int
+    origin: np.ndarray          # (2,) where the scan was taken
+    ends: np.ndarray            # (B, 2) where each beam ended: its return, or its range
+    hit: np.ndarray             # (B,) bool: the beam came back
+    track_pos: np.ndarray       # (K, 2) the bodies the robot tracks, as the picture has them now
+    track_vel: np.ndarray       # (K, 2)
+    track_radius: np.ndarray    # (K,)
+
+
+def sensor_of(sim, robot_id: str | None) -> Sensor | None:
+    """The Sensor of robot `robot_id` in a lidar simulation (None without lidar or scan yet)."""
+    p = getattr(sim, "perception", None)
+    if robot_id is None or p is None or p.scan is None or robot_id not in sim.table.ids[: sim.nr]:
+        return None
+    k = sim.table.ids.index(robot_id)
+    scan = p.scan
+    a, r = scan.angles()[k], scan.ranges[k]
+    hit = np.isfinite(r)
+    reach = np.where(hit, r, scan.max_range)
+    ends = scan.origin[k] + reach[:, None] * np.column_stack((np.cos(a), np.sin(a)))
+    bodies = p.tracked_by(k)
+    return Sensor(k, scan.origin[k].copy(), ends, hit, p.kpos[bodies].copy(), p.kvel[bodies].copy(),
+                  sim.table.radius[bodies].copy())
+
+
 @dataclass
 class Frame:
     """Everything `draw_frame` draws, as arrays indexed like `Facts.ids`."""
@@ -123,6 +152,7 @@ class Frame:
     wall_contacts: int = 0
     trails: np.ndarray | None = None            # (M, N, 2), oldest first
     flashes: list[tuple[float, float, float]] = field(default_factory=list)   # x, y, age 0..1
+    sensor: Sensor | None = None                # one robot's scan and tracks (lidar sensing)
 
 
 class History:
@@ -168,13 +198,14 @@ class History:
         span = self.style.flash_seconds
         return [(x, y, max(0.0, (t - tc) / span)) for tc, x, y in self._recent if t - tc <= span]
 
-    def frame(self, sim, record) -> Frame:
-        """The frame of a step record (the state at the start of that step)."""
+    def frame(self, sim, record, scan: str | None = None) -> Frame:
+        """The frame of a step record (the state at the start of that step); with `scan`, that
+        robot's lidar scan and tracks."""
         fc = record.forecast
         return Frame(self.facts, record.t, record.step, record.pos, record.vel, record.heading,
                      np.asarray(record.flags), record.done, fc.i, fc.j, fc.ttc,
                      sim.predictor_spec.kind, sim.avoidance_spec.kind, self.contacts,
-                     self.wall_contacts, self.trails(record.pos), self.flashes(record.t))
+                     self.wall_contacts, self.trails(record.pos), self.flashes(record.t), sensor_of(sim, scan))
 
     def state_frame(self, sim) -> Frame:
         """The simulation's state now, without a forecast: before the first step, after the last."""

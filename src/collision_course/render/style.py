@@ -87,6 +87,9 @@ class Style:
     contact: Color = (220, 0, 0)
     select: Color = (0, 0, 0)
     unknown_ttc: Color = (170, 170, 170)
+    scan_ray: Color = (205, 222, 240)      # a lidar beam (faint)
+    scan_hit: Color = (20, 90, 200)        # where a beam came back
+    track: Color = (200, 60, 160)          # a robot's track: outline and velocity tick
     trail_seconds: float = 4.0
     flash_seconds: float = 0.6
 

@@ -46,6 +46,7 @@ REPLAY_HELP = [("space", "pause / resume"), ("right  left", "one step forward / 
 COMMON_HELP = [("wheel", "zoom"), ("drag", "pan"), ("f", "fit the world again"),
                ("click", "select a robot (hover shows its id)"), ("l", "LOS lines on / off"),
                ("t", "trails on / off"), ("n", "labels on / off"), ("v", "velocity arrows on / off"),
+               ("o", "lidar scan and tracks of the selected robot"),
                ("g", "start / stop GIF"), ("s", "screenshot"), ("h", "this help"), ("q  esc", "quit")]
 SPEEDS = (0.125, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
 MAX_STEPS_PER_FRAME = 64
@@ -82,7 +83,7 @@ def has_display(env=os.environ, platform: str = sys.platform) -> bool:
 class Viewer:
     def __init__(self, scenario: Scenario | None = None, size=(900, 900), fps: int = 60,
                  out_dir: str | Path = ".", paused: bool = False, recording: Recording | None = None,
-                 headless: bool = False):
+                 headless: bool = False, show_scan: str | None = None):
         self.recording = recording
         if recording is not None:
             self.scenario: Scenario = recording.scenario
@@ -95,7 +96,7 @@ class Viewer:
         self.screen = new_surface(size) if headless else open_window(size, title)
         self.canvas = PygameCanvas(self.screen)
         self.clock = pygame.time.Clock()
-        self.layers = Layers()
+        self.layers = Layers(scan=show_scan)
         self.paused, self.speed, self.show_help = paused, 1.0, False
         self.predictor, self.avoidance = self.scenario.predictor, self.scenario.avoidance
         self.recorder: tuple[GifWriter, Any, float] | None = None    # writer, surface, last frame time
@@ -277,12 +278,26 @@ class Viewer:
         actions: dict[int, Callable[[], object]] = {pygame.K_l: lambda: setattr(self.layers, "los", not self.layers.los),
                    pygame.K_t: lambda: setattr(self.layers, "trails", not self.layers.trails),
                    pygame.K_v: lambda: setattr(self.layers, "velocity", not self.layers.velocity),
+                   pygame.K_o: self.toggle_scan,
                    pygame.K_n: self.toggle_labels, pygame.K_p: self.cycle_predictor,
                    pygame.K_a: self.cycle_avoidance, pygame.K_g: self.toggle_recording,
                    pygame.K_s: self.screenshot, pygame.K_f: self.fit,
                    pygame.K_h: lambda: setattr(self, "show_help", not self.show_help)}
         if k in actions:
             actions[k]()
+
+    def toggle_scan(self) -> None:
+        """o: the selected robot's lidar scan and tracks (robot 0 if none is selected), or off."""
+        if self.layers.scan is not None:
+            self.layers.scan = None
+            return
+        if self.replay or getattr(self.sim, "perception", None) is None:
+            self.say("no scan: the scenario senses ideally (sensing: {model: lidar} has one)")
+            return
+        facts = self.current_frame().facts
+        k = self.layers.selected if self.layers.selected is not None and self.layers.selected < facts.n_robots else 0
+        self.layers.scan = facts.ids[k]
+        self.say(f"scan of {facts.ids[k]}")
 
     def toggle_labels(self) -> None:
         nr = self.current_frame().facts.n_robots
@@ -408,7 +423,7 @@ class Viewer:
             return self.rec.frame(self.index)
         if self.last is None:
             return self.history.state_frame(self.sim)
-        return self.history.frame(self.sim, self.last)
+        return self.history.frame(self.sim, self.last, self.layers.scan)
 
     def _ensure_view(self) -> View:
         if self.view is None:
