@@ -245,3 +245,38 @@ def test_scan_is_drawn_only_when_asked_and_ends_at_the_returns(tmp_path, cli):
     assert code == 2 and "model: lidar" in err
     code, _, err = cli("run", path, "--out", tmp_path / "o", "--gif", tmp_path / "g.gif", "--show-scan", "zz")
     assert code == 2 and "no robot" in err
+
+
+def test_scan_observation_in_the_learning_environments():
+    import warnings
+
+    import gymnasium as gym
+    from gymnasium.utils.env_checker import check_env
+    from pettingzoo.test import parallel_api_test
+
+    import collision_course.envs  # noqa: F401  (registers CollisionCourse-v0)
+    from collision_course.envs.gym_env import CollisionCourseEnv
+    from collision_course.envs.pettingzoo_env import CollisionCourseParallelEnv
+    from collision_course.scenario.loader import scenario_from_data
+
+    sc = scenario_from_data(_lidar_doc(beams=90))
+    env = CollisionCourseEnv(sc, observation="scan")
+    assert env.observation_space.shape == (3 + 90,)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        made = gym.make("CollisionCourse-v0", scenario=sc, observation="scan", render_mode="rgb_array")
+        check_env(made.unwrapped, skip_render_check=False)
+    obs, _ = env.reset(seed=3)
+    # beam 0 points along the ego's heading (east): b, 8 m ahead, radius 0.3, is 7.7 m away
+    assert obs[3] == pytest.approx(7.7, abs=0.05)
+    assert (obs[3:] <= 8.0).all() and (obs[3:] > 0).all()
+    again, _ = CollisionCourseEnv(sc, observation="scan").reset(seed=3)
+    assert np.array_equal(obs, again)
+    penv = CollisionCourseParallelEnv(sc, observation="scan")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UserWarning)
+        parallel_api_test(penv, num_cycles=20)
+    pobs, _ = penv.reset(seed=3)
+    np.testing.assert_array_equal(pobs["a"], obs)
+    with pytest.raises(ValueError, match="observation"):
+        CollisionCourseEnv(sc, observation="pixels")

@@ -76,6 +76,7 @@ from ..scenario import read_yaml, scenario_from_data
 from ..scenario.schema import Scenario
 from ..sim.simulation import Listener, Simulation, StepRecord, build_plugin
 from ..sim.types import BuildContext, Command, Context
+from .scan import ScanObserver, check_observation
 
 if TYPE_CHECKING:                  # drawing is imported on first render: pygame is heavy
     from ..render.pygame_canvas import PygameCanvas
@@ -123,9 +124,11 @@ class CollisionCourseEnv(gym.Env):
                  render_mode: str | None = None, *, progress_weight: float = 1.0,
                  contact_penalty: float = 1.0, time_penalty: float = 0.01, goal_reward: float = 0.0,
                  turn_rate: float = 180.0, render_size: tuple[int, int] = (480, 480),
-                 listeners: Sequence[Listener] = ()):
-        """`listeners` are handed to every episode's Simulation (each sees all StepRecords)."""
+                 listeners: Sequence[Listener] = (), observation: str = "state"):
+        """`listeners` are handed to every episode's Simulation (each sees all StepRecords);
+        `observation: scan` observes the ego's lidar ranges instead of its neighbours (scan.py)."""
         self._listeners = tuple(listeners)
+        self.observation = check_observation(observation)
         if isinstance(scenario, Scenario):
             self._data, self._src, self._node, base = None, "<scenario>", None, scenario
         else:
@@ -179,6 +182,8 @@ class CollisionCourseEnv(gym.Env):
         vmax = 4.0 * max([r.top_speed for r in sc.robots] + [o.speed for o in sc.obstacles])
         rmax = 2.0 * max(b.radius for b in sc.bodies())
         head = [span, span, vmax]
+        if self.observation == "scan":
+            return ScanObserver.space(sc, head)
         row = [1.0, span, span, vmax, vmax, rmax]
         high = np.array(head + row * self.k, np.float32)
         low = -high
@@ -224,6 +229,7 @@ class CollisionCourseEnv(gym.Env):
         self._turn_rate = math.radians(robot.max_turn_rate if robot.max_turn_rate is not None
                                        else self._default_turn_rate)
         self._range = sc.sensing.range
+        self._scanner = ScanObserver(sc, sim.table.radius, sim.nr) if self.observation == "scan" else None
         self.episode_seed = episode_seed
         self._contacts = 0
         self._done = False
@@ -329,6 +335,9 @@ class CollisionCourseEnv(gym.Env):
         e, sim = self.ego_index, self._running
         c, s = math.cos(sim.heading[e]), math.sin(sim.heading[e])
         rot = np.array([[c, s], [-s, c]])                     # world -> ego frame
+        if self._scanner is not None:
+            ranges = self._scanner.ranges(sim.t, pos, sim.heading, np.array([e]))[0]
+            return self._clip(np.concatenate(([*(rot @ (self._goal - pos[e])), math.hypot(*vel[e])], ranges)))
         out = np.zeros(HEAD + ROW * self.k, np.float32)
         out[0:2] = rot @ (self._goal - pos[e])
         out[2] = math.hypot(*vel[e])

@@ -57,6 +57,7 @@ from ..scenario import read_yaml, scenario_from_data
 from ..scenario.schema import PluginSpec, Scenario
 from ..sim.simulation import Listener, Simulation, build_plugin
 from ..sim.types import BuildContext, Command
+from .scan import ScanObserver, check_observation
 
 ROW = 6                         # present, dx, dy, dvx, dvy, radius_sum
 HEAD = 3                        # goal dx, goal dy, speed
@@ -83,7 +84,8 @@ class CollisionCourseParallelEnv(ParallelEnv):
     def __init__(self, scenario: Scenario | str | Path, neighbours: int = 6, *,
                  progress_weight: float = 1.0, contact_penalty: float = 1.0,
                  time_penalty: float = 0.01, goal_reward: float = 0.0, turn_rate: float = 180.0,
-                 max_cycles: int | None = None, listeners: Sequence[Listener] = ()):
+                 max_cycles: int | None = None, listeners: Sequence[Listener] = (), observation: str = "state"):
+        self.observation = check_observation(observation)   # scan: each robot's lidar ranges (scan.py)
         if isinstance(scenario, Scenario):
             self._data, self._src, self._node, base = None, "<scenario>", None, scenario
         else:
@@ -124,6 +126,8 @@ class CollisionCourseParallelEnv(ParallelEnv):
         span = math.hypot(xmax - xmin, ymax - ymin)
         vmax = 4.0 * max([r.top_speed for r in sc.robots] + [o.speed for o in sc.obstacles])
         rmax = 2.0 * max(b.radius for b in sc.bodies())
+        if self.observation == "scan":
+            return ScanObserver.space(sc, [span, span, vmax])
         high = np.array([span, span, vmax] + [1.0, span, span, vmax, vmax, rmax] * self.k, np.float32)
         low = -high
         low[2] = 0.0
@@ -167,6 +171,7 @@ class CollisionCourseParallelEnv(ParallelEnv):
         self._has_goal = np.array([r.goal is not None for r in sc.robots])
         self._goal = np.array([r.goal if r.goal is not None else r.position for r in sc.robots], float)
         self._range = sc.sensing.range
+        self._scanner = ScanObserver(sc, tab.radius, n) if self.observation == "scan" else None
         self._radius = np.asarray(tab.radius, float)
         self._id_index = {i: k for k, i in enumerate(tab.ids)}
         self._active = np.ones(n, bool)
@@ -275,11 +280,13 @@ class CollisionCourseParallelEnv(ParallelEnv):
             ss = s.reshape((n,) + (1,) * (v.ndim - 2))
             return np.stack((cc * v[..., 0] + ss * v[..., 1], -ss * v[..., 0] + cc * v[..., 1]), -1)
 
-        out = np.zeros((n, HEAD + ROW * k))
+        out = np.zeros((n, HEAD + (self._scanner.beams if self._scanner is not None else ROW * k)))
         out[:, 0:2] = to_own((self._goal - pos[:n]) * self._has_goal[:, None])
         out[:, 2] = np.hypot(vel[:n, 0], vel[:n, 1])
         m = len(pos)
-        if k and m > 1:
+        if self._scanner is not None:
+            out[:, HEAD:] = self._scanner.ranges(self._live.t, pos, self._live.heading, np.arange(n))
+        elif k and m > 1:
             rel = pos[None, :, :] - pos[:n, None, :]                   # (n, m, 2)
             rvel = vel[None, :, :] - vel[:n, None, :]
             centre = np.hypot(rel[..., 0], rel[..., 1])

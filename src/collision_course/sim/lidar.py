@@ -100,14 +100,15 @@ class Lidar:
         # never finer than the bodies
         self.cell = max(self.max_range / 4.0, 2.0 * float(self.radius.max(initial=0.1)), 1e-3)
 
-    def scan(self, t: float, pos: np.ndarray, heading: np.ndarray) -> Scan:
+    def scan(self, t: float, pos: np.ndarray, heading: np.ndarray, robots: np.ndarray | None = None) -> Scan:
+        """Every robot's scan (or those of `robots`, indices), from the bodies at `pos`."""
         from ._lidar_kernel import cast
         c = np.ascontiguousarray
-        nr = self.n_robots
+        who = np.arange(self.n_robots, dtype=np.int64) if robots is None else np.asarray(robots, np.int64)
         pos = c(pos, np.float64)
-        origin = pos[:nr].copy()
-        head = c(heading[:nr], np.float64)
-        ranges, hits, maps = cast(c(origin[:, 0]), c(origin[:, 1]), head, np.arange(nr, dtype=np.int64),
+        origin = pos[who].copy()
+        head = c(np.asarray(heading, np.float64)[who])
+        ranges, hits, maps = cast(c(origin[:, 0]), c(origin[:, 1]), head, who,
                                   self.beams, self.fov, self.max_range, c(pos[:, 0]), c(pos[:, 1]), self.radius,
                                   c(self.walls.a, np.float64).reshape(-1, 2), c(self.walls.b, np.float64).reshape(-1, 2),
                                   c(self.walls.radius, np.float64), self.cell)
