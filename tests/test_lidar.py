@@ -93,8 +93,13 @@ def test_ranges_equal_the_exact_first_hit(seed, n, walls, B, fov, max_range):
     assert ((hits == -1) == np.isinf(got)).all()
     walls_only = oracle(np.column_stack((cx[:nr], cy[:nr])), heading, np.arange(nr), B, math.radians(fov),
                         max_range, np.empty(0), np.empty(0), np.empty(0), a, b, ra)
-    assert np.array_equal(np.isinf(maps), np.isinf(walls_only))
-    np.testing.assert_allclose(maps[np.isfinite(maps)], walls_only[np.isfinite(walls_only)], rtol=1e-9, atol=1e-9)
+    # the map's range: the walls-only first hit wherever no body stands in front of it
+    front = np.isfinite(walls_only) & (walls_only < want - 1e-9)
+    wall_first = np.isfinite(walls_only) & ~front & (np.abs(walls_only - want) <= 1e-9)
+    np.testing.assert_allclose(maps[wall_first], walls_only[wall_first], rtol=1e-9, atol=1e-9)
+    assert not front.any()                                  # the first hit is never behind a wall hit
+    hidden = np.isfinite(want) & ~wall_first
+    assert (maps[hidden] > got[hidden] - 1e-9).all()        # behind a body: inf or beyond it
 
 
 def test_beam_geometry():

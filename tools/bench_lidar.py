@@ -14,6 +14,7 @@ ideal sensing, interleaved block by block, and compares the medians.
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import time
@@ -33,44 +34,48 @@ def lidar_world(n: int, beams: int, rate: float = 10.0, **kw) -> dict:
     return doc
 
 
-def time_scan(n: int, beams: int, repeats: int) -> tuple[float, float]:
-    """(cast ms, perceive ms): medians over `repeats` scans of the world's start state."""
+def timed(fn) -> tuple[float, float]:
+    """(wall s, this process's CPU s) of one call: on a machine others load, the CPU time is
+    what the code costs; the wall time is what it took with the cores shared."""
+    w0, c0 = time.perf_counter(), time.process_time()
+    fn()
+    return time.perf_counter() - w0, time.process_time() - c0
+
+
+def medians(samples: list[tuple[float, float]], per: float = 1.0) -> tuple[float, float]:
+    return (1e3 * statistics.median(s[0] for s in samples) / per, 1e3 * statistics.median(s[1] for s in samples) / per)
+
+
+def time_scan(n: int, beams: int, repeats: int) -> tuple[tuple[float, float], tuple[float, float]]:
+    """((cast wall, cpu) ms, (scan step wall, cpu) ms): medians over scans of the world after
+    a few steps (tracks established)."""
     sim = Simulation(scenario_from_data(lidar_world(n, beams)))
-    pos, vel = sim.world.state()
-    lidar = sim.perception.lidar
-    lidar.scan(0.0, pos, sim.heading)                 # compile / load
-    cast = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        lidar.scan(0.0, pos, sim.heading)
-        cast.append(time.perf_counter() - t0)
-    perceive = []
-    for k in range(repeats):
-        p = sim.perception
-        t0 = time.perf_counter()
-        p._scan_step(0.1 * (k + 1), pos, sim.heading, 1.5)
-        perceive.append(time.perf_counter() - t0)
-    return 1e3 * statistics.median(cast), 1e3 * statistics.median(perceive)
+    sim.run(steps=4)                                   # compile, load, start the tracks
+    pos, _ = sim.world.state()
+    lidar, p = sim.perception.lidar, sim.perception
+    cast = [timed(lambda: lidar.scan(0.0, pos, sim.heading)) for _ in range(repeats)]
+    step = [timed(lambda k=k: p._scan_step(sim.t + 0.1 * (k + 1), pos, sim.heading, 1.5)) for k in range(repeats)]
+    return medians(cast), medians(step)
 
 
-def time_runs(n: int, blocks: int, steps: int) -> tuple[float, float]:
-    """(lidar ms, ideal ms) a step of the whole run (cpa + priority_orca), interleaved blocks."""
+def time_runs(n: int, blocks: int, steps: int) -> dict[str, tuple[float, float]]:
+    """(wall, cpu) ms a step of the whole run (cpa + priority_orca), lidar and ideal, interleaved."""
     sims = {"lidar": Simulation(scenario_from_data(lidar_world(n, 180, avoidance="priority_orca"))),
             "ideal": Simulation(scenario_from_data(bench.world_data(n, "dense", avoidance="priority_orca")))}
     for s in sims.values():
         s.run(steps=4)                                 # compile / warm caches
-    out: dict[str, list[float]] = {k: [] for k in sims}
+    out: dict[str, list[tuple[float, float]]] = {k: [] for k in sims}
     for _ in range(blocks):
         for k, s in sims.items():
-            t0 = time.perf_counter()
-            s.run(steps=steps)
-            out[k].append((time.perf_counter() - t0) / steps)
-    return 1e3 * statistics.median(out["lidar"]), 1e3 * statistics.median(out["ideal"])
+            out[k].append(timed(lambda s=s: s.run(steps=steps)))
+    return {k: medians(v, steps) for k, v in out.items()}
 
 
-def verdict(name: str, got: float, target: float, unit: str) -> str:
-    ok = "meets" if got <= target else "MISSES"
-    return f"  {name}: {got:.2f} {unit} / {target:g} {unit} -> {got / target:.2f} of the target ({ok})"
+def verdict(name: str, got: tuple[float, float], target: float, unit: str) -> str:
+    wall, cpu = got
+    ok = "meets" if cpu <= target else "MISSES"
+    return (f"  {name}: {cpu:.2f} {unit} CPU / {target:g} {unit} -> {cpu / target:.2f} of the target ({ok}); "
+            f"wall {wall:.2f} {unit}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -84,17 +89,20 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def lines(big: int, small: int, repeats: int, quick: bool) -> str:
-    out = ["Lidar (dense crowd; medians; measured / target):"]
+def lines(big: int = 1000, small: int = 100, repeats: int = 15, quick: bool = False) -> str:
+    out = ["Lidar (dense crowd; medians; measured / target, judged on this process's CPU time, "
+           f"wall time beside it; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores):"]
     c1, p1 = time_scan(big, 180, repeats)
     out.append(verdict(f"scan {big:,} robots x 180 beams", c1, 20.0, "ms"))
-    out.append(f"    with detection, association and tracking: {p1:.2f} ms a scan step")
+    out.append(f"    a scan step with detection, association and tracking: {p1[1]:.2f} ms CPU, {p1[0]:.2f} ms wall")
     c2, p2 = time_scan(small, 360, repeats)
     out.append(verdict(f"scan {small:,} robots x 360 beams", c2, 3.0, "ms"))
-    out.append(f"    with detection, association and tracking: {p2:.2f} ms a scan step")
-    lid, ideal = time_runs(big, 3 if quick else 5, 4 if quick else 20)
-    out.append(verdict(f"whole run N={big:,} dense, lidar 10 Hz / ideal (cpa + priority_orca)", lid / ideal, 2.0, "x"))
-    out.append(f"    {lid:.1f} ms vs {ideal:.1f} ms a step")
+    out.append(f"    a scan step with detection, association and tracking: {p2[1]:.2f} ms CPU, {p2[0]:.2f} ms wall")
+    r = time_runs(big, 3 if quick else 5, 4 if quick else 20)
+    ratio = (r["lidar"][0] / r["ideal"][0], r["lidar"][1] / r["ideal"][1])
+    out.append(verdict(f"whole run N={big:,} dense, lidar 10 Hz / ideal (cpa + priority_orca)", ratio, 2.0, "x"))
+    out.append(f"    lidar {r['lidar'][1]:.1f} ms CPU ({r['lidar'][0]:.1f} wall) vs ideal {r['ideal'][1]:.1f} ms CPU "
+               f"({r['ideal'][0]:.1f} wall) a step")
     return "\n".join(out)
 
 

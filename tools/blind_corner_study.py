@@ -43,7 +43,10 @@ LIDAR = {"model": "lidar", "beams": 360, "fov": 360.0, "range": 8.0, "noise": 0.
 def run(d: dict):
     from collision_course.scenario import scenario_from_data
     from collision_course.sim.simulation import Simulation
-    return Simulation(scenario_from_data(d)).run()
+    sim = Simulation(scenario_from_data(d))
+    if sim.perception is not None:
+        sim.perception.record_visibility = True
+    return sim.run()
 
 
 def contacts(sim) -> int:

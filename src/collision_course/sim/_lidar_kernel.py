@@ -145,7 +145,7 @@ def _cover(ranges, hits, maps, row, code, ox, oy, cb, sb, ch, sh, centre, half, 
             k_hi = min(B - 1, int(math.ceil((rel + half) / step)) + 1)
         for kk in range(k_lo, k_hi + 1):
             k = kk % B
-            if ranges[row, k] <= near and (shape == 0 or maps[row, k] <= near):
+            if ranges[row, k] <= near:
                 continue            # already a return nearer than any point of this shape
             # beam direction: heading rotation (ch, sh) applied to the beam's unit (cb, sb)
             c = ch * cb[k] - sh * sb[k]
@@ -163,11 +163,14 @@ def _cover(ranges, hits, maps, row, code, ox, oy, cb, sb, ch, sh, centre, half, 
 
 @njit(cache=True)
 def cast(ox, oy, heading, self_index, B, fov, max_range, cx, cy, cr, seg_a, seg_b, seg_r, cell):
-    """Ranges (R, B), hit codes (R, B) and the map's own ranges (R, B: walls only) for robots at (ox, oy) with headings (rad).
+    """Ranges (R, B), hit codes (R, B) and the map's ranges (R, B) for robots at (ox, oy) with headings (rad).
 
     Beam k points at heading + k 2pi/B for a full circle (fov >= 2pi), else at
     heading - fov/2 + k fov/(B-1) (B = 1: the heading). `self_index[r]` is the robot's own
     body, which its beams never hit. Beyond `max_range` a beam has no return (inf, -1).
+    The map's range of a beam is its first hit on the walls alone where no body stands in
+    front of that hit, and inf where one does (bodies are cast first, and a wall behind a
+    nearer return is never tested): all that telling wall returns from objects needs.
     """
     R = len(ox)
     full = fov >= TWO_PI - 1e-12
@@ -327,7 +330,8 @@ def _fit_circle(px, py, m, ox, oy, step, noise, out, q):
     ok = m >= 3
     a00 = a01 = a02 = a11 = a12 = a22 = 0.0
     if ok:
-        for _ in range(8):
+        # few points: little to refine beyond the start; many: up to 8 steps
+        for _ in range(3 if m <= 4 else 8):
             a00 = a01 = a02 = a11 = a12 = a22 = 0.0
             g0 = g1 = g2 = 0.0
             for k in range(m):
@@ -363,7 +367,7 @@ def _fit_circle(px, py, m, ox, oy, step, noise, out, q):
             cx += d0
             cy += d1
             rho += d2
-            if abs(d0) + abs(d1) + abs(d2) < 1e-9:
+            if abs(d0) + abs(d1) + abs(d2) < 1e-7:
                 break
         dc = math.sqrt((cx - ox) ** 2 + (cy - oy) ** 2)
         if not (0.0 < rho < 4.0 * rho0 + 0.5) or dc < rmin or not math.isfinite(cx + cy + rho):
@@ -475,20 +479,23 @@ def associate(det_robot, det_xy, det_sigma, keys, n, pred_xy, pred_sigma, gate_s
     Detections are sorted by robot; `keys` (sorted r * n + b) are the (robot, body) tracks,
     each body predicted at pred_xy with std pred_sigma. A (detection, track) pair is a
     candidate within max(gate_min, gate_sigmas * sqrt(var sum)), at most gate_max; per robot
-    the closest candidates are taken first, each detection and each track once. The bodies
-    near a detection come from a uniform grid of the predictions (cell gate_max), and whether
-    the robot tracks one is a binary search in its slice of `keys`. Returns the body of each
-    detection (-1: unmatched).
+    the closest candidates are taken first, each detection and each track once. A robot has
+    a few dozen tracks and detections, so its candidates come from one tight double loop over
+    its own tracks, gathered first. Returns the body of each detection (-1: unmatched).
     """
     M = len(det_robot)
     out = np.full(M, -1, np.int64)
     if M == 0 or len(keys) == 0:
         return out
-    start_c, items, x0, y0, nx, ny, cs = build_grid(pred_xy[:, 0].copy(), pred_xy[:, 1].copy(), gate_max)
+    cap = 64
+    cand_d = np.empty(cap)
+    cand_a = np.empty(cap, np.int64)
+    cand_t = np.empty(cap, np.int64)
+    tx = np.empty(cap)
+    ty = np.empty(cap)
+    ts = np.empty(cap)
+    g2max = gate_max * gate_max
     q = 0
-    cand_d = np.empty(64)
-    cand_a = np.empty(64, np.int64)
-    cand_b = np.empty(64, np.int64)
     while q < M:
         r = det_robot[q]
         e = q
@@ -496,46 +503,49 @@ def associate(det_robot, det_xy, det_sigma, keys, n, pred_xy, pred_sigma, gate_s
             e += 1
         lo = np.searchsorted(keys, r * n)
         hi = np.searchsorted(keys, (r + 1) * n)
-        if hi > lo:
+        nt = hi - lo
+        if nt > 0:
+            if nt > len(tx):
+                tx = np.empty(2 * nt)
+                ty = np.empty(2 * nt)
+                ts = np.empty(2 * nt)
+            for u in range(nt):
+                b = keys[lo + u] - r * n
+                tx[u] = pred_xy[b, 0]
+                ty[u] = pred_xy[b, 1]
+                ts[u] = pred_sigma[b] ** 2
             c = 0
             for a in range(q, e):
-                gx = int(math.floor((det_xy[a, 0] - x0) / cs))
-                gy = int(math.floor((det_xy[a, 1] - y0) / cs))
-                for ix in range(max(gx - 1, 0), min(gx + 2, nx)):
-                    for iy in range(max(gy - 1, 0), min(gy + 2, ny)):
-                        cell = ix * ny + iy
-                        for u in range(start_c[cell], start_c[cell + 1]):
-                            b = items[u]
-                            dx = det_xy[a, 0] - pred_xy[b, 0]
-                            dy = det_xy[a, 1] - pred_xy[b, 1]
-                            d = math.sqrt(dx * dx + dy * dy)
-                            g = min(gate_max, max(gate_min, gate_sigmas * math.sqrt(det_sigma[a] ** 2
-                                                                                     + pred_sigma[b] ** 2)))
-                            if d > g:
-                                continue
-                            k = lo + np.searchsorted(keys[lo:hi], r * n + b)
-                            if k >= hi or keys[k] != r * n + b:
-                                continue
-                            if c == len(cand_d):
-                                cand_d = np.concatenate((cand_d, np.empty(c)))
-                                cand_a = np.concatenate((cand_a, np.empty(c, np.int64)))
-                                cand_b = np.concatenate((cand_b, np.empty(c, np.int64)))
-                            cand_d[c] = d
-                            cand_a[c] = a
-                            cand_b[c] = b
-                            c += 1
+                ax = det_xy[a, 0]
+                ay = det_xy[a, 1]
+                s2 = det_sigma[a] ** 2
+                for u in range(nt):
+                    dx = ax - tx[u]
+                    dy = ay - ty[u]
+                    d2 = dx * dx + dy * dy
+                    if d2 > g2max:
+                        continue
+                    g = max(gate_min, gate_sigmas * math.sqrt(s2 + ts[u]))
+                    if d2 > g * g:
+                        continue
+                    if c == len(cand_d):
+                        cand_d = np.concatenate((cand_d, np.empty(c)))
+                        cand_a = np.concatenate((cand_a, np.empty(c, np.int64)))
+                        cand_t = np.concatenate((cand_t, np.empty(c, np.int64)))
+                    cand_d[c] = d2
+                    cand_a[c] = a
+                    cand_t[c] = u
+                    c += 1
             if c > 0:
                 order = np.argsort(cand_d[:c], kind="mergesort")
-                taken = np.zeros(hi - lo, np.bool_)
+                taken = np.zeros(nt, np.bool_)
                 for o in order:
                     a = cand_a[o]
-                    if out[a] >= 0:
+                    u = cand_t[o]
+                    if out[a] >= 0 or taken[u]:
                         continue
-                    slot = np.searchsorted(keys[lo:hi], r * n + cand_b[o])
-                    if taken[slot]:
-                        continue
-                    taken[slot] = True
-                    out[a] = cand_b[o]
+                    taken[u] = True
+                    out[a] = keys[lo + u] - r * n
         q = e
     return out
 
@@ -561,3 +571,39 @@ def hit_keys(hits, n):
                     w += 1
             q = w
     return out[:q].copy()
+
+
+@njit(cache=True)
+def settle(robot, body, sigma, n):
+    """One detection per (robot, body): where a robot's scan claims a body twice (a cluster
+    split by an occluder), the sharper detection keeps it and the others are dropped (-1).
+    Returns the settled bodies and the sorted distinct keys robot * n + body that remain.
+    Detections are sorted by robot."""
+    M = len(robot)
+    out = body.copy()
+    keys = np.empty(M, np.int64)
+    q = 0
+    a = 0
+    while a < M:
+        r = robot[a]
+        e = a
+        while e < M and robot[e] == r:
+            e += 1
+        for u in range(a, e):
+            if out[u] < 0:
+                continue
+            for w in range(u + 1, e):
+                if out[w] == out[u]:
+                    if sigma[w] < sigma[u]:
+                        out[u] = -1
+                        break
+                    out[w] = -1
+        s = q
+        for u in range(a, e):
+            if out[u] >= 0:
+                keys[q] = r * n + out[u]
+                q += 1
+        if q - s > 1:
+            keys[s:q] = np.sort(keys[s:q])
+        a = e
+    return out, keys[:q].copy()

@@ -41,7 +41,7 @@ from .walls import Walls
 
 GATE_SIGMAS = 3.0
 GATE_MIN = 0.3          # m: a track is never gated tighter than this
-GATE_MAX = 2.0          # m: nor wider (a detection farther off is recognised afresh)
+GATE_MAX = 1.0          # m: nor wider (a detection farther off is recognised afresh)
 ID_REACH = 1.0          # m beyond the fitted radius within which a new detection is recognised
 
 
@@ -54,7 +54,7 @@ class Scan:
     heading: np.ndarray         # (R,) rad
     ranges: np.ndarray          # (R, B) m, noisy
     hits: np.ndarray            # (R, B) body index, -1 none, -2 - s wall segment s (ground truth)
-    map_ranges: np.ndarray      # (R, B) m, the walls alone (what the map predicts)
+    map_ranges: np.ndarray      # (R, B) m, the walls alone (what the map predicts; inf behind a body)
     fov: float                  # rad
     max_range: float
 
@@ -154,6 +154,7 @@ class Perception:
         self.scan: Scan | None = None
         self.detections: Detections | None = None
         self.scans = 0
+        self.record_visibility = False     # first_visible kept only when asked (measure): it costs
 
     @classmethod
     def for_scenario(cls, scenario, table, settings: dict | None = None) -> Perception:
@@ -248,12 +249,12 @@ class Perception:
 
     # --- one scan ------------------------------------------------------------------------
     def _scan_step(self, t: float, true_pos: np.ndarray, heading: np.ndarray, top_speed: float) -> None:
-        from ._lidar_kernel import associate, detect, hit_keys
+        from ._lidar_kernel import associate, detect, hit_keys, settle
         scan = self.lidar.scan(t, true_pos, heading)
         self.scan, self.scans = scan, self.scans + 1
         n = self.n
-        # ground truth of visibility (for measure): which bodies each robot's beams touched
-        keys = hit_keys(scan.hits, n)
+        # ground truth of visibility (measure asks for it): which bodies each robot's beams touched
+        keys = hit_keys(scan.hits, n) if self.record_visibility else np.empty(0, np.int64)
         fresh = keys[~member(keys, self.seen_keys)]
         if len(fresh):
             keys = np.concatenate((self.seen_keys, fresh))
@@ -272,19 +273,12 @@ class Perception:
         if len(free):
             body[free] = self._recognise(robot[free], centre[free], fit[free, 2], true_pos)
         # a body claimed twice by one robot (a split cluster): the sharper detection keeps it
-        keep = body >= 0
-        if keep.any():
-            idx = np.flatnonzero(keep)
-            key = robot[idx] * n + body[idx]
-            order = np.lexsort((sigma[idx], key))
-            first_of = np.r_[True, key[order][1:] != key[order][:-1]]
-            drop = idx[order[~first_of]]
-            body[drop] = -1
+        body, claimed = settle(robot, body, c(sigma), n)
         self.detections = Detections(robot, centre.copy(), fit[:, 2].copy(), sigma.copy(), fit[:, 4].copy(),
                                      npts, body.copy())
         ok = body >= 0
-        r_ok, b_ok = robot[ok], body[ok]
-        self._touch(np.unique(r_ok * n + b_ok), t)
+        b_ok = body[ok]
+        self._touch(claimed, t)
         # fuse all robots' detections of a body: inverse-variance mean
         w = 1.0 / np.maximum(sigma[ok], 1e-6) ** 2
         W = np.bincount(b_ok, w, n)
@@ -324,7 +318,8 @@ class Perception:
         return self.keys[lo:hi] % self.n
 
     def first_visible(self, robot: int, body: int) -> float:
-        """When a beam of the robot first hit the body (inf: never so far)."""
+        """When a beam of the robot first hit the body (inf: never so far); kept only while
+        `record_visibility` is set."""
         key = robot * self.n + body
         k = int(np.searchsorted(self.seen_keys, key))
         return float(self.seen_first[k]) if k < len(self.seen_keys) and self.seen_keys[k] == key else math.inf

@@ -194,6 +194,7 @@ class FanOut:
         if ctx is not None and any(w.sensing == "lidar" for w in watchers):
             from ..sim.lidar import Perception
             self.perception = Perception.for_scenario(ctx.scenario, ctx.table, lidar_settings)
+            self.perception.record_visibility = True
         if ctx is not None:
             s = ctx.scenario.sensing
             self.ideal_view = RangeVisibility(ctx.table.n, ctx.table.n_robots, s.range)
@@ -266,6 +267,8 @@ def run_seed(data: dict, src: str, seed: int, entries: list[Entry], horizons: li
     contacts = ContactTracker(table.ids, table.n_robots)
     sim = Simulation(sc, predictor=fan_out, policy=PluginSpec(kind="none"),
                      listeners=[ContactListener(contacts)], keep_events=False)
+    if sim.perception is not None:
+        sim.perception.record_visibility = True      # the scenario's own lidar: when each saw each
     try:
         sim.run(freeze_gc=freeze_gc)
     except PluginError as exc:
