@@ -507,7 +507,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--target-n", type=int, default=None, help="N of the dense targets (default 1,000)")
     ap.add_argument("--no-targets", action="store_true", help="the table only")
     ap.add_argument("--json", metavar="FILE", help="also write every number measured to FILE")
+    ap.add_argument("--lidar", action="store_true", help="only the lidar targets (tools/bench_lidar.py)")
     args = ap.parse_args(argv)
+    if args.lidar:
+        import bench_lidar
+        print(bench_lidar.lines(*((200, 30, 3, True) if args.quick else ())))
+        return 0
     bad = [d for d in args.density if d not in DENSITIES]
     if bad:
         ap.error(f"--density: unknown {', '.join(bad)}; expected sparse and/or dense")
