@@ -302,9 +302,10 @@ class BlindCorner(Generator, name="blind_corner"):
         east = np.column_stack((c[0] - along_e, np.full(o.per_arm, c[1])))
         north = np.column_stack((np.full(o.per_arm, c[0]), c[1] - along_n))
         pos = np.vstack([east, north])
-        far = max(xmax - c[0], ymax - c[1]) - o.robot_radius - 0.1
-        goal = np.vstack([np.column_stack((np.full(o.per_arm, c[0] + far), east[:, 1])),
-                          np.column_stack((north[:, 0], np.full(o.per_arm, c[1] + far)))])
+        # goals beyond the junction, in file as the robots started (the leader farthest)
+        far_x = xmax - o.robot_radius - 0.1 - o.spacing * k
+        far_y = ymax - o.robot_radius - 0.1 - o.spacing * k
+        goal = np.vstack([np.column_stack((far_x, east[:, 1])), np.column_stack((north[:, 0], far_y))])
         heading = np.repeat([0.0, 90.0], o.per_arm)
         block = [[xmin, ymin], [c[0] - h, ymin], [c[0] - h, c[1] - h], [xmin, c[1] - h]]
         walls = ({"id": "inside_corner", "kind": "polygon", "points": block},
