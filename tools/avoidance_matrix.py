@@ -98,7 +98,7 @@ def occlusion_families() -> list[dict]:
     return [_doc("blind_corner", [-9, -9, 9, 9], 18,
                  {"kind": "blind_corner", "per_arm": 2, "width": 2.0, "distance": 6.0, "spacing": 1.5,
                   "speed": 1.0, "robot_radius": 0.25, "max_accel": 2.0}),
-            _doc("parked", [-9, -9, 9, 9], 45,
+            _doc("parked", [-9, -9, 9, 9], 60,
                  {"kind": "parked", "distance": 6.0, "speed": 1.0, "robot_radius": 0.25, "max_accel": 2.0})]
 
 
