@@ -175,7 +175,9 @@ class CollisionProbabilityPredictor(Predictor, name="collision_probability"):
         n = self.table.n
         if n < 2:
             return Forecast.empty(self.name)
-        spread = np.sqrt(np.maximum(S[:, 0], S[:, 0] + 2 * H * S[:, 1] + H * H * S[:, 2]))
+        # a filter's covariance can come out a hair below zero from rounding: clipped at 0,
+        # as pair_probability does, so no NaN (and no numpy warning) reaches the screen
+        spread = np.sqrt(np.maximum(np.maximum(S[:, 0], S[:, 0] + 2 * H * S[:, 1] + H * H * S[:, 2]), 0.0))
         vmax = float(np.hypot(obs.vel[ok, 0], obs.vel[ok, 1]).max(initial=0.0))
         radius = (2.0 * vmax * H + 2.0 * float(self.table.radius.max())
                   + 2.0 * self.options.cutoff * float(spread[ok].max(initial=0.0)) + 1e-9)

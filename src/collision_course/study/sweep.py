@@ -54,7 +54,9 @@ def execute(task: Task) -> dict:
            **{f"param.{k}": v for k, v in task.params.items()}}
     try:
         metrics = _simulate(task)
-        row.update(flatten({k: v for k, v in metrics.items() if k != "out"}))
+        # the row's scenario stays the path as the spec gives it (metrics.json's is the name
+        # inside the file), so a run that fails and one that succeeds share one group
+        row.update(flatten({k: v for k, v in metrics.items() if k not in ("out", "scenario")}))
         row["error"] = ""
     except Exception as exc:  # recorded, never fatal: the sweep must go on
         row["error"] = f"{type(exc).__name__}: {exc}"

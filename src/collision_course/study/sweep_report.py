@@ -91,7 +91,7 @@ def summarise(rows: list[dict], grid: list[str]) -> list[dict]:
 def markdown(summary: list[dict]) -> str:
     if not summary:
         return "(no runs)\n"
-    cols = [c for c in summary[0] if not c.endswith("_sd")]
+    cols = list(summary[0])         # means and sds, as summary.csv (docs/sweeps.md)
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for s in summary:
         lines.append("| " + " | ".join("" if s[c] is None else f"{s[c]:.4g}" if isinstance(s[c], float)

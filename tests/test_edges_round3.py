@@ -1,0 +1,65 @@
+"""Issue 26: edges a newcomer hits, round three (items 1-16), one test or more each."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import pytest
+import yaml
+
+from conftest import ROOT, SCENARIOS, scenario_dict, write_yaml
+
+HEAD_ON = SCENARIOS / "head_on.yaml"
+ENV = dict(os.environ, SDL_VIDEODRIVER="dummy", PYGAME_HIDE_SUPPORT_PROMPT="1", MPLBACKEND="Agg")
+
+
+def one_error_line(err: str) -> str:
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    assert lines[0].startswith("collision-course: error: ")
+    return lines[0]
+
+
+# 4 -----------------------------------------------------------------------------------------
+def test_results_scenario_column_is_the_spec_path_for_good_and_failed_rows():
+    from collision_course.study.sweep import Task, execute
+
+    good = scenario_dict()
+    bad = scenario_dict(robots=[{"id": "a", "position": [0, 0], "speed": 1.0}])   # one robot: fine...
+    bad["world"] = {"bounds": [-10, -10, 10, 10], "dt": 0.1, "duration": -1}      # ...a bad duration is not
+    rows = [execute(Task(k, f"r{k}", "scenarios/head_on.yaml", 0, {}, data)) for k, data in enumerate((good, bad))]
+    assert not rows[0]["error"] and rows[1]["error"]
+    assert [r["scenario"] for r in rows] == ["scenarios/head_on.yaml"] * 2
+
+
+# 5 -----------------------------------------------------------------------------------------
+def test_summary_md_has_the_sd_columns_summary_csv_has():
+    from collision_course.study.sweep_report import markdown, summarise
+
+    rows = [{"scenario": "a.yaml", "contacts": c, "min_separation": 0.5, "error": ""} for c in (1, 3)]
+    summary = summarise(rows, [])
+    header = markdown(summary).splitlines()[0]
+    assert "contacts_sd" in header and "contacts_mean" in header
+    assert [c.strip() for c in header.strip("|").split("|")] == list(summary[0])
+    assert "| 1.414 |" in markdown(summary)         # sd of 1 and 3
+
+
+# 7 -----------------------------------------------------------------------------------------
+def test_collision_probability_run_raises_no_numpy_warning():
+    from collision_course import Simulation
+    from collision_course.scenario import read_yaml, scenario_from_data
+    from collision_course.scenario.overrides import replace_kind
+
+    data, node, src = read_yaml(HEAD_ON)
+    sc = scenario_from_data(replace_kind(data, "predictor", "collision_probability"), src, node)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sim = Simulation(sc).run()
+    assert any(e["type"] == "warning" for e in sim.events)
