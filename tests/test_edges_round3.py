@@ -63,3 +63,44 @@ def test_collision_probability_run_raises_no_numpy_warning():
         warnings.simplefilter("error")
         sim = Simulation(sc).run()
     assert any(e["type"] == "warning" for e in sim.events)
+
+
+# 8 -----------------------------------------------------------------------------------------
+def test_predictor_option_typo_on_the_command_line_gets_did_you_mean(cli, tmp_path):
+    code, _, err = cli("measure", HEAD_ON, "--predictors", "cpa:hodl=1", "--out", tmp_path / "m", "--no-plots")
+    assert code == 2
+    line = one_error_line(err)
+    assert "--predictors cpa:hodl=1" in line and "did you mean 'hold'?" in line
+    assert "Extra inputs" not in line and "validate" not in line
+
+
+# 9 -----------------------------------------------------------------------------------------
+def test_measure_help_names_every_predictor_form(cli, capsys):
+    from collision_course.cli.main import main
+
+    with pytest.raises(SystemExit):
+        main(["measure", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for form in (":measured", ":estimated", ":tracked", ":option=value"):
+        assert form in text
+    from collision_course.study.measure import parse_predictors
+    example = text.split("e.g. ")[1].split(")")[0]
+    assert [e.label for e in parse_predictors(example)] == ["cpa:tracked:hold=2", "los"]
+
+
+# 15d ---------------------------------------------------------------------------------------
+def test_readme_run_sample_is_what_run_prints(tmp_path):
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    block = readme.split("### `run` and its outputs")[1].split("```")[1]
+    commands = [line[2:] for line in block.splitlines() if line.startswith("$ ")]
+    assert len(commands) == 2
+    printed = []
+    for command in commands:
+        argv = command.split()[1:]
+        argv[1] = str(ROOT / argv[1])
+        done = subprocess.run([sys.executable, "-m", "collision_course", *argv], cwd=tmp_path, env=ENV,
+                              capture_output=True, text=True, timeout=120)
+        assert done.returncode == 0, done.stderr
+        printed += [f"$ {command}", *done.stdout.splitlines()]
+    masked = [line.split(" simulated in ")[0] for line in printed]
+    assert masked == [line.split(" simulated in ")[0] for line in block.strip().splitlines()]

@@ -13,8 +13,10 @@ def add_parser(sub) -> None:
     p.add_argument("scenario", metavar="SCENARIO.yaml")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--predictors", metavar="LIST",
-                   help="comma-separated kinds, each optionally :estimated or :measured "
-                        "(default: los,cpa,cone,rollout; rollout only up to its max_robots)")
+                   help="comma-separated kinds, each optionally with a velocity source "
+                        "(:measured, :estimated or :tracked) and options (:option=value, "
+                        "e.g. cpa:tracked:hold=2,los); default: los,cpa,cone,rollout (rollout "
+                        "only up to its max_robots)")
     p.add_argument("--horizons", default=DEFAULT_HORIZONS, metavar="LIST", help="seconds (default 1,2,3,5)")
     p.add_argument("--seeds", type=int, default=1, metavar="N", help="seeds: the scenario's seed + 0..N-1")
     p.add_argument("--min-lead", type=float, default=None, metavar="S",

@@ -18,11 +18,9 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from pydantic import ValidationError
-
-from ..errors import PluginError, UserError
+from ..errors import PluginError, ScenarioError, UserError
 from ..registry import PREDICTORS, UnknownName
-from ..scenario.loader import read_yaml, scenario_from_data
+from ..scenario.loader import read_yaml, scenario_from_data, validate_model
 from ..scenario.schema import PluginSpec
 from ..sim.hysteresis import Hysteresis, ThresholdLatch, WarningHysteresis
 from ..sim.keysets import member
@@ -111,11 +109,12 @@ class Watcher:
         if entry.velocity:
             opts["velocity"] = entry.velocity
         try:
-            options = cls.Options.model_validate(opts)
-        except ValidationError as exc:         # one line: the first problem, with its field
-            err = exc.errors(include_url=False)[0]
-            where = ".".join(str(x) for x in err["loc"]) or "options"
-            raise UserError(f"predictor {entry.label} at horizon {horizon:g}: {where}: {err['msg']}") from None
+            # worded as a scenario file's options are ("did you mean 'hold'?"), one line
+            options = validate_model(cls.Options, opts, f"--predictors {entry.label}")
+        except ScenarioError as exc:
+            first = exc.problems[0]         # without the "validate lists them" of a file
+            raise UserError(f"--predictors {entry.label} (at horizon {horizon:g}): {first.path or 'options'}: "
+                            f"{first.message}") from None
         self.entry, self.horizon, self.n = entry, horizon, ctx.table.n
         self.options = options
         self.predictor = cls.build(options, ctx)
