@@ -104,3 +104,29 @@ def test_readme_run_sample_is_what_run_prints(tmp_path):
         printed += [f"$ {command}", *done.stdout.splitlines()]
     masked = [line.split(" simulated in ")[0] for line in printed]
     assert masked == [line.split(" simulated in ")[0] for line in block.strip().splitlines()]
+
+
+# 15a, 15b ----------------------------------------------------------------------------------
+def test_finished_compare_json_says_runs_done_and_total(cli, tmp_path):
+    scenario = write_yaml(tmp_path, scenario_dict(world={"bounds": [-10, -10, 10, 10], "dt": 0.1,
+                                                         "duration": 1.0}))
+    code, _, _ = cli("compare", scenario, "--policies", "none,priority", "--seeds", 2,
+                     "--out", tmp_path / "c", "--quiet")
+    assert code == 0
+    doc = json.loads((tmp_path / "c" / "compare.json").read_text())
+    assert doc["complete"] is True
+    assert doc["runs_done"] == doc["runs_total"] == 4 == len(doc["runs"])
+
+
+def test_compare_intervals_of_positive_quantities_stay_positive():
+    from collision_course.study.compare import _cell, aggregate
+
+    walls = [0.011, 0.012, 0.61]         # one slow run: the t interval reaches far below 0
+    rows = [{"scenario": "s", "policy": "none", "seed": k,
+             "metrics": {"wall_time_s": w, "robot_contacts": c, "success": 1.0, "min_separation": m}}
+            for k, (w, c, m) in enumerate(zip(walls, (0, 0, 3), (-0.01, 0.2, 0.3)))]
+    agg = aggregate(rows, ["none"])["s"]["none"]
+    assert agg["wall_time_s"]["lo"] == 0.0 and agg["wall_time_s"]["hi"] > 0.61
+    assert agg["robot_contacts"]["lo"] == 0.0
+    assert agg["min_separation"]["lo"] < -0.01        # a separation may be negative: not clipped
+    assert _cell(agg["wall_time_s"]).startswith("0.211 [0, ")

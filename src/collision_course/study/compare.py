@@ -42,6 +42,13 @@ COLUMNS = [
     ("wall_time_s", "wall time (s)", True),
 ]
 
+# the range of the quantities that cannot be negative (or exceed 1): with few seeds the
+# symmetric t interval of a skewed one, wall time say, spills below 0, which nothing can be
+INF = math.inf
+RANGES = {"robot_contacts": (0.0, INF), "contact_rate_per_robot_hour": (0.0, INF), "risk_ratio": (0.0, INF),
+          "success": (0.0, 1.0), "time_to_goal_mean": (0.0, INF), "path_length_ratio_mean": (0.0, INF),
+          "maneuvers_per_robot": (0.0, INF), "deadlocks": (0.0, INF), "wall_time_s": (0.0, INF)}
+
 
 class Source:
     """A scenario document that is validated again for every seed, so `generate:` re-draws.
@@ -124,7 +131,8 @@ def aggregate(rows: list[dict], policies: list[str]) -> dict:
         out[name] = {}
         for p in policies:
             mine = [r["metrics"] for r in rows if r["scenario"] == name and r["policy"] == p]
-            out[name][p] = {key: mean_interval([m.get(key) for m in mine]) for key, _, _ in COLUMNS}
+            out[name][p] = {key: mean_interval([m.get(key) for m in mine], RANGES.get(key))
+                            for key, _, _ in COLUMNS}
     return out
 
 
@@ -241,6 +249,7 @@ def write(out: str | Path, rows: list[dict], policies: list[str], seeds: int, fo
     out = prepare_out_dir(out, force)
     agg = aggregate(rows, policies)
     write_json(out / "compare.json", {"complete": True, "policies": policies, "seeds": seeds,
+                                      "runs_done": len(rows), "runs_total": len(rows),
                                       "columns": [{"key": k, "title": t, "lower_is_better": lo}
                                                   for k, t, lo in COLUMNS],
                                       "summary": agg, "runs": rows})
