@@ -130,3 +130,19 @@ def test_compare_intervals_of_positive_quantities_stay_positive():
     assert agg["robot_contacts"]["lo"] == 0.0
     assert agg["min_separation"]["lo"] < -0.01        # a separation may be negative: not clipped
     assert _cell(agg["wall_time_s"]).startswith("0.211 [0, ")
+
+
+# 15c ---------------------------------------------------------------------------------------
+def test_plot_out_refuses_a_run_folder_holding_a_users_file(cli, tmp_path):
+    from collision_course.cli.plot import check_plot_dir
+
+    run = tmp_path / "run"
+    code, _, _ = cli("run", HEAD_ON, "--out", run)
+    assert code == 0
+    check_plot_dir(run, force=False)                 # a run folder of ours alone: fine
+    (run / "notes.txt").write_text("mine\n")
+    code, _, err = cli("plot", run, "--out", run)
+    assert code == 2 and "'notes.txt'" in one_error_line(err)
+    assert not (run / "trajectories.png").exists()
+    code, _, _ = cli("plot", run, "--out", run, "--force")
+    assert code == 0 and (run / "trajectories.png").exists()

@@ -42,17 +42,22 @@ def main(args) -> int:
 
 
 PLOT_NAMES = {"trajectories.png", "los_angle.png", "distance.png", "speed.png"}
+RUN_NAMES = {MARKER, "scenario.yaml", "events.jsonl", "trajectory.csv", "metrics.json", "plots"}
 
 
 def check_plot_dir(out, force: bool) -> None:
-    """PLOTDIR may hold our plots (a previous `plot`) or be an output folder of ours; anything
-    else in it is someone's, and is not written over unless --force."""
+    """PLOTDIR may be new or empty, hold our plots (a previous `plot`), or be a run folder of
+    ours; anything else in it is someone's (a run folder can hold a user's notes too), and is
+    not written beside unless --force."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: exists and is not a directory")
     check_creatable(out, "--out")
-    if out.is_dir() and not force and not (out / MARKER).exists():
-        foreign = [p.name for p in out.iterdir() if p.name not in PLOT_NAMES]
-        if foreign:
-            raise UserError(f"--out {out}: directory is not empty and is not a collision-course output "
-                            f"(use --force to write into it anyway)")
+    if not out.is_dir() or force:
+        return
+    ours = PLOT_NAMES | (RUN_NAMES if (out / MARKER).exists() else set())
+    foreign = sorted(p.name for p in out.iterdir() if p.name not in ours)
+    if foreign:
+        raise UserError(f"--out {out}: holds {foreign[0]!r}{f' and {len(foreign) - 1} more' if len(foreign) > 1 else ''}"
+                        f", which collision-course did not write (use --force to write the plots "
+                        f"beside it anyway)")
