@@ -146,3 +146,22 @@ def test_plot_out_refuses_a_run_folder_holding_a_users_file(cli, tmp_path):
     assert not (run / "trajectories.png").exists()
     code, _, _ = cli("plot", run, "--out", run, "--force")
     assert code == 0 and (run / "trajectories.png").exists()
+
+
+# 14 ----------------------------------------------------------------------------------------
+@pytest.mark.parametrize("argv, said", [
+    (["run", "head_on", "--otu", "out/x"], "unknown option --otu (did you mean --out?)"),
+    (["run", "head_on", "--out", "x", "--avoidence", "none"], "unknown option --avoidence (did you mean --avoidance?)"),
+    (["scenarios", "copy", "head_on", "d", "--frce"], "unknown option --frce (did you mean --force?)"),
+    (["validate", "head_on", "--zzz"], "unknown option --zzz"),
+])
+def test_flag_typos_suggest_the_nearest_flag_with_the_subcommands_usage(capsys, argv, said):
+    from collision_course.cli.main import main
+
+    with pytest.raises(SystemExit) as stop:
+        main(argv)
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    command = " ".join(argv[:2] if argv[0] == "scenarios" else argv[:1])
+    assert err.startswith(f"usage: collision-course {command} ")
+    assert err.rstrip().splitlines()[-1] == f"collision-course {command}: error: {said}"

@@ -2,8 +2,10 @@
 from __future__ import annotations
 
 import argparse
+import difflib
 import importlib
 import os
+import re
 import sys
 
 from .common import closed_stdout, guarded, with_examples
@@ -28,8 +30,48 @@ EXAMPLES = {"view": ("collision-course view head_on", "collision-course view int
                      "--avoidance orca --paused")}
 
 
+_NUMBER = re.compile(r"^-\d|^-\.\d")
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with "did you mean" for a mistyped flag, said with the usage of the
+    subcommand it was meant for (argparse alone reports `--otu` as a missing `--out`, or
+    `--avoidence` with the top-level usage)."""
+
+    deepest: Parser | None = None       # the last (sub)parser that parsed: the command typed
+
+    def parse_known_args(self, args=None, namespace=None):
+        self._argv = list(sys.argv[1:] if args is None else args)
+        Parser.deepest = self
+        return super().parse_known_args(args, namespace)
+
+    def unknown_flags(self, argv: list[str]) -> list[str]:
+        """The words of `argv` that look like flags and are none of this parser's."""
+        out = []
+        for word in argv:
+            if word == "--":
+                break
+            flag = word.split("=", 1)[0]
+            if word.startswith("-") and len(word) > 1 and not _NUMBER.match(word) \
+                    and flag not in self._option_string_actions \
+                    and not any(o.startswith(flag) for o in self._option_string_actions if o.startswith("--")):
+                out.append(flag)        # a prefix of one flag is argparse's abbreviation
+        return out
+
+    def error(self, message: str):
+        unknown = self.unknown_flags(getattr(self, "_argv", []))
+        if unknown and (message.startswith(("unrecognized arguments", "the following arguments are required"))):
+            names = [o[2:] for o in self._option_string_actions if o.startswith("--")]
+            hints = []
+            for flag in unknown:        # compared without the dashes every flag shares
+                near = difflib.get_close_matches(flag.lstrip("-"), names, n=1, cutoff=0.6)
+                hints.append(f"{flag} (did you mean --{near[0]}?)" if near else flag)
+            message = f"unknown option{'s' if len(hints) > 1 else ''} {', '.join(hints)}"
+        super().error(message)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="collision-course",
+    parser = Parser(prog="collision-course",
                                      description="Multi-robot collision prediction and avoidance, "
                                                  "judged by pymunk's real contacts.",
                                      epilog="`collision-course COMMAND --help` shows each command's "
@@ -48,7 +90,10 @@ def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
     try:
         try:
-            args = build_parser().parse_args(argv)
+            parser = build_parser()
+            args, extra = parser.parse_known_args(argv)
+            if extra:                   # said by the subcommand, with its usage
+                (Parser.deepest or parser).error(f"unrecognized arguments: {' '.join(extra)}")
         except SystemExit:
             sys.stdout.flush()          # `--help | head`: the pipe may be closed already
             raise
