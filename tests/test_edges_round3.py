@@ -165,3 +165,61 @@ def test_flag_typos_suggest_the_nearest_flag_with_the_subcommands_usage(capsys, 
     command = " ".join(argv[:2] if argv[0] == "scenarios" else argv[:1])
     assert err.startswith(f"usage: collision-course {command} ")
     assert err.rstrip().splitlines()[-1] == f"collision-course {command}: error: {said}"
+
+
+# 12 ----------------------------------------------------------------------------------------
+def test_a_scenario_given_to_sweep_is_named_as_such(cli, tmp_path):
+    code, _, err = cli("sweep", HEAD_ON, "--out", tmp_path / "o")
+    line = one_error_line(err)
+    assert code == 2 and "this is a scenario file, not a sweep spec" in line
+    assert "unknown key" not in line and "validate" not in line
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("command", ["run", "validate"])
+def test_a_sweep_spec_given_to_run_is_named_as_such(cli, tmp_path, command):
+    spec = write_yaml(tmp_path, {"scenarios": ["head_on"], "seeds": 2}, "spec.yaml")
+    code, _, err = cli(command, spec, *(["--out", tmp_path / "o"] if command == "run" else []))
+    line = one_error_line(err)
+    assert code == 2 and "this is a sweep spec" in line and "collision-course sweep" in line
+    assert "sensing" not in line
+
+
+def test_a_spec_with_two_typos_does_not_send_the_user_to_validate(cli, tmp_path):
+    spec = write_yaml(tmp_path, {"scenarios": ["head_on"], "seds": 2, "grd": {}}, "spec.yaml")
+    code, _, err = cli("sweep", spec, "--out", tmp_path / "o")
+    line = one_error_line(err)
+    assert code == 2 and "did you mean 'seeds'?" in line and "and 1 more problem" in line
+    assert "validate" not in line
+
+
+# 13 ----------------------------------------------------------------------------------------
+def test_a_sweep_spec_may_name_a_shipped_example(tmp_path):
+    from collision_course.study.sweep_spec import load_spec
+
+    spec = write_yaml(tmp_path, {"scenarios": ["head_on", "crossing_equal.yaml"], "seeds": 2}, "spec.yaml")
+    _, runs = load_spec(spec)
+    assert [(r.scenario, r.seed) for r in runs] == [("head_on", 0), ("head_on", 1),
+                                                    ("crossing_equal.yaml", 0), ("crossing_equal.yaml", 1)]
+    assert runs[0].data["name"] == "head_on"
+
+
+@pytest.mark.parametrize("argv", [["run", "headon", "--out", "OUT"], ["validate", "headon"],
+                                  ["measure", "headon", "--out", "OUT"], ["compare", "headon", "--out", "OUT"],
+                                  ["view", "headon", "--screenshot", "OUT.png"]])
+def test_a_near_miss_of_a_shipped_name_gets_the_nearest(cli, tmp_path, argv):
+    code, _, err = cli(*[str(tmp_path / "o") if a == "OUT" else str(tmp_path / "o.png") if a == "OUT.png"
+                         else a for a in argv])
+    line = one_error_line(err)
+    assert code == 2 and "headon" in line and "did you mean 'head_on'?" in line
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_spec_with_a_near_miss_gets_the_nearest_name_and_its_line(tmp_path):
+    from collision_course.errors import ScenarioError
+    from collision_course.study.sweep_spec import load_spec
+
+    spec = write_yaml(tmp_path, {"scenarios": ["head_on", "crossing_equl"]}, "spec.yaml")
+    with pytest.raises(ScenarioError) as err:
+        load_spec(spec)
+    assert err.value.path == "scenarios[1]" and "did you mean 'crossing_equal'?" in str(err.value)

@@ -1,20 +1,20 @@
 """`collision-course scenarios [list | copy NAME DIR]`: the example scenarios shipped inside
 the package, so an installed wheel is usable on its own.
 
-The examples are the repository's scenarios/ folder (src/collision_course/scenarios is a
-symlink to it, and the wheel carries the files as package data). A name that is not a file
-also resolves here in `run`, `view`, `validate` and `measure`, so `collision-course run head_on
---out out/h` works from anywhere.
+Finding them by name is `scenario/shipped.py` (a sweep spec's `scenarios:` resolves names too,
+below the CLI).
 """
 from __future__ import annotations
 
 import sys
-from importlib import resources
 from pathlib import Path
 
 from ..errors import UserError
 from ..registry import did_you_mean
+from ..scenario.shipped import example_key, examples, examples_dir, find_example, resolve_scenario
 from .common import with_examples
+
+__all__ = ["examples", "examples_dir", "example_key", "find_example", "resolve_scenario"]
 
 
 def add_parser(sub) -> None:
@@ -30,39 +30,6 @@ def add_parser(sub) -> None:
                   "collision-course scenarios copy thesis_two_robots my_scenarios/",
                   "collision-course run thesis_two_robots --out out/thesis")
     p.set_defaults(func=main)
-
-
-def examples_dir() -> Path:
-    """Where the installed examples are (inside the package, wheel or editable install)."""
-    return Path(str(resources.files("collision_course") / "scenarios"))
-
-
-def examples() -> dict[str, Path]:
-    folder = examples_dir()
-    if not folder.is_dir():
-        return {}
-    return {p.stem: p for p in sorted(folder.glob("*.yaml"))}
-
-
-def example_key(name: str) -> str:
-    """`head_on` and `head_on.yaml` both name the example head_on."""
-    return name[: -len(Path(name).suffix)] if Path(name).suffix in (".yaml", ".yml") else name
-
-
-def find_example(name: str) -> Path | None:
-    """A bare name (no folder in it) -> the shipped file, or None."""
-    if Path(name).name != name:
-        return None
-    return examples().get(example_key(name))
-
-
-def resolve_scenario(arg: str) -> str:
-    """A path that exists is used as given; otherwise a shipped example of that name; else
-    the argument unchanged, so the loader reports the missing file in its usual words."""
-    if Path(arg).exists():
-        return arg
-    found = find_example(arg)
-    return str(found) if found is not None else arg
 
 
 def describe(path: Path, width: int = 110) -> str:

@@ -262,9 +262,11 @@ def _model_in(annotation) -> type[BaseModel] | None:
     return None
 
 
-def validate_model(model: type[BaseModel], data: Any, src: str, node=None, prefix: tuple = ()) -> Any:
+def validate_model(model: type[BaseModel], data: Any, src: str, node=None, prefix: tuple = (),
+                   lister: str | None = "`collision-course validate` lists them") -> Any:
     """Validate `data` against `model`; the first problem becomes a ScenarioError whose
-    `problems` lists every one (what `validate` prints)."""
+    `problems` lists every one (what `validate` prints). `lister` is the command that shows
+    them all, named in the message (None where no command does: a sweep spec)."""
     try:
         return model.model_validate(data)
     except ValidationError as exc:
@@ -273,8 +275,8 @@ def validate_model(model: type[BaseModel], data: Any, src: str, node=None, prefi
         problems = [ScenarioError(src, format_path(prefix + e["loc"]), _describe(e, model, data),
                                   line_of(node, prefix + e["loc"])) for e in errs]
         first = problems[0]
-        more = (f" (and {len(problems) - 1} more problem{'s' if len(problems) > 2 else ''}; "
-                f"`collision-course validate` lists them)" if len(problems) > 1 else "")
+        more = (f" (and {len(problems) - 1} more problem{'s' if len(problems) > 2 else ''}"
+                f"{f'; {lister}' if lister else ''})" if len(problems) > 1 else "")
         raise ScenarioError(src, first.path, first.message + more, first.line, problems) from None
     except FieldProblem as exc:
         loc = prefix + exc.loc
@@ -366,6 +368,9 @@ def scenario_from_data(data: Any, src: str = "<scenario>", node=None) -> Scenari
     if not isinstance(data, dict):
         raise ScenarioError(src, "", f"expected a mapping at the top level, got {type(data).__name__}",
                             line_of(node, ()))
+    if "scenarios" in data and not {"world", "robots", "generate"} & set(data):
+        raise ScenarioError(src, "", "this is a sweep spec (it lists `scenarios:`), not a scenario file; "
+                                     "run it with `collision-course sweep SPEC.yaml --out DIR`", line_of(node, ()))
     for hook in _expanders:
         data = hook(data, src, node)
     scenario = validate_model(Scenario, data, src, node)

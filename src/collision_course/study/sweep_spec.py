@@ -23,6 +23,7 @@ from ..errors import ScenarioError
 from ..registry import did_you_mean
 from ..scenario.loader import line_of, load_scenario, read_yaml, scenario_from_data, validate_model
 from ..scenario.schema import Strict
+from ..scenario.shipped import resolve_scenario
 
 Seed = Annotated[int, Field(strict=True, ge=0, le=2**63 - 1)]
 
@@ -91,12 +92,13 @@ def _document(path: Path) -> dict:
 
 
 def _resolve(name: str, base: Path) -> Path:
-    """Scenario paths are relative to the spec file's folder, else to the current folder."""
+    """Scenario paths are relative to the spec file's folder, else to the current folder;
+    a bare name that is neither is a shipped example (as `run head_on` is)."""
     p = Path(name)
     if p.is_absolute():
         return p
     beside = base / p
-    return beside if beside.exists() else p
+    return beside if beside.exists() else Path(resolve_scenario(name))
 
 
 def run_id(scenario: str, seed: int, params: dict) -> str:
@@ -131,9 +133,8 @@ class Expander:
         return list(range(s)) if isinstance(s, int) else list(s)
 
     def _load(self, k: int, name: str) -> dict:
-        path = _resolve(name, self.base)
         try:
-            return _document(path)
+            return _document(_resolve(name, self.base))
         except ScenarioError as exc:
             # the scenario's own message names its file (and line) already
             raise ScenarioError(self.src, f"scenarios[{k}]", str(exc),
@@ -235,7 +236,10 @@ def load_spec(path: str | Path) -> tuple[SweepSpec, list[Run]]:
     data, node, src = read_yaml(path)
     if data is None or not isinstance(data, dict):
         raise ScenarioError(src, "", "expected a mapping with scenarios, seeds and grid")
-    spec = validate_model(SweepSpec, data, src, node)
+    if "scenarios" not in data and {"world", "robots", "generate"} & set(data):
+        raise ScenarioError(src, "", "this is a scenario file, not a sweep spec; run it with `collision-course "
+                                     "run`, or list it under `scenarios:` in a spec (docs/sweeps.md)", line_of(node, ()))
+    spec = validate_model(SweepSpec, data, src, node, lister=None)
     import_plugins(spec.plugins, src, node)
     _check_counts(spec, src, node)
     runs = Expander(spec, src, node, Path(path).resolve().parent).runs()
