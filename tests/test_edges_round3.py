@@ -223,3 +223,34 @@ def test_a_spec_with_a_near_miss_gets_the_nearest_name_and_its_line(tmp_path):
     with pytest.raises(ScenarioError) as err:
         load_spec(spec)
     assert err.value.path == "scenarios[1]" and "did you mean 'crossing_equal'?" in str(err.value)
+
+
+# 10 ----------------------------------------------------------------------------------------
+@pytest.mark.parametrize("frames", [0, 30, 9999])
+def test_live_and_replay_screenshots_show_the_same_step(cli, tmp_path, frames):
+    import numpy as np
+
+    from collision_course.render.replay import Recording
+    from collision_course.render.viewer import Viewer
+    from collision_course.scenario import load_scenario
+
+    code, _, _ = cli("run", HEAD_ON, "--out", tmp_path / "run")
+    assert code == 0
+    live = Viewer(load_scenario(HEAD_ON), (320, 320), headless=True)
+    live.run_headless(frames, tmp_path / "live.png")
+    replay = Viewer(None, (320, 320), recording=Recording(tmp_path / "run"), headless=True)
+    replay.run_headless(frames, tmp_path / "replay.png")
+    a, b = live.current_frame(), replay.current_frame()
+    assert a.step == b.step == min(frames, live.sim.n_steps)
+    assert np.allclose(a.pos, b.pos, atol=1e-5) and a.t == pytest.approx(b.t)
+    assert (a.contacts, len(a.warn_i)) == (b.contacts, len(b.warn_i))
+
+
+# 11 ----------------------------------------------------------------------------------------
+@pytest.mark.parametrize("argv", [["--frames", "3", "--screenshot", "UNDER/s.png"], ["--out-dir", "UNDER/d"]])
+def test_view_says_a_path_under_a_file_as_run_does(cli, tmp_path, argv):
+    blocker = tmp_path / "afile"
+    blocker.write_text("x")
+    code, _, err = cli("view", HEAD_ON, *[a.replace("UNDER", str(blocker)) for a in argv])
+    line = one_error_line(err)
+    assert code == 2 and f"{blocker} is a file, not a folder" in line and "File exists" not in line

@@ -5,7 +5,8 @@ window (keys, zoom, timeline, recording) is `render/viewer.py`, its world-to-pix
 `render/camera.py`, the recorded run `render/replay.py`.
 
 `--frames N --screenshot F.png` draws without a window (no display needed): N control steps of
-a scenario, or the N-th recorded step of a run folder, saved as one PNG.
+a scenario and the state they lead to, or the N-th recorded step of a run folder (the same
+picture for the same run), saved as one PNG.
 """
 from __future__ import annotations
 
@@ -48,6 +49,10 @@ def main(args) -> int:
         raise UserError(f"--screenshot {args.screenshot}: expected a file name ending in .png")
     if args.screenshot and Path(args.screenshot).is_dir():
         raise UserError(f"--screenshot {args.screenshot}: is a directory, expected a file name")
+    from ..study.recording import check_creatable   # one message for a path under a file, as `run`'s
+    for flag, value in (("--screenshot", args.screenshot), ("--out-dir", None if args.screenshot else args.out_dir)):
+        if value:
+            check_creatable(value, flag)
     size = parse_size(args.size or ("640x640" if args.screenshot else "900x900"))
     if source.is_dir():
         if args.seed is not None or args.predictor or args.avoidance:

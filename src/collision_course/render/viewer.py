@@ -458,11 +458,22 @@ class Viewer:
             self.close()
 
     def run_headless(self, frames: int, screenshot: str | Path) -> Path:
-        """Take `frames` steps (live: control steps; replay: recorded steps), save the last picture."""
-        for _ in range(frames):
-            if self.finished:
-                break
-            self.step_once()
+        """Save the picture of step `frames`: the state after that many control steps (live),
+        or the recorded step of that index (replay), so the two agree on one run.
+
+        A live frame is drawn from the step that starts at that state (its forecast is the
+        warnings on screen, as a replay shows the warnings active then), so live takes one step
+        more; past the end both show the final state."""
+        if self.replay:
+            for _ in range(frames):
+                if self.finished:
+                    break
+                self.step_once()
+        else:
+            while not self.sim.finished and self.sim.step_index <= frames:
+                self.step_once()
+            if self.last is None or self.last.step != frames:
+                self.last = None            # the run ended first: its final state
         self.draw()
         return self.screenshot(screenshot)
 
