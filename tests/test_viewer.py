@@ -241,7 +241,7 @@ def test_headless_screenshot_of_a_scenario_and_of_a_run_folder(recorded, tmp_pat
     shot = tmp_path / "live.png"
     assert cli(["view", str(HEAD_ON), "--frames", "12", "--screenshot", str(shot), "--size", "320x240"]) == 0
     assert Image.open(shot).size == (320, 240)
-    assert "step 11" in capsys.readouterr().out
+    assert "step 12" in capsys.readouterr().out      # what the replay below shows (issue 26 item 10)
     shot2 = tmp_path / "sub" / "replay.png"
     assert cli(["view", str(recorded), "--frames", "12", "--screenshot", str(shot2)]) == 0
     img = Image.open(shot2)
