@@ -254,3 +254,18 @@ def test_view_says_a_path_under_a_file_as_run_does(cli, tmp_path, argv):
     code, _, err = cli("view", HEAD_ON, *[a.replace("UNDER", str(blocker)) for a in argv])
     line = one_error_line(err)
     assert code == 2 and f"{blocker} is a file, not a folder" in line and "File exists" not in line
+
+
+# 6 -----------------------------------------------------------------------------------------
+def test_validate_reports_every_kind_of_problem_at_once(cli, tmp_path):
+    doc = scenario_dict(predictor={"kind": "cpa", "horizn": 3}, avoidance={"kind": "priorty"})
+    doc["robots"][1]["position"] = [-2.9, 0.0]            # overlaps robot a at the start
+    path = write_yaml(tmp_path, doc)
+    code, _, err = cli("validate", path)
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 3 and "Traceback" not in err
+    assert "overlaps" in lines[0]
+    assert "predictor.horizn" in lines[1] and "did you mean 'horizon'?" in lines[1]
+    assert "avoidance.kind" in lines[2] and "did you mean 'priority'?" in lines[2]
+    code, _, err = cli("run", path, "--out", tmp_path / "o")       # run: the first, and a count
+    assert code == 2 and "overlaps" in one_error_line(err) and "and 2 more problems" in err

@@ -20,7 +20,7 @@ from pydantic import BaseModel, ValidationError
 from ..errors import ScenarioError
 from ..registry import POLICIES, PREDICTORS, UnknownName, did_you_mean
 from .pairs import problem as pair_problem
-from .schema import FieldProblem, Scenario
+from .schema import FieldProblem, PluginSpec, Scenario
 
 MAX_BYTES = 50 * 1024 * 1024
 
@@ -274,13 +274,20 @@ def validate_model(model: type[BaseModel], data: Any, src: str, node=None, prefi
         errs.sort(key=lambda e: e["type"] != "extra_forbidden")    # typos of keys first
         problems = [ScenarioError(src, format_path(prefix + e["loc"]), _describe(e, model, data),
                                   line_of(node, prefix + e["loc"])) for e in errs]
-        first = problems[0]
-        more = (f" (and {len(problems) - 1} more problem{'s' if len(problems) > 2 else ''}"
-                f"{f'; {lister}' if lister else ''})" if len(problems) > 1 else "")
-        raise ScenarioError(src, first.path, first.message + more, first.line, problems) from None
+        raise combined(src, problems, lister) from None
     except FieldProblem as exc:
         loc = prefix + exc.loc
         raise ScenarioError(src, format_path(loc), exc.message, line_of(node, loc)) from None
+
+
+def combined(src: str, problems: list[ScenarioError],
+             lister: str | None = "`collision-course validate` lists them") -> ScenarioError:
+    """One error for several problems: the first one's words, a count of the others (and
+    the command that lists them), and all of them in `problems`."""
+    first = problems[0]
+    more = (f" (and {len(problems) - 1} more problem{'s' if len(problems) > 2 else ''}"
+            f"{f'; {lister}' if lister else ''})" if len(problems) > 1 else "")
+    return ScenarioError(src, first.path, first.message + more, first.line, problems)
 
 
 _TYPE_MISMATCH = ("_type", "_parsing")
@@ -373,10 +380,33 @@ def scenario_from_data(data: Any, src: str = "<scenario>", node=None) -> Scenari
                                      "run it with `collision-course sweep SPEC.yaml --out DIR`", line_of(node, ()))
     for hook in _expanders:
         data = hook(data, src, node)
-    scenario = validate_model(Scenario, data, src, node)
-    _check_pairs(check_plugin(scenario.predictor, PREDICTORS, "predictor", src, node, scenario),
-                         scenario, src, node)
-    check_plugin(scenario.avoidance, POLICIES, "avoidance", src, node, scenario)
+    # every kind of problem in one pass (docs/scenarios.md: `validate` lists every problem of
+    # each file): the plug-in blocks are checked even when the rest of the file fails, so an
+    # overlap, an option typo and an unknown policy are three lines at once, not three rounds
+    problems: list[ScenarioError] = []
+    scenario: Scenario | None = None
+    try:
+        scenario = validate_model(Scenario, data, src, node)
+    except ScenarioError as exc:
+        problems += exc.problems
+    for field, registry in (("predictor", PREDICTORS), ("avoidance", POLICIES)):
+        if scenario is not None:
+            spec = getattr(scenario, field)
+        else:
+            try:
+                spec = PluginSpec.model_validate(data[field]) if field in data \
+                    else Scenario.model_fields[field].default
+            except ValidationError:
+                continue                # the block's own shape is among the problems above
+        try:
+            options = check_plugin(spec, registry, field, src, node, scenario)
+            if field == "predictor" and scenario is not None:
+                _check_pairs(options, scenario, src, node)
+        except ScenarioError as exc:
+            problems += exc.problems
+    if problems:
+        raise combined(src, problems)
+    assert scenario is not None
     return scenario
 
 
