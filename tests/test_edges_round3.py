@@ -269,3 +269,28 @@ def test_validate_reports_every_kind_of_problem_at_once(cli, tmp_path):
     assert "avoidance.kind" in lines[2] and "did you mean 'priority'?" in lines[2]
     code, _, err = cli("run", path, "--out", tmp_path / "o")       # run: the first, and a count
     assert code == 2 and "overlaps" in one_error_line(err) and "and 2 more problems" in err
+
+
+# 16 ----------------------------------------------------------------------------------------
+def _big_step(tmp_path, dt=5.0):
+    doc = scenario_dict(world={"bounds": [-50, -50, 50, 50], "dt": dt, "duration": 20.0},
+                        avoidance={"kind": "none"})
+    for robot, x in zip(doc["robots"], (-20.0, 20.0)):
+        robot.update(position=[x, 0.0], speed=3.0)
+    return write_yaml(tmp_path, doc)
+
+
+@pytest.mark.parametrize("command", ["run", "validate", "measure"])
+def test_a_step_longer_than_a_robot_can_be_seen_across_warns_once(cli, tmp_path, command):
+    path = _big_step(tmp_path)
+    extra = [] if command == "validate" else ["--out", tmp_path / "o"] + (["--no-plots"] if command == "measure" else [])
+    code, _, err = cli(command, path, *extra)
+    assert code == 0
+    lines = [line for line in err.splitlines() if "diameter" in line]
+    assert len(lines) == 1 and lines[0].startswith("collision-course: warning: ")
+    assert "world.dt 5 s" in lines[0] and "15 m per control step" in lines[0] and "0.4 m" in lines[0]
+
+
+def test_no_big_step_warning_where_robots_stay_within_their_diameter(cli, tmp_path):
+    code, _, err = cli("validate", _big_step(tmp_path, dt=0.1), HEAD_ON)
+    assert code == 0 and "warning" not in err

@@ -229,6 +229,31 @@ def long_job_note(command: str, jobs: list[tuple[Scenario, int]], workers: int =
             f"shorter world.duration cut it, if that is not what you meant")
 
 
+def big_step_note(sc) -> str | None:
+    """A warning when a robot covers more than its diameter in one control step: predictors
+    and policies see the robots only at the control steps, so a contact that begins and ends
+    between two of them is never foreseen (the physics substeps still find it). One line for
+    the robot that moves farthest relative to its size."""
+    dt = sc.world.dt
+    moving = [r for r in sc.robots if r.speed > 0]
+    if not moving:
+        return None
+    worst = max(moving, key=lambda r: r.speed * dt / (2 * r.radius))
+    if worst.speed * dt <= 2 * worst.radius:
+        return None
+    safe = min(2 * r.radius / r.speed for r in moving)
+    return (f"world.dt {dt:g} s: robot {worst.id!r} moves {worst.speed * dt:.3g} m per control step at "
+            f"{worst.speed:g} m/s, more than its diameter ({2 * worst.radius:g} m); prediction sees only "
+            f"those samples and can miss a contact between them (world.dt <= {safe:.3g} s keeps every "
+            f"robot within its diameter)")
+
+
+def warn_big_step(sc, where: str = "") -> None:
+    note = big_step_note(sc)
+    if note:
+        warn(f"{where}{note}")
+
+
 def warn_long_run(sc) -> None:
     note = long_run_note(sc)
     if note:

@@ -7,7 +7,7 @@ from ..errors import UserError
 from ..policies import POLICIES
 from ..registry import did_you_mean
 from ..study.recording import prepare_out_dir
-from .common import interruptible, warn_long_job, with_examples
+from .common import interruptible, warn_big_step, warn_long_job, with_examples
 
 
 def add_parser(sub) -> None:
@@ -45,6 +45,8 @@ def main(args) -> int:
     from .scenarios import resolve_scenario
     scenarios = [Source.from_path(resolve_scenario(path)) for path in args.scenarios]
     warn_long_job("compare", [(s.first, len(policies) * args.seeds) for s in scenarios])
+    for s in scenarios:
+        warn_big_step(s.first, f"{s.src}: ")
     say = None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
     # the folder is checked before any run, and compare.json is valid (and says complete:
     # false) at every moment until the end, so an interrupt or a failing plug-in keeps the runs

@@ -5,7 +5,7 @@ from ..errors import UserError
 from ..scenario import load_scenario
 from ..study.measure import DEFAULT_HORIZONS, default_entries, measure, parse_horizons, parse_predictors
 from ..study.recording import prepare_out_dir, write_atomic, write_json
-from .common import Bar, interruptible, progress_wanted, warn_long_job, with_examples
+from .common import Bar, interruptible, progress_wanted, warn_big_step, warn_long_job, with_examples
 
 
 def add_parser(sub) -> None:
@@ -42,7 +42,9 @@ def main(args) -> int:
     else:
         entries, notes = default_entries(scenario)
     # a bad file is reported before --out is touched; every seed is one run of the scenario
-    warn_long_job("measure", [(load_scenario(scenario), args.seeds)])
+    first = load_scenario(scenario)
+    warn_long_job("measure", [(first, args.seeds)])
+    warn_big_step(first)
     out = prepare_out_dir(args.out, args.force)
     # measure.json is valid at every moment: incomplete at first, then after each seed the
     # report so far, and the whole report at the end (an interrupt keeps the last of these)

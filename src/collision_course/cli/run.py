@@ -105,7 +105,7 @@ def render_listeners(args) -> list:
 def main(args) -> int:
     from ..render.plots import parse_pairs
     from ..sim.simulation import n_steps
-    from .common import warn_big_outputs, warn_long_run
+    from .common import warn_big_outputs, warn_big_step, warn_long_run
 
     if args.trajectory_every < 1:
         raise UserError(f"--trajectory-every {args.trajectory_every}: must be at least 1")
@@ -113,6 +113,7 @@ def main(args) -> int:
     plot_pairs = parse_pairs(getattr(args, "pairs", None))
     sc = load_with_overrides(args)
     warn_long_run(sc)
+    warn_big_step(sc)
     warn_big_outputs(sc, args.trajectory_every)
     listeners = render_listeners(args)
     steps = n_steps(sc.world.duration, sc.world.dt)

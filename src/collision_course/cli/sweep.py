@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ..errors import UserError
 from ..study.sweep import CONNECT_TIMEOUT
-from .common import Bar, interruptible, warn_long_job, with_examples
+from .common import Bar, big_step_note, interruptible, warn, warn_long_job, with_examples
 
 
 def add_parser(sub) -> None:
@@ -47,13 +47,20 @@ def main(args) -> int:
             return
         count: dict[str, int] = {}
         first: dict[str, dict] = {}
+        label: dict[str, str] = {}
         for t in runs:
             key = f"{t.scenario} {sorted(t.params.items())}"
             count[key] = count.get(key, 0) + 1
             first.setdefault(key, t.data)
+            label.setdefault(key, t.scenario + "".join(f", {k}={v!r}" for k, v in t.params.items()))
         jobs = [(scenario_from_data(first[k], k), n) for k, n in count.items()]
         workers = 1 if args.scheduler else (args.workers or os.cpu_count() or 1)
         warn_long_job("sweep", jobs, workers)
+        for key, (sc, _) in zip(count, jobs):     # one line for the sweep: the first such run
+            note = big_step_note(sc)
+            if note:
+                warn(f"{label[key]}: {note}")
+                break
 
     try:
         with interruptible():

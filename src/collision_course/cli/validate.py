@@ -11,7 +11,7 @@ from ..errors import ScenarioError, UserError
 from ..scenario import load_scenario
 from ..sim.simulation import n_steps
 from ..sim.world import substeps_for
-from .common import long_run_note, plural, warn, with_examples
+from .common import big_step_note, long_run_note, plural, warn, with_examples
 
 
 def add_parser(sub) -> None:
@@ -44,9 +44,9 @@ def main(args) -> int:
               f"{plural(len(sc.obstacles), 'obstacle')}, {plural(len(sc.walls), 'wall')}, "
               f"{plural(steps, 'step')} x {plural(substeps_for(sc), 'substep')}, "
               f"predictor {sc.predictor.kind}, avoidance {sc.avoidance.kind}")
-        note = long_run_note(sc)
-        if note:
-            warn(f"{path}: {note}")
+        for note in (long_run_note(sc), big_step_note(sc)):
+            if note:
+                warn(f"{path}: {note}")
     if failed and len(args.scenarios) > 1:
         print(f"collision-course: {failed} of {len(args.scenarios)} files failed", file=sys.stderr)
     return 2 if failed else 0

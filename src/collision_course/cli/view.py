@@ -49,7 +49,7 @@ def main(args) -> int:
         raise UserError(f"--screenshot {args.screenshot}: expected a file name ending in .png")
     if args.screenshot and Path(args.screenshot).is_dir():
         raise UserError(f"--screenshot {args.screenshot}: is a directory, expected a file name")
-    from ..study.recording import check_creatable   # one message for a path under a file, as `run`'s
+    from ..study.recording import check_creatable  # one message for a path under a file, as run's
     for flag, value in (("--screenshot", args.screenshot), ("--out-dir", None if args.screenshot else args.out_dir)):
         if value:
             check_creatable(value, flag)
