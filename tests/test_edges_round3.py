@@ -11,7 +11,6 @@ import warnings
 from pathlib import Path
 
 import pytest
-import yaml
 
 from conftest import ROOT, SCENARIOS, scenario_dict, write_yaml
 
@@ -294,3 +293,45 @@ def test_a_step_longer_than_a_robot_can_be_seen_across_warns_once(cli, tmp_path,
 def test_no_big_step_warning_where_robots_stay_within_their_diameter(cli, tmp_path):
     code, _, err = cli("validate", _big_step(tmp_path, dt=0.1), HEAD_ON)
     assert code == 0 and "warning" not in err
+
+
+# 1 -----------------------------------------------------------------------------------------
+def _command() -> list[str]:
+    """The installed console script when there is one (what a user types), else `python -m`."""
+    script = Path(sys.executable).with_name("collision-course")
+    return [str(script)] if script.exists() else [sys.executable, "-m", "collision_course"]
+
+
+@pytest.mark.parametrize("delay", [0.15, 0.3, 0.5, 0.8, 1.2])
+def test_ctrl_c_during_start_up_is_one_line(tmp_path, delay):
+    """Sent while numba, scipy and the subcommand load (about the first second), or while
+    the run starts: never a traceback, exit 130 (-2: ended by the signal, said in one line)."""
+    proc = subprocess.Popen([*_command(), "run", "dense_crossing", "--out", str(tmp_path / "o")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, cwd=tmp_path)
+    time.sleep(delay)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    assert proc.returncode in (130, -signal.SIGINT), (proc.returncode, err)
+    lines = err.strip().splitlines()
+    assert len(lines) <= 1 and all(line.startswith("collision-course: interrupted") for line in lines), err
+
+
+def test_ctrl_c_after_the_work_while_python_exits_is_one_line(tmp_path):
+    code = ("import os, signal, sys\n"
+            "sys.argv = ['collision-course', 'validate', 'head_on']\n"
+            "from collision_course.cli.main import main\n"
+            "code = main()\n"
+            "os.kill(os.getpid(), signal.SIGINT)\n"       # the interpreter's shutdown, as late as it gets
+            "signal.pause() if hasattr(signal, 'pause') else None\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=ENV, timeout=60)
+    assert done.returncode == 130
+    assert done.stderr.strip() == "collision-course: interrupted by SIGINT" and "ok" in done.stdout
+
+
+def test_importing_the_package_is_light():
+    """The console script's first import must not pull in numba or scipy: that is where an
+    early Ctrl-C would land, before main() can catch it."""
+    code = "import sys, collision_course.cli.main; print(sorted(m for m in ('numba', 'scipy', 'numpy', 'pydantic') if m in sys.modules))"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=ENV, timeout=60)
+    assert done.stdout.strip() == "[]", done.stderr

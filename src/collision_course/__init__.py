@@ -8,10 +8,27 @@
 
 See docs/api.md for stepping, reading metrics and writing output folders.
 """
-from .scenario import load_scenario, scenario_from_data
-from .sim.simulation import Simulation, StepRecord
-from .study.metrics import MetricsCollector
-from .study.runner import run_to_folder
+from __future__ import annotations
+
+import importlib
+
+TYPE_CHECKING = False     # typing.TYPE_CHECKING without importing typing: start-up stays minimal
+if TYPE_CHECKING:
+    from .envs.gym_env import CollisionCourseEnv as CollisionCourseEnv
+    from .scenario import load_scenario, scenario_from_data
+    from .sim.simulation import Simulation, StepRecord
+    from .study.metrics import MetricsCollector
+    from .study.runner import run_to_folder
+
+# Every name is imported on first use (PEP 562), so `import collision_course.cli.main` (the
+# console script) costs nothing before the CLI's own handling of Ctrl-C is in place: an
+# interrupt during the heavy imports (numba, scipy) is then one line, not a traceback. The
+# gym env is also lazy because gymnasium is an optional extra (`.[gym]`), and it is left out
+# of `__all__`, so `import *` never asks for it.
+_LAZY = {"load_scenario": ".scenario", "scenario_from_data": ".scenario",
+         "Simulation": ".sim.simulation", "StepRecord": ".sim.simulation",
+         "MetricsCollector": ".study.metrics", "run_to_folder": ".study.runner",
+         "CollisionCourseEnv": ".envs.gym_env"}
 
 
 def sweep(*args, **kwargs):
@@ -20,13 +37,16 @@ def sweep(*args, **kwargs):
     return _sweep(*args, **kwargs)
 
 
-def __getattr__(name):
-    """`CollisionCourseEnv` on first use: gymnasium is an optional extra (`.[gym]`), so the
-    package never imports it until asked (and it is left out of `__all__` for `import *`)."""
-    if name == "CollisionCourseEnv":
-        from .envs.gym_env import CollisionCourseEnv
-        return CollisionCourseEnv
+def __getattr__(name: str):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name], __name__), name)
+        globals()[name] = value
+        return value
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
 
 
 __all__ = ["load_scenario", "scenario_from_data", "Simulation", "StepRecord", "MetricsCollector",

@@ -6,6 +6,7 @@ import difflib
 import importlib
 import os
 import re
+import signal
 import sys
 
 from .common import closed_stdout, guarded, with_examples
@@ -87,6 +88,31 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command; `argv` None means the process is ours (the console script, `python -m`).
+
+    Ctrl-C is one line and exit 130 at every moment: during the imports of the subcommand
+    (numba, scipy: a second or more before the subcommand's own handling is in place), and,
+    for a process of our own, after the work is done while the interpreter shuts down (joining
+    worker pools, flushing), where Python would print a traceback of its internals.
+    """
+    try:
+        code = _main(argv)
+    except KeyboardInterrupt:
+        print("collision-course: interrupted", file=sys.stderr, flush=True)
+        code = 130
+    if argv is None:
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, _interrupted_at_exit)
+    return code
+
+
+def _interrupted_at_exit(signum, frame) -> None:
+    """Every output is written and closed by now: say so and leave at once."""
+    os.write(2, f"collision-course: interrupted by {signal.Signals(signum).name}\n".encode())
+    os._exit(128 + signum)
+
+
+def _main(argv: list[str] | None) -> int:
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
     try:
         try:
