@@ -335,3 +335,89 @@ def test_importing_the_package_is_light():
     code = "import sys, collision_course.cli.main; print(sorted(m for m in ('numba', 'scipy', 'numpy', 'pydantic') if m in sys.modules))"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=ENV, timeout=60)
     assert done.stdout.strip() == "[]", done.stderr
+
+
+# 2 -----------------------------------------------------------------------------------------
+def _small_spec(tmp_path, seeds=2, **extra):
+    fast = {"bounds": [-10, -10, 10, 10], "dt": 0.1, "duration": 1.0}
+    write_yaml(tmp_path, scenario_dict(world=fast), "s.yaml")
+    return write_yaml(tmp_path, {"scenarios": ["s.yaml"], "seeds": seeds, **extra}, "spec.yaml")
+
+
+def test_interrupt_while_the_reports_are_written_leaves_a_true_sweep_json(cli, tmp_path, monkeypatch):
+    """All runs done, Ctrl-C during the summary plot: sweep.json must say so (runs_ok, why it
+    stopped), not the 0 of the start, and results.csv must hold every row."""
+    import csv
+
+    from collision_course.cli.common import Interrupted
+    from collision_course.study import sweep as sweep_module
+
+    real = sweep_module.write_reports
+
+    def interrupted_at_the_plot(rows, grid, out, plots=True):
+        if plots:
+            real(rows, grid, out, plots=False)
+            raise Interrupted(signal.SIGINT)
+        return real(rows, grid, out, plots=plots)
+
+    monkeypatch.setattr(sweep_module, "write_reports", interrupted_at_the_plot)
+    out = tmp_path / "o"
+    code, _, err = cli("sweep", _small_spec(tmp_path), "--out", out, "--workers", 1)
+    assert code == 130 and "interrupted by SIGINT" in err
+    status = json.loads((out / "sweep.json").read_text())
+    assert status["complete"] is False and status["runs_total"] == status["runs_ok"] == 2
+    assert "SIGINT" in status["stopped_by"] and "--resume" in status["resume"]
+    with open(out / "results.csv", newline="") as fh:
+        assert len(list(csv.DictReader(fh))) == 2
+    assert not (out / "summary.png").exists()
+    monkeypatch.setattr(sweep_module, "write_reports", real)
+    code, _, _ = cli("sweep", tmp_path / "spec.yaml", "--out", out, "--resume", "--workers", 1)
+    assert code == 0 and json.loads((out / "sweep.json").read_text())["complete"] is True
+    assert (out / "summary.png").exists()
+
+
+# 3 -----------------------------------------------------------------------------------------
+def test_sweep_from_a_script_without_a_main_guard(tmp_path):
+    spec = _small_spec(tmp_path)
+    script = tmp_path / "study.py"
+    script.write_text("from collision_course import sweep\n"
+                      f"rows = sweep({str(spec)!r}, {str(tmp_path / 'o')!r}, workers=2)\n"
+                      "print('rows', len(rows), 'failed', sum(bool(r['error']) for r in rows))\n")
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=ENV,
+                          cwd=tmp_path, timeout=240)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.splitlines() == ["rows 2 failed 0"], done.stdout + done.stderr
+    assert "Traceback" not in done.stderr
+    assert json.loads((tmp_path / "o" / "sweep.json").read_text())["complete"] is True
+
+
+def test_workers_that_die_stop_the_sweep_with_one_line_not_exit_0(cli, tmp_path):
+    spec = _small_spec(tmp_path, seeds=3, plugins=["sweep_dying_plugin"],
+                       grid={"predictor.kind": ["die_for_tests"]})
+    out = tmp_path / "o"
+    code, _, err = cli("sweep", spec, "--out", out, "--workers", 1)
+    line = one_error_line(err)
+    assert code == 1 and "worker processes stopped" in line and "--resume" in line
+    status = json.loads((out / "sweep.json").read_text())
+    assert status["complete"] is False and status["runs_ok"] == 0 and "WorkersLost" in status["stopped_by"]
+
+
+@pytest.mark.parametrize("after", [0.2, 0.6])
+def test_ctrl_c_while_the_sweep_workers_start_is_clean(tmp_path, after):
+    """sweep.json is written just before the workers start, which takes a second or more (each
+    imports numba): an interrupt then must stop a worker still starting too, and print no
+    traceback from the pool's thread or from the worker."""
+    spec = _small_spec(tmp_path)
+    out = tmp_path / "o"
+    proc = subprocess.Popen([*_command(), "sweep", str(spec), "--out", str(out), "--workers", "1"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, cwd=tmp_path)
+    deadline = time.monotonic() + 60
+    while not (out / "sweep.json").exists() and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.02)
+    time.sleep(after)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "Traceback" not in err, err
+    assert err.strip().splitlines() == ["collision-course: interrupted by SIGINT; partial outputs kept"], err
+    status = json.loads((out / "sweep.json").read_text())
+    assert status["complete"] is False and "SIGINT" in status.get("stopped_by", ""), status

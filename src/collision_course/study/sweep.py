@@ -11,10 +11,14 @@ from __future__ import annotations
 import json
 import os
 import signal
+import sys
 import time
 import traceback
+import types
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
 from dataclasses import dataclass
 from multiprocessing import active_children, get_context
 from pathlib import Path
@@ -30,6 +34,14 @@ from .sweep_report import write_reports
 from .sweep_spec import import_plugins, load_spec
 
 RESULTS = "results.jsonl"
+
+
+class WorkersLost(UserError):
+    """The local worker processes died (killed, out of memory, a plug-in that exits): not one
+    run failing but the pool, so the sweep stops, keeping its rows, instead of filling the
+    table with copies of one error. Exit status 1, as a failing plug-in."""
+
+    exit_code = 1
 CONNECT_TIMEOUT = 10.0     # seconds; Dask's own default is 30 s, then a page of traceback
 
 
@@ -124,7 +136,8 @@ class Backend:
         if self.client is not None:
             return self.client.submit(execute, task, pure=False)
         assert self.pool is not None
-        return self.pool.submit(execute, task)
+        with _main_not_reimported():      # a worker may start here (the pool starts them on demand)
+            return self.pool.submit(execute, task)
 
     def wait_some(self, futures: set) -> tuple[set, set]:
         if self.client is not None:
@@ -140,8 +153,10 @@ class Backend:
         if self.pool is not None:
             if cancel:
                 # ProcessPoolExecutor cannot stop running calls (before Python 3.14's
-                # terminate_workers): terminate our own children, known by the pids they reported
-                pids = set()
+                # terminate_workers): terminate our own children, known by the pids they reported,
+                # and those of the pool's own table (a worker still starting has reported none,
+                # and left alone it wakes after we are gone and prints a traceback)
+                pids = set(getattr(self.pool, "_processes", None) or ())
                 while not self._pids.empty():
                     pids.add(self._pids.get())
                 procs = [p for p in active_children() if p.pid in pids]
@@ -177,6 +192,26 @@ def connect(address: str, timeout: float):
                         f"({exc})") from None
 
 
+@contextmanager
+def _main_not_reimported():
+    """While worker processes start, `__main__` is a blank module, so spawn does not import
+    the user's script in every worker.
+
+    A spawned worker re-imports the parent's main module (as `__mp_main__`); a script that
+    calls `sweep()` without an `if __name__ == "__main__":` guard would then start a sweep in
+    every worker, and every run would fail. The workers need nothing from it: a task carries
+    the whole scenario document, and plug-ins come from the spec's `plugins:` modules, which
+    each worker imports itself.
+    """
+    main = sys.modules.get("__main__")
+    sys.modules["__main__"] = types.ModuleType("__main__")    # no __file__, no __spec__
+    try:
+        yield
+    finally:
+        if main is not None:
+            sys.modules["__main__"] = main
+
+
 _OWN_WORKER = False    # True in the pool's worker processes: their gc settings are ours to choose
 
 
@@ -191,13 +226,21 @@ def _worker_init(pids) -> None:
 
 
 def _result(future, task: Task) -> dict:
-    """A worker that died (not the run raising) still gives a row, with the failure."""
+    """A worker that died (not the run raising) still gives a row, with the failure; local
+    workers that died stop the sweep (`WorkersLost`): the pool cannot run the rest."""
     try:
         return future.result()
+    except BrokenProcessPool as exc:
+        raise _lost(exc) from None
     except Exception as exc:
         return json_safe({"run": task.index, "run_id": task.run_id, "scenario": task.scenario,
                        "seed": task.seed, **{f"param.{k}": v for k, v in task.params.items()},
                        "error": f"worker failed: {type(exc).__name__}: {exc}", "wall_time_s": None})
+
+
+def _lost(exc: BaseException) -> WorkersLost:
+    return WorkersLost(f"sweep: the worker processes stopped ({type(exc).__name__}: {exc}); the runs "
+                       f"finished are kept in {RESULTS}, and the same command with --resume runs the rest")
 
 
 def run_tasks(tasks: list[Task], backend: Backend, results: Path,
@@ -210,18 +253,25 @@ def run_tasks(tasks: list[Task], backend: Backend, results: Path,
     limit = 2 * backend.workers + 2          # a bounded window: memory stays flat for big sweeps
     with open(results, "a", encoding="utf-8") as fh:
         try:
-            _fill(by_future, queue, backend, limit)
-            while by_future:
-                done, _ = backend.wait_some(set(by_future))
-                for fut in done:
-                    row = _result(fut, by_future.pop(fut))
-                    fh.write(json.dumps(row, allow_nan=False) + "\n")
-                    fh.flush()
-                    on_row(row)
+            try:
                 _fill(by_future, queue, backend, limit)
+                while by_future:
+                    done, _ = backend.wait_some(set(by_future))
+                    for fut in done:
+                        row = _result(fut, by_future.pop(fut))
+                        fh.write(json.dumps(row, allow_nan=False) + "\n")
+                        fh.flush()
+                        on_row(row)
+                    _fill(by_future, queue, backend, limit)
+            except BrokenProcessPool as exc:     # a submit to a pool that broke meanwhile
+                raise _lost(exc) from None
         except BaseException:
-            for fut in by_future:
-                fut.cancel()
+            if backend.client is not None:      # Dask: ours to cancel one by one
+                for fut in by_future:
+                    fut.cancel()
+            # a local pool drops its queued runs itself (shutdown with cancel_futures): a
+            # future cancelled from here stays in its books, and on Python 3.11 the pool's
+            # thread then fails on it with a traceback once the workers are terminated
             backend.close(cancel=True)
             raise
 
@@ -271,23 +321,24 @@ def sweep(spec_path: str | Path, out: str | Path, *, workers: int | None = None,
             progress(count[0], len(runs))
 
     write_json(out / STATUS, status(len(runs), len(done), False))
-    if tasks:
-        backend = Backend(workers, scheduler, connect_timeout)
-        try:
+    backend = Backend(workers, scheduler, connect_timeout) if tasks else None
+    try:
+        if backend is not None:
             run_tasks(tasks, backend, out / RESULTS, on_row)
-        except BaseException as exc:
-            # interrupted (or worse): the rows that arrived stay in results.jsonl for --resume;
-            # the tables are written over them, and sweep.json says the sweep is partial
-            backend.close(cancel=True)
-            rows = _rows(runs, out)
-            write_json(out / STATUS, status(len(runs), sum(not r.get("error") for r in rows), False,
-                                            f"{type(exc).__name__}: {exc}"))
-            write_reports(rows, list(spec.grid), out, plots=False)
-            raise
-        finally:
             backend.close()
-    rows = _rows(runs, out)
-    write_reports(rows, list(spec.grid), out)
+        rows = _rows(runs, out)
+        write_reports(rows, list(spec.grid), out)
+    except BaseException as exc:
+        # interrupted (or worse), during the runs or while the tables and the plot are
+        # written after them: the rows that arrived stay in results.jsonl for --resume, the
+        # tables are written over them, and sweep.json says the sweep is partial and why
+        if backend is not None:
+            backend.close(cancel=True)
+        rows = _rows(runs, out)
+        write_json(out / STATUS, status(len(runs), sum(not r.get("error") for r in rows), False,
+                                        f"{type(exc).__name__}: {exc}"))
+        write_reports(rows, list(spec.grid), out, plots=False)
+        raise
     write_json(out / STATUS, status(len(runs), sum(not r.get("error") for r in rows), True))
     return rows
 
@@ -300,7 +351,9 @@ def status(total: int, ok: int, complete: bool, stopped: str | None = None) -> d
     out: dict[str, Any] = {"complete": complete, "runs_total": total, "runs_ok": ok}
     if stopped:
         out["stopped_by"] = stopped
-        out["resume"] = "run the same command with --resume to finish the remaining runs"
+        out["resume"] = (f"run the same command with --resume to finish the remaining {total - ok} "
+                         f"run{'s' if total - ok != 1 else ''}" if ok < total else
+                         "every run is done: the same command with --resume writes the summary")
     return out
 
 
