@@ -205,7 +205,8 @@ def test_a_sweep_spec_may_name_a_shipped_example(tmp_path):
 
 @pytest.mark.parametrize("argv", [["run", "headon", "--out", "OUT"], ["validate", "headon"],
                                   ["measure", "headon", "--out", "OUT"], ["compare", "headon", "--out", "OUT"],
-                                  ["view", "headon", "--screenshot", "OUT.png"]])
+                                  ["view", "headon", "--screenshot", "OUT.png"],
+                                  ["plot", str(SCENARIOS), "--scenario", "headon", "--out", "OUT"]])
 def test_a_near_miss_of_a_shipped_name_gets_the_nearest(cli, tmp_path, argv):
     code, _, err = cli(*[str(tmp_path / "o") if a == "OUT" else str(tmp_path / "o.png") if a == "OUT.png"
                          else a for a in argv])

@@ -29,8 +29,10 @@ def main(args) -> int:
     pairs = parse_pairs(args.pairs)
     if args.out:
         check_plot_dir(args.out, args.force)
+    from ..scenario.shipped import resolve_scenario
+    scenario = resolve_scenario(args.scenario) if args.scenario else None     # a shipped name too
     try:
-        written = plot_run(args.folder, scenario=args.scenario, pairs=pairs, out=args.out)
+        written = plot_run(args.folder, scenario=scenario, pairs=pairs, out=args.out)
     except (json.JSONDecodeError, ValueError, TypeError, KeyError, AttributeError, IndexError) as exc:
         # a damaged or hand-edited output folder: say which, never a traceback
         raise UserError(f"{args.folder}: cannot read the run's outputs ({type(exc).__name__}: "
