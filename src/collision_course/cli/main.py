@@ -73,10 +73,9 @@ class Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     parser = Parser(prog="collision-course",
-                                     description="Multi-robot collision prediction and avoidance, "
-                                                 "judged by pymunk's real contacts.",
-                                     epilog="`collision-course COMMAND --help` shows each command's "
-                                            "options and examples.")
+                    description="Multi-robot collision prediction and avoidance, judged by pymunk's "
+                                "real contacts.",
+                    epilog="`collision-course COMMAND --help` shows each command's options and examples.")
     parser.add_argument("--version", action="version", version=f"collision-course {version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
