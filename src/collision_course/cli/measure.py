@@ -5,7 +5,7 @@ from ..errors import UserError
 from ..scenario import load_scenario
 from ..study.measure import DEFAULT_HORIZONS, default_entries, measure, parse_horizons, parse_predictors, parse_sensings
 from ..study.recording import prepare_out_dir, write_atomic, write_json
-from .common import Bar, interruptible, progress_wanted, warn_long_job, with_examples
+from .common import Bar, interruptible, progress_wanted, warn_big_step, warn_long_job, with_examples
 
 
 def add_parser(sub) -> None:
@@ -13,8 +13,10 @@ def add_parser(sub) -> None:
     p.add_argument("scenario", metavar="SCENARIO.yaml")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--predictors", metavar="LIST",
-                   help="comma-separated kinds, each optionally :estimated or :measured "
-                        "(default: los,cpa,cone,rollout; rollout only up to its max_robots)")
+                   help="comma-separated kinds, each optionally with a velocity source "
+                        "(:measured, :estimated or :tracked) and options (:option=value, "
+                        "e.g. cpa:tracked:hold=2,los); default: los,cpa,cone,rollout (rollout "
+                        "only up to its max_robots)")
     p.add_argument("--horizons", default=DEFAULT_HORIZONS, metavar="LIST", help="seconds (default 1,2,3,5)")
     p.add_argument("--seeds", type=int, default=1, metavar="N", help="seeds: the scenario's seed + 0..N-1")
     p.add_argument("--min-lead", type=float, default=None, metavar="S",
@@ -43,7 +45,9 @@ def main(args) -> int:
     else:
         entries, notes = default_entries(scenario)
     # a bad file is reported before --out is touched; every seed is one run of the scenario
-    warn_long_job("measure", [(load_scenario(scenario), args.seeds)])
+    first = load_scenario(scenario)
+    warn_long_job("measure", [(first, args.seeds)])
+    warn_big_step(first)
     out = prepare_out_dir(args.out, args.force)
     # measure.json is valid at every moment: incomplete at first, then after each seed the
     # report so far, and the whole report at the end (an interrupt keeps the last of these)
