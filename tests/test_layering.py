@@ -103,6 +103,42 @@ def test_imports_only_point_downward():
     assert upward_imports() == []
 
 
+def _names_own_module(arg: ast.expr) -> bool:
+    """Whether a module-name argument is one of this package's: a literal starting with the
+    package or a dot, or a string built from __name__ / __package__."""
+    if isinstance(arg, ast.Constant) and isinstance(arg.value, str):
+        return arg.value.startswith((PACKAGE, "."))
+    return any(isinstance(n, ast.Name) and n.id in ("__name__", "__package__") for n in ast.walk(arg))
+
+
+def string_imports(root: Path = SRC) -> list[str]:
+    """importlib.import_module / __import__ of the package's own modules: imports no static
+    reader (this test, mypy, an IDE) can see, so the layering could be broken behind them.
+    A user's plug-in module named by a variable (a sweep spec's `plugins:`) is not one."""
+    problems = []
+    for path in sorted(root.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+            if not isinstance(node, ast.Call):
+                continue
+            f = node.func
+            called = f.attr if isinstance(f, ast.Attribute) else f.id if isinstance(f, ast.Name) else ""
+            if called in ("import_module", "__import__") and any(_names_own_module(a) for a in node.args):
+                problems.append(f"{path.relative_to(root.parent)}:{node.lineno}: {called}() of the package's own module")
+    return problems
+
+
+def test_no_import_of_the_package_by_string():
+    assert string_imports() == []
+
+
+def test_the_checker_catches_an_import_by_string(tmp_package):
+    (tmp_package / "cli" / "bad.py").write_text(
+        "import importlib\nfor n in ['run']:\n    importlib.import_module(f'{__package__}.{n}')\n"
+        "importlib.import_module('collision_course.sim.world')\n"
+        "importlib.import_module(user_plugin)\n")
+    assert sorted(p.rsplit(":", 2)[1] for p in string_imports(tmp_package)) == ["3", "4"]
+
+
 PLUGIN_PARTS = ("predictors", "policies")
 
 

@@ -10,8 +10,6 @@ See docs/api.md for stepping, reading metrics and writing output folders.
 """
 from __future__ import annotations
 
-import importlib
-
 TYPE_CHECKING = False     # typing.TYPE_CHECKING without importing typing: start-up stays minimal
 if TYPE_CHECKING:
     from .envs.gym_env import CollisionCourseEnv as CollisionCourseEnv
@@ -25,10 +23,8 @@ if TYPE_CHECKING:
 # interrupt during the heavy imports (numba, scipy) is then one line, not a traceback. The
 # gym env is also lazy because gymnasium is an optional extra (`.[gym]`), and it is left out
 # of `__all__`, so `import *` never asks for it.
-_LAZY = {"load_scenario": ".scenario", "scenario_from_data": ".scenario",
-         "Simulation": ".sim.simulation", "StepRecord": ".sim.simulation",
-         "MetricsCollector": ".study.metrics", "run_to_folder": ".study.runner",
-         "CollisionCourseEnv": ".envs.gym_env"}
+_LAZY = ("load_scenario", "scenario_from_data", "Simulation", "StepRecord", "MetricsCollector",
+         "run_to_folder", "CollisionCourseEnv")
 
 
 def sweep(*args, **kwargs):
@@ -38,11 +34,26 @@ def sweep(*args, **kwargs):
 
 
 def __getattr__(name: str):
-    if name in _LAZY:
-        value = getattr(importlib.import_module(_LAZY[name], __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value: object
+    if name in ("load_scenario", "scenario_from_data"):
+        from . import scenario
+        value = getattr(scenario, name)
+    elif name in ("Simulation", "StepRecord"):
+        from .sim import simulation
+        value = getattr(simulation, name)
+    elif name == "MetricsCollector":
+        from .study.metrics import MetricsCollector
+        value = MetricsCollector
+    elif name == "run_to_folder":
+        from .study.runner import run_to_folder
+        value = run_to_folder
+    elif name == "CollisionCourseEnv":
+        from .envs.gym_env import CollisionCourseEnv
+        value = CollisionCourseEnv
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
 
 
 def __dir__() -> list[str]:

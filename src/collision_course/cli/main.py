@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import argparse
 import difflib
-import importlib
 import os
 import re
 import signal
@@ -11,8 +10,16 @@ import sys
 
 from .common import closed_stdout, guarded, with_examples
 
-# One module per subcommand, each with add_parser(subparsers).
+# One module per subcommand, each with add_parser(subparsers), in the order of --help.
 COMMANDS = ["run", "validate", "view", "plot", "measure", "compare", "sweep", "scenarios", "schema"]
+
+
+def subcommands() -> list:
+    """The subcommand modules, imported here rather than at the top: they pull in numpy, numba
+    and scipy, which main() must already be guarding against Ctrl-C (explicit imports, so
+    every static reader sees them)."""
+    from . import compare, measure, plot, run, scenarios, schema, sweep, validate, view
+    return [run, validate, view, plot, measure, compare, sweep, scenarios, schema]
 
 
 def version() -> str:
@@ -79,8 +86,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"collision-course {version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for name in COMMANDS:
-        importlib.import_module(f"{__package__}.{name}").add_parser(sub)
+    for name, module in zip(COMMANDS, subcommands()):
+        module.add_parser(sub)
         if not sub.choices[name].epilog and name in EXAMPLES:
             with_examples(sub.choices[name], *EXAMPLES[name])
     return parser
