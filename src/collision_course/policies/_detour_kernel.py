@@ -1,10 +1,10 @@
 """Compiled parts of the detour planner (detour.py): the occupancy grid and its shortest paths.
 
-detour.plan used to build a KD-tree query per still body, an edge list of the whole 8-connected
-grid, a sparse matrix and its transpose, and run scipy's Dijkstra over every cell, per robot
-whose deadlock starts: about 30 ms a plan on a 57,600-cell grid, 71% of a swap100_mixed run.
-Here the grid is implicit (a cell's neighbours are computed, not stored), and the search
-stops as soon as every cell the robot may start from is settled.
+Planning with scipy means a KD-tree query per still body, an edge list of the whole
+8-connected grid, a sparse matrix and its transpose, and Dijkstra over every cell, per robot
+whose deadlock starts: most of a crowded swap's run (docs/performance.md). Here the grid is
+implicit (a cell's neighbours are computed, not stored), and the search stops as soon as
+every cell the robot may start from is settled.
 
 The answers are scipy's, bit for bit, because the search is the same algorithm step by step.
 scipy (1.15 on) keeps a queue of (-distance, cell) pairs, pushes a cell again whenever its

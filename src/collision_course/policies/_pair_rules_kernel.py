@@ -1,8 +1,8 @@
 """Compiled per-pair rules of priority_orca: keep-right and held-by-peers, one pass each.
 
-Both rules look at every (robot, neighbour) pair of the step, about 11,000 on the bench's
-dense world at N = 1,000; in numpy each was some 25 whole-array operations (3 ms a step
-together). Here each is one loop over the pairs with the numpy version's operations in its
+Both rules look at every (robot, neighbour) pair of the step (about ten times the robots in
+dense traffic); in numpy each is some 25 whole-array operations over them. Here each is one
+loop over the pairs with the numpy version's operations in its
 order (the same sums of two products, the same hypot, the same comparisons), so the answers
 are the same bit for bit (tests/test_pair_rules_kernel.py checks them against the numpy
 version on random crowds). The rules themselves are documented in priority_orca.py.

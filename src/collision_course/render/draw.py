@@ -26,7 +26,7 @@ from .scene import Frame
 from .style import Style, blend
 
 STYLE = Style()
-AUTO_LABELS_UP_TO = 40      # beyond this, ids only on hover or selection, or with `n` (labels cost ~0.1 ms each)
+AUTO_LABELS_UP_TO = 40      # beyond this, ids only on hover or selection, or with `n` (each label is a text render)
 SIDE_PANEL_ASPECT = 1.3     # a canvas this much wider than tall puts HUD and legend on the right
 DASH, GAP = 7.0, 5.0        # warning lines, pixels
 
@@ -399,8 +399,8 @@ def draw_labels(canvas: Canvas, frame: Frame, px: np.ndarray, rad: np.ndarray, s
     A place is free when it misses every label already placed, every other body and badge, and
     stays in the world area. `forced` bodies (hovered, selected) are labelled first and always.
     Greedy, in id order. Only boxes of nearby bodies can collide (a k-d tree finds them once),
-    and the few comparisons are plain Python, which beats numpy at this size: about 2 ms for
-    100 robots. Returns the boxes drawn.
+    and the few comparisons are plain Python, which beats numpy at this size. Returns the
+    boxes drawn.
     """
     size = style.font_sizes(canvas.size)["label"]
     nr = frame.facts.n_robots

@@ -118,7 +118,7 @@ class PygameCanvas:
 def surface_bytes(surface: pygame.Surface) -> tuple[bytes, str]:
     """The frame's pixels and their layout ("BGRX" or "RGBX"), without a per-pixel conversion.
 
-    Reading the buffer directly was about 3x faster than pygame.image.tobytes (NOTES.md).
+    Reading the buffer directly saves pygame.image.tobytes' conversion pass (NOTES.md).
     """
     w, h = surface.get_size()
     masks = surface.get_masks()[:3]

@@ -37,9 +37,9 @@ PySafeLoader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_E, list("-+
 
 if getattr(yaml, "__with_libyaml__", False):
     class CSafeLoader(yaml.CSafeLoader):
-        """The same safe loader on libyaml's parser and composer (five times faster: a
-        10,000-robot file in about a second); implicit tags still resolve in Python, so the
-        float rule above applies."""
+        """The same safe loader on libyaml's parser and composer (C, so a file of thousands of
+        robots loads at once); implicit tags still resolve in Python, so the float rule above
+        applies."""
 
     CSafeLoader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_E, list("-+0123456789"))
     SafeLoader: type = CSafeLoader
@@ -82,8 +82,8 @@ def read_yaml(path: str | Path) -> tuple[Any, yaml.Node | None, str]:
 @contextmanager
 def gc_paused():
     """No cyclic garbage collection while a document's hundreds of thousands of acyclic
-    nodes and values are allocated: the collector would rescan them again and again (it
-    took 60% of parsing a 10,000-robot file)."""
+    nodes and values are allocated: the collector would rescan them again and again, most
+    of a large file's parsing time."""
     was = gc.isenabled()
     gc.disable()
     try:

@@ -2,7 +2,7 @@
 
 With a handful of segments (a room's four sides, a few obstacles) the broad phase of
 Walls.nearest (two KD-trees and a sparse distance matrix per call) costs more than looking at
-every (body, segment) pair: 2 ms a call at N = 1,000, asked twice a step by priority_orca.
+every (body, segment) pair, and priority_orca asks it twice a step.
 This kernel walks the pairs body by body, wall by wall, segment by segment, with Walls.closest's
 operations in its order, keeps per (body, wall) the first segment of least gap (as the stable
 sort does) and drops answers beyond `reach`, so it returns the same rows bit for bit

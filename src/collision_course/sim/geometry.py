@@ -11,7 +11,7 @@ def contact_time(dp: np.ndarray, dv: np.ndarray, R: np.ndarray) -> np.ndarray:
     physics to it.
     """
     dpx, dpy, dvx, dvy = dp[..., 0], dp[..., 1], dv[..., 0], dv[..., 1]
-    a = dvx * dvx + dvy * dvy            # columns, not .sum(axis=-1): 3x faster on (n, 2)
+    a = dvx * dvx + dvy * dvy            # columns, not .sum(axis=-1): no reduction over a length-2 axis
     b = 2.0 * (dpx * dvx + dpy * dvy)
     c = dpx * dpx + dpy * dpy - R * R
     disc = b * b - 4.0 * a * c

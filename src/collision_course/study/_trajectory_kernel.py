@@ -1,7 +1,8 @@
 """Compiled formatting of trajectory.csv rows: the same bytes as Python's repr of the rounded values.
 
-Why: a row is four floats, and Python's float repr (shortest round-trip digits) costs about
-300 ns each; at N = 10,000 that was 20 ms a step, more than the control step's prediction.
+Why: a row is four floats, and Python's float repr (shortest round-trip digits) is slow
+enough per number that a large crowd's recording would cost more than its prediction
+(docs/performance.md has the measurements).
 The values written are numpy's `round(6)` of each number, that is d = rint(x * 1e6) / 1e6,
 the double nearest to the 6-decimal number q = rint(x * 1e6) / 10^6. For |q| below 1e8 no
 other decimal of 6 or fewer places lies within half a unit in the last place of d, so repr(d)

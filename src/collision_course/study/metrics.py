@@ -71,8 +71,8 @@ class MetricsCollector:
         self.extra: dict[str, Any] = {}
         self._index: dict[str, int] | None = None
         # Its own neighbour list at the gap's short reach, with a wide skin: rebuilt about as
-        # rarely as the simulation's, but a tenth of its length to scan (at N = 10,000 dense,
-        # scanning the simulation's 8 m list for pairs within 1.4 m cost 2 ms a step).
+        # rarely as the simulation's, but a small fraction of its length to scan (the
+        # simulation's list reaches as far as the predictor looks).
         self._gaps = NeighbourCache(skin=1.5)
 
     def on_step(self, sim, record) -> None:
