@@ -70,7 +70,7 @@ class ConstantVelocityPredictor(Predictor):
     the candidates: `judge(dp, dv, R) -> (on_course mask, time to contact)`.
     """
 
-    def __init__(self, options, table):
+    def __init__(self, options: Any, table: BodyTable) -> None:
         self.options = options
         self.table = table
         self.velocity = VelocitySource(options.velocity, options.tracking)
@@ -92,11 +92,11 @@ class ConstantVelocityPredictor(Predictor):
         hit = on_course & (ttc <= self.options.horizon)
         return i[hit], j[hit], ttc[hit]
 
-    def judge_pairs(self, obs: Observation, i: np.ndarray, j: np.ndarray):
+    def judge_pairs(self, obs: Observation, i: np.ndarray, j: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """judge() on the candidate pairs (i, j); a predictor with a compiled kernel fuses the
         gathering of pair differences into it (cpa)."""
         R = self.table.radius[i] + self.table.radius[j]
         return self.judge(pair_difference(obs.pos, i, j), pair_difference(obs.vel, i, j), R)
 
-    def judge(self, dp: np.ndarray, dv: np.ndarray, R: np.ndarray):
+    def judge(self, dp: np.ndarray, dv: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         raise NotImplementedError

@@ -38,6 +38,7 @@ from pydantic import Field, model_validator
 
 from ..sim.geometry import contact_time
 from ..sim.hysteresis import ThresholdLatch
+from ..sim.state import BodyTable, Observation
 from ..sim.types import Forecast
 from .base import Options, Predictor, VelocitySource
 
@@ -54,13 +55,13 @@ class CollisionProbabilityOptions(Options):
                                                         "deviations beyond contact get p = 0")
 
     @model_validator(mode="after")
-    def _off_below_on(self):
+    def _off_below_on(self) -> CollisionProbabilityOptions:
         if not self.p_off < self.p_on:
             raise ValueError(f"p_off ({self.p_off}) must be below p_on ({self.p_on})")
         return self
 
 
-def halton(m: int, bases=(2, 3, 5, 7), skip: int = 1) -> np.ndarray:
+def halton(m: int, bases: tuple[int, ...] = (2, 3, 5, 7), skip: int = 1) -> np.ndarray:
     """(m, len(bases)) Halton points in (0, 1): radical inverses of 1..m, vectorised by digit."""
     k = np.arange(skip, skip + m, dtype=np.int64)
     out = np.zeros((m, len(bases)))
@@ -109,7 +110,7 @@ def pair_probability(dp: np.ndarray, dv: np.ndarray, S: np.ndarray, R: np.ndarra
     return p, ttc
 
 
-def _mean_closest(dp, dv, horizon):
+def _mean_closest(dp: np.ndarray, dv: np.ndarray, horizon: float) -> np.ndarray:
     """Distance of the mean relative trajectory's closest approach within [0, horizon]."""
     vv = dv[:, 0] ** 2 + dv[:, 1] ** 2
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -118,7 +119,8 @@ def _mean_closest(dp, dv, horizon):
     return np.hypot(dp[:, 0] + dv[:, 0] * t, dp[:, 1] + dv[:, 1] * t)
 
 
-def _sampled(dp, dv, S, R, horizon, z):
+def _sampled(dp: np.ndarray, dv: np.ndarray, S: np.ndarray, R: np.ndarray, horizon: float,
+             z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     a = np.maximum(S[:, 0], 1e-18)
     l00 = np.sqrt(a)
     l10 = S[:, 1] / l00
@@ -142,7 +144,7 @@ def _sampled(dp, dv, S, R, horizon, z):
 class CollisionProbabilityPredictor(Predictor, name="collision_probability"):
     Options = CollisionProbabilityOptions
 
-    def __init__(self, options, table):
+    def __init__(self, options: CollisionProbabilityOptions, table: BodyTable) -> None:
         self.options = options
         self.table = table
         self.velocity = VelocitySource(options.velocity, options.tracking)
@@ -152,7 +154,7 @@ class CollisionProbabilityPredictor(Predictor, name="collision_probability"):
         self._t: float | None = None
         self._dt = 0.0
 
-    def _covariance(self, obs) -> tuple[np.ndarray, np.ndarray]:
+    def _covariance(self, obs: Observation) -> tuple[np.ndarray, np.ndarray]:
         """Per-body per-axis (var p, cov pv, var v) and which bodies are known."""
         n = self.table.n
         if obs.tracks is not None:
@@ -166,7 +168,7 @@ class CollisionProbabilityPredictor(Predictor, name="collision_probability"):
             sv = np.sqrt(2.0) * sp / self._dt if self._dt > 0 else np.inf
         return np.tile([sp * sp, 0.0, sv * sv], (n, 1)), np.ones(n, bool)
 
-    def predict(self, obs) -> Forecast:
+    def predict(self, obs: Observation) -> Forecast:
         self._dt = obs.t - self._t if self._t is not None and obs.t > self._t else 0.0
         self._t = obs.t
         obs = self.velocity(obs)

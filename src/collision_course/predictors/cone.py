@@ -40,5 +40,5 @@ def cone_test(dp: np.ndarray, dv: np.ndarray, R: np.ndarray) -> tuple[np.ndarray
 class ConePredictor(ConstantVelocityPredictor, name="cone"):
     """tau <= H implies D - R <= H |dD/dt| <= 2 vmax H: inside the shared candidate radius."""
 
-    def judge(self, dp, dv, R):
+    def judge(self, dp: np.ndarray, dv: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return cone_test(dp, dv, R)

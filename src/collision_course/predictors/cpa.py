@@ -9,11 +9,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..sim.geometry import contact_time
+from ..sim.state import Observation
 from .base import ConstantVelocityPredictor
 
 
 class CPAPredictor(ConstantVelocityPredictor, name="cpa"):
-    def warned_pairs(self, obs, r):
+    def warned_pairs(self, obs: Observation, r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The broad phase's filter, judge() and the horizon in one compiled pass over the
         candidate list (_cpa_kernel.cpa_within): the same pairs and times, in the same order."""
         from ._cpa_kernel import cpa_within  # numba: imported on first use only
@@ -25,14 +26,14 @@ class CPAPredictor(ConstantVelocityPredictor, name="cpa"):
                           f(self.table.radius, dtype=float), f(pairs, dtype=np.int64), self.table.n_robots,
                           r2, float(self.options.horizon))
 
-    def judge(self, dp, dv, R):
+    def judge(self, dp: np.ndarray, dv: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         keep = _may_touch(dp, dv, R)
         t = np.full(len(R), np.inf)
         t[keep] = contact_time(dp[keep], dv[keep], R[keep])
         return keep, t
 
 
-def _may_touch(dp, dv, R) -> np.ndarray:
+def _may_touch(dp: np.ndarray, dv: np.ndarray, R: np.ndarray) -> np.ndarray:
     """Pairs that are closing or touching; the rest have contact time inf, so skip them.
 
     About half the candidates are moving apart. The tolerances keep every pair that

@@ -18,6 +18,7 @@ from typing import Optional
 import numpy as np
 from pydantic import Field
 
+from ..sim.state import BodyTable, Observation
 from ..sim.types import Forecast
 from ..sim.variant import ThesisVariant
 from .base import Options, Predictor, VelocitySource
@@ -38,7 +39,7 @@ def wrap(angle: np.ndarray) -> np.ndarray:
 class LOSPredictor(Predictor, name="los"):
     Options = LOSOptions
 
-    def __init__(self, options, table):
+    def __init__(self, options: LOSOptions, table: BodyTable) -> None:
         self.options = options
         self.table = table
         self._keys = np.empty(0, np.int64)
@@ -53,7 +54,7 @@ class LOSPredictor(Predictor, name="los"):
         """The MATLAB's R = 0.2 m for the thesis variant, unless its radius bug is fixed."""
         return MATLAB_R if options.variant == "thesis" and "radius" not in options.fix else None
 
-    def _range(self, obs) -> float:
+    def _range(self, obs: Observation) -> float:
         """Default: the farthest two bodies at their top speeds can be and still touch within
         the horizon. Speed bounds, not measured velocities: this predictor sees positions only."""
         if self.options.range:
@@ -61,7 +62,7 @@ class LOSPredictor(Predictor, name="los"):
         vmax = float(self.table.top_speed.max())
         return 2.0 * vmax * self.options.horizon + 2.0 * float(self.table.radius.max())
 
-    def predict(self, obs) -> Forecast:
+    def predict(self, obs: Observation) -> Forecast:
         obs = self.velocity(obs)
         if self._thesis is not None:
             return self._thesis.predict(obs)
@@ -75,7 +76,8 @@ class LOSPredictor(Predictor, name="los"):
         self._keys, self._lam, self._dist, self._t = keys, lam, dist, obs.t
         return Forecast(self.name, i[warn], j[warn], ttc[warn])
 
-    def _test(self, keys, lam, dist, R, t):
+    def _test(self, keys: np.ndarray, lam: np.ndarray, dist: np.ndarray, R: np.ndarray,
+              t: float) -> tuple[np.ndarray, np.ndarray]:
         overlap = dist <= R
         ttc = np.where(overlap, 0.0, np.inf)
         if self._t is None or len(self._keys) == 0 or t <= self._t:

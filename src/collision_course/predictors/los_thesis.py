@@ -23,10 +23,11 @@ of radii), `start` (sample the starting positions too).
 """
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
+from ..sim.state import BodyTable, Observation
 from ..sim.types import Forecast
 
 MATLAB_R = 0.2          # Lambda.M: R = .2; % radius of circle
@@ -44,7 +45,7 @@ class ThesisLOS:
     thesis-sized scenes.
     """
 
-    def __init__(self, options, table, name: str = "los"):
+    def __init__(self, options: Any, table: BodyTable, name: str = "los") -> None:
         self.name = name
         self.options = options
         self.table = table
@@ -55,7 +56,7 @@ class ThesisLOS:
         self._lam = np.empty(0)
         self._dist = np.empty(0)
 
-    def _pairs(self, obs):
+    def _pairs(self, obs: Observation) -> tuple[np.ndarray, np.ndarray]:
         if self.options.range or obs.sensing_range is not None:
             return obs.pairs_within(self.options.range or np.inf)     # capped by the sensing range
         nr, n = self.table.n_robots, self.table.n
@@ -63,7 +64,7 @@ class ThesisLOS:
         keep = i < nr
         return i[keep].astype(np.int64), j[keep].astype(np.int64)
 
-    def predict(self, obs) -> Forecast:
+    def predict(self, obs: Observation) -> Forecast:
         if obs.step == 0 and "start" not in self.fix:
             return Forecast.empty(self.name)        # Top.M moves before it looks
         i, j = self._pairs(obs)

@@ -21,6 +21,8 @@ import numpy as np
 from pydantic import Field
 
 from ..errors import UserError
+from ..scenario.schema import Scenario
+from ..sim.state import BodyTable, Observation
 from ..sim.types import BuildContext, Forecast
 from ..sim.world import WALL, World
 from .base import Options, Predictor, VelocitySource
@@ -34,19 +36,19 @@ class RolloutPredictor(Predictor, name="rollout"):
     Options = RolloutOptions
 
     @staticmethod
-    def _refusal(n_robots: int, options) -> str | None:
+    def _refusal(n_robots: int, options: RolloutOptions) -> str | None:
         if n_robots <= options.max_robots:
             return None
         return (f"predictor rollout: {n_robots} robots is more than its max_robots = {options.max_robots} "
                 f"(each step is a physics run of the horizon); raise predictor.max_robots or use cpa or cone")
 
     @classmethod
-    def check_scenario(cls, options, scenario):
+    def check_scenario(cls, options: RolloutOptions, scenario: Scenario) -> tuple[str, str] | None:
         """At load time, so `validate` refuses what a run would."""
         message = cls._refusal(len(scenario.robots), options)
         return ("max_robots", message) if message else None
 
-    def __init__(self, options, table, world: World):
+    def __init__(self, options: RolloutOptions, table: BodyTable, world: World) -> None:
         message = self._refusal(table.n_robots, options)
         if message:
             raise UserError(message)
@@ -56,10 +58,10 @@ class RolloutPredictor(Predictor, name="rollout"):
         self.world = world              # forked every step, never stepped itself
 
     @classmethod
-    def build(cls, options, ctx: BuildContext) -> RolloutPredictor:
+    def build(cls, options: RolloutOptions, ctx: BuildContext) -> RolloutPredictor:
         return cls(options, ctx.table, ctx.world)
 
-    def predict(self, obs) -> Forecast:
+    def predict(self, obs: Observation) -> Forecast:
         obs = self.velocity(obs)
         first = self._first_contacts(obs)
         if not first:
@@ -72,7 +74,7 @@ class RolloutPredictor(Predictor, name="rollout"):
         keep = (ttc <= self.options.horizon + 1e-9) & (i < self.table.n_robots) & self._in_range(obs, i, j)
         return Forecast(self.name, i[keep], j[keep], ttc[keep])
 
-    def _first_contacts(self, obs) -> dict[int, float]:
+    def _first_contacts(self, obs: Observation) -> dict[int, float]:
         """Pair key -> time of its first body-body contact in the look-ahead."""
         shadow = self.world.fork(obs.pos, obs.vel)
         command = self._commands(obs)
@@ -85,7 +87,7 @@ class RolloutPredictor(Predictor, name="rollout"):
                     first.setdefault(c.a * n + c.b, c.t)
         return first
 
-    def _commands(self, obs) -> np.ndarray:
+    def _commands(self, obs: Observation) -> np.ndarray:
         """Robots keep their own last commands (known on board, unlike the push they may be
         feeling); obstacles keep the velocity observed, all a robot can know of their intent."""
         command = obs.vel.copy()
@@ -93,7 +95,7 @@ class RolloutPredictor(Predictor, name="rollout"):
         command[:nr] = self.world.commands()[:nr]
         return command
 
-    def _in_range(self, obs, i, j) -> np.ndarray:
+    def _in_range(self, obs: Observation, i: np.ndarray, j: np.ndarray) -> np.ndarray:
         """Only bodies the robot can sense now may be warned of (sensing.range)."""
         if obs.sensing_range is None:
             return np.ones(len(i), bool)
