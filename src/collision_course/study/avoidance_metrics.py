@@ -33,7 +33,7 @@ import numpy as np
 
 from ..scenario.schema import PluginSpec
 from ..sim.liveness import ProgressWindow, deadlock_rule_text
-from ..sim.simulation import Simulation
+from ..sim.simulation import Simulation, StepRecord
 
 TWIN_SOURCE = "passive twin: same scenario and seed, predictor and avoidance none"
 TWIN_CACHE = 256           # passive-twin counts remembered per process (a sweep worker runs thousands)
@@ -80,11 +80,11 @@ class _ContactCounter:
     def __init__(self):
         self.contacts = 0
 
-    def on_step(self, sim, record):
+    def on_step(self, sim: Simulation, record: StepRecord) -> None:
         index = {i: k for k, i in enumerate(sim.table.ids)}
         self.contacts += robot_contacts_of(record.events, sim.nr, index)[0]
 
-    def on_finish(self, sim, complete):
+    def on_finish(self, sim: Simulation, complete: bool) -> None:
         pass
 
 
@@ -108,7 +108,7 @@ class AvoidanceMetrics:
         self.twin: int | None = None
         self.twin_source = "not computed (run --risk-ratio to simulate the passive twin)"
 
-    def _start(self, sim, record) -> None:
+    def _start(self, sim: Simulation, record: StepRecord) -> None:
         nr = sim.nr
         self.start = record.pos[:nr].copy()
         self.last = self.start.copy()
@@ -138,7 +138,7 @@ class AvoidanceMetrics:
         self.fast_contacts = 0
         self.started = True
 
-    def on_step(self, sim, record) -> None:
+    def on_step(self, sim: Simulation, record: StepRecord) -> None:
         if not self.started:
             self._start(sim, record)
         self._move(record.pos[: sim.nr], record.done)
@@ -172,7 +172,7 @@ class AvoidanceMetrics:
         self.ever_stuck |= stuck
         self.stuck = stuck
 
-    def on_finish(self, sim, complete: bool) -> None:
+    def on_finish(self, sim: Simulation, complete: bool) -> None:
         if not self.started:
             return
         st = sim.state()
@@ -184,17 +184,17 @@ class AvoidanceMetrics:
             self.twin = passive_twin_contacts(sim.scenario)
             self.twin_source = TWIN_SOURCE
 
-    def metrics(self, sim) -> dict:
+    def metrics(self, sim: Simulation) -> dict:
         if not self.started:
             return {}
         return self._summary(sim) | {"per_robot": self._per_robot(sim)}
 
-    def _times(self, sim):
+    def _times(self, sim: Simulation):
         end = sim.t
         t = np.where(np.isnan(self.t_goal), end, self.t_goal)
         return t, t / np.maximum(self.nominal_time, 1e-12) - 1.0
 
-    def _summary(self, sim) -> dict:
+    def _summary(self, sim: Simulation) -> dict:
         g = self.has_goal
         t, extra = self._times(sim)
         robot_hours = sim.nr * max(sim.t, 1e-12) / 3600.0
@@ -221,7 +221,7 @@ class AvoidanceMetrics:
             "efficacy": _mean(efficacy[g]),
         }
 
-    def _per_robot(self, sim) -> dict:
+    def _per_robot(self, sim: Simulation) -> dict:
         t, extra = self._times(sim)
         out = {}
         for k in range(sim.nr):

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -12,6 +12,9 @@ from scipy.spatial import cKDTree
 from ..sim.state import NeighbourCache
 from .avoidance_metrics import AvoidanceMetrics
 from .scoring import RunPredictionScore
+
+if TYPE_CHECKING:
+    from ..sim.simulation import Simulation, StepRecord
 
 GAP_REACH = 1.0   # m: gaps up to this are found in the shared neighbour list, no tree needed
 
@@ -75,7 +78,7 @@ class MetricsCollector:
         # simulation's list reaches as far as the predictor looks).
         self._gaps = NeighbourCache(skin=1.5)
 
-    def on_step(self, sim, record) -> None:
+    def on_step(self, sim: Simulation, record: StepRecord) -> None:
         self.steps += 1
         self.t_reached = sim.t
         for ext in self.extensions:
@@ -113,14 +116,14 @@ class MetricsCollector:
         if self.first_contact_t is None:
             self.first_contact_t = ev["t"]
 
-    def on_finish(self, sim, complete: bool) -> None:
+    def on_finish(self, sim: Simulation, complete: bool) -> None:
         self.complete = complete
         for ext in self.extensions:
             ext.on_finish(sim, complete)
         pos = sim.state()["pos"]
         self.min_separation = min(self.min_separation, min_gap(pos, sim.table.radius, sim.nr))
 
-    def summary(self, sim) -> dict[str, Any]:
+    def summary(self, sim: Simulation) -> dict[str, Any]:
         out = {
             "scenario": sim.scenario.name, "seed": sim.scenario.seed, "complete": self.complete,
             "t_reached": round(self.t_reached, 9), "duration": sim.scenario.world.duration,

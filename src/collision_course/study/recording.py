@@ -12,11 +12,14 @@ import os
 import tempfile
 from json.encoder import c_make_encoder, encode_basestring_ascii  # type: ignore[attr-defined]
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..errors import UserError
+
+if TYPE_CHECKING:
+    from ..sim.simulation import Simulation, StepRecord
 
 MARKER = ".collision-course"
 
@@ -217,12 +220,12 @@ class EventLog:
     def __init__(self, path: str | Path):
         self.fh = open(path, "w", encoding="utf-8", newline="\n")
 
-    def on_step(self, sim, record) -> None:
+    def on_step(self, sim: Simulation, record: StepRecord) -> None:
         if record.events:
             self.fh.write(event_lines(record.events))
             self.fh.flush()
 
-    def on_finish(self, sim, complete: bool) -> None:
+    def on_finish(self, sim: Simulation, complete: bool) -> None:
         self.fh.close()
 
 
@@ -269,14 +272,14 @@ class TrajectoryLog:
         end = format_rows(t, self._id_bytes, self._id_start, np.ascontiguousarray(cols, dtype=float), self._buf)
         return self._buf[:end].tobytes()
 
-    def on_step(self, sim, record) -> None:
+    def on_step(self, sim: Simulation, record: StepRecord) -> None:
         if record.step % self.every:
             return
         speed = np.hypot(record.vel[:, 0], record.vel[:, 1])
         self.fh.write(self._rows(record.t, sim.table.ids, record.pos, record.heading, speed))
         self.fh.flush()
 
-    def on_finish(self, sim, complete: bool) -> None:
+    def on_finish(self, sim: Simulation, complete: bool) -> None:
         st = sim.state()
         speed = np.hypot(st["vel"][:, 0], st["vel"][:, 1])
         self.fh.write(self._rows(sim.t, st["ids"], st["pos"], st["heading"], speed))
@@ -290,11 +293,11 @@ class MetricsFile:
         self.path = Path(path)
         self.collector = collector
 
-    def start(self, sim) -> None:
+    def start(self, sim: Simulation) -> None:
         write_json(self.path, self.collector.summary(sim))
 
-    def on_step(self, sim, record) -> None:
+    def on_step(self, sim: Simulation, record: StepRecord) -> None:
         pass
 
-    def on_finish(self, sim, complete: bool) -> None:
+    def on_finish(self, sim: Simulation, complete: bool) -> None:
         write_json(self.path, self.collector.summary(sim))

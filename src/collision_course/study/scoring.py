@@ -25,11 +25,15 @@ from __future__ import annotations
 import math
 from array import array
 from dataclasses import asdict, dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..sim.keysets import member, sorted_unique
 from .intervals import mean_interval
+
+if TYPE_CHECKING:
+    from ..sim.simulation import Simulation, StepRecord
 
 EPS = 1e-9          # event times are sums of float steps; min_lead's edge must not flicker
 
@@ -440,16 +444,16 @@ class RunPredictionScore:
         self.stream: StreamingScore | None = None
         self.horizon = 0.0
 
-    def on_step(self, sim, record) -> None:
+    def on_step(self, sim: Simulation, record: StepRecord) -> None:
         if self.stream is None:
             self.horizon = float(getattr(sim.predictor.options, "horizon", 0.0))
             self.stream = StreamingScore(sim.table.ids, sim.nr, self.horizon, sim.dt)
         self.stream.update(record.t, record.forecast.keys(sim.table.n), record.events)
 
-    def on_finish(self, sim, complete: bool) -> None:
+    def on_finish(self, sim: Simulation, complete: bool) -> None:
         pass
 
-    def metrics(self, sim) -> dict:
+    def metrics(self, sim: Simulation) -> dict:
         if self.stream is None:
             return {}
         s = self.stream.result(sim.t)
