@@ -7,19 +7,37 @@ import sys
 from conftest import ROOT
 
 
-def test_bench_quick_prints_both_densities_side_by_side():
+def test_bench_quick_prints_both_densities_and_both_windows():
     out = subprocess.run([sys.executable, str(ROOT / "tools" / "bench.py"), "--quick", "--no-targets",
                           "--sizes", "30"], capture_output=True, text=True, timeout=240, check=True).stdout
+    head = next(line for line in out.splitlines() if line.startswith("| N |"))
+    columns = [c.strip() for c in head.split("|")[1:-1]]
     rows = [line for line in out.splitlines() if line.startswith("| ") and line[2].isdigit()]
-    assert [tuple(c.strip() for c in r.split("|")[1:3]) for r in rows] == \
-        [("30", "sparse"), ("30", "dense")]
+    assert [tuple(c.strip() for c in r.split("|")[1:4]) for r in rows] == \
+        [("30", "sparse", "start"), ("30", "sparse", "steady"), ("30", "dense", "start"), ("30", "dense", "steady")]
+    col = {name: k for k, name in enumerate(columns)}
     for row in rows:
         cells = [c.strip() for c in row.split("|")[1:-1]]
-        assert len(cells) == 13
-        assert all(float(c) > 0 for c in cells[3:6])             # bare, pyrvo, step measured
-        float(cells[6])                                          # the whole run, differenced (may be noise)
-        assert float(cells[10]) > 0                              # the whole run in process
-    assert "real-time capacity, dense" in out
+        assert len(cells) == len(columns) == 18
+        assert all(float(cells[col[c]]) > 0 for c in ("bare pymunk ms", "pyrvo ms", "step ms"))
+        float(cells[col["run ms/step"]])                          # the whole run, differenced (may be noise)
+        assert float(cells[col["run in-process ms"]]) > 0
+        assert int(cells[col["goals"]]) >= 0 and int(cells[col["warnings"]]) >= 0
+    # the steady window starts after the start window, the whole run's difference too
+    start, steady = (r.split("|")[4].strip() for r in rows[:2])
+    assert int(steady.split("-")[0]) > int(start.split("-")[1].split()[0])
+    assert "real-time capacity, dense, steady window" in out
+
+
+def test_windows_are_20_s_after_20_s_of_warm_up():
+    sys.path.insert(0, str(ROOT / "tools"))
+    import bench
+
+    steady = bench.WINDOWS["steady"]
+    assert steady.first * bench.DT >= 20 and steady.span * bench.DT >= 20
+    assert steady.run_short * bench.DT >= 20 and (steady.run_long - steady.run_short) * bench.DT >= 20
+    assert steady.sized(10_000) == steady                       # the steady window never shrinks
+    assert bench.WINDOWS["start"].sized(10_000).run_long < bench.WINDOWS["start"].run_long
 
 
 def test_worlds_are_valid_at_their_density():

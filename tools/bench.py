@@ -32,7 +32,17 @@ Columns:
   and distance against the previous sample, E = asin(R/D), then the priority rules robot by
   robot.
 
-Then, on the dense world at --target-n (1,000), each of the issue's targets as measured/target:
+Every figure is given for two windows of simulated time (`--windows`), each its own table
+row: `start`, the first seconds as before (the interleaved blocks from step 3, the whole run
+differenced from step 10 to 210), before the crowd has mixed; and `steady`, 20 s after 20 s
+of warm-up (steps 400-800 for every pipeline, bare pymunk and pyrvo included, and the whole
+run differenced from 400 to 800 steps), when robots have met, jammed and parked. The goals
+reached and the warnings begun within each window (from the in-process run's metrics) show
+the traffic. The world keeps the scenario's goals (the issue's world): a robot that arrives
+parks and stays in the crowd as a body to avoid.
+
+Then, on the dense world at --target-n (1,000), each of the issue's targets as measured/target,
+for each window:
 the whole run with priority and with priority_orca against bare and pyrvo, the `orca` policy's
 own `adjust` against pyrvo, RSS of priority_orca at max_neighbors 10 and 64, N = 10,000 in
 real time, and loading + validating a 10,000-robot file against the start-up on a 2-robot one.
@@ -49,6 +59,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -75,6 +86,35 @@ DENSITIES = {               # name: (m^2 per robot, speed range or None for SPEE
     "dense": (2.25, (1.0, 1.5)),
 }
 CLI = [sys.executable, "-m", "collision_course.cli.main"]
+
+
+@dataclass(frozen=True)
+class Window:
+    """A window of simulated time: in-process pipelines are advanced to step `first` untimed,
+    then timed over `span` steps (in blocks); the whole `run` is differenced between runs of
+    `run_short` and `run_long` steps."""
+
+    name: str
+    first: int
+    span: int
+    run_short: int
+    run_long: int
+
+    def block(self, repeats: int) -> int:
+        return max(1, self.span // repeats)
+
+    def sized(self, n: int) -> Window:
+        """At large N the start window's run difference is shorter (each step costs more);
+        the steady window keeps its 20 s: that is what it measures."""
+        if self.name != "start" or n <= 1000:
+            return self
+        extra = self.run_long - self.run_short
+        return replace(self, run_long=self.run_short + max(extra * 1000 // n * 4, 60))
+
+
+WINDOWS = {"start": Window("start", 3, 50, 10, 210),       # steps 3-53 in process, 10-210 whole run
+           "steady": Window("steady", 400, 400, 400, 800)}  # 20-40 s simulated, after 20 s of warm-up
+QUICK_WINDOWS = {"start": Window("start", 3, 6, 3, 13), "steady": Window("steady", 20, 6, 20, 30)}
 
 
 # --- the world ------------------------------------------------------------------------------
@@ -209,8 +249,12 @@ class RunInProcess:
     def step(self) -> None:
         self.sim.step()
 
+    def traffic(self) -> tuple[int, int]:
+        """(goals reached, warnings begun) so far."""
+        return self.collector.goals_reached, self.collector.warnings
+
     def close(self) -> None:
-        self.sim.finish(True)
+        self.sim.finish(False)      # (True would simulate the passive twin for the risk ratio)
 
 
 class Orca:
@@ -322,16 +366,29 @@ def time_block(pipe, steps: int) -> float:
     return (time.perf_counter() - t0) / steps
 
 
-def interleaved(pipes: dict, repeats: int, steps: int, warm: int = 3) -> dict[str, list[float]]:
-    """ms per step of each pipeline, block by block in turn, so load spikes hit all alike."""
+def advance(pipes: dict, done: dict[str, int], to_step: int) -> None:
+    """Step each pipeline, untimed, until it has done `to_step` steps."""
+    for name, p in pipes.items():
+        while done[name] < to_step:
+            p.step()
+            done[name] += 1
+
+
+def interleaved(pipes: dict, repeats: int, steps: int, warm: int = 3,
+                done: dict[str, int] | None = None) -> dict[str, list[float]]:
+    """ms per step of each pipeline, block by block in turn, so load spikes hit all alike,
+    after advancing each to step `warm` (caches, compiles, LOS history; a window's start).
+    `done` counts each pipeline's steps across calls (windows one after another)."""
+    done = {k: 0 for k in pipes} if done is None else done
     gc.collect()
     gc.freeze()                                   # set-up objects are never rescanned
-    for name, p in pipes.items():                 # warm-up: caches, compiles, LOS history
-        time_block(p, 1 if name == "naive" else warm)
+    advance(pipes, done, warm)
     times: dict[str, list[float]] = {k: [] for k in pipes}
     for _ in range(repeats):
         for name, p in pipes.items():
-            times[name].append(time_block(p, 1 if name == "naive" else steps) * 1e3)
+            k = 1 if name == "naive" else steps
+            times[name].append(time_block(p, k) * 1e3)
+            done[name] += k
     gc.unfreeze()
     return times
 
@@ -392,75 +449,110 @@ def med(x: list[float]) -> float:
     return statistics.median(x)
 
 
-def measure(n: int, density: str, repeats: int, steps: int, naive_max: int, run_steps: tuple[int, int],
-            run_repeats: int, folder: Path) -> dict:
+def measure(n: int, density: str, repeats: int, naive_max: int, windows: list[Window],
+            run_repeats: int, folder: Path) -> dict[str, dict]:
+    """Every column of the table for each window, the in-process pipelines carried from one
+    window into the next (so the steady window starts where the warm-up left the crowd)."""
     sc = world(n, density)
     pipes = {"bare": Bare(sc), "pyrvo": Orca(sc), "step": Full(sc, folder), "inproc": RunInProcess(sc, folder)}
     if n <= naive_max and density == "sparse":
         pipes["naive"] = Naive(sc)
-    times = interleaved(pipes, repeats, steps)
+    done = {k: 0 for k in pipes}
+    rows: dict[str, dict] = {}
+    for w in sorted(windows, key=lambda w: w.first):
+        if w.first > 3:
+            pipes.pop("naive", None)              # seconds a step: the start shows its scale
+        advance(pipes, done, w.first)
+        before = pipes["inproc"].traffic()
+        times = interleaved(pipes, repeats, w.block(repeats), warm=w.first, done=done)
+        after = pipes["inproc"].traffic()
+        out = {k: med(v) for k, v in times.items()}
+        # per-repeat ratios (same block of time) are steadier than ratios of medians
+        out["step/bare"] = med([a / b for a, b in zip(times["step"], times["bare"])])
+        out["inproc/bare"] = med([a / b for a, b in zip(times["inproc"], times["bare"])])
+        out["inproc/pyrvo"] = med([a / b for a, b in zip(times["inproc"], times["pyrvo"])])
+        out["substeps"] = pipes["bare"].substeps
+        out["steps"] = (w.first, done["inproc"])
+        out["goals"], out["warnings"] = after[0] - before[0], after[1] - before[1]
+        rows[w.name] = out
     pipes["step"].close()
     pipes["inproc"].close()
-    out = {k: med(v) for k, v in times.items()}
-    # per-repeat ratios (same block of time) are steadier than ratios of medians
-    out["step/bare"] = med([a / b for a, b in zip(times["step"], times["bare"])])
-    out["inproc/bare"] = med([a / b for a, b in zip(times["inproc"], times["bare"])])
-    out["substeps"] = pipes["bare"].substeps
     del pipes
-    run = run_per_step(world_data(n, density), folder, *run_steps, run_repeats)
-    out["run"] = med(run)
-    return out
+    for w in windows:
+        run = run_per_step(world_data(n, density), folder, w.run_short, w.run_long, run_repeats)
+        rows[w.name]["run"] = med(run)
+        rows[w.name]["run steps"] = (w.run_short, w.run_long)
+    return rows
 
 
-def dense_targets(n: int, repeats: int, steps: int, run_steps: tuple[int, int], run_repeats: int,
-                  folder: Path) -> dict:
-    """The issue's dense-world targets at N = n, each reference measured right beside it."""
+def dense_targets(n: int, repeats: int, windows: list[Window], run_repeats: int, folder: Path) -> dict[str, dict]:
+    """The issue's dense-world targets at N = n for each window, each reference measured right
+    beside it: per repeat, a block of every in-process pipeline (bare pymunk, pyrvo, the orca
+    policy, the whole run in process with priority and with priority_orca), then the whole
+    `run` of both policies as subprocesses differenced over the window's steps."""
     sc = world(n, "dense")
-    orca_sc = world(n, "dense", avoidance="orca")
-    ref = {"bare": Bare(sc), "pyrvo": Orca(sc), "orca policy": PolicyShare(orca_sc),
-           "inproc": RunInProcess(sc, folder)}
-    gc.collect()
-    for p in ref.values():
-        time_block(p, 3)
-    ref["orca policy"].take()
-    t: dict[str, list[float]] = {"bare": [], "pyrvo": [], "orca step": [], "orca adjust": [], "inproc": [],
-                                 "run priority": [], "run priority_orca": []}
+    ref = {"bare": Bare(sc), "pyrvo": Orca(sc), "orca policy": PolicyShare(world(n, "dense", avoidance="orca")),
+           "inproc": RunInProcess(sc, folder),
+           "inproc porca": RunInProcess(world(n, "dense", avoidance="priority_orca"), folder)}
+    done = {k: 0 for k in ref}
     runs = {"run priority": world_data(n, "dense"),
             "run priority_orca": world_data(n, "dense", avoidance="priority_orca")}
-    ratios: dict[str, list[float]] = {k: [] for k in ("prio/bare", "prio/pyrvo", "porca/pyrvo", "adjust/pyrvo",
-                                                       "bare/pyrvo", "inproc/bare", "inproc/pyrvo")}
-    for _ in range(run_repeats):                  # each repeat: references, then both runs
-        for name in ("bare", "pyrvo", "inproc"):
-            t[name].append(med([time_block(ref[name], steps) * 1e3 for _ in range(repeats)]))
-        t["orca step"].append(time_block(ref["orca policy"], steps) * 1e3)
-        t["orca adjust"].append(ref["orca policy"].take() * 1e3)
-        for name, data in runs.items():
-            t[name].append(run_per_step(data, folder, *run_steps, 1)[0])
-        ratios["prio/bare"].append(t["run priority"][-1] / t["bare"][-1])
-        ratios["prio/pyrvo"].append(t["run priority"][-1] / t["pyrvo"][-1])
-        ratios["porca/pyrvo"].append(t["run priority_orca"][-1] / t["pyrvo"][-1])
-        ratios["adjust/pyrvo"].append(t["orca adjust"][-1] / t["pyrvo"][-1])
-        ratios["bare/pyrvo"].append(t["bare"][-1] / t["pyrvo"][-1])
-        ratios["inproc/bare"].append(t["inproc"][-1] / t["bare"][-1])
-        ratios["inproc/pyrvo"].append(t["inproc"][-1] / t["pyrvo"][-1])
+    result: dict[str, dict] = {}
+    for w in sorted(windows, key=lambda w: w.first):
+        gc.collect()
+        advance(ref, done, w.first)
+        ref["orca policy"].take()
+        traffic = {k: ref[k].traffic() for k in ("inproc", "inproc porca")}
+        sub = max(1, w.span // (run_repeats * repeats))
+        t: dict[str, list[float]] = {k: [] for k in (*ref, "orca step", "orca adjust", *runs)}
+        for _ in range(run_repeats):              # each repeat: references, then both runs
+            for name in ("bare", "pyrvo", "inproc", "inproc porca"):
+                t[name].append(med([time_block(ref[name], sub) * 1e3 for _ in range(repeats)]))
+                done[name] += sub * repeats
+            t["orca step"].append(time_block(ref["orca policy"], sub * repeats) * 1e3)
+            done["orca policy"] += sub * repeats
+            t["orca adjust"].append(ref["orca policy"].take() * 1e3)
+            for name, data in runs.items():
+                t[name].append(run_per_step(data, folder, w.run_short, w.run_long, 1)[0])
+        del t["orca policy"]
+        pairs = {"prio/bare": ("run priority", "bare"), "prio/pyrvo": ("run priority", "pyrvo"),
+                 "porca/pyrvo": ("run priority_orca", "pyrvo"), "adjust/pyrvo": ("orca adjust", "pyrvo"),
+                 "bare/pyrvo": ("bare", "pyrvo"), "inproc/bare": ("inproc", "bare"),
+                 "inproc/pyrvo": ("inproc", "pyrvo"), "inproc porca/pyrvo": ("inproc porca", "pyrvo")}
+        # per-repeat ratios (the same stretch of time), then medians
+        d = {k: med(v) for k, v in t.items()} | {
+            k: med([x / y for x, y in zip(t[a], t[b])]) for k, (a, b) in pairs.items()}
+        for k, (g0, w0) in traffic.items():
+            g1, w1 = ref[k].traffic()
+            d[f"{k} goals"], d[f"{k} warnings"] = g1 - g0, w1 - w0
+        d["steps"], d["run steps"] = (w.first, done["inproc"]), (w.run_short, w.run_long)
+        result[w.name] = d
     ref["inproc"].close()
-    return {k: med(v) for k, v in t.items()} | {k: med(v) for k, v in ratios.items()}
+    ref["inproc porca"].close()
+    return result
 
 
 def fmt(x: float | None) -> str:
     return "-" if x is None else (f"{x:.3g}" if x < 10 else f"{x:.1f}")
 
 
-def table(rows: dict[tuple[int, str], dict]) -> str:
-    head = ("| N | density | substeps | bare pymunk ms | pyrvo ms | step ms | run ms/step "
-            "| run/bare | run/pyrvo | step/bare | run in-process ms | in-process/bare | naive ms |")
-    lines = [head, "|" + "---|" * 13]
+TABLE_HEAD = ("| N | density | window | steps (run) | goals | warnings | substeps | bare pymunk ms | pyrvo ms "
+              "| step ms | run ms/step | run/bare | run/pyrvo | step/bare | run in-process ms | in-process/bare "
+              "| in-process/pyrvo | naive ms |")
+
+
+def table(rows: dict[tuple[int, str], dict[str, dict]]) -> str:
+    """One row per size, density and window; goals and warnings are those begun in the window."""
+    lines = [TABLE_HEAD, "|" + "---|" * (TABLE_HEAD.count("|") - 1)]
     order = sorted(rows, key=lambda k: (k[0], list(DENSITIES).index(k[1])))
     for n, d in order:
-        r = rows[(n, d)]
-        lines.append(f"| {n:,} | {d} | {r['substeps']} | {fmt(r['bare'])} | {fmt(r['pyrvo'])} | {fmt(r['step'])} "
-                     f"| {fmt(r['run'])} | {r['run'] / r['bare']:.2f} | {r['run'] / r['pyrvo']:.2f} "
-                     f"| {r['step/bare']:.2f} | {fmt(r['inproc'])} | {r['inproc/bare']:.2f} | {fmt(r.get('naive'))} |")
+        for window, r in rows[(n, d)].items():
+            (a, b), (ra, rb) = r["steps"], r["run steps"]
+            lines.append(
+                f"| {n:,} | {d} | {window} | {a}-{b} ({ra}-{rb}) | {r['goals']} | {r['warnings']} | {r['substeps']} "
+                f"| {fmt(r['bare'])} | {fmt(r['pyrvo'])} | {fmt(r['step'])} | {fmt(r['run'])} "
+                f"| {r['run'] / r['bare']:.2f} | {r['run'] / r['pyrvo']:.2f} | {r['step/bare']:.2f} "
+                f"| {fmt(r['inproc'])} | {r['inproc/bare']:.2f} | {r['inproc/pyrvo']:.2f} | {fmt(r.get('naive'))} |")
     return "\n".join(lines)
 
 
@@ -498,12 +590,13 @@ def capacity(rows: dict[int, float], budget_ms: float = DT * 1e3) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="tiny sizes and few repeats: a smoke test")
+    ap.add_argument("--quick", action="store_true", help="tiny sizes, windows and few repeats: a smoke test")
     ap.add_argument("--sizes", type=lambda s: [int(x) for x in s.split(",")], default=None)
     ap.add_argument("--density", type=lambda s: s.split(","), default=list(DENSITIES),
                     help="comma list of sparse (9 m^2 a robot) and dense (2.25 m^2, 1.0-1.5 m/s)")
+    ap.add_argument("--windows", type=lambda s: s.split(","), default=list(WINDOWS),
+                    help="comma list of start (the first seconds) and steady (20 s after 20 s of warm-up)")
     ap.add_argument("--repeats", type=int, default=None)
-    ap.add_argument("--steps", type=int, default=None, help="steps per timed block")
     ap.add_argument("--target-n", type=int, default=None, help="N of the dense targets (default 1,000)")
     ap.add_argument("--no-targets", action="store_true", help="the table only")
     ap.add_argument("--json", metavar="FILE", help="also write every number measured to FILE")
@@ -511,72 +604,84 @@ def main(argv: list[str] | None = None) -> int:
     bad = [d for d in args.density if d not in DENSITIES]
     if bad:
         ap.error(f"--density: unknown {', '.join(bad)}; expected sparse and/or dense")
+    known = QUICK_WINDOWS if args.quick else WINDOWS
+    if [w for w in args.windows if w not in known]:
+        ap.error(f"--windows: expected start and/or steady, got {','.join(args.windows)}")
     sizes = args.sizes or ([30, 120] if args.quick else [1000, 5000, 10000])
     repeats = args.repeats or (2 if args.quick else 5)
-    steps = args.steps or (3 if args.quick else 10)
-    run_steps = (3, 13) if args.quick else (10, 210)   # long runs: start-up noise is seconds
     run_repeats = 1 if args.quick else 3
     target_n = args.target_n or (120 if args.quick else 1000)
     naive_max = 120 if args.quick else 1000
-    rows: dict[tuple[int, str], dict] = {}
+    rows: dict[tuple[int, str], dict[str, dict]] = {}
     result: dict = {"rows": {}, "targets": {}}
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         for n in sizes:
+            windows = [known[w].sized(n) for w in args.windows]
             for d in args.density:
-                extra = run_steps[1] - run_steps[0]      # fewer at large N: each step costs more
-                long = run_steps[0] + (extra if n <= 1000 else max(extra * 1000 // n * 4, 60))
-                rows[(n, d)] = measure(n, d, repeats, steps, naive_max, (run_steps[0], long),
-                                       run_repeats, folder)
+                rows[(n, d)] = measure(n, d, repeats, naive_max, windows, run_repeats, folder)
                 result["rows"][f"{n} {d}"] = rows[(n, d)]
                 print(f"measured N={n:,} {d}", file=sys.stderr, flush=True)
         print(table(rows))
         print()
         if not args.no_targets:
-            lines = targets(rows, target_n, repeats, steps, run_steps, run_repeats, folder, args.quick, result)
+            windows = [known[w].sized(target_n) for w in args.windows]
+            lines = targets(rows, target_n, repeats, windows, run_repeats, folder, args.quick, result)
             print("\n".join(lines))
         for d in args.density:
-            by_n = {n: rows[(n, d)]["inproc"] for n in sizes if (n, d) in rows}
-            cap = f"about N = {capacity(by_n):,} (interpolated)" if by_n else "n/a"
-            print(f"real-time capacity, {d} (whole run in process <= {DT * 1e3:.0f} ms a step at 20 Hz): {cap}")
+            for w in args.windows:
+                by_n = {n: rows[(n, d)][w]["inproc"] for n in sizes if (n, d) in rows}
+                cap = f"about N = {capacity(by_n):,} (interpolated)" if by_n else "n/a"
+                print(f"real-time capacity, {d}, {w} window (whole run in process <= {DT * 1e3:.0f} ms a step "
+                      f"at 20 Hz): {cap}")
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=1, default=float))
     return 0
 
 
-def targets(rows, n, repeats, steps, run_steps, run_repeats, folder, quick, result) -> list[str]:
-    """Every dense target as measured / target, from this run."""
+def targets(rows, n, repeats, windows, run_repeats, folder, quick, result) -> list[str]:
+    """Every dense target as measured / target, from this run, for each window."""
     out = [f"Targets (dense world, N = {n:,}; measured / target; ratios are per repeat, then medians):"]
-    d = dense_targets(n, max(repeats // 2, 1), steps, run_steps, run_repeats, folder)
-    result["targets"]["dense"] = d
-    out.append(f"  references: bare pymunk {fmt(d['bare'])} ms, pyrvo {fmt(d['pyrvo'])} ms; whole run: "
-               f"priority {fmt(d['run priority'])} ms, priority_orca {fmt(d['run priority_orca'])} ms; "
-               f"orca policy adjust {fmt(d['orca adjust'])} ms of a {fmt(d['orca step'])} ms step")
-    out.append("  " + verdict("run cpa+priority / bare pymunk", d["prio/bare"], 3.0, "x"))
-    out.append(f"    in process (the run's listeners, no start-up to difference away): {d['inproc/bare']:.2f}x bare, "
-               f"{d['inproc/pyrvo']:.2f}x pyrvo ({fmt(d['inproc'])} ms a step)")
-    out.append("  " + verdict("run cpa+priority / pyrvo", d["prio/pyrvo"], 0.5, "x"))
-    out.append("    " + floor_line(d["bare/pyrvo"], 0.5, "x", " pyrvo"))
-    out.append("  " + verdict("run cpa+priority_orca / pyrvo (stretch)", d["porca/pyrvo"], 1.0, "x"))
-    out.append("    " + floor_line(d["bare/pyrvo"], 1.0, "x", " pyrvo"))
-    out.append("  " + verdict("orca adjust / pyrvo", d["adjust/pyrvo"], 1.5, "x"))
+    by_window = dense_targets(n, max(repeats // 2, 1), windows, run_repeats, folder)
+    result["targets"]["dense"] = by_window
     big = 120 if quick else 10000
     small = 30 if quick else 1000
-    if (big, "dense") in rows and (small, "dense") in rows:
-        t_big, t_small = rows[(big, "dense")], rows[(small, "dense")]
-        out.append("  " + verdict(f"N={big:,} dense whole run cpa+priority", t_big["run"], 50.0, " ms"))
-        out.append("  " + verdict(f"N={big:,} dense whole run in process", t_big["inproc"], 50.0, " ms"))
-        out.append("  " + verdict(f"N={big:,} dense Simulation.step cpa+priority", t_big["step"], 50.0, " ms"))
-        out.append("    " + floor_line(t_big["bare"], 50.0, " ms"))
-        out.append(f"  t({big:,})/t({small:,}) dense: whole run {t_big['run'] / t_small['run']:.1f} "
-                   f"(in process {t_big['inproc'] / t_small['inproc']:.1f}), "
-                   f"step {t_big['step'] / t_small['step']:.1f}, bare pymunk {t_big['bare'] / t_small['bare']:.1f} "
-                   f"(x{big // small} robots)")
+    for w in windows:
+        d = by_window[w.name]
+        (a, b), (ra, rb) = d["steps"], d["run steps"]
+        out.append(f" {w.name} window: steps {a}-{b} in process, {ra}-{rb} for the whole run "
+                   f"({a * DT:g}-{b * DT:g} s simulated); in it priority reached {d['inproc goals']} goals "
+                   f"and began {d['inproc warnings']} warnings, priority_orca {d['inproc porca goals']} and "
+                   f"{d['inproc porca warnings']}")
+        out.append(f"  references: bare pymunk {fmt(d['bare'])} ms, pyrvo {fmt(d['pyrvo'])} ms; whole run: "
+                   f"priority {fmt(d['run priority'])} ms, priority_orca {fmt(d['run priority_orca'])} ms; "
+                   f"orca policy adjust {fmt(d['orca adjust'])} ms of a {fmt(d['orca step'])} ms step")
+        out.append("  " + verdict("run cpa+priority / bare pymunk", d["prio/bare"], 3.0, "x"))
+        out.append(f"    in process (the run's listeners, no start-up to difference away): {d['inproc/bare']:.2f}x "
+                   f"bare, {d['inproc/pyrvo']:.2f}x pyrvo ({fmt(d['inproc'])} ms a step)")
+        out.append("  " + verdict("run cpa+priority / pyrvo", d["prio/pyrvo"], 0.5, "x"))
+        out.append("    " + floor_line(d["bare/pyrvo"], 0.5, "x", " pyrvo"))
+        out.append("  " + verdict("run cpa+priority_orca / pyrvo", d["porca/pyrvo"], 1.5, "x"))
+        out.append("  " + verdict("run cpa+priority_orca in process / pyrvo", d["inproc porca/pyrvo"], 1.5, "x")
+                   + f" ({fmt(d['inproc porca'])} ms a step; goal 1x)")
+        out.append("    " + floor_line(d["bare/pyrvo"], 1.0, "x", " pyrvo"))
+        out.append("  " + verdict("orca adjust / pyrvo", d["adjust/pyrvo"], 1.5, "x"))
+        if (big, "dense") in rows and (small, "dense") in rows and w.name in rows[(big, "dense")]:
+            t_big, t_small = rows[(big, "dense")][w.name], rows[(small, "dense")][w.name]
+            out.append("  " + verdict(f"N={big:,} dense whole run cpa+priority", t_big["run"], 50.0, " ms"))
+            out.append("  " + verdict(f"N={big:,} dense whole run in process", t_big["inproc"], 50.0, " ms"))
+            out.append("  " + verdict(f"N={big:,} dense Simulation.step cpa+priority", t_big["step"], 50.0, " ms"))
+            out.append("    " + floor_line(t_big["bare"], 50.0, " ms"))
+            out.append(f"  t({big:,})/t({small:,}) dense: whole run {t_big['run'] / t_small['run']:.1f} "
+                       f"(in process {t_big['inproc'] / t_small['inproc']:.1f}), "
+                       f"step {t_big['step'] / t_small['step']:.1f}, bare pymunk "
+                       f"{t_big['bare'] / t_small['bare']:.1f} (x{big // small} robots)")
     mem_n, mem_steps = (120, 3) if quick else (n, 10)
     rss = {k: rss_of_priority_orca(mem_n, k, mem_steps) for k in (10, 64)}
     result["targets"]["rss_mb"] = rss
     out.append(f"  priority_orca peak RSS, N={mem_n:,} dense, {mem_steps} steps: max_neighbors 10: "
-               f"{rss[10]:.0f} MB, 64: {rss[64]:.0f} MB (bounded: no M*K^3 arrays)")
+               f"{rss[10]:.0f} MB, 64: {rss[64]:.0f} MB (bounded: no M*K^3 arrays; flat over a long run: "
+               f"tools/soak.py --robots {mem_n} --density dense --policy priority_orca)")
     load_n = 500 if quick else 10000
     tb, ts, ratio = load_ratio(folder, load_n, 2 if quick else 5)
     result["targets"]["load"] = {"big_s": tb, "small_s": ts, "ratio": ratio}

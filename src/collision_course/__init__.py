@@ -12,6 +12,7 @@ from .scenario import load_scenario, scenario_from_data
 from .sim.simulation import Simulation, StepRecord
 from .study.metrics import MetricsCollector
 from .study.runner import run_to_folder
+from .study.trajectory import Trajectory, read_trajectory
 
 
 def sweep(*args, **kwargs):
@@ -30,5 +31,5 @@ def __getattr__(name):
 
 
 __all__ = ["load_scenario", "scenario_from_data", "Simulation", "StepRecord", "MetricsCollector",
-           "run_to_folder", "sweep"]
+           "run_to_folder", "read_trajectory", "Trajectory", "sweep"]
 __version__ = "0.1.0"

@@ -187,7 +187,8 @@ STEPS_PER_S = 3_000.0
 BODY_SUBSTEPS_PER_S = 40_000.0
 LONG_RUN_S = 3600.0
 BIG_OUTPUT_BYTES = 100_000_000   # the issue's example: 20,000 robots write 100 MB of trajectory in 20 s
-TRAJECTORY_ROW_BYTES = 48       # "t,id,x,y,heading,speed" at 6 decimals, measured on shipped runs
+TRAJECTORY_ROW_BYTES = {"csv": 48,      # "t,id,x,y,heading,speed" at 6 decimals, measured on shipped runs
+                        "parquet": 12}  # float32 and zstd (docs/performance.md: 11 bytes a row measured)
 
 
 def run_cost(sc) -> tuple[int, int, float]:
@@ -241,17 +242,20 @@ def warn_long_job(command: str, jobs: list[tuple[Scenario, int]], workers: int =
         warn(note)
 
 
-def warn_big_outputs(sc, trajectory_every: int) -> None:
-    """Once per run: trajectory.csv past 100 MB, with the flag that thins it."""
+def warn_big_outputs(sc, trajectory_every: int, trajectory_format: str = "csv") -> None:
+    """Once per run: a trajectory past 100 MB, with the flags that thin it."""
     from ..sim.simulation import n_steps
 
     steps = n_steps(sc.world.duration, sc.world.dt)
     rows = (steps // trajectory_every + 2) * (len(sc.robots) + len(sc.obstacles))
-    size = rows * TRAJECTORY_ROW_BYTES
+    size = rows * TRAJECTORY_ROW_BYTES[trajectory_format]
     if size >= BIG_OUTPUT_BYTES:
         k = max(2, trajectory_every * 10)
-        warn(f"trajectory.csv will be about {_megabytes(size)} ({rows:,} rows); --trajectory-every K "
-             f"writes every K-th step (K={k} makes it about {_megabytes(size * trajectory_every / k)})")
+        columnar = ("" if trajectory_format == "parquet" else
+                    f"; --trajectory-format parquet makes it about "
+                    f"{_megabytes(rows * TRAJECTORY_ROW_BYTES['parquet'])}")
+        warn(f"trajectory.{trajectory_format} will be about {_megabytes(size)} ({rows:,} rows); --trajectory-every K "
+             f"writes every K-th step (K={k} makes it about {_megabytes(size * trajectory_every / k)}){columnar}")
 
 
 def _megabytes(size: float) -> str:

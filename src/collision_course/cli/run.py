@@ -25,13 +25,17 @@ def add_parser(sub) -> None:
     p.add_argument("--avoidance", metavar="KIND",
                    help=f"replace the scenario's avoidance kind: {', '.join(POLICIES.names())}")
     p.add_argument("--trajectory-every", type=int, default=1, metavar="K",
-                   help="write every K-th control step to trajectory.csv (default 1: every step)")
+                   help="write every K-th control step to the trajectory (default 1: every step)")
+    p.add_argument("--trajectory-format", choices=("csv", "parquet"), default="csv",
+                   help="trajectory.csv (default) or trajectory.parquet: float32, zstd, about a fifth "
+                        "of the size, for big runs (needs pip install 'collision-course[parquet]')")
     p.add_argument("--risk-ratio", action="store_true",
                    help="also simulate the passive twin (no avoidance) for metrics.json's risk_ratio")
     add_render_arguments(p)
     with_examples(p, "collision-course run head_on --out out/head_on --gif out/head_on/run.gif",
                   "collision-course run dense_crossing --out out/dense "
-                  "--avoidance orca --trajectory-every 10 --plots")
+                  "--avoidance orca --trajectory-every 10 --plots",
+                  "collision-course run big.yaml --out out/big --trajectory-format parquet")
     p.set_defaults(func=main)
 
 
@@ -109,11 +113,13 @@ def main(args) -> int:
 
     if args.trajectory_every < 1:
         raise UserError(f"--trajectory-every {args.trajectory_every}: must be at least 1")
+    from ..study.trajectory import check_format
+    check_format(args.trajectory_format)     # pyarrow missing: one line, before any work
     check_paths(args)
     plot_pairs = parse_pairs(getattr(args, "pairs", None))
     sc = load_with_overrides(args)
     warn_long_run(sc)
-    warn_big_outputs(sc, args.trajectory_every)
+    warn_big_outputs(sc, args.trajectory_every, args.trajectory_format)
     listeners = render_listeners(args)
     steps = n_steps(sc.world.duration, sc.world.dt)
     bar = Bar("run", "steps") if progress_wanted() else None
@@ -123,7 +129,7 @@ def main(args) -> int:
         with interruptible():
             summary = run_to_folder(sc, args.out, force=args.force, listeners=listeners,
                                     trajectory_every=args.trajectory_every, freeze_gc=True,
-                                    risk_ratio=args.risk_ratio)
+                                    risk_ratio=args.risk_ratio, trajectory_format=args.trajectory_format)
     finally:
         if bar is not None:
             bar.stop()

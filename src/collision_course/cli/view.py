@@ -18,8 +18,8 @@ from .run import load_with_overrides
 
 def add_parser(sub) -> None:
     p = sub.add_parser("view", help="watch a scenario live, or replay a run folder, in a window (h shows the keys)",
-                       description="Live: a scenario file. Replay: the --out folder of `run` (trajectory.csv, "
-                                   "events.jsonl, scenario.yaml), with a timeline, step back and jumps to "
+                       description="Live: a scenario file. Replay: the --out folder of `run` (trajectory.csv "
+                                   "or .parquet, events.jsonl, scenario.yaml), with a timeline, step back and jumps to "
                                    "contacts and warnings. With --screenshot, no window is opened.")
     p.add_argument("scenario", metavar="SCENARIO.yaml|OUTDIR")
     p.add_argument("--size", default=None, metavar="WxH",

@@ -1,6 +1,6 @@
 """Thesis-style PNG plots of a run's output folder: `collision-course plot DIR` or `run --plots`.
 
-Reads only the files a run writes (trajectory.csv, events.jsonl, metrics.json), so any run,
+Reads only the files a run writes (trajectory.csv or .parquet, events.jsonl, metrics.json), so any run,
 old or new, can be plotted. Radii (the contact threshold) and goals are not in those files; they
 come from the scenario when one is given or a `scenario.yaml` sits in the folder.
 
@@ -22,6 +22,7 @@ from matplotlib.figure import Figure
 from ..errors import UserError
 from ..predictors.los_thesis import MATLAB_R
 from ..scenario import load_scenario
+from ..study.trajectory import read_trajectory, trajectory_path
 
 MAX_PAIRS = 4
 MAX_SPEED_ROBOTS = 6        # more than this: only the chosen pairs' robots (or the busiest)
@@ -59,29 +60,19 @@ class RunData:
 
 def load_run(folder: str | Path, scenario=None) -> RunData:
     folder = Path(folder)
-    for name in ("trajectory.csv", "events.jsonl", "metrics.json"):
+    if trajectory_path(folder) is None:
+        raise UserError(f"{folder}: no trajectory.csv or trajectory.parquet; expected the output folder "
+                        f"of `collision-course run`")
+    for name in ("events.jsonl", "metrics.json"):
         if not (folder / name).is_file():
             raise UserError(f"{folder}: no {name}; expected the output folder of `collision-course run`")
     metrics = json.loads((folder / "metrics.json").read_text())
     events = [json.loads(line) for line in (folder / "events.jsonl").read_text().splitlines() if line.strip()]
-    t, ids, cols = _read_trajectory(folder / "trajectory.csv")
-    run = RunData(ids, int(metrics.get("robots", len(ids))), t, cols[0], cols[1], cols[3], events, metrics)
+    traj = read_trajectory(folder)
+    run = RunData(traj.ids, int(metrics.get("robots", len(traj.ids))), traj.t, traj.x, traj.y, traj.speed,
+                  events, metrics)
     _add_scenario(run, scenario if scenario is not None else _scenario_beside(folder))
     return run
-
-
-def _read_trajectory(path: Path):
-    """Rows come in blocks of one row per body at each time, bodies in the same order."""
-    data = np.loadtxt(path, delimiter=",", skiprows=1, usecols=(0, 2, 3, 4, 5), ndmin=2)
-    names = np.loadtxt(path, delimiter=",", skiprows=1, usecols=1, dtype=str, ndmin=1)
-    if len(data) == 0:
-        raise UserError(f"{path}: no rows")
-    n = int(np.argmax(data[:, 0] != data[0, 0])) or len(data)
-    if len(data) % n:
-        raise UserError(f"{path}: {len(data)} rows are not whole blocks of {n} bodies")
-    steps = len(data) // n
-    cols = [data[:, c].reshape(steps, n) for c in (1, 2, 3, 4)]
-    return data[::n, 0], [str(s) for s in names[:n]], cols
 
 
 def _scenario_beside(folder: Path):

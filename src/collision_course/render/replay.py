@@ -1,7 +1,7 @@
 """A recorded run (`run --out DIR`) as a sequence of frames, for `collision-course view DIR`.
 
-The folder holds everything a frame needs: trajectory.csv (positions, headings, speeds at each
-recorded step), events.jsonl (warnings, contacts, maneuvers, goals) and scenario.yaml (radii,
+The folder holds everything a frame needs: trajectory.csv or trajectory.parquet (positions,
+headings, speeds at each recorded step, read by `study.trajectory.read_trajectory`), events.jsonl (warnings, contacts, maneuvers, goals) and scenario.yaml (radii,
 priorities, goals, walls). `Recording.frame(m)` rebuilds the frame of the m-th recorded time
 with the same rules as the live `History` (trails of the last few seconds, contacts counted
 as in metrics.json, contact markers fading over `Style.flash_seconds`), so a replay looks like
@@ -21,11 +21,12 @@ import numpy as np
 
 from ..errors import UserError
 from ..sim.types import SLOW, SPEED_UP, TURN
+from ..study.trajectory import read_trajectory, trajectory_path
 from .scene import Facts, Frame, padded_extent
 from .style import Style
 
 ACTION_BITS = {"slow": SLOW, "speed_up": SPEED_UP, "turn": TURN}
-NEEDED = ("trajectory.csv", "events.jsonl", "scenario.yaml")
+NEEDED = ("events.jsonl", "scenario.yaml")
 
 
 def is_run_folder(path: str | Path) -> bool:
@@ -44,21 +45,6 @@ def _read_events(path: Path) -> list[dict]:
     return out
 
 
-def _read_trajectory(path: Path, n_bodies: int):
-    """(times, pos (T, N, 2), heading rad (T, N), speed (T, N), ids) from whole blocks of N rows."""
-    try:
-        data = np.loadtxt(path, delimiter=",", skiprows=1, usecols=(0, 2, 3, 4, 5), ndmin=2)
-        names = np.loadtxt(path, delimiter=",", skiprows=1, usecols=1, dtype=str, ndmin=1)
-    except ValueError as exc:
-        raise UserError(f"{path}: unreadable ({exc})") from None
-    if len(data) < n_bodies or n_bodies == 0:
-        raise UserError(f"{path}: no complete block of {n_bodies} rows")
-    steps = len(data) // n_bodies              # a run cut short may end in a partial block
-    data = data[: steps * n_bodies].reshape(steps, n_bodies, 5)
-    ids = [str(s) for s in names[:n_bodies]]
-    return data[:, 0, 0], data[:, :, 1:3], np.radians(data[:, :, 3]), data[:, :, 4], ids
-
-
 class Recording:
     """Frames of a recorded run, by index of its recorded times."""
 
@@ -66,6 +52,10 @@ class Recording:
         from ..scenario import load_scenario
 
         folder = Path(folder)
+        path = trajectory_path(folder)
+        if path is None:
+            raise UserError(f"{folder}: no trajectory.csv or trajectory.parquet; expected the output folder "
+                            f"of `collision-course run`")
         for name in NEEDED:
             if not (folder / name).is_file():
                 raise UserError(f"{folder}: no {name}; expected the output folder of `collision-course run`")
@@ -74,10 +64,11 @@ class Recording:
         metrics_path = folder / "metrics.json"
         metrics = json.loads(metrics_path.read_text()) if metrics_path.is_file() else {}
         facts = Facts.from_scenario(self.scenario)
-        self.times, self.pos, self.heading, speed, ids = _read_trajectory(folder / "trajectory.csv", len(facts.ids))
-        if tuple(ids) != facts.ids:
-            raise UserError(f"{folder}/trajectory.csv: bodies {ids[:4]}... do not match scenario.yaml's "
+        traj = read_trajectory(path)
+        if tuple(traj.ids) != facts.ids:
+            raise UserError(f"{path}: bodies {traj.ids[:4]}... do not match scenario.yaml's "
                             f"{list(facts.ids[:4])}...")
+        self.times, self.pos, self.heading, speed = traj.t, traj.pos, np.radians(traj.heading), traj.speed
         self.vel = speed[..., None] * np.stack((np.cos(self.heading), np.sin(self.heading)), axis=-1)
         walls = [w.points for w in facts.walls]
         where = np.concatenate([self.pos.reshape(-1, 2)] + walls)      # everywhere the run went
