@@ -172,3 +172,47 @@ def test_nothing_standing_is_no_plan_as_before():
     for k in range(30):
         assert new.plan(k, pos, goal, radius, np.array([k])) is False
         assert old.plan(k, pos, goal, radius, np.array([k])) is False
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.sampled_from([0.2, 0.25]), st.integers(0, 3))
+def test_a_room_whose_only_obstacles_are_its_sides_is_no_plan_as_the_full_search(seed, cell, n_still):
+    """The free cells of a room with nothing standing in it are one rectangle: the planner
+    answers "no plan" without searching, as the former full search did; a few still bodies
+    break the rectangle and the search runs (both compared with the former planner)."""
+    from collision_course.policies.detour import _one_rectangle
+
+    rng = np.random.default_rng(seed)
+    half = float(rng.uniform(3, 8))
+    a = np.array([[-half, -half], [half, -half], [half, half], [-half, half]], float)
+    b = np.roll(a, -1, axis=0)
+    room = Walls(a, b, np.full(4, 0.05), np.arange(4), tuple(f"w{k}" for k in range(4)),
+                 tuple(np.vstack([a[k], b[k]]) for k in range(4)))
+    n = 40
+    pos = rng.uniform(-half + 0.3, half - 0.3, (n, 2))
+    goal = rng.uniform(-half + 0.3, half - 0.3, (n, 2))
+    radius = np.full(n, 0.25)
+    still = np.arange(n - n_still, n)
+    bounds = (-half, -half, half, half)
+    new, old = (P(bounds, room, cell, 0.1, 2.0, 0.1) for P in (DetourPlanner, FormerPlanner))
+    assert _one_rectangle(~new._wall_blocked(0.35).reshape(new.ny, new.nx))
+    for k in range(12):
+        got = new.plan(k, pos, goal, radius, still)
+        assert got == old.plan(k, pos, goal, radius, still)
+        assert n_still or got is False
+        assert new.paths.keys() == old.paths.keys() and new.until == old.until
+        for key in new.paths:
+            assert np.array_equal(new.paths[key], old.paths[key])
+
+
+def test_one_rectangle():
+    from collision_course.policies.detour import _one_rectangle
+
+    grid = np.zeros((6, 7), bool)
+    assert not _one_rectangle(grid)
+    grid[1:4, 2:6] = True
+    assert _one_rectangle(grid)
+    grid[2, 3] = False
+    assert not _one_rectangle(grid)
+    grid[2, 3], grid[5, 0] = True, True
+    assert not _one_rectangle(grid)

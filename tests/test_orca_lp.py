@@ -96,3 +96,50 @@ def test_memory_is_linear_in_constraints():
     sub = slice(0, 20)
     want, want_ok = enumerate_best(vpref[sub], vmax[sub], N[sub], B[sub], mask[sub])
     assert np.array_equal(got[sub], want) and np.array_equal(ok[sub], want_ok)
+
+
+def _warm_and_cold(vpref, vmax, N, B, mask, guesses):
+    """nearest_one and nearest_one_warm of every program, the warm one per guess."""
+    from collision_course.policies._orca_lp import nearest_one, nearest_one_warm
+
+    c0 = orca_core.clipped(vpref, vmax)
+    M, K = B.shape
+    order, dist = np.empty(K, np.int64), np.empty(K)
+    for m in range(M):
+        lines = np.flatnonzero(mask[m]).astype(np.int64)
+        count = len(lines)
+        lines = np.concatenate((lines, np.zeros(K - count, np.int64)))
+        args = (vpref[m, 0], vpref[m, 1], c0[m, 0], c0[m, 1], vmax[m], N[m], B[m], K, lines, count, order, dist)
+        cold = nearest_one(*args)
+        for g in guesses(m, cold):
+            warm = nearest_one_warm(*args, float(g[0]), float(g[1]))
+            assert warm[2] == cold[2] and np.array_equal(np.array(warm[:2]), np.array(cold[:2])), (m, g)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31), K=st.integers(1, 12), share=st.floats(0, 1))
+def test_a_warm_guess_never_changes_the_answer(seed, K, share):
+    """Any guess (the answer itself, a point a hair inside or outside it, the preferred
+    velocity, random points, points on a constraint line) gives nearest_one's answer bit for bit."""
+    vpref, vmax, N, B, mask = _random_programs(seed, 40, K, share)
+    rng = np.random.default_rng(seed + 1)
+
+    def guesses(m, cold):
+        answer = np.array(cold[:2])
+        k = int(rng.integers(K))
+        on_line = N[m, k] * B[m, k]                          # the foot of line k from the origin
+        return [answer, answer * (1 - 1e-9), answer * (1 + 1e-7) + 1e-8, vpref[m], on_line,
+                *rng.uniform(-1.5, 1.5, (4, 2))]
+
+    _warm_and_cold(vpref, vmax, N, B, mask, guesses)
+
+
+def test_a_warm_guess_on_degenerate_programs():
+    n = np.array([[1.0, 0.0], [1.0, 0.0], [-1.0, 0.0], [0.0, 1.0]])
+    N = np.broadcast_to(n, (5, 4, 2)).copy()
+    B = np.array([[0.2, 0.2, -0.5, 0.0], [0.2, 0.2, 0.1, 0.0], [2.0, 0.0, 0.0, 0.0],
+                  [0.0, 0.0, 0.0, 0.0], [0.3, -0.3, -0.3, 0.3]])
+    mask = np.array([[1, 1, 1, 1], [1, 1, 1, 0], [1, 0, 0, 0], [0, 0, 0, 0], [1, 1, 1, 1]], bool)
+    vpref = np.array([[0.0, 0.0], [0.2, 0.0], [1.0, 1.0], [3.0, 0.0], [0.3, 0.3]])
+    grid = [np.array([x, y]) for x in (-0.5, -0.3, 0.0, 0.2, 0.3) for y in (-0.3, 0.0, 0.3)]
+    _warm_and_cold(vpref, np.ones(5), N, B, mask, lambda m, cold: [np.array(cold[:2]), *grid])

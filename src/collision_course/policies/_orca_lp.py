@@ -28,6 +28,7 @@ import numpy as np
 from numba import njit
 
 EPS = 1e-7
+_NO_INDEX = 1 << 62      # larger than any candidate's index: "none within the bound yet"
 
 
 @njit(cache=True)
@@ -53,14 +54,42 @@ def nearest_feasible(vpref, c0, vmax, N, B, mask):
 def nearest_one(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist):
     """One robot's program: lines[:count] index its real rows of n, b (K rows, K >= count;
     the candidate order, hence the first of equals, does not depend on K). order and dist
-    are scratch of K entries. Returns the velocity and whether it had room.
+    are scratch of K entries. Returns the velocity and whether it had room."""
+    return _walk(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist, np.inf, -1)
+
+
+@njit(cache=True)
+def nearest_one_warm(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist, wx, wy):
+    """nearest_one's answer, found faster when (wx, wy) (a guess: the robot's velocity now,
+    or its answer of an earlier pass) is admitted: then the answer is no farther from the
+    preferred velocity than the guess, and every candidate farther than it is skipped
+    unchecked. That is only a bound, never an answer: the walk then finds the same minimum
+    of (cost, index) over the feasible candidates, if that lies within the bound; if nothing
+    feasible lies within it (the guess was admitted only within EPS, or the answer is a
+    candidate the walk skips as degenerate), the walk is made again without the bound. So
+    the result is nearest_one's in every case, bit for bit (tests/test_orca_lp.py)."""
+    good, h = _admits(wx, wy, vm * (1 + 1e-9) + EPS, n, b, lines, count, -1)
+    if good:
+        dx, dy = wx - px, wy - py
+        vx, vy, found = _walk(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist,
+                              dx * dx + dy * dy, h)
+        if found:
+            return vx, vy, True
+    return _walk(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist, np.inf, h)
+
+
+@njit(cache=True)
+def _walk(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist, bound, h):
+    """The walk of nearest_one over the candidates no farther than `bound` (squared; inf:
+    all), h the line to try first. Returns the velocity and whether a candidate was found.
 
     The feasibility test is one helper inlined at numba's IR level (`inline="always"`): a
     helper called as a function and taking the arrays cost a reference count per call, which
     was most of the time."""
     vlim = vm * (1 + 1e-9) + EPS
-    h = -1                                  # the line that rejected the last candidate
-    best_cost, best_idx = np.inf, 0
+    # unbounded: a candidate must be nearer than inf, index 0 first of equals (as argmin);
+    # bounded: a candidate as far as the bound itself is taken too, whatever its index
+    best_cost, best_idx = bound, (0 if bound == np.inf else _NO_INDEX)
     bx, by = c0x, c0y
     # candidates on at most one line: 0 the preferred velocity clipped to the disc, then per
     # line its projection and its two crossings with the speed circle
@@ -123,6 +152,8 @@ def nearest_one(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist):
             good, h = _admits(x, y, vlim, n, b, lines, count, h)
             if good:
                 best_cost, best_idx, bx, by = cost, idx, x, y
+    if best_idx == _NO_INDEX:
+        return bx, by, False
     return bx, by, best_cost < np.inf
 
 

@@ -33,7 +33,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ._orca_lp import nearest_one
+from ._orca_lp import nearest_one_warm
 
 
 @njit(cache=True)
@@ -157,6 +157,7 @@ def solve_waves(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j,
     edge = np.zeros(P, np.bool_)
     new_v = np.zeros((nr, 2))
     new_ok = np.zeros(nr, np.bool_)
+    solved = np.zeros(nr, np.bool_)         # velocity[r] is an answer of an earlier pass
     for r in range(nr):
         dirty[r] = not done[r]
     scratch = False
@@ -229,8 +230,17 @@ def solve_waves(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j,
                     k = wrow[u]
                     n[cnt, 0], n[cnt, 1], b[cnt] = wn[k, 0], wn[k, 1], wb[k]
                     cnt += 1
-                vx, vy, good = nearest_one(vpref[r, 0], vpref[r, 1], c0[r, 0], c0[r, 1], vmax[r],
-                                           n, b, cap, lines, cnt, order, dist)
+                # the guess that bounds the walk (nearest_one_warm: the same answer): the
+                # robot's answer of the previous pass, else its velocity now
+                if solved[r]:
+                    wx, wy = velocity[r, 0], velocity[r, 1]
+                elif pstart[r + 1] > pstart[r]:
+                    wx, wy = vel_i[prow[pstart[r]], 0], vel_i[prow[pstart[r]], 1]
+                else:
+                    wx, wy = c0[r, 0], c0[r, 1]
+                vx, vy, good = nearest_one_warm(vpref[r, 0], vpref[r, 1], c0[r, 0], c0[r, 1], vmax[r],
+                                                n, b, cap, lines, cnt, order, dist, wx, wy)
+                solved[r] = good
                 if not good:
                     vx, vy = 0.0, 0.0
                 new_v[r, 0], new_v[r, 1], new_ok[r] = vx, vy, good

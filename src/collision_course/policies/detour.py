@@ -73,6 +73,12 @@ class DetourPlanner:
         g = self._cell_of(goal[k])
         if not free[g]:
             return False
+        if _one_rectangle(free.reshape(self.ny, self.nx)):
+            # the free cells are one full rectangle (an arena whose only obstacles are its
+            # walls, as in a crowd whose arrived robots move aside): between two of its cells a
+            # shortest path is as short as on an empty grid (an octile path stays inside the
+            # bounding box of its ends), so the search below could only end in "no plan"
+            return False
         # the free cell nearest the robot (its own may be blocked: it is pressed against what
         # blocks it); the nearest, not the cheapest, so the path never starts beyond a body
         window = self._window(pos[k], 3 * self.cell + clearance)
@@ -146,3 +152,12 @@ class DetourPlanner:
             out[k] = aim / max(float(np.hypot(*aim)), 1e-12) * speed[k]
         return out
 
+
+
+def _one_rectangle(free: np.ndarray) -> bool:
+    """Whether the True cells of a (ny, nx) grid are exactly one axis-aligned rectangle."""
+    rows, cols = np.flatnonzero(free.any(axis=1)), np.flatnonzero(free.any(axis=0))
+    if not len(rows):
+        return False
+    box = free[rows[0]: rows[-1] + 1, cols[0]: cols[-1] + 1]
+    return bool(box.all()) and box.size == int(np.count_nonzero(free))
