@@ -101,7 +101,8 @@ class Window:
     run_long: int
 
     def block(self, repeats: int) -> int:
-        return max(1, self.span // repeats)
+        """Steps a block, so that `repeats` blocks cover at least the span."""
+        return max(1, -(-self.span // repeats))
 
     def sized(self, n: int) -> Window:
         """At large N the start window's run difference is shorter (each step costs more);
@@ -503,7 +504,7 @@ def dense_targets(n: int, repeats: int, windows: list[Window], run_repeats: int,
         advance(ref, done, w.first)
         ref["orca policy"].take()
         traffic = {k: ref[k].traffic() for k in ("inproc", "inproc porca")}
-        sub = max(1, w.span // (run_repeats * repeats))
+        sub = max(1, -(-w.span // (run_repeats * repeats)))     # blocks covering at least the span
         t: dict[str, list[float]] = {k: [] for k in (*ref, "orca step", "orca adjust", *runs)}
         for _ in range(run_repeats):              # each repeat: references, then both runs
             for name in ("bare", "pyrvo", "inproc", "inproc porca"):

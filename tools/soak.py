@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import gc
+import resource
 import sys
 import tempfile
 import time
@@ -26,7 +27,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
-from bench import crowd  # noqa: E402
+from bench import crowd, world  # noqa: E402
 from collision_course import MetricsCollector, Simulation  # noqa: E402
 from collision_course.study.recording import EventLog, TrajectoryLog  # noqa: E402
 
@@ -57,9 +58,11 @@ class NewGoals:
 
 
 def soak(robots: int, steps: int, every: int, folder: Path, samples: int = 20,
-         extensions: bool = True) -> list[tuple[int, float]]:
+         extensions: bool = True, density: str = "", policy: str = "") -> list[tuple[int, float]]:
     """Run and return (step, RSS MB) samples, the first taken after a warm-up."""
-    sc = crowd(robots, duration=steps * 0.05 + 1.0)
+    kw = {"avoidance": policy} if policy else {}
+    sc = (world(robots, density, duration=steps * 0.05 + 1.0, **kw) if density
+          else crowd(robots, duration=steps * 0.05 + 1.0, **kw))
     collector = MetricsCollector() if extensions else MetricsCollector(extensions=[])
     sim = Simulation(sc, keep_events=False,
                      listeners=[collector, EventLog(folder / "events.jsonl"),
@@ -102,13 +105,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--trajectory-every", type=int, default=10, metavar="K")
     ap.add_argument("--tolerance-mb", type=float, default=5.0)
     ap.add_argument("--tolerance-pct", type=float, default=10.0, help="and at most this %% growth")
+    ap.add_argument("--density", default="", help="the bench's sparse or dense world (default: its crowd)")
+    ap.add_argument("--policy", default="", help="avoidance kind (default: the world's, priority)")
     ap.add_argument("--no-extensions", action="store_true",
                     help="without the metric extensions (prediction score, avoidance metrics)")
     args = ap.parse_args(argv)
     started = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         samples = soak(args.robots, args.steps, args.trajectory_every, Path(tmp),
-                       extensions=not args.no_extensions)
+                       extensions=not args.no_extensions, density=args.density, policy=args.policy)
     for step, mb in samples:
         print(f"step {step:>7,}: RSS {mb:7.1f} MB")
     grew = growth(samples)
@@ -117,7 +122,8 @@ def main(argv: list[str] | None = None) -> int:
           f"peak RSS first window {max(m for _, m in samples[:max(1, len(samples) // 4)]):.1f} MB, "
           f"last window {max(m for _, m in samples[-max(1, len(samples) // 4):]):.1f} MB, "
           f"growth {grew:+.1f} MB = {100 * grew / first:+.1f}% (tolerance {args.tolerance_mb} MB and "
-          f"{args.tolerance_pct:g}%)")
+          f"{args.tolerance_pct:g}%); peak RSS of the process "
+          f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.1f} MB")
     return 0 if grew <= args.tolerance_mb and 100 * grew / first <= args.tolerance_pct else 1
 
 
