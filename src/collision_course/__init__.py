@@ -17,6 +17,7 @@ if TYPE_CHECKING:
     from .sim.simulation import Simulation, StepRecord
     from .study.metrics import MetricsCollector
     from .study.runner import run_to_folder
+    from .study.trajectory import Trajectory, read_trajectory
 
 # Every name is imported on first use (PEP 562), so `import collision_course.cli.main` (the
 # console script) costs nothing before the CLI's own handling of Ctrl-C is in place: an
@@ -24,7 +25,7 @@ if TYPE_CHECKING:
 # gym env is also lazy because gymnasium is an optional extra (`.[gym]`), and it is left out
 # of `__all__`, so `import *` never asks for it.
 _LAZY = ("load_scenario", "scenario_from_data", "Simulation", "StepRecord", "MetricsCollector",
-         "run_to_folder", "CollisionCourseEnv")
+         "run_to_folder", "read_trajectory", "Trajectory", "CollisionCourseEnv")
 
 
 def sweep(*args, **kwargs):
@@ -47,6 +48,9 @@ def __getattr__(name: str):
     elif name == "run_to_folder":
         from .study.runner import run_to_folder
         value = run_to_folder
+    elif name in ("read_trajectory", "Trajectory"):
+        from .study import trajectory
+        value = getattr(trajectory, name)
     elif name == "CollisionCourseEnv":
         from .envs.gym_env import CollisionCourseEnv
         value = CollisionCourseEnv
@@ -61,5 +65,5 @@ def __dir__() -> list[str]:
 
 
 __all__ = ["load_scenario", "scenario_from_data", "Simulation", "StepRecord", "MetricsCollector",
-           "run_to_folder", "sweep"]
+           "run_to_folder", "read_trajectory", "Trajectory", "sweep"]
 __version__ = "0.1.0"
