@@ -53,6 +53,20 @@ def test_parquet_holds_the_csv_columns_and_values_to_float32(tmp_path, cli):
     assert (outs["csv"] / "events.jsonl").read_bytes() == (outs["parquet"] / "events.jsonl").read_bytes()
 
 
+def test_pandas_reads_the_parquet_as_the_csv_to_float32(tmp_path, cli):
+    """What a user of the data does: pandas.read_parquet beside pandas.read_csv of the same run."""
+    pd = pytest.importorskip("pandas")
+    outs = _runs(tmp_path, cli)
+    frame = pd.read_parquet(outs["parquet"] / "trajectory.parquet")
+    text = pd.read_csv(outs["csv"] / "trajectory.csv", dtype={"id": str})
+    assert list(frame.columns) == list(text.columns) == ["t", "id", "x", "y", "heading", "speed"]
+    assert len(frame) == len(text) and (frame["id"].astype(str).to_numpy() == text["id"].to_numpy()).all()
+    np.testing.assert_array_equal(frame["t"].to_numpy(float), text["t"].to_numpy(float))
+    for name in ("x", "y", "heading", "speed"):
+        np.testing.assert_allclose(frame[name].to_numpy(float), text[name].to_numpy(float),
+                                   rtol=2 ** -23, atol=5.1e-7, err_msg=name)
+
+
 def test_read_trajectory_gives_either_file_the_same_arrays(tmp_path, cli):
     from collision_course import read_trajectory
 
