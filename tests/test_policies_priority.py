@@ -126,7 +126,8 @@ def test_acceleration_limit_ramps_speed():
     stop = Command(np.array([0.0]), np.array([0.0]))
     speeds = [kin.limit(stop, np.array([False]), 0.1).speed[0] for _ in range(3)]
     assert speeds == pytest.approx([0.95, 0.9, 0.85])
-    assert kin.limit(stop, np.array([True]), 0.1).speed[0] == 0.0     # parked on arrival at once
+    # an arrived robot brakes as hard as its drive can, not at once (docs/kinematics.md)
+    assert kin.limit(stop, np.array([True]), 0.1).speed[0] == pytest.approx(0.8)
 
 
 def test_braked_robots_stop_whatever_the_policy_commands_even_without_limits():

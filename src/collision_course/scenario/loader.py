@@ -310,6 +310,8 @@ def _field_loc(loc: tuple, data: Any) -> tuple:
     out: list = []
     here = data
     for part in loc:
+        if isinstance(here, dict) and part not in here and here.get("model") == part:
+            continue                  # a drive's model: the tag of a discriminated union
         if isinstance(part, str) and not (isinstance(here, dict) and part in here) \
                 and ("[" in part or "-" in part or not isinstance(here, dict)) \
                 and _looks_like_tag(part):

@@ -7,7 +7,7 @@ report the path of the offending element, not of the whole document.
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any, Literal, Optional
+from typing import Annotated, Any, Literal, Optional, Union
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
@@ -34,6 +34,53 @@ class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
+# --- drives (sim/kinematics.py carries them out; docs/kinematics.md) ---------------------------
+Deg = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=89.0)]
+
+
+class OmniDrive(Strict):
+    """Any velocity at once (the servo's own lag aside): what every robot was before drives."""
+
+    model: Literal["omni"] = "omni"
+
+
+class UnicycleDrive(Strict):
+    """The thesis's equation (1): x' = v cos(theta), y' = v sin(theta), theta' = W, |W| <=
+    max_turn_rate, |v'| <= max_accel; a limit left out is unbounded."""
+
+    model: Literal["unicycle"]
+    max_turn_rate: Optional[Pos] = Field(None, description="deg/s")
+    max_accel: Optional[Pos] = Field(None, description="m/s^2, speeding up and braking")
+
+
+class DiffDrive(Strict):
+    """Two driven wheels `track_width` apart: v = (vr + vl) / 2, W = (vr - vl) / track_width,
+    each wheel within +-max_wheel_speed and changing by at most max_wheel_accel."""
+
+    model: Literal["diff_drive"]
+    track_width: Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=100)] = Field(
+        description="m between the wheels")
+    max_wheel_speed: Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=1e5)] = Field(
+        description="m/s at the rim of each wheel")
+    max_wheel_accel: Pos = Field(description="m/s^2 of each wheel")
+
+
+class AckermannDrive(Strict):
+    """A car (bicycle model): W = v tan(steer) / wheelbase, |steer| <= max_steer, the steering
+    turning at most max_steer_rate, |v'| <= max_accel; forward only unless `reverse`."""
+
+    model: Literal["ackermann"]
+    wheelbase: Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=100)] = Field(
+        description="m between the axles")
+    max_steer: Deg = Field(description="deg, either way")
+    max_steer_rate: Pos = Field(description="deg/s")
+    max_accel: Pos = Field(description="m/s^2, speeding up and braking")
+    reverse: Annotated[bool, Field(strict=True)] = Field(False, description="the car may back up (only when asked for)")
+
+
+Drive = Annotated[Union[OmniDrive, UnicycleDrive, DiffDrive, AckermannDrive], Field(discriminator="model")]
+
+
 class World(Strict):
     bounds: tuple[Coord, Coord, Coord, Coord]
     dt: Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=1e4)]
@@ -43,6 +90,7 @@ class World(Strict):
     # frame the scene (the thesis's MATLAB axis limits), and bodies may leave them
     boundary: Literal["walls", "open"] = "walls"
     substeps: Optional[Annotated[int, Field(strict=True, ge=1, le=100_000)]] = None
+    drive: Drive = OmniDrive()               # every robot's drive unless it gives its own
 
     @field_validator("bounds")
     @classmethod
@@ -72,12 +120,28 @@ class Robot(Body):
     goal: Optional[Vec2] = None
     max_speed: Optional[Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=1e5)]] = None
     goal_tolerance: Optional[Pos] = None     # default: the robot's radius
-    max_turn_rate: Optional[Pos] = None      # deg/s, unicycle turn-rate limit (kinematics.py); default none
-    max_accel: Optional[Pos] = None          # m/s^2, speed-change limit (kinematics.py); default none
+    # shorthand for drive: {model: unicycle, max_turn_rate, max_accel} (kinematics.py); default none
+    max_turn_rate: Optional[Pos] = None      # deg/s
+    max_accel: Optional[Pos] = None          # m/s^2
+    drive: Optional[Drive] = None            # default: world.drive
 
     @property
     def top_speed(self) -> float:
         return self.max_speed if self.max_speed is not None else max(2.0 * self.speed, 1e-9)
+
+
+def robot_drive(robot: Robot, world: World):
+    """The drive a robot runs on: its own, else its unicycle shorthand, else the world's."""
+    if robot.drive is not None:
+        return robot.drive
+    if robot.max_turn_rate is not None or robot.max_accel is not None:
+        return UnicycleDrive(model="unicycle", max_turn_rate=robot.max_turn_rate, max_accel=robot.max_accel)
+    return world.drive
+
+
+def drive_top_speed(drive) -> float:
+    """The fastest a drive itself can go (inf where only the robot's max_speed bounds it)."""
+    return drive.max_wheel_speed if drive.model == "diff_drive" else math.inf
 
 
 class Obstacle(Body):
@@ -137,6 +201,7 @@ class Scenario(Strict):
         _check_inside(self)
         _check_apart(self)
         _check_substeps(self)
+        _check_drives(self)
         return self
 
     def bodies(self) -> list[Body]:
@@ -228,3 +293,17 @@ def _check_apart(sc: Scenario) -> None:
                                f"body {bodies[j].id!r} overlaps {bodies[i].id!r} at start "
                                f"(centres {math.dist(pos[i], pos[j]):.4g} m apart, radii sum "
                                f"{rad[i] + rad[j]:.4g} m)")
+
+
+def _check_drives(sc: Scenario) -> None:
+    """A robot whose nominal speed its drive can never reach would never keep its schedule."""
+    for k, robot in enumerate(sc.robots):
+        if robot.drive is not None and (robot.max_turn_rate is not None or robot.max_accel is not None):
+            field = "max_turn_rate" if robot.max_turn_rate is not None else "max_accel"
+            raise FieldProblem(("robots", k, field), f"{field} is the shorthand of drive: {{model: unicycle}}; "
+                               f"with a drive given, put the limits inside it")
+        top = drive_top_speed(robot_drive(robot, sc.world))
+        if robot.speed > top:
+            where = ("robots", k, "drive", "max_wheel_speed") if robot.drive is not None else ("world", "drive", "max_wheel_speed")
+            raise FieldProblem(where, f"robot {robot.id!r} has speed {robot.speed:g} m/s, more than its "
+                               f"drive reaches ({top:g} m/s)")

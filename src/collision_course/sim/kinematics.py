@@ -1,45 +1,245 @@
-"""Unicycle limits on the commands: the thesis's equation (1), x' = v cos(theta),
-y' = v sin(theta), theta' = W, with |W| <= max_turn_rate and |v'| <= max_accel.
+"""What each robot's drive does with a command: the velocity it can reach in one control step.
 
-Policies say where each robot should head and how fast; this turns that into what a robot with
-a bounded turn rate and acceleration can do in one control step, whichever policy spoke. A
-robot without the limits (the default) gets its command unchanged. A robot that arrives on its
-goal is parked at once (a brake, not a deceleration), as the steering has always done, unless
-the policy declares that it commands arrived robots (`Policy.commands_parked`): then the
-simulation passes none as braked and the policy's command for them is limited like any other.
+Policies say where each robot should head and how fast (a `Command`); the drive turns that into
+what the robot really does this step, whichever policy spoke. Four models (scenario `drive`,
+docs/kinematics.md), each applied to all of its robots at once over arrays:
+
+- `omni`: the command as given (clipped to the robot's top speed).
+- `unicycle`, the thesis's equation (1): x' = v cos(theta), y' = v sin(theta), theta' = W,
+  |W| <= max_turn_rate, |v'| <= max_accel.
+- `diff_drive`: two wheels `track_width` apart, v = (vr + vl) / 2, W = (vr - vl) / track_width,
+  |vl|, |vr| <= max_wheel_speed, |vl'|, |vr'| <= max_wheel_accel. It turns on the spot.
+- `ackermann`, the kinematic bicycle: W = v tan(steer) / wheelbase, |steer| <= max_steer,
+  |steer'| <= max_steer_rate, |v'| <= max_accel, v >= 0 unless `reverse`. It cannot turn
+  standing.
+
+The diff drive's and the car's turn rates cannot change at once (wheel acceleration, steering
+rate), so they aim at the commanded heading no faster than they can still stop turning on it
+(W = sqrt(2 A |error|), A their angular acceleration): without that they overshoot and weave.
+A robot that arrives on its goal is braked: at once for omni and for a unicycle without
+max_accel, else as hard as the drive can (so it may roll past its goal; steering slows it down
+ahead of the goal, `brake_decel`). A policy that declares `commands_parked` commands arrived
+robots itself, and its commands go through the drive like any other.
+
+`reach` describes, per robot, the velocities the drive can take in the next step (an arc of
+headings times a band of speeds): what a policy needs to plan only velocities the robot can fly.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from ..scenario.schema import robot_drive
 from .types import Command
+
+MODELS = ("omni", "unicycle", "diff_drive", "ackermann")
+# s over which a car closes its heading error: a car cannot swing onto a heading in one step,
+# and aiming to made it orbit goals it could reach (measured on a goal 3 m to the side: 0.3 and
+# 0.6 s orbit, 1 s arrives); closing in about a second follows an arc much as pure pursuit does
+CAR_HEADING_TIME = 1.0
+
+
+def wrap(a: np.ndarray) -> np.ndarray:
+    """Angles to [-pi, pi)."""
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+@dataclass(frozen=True)
+class Reach:
+    """The velocities each robot's drive can take in the next step: headings in
+    [heading + turn_lo, heading + turn_hi] (rad) and signed speeds in [speed_lo, speed_hi]
+    (m/s, negative only for a reversing car). Unlimited drives have an infinite span."""
+
+    heading: np.ndarray
+    turn_lo: np.ndarray
+    turn_hi: np.ndarray
+    speed_lo: np.ndarray
+    speed_hi: np.ndarray
+    limited: np.ndarray          # robots whose drive limits anything
+
+
+def drives_of(scenario) -> list:
+    return [robot_drive(r, scenario.world) for r in scenario.robots]
+
+
+def turn_radius(scenario) -> np.ndarray:
+    """m: the tightest circle each robot can drive (0 for all but a car)."""
+    return np.array([d.wheelbase / np.tan(np.radians(d.max_steer)) if d.model == "ackermann" else 0.0
+                     for d in drives_of(scenario)], float)
+
+
+def brake_decel(scenario) -> np.ndarray:
+    """m/s^2 each robot can brake at (inf where its drive stops at once): steering uses it to
+    slow down ahead of the goal instead of rolling past it."""
+    out = np.full(len(scenario.robots), np.inf)
+    for k, d in enumerate(drives_of(scenario)):
+        if d.model == "unicycle" and d.max_accel is not None:
+            out[k] = d.max_accel
+        elif d.model == "diff_drive":
+            out[k] = d.max_wheel_accel
+        elif d.model == "ackermann":
+            out[k] = d.max_accel
+    return out
 
 
 class Kinematics:
     def __init__(self, scenario):
         robots = scenario.robots
-        self.w_max = np.radians([np.inf if r.max_turn_rate is None else r.max_turn_rate for r in robots])
-        self.a_max = np.array([np.inf if r.max_accel is None else r.max_accel for r in robots], float)
+        drives = drives_of(scenario)
+        self.model = np.array([MODELS.index(d.model) for d in drives], np.int8)
+        self.driven = self.model != 0                          # every drive but omni
+        n = len(robots)
+
+        def per(model, field, default=np.inf, scale=1.0):
+            return np.array([getattr(d, field) * scale if d.model == model and getattr(d, field, None) is not None
+                             else default for d in drives], float)
+        uni = self.model == 1
+        self.w_max = np.where(uni, np.radians(per("unicycle", "max_turn_rate")), np.inf)
+        self.a_max = np.where(uni, per("unicycle", "max_accel"), np.inf)
         self.top = np.array([r.top_speed for r in robots], float)
-        self.active = bool(np.isfinite(self.w_max).any() or np.isfinite(self.a_max).any())
+        self.active = bool(self.driven.any())
         # the robot starts as the scenario places it: its own heading and nominal speed
         self.heading = np.radians([r.heading for r in robots]).astype(float)
         self.speed = np.array([r.speed for r in robots], float)
+        self.turn = np.zeros(n)                                # rad/s now (diff drive, car)
+        self.diff = np.flatnonzero(self.model == 2)
+        self.car = np.flatnonzero(self.model == 3)
+        d = self.diff
+        self.track = per("diff_drive", "track_width", 1.0)[d]
+        self.wheel_max = per("diff_drive", "max_wheel_speed")[d]
+        self.wheel_acc = per("diff_drive", "max_wheel_accel")[d]
+        v = np.minimum(self.speed[d], self.wheel_max)
+        self.wheels = np.column_stack((v, v))                  # (left, right) m/s
+        c = self.car
+        self.wheelbase = per("ackermann", "wheelbase", 1.0)[c]
+        self.steer_max = np.radians(per("ackermann", "max_steer", 0.0))[c]
+        self.steer_rate = np.radians(per("ackermann", "max_steer_rate", 0.0))[c]
+        self.car_acc = per("ackermann", "max_accel")[c]
+        self.reverse = np.array([getattr(x, "reverse", False) for x in drives], bool)[c]
+        self.steer = np.zeros(len(c))
 
+    # --- what the world starts with ---------------------------------------------------------
+    def initial_velocity(self, preferred: np.ndarray) -> np.ndarray:
+        """The robots' velocities at t = 0: a driven robot moves as it is placed (its heading,
+        its nominal speed); an omni one already on its preferred velocity, as always."""
+        if not self.active:
+            return preferred
+        out = preferred.copy()
+        h = self.heading[self.driven]
+        out[self.driven] = self.speed[self.driven, None] * np.column_stack((np.cos(h), np.sin(h)))
+        return out
+
+    # --- one step ----------------------------------------------------------------------------
     def limit(self, cmd: Command, braked: np.ndarray, dt: float) -> Command:
-        """The reachable command nearest `cmd` from the previous one, per robot; `braked`
-        robots (arrived ones, unless the policy commands them) are stopped at once."""
+        """The reachable command nearest `cmd` from the previous state, per robot; `braked`
+        robots (arrived ones, unless the policy commands them) are stopped as hard as their
+        drive can."""
         if not self.active:
             if braked.any() and cmd.speed[braked].any():
                 cmd = cmd.copy()
                 cmd.speed[braked] = 0.0
             return cmd
-        turn = (cmd.heading - self.heading + np.pi) % (2 * np.pi) - np.pi
+        target = np.where(braked, 0.0, cmd.speed)
+        # a parked driven robot stays facing as it is; an omni one takes the heading it is told
+        turn = np.where(braked & self.driven, 0.0, wrap(cmd.heading - self.heading))
         max_turn = self.w_max * dt
-        heading = np.where(np.isfinite(max_turn), self.heading + np.clip(turn, -max_turn, max_turn), cmd.heading)
+        heading = np.where(np.isfinite(max_turn), wrap(self.heading + np.clip(turn, -max_turn, max_turn)),
+                           np.where(braked & self.driven, self.heading, cmd.heading))
         dv = self.a_max * dt
-        speed = np.clip(cmd.speed, self.speed - dv, self.speed + dv)
-        speed = np.clip(np.where(np.isfinite(dv), speed, cmd.speed), 0.0, self.top)
-        speed = np.where(braked, 0.0, speed)
-        self.heading, self.speed = heading, speed
+        speed = np.clip(target, self.speed - dv, self.speed + dv)
+        speed = np.clip(np.where(np.isfinite(dv), speed, target), 0.0, self.top)
+        turn_rate = np.zeros(len(speed))
+        if len(self.diff):
+            self._diff_drive(cmd, braked, dt, heading, speed, turn_rate)
+        if len(self.car):
+            self._ackermann(cmd, braked, dt, heading, speed, turn_rate)
+        self.heading, self.speed, self.turn = heading, speed, turn_rate
         return Command(heading.copy(), speed.copy())
+
+    def _diff_drive(self, cmd, braked, dt, heading, speed, turn_rate) -> None:
+        """Wheel speeds for the commanded heading and speed, within the wheels' limits: the turn
+        first (so the robot faces where it goes), the forward speed with what the wheels have
+        left; then each wheel changes by at most max_wheel_accel * dt."""
+        d, L = self.diff, self.track
+        err = wrap(cmd.heading[d] - self.heading[d])
+        err = np.where(braked[d], 0.0, err)
+        alpha = 2.0 * self.wheel_acc / L                        # rad/s^2 the wheels can turn it up
+        w_des = np.sign(err) * np.minimum(np.abs(err) / dt, np.sqrt(2.0 * alpha * np.abs(err)))
+        w_des = np.clip(w_des, -2.0 * self.wheel_max / L, 2.0 * self.wheel_max / L)
+        room = self.wheel_max - np.abs(w_des) * L / 2
+        v_des = np.where(braked[d], 0.0, cmd.speed[d] * np.maximum(np.cos(err), 0.0))
+        v_des = np.clip(v_des, -room, np.minimum(room, self.top[d]))
+        want = np.column_stack((v_des - w_des * L / 2, v_des + w_des * L / 2))
+        step = (self.wheel_acc * dt)[:, None]
+        wheels = np.clip(want, self.wheels - step, self.wheels + step)
+        wheels = np.clip(wheels, -self.wheel_max[:, None], self.wheel_max[:, None])
+        self.wheels = wheels
+        w = (wheels[:, 1] - wheels[:, 0]) / L
+        heading[d] = wrap(self.heading[d] + w * dt)
+        speed[d] = (wheels[:, 0] + wheels[:, 1]) / 2
+        turn_rate[d] = w
+
+    def _ackermann(self, cmd, braked, dt, heading, speed, turn_rate) -> None:
+        """Speed and steering for the commanded heading: the steering turns at most
+        max_steer_rate * dt toward the angle that turns the car onto the heading (no faster
+        than it can still straighten on it), the speed changes by at most max_accel * dt. A
+        car that may reverse backs up when the heading is more than 100 deg behind it."""
+        c, L = self.car, self.wheelbase
+        v0 = self.speed[c]
+        err = wrap(cmd.heading[c] - self.heading[c])
+        back = self.reverse & (np.where(np.abs(v0) > 1e-9, v0 < 0, np.abs(err) > np.radians(100.0)))
+        err = np.where(back, wrap(err + np.pi), err)            # error of the direction of travel
+        err = np.where(braked[c], 0.0, err)
+        v_des = np.where(braked[c], 0.0, cmd.speed[c] * np.maximum(np.cos(err), 0.3))
+        v_des = np.minimum(v_des, self.top[c]) * np.where(back, -1.0, 1.0)
+        dv = self.car_acc * dt
+        v = np.clip(v_des, v0 - dv, v0 + dv)
+        v = np.where(self.reverse, v, np.maximum(v, 0.0))
+        moving = np.maximum(np.abs(v), 1e-6)
+        alpha = moving * self.steer_rate / L                    # rad/s^2 the steering gives at this speed
+        w_des = np.sign(err) * np.minimum(np.abs(err) / max(dt, CAR_HEADING_TIME), np.sqrt(2.0 * alpha * np.abs(err)))
+        sign = np.where(v < 0, -1.0, 1.0)
+        want = np.arctan(L * w_des / moving) * sign
+        ds = self.steer_rate * dt
+        steer = np.clip(np.clip(want, self.steer - ds, self.steer + ds), -self.steer_max, self.steer_max)
+        self.steer = steer
+        w = v * np.tan(steer) / L
+        heading[c] = wrap(self.heading[c] + w * dt)
+        speed[c] = v
+        turn_rate[c] = w
+
+    # --- what a policy may plan with ----------------------------------------------------------
+    def reach(self, dt: float) -> Reach:
+        """The velocities each drive can take next step (see `Reach`), from the present state."""
+        n = len(self.heading)
+        inf = np.full(n, np.inf)
+        lo, hi = -inf.copy(), inf.copy()
+        s_lo, s_hi = np.zeros(n), self.top.copy()
+        uni = self.model == 1
+        lo[uni], hi[uni] = -self.w_max[uni] * dt, self.w_max[uni] * dt
+        dv = self.a_max[uni] * dt
+        s_lo[uni] = np.maximum(self.speed[uni] - dv, 0.0)
+        s_hi[uni] = np.minimum(self.speed[uni] + dv, self.top[uni])
+        d = self.diff
+        if len(d):
+            L, step = self.track, self.wheel_acc * dt
+            w_max = 2.0 * self.wheel_max / L
+            w0 = (self.wheels[:, 1] - self.wheels[:, 0]) / L
+            v0 = (self.wheels[:, 0] + self.wheels[:, 1]) / 2
+            lo[d] = np.clip(w0 - 2.0 * step / L, -w_max, w_max) * dt
+            hi[d] = np.clip(w0 + 2.0 * step / L, -w_max, w_max) * dt
+            s_lo[d] = np.maximum(v0 - step, 0.0)
+            s_hi[d] = np.minimum(np.minimum(v0 + step, self.wheel_max), self.top[d])
+        c = self.car
+        if len(c):
+            L, ds, dv = self.wheelbase, self.steer_rate * dt, self.car_acc * dt
+            v0 = self.speed[c]
+            sv_lo = np.where(self.reverse, v0 - dv, np.maximum(v0 - dv, 0.0))
+            sv_hi = np.minimum(v0 + dv, self.top[c])
+            s_lo[c], s_hi[c] = sv_lo, sv_hi
+            st_lo = np.tan(np.maximum(self.steer - ds, -self.steer_max)) / L * dt
+            st_hi = np.tan(np.minimum(self.steer + ds, self.steer_max)) / L * dt
+            corners = np.stack([sv_lo * st_lo, sv_lo * st_hi, sv_hi * st_lo, sv_hi * st_hi])
+            lo[c], hi[c] = corners.min(axis=0), corners.max(axis=0)
+        return Reach(self.heading.copy(), lo, hi, s_lo, s_hi, self.driven.copy())

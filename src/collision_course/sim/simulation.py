@@ -101,9 +101,12 @@ class Simulation:
         pos0 = np.array([b.position for b in scenario.bodies()], dtype=float)
         self.done = self.steering.arrived(pos0[: self.nr])
         first = self.steering.preferred(pos0[: self.nr], self.done)
-        self.heading = first.heading.copy()
         self.kinematics = Kinematics(scenario)
-        self.world = World(scenario, np.vstack([first.velocity, self._obstacle_velocity()]))
+        driven = self.kinematics.driven
+        self.heading = np.where(driven, self.kinematics.heading, first.heading)
+        self.world = World(scenario, np.vstack([self.kinematics.initial_velocity(first.velocity),
+                                                self._obstacle_velocity()]),
+                           heading=self.kinematics.heading if self.kinematics.active else None)
         self.context = BuildContext(self.table, scenario, self.world)
         self._set_predictor(predictor if predictor is not None else scenario.predictor)
         self._set_policy(policy if policy is not None else scenario.avoidance)
@@ -208,18 +211,20 @@ class Simulation:
         forecast = self.hysteresis(t, self.pair_filter(self._call(self.predictor_spec.kind, k, t,
                                                                    self._predictor.predict, obs)))
         forecast = self._with_walls(obs, forecast)
-        preferred = self.steering.preferred(pos[: self.nr], self.done)
-        ctx = Context(self.table, self.done, self.dt)
+        preferred = self.steering.preferred(pos[: self.nr], self.done, self.kinematics.heading)
+        ctx = Context(self.table, self.done, self.dt, self.kinematics)
         command, flags = self._call(self.avoidance_spec.kind, k, t, self._policy.adjust,
                                     obs, preferred, forecast, ctx)
         braked = self.done if self._brakes_parked else np.zeros(self.nr, bool)
-        command = self.kinematics.limit(command, braked, self.dt)
-        self.heading = np.where(braked, self.heading, command.heading)
+        kin = self.kinematics
+        command = kin.limit(command, braked, self.dt)
+        # a driven robot faces where its drive has turned it; an omni one where it was told to go
+        self.heading = np.where(braked & ~kin.driven, self.heading, command.heading)
         events = self._initial_goals if k == 0 else []
         events = events + self._warning_events(t, forecast) + self._maneuver_events(t, flags)
         events += self._wall_warnings.events(_t(t), forecast, self.table.ids)
         velocity = np.vstack([command.velocity, self._obstacle_velocity()])
-        contacts = self.world.step(velocity, t)
+        contacts = self.world.step(velocity, t, self.heading if kin.active else None)
         events += [self._contact_event(c) for c in contacts]
         self.step_index += 1
         self.obstacle_heading = self.obstacle_heading + self.obstacle_turn * self.dt

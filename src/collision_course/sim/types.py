@@ -7,6 +7,7 @@ need too.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -73,6 +74,9 @@ class Context:
     table: BodyTable
     done: np.ndarray            # (n_robots,) bool: arrived robots are parked
     dt: float
+    # the robots' drives and their state now (sim/kinematics.py): `drive.reach(dt)` is what
+    # each robot can fly next step; read-only for policies
+    drive: Any = None
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,10 @@ being overwritten by the next velocity command. In `ghost` mode a begin handler 
 body-body contact as not processed: the shapes pass through each other, the contact is still
 reported, and the walls stay solid.
 
+A robot with a drive (sim/kinematics.py) carries its heading as the body's angle, written in
+bulk with each step's velocities; an omni robot's body keeps angle 0 (it has no front), so
+scenes without drives write exactly what they always did.
+
 Contacts are ground truth: the begin and separate callbacks of Chipmunk itself, stamped with
 the end of the substep in which the shapes first (or no longer) overlap. Chipmunk has no
 continuous collision detection, so the substep count is chosen so that no body moves more than
@@ -48,7 +52,8 @@ def substeps_for(scenario: Scenario) -> int:
 class World:
     """Bodies in scenario order: robots first, then obstacles (index k is body k)."""
 
-    def __init__(self, scenario: Scenario, initial_velocity: np.ndarray | None = None):
+    def __init__(self, scenario: Scenario, initial_velocity: np.ndarray | None = None,
+                 heading: np.ndarray | None = None):
         self.scenario = scenario
         bodies = scenario.bodies()
         self.n = len(bodies)
@@ -75,6 +80,11 @@ class World:
         self._wbuf = pb.Buffer()
         self._snap: np.ndarray | None = None
         self._layout_order()
+        # the angle of every record (robots' bodies first), written with the velocities once
+        # some robot has a heading to carry
+        self._angle = np.zeros(self._n_records)
+        if heading is not None:
+            self._set_angles(heading)
 
     # --- building -------------------------------------------------------------------------
     def _use_spatial_hash(self) -> None:
@@ -161,12 +171,30 @@ class World:
         rec = self._snapshot()[self._dyn_slot]
         return rec[:, 0:2].copy(), rec[:, 2:4].copy()
 
-    def _command(self, velocity: np.ndarray) -> None:
-        """Set the servo targets; every other body keeps the velocity it has."""
+    def _command(self, velocity: np.ndarray, heading: np.ndarray | None = None) -> None:
+        """Set the servo targets (and, given `heading` (n_robots,), the robots' body angles);
+        every other body keeps the velocity it has."""
         rec = self._snapshot()[:, 2:4].copy()
         rec[self._ctrl_slot] = velocity
-        self._wbuf.set_float_buf(rec.tobytes())   # a write-only buffer: pymunk cannot append
-        pb.set_space_bodies(self.space, pb.BodyFields.VELOCITY, self._wbuf)
+        if heading is None:
+            self._wbuf.set_float_buf(rec.tobytes())   # a write-only buffer: pymunk cannot append
+            pb.set_space_bodies(self.space, pb.BodyFields.VELOCITY, self._wbuf)
+            return
+        self._angle[self._dyn_slot[: len(heading)]] = heading
+        both = np.column_stack((self._angle, rec))     # pymunk's record order: angle, velocity
+        self._wbuf.set_float_buf(both.tobytes())
+        pb.set_space_bodies(self.space, pb.BodyFields.ANGLE | pb.BodyFields.VELOCITY, self._wbuf)
+
+    def _set_angles(self, heading: np.ndarray) -> None:
+        self._angle[self._dyn_slot[: len(heading)]] = heading
+        self._wbuf.set_float_buf(np.ascontiguousarray(self._angle).tobytes())
+        pb.set_space_bodies(self.space, pb.BodyFields.ANGLE, self._wbuf)
+
+    def angles(self) -> np.ndarray:
+        """The body angles (N,) in scenario order, read in bulk: a driven robot's heading."""
+        self._buf.clear()
+        pb.get_space_bodies(self.space, pb.BodyFields.ANGLE, self._buf)
+        return np.frombuffer(self._buf.float_buf()).copy()[self._dyn_slot]
 
     def fork(self, pos: np.ndarray, vel: np.ndarray) -> World:
         """A fresh world with this one's bodies, walls and settings, at the state given.
@@ -187,9 +215,10 @@ class World:
         return self._snapshot()[self._ctrl_slot][:, 2:4].copy()
 
     # --- stepping -------------------------------------------------------------------------
-    def step(self, velocity: np.ndarray, t0: float) -> list[Contact]:
-        """Advance one control period under `velocity` (N, 2); return its contacts in order."""
-        self._command(np.asarray(velocity, dtype=float))
+    def step(self, velocity: np.ndarray, t0: float, heading: np.ndarray | None = None) -> list[Contact]:
+        """Advance one control period under `velocity` (N, 2), the robots facing `heading`
+        (rad, n_robots; None: angles as they are); return its contacts in order."""
+        self._command(np.asarray(velocity, dtype=float), heading)
         self._pending = []
         self._snap = None
         for k in range(self.substeps):

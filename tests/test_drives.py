@@ -1,0 +1,140 @@
+"""Drives (sim/kinematics.py): the schema, the laws each model keeps, and the body's angle."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from collision_course import Simulation
+from collision_course.errors import ScenarioError
+from collision_course.scenario.schema import robot_drive
+from collision_course.sim.kinematics import Kinematics
+from collision_course.sim.types import Command
+from conftest import make, scenario_dict, write_yaml
+
+DIFF = {"model": "diff_drive", "track_width": 0.35, "max_wheel_speed": 1.2, "max_wheel_accel": 1.5}
+CAR = {"model": "ackermann", "wheelbase": 0.5, "max_steer": 35.0, "max_steer_rate": 90.0, "max_accel": 1.0}
+
+
+def _robots(drive, n=3):
+    return [{"id": f"r{k}", "position": [-6.0 + 3 * k, 0.0], "heading": 30.0 * k, "speed": 1.0,
+             "radius": 0.25, "goal": [6.0 - 3 * k, 4.0], "drive": drive} for k in range(n)]
+
+
+def _commands(draw_n):
+    return st.lists(st.tuples(st.floats(-math.pi, math.pi), st.floats(0.0, 2.0), st.booleans()),
+                    min_size=draw_n, max_size=draw_n)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.floats(-4.0, 4.0), st.floats(0.0, 2.5), st.booleans()), min_size=1, max_size=40))
+def test_diff_drive_never_exceeds_its_wheel_speed_or_acceleration(cmds):
+    kin = Kinematics(make(scenario_dict(robots=_robots(DIFF, 2))))
+    dt = 0.1
+    prev = kin.wheels.copy()
+    for heading, speed, braked in cmds:
+        out = kin.limit(Command(np.array([heading, -heading]), np.array([speed, speed / 2])),
+                        np.array([braked, False]), dt)
+        w = kin.wheels
+        assert np.all(np.abs(w) <= 1.2 + 1e-12)
+        assert np.all(np.abs(w - prev) <= 1.5 * dt + 1e-12)
+        # what the robot flies is what its wheels give
+        assert out.speed == pytest.approx((w[:, 0] + w[:, 1]) / 2)
+        assert kin.turn == pytest.approx((w[:, 1] - w[:, 0]) / 0.35)
+        prev = w.copy()
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.floats(-4.0, 4.0), st.floats(0.0, 2.5), st.booleans()), min_size=1, max_size=40),
+       st.booleans())
+def test_a_car_never_turns_tighter_than_its_steering_allows(cmds, reverse):
+    kin = Kinematics(make(scenario_dict(robots=_robots(dict(CAR, reverse=reverse), 2))))
+    dt, kmax = 0.1, math.tan(math.radians(35.0)) / 0.5
+    steer, speed = kin.steer.copy(), kin.speed.copy()
+    for heading, sp, braked in cmds:
+        kin.limit(Command(np.array([heading, heading + 2]), np.array([sp, sp])), np.array([braked, False]), dt)
+        moving = np.abs(kin.speed) > 1e-9
+        assert np.all(np.abs(kin.turn[moving]) <= kmax * np.abs(kin.speed[moving]) * (1 + 1e-12))
+        assert np.all(kin.turn[~moving] == 0.0)                      # a car does not turn standing
+        assert np.all(np.abs(kin.steer - steer) <= math.radians(90.0) * dt + 1e-12)
+        assert np.all(np.abs(kin.speed - speed) <= 1.0 * dt + 1e-12)
+        if not reverse:
+            assert np.all(kin.speed >= 0.0)
+        steer, speed = kin.steer.copy(), kin.speed.copy()
+
+
+def test_omni_robots_get_their_command_unchanged():
+    kin = Kinematics(make(scenario_dict()))
+    assert not kin.active
+    cmd = Command(np.array([0.3, 1.0]), np.array([1.0, 0.5]))
+    assert kin.limit(cmd, np.zeros(2, bool), 0.1) is cmd
+
+
+def test_the_unicycle_shorthand_and_the_drive_are_one_model():
+    a = make(scenario_dict(robots=[dict(_robots(None, 1)[0], drive=None) | {"max_turn_rate": 90.0, "max_accel": 1.0}]))
+    b = make(scenario_dict(robots=_robots({"model": "unicycle", "max_turn_rate": 90.0, "max_accel": 1.0}, 1)))
+    da, db = robot_drive(a.robots[0], a.world), robot_drive(b.robots[0], b.world)
+    assert da == db
+    ka, kb = Kinematics(a), Kinematics(b)
+    for _ in range(5):
+        cmd = Command(np.array([2.0]), np.array([1.5]))
+        assert ka.limit(cmd, np.zeros(1, bool), 0.1).heading == kb.limit(cmd, np.zeros(1, bool), 0.1).heading
+
+
+def test_world_drive_is_every_robots_default_and_a_robot_may_override_it():
+    doc = scenario_dict(world={"bounds": [-10, -10, 10, 10], "dt": 0.1, "duration": 1.0, "drive": DIFF},
+                        robots=[dict(r, drive=None) for r in _robots(None, 2)])
+    for r in doc["robots"]:
+        r.pop("drive")
+    doc["robots"][1]["drive"] = CAR
+    sc = make(doc)
+    assert [robot_drive(r, sc.world).model for r in sc.robots] == ["diff_drive", "ackermann"]
+
+
+@pytest.mark.parametrize("drive", [DIFF, CAR, {"model": "unicycle", "max_turn_rate": 90.0, "max_accel": 1.0}])
+def test_the_body_angle_is_the_heading_and_the_velocity_the_drives(drive):
+    sim = Simulation(make(scenario_dict(robots=_robots(drive, 3), avoidance={"kind": "priority"})))
+    for _ in range(15):
+        rec = sim.step()
+    angles = sim.world.angles()[: sim.nr]
+    assert np.allclose(np.cos(angles), np.cos(sim.kinematics.heading))
+    assert np.allclose(np.sin(angles), np.sin(sim.kinematics.heading))
+    _, vel = sim.world.state()
+    # the servo tracks the drive's velocity (within its lag): along the heading, at the drive's speed
+    along = np.column_stack((np.cos(sim.kinematics.heading), np.sin(sim.kinematics.heading)))
+    assert np.allclose(vel[: sim.nr], sim.kinematics.speed[:, None] * along, atol=1e-6)
+    assert rec.heading[: sim.nr] == pytest.approx(sim.kinematics.heading)
+
+
+@pytest.mark.parametrize("drive", [DIFF, CAR])
+def test_every_drive_gets_home_on_an_open_floor(drive):
+    sim = Simulation(make(scenario_dict(robots=_robots(drive, 3), world={"bounds": [-10, -10, 10, 10], "dt": 0.1,
+                                                                          "duration": 25.0}))).run()
+    assert sim.done.all()
+
+
+@pytest.mark.parametrize("bad, path, words", [
+    ({"drive": {"model": "rocket"}}, "robots[0].drive", "does not match"),
+    ({"drive": dict(CAR, max_steer=95.0)}, "robots[0].drive.max_steer", "less than or equal to 89"),
+    ({"drive": {k: v for k, v in DIFF.items() if k != "track_width"}}, "robots[0].drive.track_width", "required"),
+    ({"drive": dict(DIFF, max_wheel_speed=0.5)}, "robots[0].drive.max_wheel_speed", "more than its drive reaches"),
+    ({"drive": DIFF, "max_turn_rate": 90.0}, "robots[0].max_turn_rate", "shorthand"),
+    ({"drive": dict(CAR, reverse="yes")}, "robots[0].drive.reverse", "bool"),
+])
+def test_bad_drives_name_their_field(tmp_path, bad, path, words):
+    from collision_course import load_scenario
+    doc = scenario_dict()
+    doc["robots"][0].update(bad)
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(write_yaml(tmp_path, doc))
+    assert err.value.path == path and words in str(err.value)
+
+
+def test_the_json_schema_knows_the_drives():
+    from collision_course.cli.schema import scenario_schema
+    text = str(scenario_schema())
+    for name in ("diff_drive", "ackermann", "unicycle", "max_wheel_accel", "max_steer_rate", "reverse"):
+        assert name in text
