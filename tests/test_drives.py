@@ -56,9 +56,8 @@ def test_a_car_never_turns_tighter_than_its_steering_allows(cmds, reverse):
     steer, speed = kin.steer.copy(), kin.speed.copy()
     for heading, sp, braked in cmds:
         kin.limit(Command(np.array([heading, heading + 2]), np.array([sp, sp])), np.array([braked, False]), dt)
-        moving = np.abs(kin.speed) > 1e-9
-        assert np.all(np.abs(kin.turn[moving]) <= kmax * np.abs(kin.speed[moving]) * (1 + 1e-12))
-        assert np.all(kin.turn[~moving] == 0.0)                      # a car does not turn standing
+        # curvature |W / v| <= tan(max_steer) / wheelbase, so a car does not turn standing
+        assert np.all(np.abs(kin.turn) <= kmax * np.abs(kin.speed) * (1 + 1e-12))
         assert np.all(np.abs(kin.steer - steer) <= math.radians(90.0) * dt + 1e-12)
         assert np.all(np.abs(kin.speed - speed) <= 1.0 * dt + 1e-12)
         if not reverse:
@@ -138,3 +137,47 @@ def test_the_json_schema_knows_the_drives():
     text = str(scenario_schema())
     for name in ("diff_drive", "ackermann", "unicycle", "max_wheel_accel", "max_steer_rate", "reverse"):
         assert name in text
+
+
+def _swap(drive, n=8, ring=3.0, duration=25.0):
+    robots = []
+    for k in range(n):
+        a = 2 * math.pi * k / n + 0.1
+        p = [ring * math.cos(a), ring * math.sin(a)]
+        robots.append({"id": f"r{k}", "position": p, "heading": math.degrees(a + math.pi), "speed": 1.0,
+                       "radius": 0.25, "goal": [-p[0], -p[1]], "priority": 1 + k % 2})
+    b = ring + 2
+    return scenario_dict(world={"bounds": [-b, -b, b, b], "dt": 0.1, "duration": duration, "drive": drive},
+                         robots=robots, avoidance={"kind": "priority_orca"})
+
+
+@pytest.mark.parametrize("drive", [DIFF, {"model": "unicycle", "max_turn_rate": 90.0, "max_accel": 1.0}])
+def test_priority_orca_keeps_a_driven_swap_apart_and_gets_everyone_home(drive):
+    sim = Simulation(make(_swap(drive))).run()
+    assert not [e for e in sim.events if e["type"] == "contact"]
+    assert sim.done.all()
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.tuples(st.floats(-4.0, 4.0), st.floats(0.0, 2.0)), min_size=1, max_size=12),
+       st.sampled_from(["unicycle", "diff_drive", "ackermann"]))
+def test_a_velocity_planned_within_the_next_steps_reach_is_what_the_robot_flies(cmds, model):
+    """The reach's half-planes (priority_orca.reach_set) hold the velocity the drive then takes."""
+    from collision_course.policies.priority_orca import reach_set
+    drive = {"unicycle": {"model": "unicycle", "max_turn_rate": 90.0, "max_accel": 1.0},
+             "diff_drive": DIFF, "ackermann": CAR}[model]
+    kin = Kinematics(make(scenario_dict(robots=_robots(drive, 1))))
+    for heading, speed in cmds:
+        kin.limit(Command(np.array([heading]), np.array([speed])), np.zeros(1, bool), 0.1)
+    r = reach_set(kin.reach(0.1), np.array([[1.0, 0.0]]))
+    out = kin.limit(Command(np.array([heading]), np.array([speed])), np.zeros(1, bool), 0.1)
+    v = out.velocity[0]
+    assert np.all(r.n @ v >= r.b - 1e-9)
+    assert np.hypot(*v) <= r.speed_hi[0] + 1e-9
+
+
+@pytest.mark.parametrize("policy", ["priority", "orca"])
+def test_holonomic_policies_say_that_the_drive_clips_them(policy):
+    from collision_course.policies.base import DriveWarning
+    with pytest.warns(DriveWarning, match="plans as if robots were omni"):
+        Simulation(make(dict(_swap(DIFF), avoidance={"kind": policy})))

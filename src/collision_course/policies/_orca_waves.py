@@ -122,11 +122,12 @@ def _same(a, b):
 
 @njit(cache=True)
 def solve_waves(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j,
-                wo, wn, wb, vpref, c0, vmax, done, tau0, tau_min, dt):
+                wo, wn, wb, vpref, c0, vmax, done, tau0, tau_min, dt, halt):
     """(velocity, stopped, tau) of priority_orca._solve's loop; see the module doc.
 
     Pairs (i, jr) with the preamble's per-pair arrays; walls as rows (wo, wn, wb) of robot wo;
-    per robot vpref, c0 (vpref clipped to the disc, as orca_core.best computes it), vmax, done.
+    per robot vpref, c0 (vpref clipped to the disc, as orca_core.best computes it), vmax, done,
+    tau_min per robot, and `halt`: what a robot that stops really does (zero, or a driven robot's hardest braking).
     """
     nr = len(vmax)
     P = len(i)
@@ -212,7 +213,7 @@ def solve_waves(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j,
                     if not alpha > 0:
                         continue
                     if halted[q]:
-                        ox, oy = 0.0, 0.0
+                        ox, oy = halt[jr[q], 0], halt[jr[q], 1]
                     elif higher[q]:
                         ox, oy = velocity[jr[q], 0], velocity[jr[q], 1]
                     else:
@@ -249,11 +250,12 @@ def solve_waves(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j,
             if live[r] and not ok[r]:
                 any_bad = True
                 moved[r] = True
-                if tau[r] > tau_min * (1 + 1e-9):
-                    tau[r] = max(tau[r] / 2, tau_min)
+                if tau[r] > tau_min[r] * (1 + 1e-9):
+                    tau[r] = max(tau[r] / 2, tau_min[r])
                 else:
                     stopped[r] = True
-                    velocity[r, 0], velocity[r, 1] = 0.0, 0.0
+                    velocity[r, 0], velocity[r, 1] = halt[r, 0], halt[r, 1]
+                    new_v[r, 0], new_v[r, 1] = halt[r, 0], halt[r, 1]   # what a later commit copies
         if not any_bad:
             break
         for r in range(nr):

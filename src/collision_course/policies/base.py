@@ -1,6 +1,7 @@
 """The avoidance-policy interface: preferred commands in, adjusted commands and flags out."""
 from __future__ import annotations
 
+import warnings
 from typing import Any, ClassVar
 
 import numpy as np
@@ -68,3 +69,19 @@ class PolicyWrapper(Policy):
     def adjust(self, obs: Observation, preferred: Command, forecast: Forecast,
                ctx: Context) -> tuple[Command, np.ndarray]:
         return self.policy.adjust(obs, preferred, forecast, ctx)
+
+
+class DriveWarning(UserWarning):
+    """A policy that plans holonomic commands was given robots with a drive."""
+
+
+def warn_if_driven(policy: str, scenario: Scenario) -> None:
+    """Say once, when built, that this policy plans as if every robot were omni: the drives
+    (sim/kinematics.py) clip its commands to what they can do, so its own guarantees (ORCA's
+    half-planes, the rules' clearances) are about commands the robots may not fly."""
+    from ..scenario.schema import robot_drive
+    models = sorted({robot_drive(r, scenario.world).model for r in scenario.robots} - {"omni"})
+    if models:
+        warnings.warn(f"avoidance {policy}: plans as if robots were omni; their drives ({', '.join(models)}) "
+                      f"clip its commands, so it may plan what they cannot fly (priority_orca plans "
+                      f"within the drives; docs/kinematics.md)", DriveWarning, stacklevel=3)

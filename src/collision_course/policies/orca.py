@@ -9,6 +9,9 @@ obstacle, or a rectangle when thick; polygons counter-clockwise, grown by half t
 RVO2 assumes every agent takes half of each avoidance, moving obstacles included: it cannot
 know they never yield. That is the baseline's documented weakness, not a bug of this wrapper.
 pyrvo has no bulk get/set, so the per-agent calls below are its cost, measured as such.
+RVO2 agents are holonomic: with robots on a drive (docs/kinematics.md) the drive clips the
+velocities planned here, so the half-planes hold for commands the robots may not fly; the
+policy warns once (DriveWarning) and does nothing else about it, as RVO2 itself would not.
 """
 from __future__ import annotations
 
@@ -18,7 +21,7 @@ from pydantic import Field
 
 from ..sim.types import Command
 from ..sim.walls import counterclockwise
-from .base import Options, Policy
+from .base import Options, Policy, warn_if_driven
 from .flags import deviation_flags
 
 
@@ -72,6 +75,7 @@ class ORCAPolicy(Policy, name="orca"):
     Options = ORCAOptions
 
     def __init__(self, options, table, scenario):
+        warn_if_driven("orca", scenario)
         self.options = options
         self.table = table
         o = options

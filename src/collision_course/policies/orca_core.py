@@ -114,13 +114,15 @@ def best(vpref, vmax, N, B, mask):
 
 
 def solve_waves(i, j, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j, walls,
-                vpref, vmax, done, tau: float, tau_min: float, dt: float):
+                vpref, vmax, done, tau: float, tau_min, dt: float, halt=None):
     """priority_orca's whole solve (waves, programs, horizon halving, stops) in one compiled call.
 
     Pairs (i, j) of robot i and neighbour j (clipped to robot indices: j only counts where
     robot_j) with their per-pair arrays, walls as (owner, n, b), per robot vpref, vmax, done;
-    every robot starts at horizon `tau`, halved down to `tau_min` before it stops. Returns
-    (velocity, stopped, tau). The rules are priority_orca._solve's; _orca_waves.py says why
+    every robot starts at horizon `tau`, halved down to `tau_min` (a number, or one per robot)
+    before it stops. Returns
+    (velocity, stopped, tau). `halt` (per robot, default zero) is the velocity a robot that
+    stops really has (a driven robot brakes within its limits); the rules are priority_orca._solve's; _orca_waves.py says why
     the kernel returns what the per-wave numpy programs returned, bit for bit.
     """
     from ._orca_waves import solve_waves as kernel  # numba is imported (and compiled) on first use only
@@ -134,4 +136,6 @@ def solve_waves(i, j, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j, w
                   c(alpha0, dtype=f8), c(rel_pos, dtype=f8).reshape(-1, 2), c(R, dtype=f8),
                   c(vel_i, dtype=f8).reshape(-1, 2), c(vel_j, dtype=f8).reshape(-1, 2),
                   c(wo, dtype=i8), c(wn, dtype=f8).reshape(-1, 2), c(wb, dtype=f8),
-                  vpref, clipped(vpref, vmax), vmax, c(done, dtype=b1), float(tau), float(tau_min), float(dt))
+                  vpref, clipped(vpref, vmax), vmax, c(done, dtype=b1), float(tau),
+                  np.broadcast_to(np.asarray(tau_min, dtype=f8), vmax.shape).copy(), float(dt),
+                  np.zeros((len(vmax), 2)) if halt is None else c(halt, dtype=f8).reshape(-1, 2))

@@ -27,8 +27,10 @@ What the thesis left open, decided here:
   (policies/deadlock.py): equal-priority pairs that keep yielding into each other, or a robot
   stuck behind one parked on its goal, get out of it.
 
-Speed and turn-rate limits (unicycle kinematics) are the robot's own (`max_turn_rate`,
-`max_accel` in the scenario) and apply to every policy's commands (kinematics.py).
+Drives (a robot's `drive`, docs/kinematics.md) are the robot's own and apply to every policy's
+commands (sim/kinematics.py). This policy plans as if robots were omni and lets the drive clip
+what it says (it warns once, DriveWarning): its clearances assume turns and stops the drive may
+not make. priority_orca is the policy that plans within the drives.
 
 The thesis's MATLAB turned by 30 *radians* and reset robot 5 to robot 1's heading; here the
 angle is in degrees and every robot is restored to its own goal heading.
@@ -45,7 +47,7 @@ from ..sim.tracking import TrackingOptions, VelocitySource
 from ..sim.types import SLOW, SPEED_UP, TURN
 from ..sim.variant import ThesisVariant
 from ..sim.walls import Walls
-from .base import Options, Policy
+from .base import Options, Policy, warn_if_driven
 from .clearance import body_margin, first_clear, first_clear_against, pair_closest_gap, wall_margin
 from .deadlock import StuckDetector
 from .latch import Latch
@@ -108,6 +110,7 @@ class PriorityAvoidance(Policy, name="priority"):
     Options = PriorityOptions
 
     def __init__(self, options, table, scenario):
+        warn_if_driven("priority", scenario)
         self.options = options
         self.table = table
         self._thesis = ThesisPriority(options, table, scenario) if options.variant == "thesis" else None

@@ -50,15 +50,29 @@ safety argument above is untouched:
   would otherwise break in lockstep), for a while. A robot held back only by moving robots of
   higher priority takes no break: they pass, and it then goes on.
 
+Drives (docs/kinematics.md, docs/avoidance.md "Drives"): with `drive: track`, the default, a
+driven robot plans only velocities its drive tracks within `drive_margin` = eps (NH-ORCA,
+Alonso-Mora et al. 2010: headings it turns onto with at most eps/2 of drift, speeds it changes
+to with at most eps/2 of lag; `Kinematics.trackable`), as half-planes of its own program that
+no retry relaxes, and every pair's combined radius grows by the eps of each driven robot in
+it. A driven robot cannot stop at once, so two things change in the argument above: its
+horizon is never halved below the time it needs to brake to a stop (so a pair that runs out
+of room still has that long before contact), and a robot that stops is counted by everyone
+else at what it really does, braking as hard as its drive can, not at zero (case (b) with
+that known velocity). `drive: reach` plans within the next step's reach instead (measured
+worse: it runs out of room far more often), `drive: ignore` as if robots were omni.
+
 `split: equal` gives plain ORCA on the same solver, which is how the tests compare the two.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 from pydantic import Field
 
+from ..sim.kinematics import brake_decel
 from ..sim.liveness import MOVING_SPEED
 from ..sim.steering import Steering
 from ..sim.tracking import TrackingOptions, VelocitySource
@@ -106,7 +120,66 @@ class PriorityORCAOptions(Options):
     velocity: Literal["measured", "estimated", "tracked"] = Field(
         "measured", description="what it acts on: the sensed states, finite differences, or the "
                                 "Kalman filter's (as the predictors' velocity option)")
+    drive: Literal["track", "reach", "ignore"] = Field(
+        "track", description="robots with a drive (docs/kinematics.md): `track` plans only velocities "
+        "the drive tracks within drive_margin (NH-ORCA), `reach` only those it takes in the next "
+        "step; both count a stopped robot as braking within its limits; `ignore` plans as if "
+        "every robot were omni (the drive then clips the plan)")
+    drive_margin: float = Field(0.1, ge=0, description="m: the tracking error a driven robot may have "
+                                "against its planned velocity (NH-ORCA's epsilon); it bounds the "
+                                "velocities planned (`track`) and grows the robot's radius")
     tracking: TrackingOptions = Field(default_factory=lambda: TrackingOptions.model_validate({}), description="the filter of velocity: tracked")
+
+
+@dataclass(frozen=True)
+class ReachSet:
+    """A drive's next-step velocities (sim/kinematics.Reach) as a convex program: rows of
+    half-planes n . v >= b of robot `owner` (the wedge of headings, and the chord under the
+    slowest reachable speed), a speed cap, and the velocity of the hardest braking."""
+
+    driven: np.ndarray
+    owner: np.ndarray
+    n: np.ndarray
+    b: np.ndarray
+    speed_hi: np.ndarray
+    halt: np.ndarray
+    stop_time: np.ndarray
+
+
+def reach_set(r, vpref, brake=None) -> ReachSet:
+    """The convex hull of the velocities each driven robot can take next step.
+
+    Velocities lie along a heading in [h + turn_lo, h + turn_hi] at a speed in [s_lo, s_hi]
+    (negative speeds: a car backing up, along h + pi, chosen when the preferred velocity points
+    behind it). The arc of headings is the wedge between its two edge rays (when narrower than
+    pi); the slowest speed is the chord of the inner arc (inside the arc by at most
+    s_lo (1 - cos(span / 2)), which drive_margin covers); the fastest the speed cap.
+    """
+    n = len(r.heading)
+    ahead = np.column_stack((np.cos(r.heading), np.sin(r.heading)))
+    back = (r.speed_lo < 0) & ((r.speed_hi <= 0) | ((vpref * ahead).sum(1) < 0))
+    h = np.where(back, r.heading + np.pi, r.heading)
+    s_lo = np.where(back, np.maximum(-r.speed_hi, 0.0), np.maximum(r.speed_lo, 0.0))
+    s_hi = np.where(back, -r.speed_lo, r.speed_hi)
+    a1, a2 = h + r.turn_lo, h + r.turn_hi
+    span = r.turn_hi - r.turn_lo
+    wedge = r.limited & np.isfinite(span) & (span < np.pi)
+    inner = wedge & (s_lo > 0)
+    k1 = np.flatnonzero(wedge)
+    k3 = np.flatnonzero(inner)
+    mid, half = (a1 + a2) / 2, span / 2
+    owner = np.concatenate((k1, k1, k3))
+    nv = np.concatenate((np.column_stack((-np.sin(a1[k1]), np.cos(a1[k1]))),
+                         np.column_stack((np.sin(a2[k1]), -np.cos(a2[k1]))),
+                         np.column_stack((np.cos(mid[k3]), np.sin(mid[k3])))))
+    b = np.concatenate((np.zeros(2 * len(k1)), s_lo[k3] * np.cos(half[k3])))
+    stop = np.clip(0.0, r.speed_lo, r.speed_hi)          # the reachable speed nearest zero
+    halt = np.where(r.limited[:, None], stop[:, None] * ahead, 0.0)
+    cap = np.where(r.limited, np.maximum(s_hi, 0.0), np.inf)
+    speed = np.maximum(np.abs(r.speed_lo), np.abs(r.speed_hi))      # the fastest it may be going
+    stop_time = np.zeros(n) if brake is None else np.where(np.isfinite(brake), speed / brake, 0.0)
+    return ReachSet(r.limited.copy(), owner.astype(np.int64), nv.reshape(-1, 2), b, cap,
+                    halt.reshape(n, 2), stop_time)
 
 
 def responsibility(pi, pj, j_free: np.ndarray, split: str) -> np.ndarray:
@@ -147,6 +220,8 @@ class PriorityORCA(Policy, name="priority_orca"):
         # substep of every control step still runs at the old velocity: plan from there.
         self.lag = scenario.world.dt / substeps_for(scenario)
         self._walls_near: tuple | None = None     # this step's walls near each robot (_wall_safe_turn)
+        self._reach: ReachSet | None = None       # this step's drive limits (option drive: reach)
+        self._brake = brake_decel(scenario)
 
     def adjust(self, obs, preferred, forecast, ctx):
         obs = self.velocity(obs)
@@ -191,6 +266,12 @@ class PriorityORCA(Policy, name="priority_orca"):
                 other = self._wall_safe_turn(obs, vpref, np.where(blocked, self._angle, 0.0), -1.0)
                 turned[blocked] = other[blocked]
             vpref = turned
+        self._reach = None
+        drive = getattr(ctx, "drive", None)
+        if o.drive != "ignore" and drive is not None and drive.active:
+            r = drive.reach(ctx.dt) if o.drive == "reach" else drive.trackable(ctx.dt, o.drive_margin)
+            self._reach = reach_set(r, vpref, self._brake)
+            vmax = np.where(self._reach.driven, np.minimum(vmax, self._reach.speed_hi), vmax)
         velocity, self.stopped = self._solve(obs, vpref, vmax, frozen, ctx.dt, i, j)
         # a robot that stands keeps its heading; one still on its way faces its goal
         cmd = Command.from_velocity(velocity, np.where(ctx.done, self._heading, preferred.heading))
@@ -317,9 +398,28 @@ class PriorityORCA(Policy, name="priority_orca"):
         vel_i = obs.vel[i]
         vel_j = np.where(parked[:, None], 0.0, obs.vel[j])  # parked robots are braked to zero
         wo, wn, wb, _ = self._wall_constraints(pos, dt)
+        reach, halt = self._reach, None
+        if reach is not None:
+            # the drive's reachable set as half-planes of the robot's own, which no retry relaxes;
+            # a robot that stops brakes as hard as its drive can, and that is what others avoid
+            driven_j = np.where(robot_j, reach.driven[jr], False)
+            # each driven robot may drift eps; a pair already nearer than that (robots that
+            # stood or met slowly) is held at the gap it has, not pushed out within one step
+            grown = R + o.drive_margin * (reach.driven[i].astype(float) + driven_j)
+            R = np.minimum(grown, np.maximum(R, np.hypot(rel_pos[:, 0], rel_pos[:, 1]) - 1e-6))
+            vel_j = np.where((parked & driven_j)[:, None], reach.halt[jr], vel_j)
+            wo, wn, wb = (np.concatenate((wo, reach.owner)), np.concatenate((wn, reach.n)),
+                          np.concatenate((wb, reach.b)))
+            order = np.argsort(wo, kind="stable")
+            wo, wn, wb = wo[order], wn[order], wb[order]
+            halt = reach.halt
+            # a driven robot's horizon never shrinks below the time it needs to brake to a stop
+            tau_min = np.minimum(np.maximum(dt, reach.stop_time), o.time_horizon)
+        else:
+            tau_min = min(dt, o.time_horizon)
         velocity, stopped, self.tau = orca_core.solve_waves(
             i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j, (wo, wn, wb), vpref, vmax, done,
-            o.time_horizon, min(dt, o.time_horizon), dt)
+            o.time_horizon, tau_min, dt, halt)
         return velocity, stopped
 
     def _neighbours(self, obs, done):

@@ -158,21 +158,34 @@ class Kinematics:
         return Command(heading.copy(), speed.copy())
 
     def _diff_drive(self, cmd, braked, dt, heading, speed, turn_rate) -> None:
-        """Wheel speeds for the commanded heading and speed, within the wheels' limits: the turn
-        first (so the robot faces where it goes), the forward speed with what the wheels have
-        left; then each wheel changes by at most max_wheel_accel * dt."""
+        """Wheel speeds for the commanded heading and speed, within the wheels' limits: the
+        forward speed first, the turn with what the wheels have left; each wheel then changes by
+        at most max_wheel_accel * dt."""
         d, L = self.diff, self.track
         err = wrap(cmd.heading[d] - self.heading[d])
         err = np.where(braked[d], 0.0, err)
         alpha = 2.0 * self.wheel_acc / L                        # rad/s^2 the wheels can turn it up
         w_des = np.sign(err) * np.minimum(np.abs(err) / dt, np.sqrt(2.0 * alpha * np.abs(err)))
-        w_des = np.clip(w_des, -2.0 * self.wheel_max / L, 2.0 * self.wheel_max / L)
-        room = self.wheel_max - np.abs(w_des) * L / 2
-        v_des = np.where(braked[d], 0.0, cmd.speed[d] * np.maximum(np.cos(err), 0.0))
-        v_des = np.clip(v_des, -room, np.minimum(room, self.top[d]))
-        want = np.column_stack((v_des - w_des * L / 2, v_des + w_des * L / 2))
-        step = (self.wheel_acc * dt)[:, None]
-        wheels = np.clip(want, self.wheels - step, self.wheels + step)
+        # full speed within 30 deg of the heading (it turns while it drives, as a unicycle
+        # does), slower beyond, on the spot beyond 90 deg; the turn takes what the wheels have
+        # left beside that speed
+        slow = np.clip(np.cos(err) / np.cos(np.pi / 6), 0.0, 1.0)
+        v_des = np.where(braked[d], 0.0, np.minimum(cmd.speed[d] * slow, np.minimum(self.wheel_max, self.top[d])))
+        w_cap = 2.0 * (self.wheel_max - np.abs(v_des)) / L
+        w_des = np.clip(w_des, -w_cap, w_cap)
+        # each wheel changes by dv -+ dw L / 2, so |dv| + |dw| L / 2 <= max_wheel_accel dt: one
+        # budget for both. Braking takes it first (a robot told to slow down must, and how fast
+        # it stops is what the policies count on), else the turn (it faces where it goes first)
+        budget = self.wheel_acc * dt
+        v0 = (self.wheels[:, 0] + self.wheels[:, 1]) / 2
+        w0 = (self.wheels[:, 1] - self.wheels[:, 0]) / L
+        dv_des, dw_des = v_des - v0, w_des - w0
+        brake = np.abs(v_des) < np.abs(v0)
+        dv = np.where(brake, np.clip(dv_des, -budget, budget), 0.0)
+        dw = np.clip(dw_des, -(budget - np.abs(dv)) * 2 / L, (budget - np.abs(dv)) * 2 / L)
+        dv = np.where(brake, dv, np.clip(dv_des, -(budget - np.abs(dw) * L / 2), budget - np.abs(dw) * L / 2))
+        v, w = v0 + dv, w0 + dw
+        wheels = np.column_stack((v - w * L / 2, v + w * L / 2))
         wheels = np.clip(wheels, -self.wheel_max[:, None], self.wheel_max[:, None])
         self.wheels = wheels
         w = (wheels[:, 1] - wheels[:, 0]) / L
@@ -243,3 +256,47 @@ class Kinematics:
             corners = np.stack([sv_lo * st_lo, sv_lo * st_hi, sv_hi * st_lo, sv_hi * st_hi])
             lo[c], hi[c] = corners.min(axis=0), corners.max(axis=0)
         return Reach(self.heading.copy(), lo, hi, s_lo, s_hi, self.driven.copy())
+
+    def trackable(self, dt: float, eps: float) -> Reach:
+        """The velocities each drive can track within `eps` metres (NH-ORCA, Alonso-Mora et al.
+        2010), as a `Reach`: at least the next step's reach, widened to every heading whose turn
+        costs at most eps/2 of lateral drift and every speed whose change costs at most eps/2.
+
+        Turning through theta at rate W at speed v leaves the robot v (1 - cos theta) / W to the
+        side of the straight line it was told to take, so theta <= arccos(1 - eps W / (2 v));
+        changing the speed by dv at acceleration a leaves it dv^2 / (2 a) behind, so dv <=
+        sqrt(a eps). W is the drive's turn rate at that speed: max_turn_rate for a unicycle,
+        what the wheels have left beside the forward speed for a diff drive, v tan(max_steer) /
+        wheelbase for a car (so a car's angle does not depend on its speed).
+        """
+        r = self.reach(dt)
+        n = len(self.heading)
+        v = np.abs(self.speed)
+        w = np.full(n, np.inf)
+        acc = np.full(n, np.inf)
+        uni = self.model == 1
+        w[uni], acc[uni] = self.w_max[uni], self.a_max[uni]
+        d, c = self.diff, self.car
+        if len(d):
+            w[d] = 2.0 * np.maximum(self.wheel_max - v[d], 0.0) / self.track
+            acc[d] = self.wheel_acc
+        if len(c):
+            w[c] = np.maximum(v[c], 1e-9) * np.tan(self.steer_max) / self.wheelbase
+            acc[c] = self.car_acc
+        cos_t = 1.0 - eps * w / (2.0 * np.maximum(v, 1e-9))
+        theta = np.where(cos_t <= -1.0, np.pi, np.arccos(np.clip(cos_t, -1.0, 1.0)))
+        theta = np.where(np.isfinite(w), theta, np.inf)
+        lo = np.minimum(r.turn_lo, -theta)
+        hi = np.maximum(r.turn_hi, theta)
+        if len(c):                       # a car turns only as far as it moves: never standing
+            standing = np.abs(self.speed[c]) < 1e-9
+            lo[c] = np.where(standing, r.turn_lo[c], lo[c])
+            hi[c] = np.where(standing, r.turn_hi[c], hi[c])
+        dv = np.sqrt(acc * eps)
+        s_lo = np.where(np.isfinite(acc), np.minimum(r.speed_lo, self.speed - dv), r.speed_lo)
+        s_hi = np.where(np.isfinite(acc), np.maximum(r.speed_hi, self.speed + dv), r.speed_hi)
+        s_lo = np.where(np.isin(np.arange(n), c[self.reverse]), s_lo, np.maximum(s_lo, 0.0))
+        s_hi = np.minimum(s_hi, np.where(np.isin(np.arange(n), d), self.top, self.top))
+        if len(d):
+            s_hi[d] = np.minimum(s_hi[d], self.wheel_max)
+        return Reach(r.heading, lo, hi, s_lo, s_hi, r.limited)
