@@ -4,6 +4,10 @@
     .venv/bin/python tools/avoidance_matrix.py --seeds 0-9 --out out/matrix_0-9.md
     .venv/bin/python tools/avoidance_matrix.py --seeds 100-109 --jobs 2 --out out/matrix_100.md
     .venv/bin/python tools/avoidance_matrix.py --quick --seeds 0-1      # small families (tests)
+    .venv/bin/python tools/avoidance_matrix.py --drive diff_drive --policies priority_orca --no-noise
+
+`--drive MODEL` gives every robot of every family that drive (world.drive), with the limits of
+DRIVES: typical of real indoor robots (docs/avoidance.md, "Drives").
 
 Families are `generate:` documents (scenario/generators.py), built here so each seed is its
 own layout (circle swaps turn the whole ring by a seeded angle and stay perfectly symmetric).
@@ -31,6 +35,17 @@ sys.path.insert(0, str(ROOT / "src"))
 
 POLICIES = ["none", "priority", "orca", "priority_orca"]
 NOISE = {"position_noise": 0.02, "velocity_noise": 0.05}
+# Limits typical of real robots. unicycle: a small indoor robot turning at 90 deg/s and
+# speeding up or braking at 1 m/s^2 (issue 22's reference); diff_drive: 0.35 m track, 1.2 m/s
+# wheels, 1.5 m/s^2 wheel acceleration (a TurtleBot-class base scaled to 1 m/s cruising);
+# ackermann: 0.5 m wheelbase, 35 deg steering at 90 deg/s, 1 m/s^2 (a small car-like robot).
+DRIVES = {
+    "omni": {"model": "omni"},
+    "unicycle": {"model": "unicycle", "max_turn_rate": 90.0, "max_accel": 1.0},
+    "diff_drive": {"model": "diff_drive", "track_width": 0.35, "max_wheel_speed": 1.2, "max_wheel_accel": 1.5},
+    "ackermann": {"model": "ackermann", "wheelbase": 0.5, "max_steer": 35.0, "max_steer_rate": 90.0,
+                  "max_accel": 1.0},
+}
 
 
 def _doc(name, bounds, duration, gen, dt=0.1):
@@ -79,6 +94,13 @@ def families(quick: bool) -> list[dict]:
                     {"kind": "intersection", "per_arm": 3, "robot_radius": 0.25, "carts": 2,
                      "cart_speed": 2.5, "jitter": 0.3}))
     return out
+
+
+def with_drive(doc: dict, model: str) -> dict:
+    """The family with every robot on `model` (DRIVES' limits); omni leaves it as it is."""
+    if model == "omni":
+        return doc
+    return dict(doc, world=dict(doc["world"], drive=dict(DRIVES[model])))
 
 
 def noisy(doc: dict) -> dict:
@@ -227,6 +249,8 @@ def main(argv=None) -> int:
     ap.add_argument("--noise-only", action="store_true", help="only the sensing-noise variants")
     ap.add_argument("--families", default="", help="comma-separated family names to keep (default all)")
     ap.add_argument("--policies", default=",".join(POLICIES))
+    ap.add_argument("--drive", choices=sorted(DRIVES), default="omni",
+                    help="every robot's drive, with typical limits (default omni)")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes (at most 2 on a shared machine)")
     ap.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     ap.add_argument("--out", default="out/avoidance_matrix.md", help="markdown file (a .json beside it)")
@@ -236,7 +260,7 @@ def main(argv=None) -> int:
         return 0
     seeds = parse_seeds(args.seeds)
     policies = [p for p in args.policies.split(",") if p]
-    docs = families(args.quick)
+    docs = [with_drive(d, args.drive) for d in families(args.quick)]
     if args.families:
         keep = set(args.families.split(","))
         docs = [d for d in docs if d["name"] in keep]
@@ -260,7 +284,8 @@ def main(argv=None) -> int:
     wall = time.perf_counter() - t0
     names = [d["name"] for d in docs]
     seed_text = args.seeds
-    md = [f"Seeds {seed_text} ({len(seeds)} per family); contacts summed over seeds; success = runs where "
+    drive = "" if args.drive == "omni" else f"Drive {args.drive} {json.dumps(DRIVES[args.drive])}. "
+    md = [drive + f"Seeds {seed_text} ({len(seeds)} per family); contacts summed over seeds; success = runs where "
           f"every robot arrived; extra time = mean over seeds of the per-level mean; "
           f"{len(tasks)} runs in {wall:.0f} s wall with {args.jobs} process(es).", "",
           ] + ([] if args.noise_only else ["### Without sensing noise", ""] + table(rows, names, seeds))

@@ -86,6 +86,11 @@ from .detour import DetourPlanner
 from .flags import deviation_flags
 
 
+# m: the nearest a pair with a driven robot is held apart at (rather than pushed out beyond it
+# within one step); below it the usual push-out applies (see _solve)
+HOLD_GAP = 0.02
+
+
 class PriorityORCAOptions(Options):
     time_horizon: float = Field(3.0, gt=0, description="s: how far ahead robot pairs are kept apart")
     time_horizon_obst: float = Field(1.0, gt=0, description="s: the same for walls")
@@ -146,14 +151,22 @@ class ReachSet:
     stop_time: np.ndarray
 
 
+# where the parabola of trackable velocities (Kinematics.trackable) is cut by tangents: at
+# y = +-k c for these k, which keeps the cut within c / 2 of the curve where it matters (slow)
+# and follows it out to about 16 c to the side (past 1 m/s for the drives of the matrix)
+_TANGENTS = np.array([0.5, 1.0, 2.0, 4.0, 8.0, 16.0])
+
+
 def reach_set(r, vpref, brake=None) -> ReachSet:
-    """The convex hull of the velocities each driven robot can take next step.
+    """The velocities each driven robot may plan, as a convex program.
 
     Velocities lie along a heading in [h + turn_lo, h + turn_hi] at a speed in [s_lo, s_hi]
     (negative speeds: a car backing up, along h + pi, chosen when the preferred velocity points
     behind it). The arc of headings is the wedge between its two edge rays (when narrower than
-    pi); the slowest speed is the chord of the inner arc (inside the arc by at most
-    s_lo (1 - cos(span / 2)), which drive_margin covers); the fastest the speed cap.
+    pi); where the Reach has a finite `drift` c, the parabola y^2 <= 2 c x + c^2 of the
+    robot's frame instead, as the tangents at y = +-k c (a polygon round it: it admits a little
+    more, which the eps-grown radius covers). The slowest speed is the chord under it, the
+    fastest the speed cap.
     """
     n = len(r.heading)
     ahead = np.column_stack((np.cos(r.heading), np.sin(r.heading)))
@@ -161,25 +174,45 @@ def reach_set(r, vpref, brake=None) -> ReachSet:
     h = np.where(back, r.heading + np.pi, r.heading)
     s_lo = np.where(back, np.maximum(-r.speed_hi, 0.0), np.maximum(r.speed_lo, 0.0))
     s_hi = np.where(back, -r.speed_lo, r.speed_hi)
+    drift = np.full(n, np.inf) if r.drift is None else r.drift
+    par = r.limited & np.isfinite(drift) & (drift > 0)
     a1, a2 = h + r.turn_lo, h + r.turn_hi
     span = r.turn_hi - r.turn_lo
-    wedge = r.limited & np.isfinite(span) & (span < np.pi)
-    inner = wedge & (s_lo > 0)
+    wedge = r.limited & ~par & np.isfinite(span) & (span < np.pi)
     k1 = np.flatnonzero(wedge)
-    k3 = np.flatnonzero(inner)
     mid, half = (a1 + a2) / 2, span / 2
-    owner = np.concatenate((k1, k1, k3))
-    nv = np.concatenate((np.column_stack((-np.sin(a1[k1]), np.cos(a1[k1]))),
-                         np.column_stack((np.sin(a2[k1]), -np.cos(a2[k1]))),
-                         np.column_stack((np.cos(mid[k3]), np.sin(mid[k3])))))
-    b = np.concatenate((np.zeros(2 * len(k1)), s_lo[k3] * np.cos(half[k3])))
+    rows_o = [k1, k1]
+    rows_n = [np.column_stack((-np.sin(a1[k1]), np.cos(a1[k1]))), np.column_stack((np.sin(a2[k1]), -np.cos(a2[k1])))]
+    rows_b = [np.zeros(len(k1)), np.zeros(len(k1))]
+    k3 = np.flatnonzero(wedge & (s_lo > 0))
+    rows_o.append(k3)
+    rows_n.append(np.column_stack((np.cos(mid[k3]), np.sin(mid[k3]))))
+    rows_b.append(s_lo[k3] * np.cos(half[k3]))
+    kp = np.flatnonzero(par)
+    if len(kp):
+        c = drift[kp]
+        fx, fy = np.cos(h[kp]), np.sin(h[kp])                 # the robot's frame: ahead, left
+        lx, ly = -fy, fx
+        for k in np.concatenate((_TANGENTS, -_TANGENTS)):
+            # tangent at y0 = k c: x - k y >= -(k^2 + 1) c / 2, normalised
+            norm = np.sqrt(1.0 + k * k)
+            nx, ny = (fx - k * lx) / norm, (fy - k * ly) / norm
+            rows_o.append(kp)
+            rows_n.append(np.column_stack((nx, ny)))
+            rows_b.append(-(k * k + 1.0) * c / 2.0 / norm)
+        slow = kp[s_lo[kp] > c]
+        rows_o.append(slow)
+        rows_n.append(np.column_stack((np.cos(h[slow]), np.sin(h[slow]))))
+        rows_b.append(s_lo[slow] - drift[slow])
+    owner = np.concatenate(rows_o)
+    nv = np.concatenate(rows_n).reshape(-1, 2)
+    b = np.concatenate(rows_b)
     stop = np.clip(0.0, r.speed_lo, r.speed_hi)          # the reachable speed nearest zero
     halt = np.where(r.limited[:, None], stop[:, None] * ahead, 0.0)
     cap = np.where(r.limited, np.maximum(s_hi, 0.0), np.inf)
     speed = np.maximum(np.abs(r.speed_lo), np.abs(r.speed_hi))      # the fastest it may be going
     stop_time = np.zeros(n) if brake is None else np.where(np.isfinite(brake), speed / brake, 0.0)
-    return ReachSet(r.limited.copy(), owner.astype(np.int64), nv.reshape(-1, 2), b, cap,
-                    halt.reshape(n, 2), stop_time)
+    return ReachSet(r.limited.copy(), owner.astype(np.int64), nv, b, cap, halt.reshape(n, 2), stop_time)
 
 
 def responsibility(pi, pj, j_free: np.ndarray, split: str) -> np.ndarray:
@@ -403,10 +436,13 @@ class PriorityORCA(Policy, name="priority_orca"):
             # the drive's reachable set as half-planes of the robot's own, which no retry relaxes;
             # a robot that stops brakes as hard as its drive can, and that is what others avoid
             driven_j = np.where(robot_j, reach.driven[jr], False)
-            # each driven robot may drift eps; a pair already nearer than that (robots that
-            # stood or met slowly) is held at the gap it has, not pushed out within one step
+            # each driven robot may drift eps; a pair already nearer than its margins (robots
+            # that stood or met slowly) is held at the gap it has instead of being pushed out
+            # within one step, which a drive cannot do from standing (only true overlap is)
             grown = R + o.drive_margin * (reach.driven[i].astype(float) + driven_j)
-            R = np.minimum(grown, np.maximum(R, np.hypot(rel_pos[:, 0], rel_pos[:, 1]) - 1e-6))
+            held = np.maximum(t.radius[i] + t.radius[j] + HOLD_GAP, np.hypot(rel_pos[:, 0], rel_pos[:, 1]) - 1e-6)
+            drv = reach.driven[i] | driven_j
+            R = np.where(drv, np.minimum(grown, held), R)
             vel_j = np.where((parked & driven_j)[:, None], reach.halt[jr], vel_j)
             wo, wn, wb = (np.concatenate((wo, reach.owner)), np.concatenate((wn, reach.n)),
                           np.concatenate((wb, reach.b)))

@@ -57,6 +57,9 @@ class Reach:
     speed_lo: np.ndarray
     speed_hi: np.ndarray
     limited: np.ndarray          # robots whose drive limits anything
+    # m/s, or inf: where finite, the headings are not an arc but the parabola of velocities
+    # whose turn drifts at most eps/2 (Kinematics.trackable); turn_lo/hi are then unused
+    drift: np.ndarray | None = None
 
 
 def drives_of(scenario) -> list:
@@ -259,15 +262,19 @@ class Kinematics:
 
     def trackable(self, dt: float, eps: float) -> Reach:
         """The velocities each drive can track within `eps` metres (NH-ORCA, Alonso-Mora et al.
-        2010), as a `Reach`: at least the next step's reach, widened to every heading whose turn
-        costs at most eps/2 of lateral drift and every speed whose change costs at most eps/2.
+        2010), as a `Reach`: the headings and speeds whose turn drifts at most eps/2 and whose
+        speed change lags at most eps/2.
 
-        Turning through theta at rate W at speed v leaves the robot v (1 - cos theta) / W to the
-        side of the straight line it was told to take, so theta <= arccos(1 - eps W / (2 v));
-        changing the speed by dv at acceleration a leaves it dv^2 / (2 a) behind, so dv <=
-        sqrt(a eps). W is the drive's turn rate at that speed: max_turn_rate for a unicycle,
-        what the wheels have left beside the forward speed for a diff drive, v tan(max_steer) /
-        wheelbase for a car (so a car's angle does not depend on its speed).
+        Turning through phi at rate W at speed s leaves the robot s (1 - cos phi) / W to the
+        side of the straight line it was told to take. For a unicycle and a diff drive, whose W
+        does not grow with speed, s (1 - cos phi) <= c = eps W / 2 is, in the robot's frame
+        (x ahead, y to the left), y^2 <= 2 c x + c^2: the inside of a parabola round the
+        heading, convex, and the same whatever the speed now (`drift` = c). A car's W is
+        v tan(max_steer) / wheelbase, so its bound is an angle, arccos(1 - eps tan(max_steer)
+        / (2 wheelbase)), whatever its speed: a wedge, as `reach` gives, never narrower than the
+        next step's. Changing the speed by dv at acceleration a lags dv^2 / (2 a): dv <=
+        sqrt(a eps). W is max_turn_rate for a unicycle, what the wheels have left beside the
+        present speed for a diff drive.
         """
         r = self.reach(dt)
         n = len(self.heading)
@@ -280,23 +287,22 @@ class Kinematics:
         if len(d):
             w[d] = 2.0 * np.maximum(self.wheel_max - v[d], 0.0) / self.track
             acc[d] = self.wheel_acc
+        drift = np.where(np.isfinite(w) & (self.model != 3), eps * w / 2.0, np.inf)
+        lo, hi = r.turn_lo.copy(), r.turn_hi.copy()
         if len(c):
-            w[c] = np.maximum(v[c], 1e-9) * np.tan(self.steer_max) / self.wheelbase
             acc[c] = self.car_acc
-        cos_t = 1.0 - eps * w / (2.0 * np.maximum(v, 1e-9))
-        theta = np.where(cos_t <= -1.0, np.pi, np.arccos(np.clip(cos_t, -1.0, 1.0)))
-        theta = np.where(np.isfinite(w), theta, np.inf)
-        lo = np.minimum(r.turn_lo, -theta)
-        hi = np.maximum(r.turn_hi, theta)
-        if len(c):                       # a car turns only as far as it moves: never standing
-            standing = np.abs(self.speed[c]) < 1e-9
-            lo[c] = np.where(standing, r.turn_lo[c], lo[c])
-            hi[c] = np.where(standing, r.turn_hi[c], hi[c])
+            theta = np.arccos(np.clip(1.0 - eps * np.tan(self.steer_max) / (2.0 * self.wheelbase), -1.0, 1.0))
+            standing = np.abs(self.speed[c]) < 1e-9   # a car turns only as far as it moves
+            lo[c] = np.where(standing, r.turn_lo[c], np.minimum(r.turn_lo[c], -theta))
+            hi[c] = np.where(standing, r.turn_hi[c], np.maximum(r.turn_hi[c], theta))
         dv = np.sqrt(acc * eps)
-        s_lo = np.where(np.isfinite(acc), np.minimum(r.speed_lo, self.speed - dv), r.speed_lo)
-        s_hi = np.where(np.isfinite(acc), np.maximum(r.speed_hi, self.speed + dv), r.speed_hi)
-        s_lo = np.where(np.isin(np.arange(n), c[self.reverse]), s_lo, np.maximum(s_lo, 0.0))
-        s_hi = np.minimum(s_hi, np.where(np.isin(np.arange(n), d), self.top, self.top))
+        finite = np.isfinite(acc)
+        s_lo = np.where(finite, np.minimum(r.speed_lo, self.speed - dv), r.speed_lo)
+        s_hi = np.where(finite, np.maximum(r.speed_hi, self.speed + dv), r.speed_hi)
+        backs = np.zeros(n, bool)
+        backs[c] = self.reverse
+        s_lo = np.where(backs, s_lo, np.maximum(s_lo, 0.0))
+        s_hi = np.minimum(s_hi, self.top)
         if len(d):
             s_hi[d] = np.minimum(s_hi[d], self.wheel_max)
-        return Reach(r.heading, lo, hi, s_lo, s_hi, r.limited)
+        return Reach(r.heading, lo, hi, s_lo, s_hi, r.limited, drift)
