@@ -288,3 +288,29 @@ def test_labels_in_a_crowded_frame_never_overlap_each_other_or_other_bodies(size
         for k, (cx, cy) in enumerate(px.tolist()):
             if k != own:
                 assert x + w <= cx - r or cx + r <= x or y + h <= cy - r or cy + r <= y
+
+
+def test_a_car_is_a_rounded_rectangle_its_wheelbase_long_and_driven_robots_show_their_front():
+    import dataclasses
+    base = known_frame()
+    facts = dataclasses.replace(base.facts, drive=np.array([3, 2], np.int8), wheelbase=np.array([1.2, 0.0]))
+    canvas, view = drawn(known_frame(facts=facts))
+    cars = [s for s in canvas.of_kind("polygon", STYLE.ink) if s.width > 0]
+    assert len(cars) == 1                                     # robot a only: b is a diff drive
+    pts = np.array(cars[0].points)
+    centre = view.to_px(np.array([[0.0, 0.0]]))[0]
+    assert np.allclose(pts.mean(axis=0), centre, atol=1.0)
+    along = np.ptp(pts[:, 0])                                 # heading 0: the long side is along x
+    assert along == pytest.approx((1.2 + 0.7 * 0.5) * view.scale, rel=0.05)
+    assert np.ptp(pts[:, 1]) < along
+    # both driven robots get a tick that reaches out of the disc, along the heading
+    r = 0.5 * view.scale
+    for k, heading in ((0, 0.0), (1, np.pi / 2)):
+        c = view.to_px(base.pos[k:k + 1])[0]
+        tip = c + 1.45 * r * np.array([np.cos(heading), -np.sin(heading)])
+        assert any(np.allclose(s.points[1], tip, atol=1.0) for s in canvas.of_kind("line", STYLE.ink))
+
+
+def test_omni_robots_get_no_drive_marks():
+    canvas, _ = drawn(known_frame())
+    assert not [s for s in canvas.of_kind("polygon", STYLE.ink) if s.width > 0]

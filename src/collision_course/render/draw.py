@@ -103,6 +103,7 @@ def draw_frame(canvas: Canvas, frame: Frame, view: View | None = None, layers: L
     if sel is not None and sel < nr:
         draw_goal_line(canvas, frame, sel, px, rad, view, colors, style)
     draw_bodies(canvas, frame, px, rad, colors, style)
+    draw_drives(canvas, frame, px, rad, view, style)
     if layers.velocity:
         draw_velocities(canvas, frame, px, rad, view, style)
     badges = draw_maneuvers(canvas, frame, px, rad, style)
@@ -270,6 +271,54 @@ def draw_bodies(canvas: Canvas, frame: Frame, px: np.ndarray, rad: np.ndarray, c
             canvas.circle(c, r, style.obstacle_edge, 2)
             if r >= 4:
                 canvas.line(c, tips[k], style.obstacle_edge, 1)
+
+
+def draw_drives(canvas: Canvas, frame: Frame, px: np.ndarray, rad: np.ndarray, view: View,
+                style: Style) -> None:
+    """What a robot's drive looks like over its disc: every driven robot's heading as a tick
+    that pokes out of its rim (an omni robot's tick stays inside: it has no front), and a car
+    as a rounded rectangle as long as its wheelbase (plus a radius' overhang), along its
+    heading. Drawn with the discs, so GIFs, PNGs and the viewer show the same."""
+    drive = frame.facts.drive
+    if drive is None:
+        return
+    nr = frame.facts.n_robots
+    driven = np.flatnonzero(drive[:nr] > 0)
+    if not len(driven):
+        return
+    h = frame.heading[driven]
+    ahead = np.column_stack((np.cos(h), -np.sin(h)))           # screen y points down
+    c, r = px[driven], rad[driven]
+    width = 2 if float(np.median(r)) >= 8 else 1
+    tips = (c + (1.45 * r)[:, None] * ahead).tolist()
+    for k, (a, b) in enumerate(zip(c.tolist(), tips)):
+        if r[k] >= 3:
+            canvas.line(a, b, style.ink, width)
+    cars = np.flatnonzero(drive[driven] == 3)
+    if not len(cars):
+        return
+    wheelbase = frame.facts.wheelbase[driven[cars]] * view.scale
+    for q, k in enumerate(cars.tolist()):
+        if r[k] < 4:
+            continue
+        half_l = wheelbase[q] / 2 + 0.35 * r[k]
+        half_w = 0.62 * r[k]
+        canvas.polygon(rounded_rect(c[k], ahead[k], half_l, half_w, 0.35 * half_w), style.ink, width)
+
+
+def rounded_rect(centre, ahead, half_l: float, half_w: float, corner: float) -> list[tuple[float, float]]:
+    """The outline of a rectangle with rounded corners, centred at `centre` with its long side
+    along the unit vector `ahead` (screen pixels)."""
+    ax, ay = float(ahead[0]), float(ahead[1])
+    sx, sy = -ay, ax
+    pts = []
+    for cx, cy, start in ((1, 1, 0.0), (-1, 1, 90.0), (-1, -1, 180.0), (1, -1, 270.0)):
+        ox, oy = cx * (half_l - corner), cy * (half_w - corner)
+        for deg in np.linspace(start, start + 90.0, 4):
+            t = math.radians(deg)
+            u, v = ox + corner * math.cos(t), oy + corner * math.sin(t)
+            pts.append((float(centre[0]) + u * ax + v * sx, float(centre[1]) + u * ay + v * sy))
+    return pts
 
 
 def is_light(color) -> bool:

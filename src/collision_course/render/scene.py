@@ -35,6 +35,10 @@ class Facts:
     dt: float
     groups: np.ndarray | None = None                        # robots' hue groups (style.robot_groups)
     extent: tuple[float, float, float, float] | None = None  # what the default view fits; None: bounds
+    # robots' drives (sim/kinematics.MODELS index: 0 omni, 1 unicycle, 2 diff_drive, 3 ackermann)
+    # and a car's wheelbase (m, 0 for the others); None: every robot omni
+    drive: np.ndarray | None = None
+    wheelbase: np.ndarray | None = None
 
     def __post_init__(self):
         if self.groups is None:       # facts built by hand (tests, plug-ins): hue groups from ids
@@ -60,9 +64,14 @@ class Facts:
         groups = robot_groups(table.ids[: table.n_robots], starts[: table.n_robots], goals)
         if extent is None:
             extent = scenario_extent(sc, starts, goals, walls, float(table.radius.max(initial=0.0)))
+        from ..sim.kinematics import MODELS, drives_of
+        drives = drives_of(sc)
+        model = np.array([MODELS.index(d.model) for d in drives], np.int8)
+        wheelbase = np.array([getattr(d, "wheelbase", 0.0) for d in drives], float)
         return cls(sc.name, tuple(table.ids), table.n_robots, table.radius.copy(),
                    table.priority[: table.n_robots].copy(), goals, bounds, walls,
-                   float(sc.world.dt), groups, extent)
+                   float(sc.world.dt), groups, extent, model if model.any() else None,
+                   wheelbase if model.any() else None)
 
     @property
     def view_box(self) -> tuple[float, float, float, float]:
