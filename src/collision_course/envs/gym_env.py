@@ -27,6 +27,9 @@ Action, `Box(-1, 1, (2,), float32)`, clipped (a NaN counts as 0):
   can do (the thesis's theta' = W with |W| <= max_turn_rate), and the kinematic limit then never
   has to cut the action.
 
+A `diff_drive` or `ackermann` ego's action drives its wheels or its speed and steering instead
+(envs/drive_actions.py, docs/kinematics.md); omni and unicycle egos keep the meaning above.
+
 Observation, `Box(float32)` of length `3 + 6 K` (K = `neighbours`), in the ego frame (x along the
 ego's commanded heading, y to its left), metres and m/s:
 
@@ -76,6 +79,7 @@ from ..scenario import read_yaml, scenario_from_data
 from ..scenario.schema import Scenario
 from ..sim.simulation import Listener, Simulation, StepRecord, build_plugin
 from ..sim.types import BuildContext, Command, Context
+from .drive_actions import DriveActions
 
 if TYPE_CHECKING:                  # drawing is imported on first render: pygame is heavy
     from ..render.pygame_canvas import PygameCanvas
@@ -221,6 +225,7 @@ class CollisionCourseEnv(gym.Env):
         robot = sc.robots[self.ego_index]
         self._goal = np.array(robot.goal, float)
         self._top_speed = float(sim.table.top_speed[self.ego_index])
+        self._drive_actions = DriveActions(sc, sim.table.top_speed)
         self._turn_rate = math.radians(robot.max_turn_rate if robot.max_turn_rate is not None
                                        else self._default_turn_rate)
         self._range = sc.sensing.range
@@ -246,6 +251,7 @@ class CollisionCourseEnv(gym.Env):
         heading = float(sim.heading[e]) + a[1] * self._turn_rate * sim.dt
         heading = (heading + math.pi) % (2 * math.pi) - math.pi
         self._policy.command = (heading, float(speed))
+        self._drive_actions.direct(sim.kinematics, np.array([e]), a.reshape(1, 2))
         record = sim.step()
         self._record = record
         if self._history is not None:

@@ -29,6 +29,9 @@ Spaces, rewards and termination are those of the single-agent Gymnasium env
   arrival)`; `terminated` on the robot's goal_reached event, `truncated` for every agent
   at the scenario's duration (or `max_cycles` steps, when set).
 
+A `diff_drive` or `ackermann` robot's action drives its wheels or its speed and steering instead
+(envs/drive_actions.py, docs/kinematics.md); omni and unicycle robots keep the meaning above.
+
 Inside, a step is array work over all robots: actions go into one (n, 2) array, the rewards
 are one vector expression (contacts counted with `np.bincount` over the step's contact events),
 and the observations come from one (n, bodies) gap matrix with `np.argpartition` per row. The
@@ -57,6 +60,7 @@ from ..scenario import read_yaml, scenario_from_data
 from ..scenario.schema import PluginSpec, Scenario
 from ..sim.simulation import Listener, Simulation, build_plugin
 from ..sim.types import BuildContext, Command
+from .drive_actions import DriveActions
 
 ROW = 6                         # present, dx, dy, dvx, dvy, radius_sum
 HEAD = 3                        # goal dx, goal dy, speed
@@ -162,6 +166,7 @@ class CollisionCourseParallelEnv(ParallelEnv):
         tab = sim.table
         self._n = n
         self._top_speed = np.asarray(tab.top_speed[:n], float)
+        self._drive_actions = DriveActions(sc, self._top_speed)
         self._turn_rate = np.radians([r.max_turn_rate if r.max_turn_rate is not None
                                       else self._default_turn_rate for r in sc.robots])
         self._has_goal = np.array([r.goal is not None for r in sc.robots])
@@ -197,6 +202,7 @@ class CollisionCourseParallelEnv(ParallelEnv):
         heading = sim.heading[:n] + a[:, 1] * self._turn_rate * sim.dt
         self._policy.heading[:] = (heading + math.pi) % (2 * math.pi) - math.pi
         self._policy.speed[:] = speed
+        self._drive_actions.direct(sim.kinematics, np.arange(n), a, self._active & given)
         was_done = sim.done.copy()
         record = sim.step()
         pos, vel = sim.world.state()

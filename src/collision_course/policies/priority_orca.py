@@ -85,7 +85,6 @@ from .deadlock import StuckDetector, rotate
 from .detour import DetourPlanner
 from .flags import deviation_flags
 
-
 # m: the nearest a pair with a driven robot is held apart at (rather than pushed out beyond it
 # within one step); below it the usual push-out applies (see _solve)
 HOLD_GAP = 0.02

@@ -121,6 +121,22 @@ class Kinematics:
         self.car_acc = per("ackermann", "max_accel")[c]
         self.reverse = np.array([getattr(x, "reverse", False) for x in drives], bool)[c]
         self.steer = np.zeros(len(c))
+        self._direct: tuple[np.ndarray, np.ndarray] | None = None
+
+    def drive_directly(self, robots: np.ndarray, inputs: np.ndarray) -> None:
+        """Next step only, give `robots` their drive's own inputs instead of a heading and speed
+        (a learning agent's action, envs/): a diff drive's (left, right) wheel speeds, a car's
+        (speed, steering angle in rad). Still within the drive's limits; other models ignore it."""
+        self._direct = (np.asarray(robots, np.int64), np.asarray(inputs, float).reshape(-1, 2))
+
+    def _direct_rows(self, group: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(rows of `group` driven directly this step, their inputs)."""
+        if self._direct is None or not len(group):
+            return np.empty(0, np.int64), np.empty((0, 2))
+        robots, inputs = self._direct
+        pos = np.searchsorted(group, robots)
+        hit = (pos < len(group)) & (group[np.minimum(pos, len(group) - 1)] == robots)
+        return pos[hit], inputs[hit]
 
     # --- what the world starts with ---------------------------------------------------------
     def initial_velocity(self, preferred: np.ndarray) -> np.ndarray:
@@ -158,6 +174,7 @@ class Kinematics:
         if len(self.car):
             self._ackermann(cmd, braked, dt, heading, speed, turn_rate)
         self.heading, self.speed, self.turn = heading, speed, turn_rate
+        self._direct = None
         return Command(heading.copy(), speed.copy())
 
     def _diff_drive(self, cmd, braked, dt, heading, speed, turn_rate) -> None:
@@ -176,6 +193,11 @@ class Kinematics:
         v_des = np.where(braked[d], 0.0, np.minimum(cmd.speed[d] * slow, np.minimum(self.wheel_max, self.top[d])))
         w_cap = 2.0 * (self.wheel_max - np.abs(v_des)) / L
         w_des = np.clip(w_des, -w_cap, w_cap)
+        rows, wheels_in = self._direct_rows(d)
+        if len(rows):
+            want = np.clip(wheels_in, -self.wheel_max[rows, None], self.wheel_max[rows, None])
+            v_des[rows] = np.where(braked[d[rows]], 0.0, (want[:, 0] + want[:, 1]) / 2)
+            w_des[rows] = np.where(braked[d[rows]], 0.0, (want[:, 1] - want[:, 0]) / L[rows])
         # each wheel changes by dv -+ dw L / 2, so |dv| + |dw| L / 2 <= max_wheel_accel dt: one
         # budget for both. Braking takes it first (a robot told to slow down must, and how fast
         # it stops is what the policies count on), else the turn (it faces where it goes first)
@@ -209,6 +231,9 @@ class Kinematics:
         err = np.where(braked[c], 0.0, err)
         v_des = np.where(braked[c], 0.0, cmd.speed[c] * np.maximum(np.cos(err), 0.3))
         v_des = np.minimum(v_des, self.top[c]) * np.where(back, -1.0, 1.0)
+        rows, car_in = self._direct_rows(c)
+        if len(rows):
+            v_des[rows] = np.where(braked[c[rows]], 0.0, np.minimum(car_in[:, 0], self.top[c[rows]]))
         dv = self.car_acc * dt
         v = np.clip(v_des, v0 - dv, v0 + dv)
         v = np.where(self.reverse, v, np.maximum(v, 0.0))
@@ -217,6 +242,9 @@ class Kinematics:
         w_des = np.sign(err) * np.minimum(np.abs(err) / max(dt, CAR_HEADING_TIME), np.sqrt(2.0 * alpha * np.abs(err)))
         sign = np.where(v < 0, -1.0, 1.0)
         want = np.arctan(L * w_des / moving) * sign
+        rows, car_in = self._direct_rows(c)
+        if len(rows):
+            want[rows] = car_in[:, 1]
         ds = self.steer_rate * dt
         steer = np.clip(np.clip(want, self.steer - ds, self.steer + ds), -self.steer_max, self.steer_max)
         self.steer = steer
