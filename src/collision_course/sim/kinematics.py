@@ -38,6 +38,8 @@ MODELS = ("omni", "unicycle", "diff_drive", "ackermann")
 # and aiming to made it orbit goals it could reach (measured on a goal 3 m to the side: 0.3 and
 # 0.6 s orbit, 1 s arrives); closing in about a second follows an arc much as pure pursuit does
 CAR_HEADING_TIME = 1.0
+# share of the speed change sqrt(a eps) that `trackable` admits beyond the next step's reach
+SPEED_SLACK = 0.5
 
 
 def wrap(a: np.ndarray) -> np.ndarray:
@@ -323,7 +325,7 @@ class Kinematics:
             standing = np.abs(self.speed[c]) < 1e-9   # a car turns only as far as it moves
             lo[c] = np.where(standing, r.turn_lo[c], np.minimum(r.turn_lo[c], -theta))
             hi[c] = np.where(standing, r.turn_hi[c], np.maximum(r.turn_hi[c], theta))
-        dv = np.sqrt(acc * eps)
+        dv = np.sqrt(acc * eps) * SPEED_SLACK
         finite = np.isfinite(acc)
         s_lo = np.where(finite, np.minimum(r.speed_lo, self.speed - dv), r.speed_lo)
         s_hi = np.where(finite, np.maximum(r.speed_hi, self.speed + dv), r.speed_hi)
