@@ -38,8 +38,6 @@ MODELS = ("omni", "unicycle", "diff_drive", "ackermann")
 # and aiming to made it orbit goals it could reach (measured on a goal 3 m to the side: 0.3 and
 # 0.6 s orbit, 1 s arrives); closing in about a second follows an arc much as pure pursuit does
 CAR_HEADING_TIME = 1.0
-# share of the speed change sqrt(a eps) that `trackable` admits beyond the next step's reach
-SPEED_SLACK = 0.5
 
 
 def wrap(a: np.ndarray) -> np.ndarray:
@@ -292,8 +290,8 @@ class Kinematics:
 
     def trackable(self, dt: float, eps: float) -> Reach:
         """The velocities each drive can track within `eps` metres (NH-ORCA, Alonso-Mora et al.
-        2010), as a `Reach`: the headings and speeds whose turn drifts at most eps/2 and whose
-        speed change lags at most eps/2.
+        2010), as a `Reach`: the headings whose turn drifts at most eps/2, at the speeds of the
+        next step's reach.
 
         Turning through phi at rate W at speed s leaves the robot s (1 - cos phi) / W to the
         side of the straight line it was told to take. For a unicycle and a diff drive, whose W
@@ -302,33 +300,29 @@ class Kinematics:
         heading, convex, and the same whatever the speed now (`drift` = c). A car's W is
         v tan(max_steer) / wheelbase, so its bound is an angle, arccos(1 - eps tan(max_steer)
         / (2 wheelbase)), whatever its speed: a wedge, as `reach` gives, never narrower than the
-        next step's. Changing the speed by dv at acceleration a lags dv^2 / (2 a): dv <=
-        sqrt(a eps). W is max_turn_rate for a unicycle, what the wheels have left beside the
+        next step's. W is max_turn_rate for a unicycle, what the wheels have left beside the
         present speed for a diff drive.
         """
         r = self.reach(dt)
         n = len(self.heading)
         v = np.abs(self.speed)
         w = np.full(n, np.inf)
-        acc = np.full(n, np.inf)
         uni = self.model == 1
-        w[uni], acc[uni] = self.w_max[uni], self.a_max[uni]
+        w[uni] = self.w_max[uni]
         d, c = self.diff, self.car
         if len(d):
             w[d] = 2.0 * np.maximum(self.wheel_max - v[d], 0.0) / self.track
-            acc[d] = self.wheel_acc
         drift = np.where(np.isfinite(w) & (self.model != 3), eps * w / 2.0, np.inf)
         lo, hi = r.turn_lo.copy(), r.turn_hi.copy()
         if len(c):
-            acc[c] = self.car_acc
             theta = np.arccos(np.clip(1.0 - eps * np.tan(self.steer_max) / (2.0 * self.wheelbase), -1.0, 1.0))
             standing = np.abs(self.speed[c]) < 1e-9   # a car turns only as far as it moves
             lo[c] = np.where(standing, r.turn_lo[c], np.minimum(r.turn_lo[c], -theta))
             hi[c] = np.where(standing, r.turn_hi[c], np.maximum(r.turn_hi[c], theta))
-        dv = np.sqrt(acc * eps) * SPEED_SLACK
-        finite = np.isfinite(acc)
-        s_lo = np.where(finite, np.minimum(r.speed_lo, self.speed - dv), r.speed_lo)
-        s_hi = np.where(finite, np.maximum(r.speed_hi, self.speed + dv), r.speed_hi)
+        # speeds: the next step's reach only. Admitting the change sqrt(a eps) that lags eps/2
+        # let a robot that replans every step keep its plan that far ahead of its speed
+        # (measured: more contacts, docs/avoidance.md "Drives")
+        s_lo, s_hi = r.speed_lo.copy(), r.speed_hi.copy()
         backs = np.zeros(n, bool)
         backs[c] = self.reverse
         s_lo = np.where(backs, s_lo, np.maximum(s_lo, 0.0))
