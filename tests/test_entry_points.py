@@ -174,7 +174,7 @@ def test_builtins_come_from_this_projects_entry_points():
     """Every built-in is an entry point of this project, and its class names itself the same."""
     from importlib import metadata
 
-    groups = {"collision_course.predictors": (PREDICTORS, {"none", "cpa", "cone", "los", "rollout"}),
+    groups = {"collision_course.predictors": (PREDICTORS, {"none", "cpa", "cone", "los", "rollout", "ctrv"}),
               "collision_course.policies": (POLICIES, {"none", "priority", "orca", "priority_orca"}),
               "collision_course.generators": (GENERATORS, {"circle_swap", "crossing", "random", "corridor"})}
     for group, (registry, core) in groups.items():
