@@ -25,21 +25,21 @@ def _orbit(standing_at_deg: float):
 
 def _first_warning(sc, kind):
     sim = Simulation(sc, predictor=PluginSpec.model_validate({"kind": kind, "horizon": 3.0}))
-    for _ in range(5):
+    for _ in range(10):
         rec = sim.step()
     fc = rec.forecast
     return fc.ttc[0] if len(fc) else None
 
 
 def test_ctrv_foresees_a_contact_on_an_arc_that_cpa_misses():
-    sc = _orbit(100.0)                       # 100 deg round the circle: 3.5 s of arc, off the tangent
+    sc = _orbit(120.0)                       # 120 deg round the circle: 4.2 s of arc, off the tangent
     assert _first_warning(sc, "cpa") is None
     ttc = _first_warning(sc, "ctrv")
-    # from t = 0.4 s (its fifth step) the cart has (100 deg - angle covered) of arc left, less
+    # from t = 0.9 s (its tenth step) the cart has (120 deg - angle covered) of arc left, less
     # the two radii along the circle: the closed form, to a sample step and one control step
     # (the velocity observed is the one of the step before, dt * turn_rate behind the turn)
-    covered = 0.4 * 0.5
-    arc_left = 2 * (math.radians(100.0) - covered) - 2 * math.asin(0.25 / 2) * 2
+    covered = 0.9 * 0.5
+    arc_left = 2 * (math.radians(120.0) - covered) - 2 * math.asin(0.25 / 2) * 2
     assert arc_left <= ttc <= arc_left + 0.1 + 0.05 + 1e-9
 
 

@@ -7,8 +7,10 @@ cpa warns about the wrong pairs. This predictor keeps each body's speed and turn
 is at p + (s / W) (sin(theta + W t) - sin(theta), cos(theta) - cos(theta + W t)) after t, and
 on the straight line when W = 0.
 
-The turn rate is what the velocity's direction did over the last control step, as the
-observations show it. Bodies slower than `min_speed` do not count as turning (the direction of
+The turn rate is what the velocity's direction did over the last `window` seconds, as the
+observations show it: over one control step, a sensed velocity's noise would be a turn rate
+of several rad/s (0.05 m/s of noise at 1 m/s is 0.05 rad a step, 0.7 rad/s at dt 0.1); over
+0.5 s it is a fifth of that, and a constant turn is still measured exactly. Bodies slower than `min_speed` do not count as turning (the direction of
 a near-zero velocity is noise), and the rate is held to `max_turn_rate`. Each candidate pair
 (the broad phase's, within a radius no pair touching within the horizon can exceed: an arc is
 never longer than its chord) is checked at sample times `step` apart, over arrays of pairs by
@@ -16,6 +18,8 @@ samples. The first sample where the circles overlap gives the time to contact, i
 between that sample and the one before.
 """
 from __future__ import annotations
+
+from collections import deque
 
 import numpy as np
 from pydantic import Field
@@ -31,6 +35,8 @@ class CTRVOptions(Options):
     max_turn_rate: float = Field(360.0, gt=0, le=36000, description="deg/s: most turn rate a body "
                                  "is believed to keep (noise on a slow body's heading is not a turn)")
     min_speed: float = Field(0.05, ge=0, description="m/s: slower bodies are taken as not turning")
+    window: float = Field(0.5, ge=0, le=60, description="s over which the turn rate is measured "
+                          "(0: the last control step)")
 
 
 class CTRVPredictor(ConstantVelocityPredictor, name="ctrv"):
@@ -38,8 +44,7 @@ class CTRVPredictor(ConstantVelocityPredictor, name="ctrv"):
 
     def __init__(self, options, table):
         super().__init__(options, table)
-        self._heading: np.ndarray | None = None
-        self._t: float | None = None
+        self._past: deque[tuple[float, np.ndarray, np.ndarray]] = deque()   # (t, heading, moving)
         self.turn_rate = np.zeros(table.n)      # rad/s, the latest estimate per body
 
     def predict(self, obs: Observation) -> Forecast:
@@ -54,13 +59,17 @@ class CTRVPredictor(ConstantVelocityPredictor, name="ctrv"):
         speed = np.hypot(obs.vel[:, 0], obs.vel[:, 1])
         heading = np.arctan2(obs.vel[:, 1], obs.vel[:, 0])
         moving = speed > self.options.min_speed
-        if self._heading is not None and self._t is not None and obs.t > self._t:
-            w = wrap(heading - self._heading) / (obs.t - self._t)
+        past = self._past
+        while len(past) > 1 and obs.t - past[1][0] >= self.options.window - 1e-9:
+            past.popleft()                  # keep the newest observation at least `window` old
+        if past and obs.t > past[0][0]:
+            t0, h0, m0 = past[0]
+            w = wrap(heading - h0) / (obs.t - t0)
             cap = np.radians(self.options.max_turn_rate)
-            self.turn_rate = np.where(moving & self._moving, np.clip(w, -cap, cap), 0.0)
+            self.turn_rate = np.where(moving & m0, np.clip(w, -cap, cap), 0.0)
         else:
             self.turn_rate = np.zeros(len(speed))
-        self._heading, self._t, self._moving = heading, obs.t, moving
+        past.append((obs.t, heading, moving))
 
     def judge_pairs(self, obs: Observation, i: np.ndarray, j: np.ndarray):
         """Time to contact of each candidate pair on their CTRV paths (inf if none within
