@@ -290,8 +290,8 @@ class Kinematics:
 
     def trackable(self, dt: float, eps: float) -> Reach:
         """The velocities each drive can track within `eps` metres (NH-ORCA, Alonso-Mora et al.
-        2010), as a `Reach`: the headings whose turn drifts at most eps/2, at the speeds of the
-        next step's reach.
+        2010), as a `Reach`: the headings whose turn drifts at most eps/2 and the speeds whose
+        change lags at most eps/2 (a diff drive: the next step's reach of speeds).
 
         Turning through phi at rate W at speed s leaves the robot s (1 - cos phi) / W to the
         side of the straight line it was told to take. For a unicycle and a diff drive, whose W
@@ -300,7 +300,8 @@ class Kinematics:
         heading, convex, and the same whatever the speed now (`drift` = c). A car's W is
         v tan(max_steer) / wheelbase, so its bound is an angle, arccos(1 - eps tan(max_steer)
         / (2 wheelbase)), whatever its speed: a wedge, as `reach` gives, never narrower than the
-        next step's. W is max_turn_rate for a unicycle, what the wheels have left beside the
+        next step's. Changing the speed by dv at acceleration a lags dv^2 / (2 a): dv <=
+        sqrt(a eps). W is max_turn_rate for a unicycle, what the wheels have left beside the
         present speed for a diff drive.
         """
         r = self.reach(dt)
@@ -319,10 +320,18 @@ class Kinematics:
             standing = np.abs(self.speed[c]) < 1e-9   # a car turns only as far as it moves
             lo[c] = np.where(standing, r.turn_lo[c], np.minimum(r.turn_lo[c], -theta))
             hi[c] = np.where(standing, r.turn_hi[c], np.maximum(r.turn_hi[c], theta))
-        # speeds: the next step's reach only. Admitting the change sqrt(a eps) that lags eps/2
-        # let a robot that replans every step keep its plan that far ahead of its speed
-        # (measured: more contacts, docs/avoidance.md "Drives")
-        s_lo, s_hi = r.speed_lo.copy(), r.speed_hi.copy()
+        # speeds: changes that lag at most eps/2 (dv^2 / (2 a) <= eps/2, dv <= sqrt(a eps)),
+        # except for a diff drive, whose speed and turn draw on one wheel budget: planning its
+        # speed ahead of the next step's reach starves the turn (measured, docs/avoidance.md
+        # "Drives"), so its speeds stay within that reach
+        acc = np.full(n, np.inf)
+        acc[uni] = self.a_max[uni]
+        if len(c):
+            acc[c] = self.car_acc
+        dv = np.sqrt(acc * eps)
+        finite = np.isfinite(acc)
+        s_lo = np.where(finite, np.minimum(r.speed_lo, self.speed - dv), r.speed_lo)
+        s_hi = np.where(finite, np.maximum(r.speed_hi, self.speed + dv), r.speed_hi)
         backs = np.zeros(n, bool)
         backs[c] = self.reverse
         s_lo = np.where(backs, s_lo, np.maximum(s_lo, 0.0))
