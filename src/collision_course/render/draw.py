@@ -295,7 +295,7 @@ def draw_drives(canvas: Canvas, frame: Frame, px: np.ndarray, rad: np.ndarray, v
         if r[k] >= 3:
             canvas.line(a, b, style.ink, width)
     cars = np.flatnonzero(drive[driven] == 3)
-    if not len(cars):
+    if not len(cars) or frame.facts.wheelbase is None:
         return
     wheelbase = frame.facts.wheelbase[driven[cars]] * view.scale
     for q, k in enumerate(cars.tolist()):
