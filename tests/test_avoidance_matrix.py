@@ -54,3 +54,15 @@ def test_combine_merges_runs_of_one_seed_set_and_puts_sets_side_by_side(tmp_path
     assert len(lines) == 3                               # one row per (family, policy, set): no duplicates
     assert lines[0].startswith("| f | orca | 0-1 | 6 |") and lines[1].startswith("| f | orca | 5-6 | 8 |")
     assert lines[2].startswith("| f | priority_orca | 0-1 | 0 |")
+
+
+def test_drive_gives_every_family_that_drive(tmp_path):
+    tool = _tool()
+    doc = tool.with_drive(tool.families(True)[0], "diff_drive")
+    assert doc["world"]["drive"] == tool.DRIVES["diff_drive"]
+    assert tool.with_drive(tool.families(True)[0], "omni") == tool.families(True)[0]
+    out = tmp_path / "m.md"
+    assert tool.main(["--quick", "--seeds", "0", "--no-noise", "--policies", "priority_orca", "--drive", "unicycle",
+                      "--families", "swap8_equal", "--quiet", "--out", str(out)]) == 0
+    md = out.read_text()
+    assert md.startswith("Drive unicycle") and "| swap8_equal | priority_orca |" in md
