@@ -102,6 +102,7 @@ def test_walls_make_robots_turn_away():
     assert {"slow", "turn"} <= actions
 
 
+@pytest.mark.filterwarnings("ignore::collision_course.policies.base.DriveWarning")   # tests/test_drives.py
 def test_unicycle_limits_bound_turn_rate_and_acceleration():
     doc = scenario_dict(robots=[robot("a", (0.0, 0.0), 0, goal=(0.0, 5.0), speed=1.0, max_turn_rate=45.0, max_accel=0.5)],
                         world={"bounds": [-10, -10, 10, 10], "dt": 0.1, "duration": 3})
@@ -126,7 +127,8 @@ def test_acceleration_limit_ramps_speed():
     stop = Command(np.array([0.0]), np.array([0.0]))
     speeds = [kin.limit(stop, np.array([False]), 0.1).speed[0] for _ in range(3)]
     assert speeds == pytest.approx([0.95, 0.9, 0.85])
-    assert kin.limit(stop, np.array([True]), 0.1).speed[0] == 0.0     # parked on arrival at once
+    # an arrived robot brakes as hard as its drive can, not at once (docs/kinematics.md)
+    assert kin.limit(stop, np.array([True]), 0.1).speed[0] == pytest.approx(0.8)
 
 
 def test_braked_robots_stop_whatever_the_policy_commands_even_without_limits():

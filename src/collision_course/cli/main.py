@@ -7,6 +7,7 @@ import os
 import re
 import signal
 import sys
+import warnings
 
 from .common import closed_stdout, guarded, with_examples
 
@@ -118,8 +119,28 @@ def _interrupted_at_exit(signum, frame) -> None:
     os._exit(128 + signum)
 
 
+def _one_line(message, category, filename, lineno, file=None, line=None) -> None:
+    """A warning the package raises for the user (a policy that cannot honour a drive, say) as
+    the CLI's own one-line warning; anything else as Python shows it."""
+    from .common import warn
+    if issubclass(category, UserWarning) and str(filename).startswith(_PACKAGE_DIR):
+        warn(str(message))
+    else:
+        _python_showwarning(message, category, filename, lineno, file, line)
+
+
+_PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+_python_showwarning = warnings.showwarning
+
+
 def _main(argv: list[str] | None) -> int:
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+    with warnings.catch_warnings():     # restored when the command returns (main() in a test)
+        warnings.showwarning = _one_line
+        return _command(argv)
+
+
+def _command(argv: list[str] | None) -> int:
     try:
         try:
             parser = build_parser()

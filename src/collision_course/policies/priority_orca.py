@@ -50,15 +50,29 @@ safety argument above is untouched:
   would otherwise break in lockstep), for a while. A robot held back only by moving robots of
   higher priority takes no break: they pass, and it then goes on.
 
+Drives (docs/kinematics.md, docs/avoidance.md "Drives"): with `drive: track`, the default, a
+driven robot plans only velocities its drive tracks within `drive_margin` = eps (NH-ORCA,
+Alonso-Mora et al. 2010: headings it turns onto with at most eps/2 of drift, speeds it changes
+to with at most eps/2 of lag; `Kinematics.trackable`), as half-planes of its own program that
+no retry relaxes, and every pair's combined radius grows by the eps of each driven robot in
+it. A driven robot cannot stop at once, so two things change in the argument above: its
+horizon is never halved below the time it needs to brake to a stop (so a pair that runs out
+of room still has that long before contact), and a robot that stops is counted by everyone
+else at what it really does, braking as hard as its drive can, not at zero (case (b) with
+that known velocity). `drive: reach` plans within the next step's reach instead (measured
+worse: it runs out of room far more often), `drive: ignore` as if robots were omni.
+
 `split: equal` gives plain ORCA on the same solver, which is how the tests compare the two.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 from pydantic import Field
 
+from ..sim.kinematics import brake_decel
 from ..sim.liveness import MOVING_SPEED
 from ..sim.steering import Steering
 from ..sim.tracking import TrackingOptions, VelocitySource
@@ -70,6 +84,10 @@ from .base import Options, Policy
 from .deadlock import StuckDetector, rotate
 from .detour import DetourPlanner
 from .flags import deviation_flags
+
+# m: the nearest a pair with a driven robot is held apart at (rather than pushed out beyond it
+# within one step); below it the usual push-out applies (see _solve)
+HOLD_GAP = 0.02
 
 
 class PriorityORCAOptions(Options):
@@ -106,7 +124,95 @@ class PriorityORCAOptions(Options):
     velocity: Literal["measured", "estimated", "tracked"] = Field(
         "measured", description="what it acts on: the sensed states, finite differences, or the "
                                 "Kalman filter's (as the predictors' velocity option)")
+    drive: Literal["track", "reach", "ignore"] = Field(
+        "track", description="robots with a drive (docs/kinematics.md): `track` plans only velocities "
+        "the drive tracks within drive_margin (NH-ORCA), `reach` only those it takes in the next "
+        "step; both count a stopped robot as braking within its limits; `ignore` plans as if "
+        "every robot were omni (the drive then clips the plan)")
+    drive_margin: float = Field(0.1, ge=0, description="m: the tracking error a driven robot may have "
+                                "against its planned velocity (NH-ORCA's epsilon); it bounds the "
+                                "velocities planned (`track`) and grows the robot's radius")
     tracking: TrackingOptions = Field(default_factory=lambda: TrackingOptions.model_validate({}), description="the filter of velocity: tracked")
+
+
+@dataclass(frozen=True)
+class ReachSet:
+    """A drive's next-step velocities (sim/kinematics.Reach) as a convex program: rows of
+    half-planes n . v >= b of robot `owner` (the wedge of headings, and the chord under the
+    slowest reachable speed), a speed cap, and the velocity of the hardest braking."""
+
+    driven: np.ndarray
+    owner: np.ndarray
+    n: np.ndarray
+    b: np.ndarray
+    speed_hi: np.ndarray
+    halt: np.ndarray
+    stop_time: np.ndarray
+
+
+# where the parabola of trackable velocities (Kinematics.trackable) is cut by tangents: at
+# y = +-k c for these k, which keeps the cut within c / 2 of the curve where it matters (slow)
+# and follows it out to about 16 c to the side (past 1 m/s for the drives of the matrix)
+_TANGENTS = np.array([0.5, 1.0, 2.0, 4.0, 8.0, 16.0])
+
+
+def reach_set(r, vpref, brake=None) -> ReachSet:
+    """The velocities each driven robot may plan, as a convex program.
+
+    Velocities lie along a heading in [h + turn_lo, h + turn_hi] at a speed in [s_lo, s_hi]
+    (negative speeds: a car backing up, along h + pi, chosen when the preferred velocity points
+    behind it). The arc of headings is the wedge between its two edge rays (when narrower than
+    pi); where the Reach has a finite `drift` c, the parabola y^2 <= 2 c x + c^2 of the
+    robot's frame instead, as the tangents at y = +-k c (a polygon round it: it admits a little
+    more, which the eps-grown radius covers). The slowest speed is the chord under it, the
+    fastest the speed cap.
+    """
+    n = len(r.heading)
+    ahead = np.column_stack((np.cos(r.heading), np.sin(r.heading)))
+    back = (r.speed_lo < 0) & ((r.speed_hi <= 0) | ((vpref * ahead).sum(1) < 0))
+    h = np.where(back, r.heading + np.pi, r.heading)
+    s_lo = np.where(back, np.maximum(-r.speed_hi, 0.0), np.maximum(r.speed_lo, 0.0))
+    s_hi = np.where(back, -r.speed_lo, r.speed_hi)
+    drift = np.full(n, np.inf) if r.drift is None else r.drift
+    par = r.limited & np.isfinite(drift) & (drift > 0)
+    a1, a2 = h + r.turn_lo, h + r.turn_hi
+    span = r.turn_hi - r.turn_lo
+    wedge = r.limited & ~par & np.isfinite(span) & (span < np.pi)
+    k1 = np.flatnonzero(wedge)
+    rows_o = [k1, k1]
+    rows_n = [np.column_stack((-np.sin(a1[k1]), np.cos(a1[k1]))), np.column_stack((np.sin(a2[k1]), -np.cos(a2[k1])))]
+    rows_b = [np.zeros(len(k1)), np.zeros(len(k1))]
+    k3 = np.flatnonzero(wedge & (s_lo > 0))
+    # only wedge rows: an unlimited turn is +-inf, whose mid-angle is undefined
+    mid, half = (a1[k3] + a2[k3]) / 2, span[k3] / 2
+    rows_o.append(k3)
+    rows_n.append(np.column_stack((np.cos(mid), np.sin(mid))))
+    rows_b.append(s_lo[k3] * np.cos(half))
+    kp = np.flatnonzero(par)
+    if len(kp):
+        c = drift[kp]
+        fx, fy = np.cos(h[kp]), np.sin(h[kp])                 # the robot's frame: ahead, left
+        lx, ly = -fy, fx
+        for k in np.concatenate((_TANGENTS, -_TANGENTS)):
+            # tangent at y0 = k c: x - k y >= -(k^2 + 1) c / 2, normalised
+            norm = np.sqrt(1.0 + k * k)
+            nx, ny = (fx - k * lx) / norm, (fy - k * ly) / norm
+            rows_o.append(kp)
+            rows_n.append(np.column_stack((nx, ny)))
+            rows_b.append(-(k * k + 1.0) * c / 2.0 / norm)
+        slow = kp[s_lo[kp] > c]
+        rows_o.append(slow)
+        rows_n.append(np.column_stack((np.cos(h[slow]), np.sin(h[slow]))))
+        rows_b.append(s_lo[slow] - drift[slow])
+    owner = np.concatenate(rows_o)
+    nv = np.concatenate(rows_n).reshape(-1, 2)
+    b = np.concatenate(rows_b)
+    stop = np.clip(0.0, r.speed_lo, r.speed_hi)          # the reachable speed nearest zero
+    halt = np.where(r.limited[:, None], stop[:, None] * ahead, 0.0)
+    cap = np.where(r.limited, np.maximum(s_hi, 0.0), np.inf)
+    speed = np.maximum(np.abs(r.speed_lo), np.abs(r.speed_hi))      # the fastest it may be going
+    stop_time = np.zeros(n) if brake is None else np.where(np.isfinite(brake), speed / brake, 0.0)
+    return ReachSet(r.limited.copy(), owner.astype(np.int64), nv, b, cap, halt.reshape(n, 2), stop_time)
 
 
 def responsibility(pi, pj, j_free: np.ndarray, split: str) -> np.ndarray:
@@ -147,6 +253,8 @@ class PriorityORCA(Policy, name="priority_orca"):
         # substep of every control step still runs at the old velocity: plan from there.
         self.lag = scenario.world.dt / substeps_for(scenario)
         self._walls_near: tuple | None = None     # this step's walls near each robot (_wall_safe_turn)
+        self._reach: ReachSet | None = None       # this step's drive limits (option drive: reach)
+        self._brake = brake_decel(scenario)
 
     def adjust(self, obs, preferred, forecast, ctx):
         obs = self.velocity(obs)
@@ -191,6 +299,12 @@ class PriorityORCA(Policy, name="priority_orca"):
                 other = self._wall_safe_turn(obs, vpref, np.where(blocked, self._angle, 0.0), -1.0)
                 turned[blocked] = other[blocked]
             vpref = turned
+        self._reach = None
+        drive = getattr(ctx, "drive", None)
+        if o.drive != "ignore" and drive is not None and drive.active:
+            r = drive.reach(ctx.dt) if o.drive == "reach" else drive.trackable(ctx.dt, o.drive_margin)
+            self._reach = reach_set(r, vpref, self._brake)
+            vmax = np.where(self._reach.driven, np.minimum(vmax, self._reach.speed_hi), vmax)
         velocity, self.stopped = self._solve(obs, vpref, vmax, frozen, ctx.dt, i, j)
         # a robot that stands keeps its heading; one still on its way faces its goal
         cmd = Command.from_velocity(velocity, np.where(ctx.done, self._heading, preferred.heading))
@@ -317,9 +431,31 @@ class PriorityORCA(Policy, name="priority_orca"):
         vel_i = obs.vel[i]
         vel_j = np.where(parked[:, None], 0.0, obs.vel[j])  # parked robots are braked to zero
         wo, wn, wb, _ = self._wall_constraints(pos, dt)
+        reach, halt = self._reach, None
+        if reach is not None:
+            # the drive's reachable set as half-planes of the robot's own, which no retry relaxes;
+            # a robot that stops brakes as hard as its drive can, and that is what others avoid
+            driven_j = np.where(robot_j, reach.driven[jr], False)
+            # each driven robot may drift eps; a pair already nearer than its margins (robots
+            # that stood or met slowly) is held at the gap it has instead of being pushed out
+            # within one step, which a drive cannot do from standing (only true overlap is)
+            grown = R + o.drive_margin * (reach.driven[i].astype(float) + driven_j)
+            held = np.maximum(t.radius[i] + t.radius[j] + HOLD_GAP, np.hypot(rel_pos[:, 0], rel_pos[:, 1]) - 1e-6)
+            drv = reach.driven[i] | driven_j
+            R = np.where(drv, np.minimum(grown, held), R)
+            vel_j = np.where((parked & driven_j)[:, None], reach.halt[jr], vel_j)
+            wo, wn, wb = (np.concatenate((wo, reach.owner)), np.concatenate((wn, reach.n)),
+                          np.concatenate((wb, reach.b)))
+            order = np.argsort(wo, kind="stable")
+            wo, wn, wb = wo[order], wn[order], wb[order]
+            halt = reach.halt
+            # a driven robot's horizon never shrinks below the time it needs to brake to a stop
+            tau_min = np.minimum(np.maximum(dt, reach.stop_time), o.time_horizon)
+        else:
+            tau_min = min(dt, o.time_horizon)
         velocity, stopped, self.tau = orca_core.solve_waves(
             i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j, (wo, wn, wb), vpref, vmax, done,
-            o.time_horizon, min(dt, o.time_horizon), dt)
+            o.time_horizon, tau_min, dt, halt)
         return velocity, stopped
 
     def _neighbours(self, obs, done):
