@@ -63,6 +63,19 @@ def finite(obj) -> bool:
     return True
 
 
+# a subprocess of the CLI as CI runs it: no display, no pygame banner, no matplotlib window
+ENV = dict(os.environ, SDL_VIDEODRIVER="dummy", PYGAME_HIDE_SUPPORT_PROMPT="1", MPLBACKEND="Agg")
+
+
+def one_error_line(err: str) -> str:
+    """A user error as the CLI must say it: one line, prefixed, no traceback."""
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    assert lines[0].startswith("collision-course: error: ")
+    return lines[0]
+
+
 def write_yaml(tmp_path: Path, doc, name: str = "s.yaml") -> Path:
     import yaml
     path = tmp_path / name

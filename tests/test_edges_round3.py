@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -12,18 +11,9 @@ from pathlib import Path
 
 import pytest
 
-from conftest import ROOT, SCENARIOS, scenario_dict, write_yaml
+from conftest import ENV, ROOT, SCENARIOS, one_error_line, scenario_dict, write_yaml
 
 HEAD_ON = SCENARIOS / "head_on.yaml"
-ENV = dict(os.environ, SDL_VIDEODRIVER="dummy", PYGAME_HIDE_SUPPORT_PROMPT="1", MPLBACKEND="Agg")
-
-
-def one_error_line(err: str) -> str:
-    lines = [line for line in err.splitlines() if line.strip()]
-    assert len(lines) == 1, err
-    assert "Traceback" not in err
-    assert lines[0].startswith("collision-course: error: ")
-    return lines[0]
 
 
 # 4 -----------------------------------------------------------------------------------------
