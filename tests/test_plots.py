@@ -53,3 +53,25 @@ def test_bad_plot_inputs_are_user_errors(thesis_run, tmp_path, capsys):
         plot_run(thesis_run, pairs=[("r1", "zz")], out=tmp_path)
     assert cli(["plot", str(tmp_path / "nothing")]) == 2
     assert "no trajectory.csv" in capsys.readouterr().err
+
+
+def test_a_name_the_font_lacks_draws_without_a_warning(tmp_path):
+    """User-given names may hold characters DejaVu lacks (hypothesis found '\\x1f'): a box is
+    drawn, and matplotlib's missing-glyph warning stays off the terminal; others still show."""
+    import warnings
+
+    from matplotlib.figure import Figure
+
+    from collision_course.study.figures import rendering
+
+    fig = Figure()
+    fig.add_subplot().set_title("robot \x1f \u68b0")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with rendering():
+            fig.tight_layout()
+            fig.savefig(tmp_path / "a.png")
+        with pytest.raises(UserWarning, match="Glyph"):
+            fig.savefig(tmp_path / "b.png")          # the filter is the context's only
+        with pytest.raises(UserWarning, match="other"), rendering():
+            warnings.warn("other", UserWarning)

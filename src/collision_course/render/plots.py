@@ -22,6 +22,7 @@ from matplotlib.figure import Figure
 from ..errors import UserError
 from ..registry import PREDICTORS
 from ..scenario import load_scenario
+from ..study.figures import rendering
 from ..study.trajectory import read_trajectory, trajectory_path
 
 MAX_PAIRS = 4
@@ -148,7 +149,8 @@ def plot_run(folder: str | Path, scenario=None, pairs=None, out: str | Path | No
 
 
 def _save(fig: Figure, path: Path) -> Path:
-    fig.savefig(path, dpi=110)
+    with rendering():
+        fig.savefig(path, dpi=110)
     return path
 
 

@@ -21,6 +21,7 @@ import numpy as np
 from ..scenario.loader import read_yaml, scenario_from_data
 from ..scenario.schema import PluginSpec, Scenario
 from ..sim.simulation import Simulation
+from .figures import rendering
 from .intervals import mean_interval
 from .metrics import MetricsCollector
 from .recording import prepare_out_dir, write_atomic, write_json
@@ -170,9 +171,10 @@ def plot(agg: dict, out: Path) -> list[Path]:
         _panel(ax, name, agg[name])
     for ax in list(axes.flat)[len(names):]:
         ax.set_visible(False)
-    fig.tight_layout()
     path = out / "contacts_vs_extra_time.png"
-    fig.savefig(path, dpi=110)
+    with rendering():
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
     return [path]
 
 

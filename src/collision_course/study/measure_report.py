@@ -9,6 +9,7 @@ from __future__ import annotations
 import io
 from pathlib import Path
 
+from .figures import rendering
 from .recording import write_atomic
 
 TIMELINE_PAIRS = 6
@@ -69,7 +70,8 @@ def markdown(report: dict, plots: list[str]) -> str:
 
 def _save(fig, path: Path) -> None:
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
+    with rendering():
+        fig.savefig(buf, format="png", dpi=110)
     write_atomic(path, buf.getvalue())
 
 

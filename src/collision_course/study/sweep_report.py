@@ -14,6 +14,7 @@ import statistics
 import textwrap
 from pathlib import Path
 
+from .figures import rendering
 from .recording import write_atomic
 
 FIRST = ["run", "run_id", "scenario", "seed"]
@@ -113,7 +114,8 @@ def plot_summary(path: Path, summary: list[dict], grid: list[str]) -> None:
     """Bars of the mean (error bar: sd over seeds) of four metrics per scenario x grid point."""
     fig = summary_figure(summary, grid)
     tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=90)
+    with rendering():
+        fig.savefig(tmp, dpi=90)
     tmp.replace(path)
 
 
@@ -141,7 +143,8 @@ def summary_figure(summary: list[dict], grid: list[str]):
     axes[0][0].set_yticks(rows, labels, fontsize=7)
     axes[0][0].invert_yaxis()           # first row on top, as in summary.md
     fig.suptitle("Sweep summary: one row per scenario and grid point", fontsize=10)
-    fig.tight_layout()
+    with rendering():
+        fig.tight_layout()
     return fig
 
 
