@@ -30,7 +30,7 @@ def body_margin_numpy(pos, vel, radius, me, rows, other, V, horizon: float, clea
     vv = dvx * dvx + dvy * dvy
     t = np.clip(-(dpx * dvx + dpy * dvy) / np.maximum(vv, 1e-300), 0.0, h)
     gap = np.hypot(dpx + dvx * t, dpy + dvy * t) - R[:, None]
-    cl._reduce_rows(score, rows, gap - np.minimum(clearance, now - cl.EPS)[:, None])
+    cl._reduce_rows(score, rows, gap - np.minimum(clearance, now - cl.GAP_TOL)[:, None])
     return score
 
 

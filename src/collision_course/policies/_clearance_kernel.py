@@ -16,6 +16,11 @@ import numpy as np
 from numba import njit
 
 from ..sim.liveness import MOVING_SPEED  # a global: numba freezes it into the kernel
+from .tolerances import DIV_GUARD, ROUNDING  # globals too
+
+# m a body must be beyond `out` (below) to be screened out: far above rounding, so a screened
+# body's margin is positive for every candidate
+SCREEN_SLACK = 1e-6
 
 
 @njit(cache=True)
@@ -37,13 +42,13 @@ def body_margin_kernel(x, y, vx, vy, radius, me, rows, other, V, horizon, static
             dvx = vx[o] - V[row, c, 0]
             dvy = vy[o] - V[row, c, 1]
             vv = dvx * dvx + dvy * dvy
-            t = -(dpx * dvx + dpy * dvy) / max(vv, 1e-300)
+            t = -(dpx * dvx + dpy * dvy) / max(vv, DIV_GUARD)
             t = min(max(t, 0.0), h)
             ex, ey = dpx + dvx * t, dpy + dvy * t
             # most pairs do not lower the minimum: tell that from the squared distance, with a
             # margin far above rounding, and pay for the exact hypot only where it might
             bound = score[row, c] + accept + R
-            if bound > 0.0 and ex * ex + ey * ey > bound * bound * (1.0 + 1e-9):
+            if bound > 0.0 and ex * ex + ey * ey > bound * bound * (1.0 + ROUNDING):
                 continue
             value = (math.hypot(ex, ey) - R) - accept
             if value < score[row, c]:
@@ -58,7 +63,7 @@ def _closest(dpx, dpy, ovx, ovy, h, Vx, Vy):
     dvx = ovx - Vx
     dvy = ovy - Vy
     vv = dvx * dvx + dvy * dvy
-    t = -(dpx * dvx + dpy * dvy) / max(vv, 1e-300)
+    t = -(dpx * dvx + dpy * dvy) / max(vv, DIV_GUARD)
     t = min(max(t, 0.0), h)
     ex, ey = dpx + dvx * t, dpy + dvy * t
     return ex, ey
@@ -70,7 +75,7 @@ def _fails(bpx, bpy, bvx, bvy, bR, bacc, bh, k, Vx, Vy, below):
     the squared-distance screen of body_margin_kernel, then its exact arithmetic."""
     ex, ey = _closest(bpx[k], bpy[k], bvx[k], bvy[k], bh[k], Vx, Vy)
     bound = below + bacc[k] + bR[k]
-    if bound > 0.0 and ex * ex + ey * ey > bound * bound * (1.0 + 1e-9):
+    if bound > 0.0 and ex * ex + ey * ey > bound * bound * (1.0 + ROUNDING):
         return below
     value = (math.hypot(ex, ey) - bR[k]) - bacc[k]
     return value if value < below else below
@@ -121,7 +126,7 @@ def first_clear_kernel(x, y, vx, vy, radius, me, start, nbr, reach2, V, horizon,
             # a body farther than `out` cannot come within clearance in h under any candidate
             # of this robot: its margin is positive for all of them (by a micrometre, far
             # beyond rounding), so it can neither fail one nor be the smallest of one that fails
-            out = (fastest + speed[o]) * h + clearance + R + 1e-6
+            out = (fastest + speed[o]) * h + clearance + R + SCREEN_SLACK
             bpx[K], bpy[K], bvx[K], bvy[K], bR[K], bh[K] = dpx, dpy, vx[o], vy[o], R, h
             K += (d2 <= reach2) & (d2 <= out * out)
         for k in range(K):
@@ -129,7 +134,7 @@ def first_clear_kernel(x, y, vx, vy, radius, me, start, nbr, reach2, V, horizon,
             # beyond it (the squared screen's margin is far above rounding), so the exact
             # distance is taken only for the near ones
             far = bR[k] + clearance + eps
-            if bpx[k] * bpx[k] + bpy[k] * bpy[k] > far * far * (1.0 + 1e-9):
+            if bpx[k] * bpx[k] + bpy[k] * bpy[k] > far * far * (1.0 + ROUNDING):
                 bacc[k] = clearance
             else:
                 bacc[k] = min(clearance, (math.hypot(bpx[k], bpy[k]) - bR[k]) - eps)
@@ -206,7 +211,7 @@ def pair_gap_kernel(x, y, a, b, dvx, dvy, R, horizon, out):
         dpx, dpy = x[b[k]] - x[a[k]], y[b[k]] - y[a[k]]
         ux, uy = dvx[k], dvy[k]
         vv = ux * ux + uy * uy
-        t = -(dpx * ux + dpy * uy) / max(vv, 1e-300)
+        t = -(dpx * ux + dpy * uy) / max(vv, DIV_GUARD)
         t = min(max(t, 0.0), horizon)
         out[k] = math.hypot(dpx + ux * t, dpy + uy * t) - R[k]
     return out

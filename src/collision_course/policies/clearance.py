@@ -14,14 +14,17 @@ import numpy as np
 
 from ..sim.geometry import pair_difference
 from ..sim.walls import Walls
+from .tolerances import DIV_GUARD
 
-EPS = 1e-9
+# m: a robot already nearer than its clearance accepts a velocity that keeps the gap it has
+# now less this, so that holding the gap exactly (up to rounding) counts as keeping it
+GAP_TOL = 1e-9
 PAIRS_COMPILED_FROM = 64    # pairs from which pair_closest_gap runs compiled (numba loaded)
 
 
 def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     ab = b - a
-    L2 = np.maximum((ab * ab).sum(axis=-1), 1e-300)
+    L2 = np.maximum((ab * ab).sum(axis=-1), DIV_GUARD)
     s = np.clip(((p - a) * ab).sum(axis=-1) / L2, 0.0, 1.0)
     d = p - (a + s[..., None] * ab)
     return np.hypot(d[..., 0], d[..., 1])
@@ -45,7 +48,7 @@ def closest_gap(dp: np.ndarray, dv: np.ndarray, R: np.ndarray, horizon: float) -
     """Smallest surface gap of constant-velocity pairs over [0, horizon]."""
     dpx, dpy, dvx, dvy = dp[..., 0], dp[..., 1], dv[..., 0], dv[..., 1]
     vv = dvx * dvx + dvy * dvy
-    t = np.clip(-(dpx * dvx + dpy * dvy) / np.maximum(vv, 1e-300), 0.0, horizon)
+    t = np.clip(-(dpx * dvx + dpy * dvy) / np.maximum(vv, DIV_GUARD), 0.0, horizon)
     return np.hypot(dpx + dvx * t, dpy + dvy * t) - R
 
 
@@ -91,7 +94,7 @@ def body_margin(pos, vel, radius, me, rows, other, V, horizon: float, clearance:
                               f(me, dtype=np.int64), f(rows, dtype=np.int64), f(other, dtype=np.int64),
                               f(V, dtype=float), float(horizon),
                               float(horizon if static_horizon is None else static_horizon),
-                              static_horizon is not None, float(clearance), EPS, score)
+                              static_horizon is not None, float(clearance), GAP_TOL, score)
 
 
 def first_clear_against(pos, vel, radius, me, adjacency, reach: float, V, horizon: float, clearance: float,
@@ -115,7 +118,7 @@ def first_clear_against(pos, vel, radius, me, adjacency, reach: float, V, horizo
     return first_clear_kernel(f(pos[:, 0]), f(pos[:, 1]), f(vel[:, 0]), f(vel[:, 1]), f(radius, dtype=float),
                               f(me, dtype=np.int64), start, nbr, float(reach) * float(reach),
                               f(V, dtype=float), float(horizon), float(static_horizon), float(clearance),
-                              EPS, f(wall, dtype=float), pick, blocked)
+                              GAP_TOL, f(wall, dtype=float), pick, blocked)
 
 
 def wall_margin(walls: Walls, pos, radius, V, horizon: float, clearance: float) -> np.ndarray:
@@ -134,7 +137,7 @@ def wall_margin(walls: Walls, pos, radius, V, horizon: float, clearance: float) 
     R = (radius[rows] + walls.radius[seg])[:, None]
     now = (walls.closest(pos[rows], seg)[1] - radius[rows])[:, None]    # the gap to the capsule now
     gap = segment_distance(p, p + V[rows] * horizon, a, b) - R
-    _reduce_rows(score, rows, gap - np.minimum(clearance, now - EPS))
+    _reduce_rows(score, rows, gap - np.minimum(clearance, now - GAP_TOL))
     return score
 
 

@@ -12,12 +12,14 @@ import numpy as np
 
 from ..sim.liveness import DEADLOCK_FRACTION, DEADLOCK_WINDOW, MOVING_SPEED, ProgressWindow
 
+BREAK_HOLD = 1.5    # s a deadlock break lasts unless the policy says otherwise
+
 
 class StuckDetector:
     """Who is deadlocked (sim/liveness.py's rule) and whose break is active this step."""
 
     def __init__(self, n: int, dt: float, nominal: np.ndarray, window: float = DEADLOCK_WINDOW,
-                 fraction: float = DEADLOCK_FRACTION, hold: float = 1.5, forget: bool = False):
+                 fraction: float = DEADLOCK_FRACTION, hold: float = BREAK_HOLD, forget: bool = False):
         # forget: after a break the robot is judged again only once a whole window has passed
         # (a robot that a break has turned away from its goal is otherwise stuck at once)
         self.forget = forget

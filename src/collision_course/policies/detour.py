@@ -20,6 +20,9 @@ import numpy as np
 from ..sim.liveness import MOVING_SPEED
 
 MAX_CELLS = 200_000
+# cells round a robot searched for the free cell its path starts from (beyond its clearance):
+# a robot pressed against what blocks it stands on blocked cells
+START_CELLS = 3
 
 
 class DetourPlanner:
@@ -81,10 +84,11 @@ class DetourPlanner:
             return False
         # the free cell nearest the robot (its own may be blocked: it is pressed against what
         # blocks it); the nearest, not the cheapest, so the path never starts beyond a body
-        window = self._window(pos[k], 3 * self.cell + clearance)
+        start_reach = START_CELLS * self.cell + clearance
+        window = self._window(pos[k], start_reach)
         off = np.hypot(*(self.centres[window] - pos[k]).T)
-        near = window[off <= 3 * self.cell + clearance]
-        off = off[off <= 3 * self.cell + clearance]
+        near = window[off <= start_reach]
+        off = off[off <= start_reach]
         # Dijkstra from the goal, stopped once every free cell the robot may start from is settled
         dist, pred = grid_dijkstra(free, self.nx, self.ny, float(self.cell), g, near[free[near]])
         reached = np.isfinite(dist[near])

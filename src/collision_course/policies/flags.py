@@ -18,11 +18,12 @@ from ..sim.types import SLOW, SPEED_UP, TURN, Command
 
 SPEED_ON, SPEED_OFF = 0.10, 0.05
 TURN_ON, TURN_OFF = np.radians(10.0), np.radians(5.0)
+SPEED_FLOOR = 1e-9    # m/s: divides the speed ratio of a robot whose preferred speed is zero
 
 
 def deviation_flags(cmd: Command, pref: Command, previous: np.ndarray, done: np.ndarray) -> np.ndarray:
     """Flags (n_robots,) int8 with hysteresis against the previous step's flags."""
-    ratio = cmd.speed / np.maximum(pref.speed, 1e-9)
+    ratio = cmd.speed / np.maximum(pref.speed, SPEED_FLOOR)
     had = previous.astype(np.int16)
     slow = np.where(had & SLOW, ratio < 1 - SPEED_OFF, ratio < 1 - SPEED_ON) & (pref.speed > MOVING)
     fast = np.where(had & SPEED_UP, ratio > 1 + SPEED_OFF, ratio > 1 + SPEED_ON) & (pref.speed > MOVING)

@@ -9,6 +9,9 @@ import numpy as np
 
 from ..sim.keysets import member, sorted_unique
 
+# s: a key exactly `hold` past its last warning, up to the rounding of summed time steps, is kept
+TIME_TOL = 1e-9
+
 
 class Latch:
     def __init__(self, hold: float):
@@ -26,7 +29,7 @@ class Latch:
             self.keys, self.seen = keys, np.full(len(keys), t)
             return keys // n, keys % n
         old = ~member(self.keys, keys)
-        expired = old & (t - self.seen > self.hold + 1e-9)
+        expired = old & (t - self.seen > self.hold + TIME_TOL)
         if unsafe is not None and expired.any():
             k = self.keys[expired]
             expired[expired] = ~unsafe(k // n, k % n)

@@ -23,6 +23,9 @@ from ..sim.types import Command
 from ..sim.walls import counterclockwise
 from .base import Options, Policy, warn_if_driven
 from .flags import deviation_flags
+from .tolerances import DIV_GUARD
+
+MIN_AGENT_SPEED = 1e-6    # m/s: the speed cap given to an RVO2 agent whose body cannot move
 
 
 class ORCAOptions(Options):
@@ -46,7 +49,7 @@ def wall_polygons(scenario) -> list[np.ndarray]:
                 out.append(pts)
                 continue
             d = pts[1] - pts[0]
-            d = d / max(float(np.hypot(*d)), 1e-300) * h
+            d = d / max(float(np.hypot(*d)), DIV_GUARD) * h
             nrm = np.array([-d[1], d[0]])
             pts = np.array([pts[0] - d - nrm, pts[1] + d - nrm, pts[1] + d + nrm, pts[0] - d + nrm])
             out.append(counterclockwise(pts))
@@ -85,7 +88,7 @@ class ORCAPolicy(Policy, name="orca"):
         for k, body in enumerate(scenario.bodies()):
             a = self.sim.add_agent(list(body.position))
             self.sim.set_agent_radius(a, float(table.radius[k] + o.safety_margin / 2))
-            self.sim.set_agent_max_speed(a, float(max(speeds[k], 1e-6)))
+            self.sim.set_agent_max_speed(a, float(max(speeds[k], MIN_AGENT_SPEED)))
         for poly in wall_polygons(scenario):
             self.sim.add_obstacle([list(map(float, p)) for p in poly])
         self.sim.process_obstacles()

@@ -24,6 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .tolerances import DIV_GUARD
+
 EPS = 1e-7
 
 
@@ -91,7 +93,7 @@ def pack(owner: np.ndarray, n: np.ndarray, b: np.ndarray, weight: np.ndarray, m:
 def clipped(vpref, vmax):
     """The preferred velocity clipped to the speed disc: candidate 0 of every program."""
     speed = np.hypot(vpref[:, 0], vpref[:, 1])
-    return vpref * np.minimum(1.0, vmax / np.maximum(speed, 1e-300))[:, None]
+    return vpref * np.minimum(1.0, vmax / np.maximum(speed, DIV_GUARD))[:, None]
 
 
 def best(vpref, vmax, N, B, mask):

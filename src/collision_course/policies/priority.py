@@ -53,6 +53,12 @@ from .deadlock import StuckDetector
 from .latch import Latch
 from .priority_thesis import Fix, ThesisPriority
 
+# rad: a turn of exactly pi (a multiple of turn_angle summed in floating point) is a candidate
+ANGLE_TOL = 1e-9
+# s a deadlock break of this policy lasts: the value it was tuned with, longer than
+# deadlock.BREAK_HOLD (priority_orca's); unifying the two changes this policy's results
+BREAK_HOLD = 2.0
+
 
 class PriorityOptions(Options, ThesisVariant):
     mode: Literal["slow", "speed_up"] = Field("slow", description="who changes speed")
@@ -124,7 +130,7 @@ class PriorityAvoidance(Policy, name="priority"):
         self.wall_pairs = Latch(options.hold)
         nr = table.n_robots
         self.stuck = StuckDetector(nr, scenario.world.dt, table.nominal_speed[:nr],
-                                   window=options.deadlock_window, hold=2.0)
+                                   window=options.deadlock_window, hold=BREAK_HOLD)
 
     def adjust(self, obs, preferred, forecast, ctx):
         obs = self.velocity(obs)
@@ -169,7 +175,7 @@ class PriorityAvoidance(Policy, name="priority"):
         """
         o = self.options
         steps = np.radians(o.turn_angle) * np.arange(1, o.turn_steps + 1)
-        steps = steps[steps <= np.pi + 1e-9]
+        steps = steps[steps <= np.pi + ANGLE_TOL]
         sides = (1.0, -1.0) if o.other_side else (1.0,)
         offs = np.concatenate([s * steps for s in sides])                  # (K,)
         levels = np.array([1.0, o.factor, o.factor ** 2])

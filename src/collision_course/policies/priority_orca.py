@@ -88,6 +88,15 @@ from .flags import deviation_flags
 # m: the nearest a pair with a driven robot is held apart at (rather than pushed out beyond it
 # within one step); below it the usual push-out applies (see _solve)
 HOLD_GAP = 0.02
+# m: how far inside its present distance such a pair may be held (the rounding of that
+# distance must not make the held pair's program infeasible)
+HOLD_SLACK = 1e-6
+# m the detour's grid keeps from still bodies and walls beyond safety_margin: a path that
+# grazes its margin would put the robot straight back into ORCA's push-out
+DETOUR_MARGIN = 0.05
+# the stream of the deadlock breaks' jitter draws (numpy SeedSequence [seed, stream]): apart
+# from the simulation's noise draws (seeded by the seed alone) and the generators' (STREAM)
+BREAK_STREAM = 11
 
 
 class PriorityORCAOptions(Options):
@@ -238,7 +247,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         self._sign = -1.0 if options.turn_direction == "right" else 1.0
         self._break = self._sign * np.radians(options.deadlock_angle)
         self._angle = np.full(table.n_robots, abs(self._break))
-        self._rng = np.random.default_rng([scenario.seed, 11])
+        self._rng = np.random.default_rng([scenario.seed, BREAK_STREAM])
         self.stopped = np.zeros(table.n_robots, bool)
         goals = Steering(scenario, scenario.world.dt)
         self.has_goal, self.goal, self.tolerance = goals.has_goal, goals.goal, goals.tolerance
@@ -248,7 +257,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         self._margin = options.safety_margin
         self._heading = np.radians([r.heading for r in scenario.robots]).astype(float)
         self.planner = DetourPlanner(scenario.world.bounds, self.walls, options.detour_cell,
-                                     options.safety_margin + 0.05, options.deadlock_window, scenario.world.dt)
+                                     options.safety_margin + DETOUR_MARGIN, options.deadlock_window, scenario.world.dt)
         # The physics integrates positions before it applies the servo's impulse, so the first
         # substep of every control step still runs at the old velocity: plan from there.
         self.lag = scenario.world.dt / substeps_for(scenario)
@@ -440,7 +449,7 @@ class PriorityORCA(Policy, name="priority_orca"):
             # that stood or met slowly) is held at the gap it has instead of being pushed out
             # within one step, which a drive cannot do from standing (only true overlap is)
             grown = R + o.drive_margin * (reach.driven[i].astype(float) + driven_j)
-            held = np.maximum(t.radius[i] + t.radius[j] + HOLD_GAP, np.hypot(rel_pos[:, 0], rel_pos[:, 1]) - 1e-6)
+            held = np.maximum(t.radius[i] + t.radius[j] + HOLD_GAP, np.hypot(rel_pos[:, 0], rel_pos[:, 1]) - HOLD_SLACK)
             drv = reach.driven[i] | driven_j
             R = np.where(drv, np.minimum(grown, held), R)
             vel_j = np.where((parked & driven_j)[:, None], reach.halt[jr], vel_j)
