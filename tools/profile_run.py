@@ -42,7 +42,8 @@ def _avoidance_parts(policy: str) -> list[tuple[str, list]]:
         po = priority_orca.PriorityORCA
         return [
             ("avoidance: priority_orca adjust", [po.adjust]),
-            ("- deadlock rule (StuckDetector.update)", [deadlock.StuckDetector.update]),
+            ("- deadlock rule (StuckDetector.update_*)",
+             [deadlock.StuckDetector.update_distances, deadlock.StuckDetector.update_positions]),
             ("- parked robots home (_home)", [po._home]),
             ("- detours (_detours)", [po._detours]),
             ("-- of which planning (DetourPlanner.plan)", [detour.DetourPlanner.plan]),

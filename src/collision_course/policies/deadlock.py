@@ -30,9 +30,21 @@ class StuckDetector:
         self.stuck = np.zeros(n, bool)
         self.started = np.zeros(n, bool)        # whose break starts this step
 
-    def update(self, progress_of: np.ndarray, pref_speed: np.ndarray, done: np.ndarray) -> np.ndarray:
-        """Record this step (positions (N, 2), or distances to the goal (N,) to judge progress
-        toward it); return the robots whose break is active now."""
+    def update_positions(self, pos: np.ndarray, pref_speed: np.ndarray, done: np.ndarray) -> np.ndarray:
+        """Record this step's positions (N, 2), progress being the distance come over the
+        window (robots without a goal); return the robots whose break is active now."""
+        if np.ndim(pos) != 2:
+            raise ValueError(f"positions must be (N, 2), got shape {np.shape(pos)}")
+        return self._record(pos, pref_speed, done)
+
+    def update_distances(self, dist: np.ndarray, pref_speed: np.ndarray, done: np.ndarray) -> np.ndarray:
+        """Record this step's distances to the goal (N,), progress being how much nearer the
+        goal has come over the window; return the robots whose break is active now."""
+        if np.ndim(dist) != 1:
+            raise ValueError(f"distances must be (N,), got shape {np.shape(dist)}")
+        return self._record(dist, pref_speed, done)
+
+    def _record(self, progress_of: np.ndarray, pref_speed: np.ndarray, done: np.ndarray) -> np.ndarray:
         self.step += 1
         self.stuck = self.window.update(progress_of, (pref_speed > MOVING_SPEED) & ~done)
         start = self.stuck & (self.until <= self.step)

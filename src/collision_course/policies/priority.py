@@ -354,7 +354,7 @@ class PriorityAvoidance(Policy, name="priority"):
         keeps farthest from the walls.
         """
         nr, o = self.table.n_robots, self.options
-        breaking = self.stuck.update(obs.pos[:nr], preferred.speed, done)
+        breaking = self.stuck.update_positions(obs.pos[:nr], preferred.speed, done)
         if not breaking.any():
             return
         me = np.flatnonzero(breaking)

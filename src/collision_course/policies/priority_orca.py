@@ -67,16 +67,19 @@ worse: it runs out of room far more often), `drive: ignore` as if robots were om
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
 from pydantic import Field
 
-from ..sim.kinematics import brake_decel
+from ..scenario.schema import Scenario
+from ..sim.kinematics import Reach, brake_decel
 from ..sim.liveness import MOVING_SPEED
+from ..sim.state import BodyTable, Observation
 from ..sim.steering import Steering
 from ..sim.tracking import TrackingOptions, VelocitySource
-from ..sim.types import Command
+from ..sim.types import Command, Context, Forecast
 from ..sim.walls import Walls
 from ..sim.world import substeps_for
 from . import orca_core
@@ -165,7 +168,7 @@ class ReachSet:
 _TANGENTS = np.array([0.5, 1.0, 2.0, 4.0, 8.0, 16.0])
 
 
-def reach_set(r, vpref, brake=None) -> ReachSet:
+def reach_set(r: Reach, vpref: np.ndarray, brake: np.ndarray | None = None) -> ReachSet:
     """The velocities each driven robot may plan, as a convex program.
 
     Velocities lie along a heading in [h + turn_lo, h + turn_hi] at a speed in [s_lo, s_hi]
@@ -224,7 +227,7 @@ def reach_set(r, vpref, brake=None) -> ReachSet:
     return ReachSet(r.limited.copy(), owner.astype(np.int64), nv, b, cap, halt.reshape(n, 2), stop_time)
 
 
-def responsibility(pi, pj, j_free: np.ndarray, split: str) -> np.ndarray:
+def responsibility(pi: np.ndarray, pj: np.ndarray, j_free: np.ndarray, split: str) -> np.ndarray:
     """Share of the pair's avoidance that robot i takes; j_free marks neighbours that never yield."""
     if split == "equal":
         share = np.full(len(pi), 0.5)
@@ -233,114 +236,176 @@ def responsibility(pi, pj, j_free: np.ndarray, split: str) -> np.ndarray:
     return np.where(j_free, 1.0, share)
 
 
+# what Walls.nearest answers: body, segment, gap, outward normal and closest point per pair
+WallsNear = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+
+@dataclass(frozen=True)
+class Step:
+    """One control step as PriorityORCA's stages see it: built once at the start of `adjust`
+    and read by every stage, which pass new preferred velocities on as values. What persists
+    across steps (the deadlock detector and planner, the breaks' angles, the last headings and
+    flags) lives on the policy."""
+
+    obs: Observation        # what the policy acts on (after the velocity source)
+    dt: float               # s: the control step
+    done: np.ndarray        # (n_robots,) arrived robots
+    yielding: np.ndarray    # arrived robots that stay in the programs, lowest priority of all
+    frozen: np.ndarray      # arrived robots that are braked (parked: still)
+    margin: float           # m added to every combined radius: safety_margin + the noise margin
+    i: np.ndarray           # the step's neighbour pairs (i, j), symmetric (_neighbours)
+    j: np.ndarray
+    walls: Walls
+    radius: np.ndarray      # m: every body's radius
+    turn_reach: float       # m from its surface within which a wall can stop a robot's turn
+
+    @cached_property
+    def walls_near(self) -> WallsNear:
+        """The walls near each robot: asked once a step however many turns ask (_wall_safe_turn)."""
+        return self.walls.nearest(self.obs.pos, self.radius, self.turn_reach, len(self.done))
+
+
 class PriorityORCA(Policy, name="priority_orca"):
     Options = PriorityORCAOptions
 
-    def __init__(self, options, table, scenario):
+    def __init__(self, options: PriorityORCAOptions, table: BodyTable, scenario: Scenario) -> None:
         self.options = options
         self.velocity = VelocitySource(options.velocity, options.tracking)
         self.table = table
         self.walls = Walls.from_scenario(scenario, bounds=True)    # the arena edge stops bodies too
-        self._flags = np.zeros(table.n_robots, np.int8)
         self.stuck = StuckDetector(table.n_robots, scenario.world.dt, table.nominal_speed[: table.n_robots],
                                    window=options.deadlock_window, forget=True)
         self._sign = -1.0 if options.turn_direction == "right" else 1.0
         self._break = self._sign * np.radians(options.deadlock_angle)
-        self._angle = np.full(table.n_robots, abs(self._break))
         self._rng = np.random.default_rng([scenario.seed, BREAK_STREAM])
-        self.stopped = np.zeros(table.n_robots, bool)
         goals = Steering(scenario, scenario.world.dt)
         self.has_goal, self.goal, self.tolerance = goals.has_goal, goals.goal, goals.tolerance
         # arrived robots stay in the programs, as the lowest priority (see "Parked robots")
         self.commands_parked = options.parked == "yield"
-        self._yielding = np.zeros(table.n_robots, bool)
-        self._margin = options.safety_margin
-        self._heading = np.radians([r.heading for r in scenario.robots]).astype(float)
         self.planner = DetourPlanner(scenario.world.bounds, self.walls, options.detour_cell,
                                      options.safety_margin + DETOUR_MARGIN, options.deadlock_window, scenario.world.dt)
         # The physics integrates positions before it applies the servo's impulse, so the first
         # substep of every control step still runs at the old velocity: plan from there.
         self.lag = scenario.world.dt / substeps_for(scenario)
-        self._walls_near: tuple | None = None     # this step's walls near each robot (_wall_safe_turn)
-        self._reach: ReachSet | None = None       # this step's drive limits (option drive: reach)
         self._brake = brake_decel(scenario)
+        # state carried from step to step: each robot's break angle (drawn when its break
+        # starts), the headings and flags of the last commands (a standing robot keeps its
+        # heading; the flags have hysteresis)
+        self._angle = np.full(table.n_robots, abs(self._break))
+        self._last_heading = np.radians([r.heading for r in scenario.robots]).astype(float)
+        self._flags = np.zeros(table.n_robots, np.int8)
+        # the last step's outcome, for callers that inspect it: who was stopped, each robot's horizon
+        self.stopped = np.zeros(table.n_robots, bool)
+        self.tau = np.full(table.n_robots, options.time_horizon)
 
-    def adjust(self, obs, preferred, forecast, ctx):
-        obs = self.velocity(obs)
-        nr, o = self.table.n_robots, self.options
-        self._walls_near = None
-        self._margin = o.safety_margin + o.noise_margin * np.sqrt(2.0) * (obs.position_noise or 0.0)
-        vmax = (self.table.top_speed if o.max_speed == "top" else self.table.nominal_speed)[:nr].copy()
-        vmax = np.maximum(vmax, preferred.speed)
-        if self.has_goal.any():
-            # deadlock = no progress toward the goal (sim/liveness.py); goal-less robots cruise
-            dist = np.hypot(*(self.goal - obs.pos[:nr]).T)
-            breaking = self.stuck.update(dist, np.where(self.has_goal, preferred.speed, 0.0), ctx.done)
-        else:
-            breaking = self.stuck.update(obs.pos[:nr], preferred.speed, ctx.done)
+    def adjust(self, obs: Observation, preferred: Command, forecast: Forecast,
+               ctx: Context) -> tuple[Command, np.ndarray]:
+        step = self._begin(self.velocity(obs), ctx)
+        breaking = self._deadlocked(step, preferred)
         vpref = preferred.velocity
-        # `frozen`: arrived robots that are braked (parked: still); `_yielding`: arrived robots
-        # that stay in the programs below everyone else and head back to their goal
-        self._yielding = ctx.done if self.commands_parked else np.zeros(nr, bool)
-        frozen = ctx.done & ~self._yielding
-        if self._yielding.any():
-            vpref = self._home(obs, vpref, ctx.dt)
-        if o.detour:
-            vpref, breaking = self._detours(obs, vpref, preferred.speed, breaking, frozen)
-        i, j = self._neighbours(obs, frozen)
-        if o.keep_right > 0:
-            vpref = self._wall_safe_turn(obs, vpref, self._keep_right(obs, vpref, i, j, ctx.done))
+        if step.yielding.any():
+            vpref = self._home(step, vpref)
+        if self.options.detour:
+            vpref, breaking = self._detours(step, vpref, preferred.speed, breaking)
+        if self.options.keep_right > 0:
+            vpref = self._wall_safe_turn(step, vpref, self._keep_right(step, vpref))
         # the break is for jams among peers (reciprocal avoidance that holds both still, or a
         # body that will not make way): a robot held back only by moving higher-priority ones
         # has only to wait until they have passed
-        breaking = breaking & self._held_by_peers(obs, i, j, ctx.done)
+        breaking = breaking & self._held_by_peers(step)
+        vpref = self._break_turn(step, vpref, breaking)
+        vmax = self._speed_caps(preferred)
+        reach = self._drive_limits(ctx, vpref)
+        if reach is not None:
+            vmax = np.where(reach.driven, np.minimum(vmax, reach.speed_hi), vmax)
+        velocity, self.stopped, self.tau = self._solve(step, vpref, vmax, reach)
+        return self._command(step, velocity, preferred)
+
+    def _begin(self, obs: Observation, ctx: Context) -> Step:
+        """The step's context: who is arrived and how, the margins, the neighbour pairs."""
+        nr, o = self.table.n_robots, self.options
+        # `frozen`: arrived robots that are braked (parked: still); `yielding`: arrived robots
+        # that stay in the programs below everyone else and head back to their goal
+        yielding = ctx.done if self.commands_parked else np.zeros(nr, bool)
+        frozen = ctx.done & ~yielding
+        i, j = self._neighbours(obs, frozen)
+        return Step(obs=obs, dt=ctx.dt, done=ctx.done, yielding=yielding, frozen=frozen,
+                    margin=o.safety_margin + o.noise_margin * np.sqrt(2.0) * (obs.position_noise or 0.0),
+                    i=i, j=j, walls=self.walls, radius=self.table.radius,
+                    turn_reach=float(self.table.top_speed[:nr].max()) * o.time_horizon + o.safety_margin)
+
+    def _deadlocked(self, step: Step, preferred: Command) -> np.ndarray:
+        """Robots whose deadlock break is active: deadlock = no progress toward the goal
+        (sim/liveness.py); goal-less robots cruise, judged by how far they have come."""
+        nr = self.table.n_robots
+        if self.has_goal.any():
+            dist = np.hypot(*(self.goal - step.obs.pos[:nr]).T)
+            return self.stuck.update_distances(dist, np.where(self.has_goal, preferred.speed, 0.0), step.done)
+        return self.stuck.update_positions(step.obs.pos[:nr], preferred.speed, step.done)
+
+    def _speed_caps(self, preferred: Command) -> np.ndarray:
+        """m/s: each robot's speed disc, never below its preferred speed."""
+        nr, o = self.table.n_robots, self.options
+        vmax = (self.table.top_speed if o.max_speed == "top" else self.table.nominal_speed)[:nr].copy()
+        return np.maximum(vmax, preferred.speed)
+
+    def _break_turn(self, step: Step, vpref: np.ndarray, breaking: np.ndarray) -> np.ndarray:
+        """Preferred velocities with every breaking robot turned by its break angle (drawn when
+        its break starts), to `turn_direction` where no wall is in the way, else the other side."""
+        o = self.options
         if o.deadlock_jitter > 0:
             start = np.flatnonzero(self.stuck.started)
             if len(start):
                 draw = self._rng.uniform(-1.0, 1.0, len(start)) * np.radians(o.deadlock_jitter)
                 self._angle[start] = np.clip(abs(self._break) + draw, 0.0, np.pi)
-        if breaking.any():
-            # the break turns to `turn_direction` where no wall is in the way, else the other side
-            angle = np.where(breaking, self._angle, 0.0)
-            turned = self._wall_safe_turn(obs, vpref, angle)
-            blocked = breaking & np.all(turned == vpref, axis=1)
-            if blocked.any():
-                other = self._wall_safe_turn(obs, vpref, np.where(blocked, self._angle, 0.0), -1.0)
-                turned[blocked] = other[blocked]
-            vpref = turned
-        self._reach = None
+        if not breaking.any():
+            return vpref
+        angle = np.where(breaking, self._angle, 0.0)
+        turned = self._wall_safe_turn(step, vpref, angle)
+        blocked = breaking & np.all(turned == vpref, axis=1)
+        if blocked.any():
+            other = self._wall_safe_turn(step, vpref, np.where(blocked, self._angle, 0.0), -1.0)
+            turned[blocked] = other[blocked]
+        return turned
+
+    def _drive_limits(self, ctx: Context, vpref: np.ndarray) -> ReachSet | None:
+        """This step's drive limits as a convex program (option `drive`), or None without drives."""
+        o = self.options
         drive = getattr(ctx, "drive", None)
-        if o.drive != "ignore" and drive is not None and drive.active:
-            r = drive.reach(ctx.dt) if o.drive == "reach" else drive.trackable(ctx.dt, o.drive_margin)
-            self._reach = reach_set(r, vpref, self._brake)
-            vmax = np.where(self._reach.driven, np.minimum(vmax, self._reach.speed_hi), vmax)
-        velocity, self.stopped = self._solve(obs, vpref, vmax, frozen, ctx.dt, i, j)
-        # a robot that stands keeps its heading; one still on its way faces its goal
-        cmd = Command.from_velocity(velocity, np.where(ctx.done, self._heading, preferred.heading))
-        cmd.speed[frozen] = 0.0
-        cmd.heading[frozen] = preferred.heading[frozen]
-        self._heading = cmd.heading.copy()
-        self._flags = deviation_flags(cmd, preferred, self._flags, ctx.done)
+        if o.drive == "ignore" or drive is None or not drive.active:
+            return None
+        r = drive.reach(ctx.dt) if o.drive == "reach" else drive.trackable(ctx.dt, o.drive_margin)
+        return reach_set(r, vpref, self._brake)
+
+    def _command(self, step: Step, velocity: np.ndarray, preferred: Command) -> tuple[Command, np.ndarray]:
+        """The commands and flags: a robot that stands keeps its heading; one still on its way
+        faces its goal; braked arrived robots stop."""
+        cmd = Command.from_velocity(velocity, np.where(step.done, self._last_heading, preferred.heading))
+        cmd.speed[step.frozen] = 0.0
+        cmd.heading[step.frozen] = preferred.heading[step.frozen]
+        self._last_heading = cmd.heading.copy()
+        self._flags = deviation_flags(cmd, preferred, self._flags, step.done)
         return cmd, self._flags
 
-    def _home(self, obs, vpref, dt):
+    def _home(self, step: Step, vpref: np.ndarray) -> np.ndarray:
         """Preferred velocities with every yielding arrived robot headed back to its goal: still
         while it is within its goal tolerance (where it arrived), else back to half of it at
         nominal speed, at most the rest of the way in one step."""
-        nr, y = self.table.n_robots, self._yielding
+        nr, y = self.table.n_robots, step.yielding
         out = vpref.copy()
-        to_goal = self.goal - obs.pos[:nr]
+        to_goal = self.goal - step.obs.pos[:nr]
         dist = np.hypot(to_goal[:, 0], to_goal[:, 1])
         away = y & self.has_goal & (dist > self.tolerance)
-        speed = np.minimum(self.table.nominal_speed[:nr], (dist - 0.5 * self.tolerance) / dt)
+        speed = np.minimum(self.table.nominal_speed[:nr], (dist - 0.5 * self.tolerance) / step.dt)
         out[y] = 0.0
         out[away] = to_goal[away] / dist[away, None] * speed[away, None]
         return out
 
-    def _detours(self, obs, vpref, speed, breaking, done):
+    def _detours(self, step: Step, vpref: np.ndarray, speed: np.ndarray,
+                 breaking: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Robots whose deadlock starts now plan a path round what stands still; robots on a
         path aim at it (and take no turning break meanwhile)."""
-        nr, t = self.table.n_robots, self.table
+        nr, t, obs, done = self.table.n_robots, self.table, step.obs, step.frozen
         for k in np.flatnonzero(self.stuck.started & self.has_goal):
             moving = np.hypot(*obs.vel.T) > MOVING_SPEED
             still = np.flatnonzero(np.r_[done, np.zeros(t.n - nr, bool)] | ((np.arange(t.n) >= nr) & ~moving))
@@ -350,21 +415,21 @@ class PriorityORCA(Policy, name="priority_orca"):
         on_path[list(self.planner.paths)] = True
         return vpref, breaking & ~on_path
 
-    def _held_by_peers(self, obs, i, j, done) -> np.ndarray:
+    def _held_by_peers(self, step: Step) -> np.ndarray:
         """Robots with a body within a metre of free gap that is not a moving robot of higher
         priority: an active robot of equal or lower priority, an arrived robot, a still obstacle."""
         from ._pair_rules_kernel import held_by_peers  # compiled: numba loads on first use
-        pos, vel, radius, priority, done = self._pair_arrays(obs, done)
-        return held_by_peers(i, j, self.table.n_robots, pos, vel, radius, priority, done,
+        pos, vel, radius, priority, done = self._pair_arrays(step)
+        return held_by_peers(step.i, step.j, self.table.n_robots, pos, vel, radius, priority, done,
                              float(self.options.safety_margin), MOVING_SPEED)
 
-    def _pair_arrays(self, obs, done):
+    def _pair_arrays(self, step: Step) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """pos, vel, radius, priority, done as the pair kernels take them."""
         t, c = self.table, np.ascontiguousarray
-        return (c(obs.pos, np.float64), c(obs.vel, np.float64), c(t.radius, np.float64),
-                c(t.priority, np.float64), c(done, np.bool_))
+        return (c(step.obs.pos, np.float64), c(step.obs.vel, np.float64), c(t.radius, np.float64),
+                c(t.priority, np.float64), c(step.done, np.bool_))
 
-    def _keep_right(self, obs, vpref, i, j, done) -> np.ndarray:
+    def _keep_right(self, step: Step, vpref: np.ndarray) -> np.ndarray:
         """Angle (rad, >= 0) each robot turns its preferred velocity to `turn_direction`.
 
         The traffic convention that breaks ORCA's symmetric jams before they form: a robot
@@ -377,14 +442,15 @@ class PriorityORCA(Policy, name="priority_orca"):
         """
         from ._pair_rules_kernel import keep_right_angles  # compiled: numba loads on first use
         o, t = self.options, self.table
-        if not len(i):
+        if not len(step.i):
             return np.zeros(t.n_robots)
-        pos, vel, radius, priority, done = self._pair_arrays(obs, done)
-        return keep_right_angles(i, j, t.n_robots, pos, vel, np.ascontiguousarray(vpref, np.float64), radius,
-                                 priority, done, float(o.safety_margin), float(-np.cos(np.radians(o.head_on))),
-                                 float(o.keep_right_dist), float(np.radians(o.keep_right)), MOVING_SPEED)
+        pos, vel, radius, priority, done = self._pair_arrays(step)
+        return keep_right_angles(step.i, step.j, t.n_robots, pos, vel, np.ascontiguousarray(vpref, np.float64),
+                                 radius, priority, done, float(o.safety_margin),
+                                 float(-np.cos(np.radians(o.head_on))), float(o.keep_right_dist),
+                                 float(np.radians(o.keep_right)), MOVING_SPEED)
 
-    def _wall_safe_turn(self, obs, vpref, angle, side: float = 1.0):
+    def _wall_safe_turn(self, step: Step, vpref: np.ndarray, angle: np.ndarray, side: float = 1.0) -> np.ndarray:
         """vpref turned by `angle` to `turn_direction`, or by half of it, or not at all: the
         first that does not approach a wall faster than its gap over the robot time horizon
         (keeping right must never steer a robot into a wall it is driving along)."""
@@ -392,10 +458,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         turning = np.flatnonzero(angle > 0)
         if not len(turning):
             return vpref
-        if self._walls_near is None:   # the same query for every turn of the step: asked once
-            reach = float(self.table.top_speed[:nr].max()) * o.time_horizon + o.safety_margin
-            self._walls_near = self.walls.nearest(obs.pos, self.table.radius, reach, nr)
-        wi, _, gap, normal, _ = self._walls_near
+        wi, _, gap, normal, _ = step.walls_near
         out = vpref.copy()
         for scale in (1.0, 0.5):
             v = rotate(vpref[turning], side * self._sign * angle[turning] * scale)
@@ -413,8 +476,10 @@ class PriorityORCA(Policy, name="priority_orca"):
                 break
         return out
 
-    def _solve(self, obs, vpref, vmax, done, dt, i, j):
-        """Every active robot's velocity, and which robots were stopped (module doc, "Safety").
+    def _solve(self, step: Step, vpref: np.ndarray, vmax: np.ndarray,
+               reach: ReachSet | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every active robot's velocity, which robots were stopped (module doc, "Safety"), and
+        each robot's time horizon in the end.
 
         One pass solves the robots in waves: a robot's wave comes after those of all its
         higher-priority neighbours, whose new velocities it then avoids as known (alpha 1);
@@ -425,22 +490,24 @@ class PriorityORCA(Policy, name="priority_orca"):
         its known velocity, zero. After any such change the pass is made again. Horizons only
         shrink and the stopped set only grows, so this ends.
         """
-        nr, o, t = self.table.n_robots, self.options, self.table
+        nr, o, t, obs, dt = self.table.n_robots, self.options, self.table, step.obs, step.dt
+        i, j, done = step.i, step.j, step.frozen
         robot_j = j < nr
         jr = np.minimum(j, nr - 1)
         parked = robot_j & done[jr]
         free = ~robot_j | parked
         prio = t.priority.copy()
-        prio[:nr][self._yielding] = -np.inf              # yielding arrived robots: lowest of all
+        prio[:nr][step.yielding] = -np.inf               # yielding arrived robots: lowest of all
         alpha0 = responsibility(prio[i], prio[j], free, o.split)
         higher = robot_j & ~free & (alpha0 == 1.0)         # j's new velocity is solved first
         pos = obs.pos + self.lag * obs.vel                  # where the new command takes effect
         rel_pos = pos[j] - pos[i]
-        R = t.radius[i] + t.radius[j] + self._margin
+        R = t.radius[i] + t.radius[j] + step.margin
         vel_i = obs.vel[i]
         vel_j = np.where(parked[:, None], 0.0, obs.vel[j])  # parked robots are braked to zero
-        wo, wn, wb, _ = self._wall_constraints(pos, dt)
-        reach, halt = self._reach, None
+        wo, wn, wb = self._wall_constraints(step, pos)
+        halt = None
+        tau_min: float | np.ndarray
         if reach is not None:
             # the drive's reachable set as half-planes of the robot's own, which no retry relaxes;
             # a robot that stops brakes as hard as its drive can, and that is what others avoid
@@ -449,7 +516,8 @@ class PriorityORCA(Policy, name="priority_orca"):
             # that stood or met slowly) is held at the gap it has instead of being pushed out
             # within one step, which a drive cannot do from standing (only true overlap is)
             grown = R + o.drive_margin * (reach.driven[i].astype(float) + driven_j)
-            held = np.maximum(t.radius[i] + t.radius[j] + HOLD_GAP, np.hypot(rel_pos[:, 0], rel_pos[:, 1]) - HOLD_SLACK)
+            held = np.maximum(t.radius[i] + t.radius[j] + HOLD_GAP,
+                              np.hypot(rel_pos[:, 0], rel_pos[:, 1]) - HOLD_SLACK)
             drv = reach.driven[i] | driven_j
             R = np.where(drv, np.minimum(grown, held), R)
             vel_j = np.where((parked & driven_j)[:, None], reach.halt[jr], vel_j)
@@ -462,12 +530,12 @@ class PriorityORCA(Policy, name="priority_orca"):
             tau_min = np.minimum(np.maximum(dt, reach.stop_time), o.time_horizon)
         else:
             tau_min = min(dt, o.time_horizon)
-        velocity, stopped, self.tau = orca_core.solve_waves(
+        velocity, stopped, tau = orca_core.solve_waves(
             i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j, (wo, wn, wb), vpref, vmax, done,
             o.time_horizon, tau_min, dt, halt)
-        return velocity, stopped
+        return velocity, stopped, tau
 
-    def _neighbours(self, obs, done):
+    def _neighbours(self, obs: Observation, done: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(i, j) for each active robot i and its nearest bodies within neighbor_dist, made
         symmetric: when j is among i's neighbours and both are active robots, i is among j's,
         so neither assumes a share the other does not take."""
@@ -490,12 +558,13 @@ class PriorityORCA(Policy, name="priority_orca"):
         return obs.seen_by(*symmetric_pairs(np.ascontiguousarray(idx, np.int64).reshape(nr, k), self.table.n,
                                             np.ascontiguousarray(done, np.bool_)))   # lidar: tracked only
 
-    def _wall_constraints(self, pos, dt):
+    def _wall_constraints(self, step: Step, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Each robot's half-planes (owner, n, b) of the walls near it, at the step's margin."""
         o, nr = self.options, self.table.n_robots
-        reach = float(self.table.top_speed[:nr].max()) * o.time_horizon_obst + self._margin
+        reach = float(self.table.top_speed[:nr].max()) * o.time_horizon_obst + step.margin
         i, _, gap, normal, _ = self.walls.nearest(pos, self.table.radius, reach, nr)
-        n, b = orca_core.wall_halfplanes(gap - self._margin, normal, o.time_horizon_obst, dt)
-        return i, n, b, np.zeros(len(i))
+        n, b = orca_core.wall_halfplanes(gap - step.margin, normal, o.time_horizon_obst, step.dt)
+        return i, n, b
 
 
 def _waves(i: np.ndarray, j: np.ndarray, edge: np.ndarray, n: int) -> np.ndarray:
