@@ -30,11 +30,11 @@ def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.nd
     return np.hypot(d[..., 0], d[..., 1])
 
 
-def _cross(o, a, b):
+def _cross(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return (a[..., 0] - o[..., 0]) * (b[..., 1] - o[..., 1]) - (a[..., 1] - o[..., 1]) * (b[..., 0] - o[..., 0])
 
 
-def segment_distance(p, q, a, b) -> np.ndarray:
+def segment_distance(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Distance between segments pq and ab (broadcasting over leading axes)."""
     d = np.minimum(np.minimum(point_segment_distance(p, a, b), point_segment_distance(q, a, b)),
                    np.minimum(point_segment_distance(a, p, q), point_segment_distance(b, p, q)))
@@ -77,8 +77,8 @@ def _reduce_rows(score: np.ndarray, rows: np.ndarray, value: np.ndarray) -> None
     score[rows[start]] = np.minimum(score[rows[start]], np.minimum.reduceat(value, start, axis=0))
 
 
-def body_margin(pos, vel, radius, me, rows, other, V, horizon: float, clearance: float,
-                m: int, static_horizon: float | None = None) -> np.ndarray:
+def body_margin(pos: np.ndarray, vel: np.ndarray, radius: np.ndarray, me: np.ndarray, rows: np.ndarray,
+                other: np.ndarray, V: np.ndarray, horizon: float, clearance: float, m: int, static_horizon: float | None = None) -> np.ndarray:
     """(m, C) margin of candidate velocities V (m, C, 2) of robots `me` (m,) against bodies.
 
     Each checked pair is (rows[k], other[k]): row into `me`, body index; `vel` holds the
@@ -97,7 +97,9 @@ def body_margin(pos, vel, radius, me, rows, other, V, horizon: float, clearance:
                               static_horizon is not None, float(clearance), GAP_TOL, score)
 
 
-def first_clear_against(pos, vel, radius, me, adjacency, reach: float, V, horizon: float, clearance: float,
+def first_clear_against(pos: np.ndarray, vel: np.ndarray, radius: np.ndarray, me: np.ndarray,
+                        adjacency: tuple[np.ndarray, np.ndarray], reach: float, V: np.ndarray,
+                        horizon: float, clearance: float,
                         static_horizon: float, wall: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(pick, blocked) per robot of `me`: `first_clear` of min(body_margin, wall) over every
     body within `reach`, and whether even the pick does not clear, in one compiled pass.
@@ -121,7 +123,8 @@ def first_clear_against(pos, vel, radius, me, adjacency, reach: float, V, horizo
                               GAP_TOL, f(wall, dtype=float), pick, blocked)
 
 
-def wall_margin(walls: Walls, pos, radius, V, horizon: float, clearance: float) -> np.ndarray:
+def wall_margin(walls: Walls, pos: np.ndarray, radius: np.ndarray, V: np.ndarray, horizon: float,
+                clearance: float) -> np.ndarray:
     """(m, C) margin of candidate velocities V (m, C, 2) from robots at pos (m, 2) to the walls."""
     m, C = V.shape[:2]
     score = np.full((m, C), np.inf)

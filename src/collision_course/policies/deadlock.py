@@ -19,7 +19,7 @@ class StuckDetector:
     """Who is deadlocked (sim/liveness.py's rule) and whose break is active this step."""
 
     def __init__(self, n: int, dt: float, nominal: np.ndarray, window: float = DEADLOCK_WINDOW,
-                 fraction: float = DEADLOCK_FRACTION, hold: float = BREAK_HOLD, forget: bool = False):
+                 fraction: float = DEADLOCK_FRACTION, hold: float = BREAK_HOLD, forget: bool = False) -> None:
         # forget: after a break the robot is judged again only once a whole window has passed
         # (a robot that a break has turned away from its goal is otherwise stuck at once)
         self.forget = forget

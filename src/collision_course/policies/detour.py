@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..sim.liveness import MOVING_SPEED
+from ..sim.walls import Walls
 
 MAX_CELLS = 200_000
 # cells round a robot searched for the free cell its path starts from (beyond its clearance):
@@ -26,7 +27,8 @@ START_CELLS = 3
 
 
 class DetourPlanner:
-    def __init__(self, bounds, walls, cell: float, margin: float, hold: float, dt: float):
+    def __init__(self, bounds: tuple[float, float, float, float], walls: Walls, cell: float, margin: float,
+                 hold: float, dt: float) -> None:
         xmin, ymin, xmax, ymax = bounds
         self.cell = max(cell, np.hypot(xmax - xmin, ymax - ymin) / np.sqrt(MAX_CELLS))
         self.nx = max(2, int(np.ceil((xmax - xmin) / self.cell)))
@@ -111,7 +113,7 @@ class DetourPlanner:
         self.until[k] = self.step + max(self.hold_steps, int(len(path) * 2))
         return True
 
-    def _window(self, p, r: float) -> np.ndarray:
+    def _window(self, p: np.ndarray, r: float) -> np.ndarray:
         """Indices (ascending) of the cells in the square of half-side r (plus a cell) round p:
         a superset of the cells whose centre is within r of p."""
         x0, y0 = self.centres[0] - self.cell / 2
@@ -129,7 +131,7 @@ class DetourPlanner:
         dx, dy = abs(a % self.nx - b % self.nx), abs(a // self.nx - b // self.nx)
         return (max(dx, dy) + (np.sqrt(2) - 1) * min(dx, dy)) * self.cell
 
-    def _cell_of(self, p) -> int:
+    def _cell_of(self, p: np.ndarray) -> int:
         xmin, ymin = self.centres[0] - self.cell / 2
         ix = int(np.clip((p[0] - xmin) // self.cell, 0, self.nx - 1))
         iy = int(np.clip((p[1] - ymin) // self.cell, 0, self.ny - 1))

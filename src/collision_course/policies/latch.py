@@ -5,6 +5,8 @@ the raw warnings would slow and restore on alternate steps. Latching is the hyst
 """
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from ..sim.keysets import member, sorted_unique
@@ -14,12 +16,12 @@ TIME_TOL = 1e-9
 
 
 class Latch:
-    def __init__(self, hold: float):
+    def __init__(self, hold: float) -> None:
         self.hold = hold
         self.keys = np.empty(0, np.int64)
         self.seen = np.empty(0, float)
 
-    def update(self, keys: np.ndarray, t: float, n: int, unsafe=None) -> tuple[np.ndarray, np.ndarray]:
+    def update(self, keys: np.ndarray, t: float, n: int, unsafe: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Add this step's warned keys (a * n + b); return the latched (a, b), sorted.
 
         A key past its hold is kept while `unsafe(a, b)` says releasing it would not be safe.

@@ -19,7 +19,9 @@ import numpy as np
 import pyrvo
 from pydantic import Field
 
-from ..sim.types import Command
+from ..scenario.schema import Scenario
+from ..sim.state import BodyTable, Observation
+from ..sim.types import Command, Context, Forecast
 from ..sim.walls import counterclockwise
 from .base import Options, Policy, warn_if_driven
 from .flags import deviation_flags
@@ -38,7 +40,7 @@ class ORCAOptions(Options):
                            "RVO2's own remedy against deadlocks of perfect symmetry (its Blocks example)")
 
 
-def wall_polygons(scenario) -> list[np.ndarray]:
+def wall_polygons(scenario: Scenario) -> list[np.ndarray]:
     """RVO2 obstacle outlines for the scenario's walls."""
     out = []
     for w in scenario.walls:
@@ -64,7 +66,7 @@ def _grow(poly: np.ndarray, h: float) -> np.ndarray:
         return poly
     e_in = poly - np.roll(poly, 1, axis=0)
     e_out = np.roll(poly, -1, axis=0) - poly
-    def out_normal(e):
+    def out_normal(e: np.ndarray) -> np.ndarray:
         e = e / np.hypot(e[:, 0], e[:, 1])[:, None]
         return np.column_stack((e[:, 1], -e[:, 0]))
     n1, n2 = out_normal(e_in), out_normal(e_out)
@@ -77,7 +79,7 @@ def _grow(poly: np.ndarray, h: float) -> np.ndarray:
 class ORCAPolicy(Policy, name="orca"):
     Options = ORCAOptions
 
-    def __init__(self, options, table, scenario):
+    def __init__(self, options: ORCAOptions, table: BodyTable, scenario: Scenario) -> None:
         warn_if_driven("orca", scenario)
         self.options = options
         self.table = table
@@ -95,7 +97,8 @@ class ORCAPolicy(Policy, name="orca"):
         self._flags = np.zeros(table.n_robots, np.int8)
         self.rng = np.random.default_rng(scenario.seed)
 
-    def adjust(self, obs, preferred, forecast, ctx):
+    def adjust(self, obs: Observation, preferred: Command, forecast: Forecast,
+               ctx: Context) -> tuple[Command, np.ndarray]:
         nr = self.table.n_robots
         pref = np.vstack([self._nudged(preferred.velocity), obs.vel[nr:]])
         # pyrvo has only per-agent calls: convert each array to lists once and bind the

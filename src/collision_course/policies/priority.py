@@ -42,9 +42,10 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from ..sim.state import NeighbourCache
+from ..scenario.schema import Scenario
+from ..sim.state import BodyTable, NeighbourCache, Observation
 from ..sim.tracking import TrackingOptions, VelocitySource
-from ..sim.types import SLOW, SPEED_UP, TURN
+from ..sim.types import SLOW, SPEED_UP, TURN, Command, Context, Forecast
 from ..sim.variant import ThesisVariant
 from ..sim.walls import Walls
 from .base import Options, Policy, warn_if_driven
@@ -88,7 +89,7 @@ class PriorityOptions(Options, ThesisVariant):
     fix: list[Fix] = Field([], description="variant thesis only: bugs to fix one at a time")
 
 
-def conflict_flags(i, j, table, mode: str) -> np.ndarray:
+def conflict_flags(i: np.ndarray, j: np.ndarray, table: BodyTable, mode: str) -> np.ndarray:
     """Per-robot flags from the warned pairs, combined over all conflicts of each robot.
 
     Each bit is set by a fancy-indexed `|=`: a robot listed twice gets the same constant bit
@@ -115,7 +116,7 @@ def conflict_flags(i, j, table, mode: str) -> np.ndarray:
 class PriorityAvoidance(Policy, name="priority"):
     Options = PriorityOptions
 
-    def __init__(self, options, table, scenario):
+    def __init__(self, options: PriorityOptions, table: BodyTable, scenario: Scenario) -> None:
         warn_if_driven("priority", scenario)
         self.options = options
         self.table = table
@@ -132,7 +133,8 @@ class PriorityAvoidance(Policy, name="priority"):
         self.stuck = StuckDetector(nr, scenario.world.dt, table.nominal_speed[:nr],
                                    window=options.deadlock_window, hold=BREAK_HOLD)
 
-    def adjust(self, obs, preferred, forecast, ctx):
+    def adjust(self, obs: Observation, preferred: Command, forecast: Forecast,
+               ctx: Context) -> tuple[Command, np.ndarray]:
         obs = self.velocity(obs)
         if self._thesis is not None:
             return self._thesis.adjust(obs, preferred, forecast, ctx)
@@ -160,13 +162,14 @@ class PriorityAvoidance(Policy, name="priority"):
         cmd.heading[ctx.done] = preferred.heading[ctx.done]
         return cmd, flags
 
-    def _velocities(self, obs, done) -> np.ndarray:
+    def _velocities(self, obs: Observation, done: np.ndarray) -> np.ndarray:
         """What the checks assume the other bodies do: keep their velocity; parked robots stand."""
         v = obs.vel.copy()
         v[:self.table.n_robots][done] = 0.0
         return v
 
-    def _candidates(self, heading, speed, first_side):
+    def _candidates(self, heading: np.ndarray, speed: np.ndarray,
+                    first_side: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Candidate (heading, speed) per robot, in the order the rules prefer them.
 
         turn_angle to the first side, then its multiples up to turn_steps, then (other_side)
@@ -187,7 +190,7 @@ class PriorityAvoidance(Policy, name="priority"):
         S = np.concatenate((S.reshape(len(heading), -1), np.zeros((len(heading), 1))), axis=1)
         return H, S
 
-    def _candidate_velocities(self, H, S) -> np.ndarray:
+    def _candidate_velocities(self, H: np.ndarray, S: np.ndarray) -> np.ndarray:
         """S[..., None] * (cos H, sin H), (m, C, 2), with the cosines and sines of the distinct
         headings only: `_candidates` repeats its K turned headings at every speed level and
         once more for the stop, so cos and sin run over (m, K), not (m, C) (the same values)."""
@@ -196,7 +199,8 @@ class PriorityAvoidance(Policy, name="priority"):
         unit = np.concatenate((unit, unit, unit, unit[:, :1]), axis=1)       # levels, then the stop
         return S[..., None] * unit
 
-    def _turn_closed_loop(self, cmd, flags, turn, away, obs, done) -> np.ndarray:
+    def _turn_closed_loop(self, cmd: Command, flags: np.ndarray, turn: np.ndarray, away: np.ndarray,
+                         obs: Observation, done: np.ndarray) -> np.ndarray:
         """Each turning robot takes the first candidate that keeps clear of bodies and walls;
         returns the robots (n_robots,) that could only slow down or found no clear candidate."""
         o, t = self.options, self.table
@@ -221,7 +225,8 @@ class PriorityAvoidance(Policy, name="priority"):
         blocked[me[slower | none_clear]] = True
         return blocked
 
-    def _margin(self, obs, vel, me, rows, other, V, static_horizon=None):
+    def _margin(self, obs: Observation, vel: np.ndarray, me: np.ndarray, rows: np.ndarray, other: np.ndarray,
+                V: np.ndarray, static_horizon: float | None = None) -> np.ndarray:
         """(len(me), C) clearance margins of candidate velocities V against bodies and walls:
         the smaller of the two, the one place every closed-loop check takes it from (the
         turn's pick takes the same minimum inside its compiled pass)."""
@@ -230,13 +235,14 @@ class PriorityAvoidance(Policy, name="priority"):
                              static_horizon=static_horizon)
         return np.minimum(margin, self._wall_margin(obs, me, V, o.wall_horizon)) if len(self.walls) else margin
 
-    def _wall_margin(self, obs, me, V, horizon) -> np.ndarray:
+    def _wall_margin(self, obs: Observation, me: np.ndarray, V: np.ndarray, horizon: float) -> np.ndarray:
         """(len(me), C) margins of V from the walls; +inf without walls."""
         if not len(self.walls):
             return np.full(V.shape[:2], np.inf)
         return wall_margin(self.walls, obs.pos[me], self.table.radius[me], V, horizon, self.options.clearance)
 
-    def _partners_yield(self, cmd, flags, i, j, blocked, obs, done, away) -> None:
+    def _partners_yield(self, cmd: Command, flags: np.ndarray, i: np.ndarray, j: np.ndarray, blocked: np.ndarray,
+                        obs: Observation, done: np.ndarray, away: np.ndarray) -> None:
         """A turner with no clear turn: its equal-priority partner slows for it (rule 1 for the pair).
 
         The partner's levels (factor, factor^2, stop) are checked against the turner's new
@@ -275,7 +281,7 @@ class PriorityAvoidance(Policy, name="priority"):
         cmd.speed[me] *= levels[first_clear(margin)]
         flags[me] |= SLOW
 
-    def _unsafe_release(self, a, b, obs, preferred) -> np.ndarray:
+    def _unsafe_release(self, a: np.ndarray, b: np.ndarray, obs: Observation, preferred: Command) -> np.ndarray:
         """Would the pair come within `clearance` if its robots went back to their preferred velocities?
 
         Only the pairs' own bodies are gathered (both ends at once): a robot's preferred velocity
@@ -286,7 +292,7 @@ class PriorityAvoidance(Policy, name="priority"):
         return pair_closest_gap(obs.pos, a, b, dv, R, self.options.horizon) < self.options.release_clearance
 
     @staticmethod
-    def _preferred_or_sensed(k, obs, preferred) -> np.ndarray:
+    def _preferred_or_sensed(k: np.ndarray, obs: Observation, preferred: Command) -> np.ndarray:
         """(len(k), 2): robots' preferred velocities, other bodies' sensed ones."""
         robot = k < len(preferred.speed)
         everyone = bool(robot.all())
@@ -299,7 +305,8 @@ class PriorityAvoidance(Policy, name="priority"):
             v[~robot] = obs.vel[k[~robot]]
         return v
 
-    def _slow(self, cmd, flags, i, j, obs, done) -> None:
+    def _slow(self, cmd: Command, flags: np.ndarray, i: np.ndarray, j: np.ndarray, obs: Observation,
+              done: np.ndarray) -> None:
         """Slow each yielding robot by the mildest of factor, factor^2, stop that clears.
 
         Checked against the robots it yields to and the walls. A robot that also turns takes its
@@ -324,7 +331,7 @@ class PriorityAvoidance(Policy, name="priority"):
         margin = self._margin(obs, vel, me, row[who], other, V)
         cmd.speed[me] *= levels[first_clear(margin)]
 
-    def _yield_pairs(self, i, j, slow):
+    def _yield_pairs(self, i: np.ndarray, j: np.ndarray, slow: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(robot, other) for each latched conflict in which a slowing robot gives way."""
         t = self.table
         pi, pj = t.priority[i], t.priority[j]
@@ -333,7 +340,7 @@ class PriorityAvoidance(Policy, name="priority"):
         keep = (me < t.n_robots) & slow[np.minimum(me, t.n_robots - 1)]
         return me[keep], other[keep]
 
-    def _wall_side(self, obs, wi, nr) -> np.ndarray:
+    def _wall_side(self, obs: Observation, wi: np.ndarray, nr: int) -> np.ndarray:
         """+1 / -1: the turn that takes each robot's course away from its nearest latched wall."""
         side = np.zeros(nr)
         if len(wi) == 0:
@@ -346,7 +353,8 @@ class PriorityAvoidance(Policy, name="priority"):
         side[r] = np.where(cross >= 0, 1.0, -1.0)
         return side
 
-    def _break_deadlocks(self, cmd, flags, obs, preferred, done) -> None:
+    def _break_deadlocks(self, cmd: Command, flags: np.ndarray, obs: Observation, preferred: Command,
+                         done: np.ndarray) -> None:
         """Stuck robots turn by deadlock_angle to turn_direction; never into a wall.
 
         Walls only are checked (the jam itself is what the break must get out of): the break's

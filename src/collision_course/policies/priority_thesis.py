@@ -32,11 +32,14 @@ robot's own heading).
 """
 from __future__ import annotations
 
-from typing import Literal
+from collections.abc import Sequence
+from typing import Literal, Protocol
 
 import numpy as np
 
-from ..sim.types import SLOW, TURN, Command
+from ..scenario.schema import Scenario
+from ..sim.state import BodyTable, Observation
+from ..sim.types import SLOW, TURN, Command, Context, Forecast
 
 MATLAB_TURN = 30.0      # Top.M: new_theta1 = new_theta1 - 30;  (radians)
 MATLAB_FACTOR = 0.5     # Top.M: new_v2 = new_v2/2;
@@ -45,8 +48,15 @@ ROBOT_5, ROBOT_1 = 4, 0  # Top.M: new_theta5 = theta1;  (list positions)
 Fix = Literal["degrees", "robot5"]
 
 
+class ThesisOptions(Protocol):
+    """What the thesis rules read of their policy's options (priority's `fix`)."""
+
+    @property
+    def fix(self) -> Sequence[Fix]: ...
+
+
 class ThesisPriority:
-    def __init__(self, options, table, scenario):
+    def __init__(self, options: ThesisOptions, table: BodyTable, scenario: Scenario) -> None:
         self.table = table
         fix = frozenset(options.fix)
         self.turn = np.radians(MATLAB_TURN) if "degrees" in fix else MATLAB_TURN
@@ -55,7 +65,8 @@ class ThesisPriority:
         self.turned = np.zeros(nr, bool)          # theta_k_changed
         self.heading_from = np.arange(nr)         # whose "theta" a robot's heading is restored to
 
-    def adjust(self, obs, preferred: Command, forecast, ctx):
+    def adjust(self, obs: Observation, preferred: Command, forecast: Forecast,
+               ctx: Context) -> tuple[Command, np.ndarray]:
         t, nr = self.table, self.table.n_robots
         # 1-2: restore what the previous iteration changed (robot 5 from robot 1's theta)
         if self.robot5_bug and nr > ROBOT_5 and self.turned[ROBOT_5]:
