@@ -174,3 +174,23 @@ def test_an_obstacle_faster_than_every_robot_is_named_as_infeasible():
     assert m["infeasible_obstacles"] == ["cart"]
     # the cart meets the passive robot head-on at t = 3 s: that contact is the infeasible kind
     assert m["infeasible_contacts"] == m["robot_contacts"] >= 1
+
+
+def test_stuck_detector_judges_positions_and_distances_each_by_its_own_method():
+    import pytest
+
+    from collision_course.policies.deadlock import StuckDetector
+    dt, n = 0.1, 2
+    by_pos, by_dist = StuckDetector(n, dt, np.ones(n)), StuckDetector(n, dt, np.ones(n))
+    goal = np.array([[20.0, 0.0], [20.0, 0.0]])
+    wants, done = np.ones(n), np.zeros(n, bool)
+    for k in range(int(DEADLOCK_WINDOW / dt) + 2):
+        # robot 0 drives to its goal at nominal speed, robot 1 stands
+        pos = np.array([[k * dt, 0.0], [0.0, 0.0]])
+        a = by_pos.update_positions(pos, wants, done)
+        b = by_dist.update_distances(np.hypot(*(goal - pos).T), wants, done)
+    assert a.tolist() == b.tolist() == [False, True]
+    with pytest.raises(ValueError, match=r"\(N, 2\)"):
+        by_pos.update_positions(np.zeros(n), wants, done)
+    with pytest.raises(ValueError, match=r"\(N,\)"):
+        by_dist.update_distances(np.zeros((n, 2)), wants, done)
