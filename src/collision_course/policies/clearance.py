@@ -14,24 +14,27 @@ import numpy as np
 
 from ..sim.geometry import pair_difference
 from ..sim.walls import Walls
+from .tolerances import DIV_GUARD
 
-EPS = 1e-9
+# m: a robot already nearer than its clearance accepts a velocity that keeps the gap it has
+# now less this, so that holding the gap exactly (up to rounding) counts as keeping it
+GAP_TOL = 1e-9
 PAIRS_COMPILED_FROM = 64    # pairs from which pair_closest_gap runs compiled (numba loaded)
 
 
 def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     ab = b - a
-    L2 = np.maximum((ab * ab).sum(axis=-1), 1e-300)
+    L2 = np.maximum((ab * ab).sum(axis=-1), DIV_GUARD)
     s = np.clip(((p - a) * ab).sum(axis=-1) / L2, 0.0, 1.0)
     d = p - (a + s[..., None] * ab)
     return np.hypot(d[..., 0], d[..., 1])
 
 
-def _cross(o, a, b):
+def _cross(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return (a[..., 0] - o[..., 0]) * (b[..., 1] - o[..., 1]) - (a[..., 1] - o[..., 1]) * (b[..., 0] - o[..., 0])
 
 
-def segment_distance(p, q, a, b) -> np.ndarray:
+def segment_distance(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Distance between segments pq and ab (broadcasting over leading axes)."""
     d = np.minimum(np.minimum(point_segment_distance(p, a, b), point_segment_distance(q, a, b)),
                    np.minimum(point_segment_distance(a, p, q), point_segment_distance(b, p, q)))
@@ -45,7 +48,7 @@ def closest_gap(dp: np.ndarray, dv: np.ndarray, R: np.ndarray, horizon: float) -
     """Smallest surface gap of constant-velocity pairs over [0, horizon]."""
     dpx, dpy, dvx, dvy = dp[..., 0], dp[..., 1], dv[..., 0], dv[..., 1]
     vv = dvx * dvx + dvy * dvy
-    t = np.clip(-(dpx * dvx + dpy * dvy) / np.maximum(vv, 1e-300), 0.0, horizon)
+    t = np.clip(-(dpx * dvx + dpy * dvy) / np.maximum(vv, DIV_GUARD), 0.0, horizon)
     return np.hypot(dpx + dvx * t, dpy + dvy * t) - R
 
 
@@ -74,8 +77,8 @@ def _reduce_rows(score: np.ndarray, rows: np.ndarray, value: np.ndarray) -> None
     score[rows[start]] = np.minimum(score[rows[start]], np.minimum.reduceat(value, start, axis=0))
 
 
-def body_margin(pos, vel, radius, me, rows, other, V, horizon: float, clearance: float,
-                m: int, static_horizon: float | None = None) -> np.ndarray:
+def body_margin(pos: np.ndarray, vel: np.ndarray, radius: np.ndarray, me: np.ndarray, rows: np.ndarray,
+                other: np.ndarray, V: np.ndarray, horizon: float, clearance: float, m: int, static_horizon: float | None = None) -> np.ndarray:
     """(m, C) margin of candidate velocities V (m, C, 2) of robots `me` (m,) against bodies.
 
     Each checked pair is (rows[k], other[k]): row into `me`, body index; `vel` holds the
@@ -91,10 +94,12 @@ def body_margin(pos, vel, radius, me, rows, other, V, horizon: float, clearance:
                               f(me, dtype=np.int64), f(rows, dtype=np.int64), f(other, dtype=np.int64),
                               f(V, dtype=float), float(horizon),
                               float(horizon if static_horizon is None else static_horizon),
-                              static_horizon is not None, float(clearance), EPS, score)
+                              static_horizon is not None, float(clearance), GAP_TOL, score)
 
 
-def first_clear_against(pos, vel, radius, me, adjacency, reach: float, V, horizon: float, clearance: float,
+def first_clear_against(pos: np.ndarray, vel: np.ndarray, radius: np.ndarray, me: np.ndarray,
+                        adjacency: tuple[np.ndarray, np.ndarray], reach: float, V: np.ndarray,
+                        horizon: float, clearance: float,
                         static_horizon: float, wall: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(pick, blocked) per robot of `me`: `first_clear` of min(body_margin, wall) over every
     body within `reach`, and whether even the pick does not clear, in one compiled pass.
@@ -115,10 +120,11 @@ def first_clear_against(pos, vel, radius, me, adjacency, reach: float, V, horizo
     return first_clear_kernel(f(pos[:, 0]), f(pos[:, 1]), f(vel[:, 0]), f(vel[:, 1]), f(radius, dtype=float),
                               f(me, dtype=np.int64), start, nbr, float(reach) * float(reach),
                               f(V, dtype=float), float(horizon), float(static_horizon), float(clearance),
-                              EPS, f(wall, dtype=float), pick, blocked)
+                              GAP_TOL, f(wall, dtype=float), pick, blocked)
 
 
-def wall_margin(walls: Walls, pos, radius, V, horizon: float, clearance: float) -> np.ndarray:
+def wall_margin(walls: Walls, pos: np.ndarray, radius: np.ndarray, V: np.ndarray, horizon: float,
+                clearance: float) -> np.ndarray:
     """(m, C) margin of candidate velocities V (m, C, 2) from robots at pos (m, 2) to the walls."""
     m, C = V.shape[:2]
     score = np.full((m, C), np.inf)
@@ -134,7 +140,7 @@ def wall_margin(walls: Walls, pos, radius, V, horizon: float, clearance: float) 
     R = (radius[rows] + walls.radius[seg])[:, None]
     now = (walls.closest(pos[rows], seg)[1] - radius[rows])[:, None]    # the gap to the capsule now
     gap = segment_distance(p, p + V[rows] * horizon, a, b) - R
-    _reduce_rows(score, rows, gap - np.minimum(clearance, now - EPS))
+    _reduce_rows(score, rows, gap - np.minimum(clearance, now - GAP_TOL))
     return score
 
 

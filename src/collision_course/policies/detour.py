@@ -18,12 +18,17 @@ from __future__ import annotations
 import numpy as np
 
 from ..sim.liveness import MOVING_SPEED
+from ..sim.walls import Walls
 
 MAX_CELLS = 200_000
+# cells round a robot searched for the free cell its path starts from (beyond its clearance):
+# a robot pressed against what blocks it stands on blocked cells
+START_CELLS = 3
 
 
 class DetourPlanner:
-    def __init__(self, bounds, walls, cell: float, margin: float, hold: float, dt: float):
+    def __init__(self, bounds: tuple[float, float, float, float], walls: Walls, cell: float, margin: float,
+                 hold: float, dt: float) -> None:
         xmin, ymin, xmax, ymax = bounds
         self.cell = max(cell, np.hypot(xmax - xmin, ymax - ymin) / np.sqrt(MAX_CELLS))
         self.nx = max(2, int(np.ceil((xmax - xmin) / self.cell)))
@@ -81,10 +86,11 @@ class DetourPlanner:
             return False
         # the free cell nearest the robot (its own may be blocked: it is pressed against what
         # blocks it); the nearest, not the cheapest, so the path never starts beyond a body
-        window = self._window(pos[k], 3 * self.cell + clearance)
+        start_reach = START_CELLS * self.cell + clearance
+        window = self._window(pos[k], start_reach)
         off = np.hypot(*(self.centres[window] - pos[k]).T)
-        near = window[off <= 3 * self.cell + clearance]
-        off = off[off <= 3 * self.cell + clearance]
+        near = window[off <= start_reach]
+        off = off[off <= start_reach]
         # Dijkstra from the goal, stopped once every free cell the robot may start from is settled
         dist, pred = grid_dijkstra(free, self.nx, self.ny, float(self.cell), g, near[free[near]])
         reached = np.isfinite(dist[near])
@@ -107,7 +113,7 @@ class DetourPlanner:
         self.until[k] = self.step + max(self.hold_steps, int(len(path) * 2))
         return True
 
-    def _window(self, p, r: float) -> np.ndarray:
+    def _window(self, p: np.ndarray, r: float) -> np.ndarray:
         """Indices (ascending) of the cells in the square of half-side r (plus a cell) round p:
         a superset of the cells whose centre is within r of p."""
         x0, y0 = self.centres[0] - self.cell / 2
@@ -125,7 +131,7 @@ class DetourPlanner:
         dx, dy = abs(a % self.nx - b % self.nx), abs(a // self.nx - b // self.nx)
         return (max(dx, dy) + (np.sqrt(2) - 1) * min(dx, dy)) * self.cell
 
-    def _cell_of(self, p) -> int:
+    def _cell_of(self, p: np.ndarray) -> int:
         xmin, ymin = self.centres[0] - self.cell / 2
         ix = int(np.clip((p[0] - xmin) // self.cell, 0, self.nx - 1))
         iy = int(np.clip((p[1] - ymin) // self.cell, 0, self.ny - 1))

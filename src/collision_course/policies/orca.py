@@ -19,10 +19,15 @@ import numpy as np
 import pyrvo
 from pydantic import Field
 
-from ..sim.types import Command
+from ..scenario.schema import Scenario
+from ..sim.state import BodyTable, Observation
+from ..sim.types import Command, Context, Forecast
 from ..sim.walls import counterclockwise
 from .base import Options, Policy, warn_if_driven
 from .flags import deviation_flags
+from .tolerances import DIV_GUARD
+
+MIN_AGENT_SPEED = 1e-6    # m/s: the speed cap given to an RVO2 agent whose body cannot move
 
 
 class ORCAOptions(Options):
@@ -35,7 +40,7 @@ class ORCAOptions(Options):
                            "RVO2's own remedy against deadlocks of perfect symmetry (its Blocks example)")
 
 
-def wall_polygons(scenario) -> list[np.ndarray]:
+def wall_polygons(scenario: Scenario) -> list[np.ndarray]:
     """RVO2 obstacle outlines for the scenario's walls."""
     out = []
     for w in scenario.walls:
@@ -46,7 +51,7 @@ def wall_polygons(scenario) -> list[np.ndarray]:
                 out.append(pts)
                 continue
             d = pts[1] - pts[0]
-            d = d / max(float(np.hypot(*d)), 1e-300) * h
+            d = d / max(float(np.hypot(*d)), DIV_GUARD) * h
             nrm = np.array([-d[1], d[0]])
             pts = np.array([pts[0] - d - nrm, pts[1] + d - nrm, pts[1] + d + nrm, pts[0] - d + nrm])
             out.append(counterclockwise(pts))
@@ -61,7 +66,7 @@ def _grow(poly: np.ndarray, h: float) -> np.ndarray:
         return poly
     e_in = poly - np.roll(poly, 1, axis=0)
     e_out = np.roll(poly, -1, axis=0) - poly
-    def out_normal(e):
+    def out_normal(e: np.ndarray) -> np.ndarray:
         e = e / np.hypot(e[:, 0], e[:, 1])[:, None]
         return np.column_stack((e[:, 1], -e[:, 0]))
     n1, n2 = out_normal(e_in), out_normal(e_out)
@@ -74,7 +79,7 @@ def _grow(poly: np.ndarray, h: float) -> np.ndarray:
 class ORCAPolicy(Policy, name="orca"):
     Options = ORCAOptions
 
-    def __init__(self, options, table, scenario):
+    def __init__(self, options: ORCAOptions, table: BodyTable, scenario: Scenario) -> None:
         warn_if_driven("orca", scenario)
         self.options = options
         self.table = table
@@ -85,14 +90,15 @@ class ORCAPolicy(Policy, name="orca"):
         for k, body in enumerate(scenario.bodies()):
             a = self.sim.add_agent(list(body.position))
             self.sim.set_agent_radius(a, float(table.radius[k] + o.safety_margin / 2))
-            self.sim.set_agent_max_speed(a, float(max(speeds[k], 1e-6)))
+            self.sim.set_agent_max_speed(a, float(max(speeds[k], MIN_AGENT_SPEED)))
         for poly in wall_polygons(scenario):
             self.sim.add_obstacle([list(map(float, p)) for p in poly])
         self.sim.process_obstacles()
         self._flags = np.zeros(table.n_robots, np.int8)
         self.rng = np.random.default_rng(scenario.seed)
 
-    def adjust(self, obs, preferred, forecast, ctx):
+    def adjust(self, obs: Observation, preferred: Command, forecast: Forecast,
+               ctx: Context) -> tuple[Command, np.ndarray]:
         nr = self.table.n_robots
         pref = np.vstack([self._nudged(preferred.velocity), obs.vel[nr:]])
         # pyrvo has only per-agent calls: convert each array to lists once and bind the
