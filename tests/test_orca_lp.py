@@ -100,7 +100,7 @@ def test_memory_is_linear_in_constraints():
 
 def _warm_and_cold(vpref, vmax, N, B, mask, guesses):
     """nearest_one and nearest_one_warm of every program, the warm one per guess."""
-    from collision_course.policies._orca_lp import nearest_one, nearest_one_warm
+    from collision_course.policies._orca_lp_kernel import nearest_one, nearest_one_warm
 
     c0 = orca_core.clipped(vpref, vmax)
     M, K = B.shape

@@ -184,7 +184,7 @@ def _numpy_neighbours(idx, n, done):
 def test_symmetric_pairs_match_the_numpy_union(seed, nr, n_obst, k, done_share):
     """The compiled neighbour pairs of priority_orca: the tree's answer (n where no neighbour),
     the robot itself dropped, mirrored between active robots, repeats removed, sorted."""
-    from collision_course.policies._orca_waves import symmetric_pairs
+    from collision_course.policies._symmetric_pairs_kernel import symmetric_pairs
     rng = np.random.default_rng(seed)
     n = nr + n_obst
     idx = rng.integers(0, n + 1, (nr, k))                  # n: fewer than k within reach
@@ -206,7 +206,7 @@ def test_nearest_within_is_the_trees_answer_where_it_is_unambiguous(seed, n, k, 
     bodies at exactly equal distances and exactly at `reach`, clusters put some on one spot."""
     from scipy.spatial import cKDTree
 
-    from collision_course.policies._orca_waves import nearest_within
+    from collision_course.policies._nearest_kernel import nearest_within
     rng = np.random.default_rng(seed)
     if layout == "uniform":
         pos = rng.uniform(-20, 20, (n, 2))
@@ -226,7 +226,7 @@ def test_nearest_within_flags_a_tie_at_the_kth_distance():
     """The centre of a unit lattice: itself, then four bodies at distance 1; k = 3 keeps two of
     the four, which the tree chooses by its visiting order: the row is flagged, its corner
     rows (two at distance 1 for k = 3) are not."""
-    from collision_course.policies._orca_waves import nearest_within
+    from collision_course.policies._nearest_kernel import nearest_within
     pos = np.stack(np.meshgrid(np.arange(5.0), np.arange(5.0)), -1).reshape(-1, 2)
     centre, corner = 12, 0
     order = np.r_[centre, corner, np.delete(np.arange(25), [centre, corner])]

@@ -15,6 +15,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ..sim._sort_kernel import sort_by_key
 from ..sim.liveness import MOVING_SPEED  # a global: numba freezes it into the kernel
 
 
@@ -166,13 +167,7 @@ def first_clear_kernel(x, y, vx, vy, radius, me, start, nbr, reach2, V, horizon,
         # (smaller, or equal and later: ties go to the first, as argmax's)
         for c in range(C):
             order[c] = c
-        for a in range(1, C):                       # insertion sort, upper descending, stable
-            c = order[a]
-            b = a - 1
-            while b >= 0 and upper[order[b]] < upper[c]:
-                order[b + 1] = order[b]
-                b -= 1
-            order[b + 1] = c
+        sort_by_key(order, C, upper, True)          # upper descending, stable
         best, top = -1, -np.inf
         for a in range(C):
             c = order[a]

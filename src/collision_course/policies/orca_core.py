@@ -5,7 +5,7 @@ and every half-plane n . v >= b its neighbours impose. Instead of RVO2's increme
 per robot, all robots are solved at once: the optimum of that small quadratic program lies at
 one of a few candidates (the preferred velocity clipped to the disc; its projection onto each
 line; each line's crossings with the circle; each pairwise line intersection). A compiled
-kernel (_orca_lp.py) walks them per robot in a fixed order and keeps the nearest feasible
+kernel (_orca_lp_kernel.py) walks them per robot in a fixed order and keeps the nearest feasible
 one, checking feasibility only for candidates nearer than the best so far and skipping line
 pairs that cannot be nearer (a pair's crossing is no nearer than either line). `best` says where the
 half-planes leave no room; what to do then (a shorter horizon, then stopping) is the policy's
@@ -15,10 +15,10 @@ Half-planes are kept as (n, b) with |n| = 1. Padded (M, K) arrays carry K constr
 robot; `mask` marks the real ones.
 
 priority_orca does not go through these batched arrays any more: `solve_waves` makes its
-whole solve (waves, programs, retries) one compiled call (_orca_waves.py) that builds each
+whole solve (waves, programs, retries) one compiled call (_orca_waves_kernel.py) that builds each
 robot's program straight into scratch with pair_halfplanes' operations and solves it with
 the same walk as `best`. The batched functions stay the reference the kernels are tested
-against (tests/test_orca_waves.py, tests/test_orca_lp.py).
+against (tests/test_orca_waves_kernel.py, tests/test_orca_lp_kernel.py).
 """
 from __future__ import annotations
 
@@ -107,7 +107,7 @@ def best(vpref, vmax, N, B, mask):
     c0 = clipped(vpref, vmax)
     if B.shape[1] == 0:
         return c0, np.hypot(c0[:, 0], c0[:, 1]) <= vmax * (1 + 1e-9) + EPS
-    from ._orca_lp import nearest_feasible  # numba is imported (and compiled) on first use only
+    from ._orca_lp_kernel import nearest_feasible  # numba is imported (and compiled) on first use only
     return nearest_feasible(vpref, c0, vmax, np.ascontiguousarray(N, dtype=np.float64),
                             np.ascontiguousarray(B, dtype=np.float64),
                             np.ascontiguousarray(mask, dtype=np.bool_))
@@ -122,10 +122,10 @@ def solve_waves(i, j, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j, w
     every robot starts at horizon `tau`, halved down to `tau_min` (a number, or one per robot)
     before it stops. Returns
     (velocity, stopped, tau). `halt` (per robot, default zero) is the velocity a robot that
-    stops really has (a driven robot brakes within its limits); the rules are priority_orca._solve's; _orca_waves.py says why
+    stops really has (a driven robot brakes within its limits); the rules are priority_orca._solve's; _orca_waves_kernel.py says why
     the kernel returns what the per-wave numpy programs returned, bit for bit.
     """
-    from ._orca_waves import solve_waves as kernel  # numba is imported (and compiled) on first use only
+    from ._orca_waves_kernel import solve_waves as kernel  # numba is imported (and compiled) on first use only
 
     f8, b1, i8 = np.float64, np.bool_, np.int64
     vpref = np.ascontiguousarray(vpref, dtype=f8)

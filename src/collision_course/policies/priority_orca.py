@@ -467,7 +467,8 @@ class PriorityORCA(Policy, name="priority_orca"):
         k = min(o.max_neighbors + 1, self.table.n)
         if k < 2:
             return np.empty(0, np.int64), np.empty(0, np.int64)
-        from ._orca_waves import nearest_within, symmetric_pairs  # compiled: numba loads on first use
+        from ._nearest_kernel import nearest_within  # compiled: numba loads on first use
+        from ._symmetric_pairs_kernel import symmetric_pairs
         pos = np.ascontiguousarray(obs.pos, np.float64)
         if np.isfinite(pos).all():
             # the tree's answer without the tree; rows with a tie at the k-th distance, which
@@ -493,6 +494,6 @@ def _waves(i: np.ndarray, j: np.ndarray, edge: np.ndarray, n: int) -> np.ndarray
     """Wave of each robot: 0 without higher-priority neighbours (edges i <- j), else one more
     than the latest of theirs. Priorities are strict along edges, so there are no cycles.
     (The solver computes them inside its kernel; this is that same function, for callers.)"""
-    from ._orca_waves import _waves as kernel
+    from ._orca_waves_kernel import _waves as kernel
     return kernel(np.ascontiguousarray(i, np.int64), np.ascontiguousarray(j, np.int64),
                   np.ascontiguousarray(edge, np.bool_), int(n))[0]

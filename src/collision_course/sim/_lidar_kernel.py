@@ -20,6 +20,8 @@ import math
 import numpy as np
 from numba import njit
 
+from ._sort_kernel import group
+
 TWO_PI = 2.0 * math.pi
 NO_HIT = -1
 
@@ -108,19 +110,10 @@ def build_grid(x, y, cell):
     cell = max(cell, (x.max() - x0) / 2048.0, (y.max() - y0) / 2048.0)
     nx = int((x.max() - x0) / cell) + 1
     ny = int((y.max() - y0) / cell) + 1
-    count = np.zeros(nx * ny + 1, np.int64)
     cid = np.empty(n, np.int64)
     for k in range(n):
-        c = int((x[k] - x0) / cell) * ny + int((y[k] - y0) / cell)
-        cid[k] = c
-        count[c + 1] += 1
-    for c in range(nx * ny):
-        count[c + 1] += count[c]
-    fill = count[:-1].copy()
-    items = np.empty(n, np.int64)
-    for k in range(n):
-        items[fill[cid[k]]] = k
-        fill[cid[k]] += 1
+        cid[k] = int((x[k] - x0) / cell) * ny + int((y[k] - y0) / cell)
+    count, items = group(cid, nx * ny)
     return count, items, x0, y0, nx, ny, cell
 
 

@@ -15,6 +15,8 @@ import math
 import numpy as np
 from numba import njit
 
+from ._sort_kernel import group
+
 
 @njit(cache=True)
 def filter_pairs(x, y, i, j, r2):
@@ -70,28 +72,10 @@ def sorted_pairs(pairs, n_robots, n):
         if a < n_robots:
             lo[m], hi[m] = a, b
             m += 1
-    by_j = np.empty(m, np.int64)                 # indices into lo/hi, ordered by j
-    count = np.zeros(n + 1, np.int64)
-    for k in range(m):
-        count[hi[k] + 1] += 1
-    for b in range(n):
-        count[b + 1] += count[b]
-    for k in range(m):
-        by_j[count[hi[k]]] = k
-        count[hi[k]] += 1
-    count[:] = 0
-    for k in range(m):
-        count[lo[k] + 1] += 1
-    for a in range(n):
-        count[a + 1] += count[a]
-    i = np.empty(m, np.int64)
-    j = np.empty(m, np.int64)
-    for q in range(m):                           # stable: equal i keep their order by j
-        k = by_j[q]
-        at = count[lo[k]]
-        i[at], j[at] = lo[k], hi[k]
-        count[lo[k]] += 1
-    return i, j
+    by_j = group(hi[:m], n)[1]                   # indices into lo/hi, ordered by j
+    lo_j = lo[by_j]
+    by_i = group(lo_j, n)[1]                     # stable: equal i keep their order by j
+    return lo_j[by_i], hi[by_j][by_i]
 
 
 @njit(cache=True)

@@ -19,12 +19,8 @@ robot from zero velocities, as the numpy version did.
 Same formulas in the same order as orca_core.pair_halfplanes (no fastmath, no contraction:
 numba leaves IEEE operations as written), the constraints of each robot in the order the
 numpy version packed them (its pairs in input order, then its walls), and the same program
-(_orca_lp.nearest_one), so the velocities are identical to the last bit
+(_orca_lp_kernel.nearest_one), so the velocities are identical to the last bit
 (tests/test_orca_waves.py checks this against the numpy version on random inputs).
-
-Also here, for the same policy: its neighbour sets (`nearest_within`, the k nearest bodies
-without a KD-tree; `symmetric_pairs`, those pairs made symmetric), each one pass over all
-robots with O(k) scratch a robot.
 """
 from __future__ import annotations
 
@@ -33,23 +29,8 @@ import math
 import numpy as np
 from numba import njit
 
-from ._orca_lp import nearest_one_warm
-
-
-@njit(cache=True)
-def _group(owner, n):
-    """Stable counting sort of rows by owner: start (n + 1) and the rows in that order."""
-    start = np.zeros(n + 1, np.int64)
-    for q in range(len(owner)):
-        start[owner[q] + 1] += 1
-    for r in range(n):
-        start[r + 1] += start[r]
-    fill = start[:n].copy()
-    rows = np.empty(len(owner), np.int64)
-    for q in range(len(owner)):
-        rows[fill[owner[q]]] = q
-        fill[owner[q]] += 1
-    return start, rows
+from ..sim._sort_kernel import group
+from ._orca_lp_kernel import nearest_one_warm
 
 
 @njit(cache=True)
@@ -131,8 +112,8 @@ def solve_waves(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j,
     """
     nr = len(vmax)
     P = len(i)
-    pstart, prow = _group(i, nr)
-    wstart, wrow = _group(wo, nr)
+    pstart, prow = group(i, nr)
+    wstart, wrow = group(wo, nr)
     cap = 1
     for r in range(nr):
         c = pstart[r + 1] - pstart[r] + wstart[r + 1] - wstart[r]
@@ -185,7 +166,7 @@ def solve_waves(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j,
             for r in range(nr):
                 if not live[r]:
                     wave[r] = top + 1
-            wstart_, wrows = _group(wave, top + 2)
+            wstart_, wrows = group(wave, top + 2)
         if scratch:                           # the numpy version's pass, from zero velocities
             for r in range(nr):
                 velocity[r, 0], velocity[r, 1] = 0.0, 0.0
@@ -283,139 +264,3 @@ def solve_waves(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j,
                 elif not free[q] and not higher[q] and alpha0[q] > 0 and tau[b_] < tau[i[q]]:
                     dirty[i[q]] = True
     return velocity, stopped, tau
-
-
-@njit(cache=True)
-def symmetric_pairs(idx, n, done):
-    """priority_orca._neighbours' pairs from the tree's (robots, k) nearest indices (n where
-    none): each active robot's neighbours other than itself, plus the mirror of every pair of
-    two active robots, without repeats, sorted by (i, j), as numpy.unique of i * n + j was."""
-    nr, k = idx.shape
-    start = np.zeros(nr + 1, np.int64)
-    for a in range(nr):
-        if done[a]:
-            continue
-        for c in range(k):
-            j = idx[a, c]
-            if j >= n or j == a:
-                continue
-            start[a + 1] += 1
-            if j < nr and not done[j]:
-                start[j + 1] += 1
-    for a in range(nr):
-        start[a + 1] += start[a]
-    fill = start[:nr].copy()
-    buf = np.empty(start[nr], np.int64)
-    for a in range(nr):
-        if done[a]:
-            continue
-        for c in range(k):
-            j = idx[a, c]
-            if j >= n or j == a:
-                continue
-            buf[fill[a]] = j
-            fill[a] += 1
-            if j < nr and not done[j]:
-                buf[fill[j]] = a
-                fill[j] += 1
-    out_i = np.empty(start[nr], np.int64)
-    out_j = np.empty(start[nr], np.int64)
-    m = 0
-    for a in range(nr):
-        lo, hi = start[a], start[a + 1]
-        for u in range(lo + 1, hi):          # insertion sort: a row is about 2k long
-            v = buf[u]
-            w = u
-            while w > lo and buf[w - 1] > v:
-                buf[w] = buf[w - 1]
-                w -= 1
-            buf[w] = v
-        for u in range(lo, hi):
-            if u == lo or buf[u] != buf[u - 1]:
-                out_i[m] = a
-                out_j[m] = buf[u]
-                m += 1
-    return out_i[:m].copy(), out_j[:m].copy()
-
-
-@njit(cache=True)
-def nearest_within(pos, nr, k, reach):
-    """What cKDTree(pos).query(pos[:nr], k, distance_upper_bound=reach) answers, as a set per
-    row: the k nearest bodies (the robot itself among them) with squared distance below
-    reach^2, the index len(pos) filling the rest. The tree breaks a tie at the k-th distance
-    by the order it happens to visit the points, so rows with such a tie are flagged for the
-    caller to ask the tree itself; every other row's set is fixed by the distances alone.
-
-    A uniform grid of about one body a cell, searched ring by ring until the ring is
-    farther than the (k+1)-th nearest found (or than reach): O(k) work a robot, no tree."""
-    n = len(pos)
-    idx = np.full((nr, k), n, np.int64)
-    tie = np.zeros(nr, np.bool_)
-    if nr == 0 or n == 0:
-        return idx, tie
-    xmin, ymin, xmax, ymax = pos[0, 0], pos[0, 1], pos[0, 0], pos[0, 1]
-    for b in range(n):
-        xmin, xmax = min(xmin, pos[b, 0]), max(xmax, pos[b, 0])
-        ymin, ymax = min(ymin, pos[b, 1]), max(ymax, pos[b, 1])
-    w, hgt = xmax - xmin, ymax - ymin
-    h = max(math.sqrt(w * hgt / n), max(w, hgt) / n, 1e-6)
-    gx, gy = int(w / h) + 1, int(hgt / h) + 1
-    while gx * gy > 4 * n + 16:
-        h *= 2.0
-        gx, gy = int(w / h) + 1, int(hgt / h) + 1
-    cell = np.empty(n, np.int64)
-    for b in range(n):
-        cx = min(int((pos[b, 0] - xmin) / h), gx - 1)
-        cy = min(int((pos[b, 1] - ymin) / h), gy - 1)
-        cell[b] = cy * gx + cx
-    start, items = _group(cell, gx * gy)
-    r2 = reach * reach
-    bd = np.empty(k + 1)
-    bi = np.empty(k + 1, np.int64)
-    for a in range(nr):
-        ax, ay = pos[a, 0], pos[a, 1]
-        cx, cy = cell[a] % gx, cell[a] // gx
-        fx, fy = ax - xmin - cx * h, ay - ymin - cy * h      # where in its cell (~0..h)
-        m = 0
-        rho = 0
-        while True:
-            for yy in range(cy - rho, cy + rho + 1):
-                if yy < 0 or yy >= gy:
-                    continue
-                edge_row = yy == cy - rho or yy == cy + rho
-                step = 1 if edge_row else 2 * rho
-                xx = cx - rho
-                while xx <= cx + rho:
-                    if 0 <= xx < gx:
-                        c = yy * gx + xx
-                        for t in range(start[c], start[c + 1]):
-                            b = items[t]
-                            dx = ax - pos[b, 0]
-                            dy = ay - pos[b, 1]
-                            d2 = dx * dx + dy * dy
-                            if not d2 < r2:
-                                continue
-                            if m == k + 1 and not d2 < bd[k]:
-                                continue
-                            u = m if m < k + 1 else k        # insertion into the k+1 nearest
-                            while u > 0 and bd[u - 1] > d2:
-                                if u < k + 1:
-                                    bd[u], bi[u] = bd[u - 1], bi[u - 1]
-                                u -= 1
-                            bd[u], bi[u] = d2, b
-                            if m < k + 1:
-                                m += 1
-                    xx += step
-            # nothing unvisited is nearer than the edge of the (2 rho + 1)^2 block of cells
-            reach_out = rho * h + min(fx, h - fx, fy, h - fy)
-            if m == k + 1 and reach_out > math.sqrt(bd[k]) * (1 + 1e-9) + 1e-9:
-                break
-            if reach_out > reach * (1 + 1e-9) + 1e-9:
-                break
-            if cx - rho <= 0 and cy - rho <= 0 and cx + rho >= gx - 1 and cy + rho >= gy - 1:
-                break
-            rho += 1
-        for u in range(min(m, k)):
-            idx[a, u] = bi[u]
-        tie[a] = m == k + 1 and bd[k - 1] == bd[k]
-    return idx, tie

@@ -27,6 +27,8 @@ import math
 import numpy as np
 from numba import njit
 
+from ..sim._sort_kernel import sort_by_key
+
 EPS = 1e-7
 _NO_INDEX = 1 << 62      # larger than any candidate's index: "none within the bound yet"
 
@@ -124,12 +126,9 @@ def _walk(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist, bound, h):
             if cost == 0.0 and idx == 0:       # nothing is nearer, and ties go to index 0
                 return bx, by, True
     # line pairs, nearest lines first; a crossing is no nearer than its farther line
-    for q in range(count):                 # insertion sort: K is small, and numba's
-        order[q] = lines[q]                # argsort would triple the first compile
-        u = q
-        while u > 0 and dist[order[u - 1]] > dist[order[u]]:
-            order[u - 1], order[u] = order[u], order[u - 1]
-            u -= 1
+    for q in range(count):
+        order[q] = lines[q]
+    sort_by_key(order, count, dist, False)     # stable; K is small
     for u in range(1, count):
         far = order[u]
         if dist[far] > best_cost * (1 + 1e-9) + 1e-300:
