@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from collision_course.sim._sort_kernel import group, sort_by_key, sort_values
+from collision_course.sim._sort_kernel import group, insert_sorted, sort_by_key, sort_values
 
 
 @pytest.mark.parametrize("seed", range(5))
@@ -39,3 +39,17 @@ def test_sort_by_key_is_stable(seed, descending):
     want[:count] = order[:count][np.argsort(sign * key[order[:count]], kind="stable")]
     sort_by_key(order, count, key, descending)
     assert np.array_equal(order, want)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_insert_sorted_keeps_the_nearest_in_arrival_order(seed):
+    rng = np.random.default_rng(seed)
+    keys = rng.integers(0, 6, 40).astype(np.float64)
+    cap = 7
+    key, item, m = np.empty(cap), np.empty(cap, np.int64), 0
+    for i, k in enumerate(keys):
+        if m == cap and not k < key[cap - 1]:
+            continue
+        m = insert_sorted(key, item, m, k, i)
+    want = np.argsort(keys, kind="stable")[:cap]
+    assert m == cap and np.array_equal(item, want) and np.array_equal(key, keys[want])

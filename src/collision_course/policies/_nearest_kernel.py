@@ -10,7 +10,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..sim._sort_kernel import group
+from ..sim._sort_kernel import group, insert_sorted
 
 
 @njit(cache=True)
@@ -72,14 +72,7 @@ def nearest_within(pos, nr, k, reach):
                                 continue
                             if m == k + 1 and not d2 < bd[k]:
                                 continue
-                            u = m if m < k + 1 else k        # insertion into the k+1 nearest
-                            while u > 0 and bd[u - 1] > d2:
-                                if u < k + 1:
-                                    bd[u], bi[u] = bd[u - 1], bi[u - 1]
-                                u -= 1
-                            bd[u], bi[u] = d2, b
-                            if m < k + 1:
-                                m += 1
+                            m = insert_sorted(bd, bi, m, d2, b)   # into the k+1 nearest
                     xx += step
             # nothing unvisited is nearer than the edge of the (2 rho + 1)^2 block of cells
             reach_out = rho * h + min(fx, h - fx, fy, h - fy)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..sim._sort_kernel import sort_values
+from ..sim._sort_kernel import group, sort_values
 
 
 @njit(cache=True)
@@ -18,7 +18,9 @@ def symmetric_pairs(idx, n, done):
     none): each active robot's neighbours other than itself, plus the mirror of every pair of
     two active robots, without repeats, sorted by (i, j), as numpy.unique of i * n + j was."""
     nr, k = idx.shape
-    start = np.zeros(nr + 1, np.int64)
+    owner = np.empty(2 * nr * k, np.int64)      # each pair and its mirror, in visiting order
+    other = np.empty(2 * nr * k, np.int64)
+    e = 0
     for a in range(nr):
         if done[a]:
             continue
@@ -26,25 +28,13 @@ def symmetric_pairs(idx, n, done):
             j = idx[a, c]
             if j >= n or j == a:
                 continue
-            start[a + 1] += 1
+            owner[e], other[e] = a, j
+            e += 1
             if j < nr and not done[j]:
-                start[j + 1] += 1
-    for a in range(nr):
-        start[a + 1] += start[a]
-    fill = start[:nr].copy()
-    buf = np.empty(start[nr], np.int64)
-    for a in range(nr):
-        if done[a]:
-            continue
-        for c in range(k):
-            j = idx[a, c]
-            if j >= n or j == a:
-                continue
-            buf[fill[a]] = j
-            fill[a] += 1
-            if j < nr and not done[j]:
-                buf[fill[j]] = a
-                fill[j] += 1
+                owner[e], other[e] = j, a
+                e += 1
+    start, rows = group(owner[:e], nr)
+    buf = other[:e][rows]
     out_i = np.empty(start[nr], np.int64)
     out_j = np.empty(start[nr], np.int64)
     m = 0

@@ -39,23 +39,17 @@ def filter_pairs(x, y, i, j, r2):
 def adjacency(pairs, n_robots, n):
     """The pair rows (a, b) that involve a robot, both directions, as CSR: the neighbours of
     body k are nbr[start[k]:start[k + 1]] (in the rows' order)."""
-    count = np.zeros(n + 1, np.int64)
+    owner = np.empty(2 * len(pairs), np.int64)      # both directions of a row, in row order
+    other = np.empty(2 * len(pairs), np.int64)
+    e = 0
     for k in range(len(pairs)):
         a, b = pairs[k, 0], pairs[k, 1]
         if min(a, b) < n_robots:
-            count[a + 1] += 1
-            count[b + 1] += 1
-    start = np.cumsum(count)
-    fill = start[:-1].copy()
-    nbr = np.empty(start[-1], np.int64)
-    for k in range(len(pairs)):
-        a, b = pairs[k, 0], pairs[k, 1]
-        if min(a, b) < n_robots:
-            nbr[fill[a]] = b
-            fill[a] += 1
-            nbr[fill[b]] = a
-            fill[b] += 1
-    return start, nbr
+            owner[e], other[e] = a, b
+            owner[e + 1], other[e + 1] = b, a
+            e += 2
+    start, rows = group(owner[:e], n)
+    return start, other[:e][rows]
 
 
 @njit(cache=True)

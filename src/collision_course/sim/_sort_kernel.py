@@ -1,6 +1,7 @@
 """Compiled sorting helpers shared by the numba kernels of sim/ and policies/ (below both, so
-either may call them): a stable counting sort into CSR groups, and insertion sorts for the
-short rows the kernels order (a robot's constraints or neighbours: a few dozen at most).
+either may call them): a stable counting sort into CSR groups, and insertion sorts (and the
+bounded insertion of a k-nearest list) for the short rows the kernels order (a robot's
+constraints or neighbours: a few dozen at most).
 
 Why not numpy.argsort inside the kernels: numba's argsort is not stable for every kind and
 would triple the first compile; these loops are linear (grouping) or quadratic in a row that
@@ -60,3 +61,18 @@ def sort_by_key(order, count, key, descending):
                 order[w + 1] = order[w]
                 w -= 1
         order[w + 1] = c
+
+
+@njit(cache=True)
+def insert_sorted(key, item, m, k, i):
+    """Insert (k, i) into the m ascending pairs key[:m], item[:m] (insertion sort's step), the
+    largest falling off once all len(key) places are taken; equal keys keep arrival order.
+    Returns the new m. The caller skips a k no smaller than a full list's last key."""
+    cap = len(key)
+    u = m if m < cap else cap - 1
+    while u > 0 and key[u - 1] > k:
+        if u < cap:
+            key[u], item[u] = key[u - 1], item[u - 1]
+        u -= 1
+    key[u], item[u] = k, i
+    return m + 1 if m < cap else m
