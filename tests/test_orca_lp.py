@@ -1,7 +1,7 @@
-"""The compiled ORCA program (orca_core.best) against the exhaustive enumeration it replaced.
+"""The compiled ORCA program (_orca_lp_kernel) against the exhaustive enumeration it replaced.
 
-The enumeration below is the former numpy implementation, kept here as the oracle: every
-candidate optimum of every robot built as arrays (M*K^3 memory), the nearest feasible one
+The enumeration (tests/reference/orca.py: enumerate_best) is the former numpy implementation,
+kept as the oracle: every candidate optimum of every robot built as arrays (M*K^3 memory), the nearest feasible one
 kept. The kernel must pick the very same candidate, bit for bit, and the same flag.
 """
 from __future__ import annotations
@@ -11,42 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from collision_course.policies import orca_core
-
-EPS = orca_core.EPS
-
-
-def _det(a, b):
-    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-
-
-def enumerate_best(vpref, vmax, N, B, mask):
-    M, K = B.shape
-    speed = np.hypot(vpref[:, 0], vpref[:, 1])
-    c0 = vpref * np.minimum(1.0, vmax / np.maximum(speed, 1e-300))[:, None]
-    proj = vpref[:, None, :] + (B - (N * vpref[:, None, :]).sum(-1))[..., None] * N
-    foot = B[..., None] * N
-    half = np.sqrt(np.maximum(vmax[:, None] ** 2 - B * B, 0.0))
-    tangent = np.stack((-N[..., 1], N[..., 0]), axis=-1)
-    ok_circle = mask & (np.abs(B) <= vmax[:, None])
-    a, c = np.triu_indices(K, 1)
-    nk, nl, bk, bl = N[:, a], N[:, c], B[:, a], B[:, c]
-    det = _det(nk, nl)
-    good = np.abs(det) > 1e-9
-    sdet = np.where(good, det, 1.0)
-    cross = np.stack(((bk * nl[..., 1] - bl * nk[..., 1]) / sdet,
-                      (nk[..., 0] * bl - nl[..., 0] * bk) / sdet), -1)
-    cands = np.concatenate((c0[:, None], proj, foot + half[..., None] * tangent,
-                            foot - half[..., None] * tangent, cross), axis=1)
-    valid = np.concatenate((np.ones((M, 1), bool), mask, ok_circle, ok_circle,
-                            mask[:, a] & mask[:, c] & good), axis=1)
-    reach = np.einsum("mck,mjk->mcj", cands, N)       # n . v, no BLAS: plain products and sums
-    worst = (np.where(mask, B, -np.inf)[:, None, :] - reach).max(-1)
-    ok = valid & (worst <= EPS)
-    ok &= np.hypot(cands[..., 0], cands[..., 1]) <= vmax[:, None] * (1 + 1e-9) + EPS
-    cost = np.where(ok, ((cands - vpref[:, None, :]) ** 2).sum(-1), np.inf)
-    pick = np.argmin(cost, axis=1)
-    rows = np.arange(M)
-    return cands[rows, pick], ok[rows, pick]
+from reference.orca import best, enumerate_best
 
 
 def _random_programs(seed, M, K, feasible_share):
@@ -67,7 +32,7 @@ def _random_programs(seed, M, K, feasible_share):
 @given(seed=st.integers(0, 2**31), K=st.integers(1, 12), share=st.floats(0, 1))
 def test_kernel_picks_the_enumerations_candidate(seed, K, share):
     vpref, vmax, N, B, mask = _random_programs(seed, 50, K, share)
-    got, ok = orca_core.best(vpref, vmax, N, B, mask)
+    got, ok = best(vpref, vmax, N, B, mask)
     want, want_ok = enumerate_best(vpref, vmax, N, B, mask)
     assert np.array_equal(ok, want_ok)
     assert np.array_equal(got, want)
@@ -82,7 +47,7 @@ def test_degenerate_programs_match():
     mask = np.array([[1, 1, 1, 1], [1, 1, 1, 0], [1, 0, 0, 0], [0, 0, 0, 0], [1, 1, 1, 1]], bool)
     vpref = np.array([[0.0, 0.0], [0.2, 0.0], [1.0, 1.0], [3.0, 0.0], [0.3, 0.3]])
     vmax = np.ones(5)
-    got, ok = orca_core.best(vpref, vmax, N, B, mask)
+    got, ok = best(vpref, vmax, N, B, mask)
     want, want_ok = enumerate_best(vpref, vmax, N, B, mask)
     assert np.array_equal(ok, want_ok) and np.array_equal(got, want)
     assert not ok[1] and not ok[2] and ok[3]       # 0.2 <= vx <= -0.1; |v| >= 2; no constraints
@@ -91,7 +56,7 @@ def test_degenerate_programs_match():
 def test_memory_is_linear_in_constraints():
     """max_neighbors 64 (plus walls) for 2,000 robots: the former enumeration needed ~60 GB."""
     vpref, vmax, N, B, mask = _random_programs(3, 2000, 70, 0.5)
-    got, ok = orca_core.best(vpref, vmax, N, B, mask)
+    got, ok = best(vpref, vmax, N, B, mask)
     assert got.shape == (2000, 2) and ok.dtype == bool
     sub = slice(0, 20)
     want, want_ok = enumerate_best(vpref[sub], vmax[sub], N[sub], B[sub], mask[sub])

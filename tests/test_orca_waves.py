@@ -1,6 +1,6 @@
 """priority_orca's compiled solver (orca_core.solve_waves) against the numpy loop it replaced.
 
-The oracle below is the former body of PriorityORCA._solve and _program: wave by wave, every
+The oracle (tests/reference/orca.py: solve) is the former body of PriorityORCA._solve and _program: wave by wave, every
 wave's half-planes built and packed as arrays, the batched program solved, and every retry
 pass (halved horizons, stopped robots) made again from scratch. The kernel must give the
 same velocities, stopped set and horizons, bit for bit (signed zeros included).
@@ -13,67 +13,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from collision_course.policies import orca_core
-from collision_course.policies.priority_orca import _waves, responsibility
-
-
-def _numpy_waves(i, j, edge, n):
-    wave = np.zeros(n, np.int64)
-    src, dst = j[edge], i[edge]
-    for _ in range(n):
-        new = wave.copy()
-        np.maximum.at(new, dst, wave[src] + 1)
-        if np.array_equal(new, wave):
-            break
-        wave = new
-    return wave
-
-
-def _program(rows, nr, k_max, i, alpha, rel_pos, rel_vel, R, v_self, tau, walls, vpref, vmax, dt):
-    solve_me = np.zeros(nr, bool)
-    solve_me[rows] = True
-    keep = (alpha > 0) & solve_me[i]
-    n, b = orca_core.pair_halfplanes(rel_pos[keep], rel_vel[keep], R[keep], v_self[keep],
-                                     alpha[keep], tau[keep], dt)
-    wo, wn, wb = walls
-    wk = solve_me[wo]
-    owner = np.concatenate((i[keep], wo[wk]))
-    order = np.argsort(owner, kind="stable")
-    slot = np.full(nr, -1)
-    slot[rows] = np.arange(len(rows))
-    N, B, _, mask = orca_core.pack(slot[owner[order]], np.concatenate((n, wn[wk]))[order],
-                                   np.concatenate((b, wb[wk]))[order], np.ones(len(owner)),
-                                   len(rows), k_max)
-    return orca_core.best(vpref[rows], vmax[rows], N, B, mask)
-
-
-def numpy_solve(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j, walls, vpref, vmax, done,
-                tau0, tau_min, dt):
-    nr = len(vmax)
-    tau = np.full(nr, tau0)
-    stopped = np.zeros(nr, bool)
-    while True:
-        velocity = np.zeros((nr, 2))
-        halted = robot_j & stopped[jr]
-        live = ~done & ~stopped
-        wave = _numpy_waves(i, jr, higher & ~halted & live[i], nr)
-        pair_tau = np.where(robot_j & ~free & ~halted & ~higher, np.minimum(tau[i], tau[jr]), tau[i])
-        bad = []
-        for w in range(int(wave[live].max()) + 1 if live.any() else 0):
-            rows = np.flatnonzero(live & (wave == w))
-            known = halted | higher
-            v_other = np.where(halted[:, None], 0.0, np.where(higher[:, None], velocity[jr], vel_j))
-            alpha = np.where(known, 1.0, alpha0)
-            v, ok = _program(rows, nr, 10, i, alpha, rel_pos, vel_i - v_other, R, vel_i, pair_tau, walls,
-                             vpref, vmax, dt)
-            velocity[rows] = np.where(ok[:, None], v, 0.0)
-            bad.append(rows[~ok])
-        bad = np.concatenate(bad) if bad else np.empty(0, np.int64)
-        if not len(bad):
-            break
-        shrink = tau[bad] > tau_min * (1 + 1e-9)
-        tau[bad[shrink]] = np.maximum(tau[bad[shrink]] / 2, tau_min)
-        stopped[bad[~shrink]] = True
-    return velocity, stopped, tau
+from collision_course.policies._orca_waves_kernel import _waves as waves_kernel
+from collision_course.policies.priority_orca import responsibility
+from reference.orca import solve as numpy_solve
+from reference.orca import waves as numpy_waves
 
 
 def crowd(seed, nr, n_obst, side, levels, done_share, walls, any_higher=False):
@@ -156,15 +99,19 @@ def test_crowded_programs_exercise_the_retries(side):
     assert hit.all()
 
 
+def _waves(i, j, edge, n):
+    return waves_kernel(i.astype(np.int64), j.astype(np.int64), edge.astype(np.bool_), int(n))[0]
+
+
 def test_waves_match_the_numpy_sweeps():
     rng = np.random.default_rng(4)
     for _ in range(20):
         n = int(rng.integers(1, 30))
         i, j = rng.integers(0, n, (2, 60))
         edge = (rng.uniform(size=60) < 0.3) & (i < j)      # acyclic: i < j
-        assert np.array_equal(_waves(i, j, edge, n), _numpy_waves(i, j, edge, n))
+        assert np.array_equal(_waves(i, j, edge, n), numpy_waves(i, j, edge, n))
         edge = rng.uniform(size=60) < 0.3                  # may cycle: stops after n sweeps
-        assert np.array_equal(_waves(i, j, edge, n), _numpy_waves(i, j, edge, n))
+        assert np.array_equal(_waves(i, j, edge, n), numpy_waves(i, j, edge, n))
 
 
 def _numpy_neighbours(idx, n, done):

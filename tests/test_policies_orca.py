@@ -8,9 +8,9 @@ import pyrvo
 import pytest
 
 from collision_course import Simulation
-from collision_course.policies import orca_core
 from collision_course.policies.orca import wall_polygons
 from conftest import make, scenario_dict
+from reference import orca as reference
 
 
 def swap(n=4, radius=3.0, kind="orca", **options):
@@ -60,8 +60,8 @@ def test_our_halfplanes_are_rvo2s():
         sim.do_step()
         direction, point = (np.array(x) for x in sim.get_agent_orca_line(0, 0))
         n_ref = np.array([-direction[1], direction[0]])
-        n, b = orca_core.pair_halfplanes((p[1] - p[0])[None], (v[0] - v[1])[None], np.array([r.sum()]),
-                                         v[0][None], np.array([0.5]), tau, dt)
+        n, b = reference.pair_halfplanes((p[1] - p[0])[None], (v[0] - v[1])[None], np.array([r.sum()]),
+                                           v[0][None], np.array([0.5]), tau, dt)
         assert n[0] == pytest.approx(n_ref, abs=1e-4)
         assert b[0] == pytest.approx(float(n_ref @ point), abs=1e-4)
 
@@ -75,7 +75,7 @@ def test_batched_program_is_optimal_against_a_grid():
     B = (N * target[:, None]).sum(-1) - rng.uniform(0, 0.3, (M, K))     # feasible by construction
     mask = rng.uniform(size=(M, K)) < 0.8
     vpref = rng.uniform(-2, 2, (M, 2))
-    velocity, ok = orca_core.best(vpref, np.ones(M), N, B, mask)
+    velocity, ok = reference.best(vpref, np.ones(M), N, B, mask)
     assert ok.all()
     g = np.linspace(-1, 1, 161)
     grid = np.array(np.meshgrid(g, g)).reshape(2, -1).T

@@ -142,7 +142,10 @@ def test_distinct_priorities_are_solved_highest_first_without_contact():
 
 
 def test_waves_follow_the_priority_chain():
-    from collision_course.policies.priority_orca import _waves
+    from collision_course.policies._orca_waves_kernel import _waves as kernel
+
+    def _waves(i, j, edge, n):
+        return kernel(i, j, edge, n)[0]
     # edges i <- j (j has higher priority): 0 -> 1 -> 2, 3 -> 2, 4 alone
     i = np.array([1, 2, 2])
     j = np.array([0, 1, 3])

@@ -1,4 +1,4 @@
-"""Compiled kernel of orca_core.best: per robot, the nearest feasible ORCA candidate.
+"""Compiled kernel of the batched ORCA program: per robot, the nearest feasible ORCA candidate.
 
 Why a kernel: enumerating every candidate of every robot as arrays needs M*K^2 candidates
 checked against K constraints each (M*K^3 memory: 8 GB at max_neighbors 64). Here each robot
@@ -19,6 +19,8 @@ in any order, since the answer is the minimum of (cost, index) over the feasible
 Candidate order (as before): 0 the clipped preferred velocity; 1+k the projection onto line
 k; 1+K+k and 1+2K+k the two crossings of line k with the speed circle; 1+3K+p the crossing
 of lines a < c, p their index in numpy.triu_indices(K, 1).
+
+reference: tests/reference/orca.py:enumerate_best (and :best, the batched entry to this walk).
 """
 from __future__ import annotations
 

@@ -16,11 +16,13 @@ is too. Should the higher-priority edges ever form a cycle (they cannot while pr
 strict along them), the waves do not settle and that pass and all later ones solve every
 robot from zero velocities, as the numpy version did.
 
-Same formulas in the same order as orca_core.pair_halfplanes (no fastmath, no contraction:
+Same formulas in the same order as the reference pair_halfplanes (no fastmath, no contraction:
 numba leaves IEEE operations as written), the constraints of each robot in the order the
 numpy version packed them (its pairs in input order, then its walls), and the same program
 (_orca_lp_kernel.nearest_one), so the velocities are identical to the last bit
 (tests/test_orca_waves.py checks this against the numpy version on random inputs).
+
+reference: tests/reference/orca.py:solve (with its pair_halfplanes, waves, pack and best).
 """
 from __future__ import annotations
 
@@ -35,7 +37,7 @@ from ._orca_lp_kernel import nearest_one_warm
 
 @njit(cache=True)
 def _halfplane(px, py, rvx, rvy, R, vsx, vsy, alpha, tau, dt):
-    """orca_core.pair_halfplanes for one pair, operation for operation: (nx, ny, b)."""
+    """reference pair_halfplanes for one pair, operation for operation: (nx, ny, b)."""
     dist_sq = px * px + py * py
     R_sq = R * R
     apart = dist_sq > R_sq
@@ -74,7 +76,7 @@ def _halfplane(px, py, rvx, rvy, R, vsx, vsy, alpha, tau, dt):
 
 @njit(cache=True)
 def _waves(i, j, edge, n):
-    """priority_orca._waves (Jacobi sweeps to the fixed point, at most n), and whether it settled."""
+    """reference waves (Jacobi sweeps to the fixed point, at most n), and whether it settled."""
     wave = np.zeros(n, np.int64)
     new = np.zeros(n, np.int64)
     for _ in range(n):
@@ -107,7 +109,7 @@ def solve_waves(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j,
     """(velocity, stopped, tau) of priority_orca._solve's loop; see the module doc.
 
     Pairs (i, jr) with the preamble's per-pair arrays; walls as rows (wo, wn, wb) of robot wo;
-    per robot vpref, c0 (vpref clipped to the disc, as orca_core.best computes it), vmax, done,
+    per robot vpref, c0 (vpref clipped to the disc, as orca_core.clipped computes it), vmax, done,
     tau_min per robot, and `halt`: what a robot that stops really does (zero, or a driven robot's hardest braking).
     """
     nr = len(vmax)

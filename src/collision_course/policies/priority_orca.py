@@ -488,12 +488,3 @@ class PriorityORCA(Policy, name="priority_orca"):
         i, _, gap, normal, _ = self.walls.nearest(pos, self.table.radius, reach, nr)
         n, b = orca_core.wall_halfplanes(gap - self._margin, normal, o.time_horizon_obst, dt)
         return i, n, b, np.zeros(len(i))
-
-
-def _waves(i: np.ndarray, j: np.ndarray, edge: np.ndarray, n: int) -> np.ndarray:
-    """Wave of each robot: 0 without higher-priority neighbours (edges i <- j), else one more
-    than the latest of theirs. Priorities are strict along edges, so there are no cycles.
-    (The solver computes them inside its kernel; this is that same function, for callers.)"""
-    from ._orca_waves_kernel import _waves as kernel
-    return kernel(np.ascontiguousarray(i, np.int64), np.ascontiguousarray(j, np.int64),
-                  np.ascontiguousarray(edge, np.bool_), int(n))[0]
