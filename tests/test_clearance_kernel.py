@@ -6,33 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from collision_course.policies import clearance
-from collision_course.policies import clearance as cl
-
-
-def body_margin_numpy(pos, vel, radius, me, rows, other, V, horizon: float, clearance: float,
-                      m: int, static_horizon: float | None = None) -> np.ndarray:
-    """The former numpy body_margin, kept as the reference."""
-    score = np.full((m, V.shape[1]), np.inf)
-    if len(rows) == 0:
-        return score
-    r = me[rows]
-    # column by column, (M, 1) against (M, C): strided (M, C, 2) views cost four times as much
-    x, y, vx, vy = pos[:, 0], pos[:, 1], vel[:, 0], vel[:, 1]
-    dpx, dpy = (x[other] - x[r])[:, None], (y[other] - y[r])[:, None]
-    R = radius[r] + radius[other]
-    now = np.hypot(dpx[:, 0], dpy[:, 0]) - R
-    dvx = vx[other][:, None] - V[..., 0][rows]
-    dvy = vy[other][:, None] - V[..., 1][rows]
-    h = horizon
-    if static_horizon is not None:
-        still = np.hypot(vx[other], vy[other]) < 0.05
-        h = np.where(still, static_horizon, horizon)[:, None]
-    vv = dvx * dvx + dvy * dvy
-    t = np.clip(-(dpx * dvx + dpy * dvy) / np.maximum(vv, 1e-300), 0.0, h)
-    gap = np.hypot(dpx + dvx * t, dpy + dvy * t) - R[:, None]
-    cl._reduce_rows(score, rows, gap - np.minimum(clearance, now - cl.EPS)[:, None])
-    return score
-
+from reference import clearance as reference
 
 
 @settings(max_examples=40, deadline=None)
@@ -54,7 +28,7 @@ def test_kernel_margins_equal_numpy(seed, n, C, static, clearance_m):
     V = rng.uniform(-1.5, 1.5, (m, C, 2))
     sh = 1.5 if static else None
     got = clearance.body_margin(pos, vel, radius, me, rows, other, V, 3.0, clearance_m, m, static_horizon=sh)
-    want = body_margin_numpy(pos, vel, radius, me, rows, other, V, 3.0, clearance_m, m, static_horizon=sh)
+    want = reference.body_margin(pos, vel, radius, me, rows, other, V, 3.0, clearance_m, m, static_horizon=sh)
     assert np.array_equal(got, want)
 
 

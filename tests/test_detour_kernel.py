@@ -5,34 +5,12 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
 from collision_course.policies._detour_kernel import block_discs, grid_dijkstra
 from collision_course.policies.detour import DetourPlanner
 from collision_course.sim.walls import Walls
-
-
-def _edges(nx: int, ny: int, cell: float):
-    """The 8-connected grid's edges, each once, as the former planner listed them."""
-    idx = np.arange(nx * ny).reshape(ny, nx)
-    pairs = []
-    for dy, dx in ((0, 1), (1, 0), (1, 1), (1, -1)):
-        a = idx[: ny - dy, max(0, -dx): nx - max(0, dx)]
-        b = idx[dy:, max(0, dx): nx - max(0, -dx)]
-        pairs.append((a.ravel(), b.ravel(), np.hypot(dx, dy) * cell))
-    return (np.concatenate([p[0] for p in pairs]), np.concatenate([p[1] for p in pairs]),
-            np.concatenate([np.full(len(p[0]), p[2]) for p in pairs]))
-
-
-def scipy_search(free, nx, ny, cell, g):
-    ea, eb, ew = _edges(nx, ny, cell)
-    keep = free[ea] & free[eb]
-    n = nx * ny
-    graph = coo_matrix((ew[keep], (ea[keep], eb[keep])), shape=(n, n)).tocsr()
-    return dijkstra(graph, directed=False, indices=g, return_predecessors=True)
-
+from reference import detour as reference
 
 grids = st.tuples(st.integers(2, 30), st.integers(2, 30), st.floats(0.0, 0.6), st.integers(0, 2**31 - 1),
                   st.sampled_from([0.2, 0.25, 0.1, 0.3, 1.0]))
@@ -46,7 +24,7 @@ def test_grid_search_is_scipys_dijkstra(case):
     free = rng.random(nx * ny) >= fill
     g = int(rng.integers(nx * ny))
     free[g] = True
-    want_d, want_p = scipy_search(free, nx, ny, cell, g)
+    want_d, want_p = reference.scipy_search(free, nx, ny, cell, g)
     # every free cell a target: the whole search, every distance and predecessor
     d, p = grid_dijkstra(free, nx, ny, cell, g, np.flatnonzero(free))
     assert np.array_equal(d, want_d) and np.array_equal(p, want_p)
@@ -63,7 +41,7 @@ def test_empty_grid_ties_follow_scipy():
     for nx, ny in ((40, 40), (57, 23), (2, 50)):
         free = np.ones(nx * ny, bool)
         for g in (0, nx * ny // 2 + nx // 3, nx * ny - 1):
-            want_d, want_p = scipy_search(free, nx, ny, 0.2, g)
+            want_d, want_p = reference.scipy_search(free, nx, ny, 0.2, g)
             d, p = grid_dijkstra(free, nx, ny, 0.2, g, np.flatnonzero(free))
             assert np.array_equal(d, want_d) and np.array_equal(p, want_p)
 
@@ -91,45 +69,6 @@ def test_blocked_cells_are_the_ball_query(seed, bodies):
     assert np.array_equal(got, want)
 
 
-class FormerPlanner(DetourPlanner):
-    """plan() as it was before the compiled search: KD-tree ball queries, the grid's edge list,
-    scipy's Dijkstra over every cell, the nearest cells over the whole grid."""
-
-    def plan(self, k, pos, goal, radius, still):
-        clearance = float(radius[k]) + self.margin
-        blocked = self._wall_blocked(clearance).copy()
-        others = still[still != k]
-        if len(others):
-            tree = cKDTree(self.centres)
-            for r in np.unique(radius[others]):
-                sel = others[radius[others] == r]
-                for h in tree.query_ball_point(pos[sel], clearance + float(r)):
-                    blocked[h] = True
-        free = ~blocked
-        g = self._cell_of(goal[k])
-        if not free[g]:
-            return False
-        dist, pred = scipy_search(free, self.nx, self.ny, self.cell, g)
-        off = np.hypot(*(self.centres - pos[k]).T)
-        near = np.flatnonzero(off <= 3 * self.cell + clearance)
-        near = near[np.isfinite(dist[near])]
-        if not len(near):
-            return False
-        n = len(self.centres)
-        start = near[np.lexsort((dist[near], np.round(off[near] / self.cell * 4)))[0]]
-        path = [start]
-        while path[-1] != g and len(path) < n:
-            nxt = pred[path[-1]]
-            if nxt < 0:
-                break
-            path.append(nxt)
-        if dist[start] <= self._octile(start, g) + 0.5 * self.cell:
-            return False
-        self.paths[k] = np.vstack([self.centres[path], goal[k][None]])
-        self.until[k] = self.step + max(self.hold_steps, int(len(path) * 2))
-        return True
-
-
 class _Walls:
     """A room's sides and one wall across part of it, as the planner sees walls."""
 
@@ -153,7 +92,7 @@ def test_plans_are_the_former_planners(seed, cell, walled):
     radius = rng.choice([0.2, 0.25, 0.5], size=n)
     still = np.flatnonzero(rng.random(n) < 0.6)
     bounds = (-half, -half, half, half)
-    new, old = (P(bounds, walls, cell, 0.1, 2.0, 0.1) for P in (DetourPlanner, FormerPlanner))
+    new, old = (P(bounds, walls, cell, 0.1, 2.0, 0.1) for P in (DetourPlanner, reference.FormerPlanner))
     for k in range(min(n, 12)):
         assert new.plan(k, pos, goal, radius, still) == old.plan(k, pos, goal, radius, still)
         assert new.paths.keys() == old.paths.keys() and new.until == old.until
@@ -168,7 +107,7 @@ def test_nothing_standing_is_no_plan_as_before():
     empty = Walls(np.empty((0, 2)), np.empty((0, 2)), np.empty(0), np.empty(0, np.int64), (), ())
     pos, goal = rng.uniform(-7, 7, (30, 2)), rng.uniform(-7, 7, (30, 2))
     radius = np.full(30, 0.25)
-    new, old = (P((-8, -8, 8, 8), empty, 0.2, 0.1, 2.0, 0.1) for P in (DetourPlanner, FormerPlanner))
+    new, old = (P((-8, -8, 8, 8), empty, 0.2, 0.1, 2.0, 0.1) for P in (DetourPlanner, reference.FormerPlanner))
     for k in range(30):
         assert new.plan(k, pos, goal, radius, np.array([k])) is False
         assert old.plan(k, pos, goal, radius, np.array([k])) is False
@@ -194,7 +133,7 @@ def test_a_room_whose_only_obstacles_are_its_sides_is_no_plan_as_the_full_search
     radius = np.full(n, 0.25)
     still = np.arange(n - n_still, n)
     bounds = (-half, -half, half, half)
-    new, old = (P(bounds, room, cell, 0.1, 2.0, 0.1) for P in (DetourPlanner, FormerPlanner))
+    new, old = (P(bounds, room, cell, 0.1, 2.0, 0.1) for P in (DetourPlanner, reference.FormerPlanner))
     assert _one_rectangle(~new._wall_blocked(0.35).reshape(new.ny, new.nx))
     for k in range(12):
         got = new.plan(k, pos, goal, radius, still)

@@ -7,6 +7,8 @@ registers and folded straight into the row's minimum; the exact distance (hypot)
 only where the squared one says the pair might lower that minimum. The arithmetic is the numpy version's,
 operation for operation (no fastmath), and a minimum does not depend on order, so margins are
 bit-identical (tests/test_clearance_kernel.py).
+
+reference: tests/reference/clearance.py:body_margin (and clearance.closest_gap for pair_gap_kernel).
 """
 from __future__ import annotations
 

@@ -16,6 +16,9 @@ with the same weights (cell, and hypot(1, 1) * cell) and the same `dist + w` sum
 cell's distance and predecessor never change afterwards (weights are positive), so stopping
 early leaves those of the settled cells as the full search has them.
 tests/test_detour_kernel.py checks distances and predecessors against scipy on random grids.
+
+reference: tests/reference/detour.py:scipy_search (grid_dijkstra), :FormerPlanner (the planner
+as it was: KD-tree ball queries for block_discs).
 """
 from __future__ import annotations
 

@@ -6,6 +6,8 @@ loop over the pairs with the numpy version's operations in its
 order (the same sums of two products, the same hypot, the same comparisons), so the answers
 are the same bit for bit (tests/test_pair_rules_kernel.py checks them against the numpy
 version on random crowds). The rules themselves are documented in priority_orca.py.
+
+reference: tests/reference/pair_rules.py:keep_right, :held.
 """
 from __future__ import annotations
 
