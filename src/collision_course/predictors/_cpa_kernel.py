@@ -6,6 +6,8 @@ evaluates the closed form on the rest, a dozen temporaries of M each. Here each 
 from the position and velocity columns and judged in registers. The arithmetic is that of
 CPAPredictor.judge and geometry.contact_time, operation for operation (no fastmath), so the
 times are bit-identical (tests/test_cpa_kernel.py).
+
+reference: CPAPredictor.judge (predictors/cpa.py) with geometry.contact_time.
 """
 from __future__ import annotations
 

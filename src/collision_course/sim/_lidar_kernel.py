@@ -12,6 +12,8 @@ The interval only prunes: every beam that decides a hit is tested exactly, so th
 a brute-force first hit over every shape (tests/test_lidar.py holds the kernel to that oracle).
 
 Hit codes: body index >= 0, -1 no return within range, -2 - s for wall segment s.
+
+reference: tests/reference/lidar.py:ranges (brute-force first hit over every shape).
 """
 from __future__ import annotations
 

@@ -7,6 +7,9 @@ policy). As numpy that is four gathers, a product, a mask and two compressions p
 the whole list; here it is one pass in registers. The arithmetic is the numpy filter's,
 operation for operation (no fastmath), so the pairs kept are exactly the same, in the same
 order (tests/test_neighbour_kernel.py).
+
+reference: the numpy paths of sim/state.py (_sorted_robot_pairs, NeighbourCache.pairs_within),
+which small runs take (tests/test_neighbour_kernel.py).
 """
 from __future__ import annotations
 

@@ -7,6 +7,8 @@ This kernel walks the pairs body by body, wall by wall, segment by segment, with
 operations in its order, keeps per (body, wall) the first segment of least gap (as the stable
 sort does) and drops answers beyond `reach`, so it returns the same rows bit for bit
 (tests/test_walls_kernel.py). The broad phase only ever skips pairs whose gap exceeds reach.
+
+reference: Walls.nearest's broad-phase path with Walls.closest (sim/walls.py).
 """
 from __future__ import annotations
 

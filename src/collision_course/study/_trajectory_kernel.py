@@ -10,6 +10,8 @@ is q's own digits: fixed point with trailing zeros removed (at least one decimal
 1e-4, Python's exponent form (`5e-06`, `1.2e-05`), and `-0.0` for a negative zero. The caller
 checks the range (finite, below 1e8) and keeps the Python path for anything else; the two
 are compared byte for byte in tests/test_trajectory_kernel.py.
+
+reference: the Python repr path of study/trajectory.py (tests/test_trajectory_kernel.py).
 """
 from __future__ import annotations
 
