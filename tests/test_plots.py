@@ -74,4 +74,4 @@ def test_a_name_the_font_lacks_draws_without_a_warning(tmp_path):
         with pytest.raises(UserWarning, match="Glyph"):
             fig.savefig(tmp_path / "b.png")          # the filter is the context's only
         with pytest.raises(UserWarning, match="other"), rendering():
-            warnings.warn("other", UserWarning)
+            warnings.warn("other", UserWarning, stacklevel=1)

@@ -7,6 +7,9 @@ policy). As numpy that is four gathers, a product, a mask and two compressions p
 the whole list; here it is one pass in registers. The arithmetic is the numpy filter's,
 operation for operation (no fastmath), so the pairs kept are exactly the same, in the same
 order (tests/test_neighbour_kernel.py).
+
+reference: the numpy paths of sim/state.py (_sorted_robot_pairs, NeighbourCache.pairs_within),
+which small runs take (tests/test_neighbour_kernel.py).
 """
 from __future__ import annotations
 
@@ -14,6 +17,8 @@ import math
 
 import numpy as np
 from numba import njit
+
+from ._sort_kernel import group
 
 
 @njit(cache=True)
@@ -37,23 +42,17 @@ def filter_pairs(x, y, i, j, r2):
 def adjacency(pairs, n_robots, n):
     """The pair rows (a, b) that involve a robot, both directions, as CSR: the neighbours of
     body k are nbr[start[k]:start[k + 1]] (in the rows' order)."""
-    count = np.zeros(n + 1, np.int64)
+    owner = np.empty(2 * len(pairs), np.int64)      # both directions of a row, in row order
+    other = np.empty(2 * len(pairs), np.int64)
+    e = 0
     for k in range(len(pairs)):
         a, b = pairs[k, 0], pairs[k, 1]
         if min(a, b) < n_robots:
-            count[a + 1] += 1
-            count[b + 1] += 1
-    start = np.cumsum(count)
-    fill = start[:-1].copy()
-    nbr = np.empty(start[-1], np.int64)
-    for k in range(len(pairs)):
-        a, b = pairs[k, 0], pairs[k, 1]
-        if min(a, b) < n_robots:
-            nbr[fill[a]] = b
-            fill[a] += 1
-            nbr[fill[b]] = a
-            fill[b] += 1
-    return start, nbr
+            owner[e], other[e] = a, b
+            owner[e + 1], other[e + 1] = b, a
+            e += 2
+    start, rows = group(owner[:e], n)
+    return start, other[:e][rows]
 
 
 @njit(cache=True)
@@ -70,28 +69,10 @@ def sorted_pairs(pairs, n_robots, n):
         if a < n_robots:
             lo[m], hi[m] = a, b
             m += 1
-    by_j = np.empty(m, np.int64)                 # indices into lo/hi, ordered by j
-    count = np.zeros(n + 1, np.int64)
-    for k in range(m):
-        count[hi[k] + 1] += 1
-    for b in range(n):
-        count[b + 1] += count[b]
-    for k in range(m):
-        by_j[count[hi[k]]] = k
-        count[hi[k]] += 1
-    count[:] = 0
-    for k in range(m):
-        count[lo[k] + 1] += 1
-    for a in range(n):
-        count[a + 1] += count[a]
-    i = np.empty(m, np.int64)
-    j = np.empty(m, np.int64)
-    for q in range(m):                           # stable: equal i keep their order by j
-        k = by_j[q]
-        at = count[lo[k]]
-        i[at], j[at] = lo[k], hi[k]
-        count[lo[k]] += 1
-    return i, j
+    by_j = group(hi[:m], n)[1]                   # indices into lo/hi, ordered by j
+    lo_j = lo[by_j]
+    by_i = group(lo_j, n)[1]                     # stable: equal i keep their order by j
+    return lo_j[by_i], hi[by_j][by_i]
 
 
 @njit(cache=True)

@@ -1,4 +1,4 @@
-"""Compiled kernel of orca_core.best: per robot, the nearest feasible ORCA candidate.
+"""Compiled kernel of the batched ORCA program: per robot, the nearest feasible ORCA candidate.
 
 Why a kernel: enumerating every candidate of every robot as arrays needs M*K^2 candidates
 checked against K constraints each (M*K^3 memory: 8 GB at max_neighbors 64). Here each robot
@@ -19,6 +19,8 @@ in any order, since the answer is the minimum of (cost, index) over the feasible
 Candidate order (as before): 0 the clipped preferred velocity; 1+k the projection onto line
 k; 1+K+k and 1+2K+k the two crossings of line k with the speed circle; 1+3K+p the crossing
 of lines a < c, p their index in numpy.triu_indices(K, 1).
+
+reference: tests/reference/orca.py:enumerate_best (and :best, the batched entry to this walk).
 """
 from __future__ import annotations
 
@@ -26,6 +28,8 @@ import math
 
 import numpy as np
 from numba import njit
+
+from ..sim._sort_kernel import sort_by_key
 
 EPS = 1e-7
 _NO_INDEX = 1 << 62      # larger than any candidate's index: "none within the bound yet"
@@ -124,12 +128,9 @@ def _walk(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist, bound, h):
             if cost == 0.0 and idx == 0:       # nothing is nearer, and ties go to index 0
                 return bx, by, True
     # line pairs, nearest lines first; a crossing is no nearer than its farther line
-    for q in range(count):                 # insertion sort: K is small, and numba's
-        order[q] = lines[q]                # argsort would triple the first compile
-        u = q
-        while u > 0 and dist[order[u - 1]] > dist[order[u]]:
-            order[u - 1], order[u] = order[u], order[u - 1]
-            u -= 1
+    for q in range(count):
+        order[q] = lines[q]
+    sort_by_key(order, count, dist, False)     # stable; K is small
     for u in range(1, count):
         far = order[u]
         if dist[far] > best_cost * (1 + 1e-9) + 1e-300:
