@@ -134,7 +134,9 @@ def test_sigterm_leaves_a_readable_parquet_with_the_rows_so_far(tmp_path):
     table = pq.read_table(traj)                             # the footer was written
     t = table.column("t").to_numpy()
     assert table.num_rows % 2 == 0 and np.all(np.diff(t[::2]) > 0)
-    assert t[-1] == pytest.approx(metrics["t_reached"], abs=1e-6)     # the rows up to the interrupt
+    # the rows up to the interrupt: the signal may land between the step's trajectory row and
+    # the metrics' update of the same step, so the two agree to within that one step (dt 0.01)
+    assert abs(t[-1] - metrics["t_reached"]) <= 0.01 + 1e-6
     assert metrics["t_reached"] > 5.0
 
 

@@ -42,3 +42,14 @@ def test_a_plugin_guard_lets_the_interrupt_through():
         Simulation._call(None, "cpa", 3, 0.1, _kernel_interrupted_by(KeyboardInterrupt()))  # type: ignore[arg-type]
     with pytest.raises(PluginError):
         Simulation._call(None, "cpa", 3, 0.1, lambda: 1 / 0)  # type: ignore[arg-type]
+
+
+def test_an_interrupt_further_down_the_chain_is_found():
+    """While numba compiles a kernel (a cold cache), the interrupt may be the context of the
+    error that the SystemError was raised from, not its direct cause."""
+    inner = KeyboardInterrupt()
+    middle = RuntimeError("compiling")
+    middle.__context__ = inner
+    outer = SystemError("returned a result with an exception set")
+    outer.__cause__ = middle
+    assert raised_by_signal(outer) is inner

@@ -51,6 +51,16 @@ def raised_by_signal(exc: BaseException) -> BaseException | None:
     Exceptions) runs when control comes back from a numba kernel, and CPython then reports
     "returned a result with an exception set" as a SystemError caused by the interrupt. That
     is the user stopping the run, not a failing plug-in or a crash."""
-    cause = exc.__cause__ if isinstance(exc, SystemError) else None
-    return cause if cause is not None and not isinstance(cause, Exception) else None
+    if not isinstance(exc, SystemError):
+        return None
+    # the interrupt is the SystemError's cause, or, when it landed while numba was compiling
+    # the kernel (a cold cache: a fresh clone's first run), further down the chain
+    seen: set[int] = set()
+    link: BaseException | None = exc
+    while link is not None and id(link) not in seen:
+        seen.add(id(link))
+        if not isinstance(link, Exception):
+            return link
+        link = link.__cause__ or link.__context__
+    return None
 
