@@ -118,15 +118,10 @@ def _walk(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist, bound, h):
                     x, y, idx = fx + half * tx, fy + half * ty, 1 + K + k
                 else:
                     x, y, idx = fx - half * tx, fy - half * ty, 1 + 2 * K + k
-        dx, dy = x - px, y - py
-        cost = dx * dx + dy * dy
-        if not (cost < best_cost or (cost == best_cost and idx < best_idx)):
-            continue
-        good, h = _admits(x, y, vlim, n, b, lines, count, h)
-        if good:
-            best_cost, best_idx, bx, by = cost, idx, x, y
-            if cost == 0.0 and idx == 0:       # nothing is nearer, and ties go to index 0
-                return bx, by, True
+        taken, best_cost, best_idx, bx, by, h = _consider(x, y, idx, px, py, best_cost, best_idx, bx, by,
+                                                          vlim, n, b, lines, count, h)
+        if taken and best_cost == 0.0 and best_idx == 0:   # nothing is nearer, and ties go to index 0
+            return bx, by, True
     # line pairs, nearest lines first; a crossing is no nearer than its farther line
     for q in range(count):
         order[q] = lines[q]
@@ -146,16 +141,26 @@ def _walk(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist, bound, h):
             x = (bk * nly - bl * nky) / det
             y = (nkx * bl - nlx * bk) / det
             idx = 1 + 3 * K + a * K - a * (a + 1) // 2 + (c - a - 1)
-            dx, dy = x - px, y - py
-            cost = dx * dx + dy * dy
-            if not (cost < best_cost or (cost == best_cost and idx < best_idx)):
-                continue
-            good, h = _admits(x, y, vlim, n, b, lines, count, h)
-            if good:
-                best_cost, best_idx, bx, by = cost, idx, x, y
+            _, best_cost, best_idx, bx, by, h = _consider(x, y, idx, px, py, best_cost, best_idx, bx, by,
+                                                       vlim, n, b, lines, count, h)
     if best_idx == _NO_INDEX:
         return bx, by, False
     return bx, by, best_cost < np.inf
+
+
+@njit(inline="always")
+def _consider(x, y, idx, px, py, best_cost, best_idx, bx, by, vlim, n, b, lines, count, h):
+    """Candidate (x, y) of index idx against the best so far: nearer to (px, py), or as near
+    with a lower index, and admitted by every line and the disc. Returns whether it was taken
+    and the (possibly new) best cost, index, point, and the line to try first next time."""
+    dx, dy = x - px, y - py
+    cost = dx * dx + dy * dy
+    if not (cost < best_cost or (cost == best_cost and idx < best_idx)):
+        return False, best_cost, best_idx, bx, by, h
+    good, h = _admits(x, y, vlim, n, b, lines, count, h)
+    if good:
+        return True, cost, idx, x, y, h
+    return False, best_cost, best_idx, bx, by, h
 
 
 @njit(inline="always")
