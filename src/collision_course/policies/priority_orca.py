@@ -84,6 +84,7 @@ from ..sim.walls import Walls
 from ..sim.world import substeps_for
 from . import orca_core
 from .base import Options, Policy
+from .bottleneck import Directive, PassageMap, PassageQueue
 from .deadlock import StuckDetector, rotate
 from .detour import DetourPlanner
 from .flags import deviation_flags
@@ -144,6 +145,17 @@ class PriorityORCAOptions(Options):
     drive_margin: float = Field(0.1, ge=0, description="m: the tracking error a driven robot may have "
                                 "against its planned velocity (NH-ORCA's epsilon); it bounds the "
                                 "velocities planned (`track`) and grows the robot's radius")
+    bottlenecks: bool = Field(True, description="take turns at passages found from the walls "
+                              "(policies/bottleneck.py): robots queue on their side of a door, a "
+                              "single-file corridor or a dead end until it is their turn")
+    bottleneck_width: float = Field(4.5, gt=1.0, le=20.0, description="diameters of the largest robot: "
+                                    "a passage narrower than this between walls is taken in turns")
+    queue_request: float = Field(3.0, gt=0, description="m from a passage within which a robot on a route "
+                                 "through it joins its queue")
+    queue_distance: float = Field(2.0, ge=0, description="m short of a passage at which a robot not yet "
+                                  "let in waits")
+    queue_batch: int = Field(4, ge=1, le=1000, description="robots one direction lets in while the "
+                             "other waits with equal priority, before it must give way")
     tracking: TrackingOptions = Field(default_factory=lambda: TrackingOptions.model_validate({}), description="the filter of velocity: tracked")
 
 
@@ -297,16 +309,36 @@ class PriorityORCA(Policy, name="priority_orca"):
         # the last step's outcome, for callers that inspect it: who was stopped, each robot's horizon
         self.stopped = np.zeros(table.n_robots, bool)
         self.tau = np.full(table.n_robots, options.time_horizon)
+        self.queue = self._passages(options, scenario)
+
+    def _passages(self, options: PriorityORCAOptions, scenario: Scenario) -> PassageQueue | None:
+        """The queue of the arena's passages (option `bottlenecks`), or None where it has none."""
+        nr = self.table.n_robots
+        if not options.bottlenecks or not self.walls.n_segments or nr == 0:
+            return None
+        radius = float(self.table.radius[:nr].max())
+        pmap = PassageMap(scenario.world.bounds, self.walls, radius + options.safety_margin,
+                          options.bottleneck_width * 2 * radius, self.goal[self.has_goal])
+        if not pmap.passages:
+            return None
+        return PassageQueue(pmap, nr, scenario.world.dt, options.queue_request, options.queue_distance,
+                            options.queue_batch, lookahead=1.0)
 
     def adjust(self, obs: Observation, preferred: Command, forecast: Forecast,
                ctx: Context) -> tuple[Command, np.ndarray]:
         step = self._begin(self.velocity(obs), ctx)
-        breaking = self._deadlocked(step, preferred)
+        queue = self._queue(step, preferred)
+        breaking = self._deadlocked(step, preferred, None if queue is None else queue.waiting)
         vpref = preferred.velocity
         if step.yielding.any():
             vpref = self._home(step, vpref)
+        if queue is not None:
+            # robots on a route through a passage follow it; their turn is the queue's business
+            vpref = np.where(queue.managed[:, None], queue.velocity, vpref)
+            breaking = breaking & ~queue.managed
         if self.options.detour:
-            vpref, breaking = self._detours(step, vpref, preferred.speed, breaking)
+            vpref, breaking = self._detours(step, vpref, preferred.speed, breaking,
+                                            None if queue is None else queue.managed)
         if self.options.keep_right > 0:
             vpref = self._wall_safe_turn(step, vpref, self._keep_right(step, vpref))
         # the break is for jams among peers (reciprocal avoidance that holds both still, or a
@@ -318,8 +350,17 @@ class PriorityORCA(Policy, name="priority_orca"):
         reach = self._drive_limits(ctx, vpref)
         if reach is not None:
             vmax = np.where(reach.driven, np.minimum(vmax, reach.speed_hi), vmax)
-        velocity, self.stopped, self.tau = self._solve(step, vpref, vmax, reach)
+        velocity, self.stopped, self.tau = self._solve(step, vpref, vmax, reach,
+                                                       None if queue is None else queue.right_of_way)
         return self._command(step, velocity, preferred)
+
+    def _queue(self, step: Step, preferred: Command) -> Directive | None:
+        """This step's turns at the passages (policies/bottleneck.py), or None without any."""
+        if self.queue is None:
+            return None
+        t = self.table
+        return self.queue.update(step.obs.pos, preferred.velocity, self.goal, self.has_goal, step.done,
+                                 t.priority, t.radius, t.nominal_speed)
 
     def _begin(self, obs: Observation, ctx: Context) -> Step:
         """The step's context: who is arrived and how, the margins, the neighbour pairs."""
@@ -334,14 +375,16 @@ class PriorityORCA(Policy, name="priority_orca"):
                     i=i, j=j, walls=self.walls, radius=self.table.radius,
                     turn_reach=float(self.table.top_speed[:nr].max()) * o.time_horizon + o.safety_margin)
 
-    def _deadlocked(self, step: Step, preferred: Command) -> np.ndarray:
+    def _deadlocked(self, step: Step, preferred: Command, waiting: np.ndarray | None = None) -> np.ndarray:
         """Robots whose deadlock break is active: deadlock = no progress toward the goal
-        (sim/liveness.py); goal-less robots cruise, judged by how far they have come."""
+        (sim/liveness.py); goal-less robots cruise, judged by how far they have come. Robots that
+        wait in a passage's queue are held, not stuck."""
         nr = self.table.n_robots
+        done = step.done if waiting is None else step.done | waiting
         if self.has_goal.any():
             dist = np.hypot(*(self.goal - step.obs.pos[:nr]).T)
-            return self.stuck.update_distances(dist, np.where(self.has_goal, preferred.speed, 0.0), step.done)
-        return self.stuck.update_positions(step.obs.pos[:nr], preferred.speed, step.done)
+            return self.stuck.update_distances(dist, np.where(self.has_goal, preferred.speed, 0.0), done)
+        return self.stuck.update_positions(step.obs.pos[:nr], preferred.speed, done)
 
     def _speed_caps(self, preferred: Command) -> np.ndarray:
         """m/s: each robot's speed disc, never below its preferred speed."""
@@ -401,12 +444,16 @@ class PriorityORCA(Policy, name="priority_orca"):
         out[away] = to_goal[away] / dist[away, None] * speed[away, None]
         return out
 
-    def _detours(self, step: Step, vpref: np.ndarray, speed: np.ndarray,
-                 breaking: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _detours(self, step: Step, vpref: np.ndarray, speed: np.ndarray, breaking: np.ndarray,
+                 queued: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Robots whose deadlock starts now plan a path round what stands still; robots on a
-        path aim at it (and take no turning break meanwhile)."""
+        path aim at it (and take no turning break meanwhile). Robots a passage's queue steers
+        (`queued`) plan none."""
         nr, t, obs, done = self.table.n_robots, self.table, step.obs, step.frozen
-        for k in np.flatnonzero(self.stuck.started & self.has_goal):
+        if queued is not None:
+            for k in np.flatnonzero(queued):
+                self.planner.paths.pop(int(k), None)
+        for k in np.flatnonzero(self.stuck.started & self.has_goal & (True if queued is None else ~queued)):
             moving = np.hypot(*obs.vel.T) > MOVING_SPEED
             still = np.flatnonzero(np.r_[done, np.zeros(t.n - nr, bool)] | ((np.arange(t.n) >= nr) & ~moving))
             self.planner.plan(int(k), obs.pos, np.vstack([self.goal, obs.pos[nr:]]), t.radius, still)
@@ -476,8 +523,8 @@ class PriorityORCA(Policy, name="priority_orca"):
                 break
         return out
 
-    def _solve(self, step: Step, vpref: np.ndarray, vmax: np.ndarray,
-               reach: ReachSet | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _solve(self, step: Step, vpref: np.ndarray, vmax: np.ndarray, reach: ReachSet | None,
+               right_of_way: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Every active robot's velocity, which robots were stopped (module doc, "Safety"), and
         each robot's time horizon in the end.
 
@@ -498,6 +545,11 @@ class PriorityORCA(Policy, name="priority_orca"):
         free = ~robot_j | parked
         prio = t.priority.copy()
         prio[:nr][step.yielding] = -np.inf               # yielding arrived robots: lowest of all
+        if right_of_way is not None and right_of_way.any():
+            # robots let into a passage go before every robot that is not (policies/bottleneck.py)
+            finite = np.isfinite(prio[:nr])
+            lo, hi = prio[:nr][finite].min(initial=0.0), prio[:nr][finite].max(initial=0.0)
+            prio[:nr][right_of_way] = np.where(finite, prio[:nr], lo)[right_of_way] + (hi - lo + 1.0)
         alpha0 = responsibility(prio[i], prio[j], free, o.split)
         higher = robot_j & ~free & (alpha0 == 1.0)         # j's new velocity is solved first
         pos = obs.pos + self.lag * obs.vel                  # where the new command takes effect

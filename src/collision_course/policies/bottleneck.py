@@ -1,0 +1,431 @@
+"""Taking turns at bottlenecks: passages found from the walls, and a queue per passage.
+
+Local avoidance alone jams where traffic must take turns through a gap: robots from both sides
+meet in a door, each waits for the other, and no deadlock break untangles a crowd pressed
+into both mouths. Traffic engineers solve that with a rule everyone shares, and so does this:
+
+- **Passages are found, not named.** The free space of a robot's centre (the arena minus the
+  walls grown by the largest robot's radius) is rasterised once. A cell is *narrow* where no
+  disc of the passage width fits round it: the opening of the free space by a disc of
+  `width` (in real space: two walls or wall ends closer than `width`). Connected narrow cells
+  that join two or more wide regions are passages (doors, single-file corridors, junctions);
+  narrow cells joined to one wide region are dead ends, kept when a goal lies in one. Room
+  corners are narrow too, but join one region and hold no goal, so they are dropped.
+- **A route is a walk on the region graph** (wide regions and passages): a robot whose goal
+  lies beyond a passage follows the geodesic distance field of that passage (Dijkstra over
+  the free grid, penalised near walls), and inside it the field of its exit side.
+- **A flow** is a passage's (entry side, exit side); the inside of a dead end is a side of its
+  own. Two flows may share a passage unless one's entry is the other's exit (they would meet
+  head on) or both end inside (a dead end fills from the back, one robot at a time).
+- **Who goes first**: the robots that want a passage (those within `request_distance` of it
+  on their route) are ordered by priority (highest first), then by when they arrived at
+  the queue (first come, first served), then by index. Walking that order, a robot is let
+  in when its flow is compatible with every flow inside, and it overtakes no waiting robot
+  of a conflicting flow with a higher priority; one of equal priority it overtakes only while
+  its direction has let in fewer than `batch` robots since it last changed (batches, as at
+  road works). A robot let in has the right of way over every robot that is not (the policy
+  raises its priority above theirs), until it is `request_distance / 2` beyond the passage;
+  a robot that waits stands `queue_distance` short of the passage.
+- **A robot that blocks another's goal steps out**: a robot inside a passage that nobody let
+  in (parked on its goal there, or pushed in) and that stands between a robot let in or
+  first in the queue and that robot's goal, leaves through the nearest other side first and
+  queues again to come back.
+
+Liveness (docs/avoidance.md, "Bottlenecks"): with a finite number of robots, a passage wider
+than one diameter plus the margins, and robots inside that move (one flow at a time cannot
+meet head on, and every robot outside gives way to those inside), each group let in leaves in
+finite time; the queue's order is total and a robot's place in it only moves forward but for
+higher-priority robots that arrive later, of which there are finitely many; each direction's
+batch is finite. So every robot is let in, in finite time.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..sim.walls import Walls
+
+MAX_CELLS = 400_000
+INTERIOR = -1          # the side id of a dead end's inside
+NONE = -2              # no flow
+# the cost of a step grows near walls, so routes keep off them where there is room
+WALL_PENALTY = 0.5
+WALL_SOFT = 0.5        # m of clearance beyond the robot's radius over which the penalty fades
+# m: a dead end must reach this far from its region to be one (room corners do not)
+DEAD_END_DEPTH = 0.5
+
+
+@dataclass(frozen=True)
+class Passage:
+    cells: np.ndarray          # flat indices of its narrow cells
+    sides: tuple[int, ...]     # the wide regions it joins
+    to_passage: np.ndarray     # m: geodesic distance of every cell to it (inf: unreachable)
+    to_side: dict[int, np.ndarray]   # m: per side, distance to that side's cells at its mouth
+    next_to_passage: np.ndarray      # the next cell on the descent of to_passage
+    next_to_side: dict[int, np.ndarray]
+
+
+class PassageMap:
+    """The arena's passages and wide regions, found once from the walls (module doc)."""
+
+    def __init__(self, bounds: tuple[float, float, float, float], walls: Walls, radius: float, width: float,
+                 goals: np.ndarray) -> None:
+        from scipy import ndimage
+        xmin, ymin, xmax, ymax = bounds
+        self.cell = max(radius / 5.0, np.sqrt((xmax - xmin) * (ymax - ymin) / MAX_CELLS))
+        self.nx = max(3, int(np.ceil((xmax - xmin) / self.cell)))
+        self.ny = max(3, int(np.ceil((ymax - ymin) / self.cell)))
+        self.origin = np.array([xmin, ymin], float)
+        gx = xmin + (np.arange(self.nx) + 0.5) * self.cell
+        gy = ymin + (np.arange(self.ny) + 0.5) * self.cell
+        X, Y = np.meshgrid(gx, gy)
+        self.centres = np.column_stack((X.ravel(), Y.ravel()))
+        # clearance of every cell centre to the nearest wall (and to the arena's edge)
+        edge = np.minimum.reduce([X - xmin, xmax - X, Y - ymin, ymax - Y]).ravel()
+        clear = edge.copy()
+        if walls.n_segments:
+            reach = max(width, radius) + 2 * self.cell
+            body, _, gap, _, _ = walls.nearest(self.centres, np.zeros(len(self.centres)), reach)
+            np.minimum.at(clear, body, gap)
+        self.clearance = clear.reshape(self.ny, self.nx)
+        free = self.clearance > radius
+        self.free = free
+        # the cores of the wide regions: cells round which a disc of the passage's centre-space
+        # radius fits in the free space. Each free cell belongs to the core whose discs cover it;
+        # cells that no core covers (a corridor), or that two cores cover (a door in a thin
+        # wall, seen from both rooms), are narrow
+        rho = max(width / 2.0 - radius, 0.0) / self.cell
+        eight = np.ones((3, 3), bool)
+        core_lab, n_core = ndimage.label(ndimage.distance_transform_edt(free) >= rho, structure=eight)
+        owner = np.full(free.shape, -1, np.int64)
+        count = np.zeros(free.shape, np.int64)
+        for c in range(1, n_core + 1):
+            cov = free & (ndimage.distance_transform_edt(core_lab != c) <= rho)
+            count += cov
+            owner[cov] = c
+        wide = free & (count == 1)
+        narrow = free & (count != 1)
+        wide_lab = np.where(wide, owner, 0)
+        n_wide = n_core
+        nar_lab, n_nar = ndimage.label(narrow, structure=eight)
+        self.region = np.full(self.ny * self.nx, NONE, np.int64)      # wide region id, or NONE
+        self.region[wide.ravel()] = wide_lab.ravel()[wide.ravel()] - 1
+        self.n_wide = int(n_wide)
+        # nearest free cell of every cell (for a robot pressed closer to a wall than its radius)
+        _, idx = ndimage.distance_transform_edt(~free, return_indices=True)
+        self.nearest_free = (idx[0] * self.nx + idx[1]).ravel()
+        self._graph = self._grid_graph(free, radius)
+        goal_cells = self.cell_of(goals) if len(goals) else np.empty(0, np.int64)
+        self.passages: list[Passage] = []
+        self.passage_of = np.full(self.ny * self.nx, NONE, np.int64)
+        grown = ndimage.binary_dilation
+        for k in range(1, n_nar + 1):
+            mask = nar_lab == k
+            ring = grown(mask, structure=eight) & wide
+            sides = tuple(int(s) for s in np.unique(wide_lab[ring]) - 1)
+            cells = np.flatnonzero(mask.ravel())
+            if len(sides) == 0:
+                continue
+            if len(sides) == 1:
+                holds_goal = np.isin(goal_cells, cells).any()
+                mouth = np.flatnonzero((ring & (wide_lab == sides[0] + 1)).ravel())
+                depth = self._field(mouth)[cells].max() if len(mouth) else 0.0
+                if not holds_goal or depth < DEAD_END_DEPTH:
+                    self.region[cells] = sides[0]      # a corner of that region, no passage
+                    continue
+            pid = len(self.passages)
+            to_side, next_side = {}, {}
+            for s in sides:
+                mouth = np.flatnonzero((ring & (wide_lab == s + 1)).ravel())
+                to_side[s] = self._field(mouth)
+                next_side[s] = self._descent(to_side[s])
+            to_passage = self._field(cells)
+            self.passages.append(Passage(cells, sides, to_passage, to_side, self._descent(to_passage), next_side))
+            self.passage_of[cells] = pid
+        # the region graph: node ids 0..n_wide-1 wide regions, n_wide + p passage p
+        n_nodes = self.n_wide + len(self.passages)
+        hop = np.full((n_nodes, n_nodes), NONE, np.int64)
+        adj: list[list[int]] = [[] for _ in range(n_nodes)]
+        for p, ps in enumerate(self.passages):
+            for s in ps.sides:
+                adj[self.n_wide + p].append(s)
+                adj[s].append(self.n_wide + p)
+        for t in range(n_nodes):          # breadth first from every target: the first hop toward it
+            hop[t, t] = t
+            frontier = [t]
+            while frontier:
+                nxt = []
+                for u in frontier:
+                    for w in adj[u]:
+                        if hop[w, t] == NONE:
+                            hop[w, t] = u
+                            nxt.append(w)
+                frontier = nxt
+        self.hop = hop
+
+    def _grid_graph(self, free: np.ndarray, radius: float):
+        """Sparse 8-neighbour graph of the free cells (no corner cutting), each step's cost its
+        length times a penalty that grows near walls."""
+        from scipy.sparse import csr_matrix
+        ny, nx = free.shape
+        idx = np.arange(ny * nx).reshape(ny, nx)
+        soft = 1.0 + WALL_PENALTY * np.clip(1.0 - (self.clearance - radius) / WALL_SOFT, 0.0, 1.0)
+        rows, cols, w = [], [], []
+        flat = free.ravel()
+        for dy, dx in ((0, 1), (1, 0), (1, 1), (1, -1)):
+            # every cell (y, x) whose neighbour (y + dy, x + dx) lies on the grid
+            ia = idx[: ny - dy, max(0, -dx): nx - max(0, dx)].ravel()
+            ib = ia + dy * nx + dx
+            ok = flat[ia] & flat[ib]
+            if dy and dx:      # a diagonal step needs both orthogonal cells free
+                ok &= flat[ia + dy * nx] & flat[ia + dx]
+            ia, ib = ia[ok], ib[ok]
+            step = self.cell * np.hypot(dy, dx)
+            cost = step * 0.5 * (soft.ravel()[ia] + soft.ravel()[ib])
+            rows += [ia, ib]
+            cols += [ib, ia]
+            w += [cost, cost]
+        n = ny * nx
+        return csr_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
+
+    def _field(self, sources: np.ndarray) -> np.ndarray:
+        """m: geodesic distance of every cell to the nearest of `sources` (inf: unreachable)."""
+        from scipy.sparse.csgraph import dijkstra
+        if not len(sources):
+            return np.full(self.ny * self.nx, np.inf)
+        return np.asarray(dijkstra(self._graph, indices=sources, min_only=True))
+
+    def _descent(self, field: np.ndarray) -> np.ndarray:
+        """Per cell, its neighbour with the least distance (itself where none is less)."""
+        ny, nx = self.ny, self.nx
+        f = field.reshape(ny, nx)
+        best = f.copy()
+        nxt = np.arange(ny * nx).reshape(ny, nx)
+        pad = np.pad(f, 1, constant_values=np.inf)
+        pidx = np.pad(nxt, 1, constant_values=0)
+        for dy in (-1, 0, 1):
+            for dx in (-1, 0, 1):
+                if not (dy or dx):
+                    continue
+                cand = pad[1 + dy: 1 + dy + ny, 1 + dx: 1 + dx + nx]
+                ci = pidx[1 + dy: 1 + dy + ny, 1 + dx: 1 + dx + nx]
+                better = cand < best
+                best = np.where(better, cand, best)
+                nxt = np.where(better, ci, nxt)
+        return nxt.ravel()
+
+    def cell_of(self, pos: np.ndarray) -> np.ndarray:
+        """Flat index of the free cell each position lies in (or the nearest free one)."""
+        ij = np.floor((np.asarray(pos, float).reshape(-1, 2) - self.origin) / self.cell).astype(np.int64)
+        ix = np.clip(ij[:, 0], 0, self.nx - 1)
+        iy = np.clip(ij[:, 1], 0, self.ny - 1)
+        return self.nearest_free[iy * self.nx + ix]
+
+    def node_of(self, cells: np.ndarray) -> np.ndarray:
+        """Region-graph node of each cell: its wide region, or n_wide + its passage (NONE: a
+        narrow cell of no passage, as a room corner, counted with the wide region next to it)."""
+        node = np.where(self.passage_of[cells] >= 0, self.n_wide + self.passage_of[cells], self.region[cells])
+        return node
+
+    def aim(self, nxt: np.ndarray, cells: np.ndarray, hops: int) -> np.ndarray:
+        """The point `hops` cells down a descent from each cell."""
+        c = cells.copy()
+        for _ in range(hops):
+            c = nxt[c]
+        return self.centres[c]
+
+
+def compatible(f: tuple[int, int], g: tuple[int, int]) -> bool:
+    """Two flows may share a passage unless one's entry is the other's exit (head on), or both
+    end inside a dead end (which fills one robot at a time)."""
+    return f[0] != g[1] and f[1] != g[0] and not (f[1] == INTERIOR and g[1] == INTERIOR)
+
+
+@dataclass(frozen=True)
+class Directive:
+    """What the queue asks of each robot this step (rows: robots)."""
+
+    managed: np.ndarray        # robots whose preferred velocity the queue sets
+    velocity: np.ndarray       # (n, 2) preferred velocities (unmanaged rows: as given)
+    waiting: np.ndarray        # robots told to stand in the queue (not stuck: held)
+    right_of_way: np.ndarray   # robots let into a passage: above every robot that is not
+
+
+class PassageQueue:
+    """Per passage, who is inside in which flow and who waits, from step to step (module doc)."""
+
+    def __init__(self, pmap: PassageMap, n: int, dt: float, request_distance: float, queue_distance: float,
+                 batch: int, lookahead: float) -> None:
+        self.map = pmap
+        self.n, self.dt = n, dt
+        self.request_distance, self.queue_distance, self.batch = request_distance, queue_distance, batch
+        self.hops = max(1, int(round(lookahead / pmap.cell)))
+        self.grant = np.full(n, NONE, np.int64)        # the passage a robot was let into
+        self.flow = np.full((n, 2), NONE, np.int64)    # its (entry side, exit side) there
+        self.queue = np.full(n, NONE, np.int64)        # the passage whose queue it stands in
+        self.arrival = np.zeros(n, np.int64)           # the step it joined that queue
+        self.served = np.zeros(len(pmap.passages), np.int64)     # let in since the direction changed
+        self.direction: list[tuple[int, int] | None] = [None] * len(pmap.passages)
+        self.step = 0
+
+    @property
+    def active(self) -> bool:
+        return bool(self.map.passages)
+
+    def update(self, pos: np.ndarray, vpref: np.ndarray, goal: np.ndarray, has_goal: np.ndarray,
+               done: np.ndarray, priority: np.ndarray, radius: np.ndarray, nominal: np.ndarray) -> Directive:
+        """This step's queue: routes, who is let in, who waits, who steps out."""
+        m, n = self.map, self.n
+        self.step += 1
+        cells = m.cell_of(pos[:n])
+        node = m.node_of(cells)
+        gcell = m.cell_of(goal)
+        gnode = m.node_of(gcell)
+        routed = has_goal & (node >= 0) & (gnode >= 0)
+        out = vpref.copy()
+        managed = np.zeros(n, bool)
+        waiting = np.zeros(n, bool)
+        nw = m.n_wide
+        # the passage each robot heads for, and its flow there: (entry, exit)
+        want = np.full(n, NONE, np.int64)
+        flow = np.full((n, 2), NONE, np.int64)
+        nxt = np.where(routed, m.hop[np.maximum(node, 0), np.maximum(gnode, 0)], NONE)
+        in_wide = routed & (node < nw) & (node != gnode)
+        k = np.flatnonzero(in_wide & (nxt >= nw))
+        want[k] = nxt[k] - nw
+        after = m.hop[nxt[k], gnode[k]]
+        flow[k, 0] = node[k]
+        flow[k, 1] = np.where(nxt[k] == gnode[k], INTERIOR, after)
+        inside = routed & (node >= nw)
+        k = np.flatnonzero(inside)
+        want[k] = node[k] - nw
+        after = m.hop[node[k], gnode[k]]
+        flow[k, 1] = np.where(node[k] == gnode[k], INTERIOR, after)
+        for r in k:                      # entry: the nearest side that is not its exit
+            ps = m.passages[want[r]]
+            sides = [s for s in ps.sides if s != flow[r, 1]] or list(ps.sides)
+            flow[r, 0] = min(sides, key=lambda s: ps.to_side[s][cells[r]])
+        # release: robots let in that are through (beyond half the request distance, in their
+        # exit region), home inside a dead end, or no longer on a route through it
+        for r in np.flatnonzero(self.grant >= 0):
+            p = int(self.grant[r])
+            ps = m.passages[p]
+            ex = int(self.flow[r, 1])
+            if ex == INTERIOR:
+                gone = bool(done[r]) and node[r] == nw + p or node[r] < nw and want[r] != p
+            else:
+                gone = node[r] == ex and ps.to_passage[cells[r]] > self.request_distance / 2
+                gone = gone or (node[r] < nw and node[r] != ex and want[r] != p)
+            if gone:
+                self.grant[r] = NONE
+                self.flow[r] = NONE
+        # robots nobody let in that stand in a passage somebody wants: step out (parked ones
+        # only where they block a goal deeper in a dead end; moving ones always)
+        for p, ps in enumerate(m.passages):
+            wanting = np.flatnonzero((want == p) & (self.grant != p) & ~(done & inside))
+            held = np.flatnonzero(inside & (node == nw + p) & (self.grant != p))
+            if not len(wanting) or not len(held):
+                continue
+            for r in held:
+                if not done[r] and want[r] == p:
+                    continue                       # in the queue like any other (below)
+                side = self._escape(ps, cells[r], flow, wanting)
+                blocks = True
+                if done[r] and len(ps.sides) == 1:
+                    s = ps.sides[0]
+                    depth = ps.to_side[s]
+                    blocks = bool(np.any(depth[cells[r]] < depth[gcell[wanting]] + radius[r] + radius[wanting]))
+                if blocks:
+                    self.grant[r] = p
+                    self.flow[r] = (INTERIOR, side)
+        # queue stamps: arrival when a robot comes within the request distance of its passage
+        near = np.zeros(n, bool)
+        for p, ps in enumerate(m.passages):
+            rows = np.flatnonzero(want == p)
+            near[rows] = ps.to_passage[cells[rows]] <= self.request_distance
+        joined = near & (self.grant < 0) & (self.queue != want)
+        self.arrival[joined] = self.step
+        self.queue = np.where(near & (self.grant < 0), want, NONE)
+        # grants, passage by passage, in the queue's order
+        prio = np.where(np.isfinite(priority[:n]), priority[:n], -1e18)
+        prio = np.where(done, -1e18, prio)
+        for p in range(len(m.passages)):
+            active = [tuple(f) for f in self.flow[self.grant == p]]
+            if not active:
+                self.direction[p] = None
+            rows = np.flatnonzero(self.queue == p)
+            if not len(rows):
+                continue
+            order = rows[np.lexsort((rows, self.arrival[rows], -prio[rows]))]
+            waits: list[tuple[tuple[int, int], float]] = []
+            for r in order:
+                f = (int(flow[r, 0]), int(flow[r, 1]))
+                ok = all(compatible(f, g) for g in active)
+                for g, pg in waits:
+                    if not compatible(f, g) and (pg > prio[r] or self.served[p] >= self.batch):
+                        ok = False
+                        break
+                if ok:
+                    self.grant[r] = p
+                    self.flow[r] = f
+                    if self.direction[p] != f:
+                        self.direction[p] = f
+                        self.served[p] = 0
+                    self.served[p] += 1
+                    active.append(f)
+                    self.queue[r] = NONE
+                else:
+                    waits.append((f, prio[r]))
+        # preferred velocities
+        speed = np.hypot(vpref[:, 0], vpref[:, 1])
+        speed = np.where(speed > 0, speed, nominal[:n])     # parked robots that step out
+        for p, ps in enumerate(m.passages):
+            # on the way to the passage (waiting or not yet let in): down its field, standing
+            # `queue_distance` short of it while not let in
+            rows = np.flatnonzero((want == p) & (node < nw) & (self.grant != p))
+            if len(rows):
+                aim = m.aim(ps.next_to_passage, cells[rows], self.hops)
+                out[rows] = self._toward(pos[rows], aim, speed[rows])
+                hold = ps.to_passage[cells[rows]] <= self.queue_distance
+                out[rows[hold]] = 0.0
+                waiting[rows[hold]] = True
+                managed[rows] = True
+            # let in: into the passage, then to its exit side (dead end: to the goal)
+            rows = np.flatnonzero(self.grant == p)
+            for r in rows:
+                ent, ex = int(self.flow[r, 0]), int(self.flow[r, 1])
+                managed[r] = True
+                if node[r] < nw and node[r] != ex and ent != INTERIOR:
+                    target = m.aim(ps.next_to_passage, cells[r:r + 1], self.hops)
+                elif node[r] >= nw and ex != INTERIOR:
+                    target = m.aim(ps.next_to_side[ex], cells[r:r + 1], self.hops)
+                elif node[r] == ex:
+                    # through: away from the passage until released
+                    if not has_goal[r] or gnode[r] != node[r] or done[r]:
+                        back = m.aim(ps.next_to_passage, cells[r:r + 1], self.hops)
+                        target = 2 * pos[r:r + 1] - back
+                    else:
+                        managed[r] = False
+                        continue
+                else:
+                    managed[r] = False
+                    continue
+                out[r:r + 1] = self._toward(pos[r:r + 1], target, speed[r:r + 1])
+        rights = self.grant >= 0
+        return Directive(managed, out, waiting, rights)
+
+    @staticmethod
+    def _toward(pos: np.ndarray, aim: np.ndarray, speed: np.ndarray) -> np.ndarray:
+        d = aim - pos
+        dist = np.hypot(d[:, 0], d[:, 1])
+        unit = d / np.where(dist > 0, dist, 1.0)[:, None]
+        return unit * speed[:, None]
+
+    def _escape(self, ps: Passage, cell: int, flow: np.ndarray, wanting: np.ndarray) -> int:
+        """The side a robot in the way leaves by: the exit of those who want in where that is a
+        side (it moves ahead of them), else the nearest side."""
+        exits = [int(flow[w, 1]) for w in wanting if flow[w, 1] in ps.sides]
+        if exits:
+            return exits[0]
+        return min(ps.sides, key=lambda s: ps.to_side[s][cell])
