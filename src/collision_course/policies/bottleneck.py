@@ -9,8 +9,9 @@ into both mouths. Traffic engineers solve that with a rule everyone shares, and 
   disc of the passage width fits round it: the opening of the free space by a disc of
   `width` (in real space: two walls or wall ends closer than `width`). Connected narrow cells
   that join two or more wide regions are passages (doors, single-file corridors, junctions);
-  narrow cells joined to one wide region are dead ends, kept when a goal lies in one. Room
-  corners are narrow too, but join one region and hold no goal, so they are dropped.
+  narrow cells joined to one wide region are dead ends, kept when a robot starts or has its
+  goal in one. Room corners are narrow too, but join one region and hold none, so they are
+  dropped.
 - **A route is a walk on the region graph** (wide regions and passages): a robot whose goal
   lies beyond a passage follows the geodesic distance field of that passage (Dijkstra over
   the free grid, penalised near walls), and inside it the field of its exit side.
@@ -70,7 +71,7 @@ class PassageMap:
     """The arena's passages and wide regions, found once from the walls (module doc)."""
 
     def __init__(self, bounds: tuple[float, float, float, float], walls: Walls, radius: float, width: float,
-                 goals: np.ndarray) -> None:
+                 anchors: np.ndarray) -> None:
         from scipy import ndimage
         xmin, ymin, xmax, ymax = bounds
         self.cell = max(radius / 5.0, np.sqrt((xmax - xmin) * (ymax - ymin) / MAX_CELLS))
@@ -116,7 +117,7 @@ class PassageMap:
         _, idx = ndimage.distance_transform_edt(~free, return_indices=True)
         self.nearest_free = (idx[0] * self.nx + idx[1]).ravel()
         self._graph = self._grid_graph(free, radius)
-        goal_cells = self.cell_of(goals) if len(goals) else np.empty(0, np.int64)
+        anchor_cells = self.cell_of(anchors) if len(anchors) else np.empty(0, np.int64)
         self.passages: list[Passage] = []
         self.passage_of = np.full(self.ny * self.nx, NONE, np.int64)
         grown = ndimage.binary_dilation
@@ -128,7 +129,7 @@ class PassageMap:
             if len(sides) == 0:
                 continue
             if len(sides) == 1:
-                holds_goal = np.isin(goal_cells, cells).any()
+                holds_goal = np.isin(anchor_cells, cells).any()
                 mouth = np.flatnonzero((ring & (wide_lab == sides[0] + 1)).ravel())
                 depth = self._field(mouth)[cells].max() if len(mouth) else 0.0
                 if not holds_goal or depth < DEAD_END_DEPTH:
@@ -250,16 +251,18 @@ class Directive:
     velocity: np.ndarray       # (n, 2) preferred velocities (unmanaged rows: as given)
     waiting: np.ndarray        # robots told to stand in the queue (not stuck: held)
     right_of_way: np.ndarray   # robots let into a passage: above every robot that is not
+    remaining: np.ndarray      # m: a robot let in, how far it still has to its passage's exit
 
 
 class PassageQueue:
     """Per passage, who is inside in which flow and who waits, from step to step (module doc)."""
 
     def __init__(self, pmap: PassageMap, n: int, dt: float, request_distance: float, queue_distance: float,
-                 batch: int, lookahead: float) -> None:
+                 batch: int, capacity: int, lookahead: float) -> None:
         self.map = pmap
         self.n, self.dt = n, dt
         self.request_distance, self.queue_distance, self.batch = request_distance, queue_distance, batch
+        self.capacity = capacity
         self.hops = max(1, int(round(lookahead / pmap.cell)))
         self.grant = np.full(n, NONE, np.int64)        # the passage a robot was let into
         self.flow = np.full((n, 2), NONE, np.int64)    # its (entry side, exit side) there
@@ -302,10 +305,12 @@ class PassageQueue:
         want[k] = node[k] - nw
         after = m.hop[node[k], gnode[k]]
         flow[k, 1] = np.where(node[k] == gnode[k], INTERIOR, after)
-        for r in k:                      # entry: the nearest side that is not its exit
+        for r in k:
+            # entry: the nearest side that is not its exit; none (the inside) where the exit is
+            # the only side, as for a robot leaving a dead end
             ps = m.passages[want[r]]
-            sides = [s for s in ps.sides if s != flow[r, 1]] or list(ps.sides)
-            flow[r, 0] = min(sides, key=lambda s: ps.to_side[s][cells[r]])
+            sides = [s for s in ps.sides if s != flow[r, 1]]
+            flow[r, 0] = min(sides, key=lambda s: ps.to_side[s][cells[r]]) if sides else INTERIOR
         # release: robots let in that are through (beyond half the request distance, in their
         # exit region), home inside a dead end, or no longer on a route through it
         for r in np.flatnonzero(self.grant >= 0):
@@ -361,7 +366,7 @@ class PassageQueue:
             waits: list[tuple[tuple[int, int], float]] = []
             for r in order:
                 f = (int(flow[r, 0]), int(flow[r, 1]))
-                ok = all(compatible(f, g) for g in active)
+                ok = len(active) < self.capacity and all(compatible(f, g) for g in active)
                 for g, pg in waits:
                     if not compatible(f, g) and (pg > prio[r] or self.served[p] >= self.batch):
                         ok = False
@@ -413,7 +418,16 @@ class PassageQueue:
                     continue
                 out[r:r + 1] = self._toward(pos[r:r + 1], target, speed[r:r + 1])
         rights = self.grant >= 0
-        return Directive(managed, out, waiting, rights)
+        remaining = np.zeros(n)
+        for r in np.flatnonzero(rights):
+            ps = m.passages[int(self.grant[r])]
+            ent, ex = int(self.flow[r, 0]), int(self.flow[r, 1])
+            if ex != INTERIOR:
+                remaining[r] = ps.to_side[ex][cells[r]]
+            elif ent != INTERIOR:       # into a dead end: the deeper, the nearer it is done
+                remaining[r] = -ps.to_side[ent][cells[r]]
+        remaining = np.where(np.isfinite(remaining), remaining, 0.0)
+        return Directive(managed, out, waiting, rights, remaining)
 
     @staticmethod
     def _toward(pos: np.ndarray, aim: np.ndarray, speed: np.ndarray) -> np.ndarray:

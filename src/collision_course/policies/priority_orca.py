@@ -98,6 +98,8 @@ HOLD_SLACK = 1e-6
 # m the detour's grid keeps from still bodies and walls beyond safety_margin: a path that
 # grazes its margin would put the robot straight back into ORCA's push-out
 DETOUR_MARGIN = 0.05
+# m: the span of distances to a passage's exit that rank the robots let into it
+RANK_SPAN = 1e4
 # the stream of the deadlock breaks' jitter draws (numpy SeedSequence [seed, stream]): apart
 # from the simulation's noise draws (seeded by the seed alone) and the generators' (STREAM)
 BREAK_STREAM = 11
@@ -156,6 +158,11 @@ class PriorityORCAOptions(Options):
                                   "let in waits")
     queue_batch: int = Field(4, ge=1, le=1000, description="robots one direction lets in while the "
                              "other waits with equal priority, before it must give way")
+    queue_capacity: int = Field(1000, ge=1, le=1000, description="robots a passage lets in at once: "
+                                "the rest wait in the queue's order (priority first), so a robot of "
+                                "higher priority is let in before those nearer the passage")
+    queue_lead: float = Field(0.5, ge=0, description="m: among robots let into a passage the one "
+                              "nearer its exit goes first; each priority level counts as this much nearer")
     tracking: TrackingOptions = Field(default_factory=lambda: TrackingOptions.model_validate({}), description="the filter of velocity: tracked")
 
 
@@ -318,11 +325,12 @@ class PriorityORCA(Policy, name="priority_orca"):
             return None
         radius = float(self.table.radius[:nr].max())
         pmap = PassageMap(scenario.world.bounds, self.walls, radius + options.safety_margin,
-                          options.bottleneck_width * 2 * radius, self.goal[self.has_goal])
+                          options.bottleneck_width * 2 * radius,
+                          np.vstack([self.goal[self.has_goal], [r.position for r in scenario.robots]]))
         if not pmap.passages:
             return None
         return PassageQueue(pmap, nr, scenario.world.dt, options.queue_request, options.queue_distance,
-                            options.queue_batch, lookahead=1.0)
+                            options.queue_batch, options.queue_capacity, lookahead=1.0)
 
     def adjust(self, obs: Observation, preferred: Command, forecast: Forecast,
                ctx: Context) -> tuple[Command, np.ndarray]:
@@ -350,8 +358,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         reach = self._drive_limits(ctx, vpref)
         if reach is not None:
             vmax = np.where(reach.driven, np.minimum(vmax, reach.speed_hi), vmax)
-        velocity, self.stopped, self.tau = self._solve(step, vpref, vmax, reach,
-                                                       None if queue is None else queue.right_of_way)
+        velocity, self.stopped, self.tau = self._solve(step, vpref, vmax, reach, queue)
         return self._command(step, velocity, preferred)
 
     def _queue(self, step: Step, preferred: Command) -> Directive | None:
@@ -524,7 +531,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         return out
 
     def _solve(self, step: Step, vpref: np.ndarray, vmax: np.ndarray, reach: ReachSet | None,
-               right_of_way: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+               queue: Directive | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Every active robot's velocity, which robots were stopped (module doc, "Safety"), and
         each robot's time horizon in the end.
 
@@ -545,11 +552,16 @@ class PriorityORCA(Policy, name="priority_orca"):
         free = ~robot_j | parked
         prio = t.priority.copy()
         prio[:nr][step.yielding] = -np.inf               # yielding arrived robots: lowest of all
-        if right_of_way is not None and right_of_way.any():
-            # robots let into a passage go before every robot that is not (policies/bottleneck.py)
-            finite = np.isfinite(prio[:nr])
-            lo, hi = prio[:nr][finite].min(initial=0.0), prio[:nr][finite].max(initial=0.0)
-            prio[:nr][right_of_way] = np.where(finite, prio[:nr], lo)[right_of_way] + (hi - lo + 1.0)
+        if queue is not None and queue.right_of_way.any():
+            # robots let into a passage go before every robot that is not, and among them the
+            # one nearer its exit first (policies/bottleneck.py)
+            row = queue.right_of_way
+            own = prio[:nr]
+            finite = np.isfinite(own)
+            lo, hi = own[finite].min(initial=0.0), own[finite].max(initial=0.0)
+            # a priority level counts as `queue_lead` m nearer the exit
+            ahead = queue.remaining[row] - self.options.queue_lead * (np.where(finite, own, lo)[row] - lo)
+            prio[:nr][row] = hi + 1.0 + (RANK_SPAN - np.clip(ahead, -RANK_SPAN, RANK_SPAN))
         alpha0 = responsibility(prio[i], prio[j], free, o.split)
         higher = robot_j & ~free & (alpha0 == 1.0)         # j's new velocity is solved first
         pos = obs.pos + self.lag * obs.vel                  # where the new command takes effect
