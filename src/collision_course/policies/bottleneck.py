@@ -55,6 +55,7 @@ WALL_PENALTY = 0.5
 WALL_SOFT = 0.5        # m of clearance beyond the robot's radius over which the penalty fades
 # m: a dead end must reach this far from its region to be one (room corners do not)
 DEAD_END_DEPTH = 0.5
+MERGE_CELLS = 3
 
 
 @dataclass(frozen=True)
@@ -109,7 +110,11 @@ class PassageMap:
         narrow = free & (count != 1)
         wide_lab = np.where(wide, owner, 0)
         n_wide = n_core
-        nar_lab, n_nar = ndimage.label(narrow, structure=eight)
+        # pieces of one throat a few cells apart (a door near the width splits into slivers)
+        # are one passage: label the narrow cells grown by MERGE_CELLS, keep the narrow ones
+        joined = ndimage.binary_dilation(narrow, structure=eight, iterations=MERGE_CELLS) & free
+        nar_lab, n_nar = ndimage.label(joined, structure=eight)
+        nar_lab = np.where(narrow, nar_lab, 0)
         self.region = np.full(self.ny * self.nx, NONE, np.int64)      # wide region id, or NONE
         self.region[wide.ravel()] = wide_lab.ravel()[wide.ravel()] - 1
         self.n_wide = int(n_wide)

@@ -1,0 +1,197 @@
+"""Taking turns at bottlenecks (policies/bottleneck.py): passages found from the walls, a queue
+per passage, and what it changes for priority_orca at a door, a single-file corridor and a
+dead end."""
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from collision_course import Simulation
+from collision_course.policies.bottleneck import INTERIOR, PassageMap, compatible
+from collision_course.sim.walls import Walls
+from conftest import make, scenario_dict
+
+R = 0.25
+
+
+def seg(name, a, b):
+    return {"id": name, "kind": "segment", "points": [list(a), list(b)]}
+
+
+def two_rooms(door: float, depth: float = 4.0, half: float = 2.5, thick: float = 0.0) -> list[dict]:
+    """Two rooms side by side (x < 0 and x > 0), one door of width `door` in the wall between."""
+    w = [seg("s", (-depth, -half), (depth, -half)), seg("n", (-depth, half), (depth, half)),
+         seg("w", (-depth, -half), (-depth, half)), seg("e", (depth, -half), (depth, half))]
+    for x in sorted({-thick / 2, thick / 2}):
+        w += [seg(f"d1_{x}", (x, -half), (x, -door / 2)), seg(f"d2_{x}", (x, door / 2), (x, half))]
+    return w
+
+
+def robot(name, p, g, prio=1, speed=1.0):
+    heading = float(np.degrees(np.arctan2(g[1] - p[1], g[0] - p[0])))
+    return {"id": name, "position": list(p), "goal": list(g), "heading": heading, "speed": speed, "radius": R,
+            "priority": prio}
+
+
+def door_scene(door=1.0, per_side=3, seed=0, bottlenecks=True, duration=40.0, prio=(1, 1)):
+    rng = np.random.default_rng(seed)
+    ys = np.linspace(-1.6, 1.6, per_side)
+    robots = []
+    for k, y in enumerate(ys):
+        jit = rng.uniform(-0.2, 0.2, 4)
+        robots.append(robot(f"a{k}", (-2.5 + jit[0], y + jit[1] * 0.3), (2.5 + jit[2], -y), prio[0]))
+        robots.append(robot(f"b{k}", (2.5 + jit[3], -y + jit[1] * 0.3), (-2.5 - jit[2], y), prio[1]))
+    doc = scenario_dict(robots=robots, walls=two_rooms(door),
+                        world={"bounds": [-4.5, -3, 4.5, 3], "dt": 0.1, "duration": duration},
+                        avoidance={"kind": "priority_orca", "bottlenecks": bottlenecks})
+    return make(doc)
+
+
+def outcome(sim):
+    contacts = [e for e in sim.events if e["type"] == "contact"]
+    home = {e["robot"] for e in sim.events if e["type"] == "goal_reached"}
+    return contacts, home
+
+
+def passage_map(walls, goals=((3.0, 0.0),), bounds=(-4.5, -3.0, 4.5, 3.0), width=4.5 * 2 * R):
+    doc = scenario_dict(robots=[robot("x", (-3.0, 0.0), (3.0, 0.0))], walls=walls,
+                        world={"bounds": list(bounds), "dt": 0.1, "duration": 1})
+    return PassageMap(bounds, Walls.from_scenario(make(doc), bounds=True), R + 0.05, width, np.array(goals))
+
+
+# --- finding passages -------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("door", [1.0, 1.5, 2.0])
+@pytest.mark.parametrize("thick", [0.0, 0.4])
+def test_a_door_narrower_than_the_width_is_one_passage_between_two_rooms(door, thick):
+    m = passage_map(two_rooms(door, thick=thick))
+    assert m.n_wide == 2
+    assert len(m.passages) == 1
+    p = m.passages[0]
+    assert sorted(p.sides) == [0, 1]
+    # the passage lies in the doorway, and the routes through it lead from room to room
+    xy = m.centres[p.cells]
+    assert np.abs(xy[:, 1]).max() < door / 2
+    assert np.abs(xy[:, 0]).max() < door + thick
+    left, right = m.node_of(m.cell_of(np.array([[-3.0, 0.0], [3.0, 0.0]])))
+    assert m.hop[left, right] == m.n_wide          # the first hop is the door
+    assert m.hop[m.n_wide, right] == right
+
+
+def test_a_door_wider_than_the_width_is_no_passage():
+    assert passage_map(two_rooms(3.0)).passages == []
+
+
+def test_an_open_room_has_no_passage_and_its_corners_are_none():
+    walls = two_rooms(1.0)[:4]
+    m = passage_map(walls, goals=((3.9, 2.4), (-3.9, -2.4)))    # goals pressed into corners
+    assert m.passages == []
+    assert m.n_wide == 1
+
+
+def test_a_dead_end_is_a_passage_only_where_a_robot_starts_or_ends():
+    stub = [seg("s", (-4, -2), (2, -2)), seg("n", (-4, 2), (2, 2)), seg("w", (-4, -2), (-4, 2)),
+            seg("e1", (2, -2), (2, -0.45)), seg("e2", (2, 0.45), (2, 2)),
+            seg("ss", (2, -0.45), (4, -0.45)), seg("sn", (2, 0.45), (4, 0.45)), seg("se", (4, -0.45), (4, 0.45))]
+    bounds = (-4.5, -2.5, 4.5, 2.5)
+    with_goal = passage_map(stub, goals=((3.5, 0.0),), bounds=bounds)
+    assert len(with_goal.passages) == 1 and len(with_goal.passages[0].sides) == 1
+    assert passage_map(stub, goals=((-2.0, 0.0),), bounds=bounds).passages == []
+
+
+# --- flows ------------------------------------------------------------------------------
+
+
+def test_flows_that_would_meet_head_on_are_not_compatible():
+    a, b, c = 0, 1, 2
+    assert compatible((a, b), (a, b))                # a platoon
+    assert compatible((a, c), (b, c))                # two streams merging
+    assert not compatible((a, b), (b, a))            # head on
+    assert not compatible((a, c), (c, b))            # meet in c's arm
+    assert not compatible((a, INTERIOR), (a, INTERIOR))   # a dead end fills one at a time
+    assert not compatible((INTERIOR, a), (a, INTERIOR))
+    assert compatible((INTERIOR, a), (INTERIOR, a))  # two leaving it together
+    sides = [a, b, c, INTERIOR]
+    for f, g in itertools.product(itertools.product(sides, sides), repeat=2):
+        assert compatible(f, g) == compatible(g, f)     # symmetric
+
+
+class FlowLog:
+    """Every step's granted flows per passage, and the last positions."""
+
+    def __init__(self):
+        self.flows: list[dict[int, set]] = []
+        self.pos = None
+
+    def on_step(self, sim, rec):
+        q = sim._policy.queue
+        self.pos = rec.pos.copy()
+        step = {}
+        for r in np.flatnonzero(q.grant >= 0):
+            step.setdefault(int(q.grant[r]), set()).add(tuple(int(v) for v in q.flow[r]))
+        self.flows.append(step)
+
+    def on_finish(self, sim, complete):
+        pass
+
+
+def test_a_two_way_door_of_two_diameters_lets_one_direction_through_at_a_time():
+    sc = door_scene(door=2 * 2 * R, per_side=3)
+    log = FlowLog()
+    sim = Simulation(sc, listeners=[log]).run()
+    contacts, home = outcome(sim)
+    assert not contacts
+    assert len(home) == 6
+    assert any(log.flows)
+    for step in log.flows:
+        for flows in step.values():
+            assert all(compatible(f, g) for f, g in itertools.combinations(flows, 2))
+    directions = {f for step in log.flows for flows in step.values() for f in flows}
+    assert len(directions) >= 2                      # both directions got their turn
+
+
+def test_without_the_queue_the_same_door_jams():
+    """The mechanism is what gets them through, not the scene being easy."""
+    sim = Simulation(door_scene(door=2 * 2 * R, per_side=3, bottlenecks=False)).run()
+    _, home = outcome(sim)
+    assert len(home) < 6
+
+
+def test_the_higher_priority_side_goes_first():
+    sc = door_scene(door=2 * 2 * R, per_side=3, prio=(1, 3))
+    sim = Simulation(sc).run()
+    contacts, home = outcome(sim)
+    assert not contacts and len(home) == 6
+    t = {e["robot"]: e["t"] for e in sim.events if e["type"] == "goal_reached"}
+    assert np.mean([t[f"b{k}"] for k in range(3)]) < np.mean([t[f"a{k}"] for k in range(3)])
+
+
+def test_a_parked_robot_that_blocks_a_dead_end_steps_out_and_comes_back():
+    stub = [seg("s", (-4, -2), (2, -2)), seg("n", (-4, 2), (2, 2)), seg("w", (-4, -2), (-4, 2)),
+            seg("e1", (2, -2), (2, -0.42)), seg("e2", (2, 0.42), (2, 2)),
+            seg("ss", (2, -0.42), (4.5, -0.42)), seg("sn", (2, 0.42), (4.5, 0.42)),
+            seg("se", (4.5, -0.42), (4.5, 0.42))]
+    robots = [robot("parked", (2.8, 0.0), (2.8, 0.0)), robot("deep", (-2.0, 0.5), (4.1, 0.0))]
+    doc = scenario_dict(robots=robots, walls=stub, world={"bounds": [-4.5, -2.5, 5.0, 2.5], "dt": 0.1, "duration": 25},
+                        avoidance={"kind": "priority_orca"})
+    log = FlowLog()
+    sim = Simulation(make(doc), listeners=[log]).run()
+    contacts, home = outcome(sim)
+    assert not contacts
+    assert "deep" in home
+    assert any(INTERIOR in f[0:1] for step in log.flows for flows in step.values() for f in flows)  # stepped out
+    assert np.hypot(*(log.pos[0] - [2.8, 0.0])) < 0.3      # and is back home
+    off = make(dict(doc, avoidance={"kind": "priority_orca", "bottlenecks": False}))
+    _, home_off = outcome(Simulation(off).run())
+    assert "deep" not in home_off
+
+
+def test_bad_queue_options_are_named():
+    from collision_course.errors import ScenarioError
+    doc = scenario_dict(robots=[robot("x", (-3.0, 0.0), (3.0, 0.0))],
+                        avoidance={"kind": "priority_orca", "bottleneck_width": 0.5})
+    with pytest.raises(ScenarioError, match="bottleneck_width"):
+        Simulation(make(doc))
