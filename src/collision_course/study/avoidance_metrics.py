@@ -14,7 +14,8 @@ Definitions (per robot with a goal unless said otherwise):
 - success: every goal reached within the duration (null without goals).
 - time_to_goal: the goal_reached time; straight = |goal - start| - goal tolerance (arrival
   is within the tolerance); nominal_time = straight / nominal speed; extra_time_ratio = time_to_goal /
-  nominal_time - 1 (robots that never arrive are counted with the run's end as their time).
+  nominal_time - 1 (robots that never arrive are counted with the run's end as their time;
+  null for a robot that starts on its goal, as one parked in a dead end).
 - path_length_ratio: distance travelled until arrival (or the end) / straight.
 - maneuvers_per_robot: maneuver events other than restore, over all robots.
 - deadlocks: episodes of the deadlock rule of sim/liveness.py (the one the policies break):
@@ -192,7 +193,9 @@ class AvoidanceMetrics:
     def _times(self, sim: Simulation):
         end = sim.t
         t = np.where(np.isnan(self.t_goal), end, self.t_goal)
-        return t, t / np.maximum(self.nominal_time, 1e-12) - 1.0
+        # a robot that starts within its goal's tolerance has no trip to be late on: undefined
+        trip = self.nominal_time > 0
+        return t, np.where(trip, t / np.where(trip, self.nominal_time, 1.0) - 1.0, np.nan)
 
     def _summary(self, sim: Simulation) -> dict:
         g = self.has_goal
