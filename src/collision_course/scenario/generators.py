@@ -10,8 +10,9 @@ would overlap at start or a body or goal would not fit inside the bounds.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Annotated, Any, ClassVar, Literal, Optional
+from typing import Annotated, Any, ClassVar, Literal, Optional, Union
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -30,6 +31,10 @@ Len = Annotated[float, Field(strict=False, allow_inf_nan=False, gt=0, le=1e6)]
 NonNeg = Annotated[float, Field(strict=False, allow_inf_nan=False, ge=0, le=1e6)]
 Count = Annotated[int, Field(strict=True, ge=1, le=MAX_COUNT)]
 Vec2 = tuple[Annotated[float, Field(allow_inf_nan=False)], Annotated[float, Field(allow_inf_nan=False)]]
+Bounds = tuple[float, float, float, float]   # xmin, ymin, xmax, ymax
+Rng = np.random.Generator
+Wall = dict[str, Any]                        # a `walls:` entry, as the document would hold it
+Body = dict[str, Any]                        # a `robots:` or `obstacles:` entry
 
 
 class Common(BaseModel):
@@ -56,16 +61,16 @@ class Layout:
     heading: np.ndarray        # (N,) degrees
     speed: np.ndarray          # (N,)
     goal: Optional[np.ndarray]  # (N, 2) or None
-    walls: tuple = ()          # wall documents the generator adds (`walls:` entries)
-    obstacles: tuple = ()      # obstacle documents the generator adds (`obstacles:` entries)
+    walls: tuple[Wall, ...] = ()      # wall documents the generator adds (`walls:` entries)
+    obstacles: tuple[Body, ...] = ()  # obstacle documents the generator adds (`obstacles:` entries)
 
 
-def _centre(bounds, centre) -> np.ndarray:
+def _centre(bounds: Bounds, centre: Optional[Vec2]) -> np.ndarray:
     xmin, ymin, xmax, ymax = bounds
     return np.array(centre if centre is not None else ((xmin + xmax) / 2, (ymin + ymax) / 2), float)
 
 
-def _speeds(o: Cruise, rng, n: int) -> np.ndarray:
+def _speeds(o: Cruise, rng: Rng, n: int) -> np.ndarray:
     return np.maximum(o.speed + rng.uniform(-o.speed_jitter, o.speed_jitter, n), 0.0)
 
 
@@ -77,10 +82,20 @@ def _unit(deg: np.ndarray) -> np.ndarray:
 class Generator(Plugin, registry=GENERATORS):
     """Base of every generator: `class Mine(Generator, name="mine")` registers it as `mine`.
 
-    A generator has an `Options` model and a `layout(options, rng, bounds) -> Layout`.
+    A generator has an `Options` model and a `layout(options, rng, bounds) -> Layout`, and
+    names the option a refused layout blames: `crowding_field` (bodies too close),
+    `bounds_field` (something outside the bounds), `walls_field` (a body touching one of the
+    generator's own walls).
     """
 
     Options: ClassVar[type[BaseModel]]
+    crowding_field: ClassVar[str]
+    bounds_field: ClassVar[str]
+    walls_field: ClassVar[str] = ""           # generators without walls never blame one
+
+    @staticmethod
+    def layout(o: Any, rng: Rng, bounds: Bounds) -> Layout:
+        raise NotImplementedError
 
 
 # --- the generators ----------------------------------------------------------------------
@@ -100,7 +115,7 @@ class CircleSwap(Generator, name="circle_swap"):
     crowding_field, bounds_field = "count", "radius"
 
     @staticmethod
-    def layout(o: CircleSwapOptions, rng, bounds) -> Layout:
+    def layout(o: CircleSwapOptions, rng: Rng, bounds: Bounds) -> Layout:
         c = _centre(bounds, o.center)
         ang = 360.0 * np.arange(o.count) / o.count
         if o.random_phase:
@@ -131,8 +146,8 @@ class Crossing(Generator, name="crossing"):
     crowding_field, bounds_field = "spacing", "distance"
 
     @staticmethod
-    def layout(o: CrossingOptions, rng, bounds) -> Layout:
-        extra = {2: [], 3: [2 * o.angle], 4: [180.0, 180.0 + o.angle]}[o.streams]
+    def layout(o: CrossingOptions, rng: Rng, bounds: Bounds) -> Layout:
+        extra: list[float] = {2: [], 3: [2 * o.angle], 4: [180.0, 180.0 + o.angle]}[o.streams]
         dirs = np.array([0.0, o.angle] + extra)
         heading = np.repeat(dirs, o.per_stream)
         u = _unit(heading)
@@ -161,7 +176,8 @@ class RandomCrowd(Generator, name="random"):
     crowding_field, bounds_field = "count", "margin"
 
     @staticmethod
-    def layout(o: RandomOptions, rng, bounds, avoid=None) -> Layout:
+    def layout(o: RandomOptions, rng: Rng, bounds: Bounds,
+               avoid: Optional[tuple[np.ndarray, np.ndarray]] = None) -> Layout:
         lo_s, hi_s = sorted(o.speed_range)
         xmin, ymin, xmax, ymax = bounds
         inset = o.robot_radius + o.margin + 1e-6      # 1e-6: survives rounding to 6 decimals
@@ -195,10 +211,10 @@ class Corridor(Generator, name="corridor"):
     """Two opposing flows along x between the bounds (the corridor's walls); goals mirror starts."""
 
     Options = CorridorOptions
-    crowding_field, bounds_field = "spacing", "lanes"
+    crowding_field, bounds_field, walls_field = "spacing", "lanes", "lanes"
 
     @staticmethod
-    def layout(o: CorridorOptions, rng, bounds) -> Layout:
+    def layout(o: CorridorOptions, rng: Rng, bounds: Bounds) -> Layout:
         xmin, ymin, xmax, ymax = bounds
         k = np.arange(o.per_side)
         lane, slot = k % o.lanes, k // o.lanes
@@ -236,10 +252,10 @@ class Intersection(Generator, name="intersection"):
     A cart bounces off the arena bounds like any body: keep the duration short of its return."""
 
     Options = IntersectionOptions
-    crowding_field, bounds_field = "spacing", "distance"
+    crowding_field, bounds_field, walls_field = "spacing", "distance", "width"
 
     @staticmethod
-    def layout(o: IntersectionOptions, rng, bounds) -> Layout:
+    def layout(o: IntersectionOptions, rng: Rng, bounds: Bounds) -> Layout:
         c = _centre(bounds, None)
         xmin, ymin, xmax, ymax = bounds
         reach = min(xmax - c[0], c[0] - xmin, ymax - c[1], c[1] - ymin)
@@ -289,10 +305,10 @@ class BlindCorner(Generator, name="blind_corner"):
     side is a wall. The case a lidar cannot see round and an ideal sensor sees through."""
 
     Options = BlindCornerOptions
-    crowding_field, bounds_field = "spacing", "distance"
+    crowding_field, bounds_field, walls_field = "spacing", "distance", "width"
 
     @staticmethod
-    def layout(o: BlindCornerOptions, rng, bounds) -> Layout:
+    def layout(o: BlindCornerOptions, rng: Rng, bounds: Bounds) -> Layout:
         c = _centre(bounds, None)
         xmin, ymin, xmax, ymax = bounds
         h = o.width / 2
@@ -333,7 +349,7 @@ class Parked(Generator, name="parked"):
     crowding_field, bounds_field = "emerge", "distance"
 
     @staticmethod
-    def layout(o: ParkedOptions, rng, bounds) -> Layout:
+    def layout(o: ParkedOptions, rng: Rng, bounds: Bounds) -> Layout:
         c = _centre(bounds, None)
         xmin, ymin, xmax, ymax = bounds
         walker = c - np.array([o.distance, 0.0])
@@ -350,6 +366,404 @@ class Parked(Generator, name="parked"):
         return Layout(pos, np.array([0.0, 90.0]), speeds, goal, (), (car,))
 
 
+# --- bottlenecks: rooms, doors, passages (issue 23) ---------------------------------------
+# Every layout below is built from clear (free-space) dimensions: a wall's centre line lies
+# half its thickness outside the free space it bounds, and an opening of clear width w is a gap
+# of w between the round ends of the wall pieces on either side, so `door_width: 1.0` lets
+# exactly a 1.0 m body through.
+CountOrRange = Union[Count, tuple[Count, Count]]
+
+
+def _draw_count(rng: Rng, value: CountOrRange) -> int:
+    """A count as given, or drawn uniformly from [lo, hi] (inclusive) when given as a pair."""
+    if isinstance(value, int):
+        return value
+    lo, hi = sorted(value)
+    return int(rng.integers(lo, hi + 1))
+
+
+def _line(name: str, axis: int, at: float, lo: float, hi: float, t: float,
+          openings: Sequence[tuple[float, float]] = ()) -> list[Wall]:
+    """Wall segments along x (axis 0, at y = `at`) or y (axis 1, at x = `at`) from lo to hi,
+    leaving each clear opening (a, b) free: the pieces stop t/2 short of it (their round ends)."""
+    cuts = sorted((a - t / 2, b + t / 2) for a, b in openings)
+    pieces, start = [], lo
+    for a, b in cuts:
+        if a > start + 1e-9:
+            pieces.append((start, a))
+        start = max(start, b)
+    if hi > start + 1e-9:
+        pieces.append((start, hi))
+    out = []
+    for k, (a, b) in enumerate(pieces):
+        pts = [[a, at], [b, at]] if axis == 0 else [[at, a], [at, b]]
+        out.append({"id": name if len(pieces) == 1 else f"{name}_{k + 1}", "kind": "segment",
+                    "thickness": float(t), "points": [[round(x, 6), round(y, 6)] for x, y in pts]})
+    return out
+
+
+def _box_walls(name: str, x0: float, y0: float, x1: float, y1: float, t: float,
+               openings: dict[str, Sequence[tuple[float, float]]] | None = None) -> list[Wall]:
+    """The walls round the clear rectangle [x0, x1] x [y0, y1]; `openings` per side (south,
+    north: x intervals; west, east: y intervals) are left free."""
+    op = openings or {}
+    h = t / 2
+    return (_line(f"{name}_south", 0, y0 - h, x0 - h, x1 + h, t, op.get("south", ()))
+            + _line(f"{name}_north", 0, y1 + h, x0 - h, x1 + h, t, op.get("north", ()))
+            + _line(f"{name}_west", 1, x0 - h, y0 - h, y1 + h, t, op.get("west", ()))
+            + _line(f"{name}_east", 1, x1 + h, y0 - h, y1 + h, t, op.get("east", ())))
+
+
+def _fits(o: Common, which: str, what: str, clear: float) -> None:
+    """An opening must let a robot through with room to spare (wider than its diameter)."""
+    if clear <= 2 * o.robot_radius + 1e-9:
+        raise _Misfit(which, f"{what} of {clear:g} m does not let a robot of diameter "
+                             f"{2 * o.robot_radius:g} m through: give it more than one diameter")
+
+
+def _inside(bounds: Bounds, x0: float, y0: float, x1: float, y1: float, which: str, what: str) -> None:
+    xmin, ymin, xmax, ymax = bounds
+    if x0 < xmin or y0 < ymin or x1 > xmax or y1 > ymax:
+        raise _Misfit(which, f"{what} ({x1 - x0:.3g} m x {y1 - y0:.3g} m, walls included) does not fit "
+                             f"inside the bounds {list(bounds)}")
+
+
+def _spread(rng: Rng, n: int, box: tuple[float, float, float, float], o: Common, which: str) -> np.ndarray:
+    """n non-overlapping centres in the clear box [x0, y0, x1, y1], inset so a robot keeps
+    `clearance` from its sides (walls)."""
+    x0, y0, x1, y1 = box
+    inset = o.robot_radius + o.clearance
+    lo, hi = np.array([x0 + inset, y0 + inset]), np.array([x1 - inset, y1 - inset])
+    if np.any(hi <= lo):
+        raise _Misfit(which, f"a robot of radius {o.robot_radius:g} m does not fit in a "
+                             f"{x1 - x0:.3g} m x {y1 - y0:.3g} m area")
+    try:
+        return _scatter(rng, n, lo, hi, o.robot_radius, o.clearance, None)
+    except _Misfit:
+        return _jittered_grid(rng, n, lo, hi, 2 * o.robot_radius + o.clearance, which)
+
+
+def _jittered_grid(rng: Rng, n: int, lo: np.ndarray, hi: np.ndarray, need: float, which: str) -> np.ndarray:
+    """n centres at least `need` apart in [lo, hi] when random placement jams (it fills only
+    about half the area a packing does): n cells of the coarsest square grid with enough cells,
+    drawn at random, each centre shifted at random within what keeps neighbours `need` apart."""
+    span = hi - lo
+    pitch = max(float(np.sqrt(span[0] * span[1] / n)), need)
+    while pitch >= need:
+        cells = (np.floor(span / pitch).astype(int) + 1)
+        if cells[0] * cells[1] >= n:
+            break
+        pitch *= 0.98
+    else:
+        raise _Misfit(which, f"{n} robots {need:.3g} m apart do not fit in a {span[0]:.3g} m x "
+                             f"{span[1]:.3g} m area: the room is too crowded")
+    pick = rng.choice(int(cells[0] * cells[1]), size=n, replace=False)
+    used = (cells - 1) * pitch
+    base = lo + (span - used) / 2 + pitch * np.column_stack((pick % cells[0], pick // cells[0]))
+    slack = min((pitch - need) / 2, *((span - used) / 2))     # neighbours apart, and inside [lo, hi]
+    return base + rng.uniform(-slack, slack, (n, 2))
+
+
+def _far_first(pos: np.ndarray, goal: np.ndarray, gate: np.ndarray) -> np.ndarray:
+    """Goals reordered so the robot nearest the gate gets the goal farthest beyond it: the first
+    through then parks out of the way of those behind it, instead of on their path."""
+    order_r = np.argsort(np.hypot(*(pos - gate).T), kind="stable")
+    order_g = np.argsort(-np.hypot(*(goal - gate).T), kind="stable")
+    out = np.empty_like(goal)
+    out[order_r] = goal[order_g]
+    return out
+
+
+def _toward(pos: np.ndarray, target: np.ndarray) -> np.ndarray:
+    d = np.asarray(target, float) - pos
+    return np.degrees(np.arctan2(d[:, 1], d[:, 0]))
+
+
+class RoomsOptions(Cruise):
+    room_length: Len = Field(6.0, description="clear length (x) of each room, m")
+    room_width: Len = Field(6.0, description="clear width (y) of each room, m")
+    keep_clear: NonNeg = Field(1.0, description="starts and goals stay this far from the wall "
+                               "with the opening, m (no one starts or parks in the doorway)")
+    thickness: NonNeg = Field(0.1, description="walls' thickness, m")
+
+
+class DoorOptions(RoomsOptions):
+    per_side: CountOrRange = Field(10, description="robots in each room, or [lo, hi]: drawn per seed")
+    door_width: Len = Field(1.0, description="clear width of the door, m (more than one robot diameter)")
+    door_offset: Annotated[float, Field(strict=False, allow_inf_nan=False, ge=-1e6, le=1e6)] = Field(
+        0.0, description="the door's centre from the middle of the wall, along it, m")
+
+
+class Door(Generator, name="door"):
+    """Two rooms side by side, closed by walls all round, the wall between them holding one
+    door; the robots of each room are bound for goals in the other, so the two flows must take
+    turns in the door. Starts and goals are spread over each room (never in the doorway)."""
+
+    Options = DoorOptions
+    crowding_field, bounds_field, walls_field = "per_side", "room_length", "room_width"
+
+    @staticmethod
+    def layout(o: DoorOptions, rng: Rng, bounds: Bounds) -> Layout:
+        c = _centre(bounds, None)
+        t, L, W = o.thickness, o.room_length, o.room_width
+        _fits(o, "door_width", "a door", o.door_width)
+        half = W / 2 - abs(o.door_offset)
+        if o.door_width / 2 > half:
+            raise _Misfit("door_width", f"a door of {o.door_width:g} m at offset {o.door_offset:g} m "
+                                        f"does not fit in a wall {W:g} m long")
+        x0, x1, y0, y1 = c[0] - t / 2 - L, c[0] + t / 2 + L, c[1] - W / 2, c[1] + W / 2
+        _inside(bounds, x0 - t, y0 - t, x1 + t, y1 + t, "room_length", "the two rooms")
+        dy = c[1] + o.door_offset
+        walls = (_box_walls("room", x0, y0, x1, y1, t)
+                 + _line("divider", 1, float(c[0]), y0 - t / 2, y1 + t / 2, t,
+                         [(dy - o.door_width / 2, dy + o.door_width / 2)]))
+        n = _draw_count(rng, o.per_side)
+        k = o.keep_clear
+        west = (x0, y0, c[0] - t / 2 - k, y1)
+        east = (c[0] + t / 2 + k, y0, x1, y1)
+        pos = np.vstack([_spread(rng, n, west, o, "per_side"), _spread(rng, n, east, o, "per_side")])
+        gate = np.array([c[0], dy])
+        goal = np.vstack([_far_first(pos[:n], _spread(rng, n, east, o, "per_side"), gate),
+                          _far_first(pos[n:], _spread(rng, n, west, o, "per_side"), gate)])
+        return Layout(pos, _toward(pos, gate), _speeds(o, rng, 2 * n), goal, tuple(walls))
+
+
+class SingleFileOptions(RoomsOptions):
+    per_side: CountOrRange = Field(4, description="robots in each lobby, or [lo, hi]: drawn per seed")
+    width: Len = Field(0.9, description="clear width of the corridor, m (1.5-2.5 robot diameters: "
+                       "too narrow for two abreast)")
+    length: Len = Field(6.0, description="length of the corridor between the two lobbies, m")
+    room_length: Len = Field(3.0, description="clear length (x) of each lobby, m")
+    room_width: Len = Field(4.0, description="clear width (y) of each lobby, m")
+    keep_clear: NonNeg = Field(0.5, description="starts and goals stay this far from the lobby wall "
+                               "with the corridor's mouth, m")
+    side_rooms: bool = Field(False, description="bays along the corridor, alternating sides, a robot "
+                             "can step into to let another pass")
+    bay_length: Len = Field(1.0, description="clear length of a bay along the corridor, m")
+    bay_depth: Len = Field(0.7, description="clear depth of a bay beside the corridor, m")
+    bay_spacing: Len = Field(2.5, description="the corridor holds one bay per this much length, m")
+
+
+class SingleFile(Generator, name="single_file"):
+    """A corridor too narrow for two abreast between two lobbies, traffic both ways: the robots
+    of each lobby are bound for the other, so the flows must take turns (or, with
+    `side_rooms`, pass each other at the bays)."""
+
+    Options = SingleFileOptions
+    crowding_field, bounds_field, walls_field = "per_side", "length", "width"
+
+    @staticmethod
+    def layout(o: SingleFileOptions, rng: Rng, bounds: Bounds) -> Layout:
+        c = _centre(bounds, None)
+        t, L, W, P, w = o.thickness, o.room_length, o.room_width, o.length, o.width
+        _fits(o, "width", "a corridor", w)
+        if w > W:
+            raise _Misfit("width", f"a corridor {w:g} m wide does not fit a lobby {W:g} m wide")
+        xa = c[0] - P / 2 - t / 2           # the west lobby's east wall line ...
+        xb = c[0] + P / 2 + t / 2           # ... and the east lobby's west wall line
+        y0, y1 = c[1] - W / 2, c[1] + W / 2
+        depth = o.bay_depth if o.side_rooms else 0.0
+        _inside(bounds, xa - t / 2 - L - t, min(y0, c[1] - w / 2 - depth) - t, xb + t / 2 + L + t,
+                max(y1, c[1] + w / 2 + depth) + t, "length", "the lobbies and the corridor")
+        mouth = [(c[1] - w / 2, c[1] + w / 2)]
+        walls = (_box_walls("west_lobby", xa - t / 2 - L, y0, xa - t / 2, y1, t, {"east": mouth})
+                 + _box_walls("east_lobby", xb + t / 2, y0, xb + t / 2 + L, y1, t, {"west": mouth}))
+        cx0, cx1 = xa + t / 2, xb - t / 2                 # the corridor's clear ends
+        bays: dict[str, list[tuple[float, float]]] = {"south": [], "north": []}
+        if o.side_rooms:
+            nb = int(P // o.bay_spacing)
+            if nb < 1 or o.bay_length + 2 * t > P / max(nb, 1):
+                raise _Misfit("length", f"a corridor {P:g} m long holds no bay of {o.bay_length:g} m "
+                                        f"at one per {o.bay_spacing:g} m")
+            _fits(o, "bay_depth", "a bay", o.bay_depth)
+            _fits(o, "bay_length", "a bay", o.bay_length)
+            for k in range(nb):
+                bx = cx0 + (k + 0.5) * P / nb
+                side = "north" if k % 2 == 0 else "south"
+                a, b = bx - o.bay_length / 2, bx + o.bay_length / 2
+                bays[side].append((a, b))
+                ya, yb = (c[1] + w / 2, c[1] + w / 2 + o.bay_depth) if side == "north" else \
+                         (c[1] - w / 2 - o.bay_depth, c[1] - w / 2)
+                walls += _box_walls(f"bay{k + 1}", a, ya, b, yb, t, {"south" if side == "north" else "north": [(a, b)]})
+        walls += (_line("corridor_south", 0, c[1] - w / 2 - t / 2, cx0, cx1, t, bays["south"])
+                  + _line("corridor_north", 0, c[1] + w / 2 + t / 2, cx0, cx1, t, bays["north"]))
+        n = _draw_count(rng, o.per_side)
+        keep = o.keep_clear
+        west = (xa - t / 2 - L, y0, xa - t / 2 - keep, y1)
+        east = (xb + t / 2 + keep, y0, xb + t / 2 + L, y1)
+        pos = np.vstack([_spread(rng, n, west, o, "per_side"), _spread(rng, n, east, o, "per_side")])
+        gw, ge = np.array([xa, c[1]]), np.array([xb, c[1]])
+        goal = np.vstack([_far_first(pos[:n], _spread(rng, n, east, o, "per_side"), ge),
+                          _far_first(pos[n:], _spread(rng, n, west, o, "per_side"), gw)])
+        heading = np.concatenate([_toward(pos[:n], gw), _toward(pos[n:], ge)])
+        return Layout(pos, heading, _speeds(o, rng, 2 * n), goal, tuple(walls))
+
+
+class EvacuationOptions(RoomsOptions):
+    count: CountOrRange = Field(40, description="robots in the room, or [lo, hi]: drawn per seed")
+    exit_width: Len = Field(1.0, description="clear width of the one exit, m")
+    room_length: Len = Field(8.0, description="clear length (x) of the room, m")
+    room_width: Len = Field(8.0, description="clear width (y) of the room and of the area outside, m")
+    outside_length: Len = Field(6.0, description="clear length (x) of the closed area beyond the exit, m")
+    keep_clear: NonNeg = Field(0.5, description="starts stay this far from the exit's wall, m")
+    goal_gap: NonNeg = Field(1.5, description="goals stay this far beyond the exit's wall, m")
+
+
+class Evacuation(Generator, name="evacuation"):
+    """A room emptying through its one exit: every robot is bound for a goal in the closed area
+    beyond it. Goals are spread over that area and the robot nearest the exit gets the farthest
+    goal, so the first out park clear of the way of those behind (not all on one point)."""
+
+    Options = EvacuationOptions
+    crowding_field, bounds_field, walls_field = "count", "room_length", "room_width"
+
+    @staticmethod
+    def layout(o: EvacuationOptions, rng: Rng, bounds: Bounds) -> Layout:
+        c = _centre(bounds, None)
+        t, L, W, Lo = o.thickness, o.room_length, o.room_width, o.outside_length
+        _fits(o, "exit_width", "an exit", o.exit_width)
+        if o.exit_width > W:
+            raise _Misfit("exit_width", f"an exit {o.exit_width:g} m wide does not fit a wall {W:g} m long")
+        x0 = c[0] - (L + Lo + t) / 2
+        xw = x0 + L + t / 2                               # the exit wall's centre line
+        x1 = xw + t / 2 + Lo
+        y0, y1 = c[1] - W / 2, c[1] + W / 2
+        _inside(bounds, x0 - t, y0 - t, x1 + t, y1 + t, "room_length", "the room and the area outside")
+        walls = (_box_walls("room", x0, y0, x1, y1, t)
+                 + _line("exit_wall", 1, xw, y0 - t / 2, y1 + t / 2, t,
+                         [(c[1] - o.exit_width / 2, c[1] + o.exit_width / 2)]))
+        n = _draw_count(rng, o.count)
+        pos = _spread(rng, n, (x0, y0, xw - t / 2 - o.keep_clear, y1), o, "count")
+        if xw + t / 2 + o.goal_gap >= x1 - o.robot_radius:
+            raise _Misfit("goal_gap", f"goals {o.goal_gap:g} m beyond the exit do not fit an area "
+                                      f"{Lo:g} m long")
+        gate = np.array([xw, c[1]])
+        goal = _far_first(pos, _spread(rng, n, (xw + t / 2 + o.goal_gap, y0, x1, y1), o, "count"), gate)
+        return Layout(pos, _toward(pos, gate), _speeds(o, rng, n), goal, tuple(walls))
+
+
+class TJunctionOptions(Cruise):
+    per_arm: CountOrRange = Field(5, description="robots in each of the two arms, or [lo, hi]: drawn per seed")
+    width: Len = Field(1.6, description="clear width of the two arms, m")
+    stem_width: Len = Field(1.2, description="clear width of the stem both streams merge into, m")
+    arm_length: Len = Field(8.0, description="from the junction's centre to each arm's closed end, m")
+    stem_length: Len = Field(5.0, description="length of the stem, from the arms to the goal area, m")
+    lobby_width: Len = Field(5.0, description="clear width (x) of the goal area at the stem's far end, m")
+    lobby_depth: Len = Field(3.0, description="clear depth (y) of the goal area, m")
+    spacing: Len = Field(1.0, description="distance between robots of an arm, m")
+    distance: Len = Field(2.0, description="from the junction's centre to each arm's first robot, m")
+    jitter: NonNeg = Field(0.0, description="random displacement of each start along and across its arm, m")
+    thickness: NonNeg = Field(0.1, description="walls' thickness, m")
+
+
+class TJunction(Generator, name="t_junction"):
+    """Two streams from the two arms of a T merge into its stem and end in a closed goal area at
+    the stem's far end. Goals are spread over that area, the robot nearest the junction getting
+    the farthest goal, so the merged file does not stop behind the first arrivals."""
+
+    Options = TJunctionOptions
+    crowding_field, bounds_field, walls_field = "spacing", "arm_length", "width"
+
+    @staticmethod
+    def layout(o: TJunctionOptions, rng: Rng, bounds: Bounds) -> Layout:
+        c = _centre(bounds, None)
+        t, w, ws, r = o.thickness, o.width, o.stem_width, o.robot_radius
+        _fits(o, "stem_width", "a stem", ws)
+        _fits(o, "width", "an arm", w)
+        if ws > 2 * o.arm_length or ws > o.lobby_width:
+            raise _Misfit("stem_width", f"a stem {ws:g} m wide does not fit the arms or the goal area")
+        ya = c[1] + (o.stem_length + o.lobby_depth) / 2   # the arms' centre line
+        ys = ya - w / 2 - o.stem_length                  # where the stem opens into the goal area
+        xl, xr = c[0] - o.arm_length, c[0] + o.arm_length
+        lx0, lx1 = c[0] - o.lobby_width / 2, c[0] + o.lobby_width / 2
+        _inside(bounds, min(xl, lx0) - t, ys - o.lobby_depth - t, max(xr, lx1) + t, ya + w / 2 + t,
+                "arm_length", "the T and its goal area")
+        stem = [(c[0] - ws / 2, c[0] + ws / 2)]
+        h = t / 2
+        walls = (_box_walls("arms", xl, ya - w / 2, xr, ya + w / 2, t, {"south": stem})
+                 + _box_walls("goal_area", lx0, ys - o.lobby_depth, lx1, ys, t, {"north": stem})
+                 + _line("stem_west", 1, c[0] - ws / 2 - h, ys + h, ya - w / 2 - h, t)
+                 + _line("stem_east", 1, c[0] + ws / 2 + h, ys + h, ya - w / 2 - h, t))
+        n = _draw_count(rng, o.per_arm)
+        along = o.distance + o.spacing * np.arange(n)
+        along = np.concatenate([along, along]) + rng.uniform(-o.jitter, o.jitter, 2 * n)
+        free = max(w / 2 - r - o.clearance, 0.0)
+        across = np.clip(rng.uniform(-o.jitter, o.jitter, 2 * n), -free, free)
+        side = np.repeat([-1.0, 1.0], n)                  # west arm (driving east), east arm
+        pos = np.column_stack((c[0] + side * along, ya + across))
+        reach = o.arm_length - r - o.clearance
+        if along.max() > reach:
+            raise _Misfit("arm_length", f"an arm {o.arm_length:g} m long does not hold {n} robots "
+                                        f"{o.spacing:g} m apart from {o.distance:g} m out (last at {along.max():.3g} m)")
+        gate = np.array([c[0], ya - w / 2])
+        goal = _far_first(pos, _spread(rng, 2 * n, (lx0, ys - o.lobby_depth, lx1, ys), o, "lobby_depth"), gate)
+        heading = np.repeat([0.0, 180.0], n)
+        return Layout(pos, heading, _speeds(o, rng, 2 * n), goal, tuple(walls))
+
+
+class DeadEndOptions(Cruise):
+    stub_width: Len = Field(0.9, description="clear width of the dead end, m (1.5-2 robot diameters: "
+                            "no one passes anyone in it)")
+    stub_depth: Optional[Len] = Field(None, description="clear depth of the dead end, m (default: just "
+                                      "enough for the parked robots and the goal behind them)")
+    parked: Annotated[int, Field(strict=True, ge=1, le=100)] = Field(
+        1, description="robots parked at their own goals in the dead end, in front of the arrival's goal")
+    gap: NonNeg = Field(0.1, description="free gap between the goals in the dead end, m")
+    hall_width: Len = Field(2.0, description="clear width of the hallway the dead end opens off, m")
+    hall_length: Len = Field(12.0, description="clear length of the hallway (closed at both ends), m")
+    distance: Len = Field(4.0, description="from the dead end's mouth to the arriving robot's start, "
+                          "along the hallway, m")
+    jitter: NonNeg = Field(0.5, description="random shift of the dead end along the hallway and of "
+                           "the arriving robot's start, m")
+    thickness: NonNeg = Field(0.1, description="walls' thickness, m")
+
+
+class DeadEnd(Generator, name="dead_end"):
+    """A goal at the back of a narrow dead end with a robot parked at its own goal in front of
+    it (the corridor-end case): `r01` arrives along the hallway, bound for the back; the parked
+    robots (`r02`, ...) stand between it and its goal, so they must step out into the hallway,
+    let it in, and return. The seed picks the side r01 comes from and shifts the positions."""
+
+    Options = DeadEndOptions
+    crowding_field, bounds_field, walls_field = "gap", "hall_length", "stub_width"
+
+    @staticmethod
+    def layout(o: DeadEndOptions, rng: Rng, bounds: Bounds) -> Layout:
+        c = _centre(bounds, None)
+        t, r, hw, sw = o.thickness, o.robot_radius, o.hall_width, o.stub_width
+        _fits(o, "stub_width", "a dead end", sw)
+        _fits(o, "hall_width", "a hallway", hw)
+        pitch = 2 * r + o.gap
+        need = (o.parked + 1) * pitch - o.gap + 2 * o.clearance
+        depth = need if o.stub_depth is None else o.stub_depth
+        if depth < need - 1e-9:
+            raise _Misfit("stub_depth", f"a dead end {depth:g} m deep does not hold {o.parked + 1} robots "
+                                        f"{o.gap:g} m apart (needs {need:.3g} m)")
+        y0, y1 = c[1] - (hw + depth) / 2, c[1] - (hw + depth) / 2 + hw   # the hallway's clear sides
+        x0, x1 = c[0] - o.hall_length / 2, c[0] + o.hall_length / 2
+        _inside(bounds, x0 - t, y0 - t, x1 + t, y1 + depth + t, "hall_length", "the hallway and its dead end")
+        if o.hall_length / 2 - r - o.clearance - o.distance - 2 * o.jitter < 0:
+            raise _Misfit("hall_length", f"a hallway {o.hall_length:g} m long does not hold a start "
+                                         f"{o.distance:g} m +/- {o.jitter:g} m from a dead end shifted "
+                                         f"up to {o.jitter:g} m off its middle")
+        sx = float(c[0] + rng.uniform(-o.jitter, o.jitter))
+        mouth = [(sx - sw / 2, sx + sw / 2)]
+        h = t / 2
+        walls = (_box_walls("hall", x0, y0, x1, y1, t, {"north": mouth})
+                 + _line("dead_end_west", 1, sx - sw / 2 - h, y1 + h, y1 + depth + h, t)
+                 + _line("dead_end_east", 1, sx + sw / 2 + h, y1 + h, y1 + depth + h, t)
+                 + _line("dead_end_back", 0, y1 + depth + h, sx - sw / 2 - t, sx + sw / 2 + t, t))
+        back = y1 + depth - r - o.clearance                 # the arrival's goal, at the back
+        parked = np.column_stack((np.full(o.parked, sx), back - pitch * (1 + np.arange(o.parked))))
+        side = 1.0 if rng.random() < 0.5 else -1.0
+        start = np.array([[sx + side * (o.distance + rng.uniform(-o.jitter, o.jitter)),
+                           (y0 + y1) / 2 + rng.uniform(-1, 1) * max(hw / 2 - r - o.clearance, 0.0) * 0.5]])
+        pos = np.vstack([start, parked])
+        goal = np.vstack([[sx, back], parked])
+        heading = np.concatenate([[180.0 if side > 0 else 0.0], rng.uniform(0.0, 360.0, o.parked)])
+        return Layout(pos, heading, _speeds(o, rng, 1 + o.parked), goal, tuple(walls))
+
+
 # --- shared checks and the expander -----------------------------------------------------
 class _Misfit(Exception):
     """A layout that breaks a rule; `which` names the generator's field to blame."""
@@ -359,7 +773,8 @@ class _Misfit(Exception):
         super().__init__(message)
 
 
-def _scatter(rng, n, lo, hi, r, gap, avoid) -> np.ndarray:
+def _scatter(rng: Rng, n: int, lo: np.ndarray, hi: np.ndarray, r: float, gap: float,
+             avoid: Optional[tuple[np.ndarray, np.ndarray]]) -> np.ndarray:
     """Place n circles of radius r uniformly in [lo, hi], none within `gap` of another body.
 
     A grid of cells the size of the exclusion distance holds the placed centres, so each draw
@@ -381,20 +796,21 @@ def _scatter(rng, n, lo, hi, r, gap, avoid) -> np.ndarray:
     return out
 
 
-def _free(p, placed, grid, cell, need) -> bool:
+def _free(p: np.ndarray, placed: np.ndarray, grid: dict[tuple[int, int], list[int]], cell: float,
+          need: float) -> bool:
     cx, cy = int(p[0] // cell), int(p[1] // cell)
     near = [m for dx in (-1, 0, 1) for dy in (-1, 0, 1) for m in grid.get((cx + dx, cy + dy), ())]
     return not near or bool(np.min(np.hypot(*(placed[near] - p).T)) >= need)
 
 
-def _clear_of(p, r, gap, avoid) -> bool:
+def _clear_of(p: np.ndarray, r: float, gap: float, avoid: Optional[tuple[np.ndarray, np.ndarray]]) -> bool:
     if avoid is None or not len(avoid[0]):
         return True
     pos, rad = avoid
     return bool(np.all(np.hypot(*(pos - p).T) >= rad + r + gap))
 
 
-def _check(lay: Layout, o: Common, bounds) -> None:
+def _check(lay: Layout, o: Common, bounds: Bounds) -> None:
     xmin, ymin, xmax, ymax = bounds
     r = o.robot_radius
     for name, pts in (("start", lay.pos), ("goal", lay.goal)):
@@ -405,6 +821,7 @@ def _check(lay: Layout, o: Common, bounds) -> None:
             k = int(np.flatnonzero(out)[0])
             raise _Misfit("bounds_field", f"robot {_id(o, k, len(lay.pos))}'s {name} ({pts[k, 0]:.3g}, {pts[k, 1]:.3g}) "
                                           f"with radius {r:g} is not inside the bounds {list(bounds)}")
+    _check_walls(lay, o)
     pairs = cKDTree(lay.pos).query_pairs(2 * r + o.clearance - 1e-9, output_type="ndarray")
     if len(pairs):
         a, b = sorted(pairs[0])
@@ -414,18 +831,52 @@ def _check(lay: Layout, o: Common, bounds) -> None:
                                         f"2 x radius + clearance = {2 * r + o.clearance:.3g} m")
 
 
+def _wall_gap(pts: np.ndarray, wall: Wall) -> np.ndarray:
+    """Each point's distance to the wall's surface (negative inside a polygon wall)."""
+    corners = np.array(wall["points"], float)
+    ends = [(corners[0], corners[1])] if wall["kind"] == "segment" else \
+        list(zip(corners, np.roll(corners, -1, axis=0)))
+    dist = np.full(len(pts), np.inf)
+    side = np.zeros((len(ends), len(pts)))
+    for k, (a, b) in enumerate(ends):
+        ab = b - a
+        s = np.clip(((pts - a) @ ab) / max(float(ab @ ab), 1e-300), 0.0, 1.0)
+        dist = np.minimum(dist, np.hypot(*(pts - a - s[:, None] * ab).T))
+        side[k] = ab[0] * (pts[:, 1] - a[1]) - ab[1] * (pts[:, 0] - a[0])
+    if wall["kind"] == "polygon":          # convex: inside when on one side of every edge
+        inside = np.all(side >= 0, axis=0) | np.all(side <= 0, axis=0)
+        dist = np.where(inside, -dist, dist)
+    return dist - float(wall.get("thickness", 0.0)) / 2
+
+
+def _check_walls(lay: Layout, o: Common) -> None:
+    """Every start keeps `clearance` from the generator's walls, every goal is off them."""
+    r = o.robot_radius
+    for name, pts, need in (("start", lay.pos, r + o.clearance), ("goal", lay.goal, r)):
+        if pts is None:
+            continue
+        for wall in lay.walls:
+            gap = _wall_gap(pts, wall)
+            if np.any(gap < need - 1e-9):
+                k = int(np.argmin(gap))
+                raise _Misfit("walls_field", f"robot {_id(o, k, len(lay.pos))}'s {name} ({pts[k, 0]:.3g}, "
+                                             f"{pts[k, 1]:.3g}) is {gap[k] + r:.3g} m from wall "
+                                             f"{wall.get('id', '?')!r}, less than its radius {r:g} m"
+                                             + (f" + clearance {o.clearance:g} m" if name == "start" else ""))
+
+
 def _id(o: Common, k: int, n: int) -> str:
     return f"{o.id_prefix}{k + 1:0{max(2, len(str(n)))}d}"
 
 
-def _robots(lay: Layout, o: Common, rng) -> list[dict]:
+def _robots(lay: Layout, o: Common, rng: Rng) -> list[Body]:
     n = len(lay.pos)
     prio = {"equal": lambda: np.zeros(n), "index": lambda: np.arange(n, dtype=float),
             "random": lambda: rng.permutation(n).astype(float),
             "levels": lambda: 1.0 + np.arange(n) % o.levels}[o.priority]()
     out = []
     for k in range(n):
-        robot = {"id": _id(o, k, n), "position": _pt(lay.pos[k]),
+        robot: Body = {"id": _id(o, k, n), "position": _pt(lay.pos[k]),
                  "heading": round(float(lay.heading[k]) % 360.0, 6), "speed": round(float(lay.speed[k]), 6),
                  "radius": float(o.robot_radius), "priority": float(prio[k])}
         if lay.goal is not None:
@@ -436,7 +887,7 @@ def _robots(lay: Layout, o: Common, rng) -> list[dict]:
     return out
 
 
-def _pt(p) -> list[float]:
+def _pt(p: Sequence[float] | np.ndarray) -> list[float]:
     return [float(p[0]), float(p[1])]
 
 
@@ -451,7 +902,7 @@ class _Seed(BaseModel):
     seed: Annotated[int, Field(strict=True, ge=0, le=2**63 - 1)] = 0
 
 
-def _obstacles(data: dict) -> tuple[np.ndarray, np.ndarray] | None:
+def _obstacles(data: dict[str, Any]) -> tuple[np.ndarray, np.ndarray] | None:
     """Obstacle discs from the raw document, if well formed (the schema reports them if not)."""
     try:
         obs = data.get("obstacles") or []
@@ -461,7 +912,7 @@ def _obstacles(data: dict) -> tuple[np.ndarray, np.ndarray] | None:
         return None
 
 
-def _generator(spec: Any, src: str, node):
+def _generator(spec: Any, src: str, node: Any) -> Any:
     if not isinstance(spec, dict):
         raise ScenarioError(src, "generate", f"expected a mapping like {{kind: circle_swap, count: 12, "
                                              f"radius: 4}}, got {type(spec).__name__}", line_of(node, ("generate",)))
@@ -474,7 +925,7 @@ def _generator(spec: Any, src: str, node):
         raise ScenarioError(src, "generate.kind", str(exc), line_of(node, ("generate", "kind"))) from None
 
 
-def generate(data: dict, src: str = "<scenario>", node=None) -> dict:
+def generate(data: dict[str, Any], src: str = "<scenario>", node: Any = None) -> dict[str, Any]:
     """The expander: a document with `generate` becomes one with `robots` (others pass through)."""
     if "generate" not in data:
         return data
@@ -494,7 +945,9 @@ def generate(data: dict, src: str = "<scenario>", node=None) -> dict:
         lay = _rounded(gen.layout(opts, rng, bounds, **extra))
         _check(lay, opts, bounds)
     except _Misfit as exc:
-        field = getattr(gen, exc.which)
+        # `which` names a class attribute (crowding_field, ...) or, for a rule of one
+        # generator's own, the option itself
+        field = (getattr(gen, exc.which, "") or gen.bounds_field) if exc.which.endswith("_field") else exc.which
         raise ScenarioError(src, f"generate.{field}", exc.message, line_of(node, ("generate", field))) from None
     out = {k: v for k, v in data.items() if k != "generate"}
     out["robots"] = _robots(lay, opts, rng)
