@@ -66,3 +66,65 @@ def test_drive_gives_every_family_that_drive(tmp_path):
                       "--families", "swap8_equal", "--quiet", "--out", str(out)]) == 0
     md = out.read_text()
     assert md.startswith("Drive unicycle") and "| swap8_equal | priority_orca |" in md
+
+
+def test_order_rule_fails_when_extra_time_rises_with_priority():
+    tool = _tool()
+    assert tool.order_holds([0.30, 0.20, 0.10]) is True             # falling: higher waits less
+    assert tool.order_holds([0.20, 0.21, 0.215]) is True            # rising within the 0.02 tolerance
+    assert tool.order_holds([1.19, 1.52]) is False                  # issue 23's door, seed 0
+    assert tool.order_holds([0.107, 0.236, 0.123]) is False         # the middle level waits longest
+    assert tool.order_holds([0.377, 0.212, 0.294]) is False         # the top beats the middle only
+    assert tool.order_holds([0.30, 0.25, 0.269]) is True            # within every lower level + 0.02 ...
+    assert tool.order_holds([0.30, 0.25, 0.271]) is False           # ... and just past the lowest of them
+    assert tool.order_holds([0.4]) is None and tool.order_holds([]) is None   # equal priorities
+    assert tool.order_holds([0.2, float("nan"), 0.1]) is True       # a level without a value is skipped
+
+
+def test_table_has_a_column_per_level_and_the_order_verdict():
+    tool = _tool()
+
+    def row(family, levels):
+        return {"family": family, "policy": "orca", "seed": 0, "rr": 0, "ro": 0, "rw": 0, "success": True,
+                "arrived": 2, "robots": 2, "levels": levels, "deadlocks": 0, "stuck_at_end": 0,
+                "wall_s": 1.0, "infeasible": []}
+    rows = [row("rising", {1.0: 0.1, 2.0: 0.3, 3.0: 0.2}), row("falling", {1.0: 0.3, 2.0: 0.2, 3.0: 0.1}),
+            row("equal", {0.0: 0.4})]
+    lines = tool.table(rows, ["rising", "falling", "equal"], [0])
+    assert "| extra time, level 1 (lowest) | level 2 | level 3 | order holds (tol 0.02) |" in lines[0]
+    assert lines[2].endswith("| 0.1 | 0.3 | 0.2 | **no** | 0 | 0 | 1.00 |")
+    assert lines[3].endswith("| 0.3 | 0.2 | 0.1 | yes | 0 | 0 | 1.00 |")
+    assert lines[4].endswith("| 0.4 |  |  | - | 0 | 0 | 1.00 |")
+    assert all(line.count("|") == lines[0].count("|") for line in lines)
+
+
+def test_bottleneck_families_are_in_the_matrix_and_load():
+    from collision_course.scenario import scenario_from_data
+    tool = _tool()
+    names = [d["name"] for d in tool.families(False)]
+    for name in ("door_2d", "door_3d", "door_4d", "single_file", "single_file_bays", "evacuation_30",
+                 "evacuation_80", "t_junction", "dead_end"):
+        assert name in names
+    for d in tool.bottleneck_families():
+        sc = scenario_from_data(d, d["name"])
+        assert sc.walls and all(r.goal is not None for r in sc.robots)
+    evac = {d["name"]: d for d in tool.bottleneck_families()}
+    assert len(scenario_from_data(evac["evacuation_80"]).robots) == 80
+    sweep = [d["name"] for d in tool.bottleneck_families(tool.DOOR_SWEEP)]
+    assert [n for n in sweep if n.startswith("door")] == ["door_2d", "door_2.5d", "door_3d", "door_3.5d", "door_4d"]
+
+
+def test_door_widths_run_only_the_door_and_say_where_it_holds(tmp_path):
+    tool = _tool()
+    out = tmp_path / "d.md"
+    doc = tool.door(2.5)
+    assert doc["generate"]["door_width"] == 1.25
+    # short runs: the table is what is checked here, not the policies
+    tool.DURATION["door"] = 1
+    assert tool.main(["--door-widths", "2.5", "--seeds", "0", "--no-noise", "--policies", "orca", "--quiet",
+                      "--out", str(out)]) == 0
+    md = out.read_text()
+    assert "| door_2.5d | orca |" in md and "| single_file" not in md
+    assert "| 2.5 | 1.25 | orca | yes | no |" in md          # no contacts in 1 s, and nobody home yet
+    rows = json.loads(out.with_suffix(".json").read_text())["rows"]
+    assert {r["family"] for r in rows} == {"door_2.5d"}

@@ -124,3 +124,199 @@ def test_shipped_generated_scenarios_load(name):
     sc = load_scenario(ROOT / "scenarios" / f"{name}.yaml")
     assert len(sc.robots) >= 10
     assert_valid_layout(sc)
+
+
+# --- bottlenecks (issue 23): door, single_file, evacuation, t_junction, dead_end -------------
+R = 0.25
+BOTTLENECKS = {
+    "door": ([-7, -4, 7, 4], {"door_width": 1.0, "per_side": [5, 15], "robot_radius": R,
+                              "priority": "levels", "levels": 2}),
+    "single_file": ([-9, -3, 9, 3], {"width": 0.9, "per_side": [3, 6], "robot_radius": R}),
+    "single_file_bays": ([-9, -3, 9, 3], {"width": 0.9, "per_side": 5, "robot_radius": R, "side_rooms": True}),
+    "evacuation": ([-10, -6, 10, 6], {"count": [30, 100], "room_length": 10, "room_width": 10,
+                                      "outside_length": 8, "robot_radius": R}),
+    "t_junction": ([-9, -6, 9, 6], {"per_arm": [4, 8], "arm_length": 8.5, "spacing": 0.9, "distance": 1.5,
+                                    "jitter": 0.2, "robot_radius": R}),
+    "dead_end": ([-7, -3, 7, 3], {"stub_width": 0.9, "robot_radius": R}),
+}
+
+
+def bottleneck(name, seed=0, **changes):
+    bounds, opts = BOTTLENECKS[name]
+    return scenario_from_data(doc(name.removesuffix("_bays"), seed, bounds, **(opts | changes)))
+
+
+def capsule_gap(pts, wall):
+    """Distance from each point to a segment wall's surface (the tests' own geometry)."""
+    (ax, ay), (bx, by) = wall.points
+    a, ab = np.array([ax, ay]), np.array([bx - ax, by - ay])
+    s = np.clip(((pts - a) @ ab) / (ab @ ab), 0, 1)
+    return np.hypot(*(pts - a - s[:, None] * ab).T) - wall.thickness / 2
+
+
+def free_space(sc, r, cell=0.05):
+    """Labelled grid of where a robot centre of radius r fits (off every wall, inside the bounds)."""
+    from scipy import ndimage
+    xmin, ymin, xmax, ymax = sc.world.bounds
+    xs, ys = np.arange(xmin + r, xmax - r, cell), np.arange(ymin + r, ymax - r, cell)
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    pts = np.column_stack((gx.ravel(), gy.ravel()))
+    ok = np.ones(len(pts), bool)
+    for w in sc.walls:
+        ok &= capsule_gap(pts, w) >= r
+    labels, _ = ndimage.label(ok.reshape(gx.shape))
+    return labels, (xmin + r, ymin + r), cell
+
+
+def component(labels, origin, cell, p):
+    i, j = int(round((p[0] - origin[0]) / cell)), int(round((p[1] - origin[1]) / cell))
+    return labels[i, j]
+
+
+@pytest.mark.parametrize("name", sorted(BOTTLENECKS))
+def test_bottlenecks_are_feasible_every_goal_reachable(name):
+    sc = bottleneck(name, 3)
+    assert all(w.kind == "segment" for w in sc.walls) and len(sc.walls) >= 6
+    assert_valid_layout(sc)
+    pos = np.array([r.position for r in sc.robots])
+    goal = np.array([r.goal for r in sc.robots])
+    for w in sc.walls:                                  # nobody starts on or parks in a wall
+        assert capsule_gap(pos, w).min() >= R + 0.05 - 1e-6
+        assert capsule_gap(goal, w).min() >= R - 1e-6
+    gap = np.hypot(*(goal[:, None] - goal[None]).transpose(2, 0, 1))
+    np.fill_diagonal(gap, np.inf)
+    assert gap.min() >= 2 * R                           # no two goals overlap: each can be held
+    labels, origin, cell = free_space(sc, R + 0.01)     # a robot (and a hair) fits through every gap
+    for p, g in zip(pos, goal):
+        assert component(labels, origin, cell, p) == component(labels, origin, cell, g) > 0
+
+
+@pytest.mark.parametrize("name", sorted(BOTTLENECKS))
+def test_bottlenecks_are_the_same_per_seed_and_new_across_seeds(name):
+    a, b, c = bottleneck(name, 5), bottleneck(name, 5), bottleneck(name, 6)
+    assert robots(a) == robots(b) and a.walls == b.walls
+    assert robots(a) != robots(c)
+
+
+def test_counts_given_as_ranges_are_drawn_per_seed_within_them():
+    counts = {len(bottleneck("door", s).robots) // 2 for s in range(12)}
+    assert len(counts) > 3 and min(counts) >= 5 and max(counts) <= 15
+    counts = {len(bottleneck("evacuation", s).robots) for s in range(6)}
+    assert len(counts) > 1 and min(counts) >= 30 and max(counts) <= 100
+
+
+def _opening(walls, axis):
+    """Clear width of the one gap between the pieces of a straight wall along `axis` (0: x)."""
+    ends = sorted(p[axis] for w in walls for p in w.points)
+    t = walls[0].thickness
+    inner = ends[1:-1]
+    assert len(inner) == 2
+    return inner[1] - inner[0] - t
+
+
+@pytest.mark.parametrize("width", [1.0, 1.5, 2.0])
+def test_door_is_as_wide_as_asked_and_every_robot_crosses_it(width):
+    sc = bottleneck("door", 1, door_width=width)
+    divider = [w for w in sc.walls if w.id.startswith("divider")]
+    assert _opening(divider, 1) == pytest.approx(width)
+    x = divider[0].points[0][0]
+    for r in sc.robots:
+        assert (r.position[0] - x) * (r.goal[0] - x) < 0          # bound for the other room
+        assert abs(r.position[0] - x) >= 1.0 and abs(r.goal[0] - x) >= 1.0   # keep_clear of the door
+    assert sorted({r.priority for r in sc.robots}) == [1.0, 2.0]
+
+
+@pytest.mark.parametrize("bays", [False, True])
+def test_single_file_is_as_wide_as_asked_with_bays_only_when_asked(bays):
+    sc = bottleneck("single_file", 2, width=0.8, side_rooms=bays)
+    south = next(w for w in sc.walls if w.id.startswith("corridor_south"))
+    north = next(w for w in sc.walls if w.id.startswith("corridor_north"))
+    assert north.points[0][1] - south.points[0][1] - south.thickness == pytest.approx(0.8)
+    assert any(w.id.startswith("bay") for w in sc.walls) == bays
+    xs = [p[0] for w in sc.walls if w.id.startswith("corridor") for p in w.points]
+    for r in sc.robots:                                             # from one lobby to the other
+        assert (r.position[0] < min(xs)) != (r.goal[0] < min(xs))
+        assert r.position[0] < min(xs) or r.position[0] > max(xs)
+
+
+def test_evacuation_empties_through_one_exit_to_spread_goals():
+    sc = bottleneck("evacuation", 4, count=60, exit_width=1.0)
+    exit_wall = [w for w in sc.walls if w.id.startswith("exit_wall")]
+    assert _opening(exit_wall, 1) == pytest.approx(1.0)
+    x = exit_wall[0].points[0][0]
+    pos = np.array([r.position for r in sc.robots])
+    goal = np.array([r.goal for r in sc.robots])
+    assert len(pos) == 60 and np.all(pos[:, 0] < x) and np.all(goal[:, 0] > x + 1.5)
+    # the robot nearest the exit gets the goal farthest beyond it
+    gate = np.array([x, 0.0])
+    near = np.argmin(np.hypot(*(pos - gate).T))
+    assert np.hypot(*(goal[near] - gate)) == pytest.approx(np.hypot(*(goal - gate).T).max())
+
+
+def test_t_junction_merges_two_streams_into_the_stem():
+    sc = bottleneck("t_junction", 0)
+    heads = sorted({r.heading for r in sc.robots})
+    assert heads == [0.0, 180.0]
+    stem = [w for w in sc.walls if w.id.startswith("stem")]
+    assert abs(stem[1].points[0][0] - stem[0].points[0][0]) - stem[0].thickness == pytest.approx(1.2)
+    bottom = min(p[1] for w in stem for p in w.points)
+    for r in sc.robots:
+        assert r.position[1] > max(p[1] for w in stem for p in w.points)   # in the arms
+        assert r.goal[1] < bottom                                         # in the goal area
+        assert (r.position[0] < 0) == (r.heading == 0.0)                   # each arm drives to the T
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_dead_end_parked_robot_stands_between_the_mouth_and_the_others_goal(seed):
+    sc = bottleneck("dead_end", seed, parked=2)
+    arriving, parked = sc.robots[0], sc.robots[1:]
+    west = next(w for w in sc.walls if w.id == "dead_end_west")
+    east = next(w for w in sc.walls if w.id == "dead_end_east")
+    assert east.points[0][0] - west.points[0][0] - west.thickness == pytest.approx(0.9)
+    mouth = min(west.points[0][1], west.points[1][1])
+    for p in parked:
+        assert p.goal == p.position                                      # at its own goal already
+        assert p.position[0] == pytest.approx(arriving.goal[0])          # on the way in ...
+        assert mouth < p.position[1] < arriving.goal[1]                   # ... in front of r01's goal
+    assert arriving.position[1] < mouth                                   # r01 starts in the hallway
+    sides = {np.sign(bottleneck("dead_end", s).robots[0].position[0] - bottleneck("dead_end", s).robots[0].goal[0])
+             for s in range(8)}
+    assert sides == {-1.0, 1.0}                                           # the seed picks the side
+
+
+@pytest.mark.parametrize("name, changes, path, words", [
+    ("door", {"door_width": 0.5}, "generate.door_width", "does not let a robot of diameter 0.5 m through"),
+    ("door", {"per_side": 400}, "generate.per_side", "too crowded"),
+    ("door", {"room_length": 9}, "generate.room_length", "does not fit inside the bounds"),
+    ("door", {"dor_width": 1}, "generate.dor_width", "did you mean 'door_width'"),
+    ("door", {"per_side": [5, 0]}, "generate.per_side", "or a range [lo, hi] of counts, drawn per seed, got [5, 0]"),
+    ("door", {"per_side": "many"}, "generate.per_side", "expected a count (an integer from 1 to 20,000)"),
+    ("single_file", {"width": 0.4}, "generate.width", "does not let a robot"),
+    ("single_file_bays", {"length": 1.0}, "generate.length", "holds no bay"),
+    ("evacuation", {"exit_width": 20}, "generate.exit_width", "does not fit a wall"),
+    ("t_junction", {"per_arm": 30}, "generate.arm_length", "does not hold 30 robots"),
+    ("dead_end", {"stub_depth": 0.6}, "generate.stub_depth", "does not hold 2 robots"),
+    ("dead_end", {"stub_width": 0.5}, "generate.stub_width", "does not let a robot"),
+])
+def test_bad_bottleneck_options_name_their_field(name, changes, path, words):
+    with pytest.raises(ScenarioError) as err:
+        bottleneck(name, **changes)
+    assert err.value.path == path
+    assert words in err.value.message
+
+
+def test_a_generated_wall_on_a_start_is_refused_naming_the_option():
+    # a corridor whose side walls sit on its lanes: the wall check of every generator says so
+    with pytest.raises(ScenarioError) as err:
+        scenario_from_data(doc("corridor", 0, [-10, -0.28, 10, 0.28], per_side=2, lanes=1, side_walls=True,
+                               robot_radius=0.25, spacing=1.0))
+    assert err.value.path == "generate.lanes" and "from wall 'south_wall'" in err.value.message
+
+
+def test_generated_bottleneck_validates_on_the_command_line(cli, tmp_path):
+    import yaml
+    bounds, opts = BOTTLENECKS["door"]
+    path = tmp_path / "door.yaml"
+    path.write_text(yaml.safe_dump(doc("door", 0, bounds, **opts)))
+    code, out, _ = cli("validate", path)
+    assert code == 0 and "ok" in out and "6 walls" in out

@@ -11,11 +11,18 @@ DRIVES: typical of real indoor robots (docs/avoidance.md, "Drives").
 
 Families are `generate:` documents (scenario/generators.py), built here so each seed is its
 own layout (circle swaps turn the whole ring by a seeded angle and stay perfectly symmetric).
+The bottleneck families (issue 23) make traffic take turns through a gap: a two-way door at 2, 3
+and 4 robot diameters (`--door-widths` runs it at 2, 2.5, 3, 3.5 and 4 and says at which
+widths there are no contacts, everyone gets home and priority order holds), a single-file
+corridor with and without bays, an evacuation of 30 and of 80 robots through one exit, two
+streams merging at a T, and a goal behind a robot parked in a dead end.
 Every family is also run with sensing noise (`--noise`), reported in its own table. Per
 (family, policy) over the seeds: robot-robot contacts, robot-obstacle contacts (carts never
 yield), robot-wall contacts, success (runs where every robot arrived), robots arrived, mean
-extra time per priority level (lowest first), deadlock episodes and robots still deadlocked
-at the end (the rule of sim/liveness.py), wall time. Where no policy can do it (a cart faster
+extra time per priority level (one column per level, lowest first) and whether priority order
+holds (`order_holds`: no level's extra time above any lower level's + 0.02; `-` for equal
+priorities), deadlock episodes and robots still deadlocked at the end (the rule of
+sim/liveness.py), wall time. Where no policy can do it (a cart faster
 than every robot), the row says `infeasible: ...` rather than folding it into the score.
 """
 from __future__ import annotations
@@ -89,10 +96,62 @@ def families(quick: bool) -> list[dict]:
     out.append(_doc("intersection", [-12, -12, 12, 12], 30,
                     {"kind": "intersection", "per_arm": 3, "robot_radius": 0.25, "carts": 2,
                      "cart_speed": 0.8, "jitter": 0.3}))
+    out += bottleneck_families()
     # the infeasible case, on purpose: carts faster than every robot (kept out of the default set)
     out.append(_doc("intersection_fast_carts", [-12, -12, 12, 12], 30,
                     {"kind": "intersection", "per_arm": 3, "robot_radius": 0.25, "carts": 2,
                      "cart_speed": 2.5, "jitter": 0.3}))
+    return out
+
+
+DIAMETER = 0.5            # every family's robots have radius 0.25 m
+DOOR_WIDTHS = (2.0, 3.0, 4.0)                 # the door family's widths, in robot diameters
+DOOR_SWEEP = (2.0, 2.5, 3.0, 3.5, 4.0)        # --door-widths: where does it hold?
+
+
+def _width_name(d: float) -> str:
+    return f"{d:g}d"
+
+
+def door(diameters: float) -> dict:
+    """Two rooms, one door of `diameters` robot diameters, 5-15 robots a side (drawn per seed)."""
+    return _doc(f"door_{_width_name(diameters)}", [-7, -4, 7, 4], DURATION["door"],
+                {"kind": "door", "door_width": diameters * DIAMETER, "per_side": [5, 15], "room_length": 6.0,
+                 "room_width": 6.0, "robot_radius": DIAMETER / 2, "priority": "levels", "levels": 2})
+
+
+# Simulated seconds per bottleneck family: about 1.5 x the time of traffic taking strict turns
+# at nominal speed (1 m/s), with a headway of two diameters (1 s) through the gap: door, up to
+# 30 robots through one door plus a 12 m crossing (42 s); single file, one batch each way of
+# up to 6 through the 6 m corridor plus the lobbies (2 x 12 + 6 = 30 s, two rounds of batches
+# in 60); evacuation, 30 or 80 through the exit plus the room (42 s, 95 s); T, up to 16 into
+# the stem plus 15 m (31 s); dead end, the parked robot out and back and the arrival in (~15 s).
+# priority_orca's slowest time home where it got everyone home on dev seeds 0-2 (and RVO2's
+# arrivals before it stalled) fall inside these (the report of issue 23 gives the numbers).
+DURATION = {"door": 60, "single_file": 60, "evacuation_30": 60, "evacuation_80": 120, "t_junction": 45,
+            "dead_end": 30}
+
+
+def bottleneck_families(door_widths: tuple[float, ...] = DOOR_WIDTHS) -> list[dict]:
+    """Where traffic must take turns through a gap (issue 23): a two-way door at several widths,
+    a single-file corridor with and without bays, an evacuation through one exit at two sizes,
+    two streams merging at a T, and a goal behind a robot parked in a dead end."""
+    out = [door(d) for d in door_widths]
+    for bays in (False, True):
+        out.append(_doc("single_file" + ("_bays" if bays else ""), [-9, -3, 9, 3], DURATION["single_file"],
+                        {"kind": "single_file", "width": 1.8 * DIAMETER, "length": 6.0, "per_side": [3, 6],
+                         "side_rooms": bays, "robot_radius": DIAMETER / 2, "priority": "levels", "levels": 2}))
+    for n, room, outside, bounds in ((30, 7.0, 5.0, [-7, -5, 7, 5]), (80, 10.0, 8.0, [-10, -6, 10, 6])):
+        out.append(_doc(f"evacuation_{n}", bounds, DURATION[f"evacuation_{n}"],
+                        {"kind": "evacuation", "count": n, "room_length": room, "room_width": room,
+                         "outside_length": outside, "exit_width": 2 * DIAMETER, "robot_radius": DIAMETER / 2,
+                         "priority": "levels", "levels": 3}))
+    out.append(_doc("t_junction", [-9, -6, 9, 6], DURATION["t_junction"],
+                    {"kind": "t_junction", "per_arm": [4, 8], "width": 1.6, "stem_width": 1.2, "arm_length": 8.5,
+                     "spacing": 0.9, "distance": 1.5, "jitter": 0.2, "robot_radius": DIAMETER / 2,
+                     "priority": "levels", "levels": 2}))
+    out.append(_doc("dead_end", [-7, -3, 7, 3], DURATION["dead_end"],
+                    {"kind": "dead_end", "stub_width": 1.8 * DIAMETER, "robot_radius": DIAMETER / 2}))
     return out
 
 
@@ -181,21 +240,47 @@ def _fmt(x, digits=3) -> str:
     return "n/a" if x is None or not np.isfinite(x) else f"{x:.{digits}g}"
 
 
+ORDER_TOLERANCE = 0.02    # extra time a higher priority may exceed a lower one's by (noise)
+
+
+def order_holds(by_level: list[float], tolerance: float = ORDER_TOLERANCE) -> bool | None:
+    """Priority order as a property (issue 23): the mean extra time of every priority level,
+    lowest priority first, must not rise with priority, that is each level's is at most every
+    lower level's + `tolerance`. None when there is no order to hold (fewer than two levels
+    with a value: equal priorities)."""
+    vals = [float(x) for x in by_level if x is not None and np.isfinite(x)]
+    if len(vals) < 2:
+        return None
+    return all(vals[j] <= vals[i] + tolerance for i in range(len(vals)) for j in range(i + 1, len(vals)))
+
+
+def _order_cell(holds: bool | None) -> str:
+    return "-" if holds is None else ("yes" if holds else "**no**")
+
+
+def _by_level(rows: list[dict]) -> list[float]:
+    """Mean over the rows (seeds) of each priority level's mean extra time, lowest level first."""
+    levels = sorted({lv for r in rows for lv in r["levels"]})
+    return [float(np.nanmean([r["levels"].get(lv, np.nan) for r in rows])) for lv in levels]
+
+
 def table(rows: list[dict], fams: list[str], seeds: list[int], sets: list[str] | None = None) -> list[str]:
     """One row per (family, policy), or per (family, policy, seed set) when rows carry `set`."""
     split = sets is not None
+    shown = [r for r in rows if r["family"] in fams]
+    width = max([len({lv for lv in r["levels"]}) for r in shown] + [1])
+    heads = ["extra time, level 1 (lowest)"] + [f"level {k + 1}" for k in range(1, width)]
     lines = ["| family | policy | " + ("seeds | " if split else "") + "contacts r-r | r-cart | r-wall | "
-             "success | arrived | extra time by priority (low -> high) | deadlocks | stuck at end | wall s |",
-             "|---|---|" + ("---|" if split else "") + "---|---|---|---|---|---|---|---|---|"]
+             "success | arrived | " + " | ".join(heads) + f" | order holds (tol {ORDER_TOLERANCE:g}) | "
+             "deadlocks | stuck at end | wall s |",
+             "|---|---|" + ("---|" if split else "") + "---|" * (9 + width)]
     combos = [(fam, p, label) for fam in fams for p in POLICIES for label in (sets or [None])]
     for fam, p, label in combos:
         mine = [r for r in rows if r["family"] == fam and r["policy"] == p and r.get("set") == label]
         if not mine:
             continue
-        levels = sorted({lv for r in mine for lv in r["levels"]})
-        by = [np.nanmean([r["levels"].get(lv, np.nan) for r in mine]) for lv in levels]
-        ordered = all(by[k + 1] <= by[k] + 1e-9 for k in range(len(by) - 1))
-        extra = " / ".join(_fmt(x, 2) for x in by) + ("" if len(by) < 2 or ordered else " (not ordered)")
+        by = _by_level(mine)
+        extra = " | ".join([_fmt(x, 2) for x in by] + [""] * (width - len(by))) + f" | {_order_cell(order_holds(by))}"
         infeasible = sorted({c for r in mine for c in r["infeasible"]})
         note = f" **infeasible: {', '.join(infeasible)} faster than every robot**" if infeasible else ""
         lines.append(
@@ -204,6 +289,35 @@ def table(rows: list[dict], fams: list[str], seeds: list[int], sets: list[str] |
             f"{sum(r['arrived'] for r in mine)}/{sum(r['robots'] for r in mine)} | {extra} | "
             f"{sum(r['deadlocks'] for r in mine)} | {sum(r['stuck_at_end'] for r in mine)} | "
             f"{np.mean([r['wall_s'] for r in mine]):.2f} |")
+    return lines
+
+
+def parse_widths(text: str) -> list[float]:
+    try:
+        out = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise SystemExit(f"--door-widths: expected diameters like 2,2.5,3, got {text!r}") from None
+    if not out or any(not np.isfinite(d) or d <= 1.0 for d in out):
+        raise SystemExit(f"--door-widths: every width must be more than 1 robot diameter, got {text!r}")
+    return out
+
+
+def door_table(rows: list[dict], widths: list[float]) -> list[str]:
+    """Per door width and policy over the seeds: no contact of any kind, every robot home, and
+    priority order holding, each yes or no, and all three together."""
+    lines = ["| door width (diameters) | m | policy | 0 contacts | all home | order holds | all three |",
+             "|---|---|---|---|---|---|---|"]
+    for d in widths:
+        for p in POLICIES:
+            mine = [r for r in rows if r["family"] == door(d)["name"] and r["policy"] == p]
+            if not mine:
+                continue
+            clean = all(r["rr"] == r["ro"] == r["rw"] == 0 for r in mine)
+            home = all(r["success"] for r in mine)
+            order = order_holds(_by_level(mine))
+            yes = {True: "yes", False: "no"}
+            lines.append(f"| {d:g} | {d * DIAMETER:g} | {p} | {yes[clean]} | {yes[home]} | {_order_cell(order)} | "
+                         f"{yes[clean and home and order is not False]} |")
     return lines
 
 
@@ -220,8 +334,9 @@ def misses(rows: list[dict]) -> list[str]:
             why.append(f"{r['robots'] - r['arrived']} of {r['robots']} robots not at their goal, "
                        f"{r['stuck_at_end']} deadlocked at the end")
         lv = [r["levels"][k] for k in sorted(r["levels"])]
-        if any(lv[k + 1] > lv[k] + 1e-9 for k in range(len(lv) - 1)):
-            why.append("extra time not ordered by priority: " + " / ".join(_fmt(x, 2) for x in lv))
+        if order_holds(lv) is False:
+            why.append(f"extra time rises with priority (beyond {ORDER_TOLERANCE:g}): "
+                       + " / ".join(_fmt(x, 2) for x in lv))
         if why:
             out.append(f"- {r['family']} seed {r['seed']}: " + "; ".join(why))
     return out
@@ -267,6 +382,9 @@ def main(argv=None) -> int:
     ap.add_argument("--lidar", action="store_true", help="also every family seen through a lidar "
                     "(and the occlusion families: blind corner, parked), in its own table")
     ap.add_argument("--families", default="", help="comma-separated family names to keep (default all)")
+    ap.add_argument("--door-widths", nargs="?", const=",".join(f"{d:g}" for d in DOOR_SWEEP), metavar="D,D,...",
+                    help="run only the door family, at these widths in robot diameters (default "
+                         f"{','.join(f'{d:g}' for d in DOOR_SWEEP)}), with a table of where it holds")
     ap.add_argument("--policies", default=",".join(POLICIES))
     ap.add_argument("--drive", choices=sorted(DRIVES), default="omni",
                     help="every robot's drive, with typical limits (default omni)")
@@ -279,7 +397,12 @@ def main(argv=None) -> int:
         return 0
     seeds = parse_seeds(args.seeds)
     policies = [p for p in args.policies.split(",") if p]
-    docs = [with_drive(d, args.drive) for d in families(args.quick) + (occlusion_families() if args.lidar else [])]
+    if args.door_widths is not None:
+        widths = parse_widths(args.door_widths)
+        base = [door(d) for d in widths]
+    else:
+        base = families(args.quick) + (occlusion_families() if args.lidar else [])
+    docs = [with_drive(d, args.drive) for d in base]
     if args.families:
         keep = set(args.families.split(","))
         docs = [d for d in docs if d["name"] in keep]
@@ -315,6 +438,9 @@ def main(argv=None) -> int:
     if args.lidar:
         md += ["", f"### Seen through a lidar ({LIDAR['beams']} beams, {LIDAR['range']:g} m, "
                f"{LIDAR['rate']:g} Hz, noise {LIDAR['noise']} m)", ""] + table(rows, [n + "+lidar" for n in names], seeds)
+    if args.door_widths is not None:
+        md += ["", "### Door widths: where it holds (no sensing noise)", ""] + door_table(
+            [r for r in rows if not r["family"].endswith("+noise")], widths)
     miss = misses(rows)
     md += ["", "### priority_orca runs that missed the goal", ""] + (miss or ["- none"])
     out = Path(args.out)

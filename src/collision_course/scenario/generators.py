@@ -15,7 +15,8 @@ from dataclasses import dataclass
 from typing import Annotated, Any, ClassVar, Literal, Optional, Union
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
+from pydantic_core import PydanticCustomError
 from scipy.spatial import cKDTree
 
 from ..errors import ScenarioError
@@ -371,7 +372,17 @@ class Parked(Generator, name="parked"):
 # half its thickness outside the free space it bounds, and an opening of clear width w is a gap
 # of w between the round ends of the wall pieces on either side, so `door_width: 1.0` lets
 # exactly a 1.0 m body through.
-CountOrRange = Union[Count, tuple[Count, Count]]
+def _count_or_range(value: Any) -> Any:
+    """One message for either shape (a union would report only its first branch's complaint)."""
+    def count(x: Any) -> bool:
+        return isinstance(x, int) and not isinstance(x, bool) and 1 <= x <= MAX_COUNT
+    if count(value) or (isinstance(value, (list, tuple)) and len(value) == 2 and all(map(count, value))):
+        return value
+    raise PydanticCustomError("count_or_range", "Expected a count (an integer from 1 to {top}) or a "
+                              "range [lo, hi] of counts, drawn per seed", {"top": f"{MAX_COUNT:,}"})
+
+
+CountOrRange = Annotated[Union[Count, tuple[Count, Count]], BeforeValidator(_count_or_range)]
 
 
 def _draw_count(rng: Rng, value: CountOrRange) -> int:
@@ -652,7 +663,8 @@ class TJunctionOptions(Cruise):
     lobby_depth: Len = Field(3.0, description="clear depth (y) of the goal area, m")
     spacing: Len = Field(1.0, description="distance between robots of an arm, m")
     distance: Len = Field(2.0, description="from the junction's centre to each arm's first robot, m")
-    jitter: NonNeg = Field(0.0, description="random displacement of each start along and across its arm, m")
+    jitter: NonNeg = Field(0.0, description="random displacement of each start along and across its arm, "
+                           "m (along it at most what keeps neighbours `clearance` apart)")
     thickness: NonNeg = Field(0.1, description="walls' thickness, m")
 
 
@@ -686,7 +698,8 @@ class TJunction(Generator, name="t_junction"):
                  + _line("stem_east", 1, c[0] + ws / 2 + h, ys + h, ya - w / 2 - h, t))
         n = _draw_count(rng, o.per_arm)
         along = o.distance + o.spacing * np.arange(n)
-        along = np.concatenate([along, along]) + rng.uniform(-o.jitter, o.jitter, 2 * n)
+        slide = min(o.jitter, max((o.spacing - 2 * r - o.clearance) / 2, 0.0))   # neighbours stay apart
+        along = np.concatenate([along, along]) + rng.uniform(-slide, slide, 2 * n)
         free = max(w / 2 - r - o.clearance, 0.0)
         across = np.clip(rng.uniform(-o.jitter, o.jitter, 2 * n), -free, free)
         side = np.repeat([-1.0, 1.0], n)                  # west arm (driving east), east arm
