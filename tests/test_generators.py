@@ -119,7 +119,7 @@ def test_generate_and_robots_are_exclusive():
         scenario_from_data(d)
 
 
-@pytest.mark.parametrize("name", ["gen_circle_swap", "gen_crossing", "gen_random", "gen_corridor"])
+@pytest.mark.parametrize("name", ["gen_circle_swap", "gen_crossing", "gen_random", "gen_corridor", "two_way_door"])
 def test_shipped_generated_scenarios_load(name):
     sc = load_scenario(ROOT / "scenarios" / f"{name}.yaml")
     assert len(sc.robots) >= 10
