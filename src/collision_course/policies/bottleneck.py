@@ -56,6 +56,8 @@ WALL_SOFT = 0.5        # m of clearance beyond the robot's radius over which the
 # m: a dead end must reach this far from its region to be one (room corners do not)
 DEAD_END_DEPTH = 0.5
 MERGE_CELLS = 3
+CORE_SHARE = 0.75
+RELEASE_TIME = 3.0     # s a robot let in keeps its right of way once out of the passage, at most
 
 
 @dataclass(frozen=True)
@@ -92,18 +94,36 @@ class PassageMap:
             np.minimum.at(clear, body, gap)
         self.clearance = clear.reshape(self.ny, self.nx)
         free = self.clearance > radius
+        # only the free space some robot can reach counts (not the far side of a room's walls)
+        eight = np.ones((3, 3), bool)
+        comp, _ = ndimage.label(free, structure=eight)
+        ij = np.floor((np.asarray(anchors, float).reshape(-1, 2) - self.origin) / self.cell).astype(np.int64)
+        ix, iy = np.clip(ij[:, 0], 0, self.nx - 1), np.clip(ij[:, 1], 0, self.ny - 1)
+        if free.any():
+            # an anchor pressed closer to a wall than its radius counts in the free cell nearest it
+            _, near = ndimage.distance_transform_edt(~free, return_indices=True)
+            iy, ix = near[0][iy, ix], near[1][iy, ix]
+        reached = np.unique(comp[iy, ix])
+        free = free & np.isin(comp, reached[reached > 0])
         self.free = free
         # the cores of the wide regions: cells round which a disc of the passage's centre-space
         # radius fits in the free space. Each free cell belongs to the core whose discs cover it;
         # cells that no core covers (a corridor), or that two cores cover (a door in a thin
         # wall, seen from both rooms), are narrow
+        # A reachable space narrower than the width everywhere (a corridor with a dead end off
+        # it) is measured against its own widest part instead: CORE_SHARE of its clearance.
         rho = max(width / 2.0 - radius, 0.0) / self.cell
-        eight = np.ones((3, 3), bool)
-        core_lab, n_core = ndimage.label(ndimage.distance_transform_edt(free) >= rho, structure=eight)
+        edt = ndimage.distance_transform_edt(free)
+        comp = np.where(free, comp, 0)
+        widest = ndimage.maximum(edt, comp, index=np.arange(comp.max() + 1))
+        rho_of = np.minimum(rho, CORE_SHARE * np.asarray(widest))
+        core_lab, n_core = ndimage.label(free & (edt >= rho_of[comp]), structure=eight)
         owner = np.full(free.shape, -1, np.int64)
         count = np.zeros(free.shape, np.int64)
         for c in range(1, n_core + 1):
-            cov = free & (ndimage.distance_transform_edt(core_lab != c) <= rho)
+            core = core_lab == c
+            r_c = float(rho_of[comp[core][0]])
+            cov = free & (ndimage.distance_transform_edt(~core) <= r_c)
             count += cov
             owner[cov] = c
         wide = free & (count == 1)
@@ -257,17 +277,21 @@ class Directive:
     waiting: np.ndarray        # robots told to stand in the queue (not stuck: held)
     right_of_way: np.ndarray   # robots let into a passage: above every robot that is not
     remaining: np.ndarray      # m: a robot let in, how far it still has to its passage's exit
+    queued: np.ndarray         # robots in a queue, not let in yet
+    to_gap: np.ndarray         # m: a robot in a queue, how far it is from its passage
 
 
 class PassageQueue:
     """Per passage, who is inside in which flow and who waits, from step to step (module doc)."""
 
     def __init__(self, pmap: PassageMap, n: int, dt: float, request_distance: float, queue_distance: float,
-                 batch: int, capacity: int, lookahead: float) -> None:
+                 batch: int, capacity: int, lookahead: float, release: float) -> None:
         self.map = pmap
         self.n, self.dt = n, dt
         self.request_distance, self.queue_distance, self.batch = request_distance, queue_distance, batch
         self.capacity = capacity
+        self.release = release
+        self.out_since = np.full(n, -1, np.int64)      # the step a robot let in came out of it
         self.hops = max(1, int(round(lookahead / pmap.cell)))
         self.grant = np.full(n, NONE, np.int64)        # the passage a robot was let into
         self.flow = np.full((n, 2), NONE, np.int64)    # its (entry side, exit side) there
@@ -325,9 +349,18 @@ class PassageQueue:
             if ex == INTERIOR:
                 gone = bool(done[r]) and node[r] == nw + p or node[r] < nw and want[r] != p
             else:
-                gone = node[r] == ex and ps.to_passage[cells[r]] > self.request_distance / 2
+                beyond = node[r] == ex
+                if not beyond:
+                    self.out_since[r] = -1
+                elif self.out_since[r] < 0:
+                    self.out_since[r] = self.step
+                # through: far enough beyond the passage, or out of it for RELEASE_TIME (a robot
+                # boxed in by the queue on its exit side must not hold the passage for good)
+                gone = beyond and (ps.to_passage[cells[r]] > self.release
+                                or (self.step - self.out_since[r]) * self.dt >= RELEASE_TIME)
                 gone = gone or (node[r] < nw and node[r] != ex and want[r] != p)
             if gone:
+                self.out_since[r] = -1
                 self.grant[r] = NONE
                 self.flow[r] = NONE
         # robots nobody let in that stand in a passage somebody wants: step out (parked ones
@@ -368,12 +401,12 @@ class PassageQueue:
             if not len(rows):
                 continue
             order = rows[np.lexsort((rows, self.arrival[rows], -prio[rows]))]
-            waits: list[tuple[tuple[int, int], float]] = []
+            waits: list[tuple[int, int]] = []
             for r in order:
                 f = (int(flow[r, 0]), int(flow[r, 1]))
                 ok = len(active) < self.capacity and all(compatible(f, g) for g in active)
-                for g, pg in waits:
-                    if not compatible(f, g) and (pg > prio[r] or self.served[p] >= self.batch):
+                for g in waits:
+                    if not compatible(f, g) and self.served[p] >= self.batch:
                         ok = False
                         break
                 if ok:
@@ -386,7 +419,7 @@ class PassageQueue:
                     active.append(f)
                     self.queue[r] = NONE
                 else:
-                    waits.append((f, prio[r]))
+                    waits.append(f)
         # preferred velocities
         speed = np.hypot(vpref[:, 0], vpref[:, 1])
         speed = np.where(speed > 0, speed, nominal[:n])     # parked robots that step out
@@ -432,7 +465,13 @@ class PassageQueue:
             elif ent != INTERIOR:       # into a dead end: the deeper, the nearer it is done
                 remaining[r] = -ps.to_side[ent][cells[r]]
         remaining = np.where(np.isfinite(remaining), remaining, 0.0)
-        return Directive(managed, out, waiting, rights, remaining)
+        queued = (self.queue >= 0) & ~rights
+        to_gap = np.zeros(n)
+        for p, ps in enumerate(m.passages):
+            rows = np.flatnonzero(queued & (self.queue == p))
+            to_gap[rows] = ps.to_passage[cells[rows]]
+        to_gap = np.where(np.isfinite(to_gap), to_gap, 0.0)
+        return Directive(managed, out, waiting, rights, remaining, queued, to_gap)
 
     @staticmethod
     def _toward(pos: np.ndarray, aim: np.ndarray, speed: np.ndarray) -> np.ndarray:

@@ -27,6 +27,49 @@ def wall_halfplanes(gap, normal, tau_obst: float, dt: float):
     return normal, b
 
 
+def corner_halfplanes(rel, R, vel, tau_obst: float, dt: float):
+    """ORCA against a still point (a wall's end or a convex corner): the robot takes all of it.
+
+    rel: the corner relative to the robot; R: the robot's radius plus the wall's and the
+    margin; vel: the robot's current velocity. A flat half-plane through the corner would
+    forbid every velocity with a component toward it, so a robot passing a door's jamb slows
+    as if the wall went on; the truncated cone of the point (van den Berg et al. 2011, with the
+    obstacle still and alpha = 1) forbids only what reaches it within tau_obst. Returns
+    (n, b, ok): the half-planes n . v >= b, and where they apply. A robot already inside the
+    corner's disc (within the margin of a door's jamb) is pushed out of it within one step
+    along the line from the corner, as RVO2 does, so it may still slide past; where it sits
+    on the corner itself (no direction), the caller keeps the flat wall.
+    """
+    dist2 = (rel * rel).sum(1)
+    R2 = R * R
+    ok = dist2 > R2
+    w = vel - rel / tau_obst
+    w2 = (w * w).sum(1)
+    dot1 = (w * rel).sum(1)
+    cut = (dot1 < 0.0) & (dot1 * dot1 > R2 * w2)
+    wl = np.sqrt(np.maximum(w2, DIV_GUARD))
+    unit_w = w / wl[:, None]
+    u_cut = (R / tau_obst - wl)[:, None] * unit_w
+    leg = np.sqrt(np.maximum(dist2 - R2, 0.0))
+    left = rel[:, 0] * w[:, 1] - rel[:, 1] * w[:, 0] > 0.0
+    d2 = np.maximum(dist2, DIV_GUARD)
+    dl = np.column_stack((rel[:, 0] * leg - rel[:, 1] * R, rel[:, 0] * R + rel[:, 1] * leg)) / d2[:, None]
+    dr = -np.column_stack((rel[:, 0] * leg + rel[:, 1] * R, -rel[:, 0] * R + rel[:, 1] * leg)) / d2[:, None]
+    direction = np.where(left[:, None], dl, dr)
+    u_leg = (vel * direction).sum(1)[:, None] * direction - vel
+    n_leg = np.column_stack((-direction[:, 1], direction[:, 0]))
+    n = np.where(cut[:, None], unit_w, n_leg)
+    u = np.where(cut[:, None], u_cut, u_leg)
+    # inside the disc: out of it within one step (w from the corner's position one step on)
+    wi = vel - rel / dt
+    wil = np.sqrt(np.maximum((wi * wi).sum(1), DIV_GUARD))
+    unit_i = wi / wil[:, None]
+    n = np.where(ok[:, None], n, unit_i)
+    u = np.where(ok[:, None], u, (R / dt - wil)[:, None] * unit_i)
+    b = (n * (vel + u)).sum(1)
+    return n, b, dist2 > DIV_GUARD
+
+
 def clipped(vpref, vmax):
     """The preferred velocity clipped to the speed disc: candidate 0 of every program."""
     speed = np.hypot(vpref[:, 0], vpref[:, 1])

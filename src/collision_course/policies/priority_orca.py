@@ -98,6 +98,8 @@ HOLD_SLACK = 1e-6
 # m the detour's grid keeps from still bodies and walls beyond safety_margin: a path that
 # grazes its margin would put the robot straight back into ORCA's push-out
 DETOUR_MARGIN = 0.05
+# m: a wall's closest point this near a segment's end is that end (a corner)
+CORNER_TOL = 1e-9
 # m: the span of distances to a passage's exit that rank the robots let into it
 RANK_SPAN = 1e4
 # the stream of the deadlock breaks' jitter draws (numpy SeedSequence [seed, stream]): apart
@@ -156,13 +158,18 @@ class PriorityORCAOptions(Options):
                                  "through it joins its queue")
     queue_distance: float = Field(2.0, ge=0, description="m short of a passage at which a robot not yet "
                                   "let in waits")
-    queue_batch: int = Field(4, ge=1, le=1000, description="robots one direction lets in while the "
+    queue_batch: int = Field(8, ge=1, le=1000, description="robots one direction lets in while the "
                              "other waits with equal priority, before it must give way")
-    queue_capacity: int = Field(1000, ge=1, le=1000, description="robots a passage lets in at once: "
-                                "the rest wait in the queue's order (priority first), so a robot of "
-                                "higher priority is let in before those nearer the passage")
+    queue_capacity: int = Field(100_000, ge=1, le=100_000, description="most robots a passage lets in at "
+                                "once (metering, as on a ramp); the rest wait in the queue's order")
     queue_lead: float = Field(0.5, ge=0, description="m: among robots let into a passage the one "
                               "nearer its exit goes first; each priority level counts as this much nearer")
+    queue_release: float = Field(2.0, gt=0, description="diameters beyond a passage, in its exit region, at "
+                                 "which a robot let in gives up its right of way (at the latest 3 s "
+                                 "after it came out)")
+    wall_ends: Literal["cone", "flat"] = Field(
+        "cone", description="a wall's end or convex corner as the point it is (ORCA's cone of a still "
+        "point, as RVO2's obstacles) or as a flat wall through it (slows robots passing a door's jamb)")
     tracking: TrackingOptions = Field(default_factory=lambda: TrackingOptions.model_validate({}), description="the filter of velocity: tracked")
 
 
@@ -330,7 +337,8 @@ class PriorityORCA(Policy, name="priority_orca"):
         if not pmap.passages:
             return None
         return PassageQueue(pmap, nr, scenario.world.dt, options.queue_request, options.queue_distance,
-                            options.queue_batch, options.queue_capacity, lookahead=1.0)
+                            options.queue_batch, options.queue_capacity, lookahead=1.0,
+                            release=options.queue_release * 2 * radius)
 
     def adjust(self, obs: Observation, preferred: Command, forecast: Forecast,
                ctx: Context) -> tuple[Command, np.ndarray]:
@@ -556,12 +564,20 @@ class PriorityORCA(Policy, name="priority_orca"):
             # robots let into a passage go before every robot that is not, and among them the
             # one nearer its exit first (policies/bottleneck.py)
             row = queue.right_of_way
-            own = prio[:nr]
+            own = prio[:nr].copy()
             finite = np.isfinite(own)
             lo, hi = own[finite].min(initial=0.0), own[finite].max(initial=0.0)
             # a priority level counts as `queue_lead` m nearer the exit
             ahead = queue.remaining[row] - self.options.queue_lead * (np.where(finite, own, lo)[row] - lo)
             prio[:nr][row] = hi + 1.0 + (RANK_SPAN - np.clip(ahead, -RANK_SPAN, RANK_SPAN))
+        if queue is not None and queue.queued.any():
+            # robots waiting in a queue give way to every robot that moves (those coming out
+            # must not be boxed in by them), and a queue does not pack: the one behind gives
+            # way to the one ahead of it
+            q = queue.queued
+            own = prio[:nr]
+            lo = own[np.isfinite(own)].min(initial=0.0)
+            prio[:nr][q] = lo - 1.0 - np.clip(queue.to_gap[q], 0.0, RANK_SPAN)
         alpha0 = responsibility(prio[i], prio[j], free, o.split)
         higher = robot_j & ~free & (alpha0 == 1.0)         # j's new velocity is solved first
         pos = obs.pos + self.lag * obs.vel                  # where the new command takes effect
@@ -627,6 +643,21 @@ class PriorityORCA(Policy, name="priority_orca"):
         """Each robot's half-planes (owner, n, b) of the walls near it, at the step's margin."""
         o, nr = self.options, self.table.n_robots
         reach = float(self.table.top_speed[:nr].max()) * o.time_horizon_obst + step.margin
-        i, _, gap, normal, _ = self.walls.nearest(pos, self.table.radius, reach, nr)
+        i, seg, gap, normal, point = self.walls.nearest(pos, self.table.radius, reach, nr)
         n, b = orca_core.wall_halfplanes(gap - step.margin, normal, o.time_horizon_obst, step.dt)
+        if o.wall_ends == "cone" and len(i):
+            # where the closest point is a segment's end, the wall stops there: a point's cone
+            # (orca_core.corner_halfplanes), not a flat wall through it
+            w = self.walls
+            end = (np.all(np.abs(point - w.a[seg]) <= CORNER_TOL, axis=1)
+                   | np.all(np.abs(point - w.b[seg]) <= CORNER_TOL, axis=1))
+            k = np.flatnonzero(end)
+            if len(k):
+                R = self.table.radius[i[k]] + w.radius[seg[k]] + step.margin
+                nc, bc, ok = orca_core.corner_halfplanes(point[k] - pos[i[k]], R, step.obs.vel[i[k]],
+                                                         o.time_horizon_obst, step.dt)
+                k, nc, bc = k[ok], nc[ok], bc[ok]
+                n = n.copy()
+                b = b.copy()
+                n[k], b[k] = nc, bc
         return i, n, b
