@@ -560,24 +560,8 @@ class PriorityORCA(Policy, name="priority_orca"):
         free = ~robot_j | parked
         prio = t.priority.copy()
         prio[:nr][step.yielding] = -np.inf               # yielding arrived robots: lowest of all
-        if queue is not None and queue.right_of_way.any():
-            # robots let into a passage go before every robot that is not, and among them the
-            # one nearer its exit first (policies/bottleneck.py)
-            row = queue.right_of_way
-            own = prio[:nr].copy()
-            finite = np.isfinite(own)
-            lo, hi = own[finite].min(initial=0.0), own[finite].max(initial=0.0)
-            # a priority level counts as `queue_lead` m nearer the exit
-            ahead = queue.remaining[row] - self.options.queue_lead * (np.where(finite, own, lo)[row] - lo)
-            prio[:nr][row] = hi + 1.0 + (RANK_SPAN - np.clip(ahead, -RANK_SPAN, RANK_SPAN))
-        if queue is not None and queue.queued.any():
-            # robots waiting in a queue give way to every robot that moves (those coming out
-            # must not be boxed in by them), and a queue does not pack: the one behind gives
-            # way to the one ahead of it
-            q = queue.queued
-            own = prio[:nr]
-            lo = own[np.isfinite(own)].min(initial=0.0)
-            prio[:nr][q] = lo - 1.0 - np.clip(queue.to_gap[q], 0.0, RANK_SPAN)
+        if queue is not None:
+            prio[:nr] = self._queue_priorities(prio[:nr], queue)
         alpha0 = responsibility(prio[i], prio[j], free, o.split)
         higher = robot_j & ~free & (alpha0 == 1.0)         # j's new velocity is solved first
         pos = obs.pos + self.lag * obs.vel                  # where the new command takes effect
@@ -614,6 +598,25 @@ class PriorityORCA(Policy, name="priority_orca"):
             i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j, (wo, wn, wb), vpref, vmax, done,
             o.time_horizon, tau_min, dt, halt)
         return velocity, stopped, tau
+
+    def _queue_priorities(self, prio: np.ndarray, queue: Directive) -> np.ndarray:
+        """The robots' priorities in the programs with the passages' turns (policies/bottleneck.py).
+
+        Robots let into a passage go before every robot that is not, and among them the one
+        nearer its exit first (a priority level counting as `queue_lead` m nearer). Robots
+        waiting in a queue give way to every robot that moves (those coming out must not be
+        boxed in by them), and a queue does not pack: the one behind gives way to the one
+        ahead of it.
+        """
+        out = prio.copy()
+        finite = np.isfinite(prio)
+        lo, hi = prio[finite].min(initial=0.0), prio[finite].max(initial=0.0)
+        row = queue.right_of_way
+        ahead = queue.remaining[row] - self.options.queue_lead * (np.where(finite, prio, lo)[row] - lo)
+        out[row] = hi + 1.0 + (RANK_SPAN - np.clip(ahead, -RANK_SPAN, RANK_SPAN))
+        q = queue.queued
+        out[q] = lo - 1.0 - np.clip(queue.to_gap[q], 0.0, RANK_SPAN)
+        return out
 
     def _neighbours(self, obs: Observation, done: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(i, j) for each active robot i and its nearest bodies within neighbor_dist, made
