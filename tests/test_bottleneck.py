@@ -195,3 +195,17 @@ def test_bad_queue_options_are_named():
                         avoidance={"kind": "priority_orca", "bottleneck_width": 0.5})
     with pytest.raises(ScenarioError, match="bottleneck_width"):
         Simulation(make(doc))
+
+
+def test_a_parked_robot_pushed_onto_anothers_goal_goes_home_first():
+    """The corridor's end, seed 305 of the matrix (docs/avoidance.md): r07, parked but pushed into
+    the east end onto r02's goal, and r02 in its way out each waited for the other; now the
+    displaced parked robot goes home first and r02 yields until its goal is free."""
+    doc = {"name": "corridor", "seed": 305, "world": {"bounds": [-10, -1.6, 10, 1.6], "dt": 0.1, "duration": 45},
+           "generate": {"kind": "corridor", "per_side": 8, "lanes": 2, "spacing": 1.2, "margin": 0.5, "jitter": 0.1,
+                        "robot_radius": 0.25, "speed": 1.0, "side_walls": True},
+           "predictor": {"kind": "cpa", "horizon": 3.0}, "avoidance": {"kind": "priority_orca"}}
+    sim = Simulation(make(doc)).run()
+    contacts, home = outcome(sim)
+    assert not contacts
+    assert len(home) == 16

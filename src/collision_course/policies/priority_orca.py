@@ -100,6 +100,8 @@ HOLD_SLACK = 1e-6
 DETOUR_MARGIN = 0.05
 # m: a wall's closest point this near a segment's end is that end (a corner)
 CORNER_TOL = 1e-9
+# m from its goal within which a deadlocked robot makes those on its goal yield (_goal_blockers)
+GOAL_BLOCK_REACH = 2.0
 # m: the span of distances to a passage's exit that rank the robots let into it
 RANK_SPAN = 1e4
 # the stream of the deadlock breaks' jitter draws (numpy SeedSequence [seed, stream]): apart
@@ -560,6 +562,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         free = ~robot_j | parked
         prio = t.priority.copy()
         prio[:nr][step.yielding] = -np.inf               # yielding arrived robots: lowest of all
+        prio[:nr] = self._goal_blockers(step, prio[:nr])  # who stands on a stuck robot's goal
         if queue is not None:
             prio[:nr] = self._queue_priorities(prio[:nr], queue)
         alpha0 = responsibility(prio[i], prio[j], free, o.split)
@@ -598,6 +601,32 @@ class PriorityORCA(Policy, name="priority_orca"):
             i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j, (wo, wn, wb), vpref, vmax, done,
             o.time_horizon, tau_min, dt, halt)
         return velocity, stopped, tau
+
+    def _goal_blockers(self, step: Step, prio: np.ndarray) -> np.ndarray:
+        """Priorities for a robot deadlocked near its goal (within GOAL_BLOCK_REACH m) with a
+        robot on that goal. One still on its way yields to everyone, as a parked robot does,
+        until the goal is free. One parked but pushed off its own goal (it stands on the other's
+        goal because it was pushed there) goes home first: it keeps its priority, and the robot
+        waiting for its goal yields instead. Without this, each waits for the other to move
+        (the corridor's ends: the parked one backed into the end wall, the other in its way out)."""
+        nr, t = self.table.n_robots, self.table
+        out = prio.copy()
+        pos = step.obs.pos[:nr]
+        dist = np.hypot(*(self.goal - pos).T)
+        waiting = np.flatnonzero(self.has_goal & ~step.done & self.stuck.stuck & (dist < GOAL_BLOCK_REACH))
+        if not len(waiting):
+            return out
+        off_goal = step.yielding & (dist > self.tolerance)
+        for j in waiting:
+            gap = np.hypot(*(pos - self.goal[j]).T) - t.radius[:nr] - t.radius[j] - step.margin
+            on = gap < 0
+            on[j] = False
+            out[on & ~step.done] = -np.inf
+            pushed = on & off_goal
+            if pushed.any():
+                out[pushed] = t.priority[:nr][pushed]
+                out[j] = -np.inf
+        return out
 
     def _queue_priorities(self, prio: np.ndarray, queue: Directive) -> np.ndarray:
         """The robots' priorities in the programs with the passages' turns (policies/bottleneck.py).
