@@ -320,3 +320,25 @@ def test_generated_bottleneck_validates_on_the_command_line(cli, tmp_path):
     path.write_text(yaml.safe_dump(doc("door", 0, bounds, **opts)))
     code, out, _ = cli("validate", path)
     assert code == 0 and "ok" in out and "6 walls" in out
+
+
+@pytest.mark.parametrize("carts", [1, 2])
+def test_intersection_carts_never_meet_each_other(carts):
+    """Carts never yield, so two that meet in the crossroads knock each other into the robots
+    (seed 209 of the matrix did): at constant velocity no two come within two radii. (A third
+    cart drives down the first one's street the other way, head on: the option says so.)"""
+    from collision_course.scenario import scenario_from_data
+    for seed in range(40):
+        doc = {"name": "x", "seed": seed, "world": {"bounds": [-12, -12, 12, 12], "dt": 0.1, "duration": 30},
+               "generate": {"kind": "intersection", "per_arm": 3, "robot_radius": 0.25, "carts": carts,
+                            "cart_speed": 0.8, "jitter": 0.3}}
+        sc = scenario_from_data(doc, "<test>")
+        p = np.array([o.position for o in sc.obstacles], float)
+        v = np.array([[np.cos(np.radians(o.heading)) * o.speed, np.sin(np.radians(o.heading)) * o.speed]
+                      for o in sc.obstacles])
+        r = np.array([o.radius for o in sc.obstacles])
+        t = np.linspace(0.0, 30.0, 3001)
+        for a in range(len(p)):
+            for b in range(a + 1, len(p)):
+                d = (p[a] - p[b])[None, :] + t[:, None] * (v[a] - v[b])[None, :]
+                assert np.hypot(d[:, 0], d[:, 1]).min() > r[a] + r[b], (seed, a, b)

@@ -26,6 +26,7 @@ from .schema import World
 
 STREAM = 0x67656E          # "gen": keeps generator draws apart from the simulation's noise draws
 MAX_COUNT = 20_000
+CART_STAGGER = 2.5          # s between carts at the intersection's centre (Intersection)
 TRIES = 2_000              # consecutive failed draws before `random` gives up
 
 Len = Annotated[float, Field(strict=False, allow_inf_nan=False, gt=0, le=1e6)]
@@ -239,7 +240,9 @@ class IntersectionOptions(Cruise):
     spacing: Len = Field(1.4, description="distance between robots of an arm, m")
     distance: Len = Field(6.0, description="from the centre to each arm's first robot, m")
     carts: Annotated[int, Field(strict=True, ge=0, le=1000)] = Field(
-        2, description="non-cooperative carts (obstacles: they never give way) crossing the junction")
+        2, description="non-cooperative carts (obstacles: they never give way) crossing the junction, "
+        "down the middle of the streets, the k-th heading 90 k deg; two never meet, a third drives "
+        "head on at the first")
     cart_speed: Annotated[float, Field(strict=False, allow_inf_nan=False, ge=0, le=1e5)] = Field(
         0.8, description="carts' speed, m/s (faster than every robot makes the case infeasible)")
     cart_radius: Len = Field(0.4, description="carts' radius, m")
@@ -274,13 +277,17 @@ class Intersection(Generator, name="intersection"):
                                   [c[0] + sx * far, c[1] + sy * far], [c[0] + sx * half, c[1] + sy * far]]}
                       for name, sx, sy in (("ne", 1, 1), ("nw", -1, 1), ("sw", -1, -1), ("se", 1, -1)))
         carts = []
+        # the carts cross the centre CART_STAGGER s apart, each shifted by the seed as far as
+        # keeps consecutive ones at least `clear` apart: the time a cart needs to cross twice a
+        # cart's diameter, so carts (which never yield) never meet each other there
+        clear = 2.0 * 2.0 * o.cart_radius / max(o.cart_speed, 1e-9)
+        shift = max(0.0, min(1.0, (CART_STAGGER - clear) / 2.0))
         for k in range(o.carts):
             d = 90.0 * (k % 4)
             uc = _unit(np.array([d]))[0]
             # the cart keeps to the middle of its street and reaches the centre while the flows
-            # cross there: the first with the leaders, each next one 2.5 s later (so carts do
-            # not meet each other), the seed shifting each by up to a second
-            t_meet = o.distance / max(o.speed, 1e-9) + 2.5 * k + rng.uniform(-1.0, 1.0)
+            # cross there: the first with the leaders, each next one later
+            t_meet = o.distance / max(o.speed, 1e-9) + CART_STAGGER * k + rng.uniform(-shift, shift)
             back = min(max(o.cart_speed, 1e-9) * t_meet, reach - o.cart_radius - 0.1)
             p = c - back * uc
             carts.append({"id": f"cart{k + 1}", "position": _pt(np.round(p, 6)), "heading": float(d),
