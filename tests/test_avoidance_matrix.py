@@ -3,6 +3,9 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import math
+
+import pytest
 
 from conftest import ROOT
 
@@ -128,3 +131,18 @@ def test_door_widths_run_only_the_door_and_say_where_it_holds(tmp_path):
     assert "| 2.5 | 1.25 | orca | yes | no |" in md          # no contacts in 1 s, and nobody home yet
     rows = json.loads(out.with_suffix(".json").read_text())["rows"]
     assert {r["family"] for r in rows} == {"door_2.5d"}
+
+
+def test_a_robot_parked_at_its_goal_is_left_out_of_its_levels_extra_time():
+    tool = _tool()
+    dead_end = next(d for d in tool.bottleneck_families() if d["name"] == "dead_end")
+    doc = dict(dead_end, world=dict(dead_end["world"], duration=2.0))
+    row = tool.run_one((doc, "none", 0))
+    assert row["robots"] == 2 and row["arrived"] == 1 and row["home_end"] == 1   # only the parked one
+    # one level (equal priorities): r01's extra time alone (2 s so far against its nominal trip),
+    # not averaged with the parked robot's meaningless -1
+    from collision_course.scenario import scenario_from_data
+    r01 = scenario_from_data(doc).robots[0]
+    nominal = (math.dist(r01.position, r01.goal) - r01.radius) / r01.speed
+    (extra,) = row["levels"].values()
+    assert extra == pytest.approx(2.0 / nominal - 1.0, abs=0.06)

@@ -225,13 +225,20 @@ def run_one(task) -> dict:
         else:
             rr += 1
     prio = sim.table.priority[:nr]
-    extra = np.array([m["per_robot"][r]["extra_time_ratio"] if m["per_robot"][r]["extra_time_ratio"] is not None
-                      else np.nan for r in ids[:nr]], float)
-    levels = {float(p): float(np.nanmean(extra[prio == p])) for p in np.unique(prio)}
+    # a robot that starts at its goal (parked in a dead end) has no trip to be late on: it is
+    # left out of its level's extra time rather than counted at -1
+    per = [m["per_robot"][r] for r in ids[:nr]]
+    extra = np.array([p["extra_time_ratio"] if p["extra_time_ratio"] is not None and (p["nominal_time"] or 0) > 0
+                      else np.nan for p in per], float)
+    # arrival is latched at the first goal_reached; a parked robot that stepped aside and never
+    # came back counts as arrived, so where every robot stands at the end is kept too
+    has_goal = np.array([r.goal is not None for r in sc.robots])
+    home_end = int((sim.steering.arrived(sim.state()["pos"][:nr]) & has_goal).sum())
+    levels = {float(p): float(np.nanmean(extra[prio == p])) for p in np.unique(prio) if np.isfinite(extra[prio == p]).any()}
     top_speed = float(sim.table.top_speed[:nr].max())
     fast = [ids[k] for k in range(nr, sim.table.n) if sim.table.nominal_speed[k] > top_speed]
     return {"family": doc["name"], "policy": policy, "seed": seed, "rr": rr, "ro": ro, "rw": rw,
-            "success": bool(m["success"]), "arrived": m["arrived"], "robots": m["goal_robots"],
+            "success": bool(m["success"]), "arrived": m["arrived"], "robots": m["goal_robots"], "home_end": home_end,
             "levels": levels, "deadlocks": m["deadlocks"], "stuck_at_end": m["stuck_at_end"],
             "min_sep": m.get("min_separation"), "wall_s": wall, "infeasible": fast}
 
@@ -258,6 +265,13 @@ def _order_cell(holds: bool | None) -> str:
     return "-" if holds is None else ("yes" if holds else "**no**")
 
 
+def _home_end(rows: list[dict]) -> str:
+    """Robots standing at their goal when the run ended (rows of older runs lack it)."""
+    if any("home_end" not in r for r in rows):
+        return "n/a"
+    return f"{sum(r['home_end'] for r in rows)}/{sum(r['robots'] for r in rows)}"
+
+
 def _by_level(rows: list[dict]) -> list[float]:
     """Mean over the rows (seeds) of each priority level's mean extra time, lowest level first."""
     levels = sorted({lv for r in rows for lv in r["levels"]})
@@ -271,9 +285,9 @@ def table(rows: list[dict], fams: list[str], seeds: list[int], sets: list[str] |
     width = max([len({lv for lv in r["levels"]}) for r in shown] + [1])
     heads = ["extra time, level 1 (lowest)"] + [f"level {k + 1}" for k in range(1, width)]
     lines = ["| family | policy | " + ("seeds | " if split else "") + "contacts r-r | r-cart | r-wall | "
-             "success | arrived | " + " | ".join(heads) + f" | order holds (tol {ORDER_TOLERANCE:g}) | "
+             "success | arrived | at goal at end | " + " | ".join(heads) + f" | order holds (tol {ORDER_TOLERANCE:g}) | "
              "deadlocks | stuck at end | wall s |",
-             "|---|---|" + ("---|" if split else "") + "---|" * (9 + width)]
+             "|---|---|" + ("---|" if split else "") + "---|" * (10 + width)]
     combos = [(fam, p, label) for fam in fams for p in POLICIES for label in (sets or [None])]
     for fam, p, label in combos:
         mine = [r for r in rows if r["family"] == fam and r["policy"] == p and r.get("set") == label]
@@ -286,7 +300,7 @@ def table(rows: list[dict], fams: list[str], seeds: list[int], sets: list[str] |
         lines.append(
             f"| {fam}{note} | {p} | " + (f"{label} | " if split else "") + f"{sum(r['rr'] for r in mine)} | {sum(r['ro'] for r in mine)} | "
             f"{sum(r['rw'] for r in mine)} | {sum(r['success'] for r in mine)}/{len(mine)} | "
-            f"{sum(r['arrived'] for r in mine)}/{sum(r['robots'] for r in mine)} | {extra} | "
+            f"{sum(r['arrived'] for r in mine)}/{sum(r['robots'] for r in mine)} | {_home_end(mine)} | {extra} | "
             f"{sum(r['deadlocks'] for r in mine)} | {sum(r['stuck_at_end'] for r in mine)} | "
             f"{np.mean([r['wall_s'] for r in mine]):.2f} |")
     return lines
@@ -313,7 +327,7 @@ def door_table(rows: list[dict], widths: list[float]) -> list[str]:
             if not mine:
                 continue
             clean = all(r["rr"] == r["ro"] == r["rw"] == 0 for r in mine)
-            home = all(r["success"] for r in mine)
+            home = all(r["success"] and r.get("home_end", r["robots"]) == r["robots"] for r in mine)
             order = order_holds(_by_level(mine))
             yes = {True: "yes", False: "no"}
             lines.append(f"| {d:g} | {d * DIAMETER:g} | {p} | {yes[clean]} | {yes[home]} | {_order_cell(order)} | "
@@ -333,6 +347,9 @@ def misses(rows: list[dict]) -> list[str]:
         if not r["success"]:
             why.append(f"{r['robots'] - r['arrived']} of {r['robots']} robots not at their goal, "
                        f"{r['stuck_at_end']} deadlocked at the end")
+        elif r.get("home_end", r["robots"]) < r["robots"]:
+            why.append(f"every robot arrived, but {r['robots'] - r['home_end']} of {r['robots']} were "
+                       f"off their goal at the end (pushed or stepped aside, and not back)")
         lv = [r["levels"][k] for k in sorted(r["levels"])]
         if order_holds(lv) is False:
             why.append(f"extra time rises with priority (beyond {ORDER_TOLERANCE:g}): "
