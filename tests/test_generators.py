@@ -320,3 +320,23 @@ def test_generated_bottleneck_validates_on_the_command_line(cli, tmp_path):
     path.write_text(yaml.safe_dump(doc("door", 0, bounds, **opts)))
     code, out, _ = cli("validate", path)
     assert code == 0 and "ok" in out and "6 walls" in out
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**32), name=st.sampled_from(sorted(BOTTLENECKS)), n=st.integers(1, 40),
+       width=st.floats(0.3, 2.5), r=st.floats(0.1, 0.4))
+def test_bottleneck_layouts_are_feasible_or_refused_naming_an_option(seed, name, n, width, r):
+    count, gap = {"door": ("per_side", "door_width"), "single_file": ("per_side", "width"),
+                  "single_file_bays": ("per_side", "width"), "evacuation": ("count", "exit_width"),
+                  "t_junction": ("per_arm", "stem_width"), "dead_end": ("parked", "stub_width")}[name]
+    try:
+        sc = bottleneck(name, seed, **{count: min(n, 5) if name == "dead_end" else n, gap: width, "robot_radius": r})
+    except ScenarioError as exc:             # refused layouts must say which option to change
+        assert exc.path.startswith("generate.") and exc.message
+        return
+    assert width > 2 * r                     # an opening no wider than a robot is never accepted
+    assert_valid_layout(sc)
+    pos = np.array([b.position for b in sc.robots])
+    goal = np.array([b.goal for b in sc.robots])
+    for w in sc.walls:
+        assert capsule_gap(pos, w).min() >= r + 0.05 - 1e-6 and capsule_gap(goal, w).min() >= r - 1e-6
