@@ -126,8 +126,10 @@ def door(diameters: float) -> dict:
 # up to 6 through the 6 m corridor plus the lobbies (2 x 12 + 6 = 30 s, two rounds of batches
 # in 60); evacuation, 30 or 80 through the exit plus the room (42 s, 95 s); T, up to 16 into
 # the stem plus 15 m (31 s); dead end, the parked robot out and back and the arrival in (~15 s).
-# priority_orca's slowest time home where it got everyone home on dev seeds 0-2 (and RVO2's
-# arrivals before it stalled) fall inside these (the report of issue 23 gives the numbers).
+# Measured on dev seeds 0-2 in 150 s runs: the one run where priority_orca got everyone home
+# (t_junction, seed 0) took 28 s; RVO2 gets most robots through within these and then jams,
+# trickling on (a last arrival at 103 s in evacuation_30, 145 s in single_file): jams, not the
+# time the traffic needs, so they do not set the duration.
 DURATION = {"door": 60, "single_file": 60, "evacuation_30": 60, "evacuation_80": 120, "t_junction": 45,
             "dead_end": 30}
 
