@@ -61,6 +61,14 @@ def crowd(seed, nr, n_obst, side, levels, done_share, walls, any_higher=False):
             3.0, 0.05, 0.05)
 
 
+def solve(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j, walls, vpref, vmax, done,
+          tau, tau_min, dt):
+    """orca_core.solve_waves on the reference's positional arguments, grouped as it takes them."""
+    return orca_core.solve_waves(orca_core.OrcaPairs(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j),
+                                 orca_core.HalfPlanes(*walls), orca_core.OrcaRobots.of(vpref, vmax, done, tau_min),
+                                 orca_core.Horizon(tau, dt))
+
+
 def assert_same(got, want):
     for g, w in zip(got, want):
         assert g.dtype == w.dtype and g.shape == w.shape
@@ -74,7 +82,7 @@ def assert_same(got, want):
        walls=st.integers(0, 12))
 def test_kernel_matches_the_numpy_waves(seed, nr, n_obst, side, levels, done_share, walls):
     args = crowd(seed, nr, n_obst, side, levels, done_share, walls)
-    assert_same(orca_core.solve_waves(*args), numpy_solve(*args))
+    assert_same(solve(*args), numpy_solve(*args))
 
 
 @settings(max_examples=15, deadline=None)
@@ -82,7 +90,7 @@ def test_kernel_matches_the_numpy_waves(seed, nr, n_obst, side, levels, done_sha
 def test_kernel_matches_with_cyclic_edges(seed, nr):
     """Edges that are not strict priorities may cycle: the kernel must fall back to full passes."""
     args = crowd(seed, nr, 0, 4.0, 1, 0.0, 3, any_higher=True)
-    assert_same(orca_core.solve_waves(*args), numpy_solve(*args))
+    assert_same(solve(*args), numpy_solve(*args))
 
 
 @pytest.mark.parametrize("side", [3.5, 8.0])
@@ -93,7 +101,7 @@ def test_crowded_programs_exercise_the_retries(side):
     hit = np.zeros(2, bool)
     for seed in range(8):
         args = crowd(seed, 80, 3, side, 8, 0.05, 10)
-        got = orca_core.solve_waves(*args)
+        got = solve(*args)
         assert_same(got, numpy_solve(*args))
         hit |= [bool((got[2] < 3.0).any()), bool(got[1].any())]
     assert hit.all()

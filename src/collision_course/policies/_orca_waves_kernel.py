@@ -33,10 +33,13 @@ from numba import njit
 
 from ..sim._sort_kernel import group
 from ._orca_lp_kernel import nearest_one_warm
+from .orca_inputs import HalfPlanes, Horizon, OrcaPairs, OrcaRobots
+from .tolerances import DIV_GUARD, ROUNDING  # globals: numba freezes them into the kernel
 
 
 @njit(cache=True)
-def _halfplane(px, py, rvx, rvy, R, vsx, vsy, alpha, tau, dt):
+def _halfplane(px: float, py: float, rvx: float, rvy: float, R: float, vsx: float, vsy: float, alpha: float,
+               tau: float, dt: float) -> tuple[float, float, float]:
     """reference pair_halfplanes for one pair, operation for operation: (nx, ny, b)."""
     dist_sq = px * px + py * py
     R_sq = R * R
@@ -47,7 +50,7 @@ def _halfplane(px, py, rvx, rvy, R, vsx, vsy, alpha, tau, dt):
     w_len_sq = wx * wx + wy * wy
     dot1 = wx * px + wy * py
     if (not apart) or (dot1 < 0 and dot1 * dot1 > R_sq * w_len_sq):
-        w_len = math.sqrt(max(w_len_sq, 1e-300))
+        w_len = math.sqrt(max(w_len_sq, DIV_GUARD))
         nx = wx / w_len
         ny = wy / w_len
         s = R * inv - w_len
@@ -61,7 +64,7 @@ def _halfplane(px, py, rvx, rvy, R, vsx, vsy, alpha, tau, dt):
         else:
             dx = -(px * leg + py * R)
             dy = -(-px * R + py * leg)
-        d_sq = max(dist_sq, 1e-300)
+        d_sq = max(dist_sq, DIV_GUARD)
         dx = dx / d_sq
         dy = dy / d_sq
         proj = rvx * dx + rvy * dy
@@ -75,7 +78,7 @@ def _halfplane(px, py, rvx, rvy, R, vsx, vsy, alpha, tau, dt):
 
 
 @njit(cache=True)
-def _waves(i, j, edge, n):
+def _waves(i: np.ndarray, j: np.ndarray, edge: np.ndarray, n: int) -> tuple[np.ndarray, bool]:
     """reference waves (Jacobi sweeps to the fixed point, at most n), and whether it settled."""
     wave = np.zeros(n, np.int64)
     new = np.zeros(n, np.int64)
@@ -98,20 +101,24 @@ def _waves(i, j, edge, n):
 
 
 @njit(cache=True)
-def _same(a, b):
+def _same(a: float, b: float) -> bool:
     """Bitwise equality of two floats as far as later arithmetic can tell (signed zeros too)."""
     return a == b and math.copysign(1.0, a) == math.copysign(1.0, b)
 
 
 @njit(cache=True)
-def solve_waves(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j,
-                wo, wn, wb, vpref, c0, vmax, done, tau0, tau_min, dt, halt):
+def solve_waves(pairs: OrcaPairs, walls: HalfPlanes, robots: OrcaRobots, c0: np.ndarray,
+                horizon: Horizon) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(velocity, stopped, tau) of priority_orca._solve's loop; see the module doc.
 
-    Pairs (i, jr) with the preamble's per-pair arrays; walls as rows (wo, wn, wb) of robot wo;
-    per robot vpref, c0 (vpref clipped to the disc, as orca_core.clipped computes it), vmax, done,
-    tau_min per robot, and `halt`: what a robot that stops really does (zero, or a driven robot's hardest braking).
+    The inputs are orca_inputs.py's, as orca_core.solve_waves makes them contiguous; c0 is
+    each robot's vpref clipped to its disc (orca_core.clipped), the first candidate of its
+    program.
     """
+    i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j = pairs
+    wo, wn, wb = walls
+    vpref, vmax, done, tau_min, halt = robots
+    tau0, dt = horizon
     nr = len(vmax)
     P = len(i)
     pstart, prow = group(i, nr)
@@ -243,7 +250,7 @@ def solve_waves(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j,
             if live[r] and not ok[r]:
                 any_bad = True
                 moved[r] = True
-                if tau[r] > tau_min[r] * (1 + 1e-9):
+                if tau[r] > tau_min[r] * (1 + ROUNDING):
                     tau[r] = max(tau[r] / 2, tau_min[r])
                 else:
                     stopped[r] = True

@@ -18,44 +18,44 @@ from __future__ import annotations
 
 import numpy as np
 
+from .orca_inputs import HalfPlanes, Horizon, OrcaPairs, OrcaRobots
 from .tolerances import DIV_GUARD
 
+__all__ = ["HalfPlanes", "Horizon", "OrcaPairs", "OrcaRobots", "clipped", "solve_waves", "wall_halfplanes"]
 
-def wall_halfplanes(gap, normal, tau_obst: float, dt: float):
+
+def wall_halfplanes(gap: np.ndarray, normal: np.ndarray, tau_obst: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """A locally flat wall: approach it no faster than gap / tau_obst (leave it at -gap / dt if inside)."""
     b = np.where(gap > 0, -gap / tau_obst, -gap / dt)
     return normal, b
 
 
-def clipped(vpref, vmax):
+def clipped(vpref: np.ndarray, vmax: np.ndarray) -> np.ndarray:
     """The preferred velocity clipped to the speed disc: candidate 0 of every program."""
     speed = np.hypot(vpref[:, 0], vpref[:, 1])
     return vpref * np.minimum(1.0, vmax / np.maximum(speed, DIV_GUARD))[:, None]
 
 
-def solve_waves(i, j, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j, walls,
-                vpref, vmax, done, tau: float, tau_min, dt: float, halt=None):
+def solve_waves(pairs: OrcaPairs, walls: HalfPlanes, robots: OrcaRobots,
+                horizon: Horizon) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """priority_orca's whole solve (waves, programs, horizon halving, stops) in one compiled call.
 
     Pairs (i, j) of robot i and neighbour j (clipped to robot indices: j only counts where
-    robot_j) with their per-pair arrays, walls as (owner, n, b), per robot vpref, vmax, done;
-    every robot starts at horizon `tau`, halved down to `tau_min` (a number, or one per robot)
-    before it stops. Returns
-    (velocity, stopped, tau). `halt` (per robot, default zero) is the velocity a robot that
-    stops really has (a driven robot brakes within its limits); the rules are priority_orca._solve's; _orca_waves_kernel.py says why
-    the kernel returns what the per-wave numpy programs returned, bit for bit.
+    robot_j) with their per-pair arrays, walls as half-planes of their owners, per robot vpref,
+    vmax, done, tau_min and halt (orca_inputs.py); every robot starts at horizon `tau`, halved
+    down to its `tau_min` before it stops, and then has the velocity `halt` (a driven robot
+    brakes within its limits). Returns (velocity, stopped, tau). The rules are
+    priority_orca._solve's; _orca_waves_kernel.py says why the kernel returns what the
+    per-wave numpy programs returned, bit for bit.
     """
     from ._orca_waves_kernel import solve_waves as kernel  # numba is imported (and compiled) on first use only
 
     f8, b1, i8 = np.float64, np.bool_, np.int64
-    vpref = np.ascontiguousarray(vpref, dtype=f8)
-    vmax = np.ascontiguousarray(vmax, dtype=f8)
-    wo, wn, wb = walls
     c = np.ascontiguousarray
-    return kernel(c(i, dtype=i8), c(j, dtype=i8), c(robot_j, dtype=b1), c(free, dtype=b1), c(higher, dtype=b1),
-                  c(alpha0, dtype=f8), c(rel_pos, dtype=f8).reshape(-1, 2), c(R, dtype=f8),
-                  c(vel_i, dtype=f8).reshape(-1, 2), c(vel_j, dtype=f8).reshape(-1, 2),
-                  c(wo, dtype=i8), c(wn, dtype=f8).reshape(-1, 2), c(wb, dtype=f8),
-                  vpref, clipped(vpref, vmax), vmax, c(done, dtype=b1), float(tau),
-                  np.broadcast_to(np.asarray(tau_min, dtype=f8), vmax.shape).copy(), float(dt),
-                  np.zeros((len(vmax), 2)) if halt is None else c(halt, dtype=f8).reshape(-1, 2))
+    p = OrcaPairs(c(pairs.i, dtype=i8), c(pairs.j, dtype=i8), c(pairs.robot_j, dtype=b1), c(pairs.free, dtype=b1),
+                  c(pairs.higher, dtype=b1), c(pairs.alpha0, dtype=f8), c(pairs.rel_pos, dtype=f8).reshape(-1, 2),
+                  c(pairs.R, dtype=f8), c(pairs.vel_i, dtype=f8).reshape(-1, 2),
+                  c(pairs.vel_j, dtype=f8).reshape(-1, 2))
+    w = HalfPlanes(c(walls.owner, dtype=i8), c(walls.n, dtype=f8).reshape(-1, 2), c(walls.b, dtype=f8))
+    r = OrcaRobots.of(*robots)
+    return kernel(p, w, r, clipped(r.vpref, r.vmax), Horizon(float(horizon.tau), float(horizon.dt)))

@@ -531,8 +531,9 @@ class PriorityORCA(Policy, name="priority_orca"):
         else:
             tau_min = min(dt, o.time_horizon)
         velocity, stopped, tau = orca_core.solve_waves(
-            i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j, (wo, wn, wb), vpref, vmax, done,
-            o.time_horizon, tau_min, dt, halt)
+            orca_core.OrcaPairs(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j),
+            orca_core.HalfPlanes(wo, wn, wb), orca_core.OrcaRobots.of(vpref, vmax, done, tau_min, halt),
+            orca_core.Horizon(o.time_horizon, dt))
         return velocity, stopped, tau
 
     def _neighbours(self, obs: Observation, done: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
