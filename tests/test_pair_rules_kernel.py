@@ -5,7 +5,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from collision_course.policies._pair_rules_kernel import held_by_peers, keep_right_angles
+from collision_course.policies._pair_rules_kernel import KeepRight, PairBodies, held_by_peers, keep_right_angles
 from collision_course.sim.liveness import MOVING_SPEED
 from reference import pair_rules as reference
 
@@ -31,8 +31,9 @@ def test_pair_rules_are_the_numpy_ones(seed, nr, obstacles, head_on, dist, turn)
     i, j = np.ascontiguousarray(i[keep]), np.ascontiguousarray(j[keep])
     margin = float(rng.choice([0.0, 0.05, 0.1]))
     want = reference.keep_right(i, j, nr, pos, vel, vpref, radius, priority, done, margin, head_on, dist, turn)
-    got = keep_right_angles(i, j, nr, pos, vel, vpref, radius, priority, done, margin,
-                            float(-np.cos(np.radians(head_on))), dist, float(np.radians(turn)), MOVING_SPEED)
+    bodies = PairBodies(i, j, pos, vel, radius, priority, done)
+    got = keep_right_angles(bodies, vpref, margin,
+                            KeepRight(float(-np.cos(np.radians(head_on))), dist, float(np.radians(turn))), MOVING_SPEED)
     assert np.array_equal(got, want)
-    assert np.array_equal(held_by_peers(i, j, nr, pos, vel, radius, priority, done, margin, MOVING_SPEED),
+    assert np.array_equal(held_by_peers(bodies, margin, MOVING_SPEED),
                           reference.held(i, j, nr, pos, vel, radius, priority, done, margin))

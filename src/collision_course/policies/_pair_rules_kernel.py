@@ -11,15 +11,40 @@ reference: tests/reference/pair_rules.py:keep_right, :held.
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
 
+class PairBodies(NamedTuple):
+    """The (robot, neighbour) pairs of one step and the bodies they join, as both rules read
+    them: the robots are bodies 0 .. nr - 1, nr = len(done)."""
+
+    i: np.ndarray         # int64: the robot
+    j: np.ndarray         # int64: the neighbouring body
+    pos: np.ndarray       # float64 (n, 2)
+    vel: np.ndarray       # float64 (n, 2)
+    radius: np.ndarray    # float64 (n,)
+    priority: np.ndarray  # float64 (n,): inf for obstacles
+    done: np.ndarray      # bool (nr,): arrived robots
+
+
+class KeepRight(NamedTuple):
+    """The keep-right rule's settings, in the units the kernel compares."""
+
+    cos_term: float       # -cos(head_on): how near opposite an oncoming body's heading must be
+    reach: float          # m: keep_right_dist, the free gap within which the rule acts
+    max_turn: float       # rad: radians(keep_right), the turn at zero gap
+
+
 @njit(cache=True)
-def keep_right_angles(i, j, nr, pos, vel, vpref, radius, priority, done, margin, cos_term, reach,
-                      max_turn, moving):
-    """Angle (rad, >= 0) each robot turns its preferred velocity for an oncoming body ahead.
-    cos_term = -cos(head_on), reach = keep_right_dist, max_turn = radians(keep_right)."""
+def keep_right_angles(bodies: PairBodies, vpref: np.ndarray, margin: float, rule: KeepRight,
+                      moving: float) -> np.ndarray:
+    """Angle (rad, >= 0) each robot turns its preferred velocity for an oncoming body ahead."""
+    i, j, pos, vel, radius, priority, done = bodies
+    cos_term, reach, max_turn = rule
+    nr = len(done)
     angle = np.zeros(nr)
     speed = np.empty(nr)
     ux = np.empty(nr)
@@ -65,9 +90,11 @@ def keep_right_angles(i, j, nr, pos, vel, vpref, radius, priority, done, margin,
 
 
 @njit(cache=True)
-def held_by_peers(i, j, nr, pos, vel, radius, priority, done, margin, moving):
+def held_by_peers(bodies: PairBodies, margin: float, moving: float) -> np.ndarray:
     """Robots with a body within a metre of free gap that is not a moving robot of higher
     priority: an active robot of equal or lower priority, an arrived robot, a still obstacle."""
+    i, j, pos, vel, radius, priority, done = bodies
+    nr = len(done)
     out = np.zeros(nr, np.bool_)
     for p in range(len(i)):
         a, b = i[p], j[p]

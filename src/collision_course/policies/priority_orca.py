@@ -418,9 +418,8 @@ class PriorityORCA(Policy, name="priority_orca"):
     def _held_by_peers(self, step: Step) -> np.ndarray:
         """Robots with a body within a metre of free gap that is not a moving robot of higher
         priority: an active robot of equal or lower priority, an arrived robot, a still obstacle."""
-        from ._pair_rules_kernel import held_by_peers  # compiled: numba loads on first use
-        pos, vel, radius, priority, done = self._pair_arrays(step)
-        return held_by_peers(step.i, step.j, self.table.n_robots, pos, vel, radius, priority, done,
+        from ._pair_rules_kernel import PairBodies, held_by_peers  # compiled: numba loads on first use
+        return held_by_peers(PairBodies(step.i, step.j, *self._pair_arrays(step)),
                              float(self.options.safety_margin), MOVING_SPEED)
 
     def _pair_arrays(self, step: Step) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -440,15 +439,14 @@ class PriorityORCA(Policy, name="priority_orca"):
         left side; a circle swap turns into a roundabout. Crossing traffic does not trigger it
         (ORCA solves crossings well). Deterministic: the rule depends only on the state.
         """
-        from ._pair_rules_kernel import keep_right_angles  # compiled: numba loads on first use
+        from ._pair_rules_kernel import KeepRight, PairBodies, keep_right_angles  # compiled: numba loads on first use
         o, t = self.options, self.table
         if not len(step.i):
             return np.zeros(t.n_robots)
-        pos, vel, radius, priority, done = self._pair_arrays(step)
-        return keep_right_angles(step.i, step.j, t.n_robots, pos, vel, np.ascontiguousarray(vpref, np.float64),
-                                 radius, priority, done, float(o.safety_margin),
-                                 float(-np.cos(np.radians(o.head_on))), float(o.keep_right_dist),
-                                 float(np.radians(o.keep_right)), MOVING_SPEED)
+        return keep_right_angles(PairBodies(step.i, step.j, *self._pair_arrays(step)),
+                                 np.ascontiguousarray(vpref, np.float64), float(o.safety_margin),
+                                 KeepRight(float(-np.cos(np.radians(o.head_on))), float(o.keep_right_dist),
+                                           float(np.radians(o.keep_right))), MOVING_SPEED)
 
     def _wall_safe_turn(self, step: Step, vpref: np.ndarray, angle: np.ndarray, side: float = 1.0) -> np.ndarray:
         """vpref turned by `angle` to `turn_direction`, or by half of it, or not at all: the
