@@ -13,6 +13,7 @@ reference: tests/reference/clearance.py:body_margin (and clearance.closest_gap f
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -26,10 +27,35 @@ from .tolerances import DIV_GUARD, ROUNDING  # globals too
 SCREEN_SLACK = 1e-6
 
 
+class Bodies(NamedTuple):
+    """Every body's position, velocity (as assumed for the check) and radius, one array per
+    coordinate (n,): the kernels read single bodies, not rows."""
+
+    x: np.ndarray
+    y: np.ndarray
+    vx: np.ndarray
+    vy: np.ndarray
+    radius: np.ndarray
+
+
+class Check(NamedTuple):
+    """What a candidate velocity must keep: a gap of `clearance` (m) over `horizon` (s), over
+    `static_horizon` against a body standing still (the same as `horizon`: no such rule), a
+    body already nearer than clearance held at its gap now less `eps` (clearance.GAP_TOL)."""
+
+    horizon: float
+    static_horizon: float
+    clearance: float
+    eps: float
+
+
 @njit(cache=True)
-def body_margin_kernel(x, y, vx, vy, radius, me, rows, other, V, horizon, static_horizon,
-                       use_static, clearance, eps, score):
+def body_margin_kernel(bodies: Bodies, me: np.ndarray, rows: np.ndarray, other: np.ndarray, V: np.ndarray,
+                       check: Check, score: np.ndarray) -> np.ndarray:
     """score[rows[k], c] = min(score, margin of candidate c of robot me[rows[k]] against other[k])."""
+    x, y, vx, vy, radius = bodies
+    horizon, static_horizon, clearance, eps = check
+    use_static = static_horizon != horizon   # else a still body's horizon is the same
     C = V.shape[1]
     for k in range(len(rows)):
         row = rows[k]
@@ -60,7 +86,7 @@ def body_margin_kernel(x, y, vx, vy, radius, me, rows, other, V, horizon, static
 
 
 @njit(cache=True)
-def _closest(dpx, dpy, ovx, ovy, h, Vx, Vy):
+def _closest(dpx: float, dpy: float, ovx: float, ovy: float, h: float, Vx: float, Vy: float) -> tuple[float, float]:
     """The offset at closest approach within h of a body at dp moving at ov, from a robot
     moving at V: body_margin_kernel's arithmetic, operation for operation."""
     dvx = ovx - Vx
@@ -73,7 +99,8 @@ def _closest(dpx, dpy, ovx, ovy, h, Vx, Vy):
 
 
 @njit(cache=True)
-def _fails(bpx, bpy, bvx, bvy, bR, bacc, bh, k, Vx, Vy, below):
+def _fails(bpx: np.ndarray, bpy: np.ndarray, bvx: np.ndarray, bvy: np.ndarray, bR: np.ndarray, bacc: np.ndarray,
+           bh: np.ndarray, k: int, Vx: float, Vy: float, below: float) -> float:
     """Margin of candidate (Vx, Vy) against body k if it is below `below`, else `below`:
     the squared-distance screen of body_margin_kernel, then its exact arithmetic."""
     ex, ey = _closest(bpx[k], bpy[k], bvx[k], bvy[k], bh[k], Vx, Vy)
@@ -85,11 +112,13 @@ def _fails(bpx, bpy, bvx, bvy, bR, bacc, bh, k, Vx, Vy, below):
 
 
 @njit(cache=True)
-def first_clear_kernel(x, y, vx, vy, radius, me, start, nbr, reach2, V, horizon, static_horizon,
-                       clearance, eps, wall, pick, blocked):
+def first_clear_kernel(bodies: Bodies, me: np.ndarray, adjacency: tuple[np.ndarray, np.ndarray], reach2: float,
+                       V: np.ndarray, check: Check, wall: np.ndarray,
+                       result: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     """Per robot me[row]: the first candidate V[row, c] that keeps clear of every body within
-    sqrt(reach2) (read from the CSR list start/nbr) and of the walls (wall: (m, C) margins,
-    +inf where none), else the one with the largest margin; blocked[row] when none clears.
+    sqrt(reach2) (read from the CSR list adjacency = (start, nbr)) and of the walls (wall:
+    (m, C) margins, +inf where none), else the one with the largest margin, written to
+    result = (pick, blocked): blocked[row] when none clears.
 
     The same choice as first_clear(min(body_margin(...), wall)) over every body within
     reach, without computing every margin. Candidates are tried in order, and each fails at
@@ -100,6 +129,10 @@ def first_clear_kernel(x, y, vx, vy, radius, me, start, nbr, reach2, V, horizon,
     be the first of the largest), the others are computed exactly as body_margin_kernel
     does. A minimum does not depend on order, so the pick is the same.
     """
+    x, y, vx, vy, radius = bodies
+    start, nbr = adjacency
+    horizon, static_horizon, clearance, eps = check
+    pick, blocked = result
     m, C = V.shape[0], V.shape[1]
     deg = 0
     for row in range(m):
@@ -201,7 +234,8 @@ def first_clear_kernel(x, y, vx, vy, radius, me, start, nbr, reach2, V, horizon,
 
 
 @njit(cache=True)
-def pair_gap_kernel(x, y, a, b, dvx, dvy, R, horizon, out):
+def pair_gap_kernel(x: np.ndarray, y: np.ndarray, a: np.ndarray, b: np.ndarray, dvx: np.ndarray, dvy: np.ndarray,
+                    R: np.ndarray, horizon: float, out: np.ndarray) -> np.ndarray:
     """out[k] = clearance.closest_gap of pair (a[k], b[k]) at relative velocity dv[k], with
     the positions gathered inside: the numpy version's operations, in its order, per pair."""
     for k in range(len(a)):

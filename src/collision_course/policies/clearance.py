@@ -10,11 +10,16 @@ candidate it is the minimum over every body and wall checked.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ..sim.geometry import pair_difference
 from ..sim.walls import Walls
 from .tolerances import DIV_GUARD
+
+if TYPE_CHECKING:
+    from ._clearance_kernel import Bodies
 
 # m: a robot already nearer than its clearance accepts a velocity that keeps the gap it has
 # now less this, so that holding the gap exactly (up to rounding) counts as keeping it
@@ -77,6 +82,13 @@ def _reduce_rows(score: np.ndarray, rows: np.ndarray, value: np.ndarray) -> None
     score[rows[start]] = np.minimum(score[rows[start]], np.minimum.reduceat(value, start, axis=0))
 
 
+def _bodies(pos: np.ndarray, vel: np.ndarray, radius: np.ndarray) -> Bodies:
+    """The bodies as the compiled checks read them (_clearance_kernel.Bodies)."""
+    from ._clearance_kernel import Bodies  # numba: imported on first use only
+    f = np.ascontiguousarray
+    return Bodies(f(pos[:, 0]), f(pos[:, 1]), f(vel[:, 0]), f(vel[:, 1]), f(radius, dtype=float))
+
+
 def body_margin(pos: np.ndarray, vel: np.ndarray, radius: np.ndarray, me: np.ndarray, rows: np.ndarray,
                 other: np.ndarray, V: np.ndarray, horizon: float, clearance: float, m: int, static_horizon: float | None = None) -> np.ndarray:
     """(m, C) margin of candidate velocities V (m, C, 2) of robots `me` (m,) against bodies.
@@ -88,13 +100,12 @@ def body_margin(pos: np.ndarray, vel: np.ndarray, radius: np.ndarray, me: np.nda
     score = np.full((m, V.shape[1]), np.inf)
     if len(rows) == 0:
         return score
-    from ._clearance_kernel import body_margin_kernel  # numba: imported on first use only
+    from ._clearance_kernel import Check, body_margin_kernel  # numba: imported on first use only
     f = np.ascontiguousarray
-    return body_margin_kernel(f(pos[:, 0]), f(pos[:, 1]), f(vel[:, 0]), f(vel[:, 1]), f(radius, dtype=float),
-                              f(me, dtype=np.int64), f(rows, dtype=np.int64), f(other, dtype=np.int64),
-                              f(V, dtype=float), float(horizon),
-                              float(horizon if static_horizon is None else static_horizon),
-                              static_horizon is not None, float(clearance), GAP_TOL, score)
+    check = Check(float(horizon), float(horizon if static_horizon is None else static_horizon), float(clearance),
+                  GAP_TOL)
+    return body_margin_kernel(_bodies(pos, vel, radius), f(me, dtype=np.int64), f(rows, dtype=np.int64),
+                              f(other, dtype=np.int64), f(V, dtype=float), check, score)
 
 
 def first_clear_against(pos: np.ndarray, vel: np.ndarray, radius: np.ndarray, me: np.ndarray,
@@ -114,13 +125,12 @@ def first_clear_against(pos: np.ndarray, vel: np.ndarray, radius: np.ndarray, me
     pick, blocked = np.zeros(m, np.int64), np.zeros(m, bool)
     if m == 0:
         return pick, blocked
-    from ._clearance_kernel import first_clear_kernel  # numba: imported on first use only
+    from ._clearance_kernel import Check, first_clear_kernel  # numba: imported on first use only
     f = np.ascontiguousarray
-    start, nbr = adjacency
-    return first_clear_kernel(f(pos[:, 0]), f(pos[:, 1]), f(vel[:, 0]), f(vel[:, 1]), f(radius, dtype=float),
-                              f(me, dtype=np.int64), start, nbr, float(reach) * float(reach),
-                              f(V, dtype=float), float(horizon), float(static_horizon), float(clearance),
-                              GAP_TOL, f(wall, dtype=float), pick, blocked)
+    check = Check(float(horizon), float(static_horizon), float(clearance), GAP_TOL)
+    return first_clear_kernel(_bodies(pos, vel, radius), f(me, dtype=np.int64), adjacency,
+                              float(reach) * float(reach), f(V, dtype=float), check, f(wall, dtype=float),
+                              (pick, blocked))
 
 
 def wall_margin(walls: Walls, pos: np.ndarray, radius: np.ndarray, V: np.ndarray, horizon: float,
