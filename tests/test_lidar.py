@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from collision_course.sim._lidar_kernel import beam_units, cast
+from collision_course.sim._lidar_kernel import Beams, Capsules, Circles, Rays, beam_units, cast
 from conftest import scenario_dict, write_yaml
 from reference import lidar as reference
 
@@ -28,9 +28,9 @@ def test_ranges_equal_the_exact_first_hit(seed, n, walls, B, fov, max_range):
     ra = np.where(rng.random(walls) < 0.5, 0.0, rng.uniform(0.01, 0.3, walls))
     nr = max(1, n // 2)
     heading = rng.uniform(-4, 4, nr)
-    got, hits, maps = cast(cx[:nr].copy(), cy[:nr].copy(), heading, np.arange(nr, dtype=np.int64), B,
-                           math.radians(fov), max_range, cx, cy, cr, a.reshape(-1, 2), b.reshape(-1, 2), ra,
-                           max(max_range, 2.0))
+    got, hits, maps = cast(Rays(cx[:nr].copy(), cy[:nr].copy(), heading, np.arange(nr, dtype=np.int64)),
+                           Beams(B, math.radians(fov), max_range), Circles(cx, cy, cr),
+                           Capsules(a.reshape(-1, 2), b.reshape(-1, 2), ra), max(max_range, 2.0))
     want = reference.ranges(np.column_stack((cx[:nr], cy[:nr])), heading, np.arange(nr), B, math.radians(fov), max_range,
                   cx, cy, cr, a, b, ra)
     assert np.array_equal(np.isinf(got), np.isinf(want))

@@ -18,6 +18,7 @@ reference: tests/reference/lidar.py:ranges (brute-force first hit over every sha
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -26,6 +27,86 @@ from ._sort_kernel import group
 
 TWO_PI = 2.0 * math.pi
 NO_HIT = -1
+# rad: a field of view this close below 2 pi is a full circle (its beams are spaced 2 pi / B
+# and the last meets the first), so that fov = radians(360) counts whatever its rounding
+FULL_CIRCLE_TOL = 1e-12
+
+
+class Rays(NamedTuple):
+    """The scanning robots (R,): each casts its beams from (x, y) around `heading` (rad) and
+    never hits its own body `self_index`."""
+
+    x: np.ndarray
+    y: np.ndarray
+    heading: np.ndarray
+    self_index: np.ndarray   # int64
+
+
+class Beams(NamedTuple):
+    """`n_beams` beams over `fov` (rad; a full circle from 2 pi), no return beyond `max_range` (m)."""
+
+    n_beams: int
+    fov: float
+    max_range: float
+
+
+class Circles(NamedTuple):
+    """The bodies (n,): centres and radii (m)."""
+
+    x: np.ndarray
+    y: np.ndarray
+    r: np.ndarray
+
+
+class Capsules(NamedTuple):
+    """The wall segments a-b (S, 2) swept by radius r (S,), m."""
+
+    a: np.ndarray
+    b: np.ndarray
+    r: np.ndarray
+
+
+class Fan(NamedTuple):
+    """The beams relative to the heading (beam_units) and whether they close a full circle."""
+
+    cb: np.ndarray
+    sb: np.ndarray
+    start: float
+    step: float
+    n_beams: int
+    full: bool
+
+
+class Shape(NamedTuple):
+    """One shape a beam may meet: a circle (kind 0: centre cx, cy) or a capsule (kind 1:
+    segment a-b), of radius r, whose nearest point is `near` (m) from the robot."""
+
+    kind: int
+    cx: float
+    cy: float
+    r: float
+    ax: float
+    ay: float
+    bx: float
+    by: float
+    near: float
+
+
+class Gate(NamedTuple):
+    """Association gate: within max(least, sigmas x the pair's std), never beyond most (m)."""
+
+    sigmas: float
+    least: float
+    most: float
+
+
+class Clustering(NamedTuple):
+    """Scan segmentation: an object return falls short of the map by more than wall_tol (m);
+    returns of one cluster are within gap (m); noise is the range std (m) the fits assume."""
+
+    wall_tol: float
+    gap: float
+    noise: float
 
 
 @njit(cache=True)
@@ -120,9 +201,15 @@ def build_grid(x, y, cell):
 
 
 @njit(cache=True)
-def _cover(ranges, hits, maps, row, code, ox, oy, cb, sb, ch, sh, centre, half, full, start, step, B,
-           shape, cx, cy, r, ax, ay, bx, by, near):
-    """Test the beams within `half` of direction `centre` (plus one each side) against a shape."""
+def _cover(scan: tuple[np.ndarray, np.ndarray, np.ndarray], row: int, code: int,
+           pose: tuple[float, float, float, float], fan: Fan, centre: float, half: float, shape: Shape) -> None:
+    """Test the beams within `half` of direction `centre` (plus one each side) against a shape,
+    keeping the nearest hit per beam in scan = (ranges, hits, maps) of `row` (hit code `code`).
+    pose = (ox, oy, ch, sh): the ray origin and the heading's rotation (cos, sin)."""
+    ranges, hits, maps = scan
+    ox, oy, ch, sh = pose
+    cb, sb, start, step, B, full = fan
+    kind, cx, cy, r, ax, ay, bx, by, near = shape
     if full:
         rel = centre - start
         k_lo = int(math.floor((rel - half) / step)) - 1
@@ -145,20 +232,21 @@ def _cover(ranges, hits, maps, row, code, ox, oy, cb, sb, ch, sh, centre, half, 
             # beam direction: heading rotation (ch, sh) applied to the beam's unit (cb, sb)
             c = ch * cb[k] - sh * sb[k]
             s = sh * cb[k] + ch * sb[k]
-            if shape == 0:
+            if kind == 0:
                 t = ray_circle(ox, oy, c, s, cx, cy, r)
             else:
                 t = ray_capsule(ox, oy, c, s, ax, ay, bx, by, r)
             if t < ranges[row, k]:
                 ranges[row, k] = t
                 hits[row, k] = code
-            if shape == 1 and t < maps[row, k]:
+            if kind == 1 and t < maps[row, k]:
                 maps[row, k] = t
 
 
 @njit(cache=True)
-def cast(ox, oy, heading, self_index, B, fov, max_range, cx, cy, cr, seg_a, seg_b, seg_r, cell):
-    """Ranges (R, B), hit codes (R, B) and the map's ranges (R, B) for robots at (ox, oy) with headings (rad).
+def cast(rays: Rays, beams: Beams, bodies: Circles, walls: Capsules,
+         cell: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Ranges (R, B), hit codes (R, B) and the map's ranges (R, B) of the robots' beams.
 
     Beam k points at heading + k 2pi/B for a full circle (fov >= 2pi), else at
     heading - fov/2 + k fov/(B-1) (B = 1: the heading). `self_index[r]` is the robot's own
@@ -167,12 +255,17 @@ def cast(ox, oy, heading, self_index, B, fov, max_range, cx, cy, cr, seg_a, seg_
     front of that hit, and inf where one does (bodies are cast first, and a wall behind a
     nearer return is never tested): all that telling wall returns from objects needs.
     """
+    ox, oy, heading, self_index = rays
+    B, fov, max_range = beams
+    cx, cy, cr = bodies
+    seg_a, seg_b, seg_r = walls
     R = len(ox)
-    full = fov >= TWO_PI - 1e-12
     cb, sb, start, step = beam_units(B, fov)
+    fan = Fan(cb, sb, start, step, B, full_circle(fov))
     ranges = np.full((R, B), np.inf)
     maps = np.full((R, B), np.inf)
     hits = np.full((R, B), NO_HIT, np.int64)
+    scan = (ranges, hits, maps)
     n = len(cx)
     rmax = 0.0
     for k in range(n):
@@ -240,8 +333,8 @@ def cast(ox, oy, heading, self_index, B, fov, max_range, cx, cy, cr, seg_a, seg_
                             half = math.pi
                         else:
                             half = math.asin(cr[j] / d)
-                        _cover(ranges, hits, maps, row, j, px, py, cb, sb, ch, sh, math.atan2(dy, dx) - heading[row],
-                               half, full, start, step, B, 0, cx[j], cy[j], cr[j], 0.0, 0.0, 0.0, 0.0, d - cr[j])
+                        _cover(scan, row, j, (px, py, ch, sh), fan, math.atan2(dy, dx) - heading[row], half,
+                               Shape(0, cx[j], cy[j], cr[j], 0.0, 0.0, 0.0, 0.0, d - cr[j]))
         for sg in range(S):
             ax = seg_a[sg, 0]
             ay = seg_a[sg, 1]
@@ -261,8 +354,8 @@ def cast(ox, oy, heading, self_index, B, fov, max_range, cx, cy, cr, seg_a, seg_
                 half = 0.5 * abs(diff) + math.asin(min(1.0, r / dmin))
                 if half >= math.pi:
                     half = math.pi
-            _cover(ranges, hits, maps, row, -2 - sg, px, py, cb, sb, ch, sh, centre - heading[row], half, full,
-                   start, step, B, 1, 0.0, 0.0, r, ax, ay, bx, by, dmin - r)
+            _cover(scan, row, -2 - sg, (px, py, ch, sh), fan, centre - heading[row], half,
+                   Shape(1, 0.0, 0.0, r, ax, ay, bx, by, dmin - r))
         for k in range(B):
             if ranges[row, k] > max_range:
                 ranges[row, k] = np.inf
@@ -273,9 +366,15 @@ def cast(ox, oy, heading, self_index, B, fov, max_range, cx, cy, cr, seg_a, seg_
 
 
 @njit(cache=True)
-def beam_units(B, fov):
+def full_circle(fov: float) -> bool:
+    """Whether a field of view (rad) closes the circle: 2 pi up to FULL_CIRCLE_TOL."""
+    return fov >= TWO_PI - FULL_CIRCLE_TOL
+
+
+@njit(cache=True)
+def beam_units(B: int, fov: float) -> tuple[np.ndarray, np.ndarray, float, float]:
     """(cos, sin, start, step) of the beams relative to the heading (see cast)."""
-    full = fov >= TWO_PI - 1e-12
+    full = full_circle(fov)
     if full:
         step = TWO_PI / B
         start = 0.0
@@ -396,7 +495,8 @@ def _fit_circle(px, py, m, ox, oy, step, noise, out, q):
 
 
 @njit(cache=True)
-def detect(ox, oy, heading, ranges, map_ranges, fov, wall_tol, gap, noise):
+def detect(ox: np.ndarray, oy: np.ndarray, heading: np.ndarray, ranges: np.ndarray, map_ranges: np.ndarray,
+           fov: float, clustering: Clustering) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Clusters of each scan fitted with circles.
 
     A beam is an object return when it came back short of the map's own range for it (the
@@ -404,9 +504,10 @@ def detect(ox, oy, heading, ranges, map_ranges, fov, wall_tol, gap, noise):
     returns closer than `gap` to each other form a cluster (a full circle joins across beam
     0). Returns (robot (M,), fit (M, 5): cx, cy, rho, sigma_centre, sigma_rho, points (M,)).
     """
+    wall_tol, gap, noise = clustering
     R, B = ranges.shape
     cb, sb, start, step = beam_units(B, fov)
-    full = fov >= TWO_PI - 1e-12
+    full = full_circle(fov)
     cap = R * (B // 2 + 1)
     robot = np.empty(cap, np.int64)
     fit = np.empty((cap, 5))
@@ -468,16 +569,21 @@ def detect(ox, oy, heading, ranges, map_ranges, fov, wall_tol, gap, noise):
 
 
 @njit(cache=True)
-def associate(det_robot, det_xy, det_sigma, keys, n, pred_xy, pred_sigma, gate_sigmas, gate_min, gate_max):
+def associate(detections: tuple[np.ndarray, np.ndarray, np.ndarray],
+              tracks: tuple[np.ndarray, int, np.ndarray, np.ndarray], gate: Gate) -> np.ndarray:
     """Gated nearest-neighbour association of each robot's detections with its own tracks.
 
-    Detections are sorted by robot; `keys` (sorted r * n + b) are the (robot, body) tracks,
-    each body predicted at pred_xy with std pred_sigma. A (detection, track) pair is a
-    candidate within max(gate_min, gate_sigmas * sqrt(var sum)), at most gate_max; per robot
+    detections = (robot, xy, sigma), sorted by robot; tracks = (keys, n, pred_xy, pred_sigma):
+    `keys` (sorted r * n + b) are the (robot, body) tracks, each body predicted at pred_xy
+    with std pred_sigma. A (detection, track) pair is a candidate within
+    max(gate.least, gate.sigmas * sqrt(var sum)), at most gate.most; per robot
     the closest candidates are taken first, each detection and each track once. A robot has
     a few dozen tracks and detections, so its candidates come from one tight double loop over
     its own tracks, gathered first. Returns the body of each detection (-1: unmatched).
     """
+    det_robot, det_xy, det_sigma = detections
+    keys, n, pred_xy, pred_sigma = tracks
+    gate_sigmas, gate_min, gate_max = gate
     M = len(det_robot)
     out = np.full(M, -1, np.int64)
     if M == 0 or len(keys) == 0:

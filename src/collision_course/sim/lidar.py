@@ -102,16 +102,17 @@ class Lidar:
 
     def scan(self, t: float, pos: np.ndarray, heading: np.ndarray, robots: np.ndarray | None = None) -> Scan:
         """Every robot's scan (or those of `robots`, indices), from the bodies at `pos`."""
-        from ._lidar_kernel import cast
+        from ._lidar_kernel import Beams, Capsules, Circles, Rays, cast
         c = np.ascontiguousarray
         who = np.arange(self.n_robots, dtype=np.int64) if robots is None else np.asarray(robots, np.int64)
         pos = c(pos, np.float64)
         origin = pos[who].copy()
         head = c(np.asarray(heading, np.float64)[who])
-        ranges, hits, maps = cast(c(origin[:, 0]), c(origin[:, 1]), head, who,
-                                  self.beams, self.fov, self.max_range, c(pos[:, 0]), c(pos[:, 1]), self.radius,
-                                  c(self.walls.a, np.float64).reshape(-1, 2), c(self.walls.b, np.float64).reshape(-1, 2),
-                                  c(self.walls.radius, np.float64), self.cell)
+        walls = Capsules(c(self.walls.a, np.float64).reshape(-1, 2), c(self.walls.b, np.float64).reshape(-1, 2),
+                         c(self.walls.radius, np.float64))
+        ranges, hits, maps = cast(Rays(c(origin[:, 0]), c(origin[:, 1]), head, who),
+                                  Beams(self.beams, self.fov, self.max_range),
+                                  Circles(c(pos[:, 0]), c(pos[:, 1]), self.radius), walls, self.cell)
         if self.noise > 0:
             hit = np.isfinite(ranges)
             noisy = ranges[hit] + self.rng.normal(0.0, self.noise, int(hit.sum()))
@@ -249,7 +250,7 @@ class Perception:
 
     # --- one scan ------------------------------------------------------------------------
     def _scan_step(self, t: float, true_pos: np.ndarray, heading: np.ndarray, top_speed: float) -> None:
-        from ._lidar_kernel import associate, detect, hit_keys, settle
+        from ._lidar_kernel import Clustering, Gate, associate, detect, hit_keys, settle
         scan = self.lidar.scan(t, true_pos, heading)
         self.scan, self.scans = scan, self.scans + 1
         n = self.n
@@ -263,12 +264,12 @@ class Perception:
             self.seen_keys, self.seen_first = keys[order], first[order]
         c = np.ascontiguousarray
         robot, fit, npts = detect(c(scan.origin[:, 0]), c(scan.origin[:, 1]), scan.heading, scan.ranges,
-                                  scan.map_ranges, self.lidar.fov, self.wall_tol, self.gap, self.lidar.noise)
+                                  scan.map_ranges, self.lidar.fov, Clustering(self.wall_tol, self.gap, self.lidar.noise))
         centre, sigma = fit[:, :2], fit[:, 3]
         # association with each robot's tracks, on the picture predicted to now
         pred_sigma = np.sqrt(np.maximum(self.P[:, 0, 0], 0.0))
-        body = associate(robot, c(centre), c(sigma), self.keys, n, c(self.kpos), c(pred_sigma),
-                         GATE_SIGMAS, GATE_MIN, GATE_MAX)
+        body = associate((robot, c(centre), c(sigma)), (self.keys, n, c(self.kpos), c(pred_sigma)),
+                         Gate(GATE_SIGMAS, GATE_MIN, GATE_MAX))
         free = np.flatnonzero(body < 0)
         if len(free):
             body[free] = self._recognise(robot[free], centre[free], fit[free, 2], true_pos)
