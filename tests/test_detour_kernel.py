@@ -7,8 +7,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import cKDTree
 
-from collision_course.policies._detour_kernel import block_discs, grid_dijkstra
+from collision_course.policies._detour_kernel import Grid, block_discs, grid_dijkstra
 from collision_course.policies.detour import DetourPlanner
+from collision_course.sim.kernel_types import Circles
 from collision_course.sim.walls import Walls
 from reference import detour as reference
 
@@ -65,7 +66,7 @@ def test_blocked_cells_are_the_ball_query(seed, bodies):
     for k in range(bodies):
         want[tree.query_ball_point(pos[k], float(reach[k]))] = True
     got = np.zeros(len(centres), bool)
-    block_discs(got, x0, y0, cell, nx, ny, gx, gy, pos[:, 0].copy(), pos[:, 1].copy(), reach)
+    block_discs(got, Grid(x0, y0, cell, nx, ny, gx, gy), Circles(pos[:, 0].copy(), pos[:, 1].copy(), reach))
     assert np.array_equal(got, want)
 
 

@@ -8,7 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from collision_course.sim._lidar_kernel import Beams, Capsules, Circles, Rays, beam_units, cast
+from collision_course.sim._lidar_kernel import Beams, Rays, beam_units, cast
+from collision_course.sim.kernel_types import Capsules, Circles
 from conftest import scenario_dict, write_yaml
 from reference import lidar as reference
 

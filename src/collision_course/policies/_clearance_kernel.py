@@ -19,23 +19,13 @@ import numpy as np
 from numba import njit
 
 from ..sim._sort_kernel import sort_by_key
+from ..sim.kernel_types import Bodies
 from ..sim.liveness import MOVING_SPEED  # a global: numba freezes it into the kernel
 from .tolerances import DIV_GUARD, ROUNDING  # globals too
 
 # m a body must be beyond `out` (below) to be screened out: far above rounding, so a screened
 # body's margin is positive for every candidate
 SCREEN_SLACK = 1e-6
-
-
-class Bodies(NamedTuple):
-    """Every body's position, velocity (as assumed for the check) and radius, one array per
-    coordinate (n,): the kernels read single bodies, not rows."""
-
-    x: np.ndarray
-    y: np.ndarray
-    vx: np.ndarray
-    vy: np.ndarray
-    radius: np.ndarray
 
 
 class Check(NamedTuple):

@@ -22,14 +22,33 @@ as it was: KD-tree ball queries for block_discs).
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
+from ..sim.kernel_types import Circles
+
+
+class Grid(NamedTuple):
+    """The planner's nx x ny grid of square cells (m), cell (ix, iy) = index iy * nx + ix:
+    its lower-left corner (x0, y0) and its cell centres' coordinates cx (nx,), cy (ny,)."""
+
+    x0: float
+    y0: float
+    cell: float
+    nx: int
+    ny: int
+    cx: np.ndarray
+    cy: np.ndarray
+
 
 @njit(cache=True)
-def block_discs(blocked, x0, y0, cell, nx, ny, cx, cy, px, py, reach):
-    """Mark every cell whose centre (cx[ix], cy[iy]) lies within reach[b] of (px[b], py[b]):
-    squared distance <= reach squared, as the KD-tree's ball query compares it."""
+def block_discs(blocked: np.ndarray, grid: Grid, discs: Circles) -> None:
+    """Mark every cell whose centre (cx[ix], cy[iy]) lies within discs.r[b] of disc b's centre:
+    squared distance <= its radius squared, as the KD-tree's ball query compares it."""
+    x0, y0, cell, nx, ny, cx, cy = grid
+    px, py, reach = discs
     for b in range(len(px)):
         r = reach[b]
         rr = r * r
@@ -46,7 +65,8 @@ def block_discs(blocked, x0, y0, cell, nx, ny, cx, cy, px, py, reach):
 
 
 @njit(cache=True)
-def grid_dijkstra(free, nx, ny, cell, source, targets):
+def grid_dijkstra(free: np.ndarray, nx: int, ny: int, cell: float, source: int,
+                  targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Distances to `source` over the free cells of an nx x ny 8-connected grid, and each
     cell's predecessor on its shortest path (-9999 where none), as scipy's dijkstra(directed=
     False) returns them for the grid's edge list; the search stops once every cell of

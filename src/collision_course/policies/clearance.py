@@ -10,16 +10,12 @@ candidate it is the minimum over every body and wall checked.
 """
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from ..sim.geometry import pair_difference
+from ..sim.kernel_types import Bodies
 from ..sim.walls import Walls
 from .tolerances import DIV_GUARD
-
-if TYPE_CHECKING:
-    from ._clearance_kernel import Bodies
 
 # m: a robot already nearer than its clearance accepts a velocity that keeps the gap it has
 # now less this, so that holding the gap exactly (up to rounding) counts as keeping it
@@ -82,13 +78,6 @@ def _reduce_rows(score: np.ndarray, rows: np.ndarray, value: np.ndarray) -> None
     score[rows[start]] = np.minimum(score[rows[start]], np.minimum.reduceat(value, start, axis=0))
 
 
-def _bodies(pos: np.ndarray, vel: np.ndarray, radius: np.ndarray) -> Bodies:
-    """The bodies as the compiled checks read them (_clearance_kernel.Bodies)."""
-    from ._clearance_kernel import Bodies  # numba: imported on first use only
-    f = np.ascontiguousarray
-    return Bodies(f(pos[:, 0]), f(pos[:, 1]), f(vel[:, 0]), f(vel[:, 1]), f(radius, dtype=float))
-
-
 def body_margin(pos: np.ndarray, vel: np.ndarray, radius: np.ndarray, me: np.ndarray, rows: np.ndarray,
                 other: np.ndarray, V: np.ndarray, horizon: float, clearance: float, m: int, static_horizon: float | None = None) -> np.ndarray:
     """(m, C) margin of candidate velocities V (m, C, 2) of robots `me` (m,) against bodies.
@@ -104,7 +93,7 @@ def body_margin(pos: np.ndarray, vel: np.ndarray, radius: np.ndarray, me: np.nda
     f = np.ascontiguousarray
     check = Check(float(horizon), float(horizon if static_horizon is None else static_horizon), float(clearance),
                   GAP_TOL)
-    return body_margin_kernel(_bodies(pos, vel, radius), f(me, dtype=np.int64), f(rows, dtype=np.int64),
+    return body_margin_kernel(Bodies.of(pos, vel, radius), f(me, dtype=np.int64), f(rows, dtype=np.int64),
                               f(other, dtype=np.int64), f(V, dtype=float), check, score)
 
 
@@ -128,7 +117,7 @@ def first_clear_against(pos: np.ndarray, vel: np.ndarray, radius: np.ndarray, me
     from ._clearance_kernel import Check, first_clear_kernel  # numba: imported on first use only
     f = np.ascontiguousarray
     check = Check(float(horizon), float(static_horizon), float(clearance), GAP_TOL)
-    return first_clear_kernel(_bodies(pos, vel, radius), f(me, dtype=np.int64), adjacency,
+    return first_clear_kernel(Bodies.of(pos, vel, radius), f(me, dtype=np.int64), adjacency,
                               float(reach) * float(reach), f(V, dtype=float), check, f(wall, dtype=float),
                               (pick, blocked))
 

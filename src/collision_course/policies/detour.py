@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..sim.kernel_types import Circles
 from ..sim.liveness import MOVING_SPEED
 from ..sim.walls import Walls
 
@@ -58,17 +59,17 @@ class DetourPlanner:
 
     def plan(self, k: int, pos: np.ndarray, goal: np.ndarray, radius: np.ndarray, still: np.ndarray) -> bool:
         """Plan robot k's detour round the still bodies (indices `still`) and the walls."""
-        from ._detour_kernel import block_discs, grid_dijkstra  # numba loads on first use
+        from ._detour_kernel import Grid, block_discs, grid_dijkstra  # numba loads on first use
         clearance = float(radius[k]) + self.margin
         blocked = self._wall_blocked(clearance).copy()
         others = still[still != k]
         if len(others):
             # cells within clearance + the body's radius of a still body's centre
             reach = clearance + radius[others].astype(np.float64)
-            block_discs(blocked, float(self.centres[0, 0] - self.cell / 2), float(self.centres[0, 1] - self.cell / 2),
-                        float(self.cell), self.nx, self.ny, self._gx, self._gy,
-                        np.ascontiguousarray(pos[others, 0], np.float64),
-                        np.ascontiguousarray(pos[others, 1], np.float64), reach)
+            grid = Grid(float(self.centres[0, 0] - self.cell / 2), float(self.centres[0, 1] - self.cell / 2),
+                        float(self.cell), self.nx, self.ny, self._gx, self._gy)
+            block_discs(blocked, grid, Circles(np.ascontiguousarray(pos[others, 0], np.float64),
+                                               np.ascontiguousarray(pos[others, 1], np.float64), reach))
         if not blocked.any():
             # nothing stands anywhere: every path is as short as on an empty grid (the sums of
             # its steps are within rounding of the octile length, far inside the half-cell

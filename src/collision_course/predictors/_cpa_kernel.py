@@ -16,9 +16,11 @@ import math
 import numpy as np
 from numba import njit
 
+from ..sim.kernel_types import Bodies
+
 
 @njit(cache=True)
-def _judge(dpx, dpy, dvx, dvy, R):
+def _judge(dpx: float, dpy: float, dvx: float, dvy: float, R: float) -> tuple[bool, float]:
     """(may touch, contact time) of one pair: CPAPredictor.judge and geometry.contact_time."""
     closing = dpx * dvx + dpy * dvy <= 1e-9
     near = dpx * dpx + dpy * dpy <= R * R + 1e-9
@@ -38,19 +40,8 @@ def _judge(dpx, dpy, dvx, dvy, R):
 
 
 @njit(cache=True)
-def cpa_pairs(x, y, vx, vy, radius, i, j):
-    """(may touch, contact time) per pair (i[k], j[k]); inf where it never touches."""
-    n = len(i)
-    keep = np.empty(n, np.bool_)
-    ttc = np.empty(n)
-    for k in range(n):
-        a, b = i[k], j[k]
-        keep[k], ttc[k] = _judge(x[b] - x[a], y[b] - y[a], vx[b] - vx[a], vy[b] - vy[a], radius[a] + radius[b])
-    return keep, ttc
-
-
-@njit(cache=True)
-def cpa_within(x, y, vx, vy, radius, pairs, n_robots, r2, horizon):
+def cpa_within(bodies: Bodies, pairs: np.ndarray, n_robots: int, r2: float,
+               horizon: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(i, j, ttc) of the pairs (i < j, i a robot) among the rows `pairs` (either way round,
     any order) within sqrt(r2) (the broad phase's exact filter, NeighbourCache.pairs_within's
     arithmetic) that may touch within `horizon`, sorted by (i, j): what filtering the sorted
@@ -62,6 +53,7 @@ def cpa_within(x, y, vx, vy, radius, pairs, n_robots, r2, horizon):
     branch per pair paid for. A pair's differences only change sign with its orientation, so
     every product, and so every result, is the same either way round.
     """
+    x, y, vx, vy, radius = bodies
     n = len(pairs)
     survivors = np.empty(n, np.int64)
     m = 0

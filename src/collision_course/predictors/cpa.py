@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..sim.geometry import contact_time
+from ..sim.kernel_types import Bodies
 from ..sim.state import Observation
 from .base import ConstantVelocityPredictor
 
@@ -21,10 +22,9 @@ class CPAPredictor(ConstantVelocityPredictor, name="cpa"):
         pairs, r2 = obs.pair_candidates(r)
         if len(pairs) == 0:
             return np.empty(0, np.int64), np.empty(0, np.int64), np.empty(0)
-        f = np.ascontiguousarray
-        return cpa_within(f(obs.pos[:, 0]), f(obs.pos[:, 1]), f(obs.vel[:, 0]), f(obs.vel[:, 1]),
-                          f(self.table.radius, dtype=float), f(pairs, dtype=np.int64), self.table.n_robots,
-                          r2, float(self.options.horizon))
+        return cpa_within(Bodies.of(obs.pos, obs.vel, self.table.radius),
+                          np.ascontiguousarray(pairs, dtype=np.int64), self.table.n_robots, r2,
+                          float(self.options.horizon))
 
     def judge(self, dp: np.ndarray, dv: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         keep = _may_touch(dp, dv, R)

@@ -24,6 +24,7 @@ import numpy as np
 from numba import njit
 
 from ._sort_kernel import group
+from .kernel_types import Capsules, Circles
 
 TWO_PI = 2.0 * math.pi
 NO_HIT = -1
@@ -48,22 +49,6 @@ class Beams(NamedTuple):
     n_beams: int
     fov: float
     max_range: float
-
-
-class Circles(NamedTuple):
-    """The bodies (n,): centres and radii (m)."""
-
-    x: np.ndarray
-    y: np.ndarray
-    r: np.ndarray
-
-
-class Capsules(NamedTuple):
-    """The wall segments a-b (S, 2) swept by radius r (S,), m."""
-
-    a: np.ndarray
-    b: np.ndarray
-    r: np.ndarray
 
 
 class Fan(NamedTuple):

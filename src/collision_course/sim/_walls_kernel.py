@@ -15,10 +15,15 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .kernel_types import Capsules
+
 
 @njit(cache=True)
-def nearest_all(pos, radius, n, a, b, seg_radius, seg_wall, n_walls, reach):
-    """(body, wall, gap, normal, closest point) per (body, wall) within reach, by body then wall."""
+def nearest_all(pos: np.ndarray, radius: np.ndarray, n: int, segments: Capsules, seg_wall: np.ndarray,
+                n_walls: int, reach: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(body, wall, gap, normal, closest point) per (body, wall) within reach, by body then wall,
+    for the first n bodies against the segments, segment s belonging to wall seg_wall[s]."""
+    a, b, seg_radius = segments
     S = len(a)
     out_b = np.empty(n * n_walls, np.int64)
     out_w = np.empty(n * n_walls, np.int64)

@@ -35,6 +35,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.spatial import cKDTree
 
+from .kernel_types import Capsules, Circles
 from .keysets import member
 from .state import Observation, Tracks, Visible
 from .walls import Walls
@@ -102,7 +103,7 @@ class Lidar:
 
     def scan(self, t: float, pos: np.ndarray, heading: np.ndarray, robots: np.ndarray | None = None) -> Scan:
         """Every robot's scan (or those of `robots`, indices), from the bodies at `pos`."""
-        from ._lidar_kernel import Beams, Capsules, Circles, Rays, cast
+        from ._lidar_kernel import Beams, Rays, cast
         c = np.ascontiguousarray
         who = np.arange(self.n_robots, dtype=np.int64) if robots is None else np.asarray(robots, np.int64)
         pos = c(pos, np.float64)

@@ -17,6 +17,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .geometry import contact_time
+from .kernel_types import Capsules
 
 EMPTY_I = np.empty(0, np.int64)
 FEW_SEGMENTS = 32     # up to this many segments, nearest() looks at every (body, segment) pair
@@ -174,8 +175,8 @@ class Walls:
             # every (body, segment) pair, compiled: cheaper than the broad phase, same answer
             from ._walls_kernel import nearest_all  # numba loads on first use
             c = np.ascontiguousarray
-            return nearest_all(c(pos[:n], np.float64).reshape(-1, 2), c(radius[:n], np.float64), n,
-                               c(self.a, np.float64), c(self.b, np.float64), c(self.radius, np.float64),
+            segments = Capsules(c(self.a, np.float64), c(self.b, np.float64), c(self.radius, np.float64))
+            return nearest_all(c(pos[:n], np.float64).reshape(-1, 2), c(radius[:n], np.float64), n, segments,
                                c(self.wall, np.int64), len(self.names), float(reach))
         return self._nearest_broad(pos, radius, reach, n)
 
