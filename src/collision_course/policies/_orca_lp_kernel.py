@@ -30,13 +30,18 @@ import numpy as np
 from numba import njit
 
 from ..sim._sort_kernel import sort_by_key
+from .tolerances import DIV_GUARD, ROUNDING  # globals: numba freezes them into the kernel
 
-EPS = 1e-7
+EPS = 1e-7               # m/s a candidate may lie outside a half-plane and still count as inside it
+PARALLEL = 1e-9          # |det| of two unit normals at or below which two lines have no crossing
 _NO_INDEX = 1 << 62      # larger than any candidate's index: "none within the bound yet"
 
 
 @njit(cache=True)
-def nearest_feasible(vpref, c0, vmax, N, B, mask):
+def nearest_feasible(vpref: np.ndarray, c0: np.ndarray, vmax: np.ndarray, N: np.ndarray, B: np.ndarray,
+                     mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per robot m, the program of its lines N[m], B[m] where mask[m] (nearest_one, robot by
+    robot): the velocity and whether it had room."""
     M, K = B.shape
     out = np.empty((M, 2))
     ok = np.zeros(M, np.bool_)
@@ -55,7 +60,8 @@ def nearest_feasible(vpref, c0, vmax, N, B, mask):
 
 
 @njit(cache=True)
-def nearest_one(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist):
+def nearest_one(px: float, py: float, c0x: float, c0y: float, vm: float, n: np.ndarray, b: np.ndarray, K: int,
+                lines: np.ndarray, count: int, order: np.ndarray, dist: np.ndarray) -> tuple[float, float, bool]:
     """One robot's program: lines[:count] index its real rows of n, b (K rows, K >= count;
     the candidate order, hence the first of equals, does not depend on K). order and dist
     are scratch of K entries. Returns the velocity and whether it had room."""
@@ -63,7 +69,9 @@ def nearest_one(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist):
 
 
 @njit(cache=True)
-def nearest_one_warm(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist, wx, wy):
+def nearest_one_warm(px: float, py: float, c0x: float, c0y: float, vm: float, n: np.ndarray, b: np.ndarray, K: int,
+                     lines: np.ndarray, count: int, order: np.ndarray, dist: np.ndarray, wx: float,
+                     wy: float) -> tuple[float, float, bool]:
     """nearest_one's answer, found faster when (wx, wy) (a guess: the robot's velocity now,
     or its answer of an earlier pass) is admitted: then the answer is no farther from the
     preferred velocity than the guess, and every candidate farther than it is skipped
@@ -72,7 +80,7 @@ def nearest_one_warm(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist, w
     feasible lies within it (the guess was admitted only within EPS, or the answer is a
     candidate the walk skips as degenerate), the walk is made again without the bound. So
     the result is nearest_one's in every case, bit for bit (tests/test_orca_lp.py)."""
-    good, h = _admits(wx, wy, vm * (1 + 1e-9) + EPS, n, b, lines, count, -1)
+    good, h = _admits(wx, wy, vm * (1 + ROUNDING) + EPS, n, b, lines, count, -1)
     if good:
         dx, dy = wx - px, wy - py
         vx, vy, found = _walk(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist,
@@ -83,14 +91,18 @@ def nearest_one_warm(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist, w
 
 
 @njit(cache=True)
-def _walk(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist, bound, h):
+def _walk(px: float, py: float, c0x: float, c0y: float, vm: float, n: np.ndarray, b: np.ndarray, K: int,
+          lines: np.ndarray, count: int, order: np.ndarray, dist: np.ndarray, bound: float,
+          h: int) -> tuple[float, float, bool]:
     """The walk of nearest_one over the candidates no farther than `bound` (squared; inf:
     all), h the line to try first. Returns the velocity and whether a candidate was found.
 
     The feasibility test is one helper inlined at numba's IR level (`inline="always"`): a
-    helper called as a function and taking the arrays cost a reference count per call, which
-    was most of the time."""
-    vlim = vm * (1 + 1e-9) + EPS
+    helper called as a function and taking the arrays costs a reference count per call. The
+    program's arrays and scalars are passed flat, not grouped in tuples, down this chain
+    (nearest_one_warm, _walk, _consider, _admits) for the same reason: it is the innermost
+    loop of priority_orca's solve (docs/performance.md)."""
+    vlim = vm * (1 + ROUNDING) + EPS
     # unbounded: a candidate must be nearer than inf, index 0 first of equals (as argmin);
     # bounded: a candidate as far as the bound itself is taken too, whatever its index
     best_cost, best_idx = bound, (0 if bound == np.inf else _NO_INDEX)
@@ -128,7 +140,7 @@ def _walk(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist, bound, h):
     sort_by_key(order, count, dist, False)     # stable; K is small
     for u in range(1, count):
         far = order[u]
-        if dist[far] > best_cost * (1 + 1e-9) + 1e-300:
+        if dist[far] > best_cost * (1 + ROUNDING) + DIV_GUARD:
             break
         for w in range(u):
             a, c = order[w], far
@@ -136,7 +148,7 @@ def _walk(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist, bound, h):
                 a, c = c, a
             nkx, nky, nlx, nly, bk, bl = n[a, 0], n[a, 1], n[c, 0], n[c, 1], b[a], b[c]
             det = nkx * nly - nky * nlx
-            if not abs(det) > 1e-9:
+            if not abs(det) > PARALLEL:
                 continue
             x = (bk * nly - bl * nky) / det
             y = (nkx * bl - nlx * bk) / det
@@ -149,7 +161,9 @@ def _walk(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist, bound, h):
 
 
 @njit(inline="always")
-def _consider(x, y, idx, px, py, best_cost, best_idx, bx, by, vlim, n, b, lines, count, h):
+def _consider(x: float, y: float, idx: int, px: float, py: float, best_cost: float, best_idx: int, bx: float,
+              by: float, vlim: float, n: np.ndarray, b: np.ndarray, lines: np.ndarray, count: int,
+              h: int) -> tuple[bool, float, int, float, float, int]:
     """Candidate (x, y) of index idx against the best so far: nearer to (px, py), or as near
     with a lower index, and admitted by every line and the disc. Returns whether it was taken
     and the (possibly new) best cost, index, point, and the line to try first next time."""
@@ -164,7 +178,8 @@ def _consider(x, y, idx, px, py, best_cost, best_idx, bx, by, vlim, n, b, lines,
 
 
 @njit(inline="always")
-def _admits(x, y, vlim, n, b, lines, count, h):
+def _admits(x: float, y: float, vlim: float, n: np.ndarray, b: np.ndarray, lines: np.ndarray, count: int,
+            h: int) -> tuple[bool, int]:
     """Whether the speed disc and every line admit (x, y), and the line to try first next
     time: h, the last one that rejected a candidate, is tried first here (it usually rejects
     the next one too) and is replaced by whichever line rejects this one."""
