@@ -14,7 +14,7 @@ from ..sim._sort_kernel import group, insert_sorted
 
 
 @njit(cache=True)
-def nearest_within(pos, nr, k, reach):
+def nearest_within(pos: np.ndarray, nr: int, k: int, reach: float) -> tuple[np.ndarray, np.ndarray]:
     """What cKDTree(pos).query(pos[:nr], k, distance_upper_bound=reach) answers, as a set per
     row: the k nearest bodies (the robot itself among them) with squared distance below
     reach^2, the index len(pos) filling the rest. The tree breaks a tie at the k-th distance

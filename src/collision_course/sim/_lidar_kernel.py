@@ -95,7 +95,7 @@ class Clustering(NamedTuple):
 
 
 @njit(cache=True)
-def ray_circle(ox, oy, c, s, cx, cy, r):
+def ray_circle(ox: float, oy: float, c: float, s: float, cx: float, cy: float, r: float) -> float:
     """Distance along the unit ray (c, s) from (ox, oy) to the circle; inf on a miss; 0 from inside."""
     dx = cx - ox
     dy = cy - oy
@@ -113,7 +113,7 @@ def ray_circle(ox, oy, c, s, cx, cy, r):
 
 
 @njit(cache=True)
-def ray_segment(ox, oy, c, s, ax, ay, bx, by):
+def ray_segment(ox: float, oy: float, c: float, s: float, ax: float, ay: float, bx: float, by: float) -> float:
     """Distance along the unit ray to the segment a-b; inf on a miss (or when parallel)."""
     ex = bx - ax
     ey = by - ay
@@ -130,7 +130,8 @@ def ray_segment(ox, oy, c, s, ax, ay, bx, by):
 
 
 @njit(cache=True)
-def ray_capsule(ox, oy, c, s, ax, ay, bx, by, r):
+def ray_capsule(ox: float, oy: float, c: float, s: float, ax: float, ay: float, bx: float, by: float,
+                r: float) -> float:
     """Distance along the unit ray to the capsule (segment a-b swept by radius r); 0 from inside."""
     if r <= 0.0:
         return ray_segment(ox, oy, c, s, ax, ay, bx, by)
@@ -149,7 +150,8 @@ def ray_capsule(ox, oy, c, s, ax, ay, bx, by, r):
 
 
 @njit(cache=True)
-def point_segment_distance(px, py, ax, ay, bx, by):
+def point_segment_distance(px: float, py: float, ax: float, ay: float, bx: float, by: float) -> float:
+    """Distance from (px, py) to the segment a-b (a point where a == b)."""
     ex = bx - ax
     ey = by - ay
     L2 = ex * ex + ey * ey
@@ -162,12 +164,13 @@ def point_segment_distance(px, py, ax, ay, bx, by):
 
 
 @njit(cache=True)
-def _wrap_pi(a):
+def _wrap_pi(a: float) -> float:
+    """a wrapped into [-pi, pi)."""
     return a - TWO_PI * math.floor((a + math.pi) / TWO_PI)
 
 
 @njit(cache=True)
-def build_grid(x, y, cell):
+def build_grid(x: np.ndarray, y: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray, float, float, int, int, float]:
     """Bodies bucketed in a uniform grid: (start, items, x0, y0, nx, ny, cell), CSR by cell.
 
     The cell is the one asked for, coarsened so neither side has more than 2,048 cells (a
@@ -379,7 +382,8 @@ def beam_units(B: int, fov: float) -> tuple[np.ndarray, np.ndarray, float, float
 
 
 @njit(cache=True)
-def _fit_circle(px, py, m, ox, oy, step, noise, out, q):
+def _fit_circle(px: np.ndarray, py: np.ndarray, m: int, ox: float, oy: float, step: float, noise: float, out: np.ndarray,
+                q: int) -> None:
     """Fit a circle to the m points of one cluster seen from (ox, oy); write (cx, cy, rho,
     sigma_centre, sigma_rho) to out[q].
 
@@ -637,7 +641,7 @@ def associate(detections: tuple[np.ndarray, np.ndarray, np.ndarray],
 
 
 @njit(cache=True)
-def hit_keys(hits, n):
+def hit_keys(hits: np.ndarray, n: int) -> np.ndarray:
     """Sorted distinct keys robot * n + body of the bodies each robot's beams hit."""
     R, B = hits.shape
     out = np.empty(R * B, np.int64)
@@ -660,7 +664,7 @@ def hit_keys(hits, n):
 
 
 @njit(cache=True)
-def settle(robot, body, sigma, n):
+def settle(robot: np.ndarray, body: np.ndarray, sigma: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     """One detection per (robot, body): where a robot's scan claims a body twice (a cluster
     split by an occluder), the sharper detection keeps it and the others are dropped (-1).
     Returns the settled bodies and the sorted distinct keys robot * n + body that remain.

@@ -22,7 +22,7 @@ from ._sort_kernel import group
 
 
 @njit(cache=True)
-def filter_pairs(x, y, i, j, r2):
+def filter_pairs(x: np.ndarray, y: np.ndarray, i: np.ndarray, j: np.ndarray, r2: float) -> tuple[np.ndarray, np.ndarray]:
     """(i[k], j[k]) for the pairs with dx^2 + dy^2 <= r2 (dx = x[j] - x[i]), in list order."""
     n = len(i)
     oi = np.empty(n, np.int64)
@@ -39,7 +39,7 @@ def filter_pairs(x, y, i, j, r2):
 
 
 @njit(cache=True)
-def adjacency(pairs, n_robots, n):
+def adjacency(pairs: np.ndarray, n_robots: int, n: int) -> tuple[np.ndarray, np.ndarray]:
     """The pair rows (a, b) that involve a robot, both directions, as CSR: the neighbours of
     body k are nbr[start[k]:start[k + 1]] (in the rows' order)."""
     owner = np.empty(2 * len(pairs), np.int64)      # both directions of a row, in row order
@@ -56,7 +56,7 @@ def adjacency(pairs, n_robots, n):
 
 
 @njit(cache=True)
-def sorted_pairs(pairs, n_robots, n):
+def sorted_pairs(pairs: np.ndarray, n_robots: int, n: int) -> tuple[np.ndarray, np.ndarray]:
     """The rows (a, b) of a KD-tree's pair query as (i < j, i a robot) sorted by (i, j): two
     stable counting sorts (by j, then by i), linear in the pairs, instead of a lexsort."""
     m = 0
@@ -76,7 +76,7 @@ def sorted_pairs(pairs, n_robots, n):
 
 
 @njit(cache=True)
-def smallest_gap(x, y, radius, i, j, r2):
+def smallest_gap(x: np.ndarray, y: np.ndarray, radius: np.ndarray, i: np.ndarray, j: np.ndarray, r2: float) -> tuple[int, float]:
     """(pairs within sqrt(r2), smallest surface gap |p_i - p_j| - r_i - r_j among them): the
     filter and the reduction of metrics.min_gap in one pass, with no pair arrays."""
     found = 0

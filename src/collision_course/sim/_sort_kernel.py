@@ -17,7 +17,7 @@ from numba import njit
 
 
 @njit(cache=True)
-def group(owner, n):
+def group(owner: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     """Stable counting sort of rows by owner (0 <= owner < n): start (n + 1) and the rows in
     that order, so the rows of owner r are rows[start[r]:start[r + 1]] in their input order."""
     start = np.zeros(n + 1, np.int64)
@@ -34,7 +34,7 @@ def group(owner, n):
 
 
 @njit(cache=True)
-def sort_values(a, lo, hi):
+def sort_values(a: np.ndarray, lo: int, hi: int) -> None:
     """Sort a[lo:hi] ascending in place (insertion sort)."""
     for u in range(lo + 1, hi):
         v = a[u]
@@ -46,7 +46,7 @@ def sort_values(a, lo, hi):
 
 
 @njit(cache=True)
-def sort_by_key(order, count, key, descending):
+def sort_by_key(order: np.ndarray, count: int, key: np.ndarray, descending: bool) -> None:
     """Stable insertion sort of the indices order[:count] by key[index], ascending (or
     descending): equal keys keep their order, and a NaN key stays where it is."""
     for u in range(1, count):
@@ -64,7 +64,7 @@ def sort_by_key(order, count, key, descending):
 
 
 @njit(cache=True)
-def insert_sorted(key, item, m, k, i):
+def insert_sorted(key: np.ndarray, item: np.ndarray, m: int, k: float, i: int) -> int:
     """Insert (k, i) into the m ascending pairs key[:m], item[:m] (insertion sort's step), the
     largest falling off once all len(key) places are taken; equal keys keep arrival order.
     Returns the new m. The caller skips a k no smaller than a full list's last key."""

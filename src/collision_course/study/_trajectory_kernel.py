@@ -24,7 +24,7 @@ _ZERO, _DOT, _MINUS, _COMMA, _NL = 48, 46, 45, 44, 10
 
 
 @njit(cache=True)
-def _put_digits(out, p, v, width):
+def _put_digits(out: np.ndarray, p: int, v: int, width: int) -> int:
     """v >= 0 in decimal, left-padded with zeros to `width` digits (width 0: as many as needed)."""
     n, w = 0, v
     while w > 0:
@@ -38,13 +38,13 @@ def _put_digits(out, p, v, width):
 
 
 @njit(cache=True)
-def _put_exponent(out, p, e):
+def _put_exponent(out: np.ndarray, p: int, e: int) -> int:
     out[p], out[p + 1], out[p + 2], out[p + 3] = 101, _MINUS, _ZERO, _ZERO + e   # e-0e
     return p + 4
 
 
 @njit(cache=True)
-def _put_value(out, p, x):
+def _put_value(out: np.ndarray, p: int, x: float) -> int:
     """repr(float(np.round(x, 6))) as ASCII at out[p:], returning the end."""
     q = np.rint(x * 1e6)
     if np.signbit(q):
@@ -78,7 +78,7 @@ def _put_value(out, p, x):
 
 
 @njit(cache=True)
-def format_rows(t, ids, id_start, cols, out):
+def format_rows(t: np.ndarray, ids: np.ndarray, id_start: np.ndarray, cols: np.ndarray, out: np.ndarray) -> int:
     """Rows `t,id,c0,c1,c2,c3\\n` (t and ids as given, ASCII/UTF-8 bytes) into out; the length."""
     p = 0
     for r in range(cols.shape[0]):
