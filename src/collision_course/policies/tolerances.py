@@ -6,9 +6,11 @@ dimensionless ones that every geometric routine of the policies uses.
 """
 from __future__ import annotations
 
-# floor of a squared length (or a length) about to be divided by: keeps 0 / 0 out of the
-# result without changing any quotient of a length the geometry can produce
-DIV_GUARD = 1e-300
+# floor of a squared length (or a length) about to be divided by: the engine's
+# (sim/tolerances.py), which the policies' geometry shares
+from ..sim.tolerances import DIV_GUARD
+
+__all__ = ["DIV_GUARD", "ROUNDING"]
 
 # relative slack of a comparison with a bound computed in floating point (a speed cap, a
 # squared radius): a value on the bound up to rounding counts as within it

@@ -25,12 +25,20 @@ from numba import njit
 
 from ._sort_kernel import group
 from .kernel_types import Capsules, Circles
+from .tolerances import DIV_GUARD  # a global: numba freezes it into the kernel
 
 TWO_PI = 2.0 * math.pi
 NO_HIT = -1
 # rad: a field of view this close below 2 pi is a full circle (its beams are spaced 2 pi / B
 # and the last meets the first), so that fov = radians(360) counts whatever its rounding
 FULL_CIRCLE_TOL = 1e-12
+# the circle fit (_fit_circle): its least starting radius (m), least residual variance (m^2),
+# the floor of a point's distance from the centre it divides by (m), and the step (m,
+# summed over centre and radius) below which Gauss-Newton has converged
+FIT_LEAST_RADIUS = 1e-3
+FIT_LEAST_VARIANCE = 1e-8
+FIT_LEAST_DISTANCE = 1e-12
+FIT_CONVERGED = 1e-7
 
 
 class Rays(NamedTuple):
@@ -402,12 +410,12 @@ def _fit_circle(px: np.ndarray, py: np.ndarray, m: int, ox: float, oy: float, st
     width = abs(_wrap_pi(a1 - a0)) + step          # each beam stands for one step of angle
     sh = min(math.sin(0.5 * width), 0.9)
     D = rmin / (1.0 - sh)
-    rho0 = max(D * sh, 1e-3)
+    rho0 = max(D * sh, FIT_LEAST_RADIUS)
     mid = a0 + 0.5 * _wrap_pi(a1 - a0)
     cx = ox + D * math.cos(mid)
     cy = oy + D * math.sin(mid)
     rho = rho0
-    sig2 = max(noise * noise, 1e-8)
+    sig2 = max(noise * noise, FIT_LEAST_VARIANCE)
     wprior = sig2 / (rho0 * rho0)                  # prior std on rho: rho0 itself
     ok = m >= 3
     ok = m >= 3
@@ -420,7 +428,7 @@ def _fit_circle(px: np.ndarray, py: np.ndarray, m: int, ox: float, oy: float, st
             for k in range(m):
                 dx = px[k] - cx
                 dy = py[k] - cy
-                d = max(math.sqrt(dx * dx + dy * dy), 1e-12)
+                d = max(math.sqrt(dx * dx + dy * dy), FIT_LEAST_DISTANCE)
                 e = d - rho
                 j0 = -dx / d
                 j1 = -dy / d
@@ -440,7 +448,7 @@ def _fit_circle(px: np.ndarray, py: np.ndarray, m: int, ox: float, oy: float, st
             m01 = a01 * a22 - a12 * a02
             m02 = a01 * a12 - a11 * a02
             det = a00 * m00 - a01 * m01 + a02 * m02
-            if not (abs(det) > 1e-300):
+            if not (abs(det) > DIV_GUARD):
                 ok = False
                 break
             b0, b1, b2 = -g0, -g1, -g2
@@ -450,7 +458,7 @@ def _fit_circle(px: np.ndarray, py: np.ndarray, m: int, ox: float, oy: float, st
             cx += d0
             cy += d1
             rho += d2
-            if abs(d0) + abs(d1) + abs(d2) < 1e-7:
+            if abs(d0) + abs(d1) + abs(d2) < FIT_CONVERGED:
                 break
         dc = math.sqrt((cx - ox) ** 2 + (cy - oy) ** 2)
         if not (0.0 < rho < 4.0 * rho0 + 0.5) or dc < rmin or not math.isfinite(cx + cy + rho):

@@ -16,6 +16,7 @@ import numpy as np
 from numba import njit
 
 from .kernel_types import Capsules
+from .tolerances import DIV_GUARD, NO_DIRECTION  # globals: numba freezes them into the kernel
 
 
 @njit(cache=True)
@@ -30,7 +31,7 @@ def nearest_all(pos: np.ndarray, radius: np.ndarray, n: int, segments: Capsules,
     out_g = np.empty(n * n_walls)
     out_n = np.empty((n * n_walls, 2))
     out_c = np.empty((n * n_walls, 2))
-    # per segment: ab, L2 = max(|ab|^2, 1e-300), its left normal
+    # per segment: ab, L2 = max(|ab|^2, DIV_GUARD), its left normal
     abx = np.empty(S)
     aby = np.empty(S)
     L2 = np.empty(S)
@@ -39,7 +40,7 @@ def nearest_all(pos: np.ndarray, radius: np.ndarray, n: int, segments: Capsules,
     for s in range(S):
         abx[s] = b[s, 0] - a[s, 0]
         aby[s] = b[s, 1] - a[s, 1]
-        L2[s] = max(abx[s] * abx[s] + aby[s] * aby[s], 1e-300)
+        L2[s] = max(abx[s] * abx[s] + aby[s] * aby[s], DIV_GUARD)
         q = np.sqrt(L2[s])
         lx[s] = -aby[s] / q
         ly[s] = abx[s] / q
@@ -65,8 +66,8 @@ def nearest_all(pos: np.ndarray, radius: np.ndarray, n: int, segments: Capsules,
             if best_s[w] < 0 or g < best_g[w]:
                 best_s[w] = s
                 best_g[w] = g
-                if dist > 1e-12:
-                    dd = max(dist, 1e-300)
+                if dist > NO_DIRECTION:
+                    dd = max(dist, DIV_GUARD)
                     best_n[w, 0] = dx / dd
                     best_n[w, 1] = dy / dd
                 else:

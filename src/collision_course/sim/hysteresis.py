@@ -24,9 +24,8 @@ from typing import Any
 
 import numpy as np
 
+from .tolerances import TIME_SLACK
 from .types import Forecast
-
-EPS = 1e-9
 
 
 class Hysteresis:
@@ -61,7 +60,7 @@ class Hysteresis:
         ttc_all[at_new] = ttc
         last = np.where(confirmed, t, last)
         last_ttc = np.where(confirmed, ttc_all, last_ttc)
-        held = ~confirmed & (t - last <= self.hold + EPS)
+        held = ~confirmed & (t - last <= self.hold + TIME_SLACK)
         warned = confirmed | held
         with np.errstate(invalid="ignore"):           # never-confirmed pairs: inf - inf, unused
             out_ttc = np.where(confirmed, ttc_all, np.maximum(last_ttc - (t - last), 0.0))

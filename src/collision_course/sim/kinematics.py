@@ -38,6 +38,12 @@ MODELS = ("omni", "unicycle", "diff_drive", "ackermann")
 # and aiming to made it orbit goals it could reach (measured on a goal 3 m to the side: 0.3 and
 # 0.6 s orbit, 1 s arrives); closing in about a second follows an arc much as pure pursuit does
 CAR_HEADING_TIME = 1.0
+# m/s: a car slower than this stands: it turns only as far as it moves, and which way it
+# drives is told from its heading error instead
+STANDING = 1e-9
+# m/s: the least speed the steering's reach is computed at, so a standing car can still
+# start to turn its wheels
+STEER_SPEED_FLOOR = 1e-6
 
 
 def wrap(a: np.ndarray) -> np.ndarray:
@@ -226,7 +232,7 @@ class Kinematics:
         c, L = self.car, self.wheelbase
         v0 = self.speed[c]
         err = wrap(cmd.heading[c] - self.heading[c])
-        back = self.reverse & (np.where(np.abs(v0) > 1e-9, v0 < 0, np.abs(err) > np.radians(100.0)))
+        back = self.reverse & (np.where(np.abs(v0) > STANDING, v0 < 0, np.abs(err) > np.radians(100.0)))
         err = np.where(back, wrap(err + np.pi), err)            # error of the direction of travel
         err = np.where(braked[c], 0.0, err)
         v_des = np.where(braked[c], 0.0, cmd.speed[c] * np.maximum(np.cos(err), 0.3))
@@ -237,7 +243,7 @@ class Kinematics:
         dv = self.car_acc * dt
         v = np.clip(v_des, v0 - dv, v0 + dv)
         v = np.where(self.reverse, v, np.maximum(v, 0.0))
-        moving = np.maximum(np.abs(v), 1e-6)
+        moving = np.maximum(np.abs(v), STEER_SPEED_FLOOR)
         alpha = moving * self.steer_rate / L                    # rad/s^2 the steering gives at this speed
         w_des = np.sign(err) * np.minimum(np.abs(err) / max(dt, CAR_HEADING_TIME), np.sqrt(2.0 * alpha * np.abs(err)))
         sign = np.where(v < 0, -1.0, 1.0)
@@ -317,7 +323,7 @@ class Kinematics:
         lo, hi = r.turn_lo.copy(), r.turn_hi.copy()
         if len(c):
             theta = np.arccos(np.clip(1.0 - eps * np.tan(self.steer_max) / (2.0 * self.wheelbase), -1.0, 1.0))
-            standing = np.abs(self.speed[c]) < 1e-9   # a car turns only as far as it moves
+            standing = np.abs(self.speed[c]) < STANDING   # a car turns only as far as it moves
             lo[c] = np.where(standing, r.turn_lo[c], np.minimum(r.turn_lo[c], -theta))
             hi[c] = np.where(standing, r.turn_hi[c], np.maximum(r.turn_hi[c], theta))
         # speeds: changes that lag at most eps/2 (dv^2 / (2 a) <= eps/2, dv <= sqrt(a eps)),

@@ -38,12 +38,16 @@ from scipy.spatial import cKDTree
 from .kernel_types import Capsules, Circles
 from .keysets import member
 from .state import Observation, Tracks, Visible
+from .tolerances import DIV_GUARD, TIME_SLACK, WHOLE_SLACK
+from .tracking import FLOOR
 from .walls import Walls
 
 GATE_SIGMAS = 3.0
 GATE_MIN = 0.3          # m: a track is never gated tighter than this
 GATE_MAX = 1.0          # m: nor wider (a detection farther off is recognised afresh)
 ID_REACH = 1.0          # m beyond the fitted radius within which a new detection is recognised
+NOISE_STREAM = 0x11DA2  # "lidar": the range noise's own stream, apart from every other draw of the run
+LEAST_CELL = 1e-3       # m: the ray-casting grid is never finer than this, whatever the bodies
 
 
 @dataclass(frozen=True)
@@ -96,10 +100,10 @@ class Lidar:
         self.radius = np.ascontiguousarray(radius, np.float64)
         self.n_robots = n_robots
         # its own stream: switching the lidar on changes no other random draw of the run
-        self.rng = np.random.default_rng([seed, 0x11DA2])
+        self.rng = np.random.default_rng([seed, NOISE_STREAM])
         # grid cell: a quarter of the range (rings of cells outward give a near-first order),
         # never finer than the bodies
-        self.cell = max(self.max_range / 4.0, 2.0 * float(self.radius.max(initial=0.1)), 1e-3)
+        self.cell = max(self.max_range / 4.0, 2.0 * float(self.radius.max(initial=0.1)), LEAST_CELL)
 
     def scan(self, t: float, pos: np.ndarray, heading: np.ndarray, robots: np.ndarray | None = None) -> Scan:
         """Every robot's scan (or those of `robots`, indices), from the bodies at `pos`."""
@@ -176,7 +180,7 @@ class Perception:
                        tracks=tracks, visible=visible, _tree=None), events
 
     def due(self, t: float) -> bool:
-        return math.floor(t * self.rate + 1e-9) > self._scan_index
+        return math.floor(t * self.rate + WHOLE_SLACK) > self._scan_index
 
     def update(self, t: float, pos: np.ndarray, vel: np.ndarray, true_pos: np.ndarray, heading: np.ndarray,
                top_speed: float, ids) -> tuple[np.ndarray, np.ndarray, Tracks, Visible, list[dict]]:
@@ -185,12 +189,12 @@ class Perception:
         self._t = t
         before = self.keys
         if self.due(t):
-            self._scan_index = math.floor(t * self.rate + 1e-9)
+            self._scan_index = math.floor(t * self.rate + WHOLE_SLACK)
             self._scan_step(t, true_pos, heading, top_speed)
-        alive = (t - self.last) <= self.coast + 1e-9
+        alive = (t - self.last) <= self.coast + TIME_SLACK
         if not alive.all():
             self.keys, self.last = self.keys[alive], self.last[alive]
-        self.kvalid &= (t - self.kseen) <= self.coast + 1e-9
+        self.kvalid &= (t - self.kseen) <= self.coast + TIME_SLACK
         # a body is in the picture while some robot tracks it
         self.kvalid &= np.bincount(self.keys % self.n, minlength=self.n) > 0
         v = self.kvalid
@@ -282,14 +286,14 @@ class Perception:
         b_ok = body[ok]
         self._touch(claimed, t)
         # fuse all robots' detections of a body: inverse-variance mean
-        w = 1.0 / np.maximum(sigma[ok], 1e-6) ** 2
+        w = 1.0 / np.maximum(sigma[ok], FLOOR) ** 2
         W = np.bincount(b_ok, w, n)
         seen = W > 0
         zx = np.bincount(b_ok, w * centre[ok, 0], n)
         zy = np.bincount(b_ok, w * centre[ok, 1], n)
         z = np.zeros((n, 2))
         z[seen, 0], z[seen, 1] = zx[seen] / W[seen], zy[seen] / W[seen]
-        var = np.where(seen, 1.0 / np.maximum(W, 1e-300), np.inf)
+        var = np.where(seen, 1.0 / np.maximum(W, DIV_GUARD), np.inf)
         self._measure(t, seen, z, var, top_speed)
 
     def _recognise(self, robot: np.ndarray, centre: np.ndarray, radius: np.ndarray, true_pos: np.ndarray) -> np.ndarray:

@@ -25,6 +25,7 @@ from .kinematics import Kinematics
 from .pairs import PairFilter
 from .state import BodyTable, NeighbourCache, Observation
 from .steering import Steering
+from .tolerances import WHOLE_SLACK
 from .types import ACTIONS, BuildContext, Command, Context, Forecast
 from .walls import Walls, WallWarnings
 from .world import WALL, Contact, World
@@ -58,7 +59,7 @@ class Listener(Protocol):
 
 def n_steps(duration: float, dt: float) -> int:
     """Control steps to cover the duration; at least one, even when duration < dt."""
-    return max(1, math.ceil(duration / dt - 1e-9))
+    return max(1, math.ceil(duration / dt - WHOLE_SLACK))
 
 
 def _t(x: float) -> float:

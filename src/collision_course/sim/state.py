@@ -49,6 +49,8 @@ class BodyTable:
 # (_neighbour_kernel.py); shorter ones by numpy, which is as quick there, so a small run never
 # imports numba for them. Both give the same pairs in the same order.
 COMPILED_FROM = 4096
+# m added to the candidate radius, so a pair exactly at the bound, up to rounding, is a candidate
+REACH_SLACK = 1e-9
 
 
 def _robot_pairs(tree: cKDTree, r: float, n_robots: int) -> tuple[np.ndarray, np.ndarray]:
@@ -307,4 +309,4 @@ class Observation:
     def candidate_radius(self, horizon: float) -> float:
         """No pair farther apart than this can touch within `horizon` at current speeds."""
         vmax = float(np.sqrt((self.vel ** 2).sum(axis=1).max())) if self.table.n else 0.0
-        return 2.0 * vmax * horizon + 2.0 * float(self.table.radius.max()) + 1e-9
+        return 2.0 * vmax * horizon + 2.0 * float(self.table.radius.max()) + REACH_SLACK

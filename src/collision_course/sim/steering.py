@@ -12,6 +12,7 @@ import numpy as np
 
 from ..scenario.schema import Scenario
 from .kinematics import brake_decel, turn_radius, wrap
+from .tolerances import NO_DIRECTION
 from .types import Command
 
 
@@ -36,7 +37,7 @@ class Steering:
         speed = self.nominal.copy()
         to_goal = self.goal - pos
         dist = np.hypot(to_goal[:, 0], to_goal[:, 1])
-        seek = self.has_goal & (dist > 1e-12)
+        seek = self.has_goal & (dist > NO_DIRECTION)
         heading[seek] = np.arctan2(to_goal[seek, 1], to_goal[seek, 0])
         speed[self.has_goal] = np.minimum(speed[self.has_goal], dist[self.has_goal] / self.dt)
         if self.decel is not None:

@@ -38,6 +38,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from scipy.spatial import cKDTree
 
 from .state import Observation, Tracks
+from .tolerances import TIME_SLACK
 
 FLOOR = 1e-6            # least noise std: keeps S = P + R invertible with perfect sensing
 CHI2_1_MEDIAN = 0.4549364231195724
@@ -149,7 +150,7 @@ class Tracker:
         self._predict(dt)
         self.unseen = np.where(self.valid, self.unseen + dt, np.inf)
         self._measure(obs, seen, sp, sv)
-        self.valid &= self.unseen <= self.options.coast + 1e-9
+        self.valid &= self.unseen <= self.options.coast + TIME_SLACK
         self._t = obs.t
         self._tracks = self._publish(obs)
         return self._tracks

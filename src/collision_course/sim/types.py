@@ -13,6 +13,7 @@ import numpy as np
 
 from ..scenario.schema import Scenario
 from .state import BodyTable
+from .tolerances import NO_DIRECTION
 from .world import World
 
 # Maneuver flags per robot; the simulation turns their changes into maneuver events.
@@ -60,7 +61,7 @@ class Command:
     @classmethod
     def from_velocity(cls, v: np.ndarray, fallback_heading: np.ndarray) -> Command:
         speed = np.hypot(v[:, 0], v[:, 1])
-        heading = np.where(speed > 1e-12, np.arctan2(v[:, 1], v[:, 0]), fallback_heading)
+        heading = np.where(speed > NO_DIRECTION, np.arctan2(v[:, 1], v[:, 0]), fallback_heading)
         return cls(heading, speed)
 
     def copy(self) -> Command:

@@ -18,6 +18,7 @@ from scipy.spatial import cKDTree
 
 from .geometry import contact_time
 from .kernel_types import Capsules
+from .tolerances import DIV_GUARD, NO_DIRECTION
 
 EMPTY_I = np.empty(0, np.int64)
 FEW_SEGMENTS = 32     # up to this many segments, nearest() looks at every (body, segment) pair
@@ -109,14 +110,14 @@ class Walls:
         """Closest point on each segment to each p, gap to the capsule surface, outward normal."""
         a, b = self.a[seg], self.b[seg]
         ab = b - a
-        L2 = np.maximum((ab * ab).sum(axis=1), 1e-300)
+        L2 = np.maximum((ab * ab).sum(axis=1), DIV_GUARD)
         s = np.clip(((p - a) * ab).sum(axis=1) / L2, 0.0, 1.0)
         c = a + s[:, None] * ab
         d = p - c
         dist = np.hypot(d[:, 0], d[:, 1])
         # a centre exactly on the segment: push out along the segment's left normal
         left = np.column_stack((-ab[:, 1], ab[:, 0])) / np.sqrt(L2)[:, None]
-        normal = np.where(dist[:, None] > 1e-12, d / np.maximum(dist, 1e-300)[:, None], left)
+        normal = np.where(dist[:, None] > NO_DIRECTION, d / np.maximum(dist, DIV_GUARD)[:, None], left)
         return c, dist - self.radius[seg], normal
 
     def time_to_contact(self, p: np.ndarray, v: np.ndarray, R: np.ndarray, seg: np.ndarray) -> np.ndarray:
@@ -130,7 +131,7 @@ class Walls:
         reach = R + self.radius[seg]
         t_ends = np.minimum(contact_time(a - p, -v, reach), contact_time(b - p, -v, reach))
         ab = b - a
-        L = np.maximum(np.hypot(ab[:, 0], ab[:, 1]), 1e-300)
+        L = np.maximum(np.hypot(ab[:, 0], ab[:, 1]), DIV_GUARD)
         e = ab / L[:, None]
         nrm = np.column_stack((-e[:, 1], e[:, 0]))
         h = ((p - a) * nrm).sum(axis=1)
