@@ -1,6 +1,6 @@
 """What a learning agent's action means for its robot's drive (docs/kinematics.md).
 
-Every action is a `Box(-1, 1, (2,))`, as before; what the two numbers drive follows the robot's
+Every action is a `Box(-1, 1, (2,))`, whatever the drive; what the two numbers drive follows the robot's
 drive. An omni or unicycle robot keeps the meaning the envs give it (speed and turn rate). A
 `diff_drive` robot's action is its two wheel speeds, left and right, as fractions of
 max_wheel_speed (a wheel may run backwards); an `ackermann` robot's is a speed, as a fraction

@@ -2,7 +2,7 @@
 
 Why: in dense traffic a turning robot checks ~20 candidate velocities against ~30 nearby
 bodies; as numpy that is a dozen (pairs x candidates) temporaries and a sort to reduce them
-by row, most of the priority policy's step. Here each pair's candidates are evaluated in
+by row (docs/performance.md has what that cost). Here each pair's candidates are evaluated in
 registers and folded straight into the row's minimum; the exact distance (hypot) is taken
 only where the squared one says the pair might lower that minimum. The arithmetic is the numpy version's,
 operation for operation (no fastmath), and a minimum does not depend on order, so margins are

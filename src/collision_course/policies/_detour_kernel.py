@@ -2,7 +2,7 @@
 
 Planning with scipy means a KD-tree query per still body, an edge list of the whole
 8-connected grid, a sparse matrix and its transpose, and Dijkstra over every cell, per robot
-whose deadlock starts: most of a crowded swap's run (docs/performance.md). Here the grid is
+whose deadlock starts (docs/performance.md has what that cost). Here the grid is
 implicit (a cell's neighbours are computed, not stored), and the search stops as soon as
 every cell the robot may start from is settled.
 

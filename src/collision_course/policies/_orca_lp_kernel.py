@@ -16,9 +16,10 @@ order), so trajectories stay byte-identical; its bounds make it output-sensitive
 Only the pair loop's order matters to its bound; the single-line candidates may be visited
 in any order, since the answer is the minimum of (cost, index) over the feasible ones.
 
-Candidate order (as before): 0 the clipped preferred velocity; 1+k the projection onto line
-k; 1+K+k and 1+2K+k the two crossings of line k with the speed circle; 1+3K+p the crossing
-of lines a < c, p their index in numpy.triu_indices(K, 1).
+Candidate order (the enumeration's, which decides the first of equals): 0 the clipped
+preferred velocity; 1+k the projection onto line k; 1+K+k and 1+2K+k the two crossings of
+line k with the speed circle; 1+3K+p the crossing of lines a < c, p their index in
+numpy.triu_indices(K, 1).
 
 reference: tests/reference/orca.py:enumerate_best (and :best, the batched entry to this walk).
 """

@@ -16,7 +16,7 @@ from ..sim._sort_kernel import group, sort_values
 def symmetric_pairs(idx: np.ndarray, n: int, done: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """priority_orca._neighbours' pairs from the tree's (robots, k) nearest indices (n where
     none): each active robot's neighbours other than itself, plus the mirror of every pair of
-    two active robots, without repeats, sorted by (i, j), as numpy.unique of i * n + j was."""
+    two active robots, without repeats, sorted by (i, j), as numpy.unique of i * n + j gives them."""
     nr, k = idx.shape
     owner = np.empty(2 * nr * k, np.int64)      # each pair and its mirror, in visiting order
     other = np.empty(2 * nr * k, np.int64)

@@ -58,7 +58,7 @@ def pair_closest_gap(pos: np.ndarray, a: np.ndarray, b: np.ndarray, dv: np.ndarr
     """closest_gap(pair_difference(pos, a, b), dv, R, horizon), bit for bit.
 
     The latched conflicts' release check runs it over a few hundred pairs every step in dense
-    traffic, where numpy's dozen calls over (k,) arrays cost ten times the arithmetic; from
+    traffic, where numpy's dozen calls over (k,) arrays cost more than their arithmetic; from
     PAIRS_COMPILED_FROM pairs one compiled pass does it (tests/test_clearance_kernel.py)."""
     if len(a) < PAIRS_COMPILED_FROM:
         return closest_gap(pair_difference(pos, a, b), dv, R, horizon)

@@ -102,7 +102,7 @@ class ORCAPolicy(Policy, name="orca"):
         nr = self.table.n_robots
         pref = np.vstack([self._nudged(preferred.velocity), obs.vel[nr:]])
         # pyrvo has only per-agent calls: convert each array to lists once and bind the
-        # methods once, so the loop is the calls themselves (a third of what it was)
+        # methods once, so the loop is the calls themselves
         sim = self.sim
         put_pos, put_vel, put_pref = sim.set_agent_position, sim.set_agent_velocity, sim.set_agent_pref_velocity
         for k, p, u, w in zip(range(self.table.n), obs.pos.tolist(), obs.vel.tolist(), pref.tolist()):

@@ -93,7 +93,7 @@ def conflict_flags(i: np.ndarray, j: np.ndarray, table: BodyTable, mode: str) ->
     """Per-robot flags from the warned pairs, combined over all conflicts of each robot.
 
     Each bit is set by a fancy-indexed `|=`: a robot listed twice gets the same constant bit
-    twice, so repeats need no `np.bitwise_or.at` (an unbuffered ufunc, ten times slower)."""
+    twice, so repeats need no `np.bitwise_or.at` (an unbuffered ufunc, docs/performance.md)."""
     flags = np.zeros(table.n_robots, dtype=np.int8)
     if len(i) == 0:
         return flags

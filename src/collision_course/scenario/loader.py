@@ -131,7 +131,7 @@ def construct(loader, node: yaml.Node) -> Any:
     """The document's data, as loader.construct_document(node) would build it.
 
     Why not just that: PyYAML's constructor is generic (a generator per container, a
-    dispatch per node) and takes most of the time of a 10,000-robot file. Scenario files are
+    dispatch per node), the bulk of loading a large file (docs/performance.md). Scenario files are
     plain maps, lists, strings and numbers, built here directly; anything else (an alias,
     a merge key, another tag, an int that is not plain decimal) falls back to PyYAML so the
     result, and every error, is exactly PyYAML's.

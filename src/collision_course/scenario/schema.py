@@ -39,7 +39,7 @@ Deg = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=89.0)]
 
 
 class OmniDrive(Strict):
-    """Any velocity at once (the servo's own lag aside): what every robot was before drives."""
+    """Any velocity at once (the servo's own lag aside): the default drive."""
 
     model: Literal["omni"] = "omni"
 

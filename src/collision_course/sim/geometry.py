@@ -24,6 +24,6 @@ def contact_time(dp: np.ndarray, dv: np.ndarray, R: np.ndarray) -> np.ndarray:
 
 def pair_difference(a: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
     """a[j] - a[i] for (N, 2) arrays, gathered column by column: fancy-indexing whole rows
-    of an (N, 2) array is about ten times slower, and this runs over every candidate pair."""
+    of an (N, 2) array costs more (docs/performance.md), and this runs over every candidate pair."""
     x, y = a[:, 0], a[:, 1]
     return np.column_stack((x[j] - x[i], y[j] - y[i]))

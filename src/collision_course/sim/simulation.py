@@ -191,7 +191,7 @@ class Simulation:
         """Run to the end (or `steps` more steps), then tell the listeners it is complete.
 
         `freeze_gc=True` keeps the collector off the set-up objects while the run lasts (see
-        `frozen_gc`, about 15% a step). It is a process-wide setting, so it is the
+        `frozen_gc`). It is a process-wide setting, so it is the
         application's choice: the CLI and the sweep's own worker processes opt in; a library
         caller's gc is left as it set it.
         """
@@ -346,7 +346,7 @@ def frozen_gc() -> Iterator[None]:
     """Keep the collector off the set-up objects while a run lasts.
 
     pymunk's bodies, shapes and joints and the scenario's models never die during a run, yet
-    every full collection rescans them; freezing them cut a step by about 15%. They are
+    every full collection rescans them (docs/performance.md has what that costs). They are
     unfrozen at the end, so a process that runs many simulations (a sweep worker) can still
     collect each finished one. (Freezing is cheap; no collection first, so run(steps=1) in a
     viewer loop costs nothing.)

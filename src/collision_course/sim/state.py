@@ -126,7 +126,7 @@ class NeighbourCache:
             from ._neighbour_kernel import filter_pairs  # numba: imported on first use only
             f = np.ascontiguousarray
             return filter_pairs(f(pos[:, 0]), f(pos[:, 1]), i, j, float(r) * float(r))
-        x, y = pos[:, 0], pos[:, 1]          # per column: (M, 2).sum(axis=1) is 3x slower
+        x, y = pos[:, 0], pos[:, 1]          # per column, not (M, 2).sum(axis=1) (docs/performance.md)
         dx, dy = x[j] - x[i], y[j] - y[i]
         near = dx * dx + dy * dy <= r * r
         return i[near], j[near]

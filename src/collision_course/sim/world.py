@@ -88,7 +88,8 @@ class World:
 
     # --- building -------------------------------------------------------------------------
     def _use_spatial_hash(self) -> None:
-        """The spatial hash beat the default tree by 15-30% on crowds of similar circles."""
+        """Crowds of similar circles: the case Chipmunk's spatial hash is made for (faster than
+        its default tree there, docs/performance.md); small worlds keep the tree."""
         if self.n < 64:
             return
         xmin, ymin, xmax, ymax = self.scenario.world.bounds

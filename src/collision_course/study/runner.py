@@ -16,8 +16,8 @@ from .metrics import MetricsCollector
 from .recording import EventLog, MetricsFile, TrajectoryLog, prepare_out_dir, write_atomic
 from .trajectory import FILES, ParquetTrajectoryLog, check_format
 
-# libyaml's emitter writes the same bytes as PyYAML's (checked on every shipped scenario)
-# in half the time; pure Python where pyyaml was built without it
+# libyaml's emitter writes the same bytes as PyYAML's (checked on every shipped scenario),
+# faster (docs/performance.md); pure Python where pyyaml was built without it
 SafeDumper = yaml.CSafeDumper if getattr(yaml, "__with_libyaml__", False) else yaml.SafeDumper
 
 
