@@ -118,8 +118,8 @@ def test_pair_closest_gap_compiled_equals_numpy(seed, n, k, still, horizon):
     R = rng.uniform(0.1, 1.5, k)
     expect = clearance.closest_gap(pos[b] - pos[a], dv, R, horizon)
     from collision_course.policies._clearance_kernel import pair_gap_kernel
-    got = pair_gap_kernel(np.ascontiguousarray(pos[:, 0]), np.ascontiguousarray(pos[:, 1]), a, b,
-                          np.ascontiguousarray(dv[:, 0]), np.ascontiguousarray(dv[:, 1]), R, horizon,
+    got = pair_gap_kernel(np.ascontiguousarray(pos[:, 0]), np.ascontiguousarray(pos[:, 1]), (a, b),
+                          (np.ascontiguousarray(dv[:, 0]), np.ascontiguousarray(dv[:, 1])), R, horizon,
                           np.empty(k))
     assert np.array_equal(got, expect)
     assert np.array_equal(clearance.pair_closest_gap(pos, a, b, dv, R, horizon), expect)

@@ -65,7 +65,7 @@ def test_memory_is_linear_in_constraints():
 
 def _warm_and_cold(vpref, vmax, N, B, mask, guesses):
     """nearest_one and nearest_one_warm of every program, the warm one per guess."""
-    from collision_course.policies._orca_lp_kernel import nearest_one, nearest_one_warm
+    from collision_course.policies._orca_lp_kernel import Lines, nearest_one, nearest_one_warm
 
     c0 = orca_core.clipped(vpref, vmax)
     M, K = B.shape
@@ -74,10 +74,11 @@ def _warm_and_cold(vpref, vmax, N, B, mask, guesses):
         lines = np.flatnonzero(mask[m]).astype(np.int64)
         count = len(lines)
         lines = np.concatenate((lines, np.zeros(K - count, np.int64)))
-        args = (vpref[m, 0], vpref[m, 1], c0[m, 0], c0[m, 1], vmax[m], N[m], B[m], K, lines, count, order, dist)
+        args = ((vpref[m, 0], vpref[m, 1]), (c0[m, 0], c0[m, 1]), vmax[m], Lines(N[m], B[m], K, lines, count),
+                (order, dist))
         cold = nearest_one(*args)
         for g in guesses(m, cold):
-            warm = nearest_one_warm(*args, float(g[0]), float(g[1]))
+            warm = nearest_one_warm(*args, (float(g[0]), float(g[1])))
             assert warm[2] == cold[2] and np.array_equal(np.array(warm[:2]), np.array(cold[:2])), (m, g)
 
 

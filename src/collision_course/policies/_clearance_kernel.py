@@ -92,7 +92,9 @@ def _closest(dpx: float, dpy: float, ovx: float, ovy: float, h: float, Vx: float
 def _fails(bpx: np.ndarray, bpy: np.ndarray, bvx: np.ndarray, bvy: np.ndarray, bR: np.ndarray, bacc: np.ndarray,
            bh: np.ndarray, k: int, Vx: float, Vy: float, below: float) -> float:
     """Margin of candidate (Vx, Vy) against body k if it is below `below`, else `below`:
-    the squared-distance screen of body_margin_kernel, then its exact arithmetic."""
+    the squared-distance screen of body_margin_kernel, then its exact arithmetic. The near
+    bodies' columns come flat, not as a tuple: this runs per (candidate, body), where
+    unpacking a tuple of arrays costs reference counts (docs/performance.md)."""
     ex, ey = _closest(bpx[k], bpy[k], bvx[k], bvy[k], bh[k], Vx, Vy)
     bound = below + bacc[k] + bR[k]
     if bound > 0.0 and ex * ex + ey * ey > bound * bound * (1.0 + ROUNDING):
@@ -224,10 +226,13 @@ def first_clear_kernel(bodies: Bodies, me: np.ndarray, adjacency: tuple[np.ndarr
 
 
 @njit(cache=True)
-def pair_gap_kernel(x: np.ndarray, y: np.ndarray, a: np.ndarray, b: np.ndarray, dvx: np.ndarray, dvy: np.ndarray,
-                    R: np.ndarray, horizon: float, out: np.ndarray) -> np.ndarray:
-    """out[k] = clearance.closest_gap of pair (a[k], b[k]) at relative velocity dv[k], with
-    the positions gathered inside: the numpy version's operations, in its order, per pair."""
+def pair_gap_kernel(x: np.ndarray, y: np.ndarray, pairs: tuple[np.ndarray, np.ndarray],
+                    dv: tuple[np.ndarray, np.ndarray], R: np.ndarray, horizon: float, out: np.ndarray) -> np.ndarray:
+    """out[k] = clearance.closest_gap of pair (a[k], b[k]) = pairs at relative velocity
+    (dvx[k], dvy[k]) = dv, with the positions (x, y) gathered inside: the numpy version's
+    operations, in its order, per pair."""
+    a, b = pairs
+    dvx, dvy = dv
     for k in range(len(a)):
         dpx, dpy = x[b[k]] - x[a[k]], y[b[k]] - y[a[k]]
         ux, uy = dvx[k], dvy[k]

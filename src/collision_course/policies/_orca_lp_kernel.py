@@ -16,16 +16,16 @@ order), so trajectories stay byte-identical; its bounds make it output-sensitive
 Only the pair loop's order matters to its bound; the single-line candidates may be visited
 in any order, since the answer is the minimum of (cost, index) over the feasible ones.
 
-Candidate order (the enumeration's, which decides the first of equals): 0 the clipped
-preferred velocity; 1+k the projection onto line k; 1+K+k and 1+2K+k the two crossings of
-line k with the speed circle; 1+3K+p the crossing of lines a < c, p their index in
-numpy.triu_indices(K, 1).
+Candidate order (as before): 0 the clipped preferred velocity; 1+k the projection onto line
+k; 1+K+k and 1+2K+k the two crossings of line k with the speed circle; 1+3K+p the crossing
+of lines a < c, p their index in numpy.triu_indices(K, 1).
 
 reference: tests/reference/orca.py:enumerate_best (and :best, the batched entry to this walk).
 """
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -38,71 +38,85 @@ PARALLEL = 1e-9          # |det| of two unit normals at or below which two lines
 _NO_INDEX = 1 << 62      # larger than any candidate's index: "none within the bound yet"
 
 
+class Lines(NamedTuple):
+    """One robot's half-planes n . v >= b: rows lines[:n_lines] of n (K, 2) and b (K,) are its
+    real ones (K >= n_lines; the candidate order, hence the first of equals, does not depend on K)."""
+
+    n: np.ndarray
+    b: np.ndarray
+    K: int
+    lines: np.ndarray
+    n_lines: int
+
+
 @njit(cache=True)
 def nearest_feasible(vpref: np.ndarray, c0: np.ndarray, vmax: np.ndarray, N: np.ndarray, B: np.ndarray,
                      mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per robot m, the program of its lines N[m], B[m] where mask[m] (nearest_one, robot by
-    robot): the velocity and whether it had room."""
+    """Per robot m, the program of its lines N[m], B[m] where mask[m]: the velocity and whether
+    it had room (nearest_one, robot by robot)."""
     M, K = B.shape
     out = np.empty((M, 2))
     ok = np.zeros(M, np.bool_)
     lines = np.empty(K, np.int64)
-    order = np.empty(K, np.int64)
-    dist = np.empty(K)
+    scratch = (np.empty(K, np.int64), np.empty(K))
     for m in range(M):
         count = 0
         for k in range(K):
             if mask[m, k]:
                 lines[count] = k
                 count += 1
-        out[m, 0], out[m, 1], ok[m] = nearest_one(vpref[m, 0], vpref[m, 1], c0[m, 0], c0[m, 1], vmax[m],
-                                                  N[m], B[m], K, lines, count, order, dist)
+        out[m, 0], out[m, 1], ok[m] = nearest_one((vpref[m, 0], vpref[m, 1]), (c0[m, 0], c0[m, 1]), vmax[m],
+                                                  Lines(N[m], B[m], K, lines, count), scratch)
     return out, ok
 
 
 @njit(cache=True)
-def nearest_one(px: float, py: float, c0x: float, c0y: float, vm: float, n: np.ndarray, b: np.ndarray, K: int,
-                lines: np.ndarray, count: int, order: np.ndarray, dist: np.ndarray) -> tuple[float, float, bool]:
-    """One robot's program: lines[:count] index its real rows of n, b (K rows, K >= count;
-    the candidate order, hence the first of equals, does not depend on K). order and dist
-    are scratch of K entries. Returns the velocity and whether it had room."""
-    return _walk(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist, np.inf, -1)
+def nearest_one(pref: tuple[float, float], c0: tuple[float, float], vm: float, lines: Lines,
+                scratch: tuple[np.ndarray, np.ndarray]) -> tuple[float, float, bool]:
+    """One robot's program: the point nearest the preferred velocity `pref` within speed vm
+    that every line admits; c0 is pref clipped to the disc (candidate 0). scratch = (order,
+    dist), K entries each. Returns the velocity and whether it had room."""
+    return _walk(pref, c0, vm, lines, scratch, np.inf, -1)
 
 
 @njit(cache=True)
-def nearest_one_warm(px: float, py: float, c0x: float, c0y: float, vm: float, n: np.ndarray, b: np.ndarray, K: int,
-                     lines: np.ndarray, count: int, order: np.ndarray, dist: np.ndarray, wx: float,
-                     wy: float) -> tuple[float, float, bool]:
-    """nearest_one's answer, found faster when (wx, wy) (a guess: the robot's velocity now,
-    or its answer of an earlier pass) is admitted: then the answer is no farther from the
+def nearest_one_warm(pref: tuple[float, float], c0: tuple[float, float], vm: float, lines: Lines,
+                     scratch: tuple[np.ndarray, np.ndarray], guess: tuple[float, float]) -> tuple[float, float, bool]:
+    """nearest_one's answer, found faster when `guess` (the robot's velocity now, or its
+    answer of an earlier pass) is admitted: then the answer is no farther from the
     preferred velocity than the guess, and every candidate farther than it is skipped
     unchecked. That is only a bound, never an answer: the walk then finds the same minimum
     of (cost, index) over the feasible candidates, if that lies within the bound; if nothing
     feasible lies within it (the guess was admitted only within EPS, or the answer is a
     candidate the walk skips as degenerate), the walk is made again without the bound. So
     the result is nearest_one's in every case, bit for bit (tests/test_orca_lp.py)."""
-    good, h = _admits(wx, wy, vm * (1 + ROUNDING) + EPS, n, b, lines, count, -1)
+    wx, wy = guess
+    px, py = pref
+    n, b, _, rows, n_lines = lines
+    good, h = _admits(wx, wy, vm * (1 + ROUNDING) + EPS, n, b, rows, n_lines, -1)
     if good:
         dx, dy = wx - px, wy - py
-        vx, vy, found = _walk(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist,
-                              dx * dx + dy * dy, h)
+        vx, vy, found = _walk(pref, c0, vm, lines, scratch, dx * dx + dy * dy, h)
         if found:
             return vx, vy, True
-    return _walk(px, py, c0x, c0y, vm, n, b, K, lines, count, order, dist, np.inf, h)
+    return _walk(pref, c0, vm, lines, scratch, np.inf, h)
 
 
 @njit(cache=True)
-def _walk(px: float, py: float, c0x: float, c0y: float, vm: float, n: np.ndarray, b: np.ndarray, K: int,
-          lines: np.ndarray, count: int, order: np.ndarray, dist: np.ndarray, bound: float,
-          h: int) -> tuple[float, float, bool]:
+def _walk(pref: tuple[float, float], c0: tuple[float, float], vm: float, program: Lines,
+          scratch: tuple[np.ndarray, np.ndarray], bound: float, h: int) -> tuple[float, float, bool]:
     """The walk of nearest_one over the candidates no farther than `bound` (squared; inf:
     all), h the line to try first. Returns the velocity and whether a candidate was found.
 
     The feasibility test is one helper inlined at numba's IR level (`inline="always"`): a
     helper called as a function and taking the arrays costs a reference count per call. The
-    program's arrays and scalars are passed flat, not grouped in tuples, down this chain
-    (nearest_one_warm, _walk, _consider, _admits) for the same reason: it is the innermost
-    loop of priority_orca's solve (docs/performance.md)."""
+    program is unpacked here, once a walk, and the per-candidate helpers (_consider,
+    _admits) take its arrays flat: unpacking a tuple of arrays in them costs reference
+    counts per candidate (docs/performance.md)."""
+    px, py = pref
+    c0x, c0y = c0
+    n, b, K, lines, count = program
+    order, dist = scratch
     vlim = vm * (1 + ROUNDING) + EPS
     # unbounded: a candidate must be nearer than inf, index 0 first of equals (as argmin);
     # bounded: a candidate as far as the bound itself is taken too, whatever its index
@@ -167,7 +181,9 @@ def _consider(x: float, y: float, idx: int, px: float, py: float, best_cost: flo
               h: int) -> tuple[bool, float, int, float, float, int]:
     """Candidate (x, y) of index idx against the best so far: nearer to (px, py), or as near
     with a lower index, and admitted by every line and the disc. Returns whether it was taken
-    and the (possibly new) best cost, index, point, and the line to try first next time."""
+    and the (possibly new) best cost, index, point, and the line to try first next time.
+    Flat scalars and arrays, not tuples: this runs once per candidate, and unpacking a tuple
+    of arrays here costs reference counts that the walk pays per candidate."""
     dx, dy = x - px, y - py
     cost = dx * dx + dy * dy
     if not (cost < best_cost or (cost == best_cost and idx < best_idx)):
@@ -181,9 +197,9 @@ def _consider(x: float, y: float, idx: int, px: float, py: float, best_cost: flo
 @njit(inline="always")
 def _admits(x: float, y: float, vlim: float, n: np.ndarray, b: np.ndarray, lines: np.ndarray, count: int,
             h: int) -> tuple[bool, int]:
-    """Whether the speed disc and every line admit (x, y), and the line to try first next
-    time: h, the last one that rejected a candidate, is tried first here (it usually rejects
-    the next one too) and is replaced by whichever line rejects this one."""
+    """Whether the speed disc (radius vlim) and every line admit (x, y), and the line to try
+    first next time: h, the last one that rejected a candidate, is tried first here (it
+    usually rejects the next one too) and is replaced by whichever line rejects this one."""
     if math.hypot(x, y) > vlim:
         return False, h
     if h >= 0 and b[h] - (n[h, 0] * x + n[h, 1] * y) > EPS:

@@ -32,15 +32,19 @@ import numpy as np
 from numba import njit
 
 from ..sim._sort_kernel import group
-from ._orca_lp_kernel import nearest_one_warm
+from ._orca_lp_kernel import Lines, nearest_one_warm
 from .orca_inputs import HalfPlanes, Horizon, OrcaPairs, OrcaRobots
 from .tolerances import DIV_GUARD, ROUNDING  # globals: numba freezes them into the kernel
 
 
 @njit(cache=True)
-def _halfplane(px: float, py: float, rvx: float, rvy: float, R: float, vsx: float, vsy: float, alpha: float,
+def _halfplane(p: tuple[float, float], rv: tuple[float, float], R: float, vs: tuple[float, float], alpha: float,
                tau: float, dt: float) -> tuple[float, float, float]:
-    """reference pair_halfplanes for one pair, operation for operation: (nx, ny, b)."""
+    """reference pair_halfplanes for one pair, operation for operation: (nx, ny, b), for the
+    relative position p and velocity rv, the combined radius R, the robot's own velocity vs."""
+    px, py = p
+    rvx, rvy = rv
+    vsx, vsy = vs
     dist_sq = px * px + py * py
     R_sq = R * R
     apart = dist_sq > R_sq
@@ -214,8 +218,8 @@ def solve_waves(pairs: OrcaPairs, walls: HalfPlanes, robots: OrcaRobots, c0: np.
                     else:
                         ptau = tau[r]
                     n[cnt, 0], n[cnt, 1], b[cnt] = _halfplane(
-                        rel_pos[q, 0], rel_pos[q, 1], vel_i[q, 0] - ox, vel_i[q, 1] - oy, R[q],
-                        vel_i[q, 0], vel_i[q, 1], alpha, ptau, dt)
+                        (rel_pos[q, 0], rel_pos[q, 1]), (vel_i[q, 0] - ox, vel_i[q, 1] - oy), R[q],
+                        (vel_i[q, 0], vel_i[q, 1]), alpha, ptau, dt)
                     cnt += 1
                 for u in range(wstart[r], wstart[r + 1]):
                     k = wrow[u]
@@ -229,8 +233,8 @@ def solve_waves(pairs: OrcaPairs, walls: HalfPlanes, robots: OrcaRobots, c0: np.
                     wx, wy = vel_i[prow[pstart[r]], 0], vel_i[prow[pstart[r]], 1]
                 else:
                     wx, wy = c0[r, 0], c0[r, 1]
-                vx, vy, good = nearest_one_warm(vpref[r, 0], vpref[r, 1], c0[r, 0], c0[r, 1], vmax[r],
-                                                n, b, cap, lines, cnt, order, dist, wx, wy)
+                vx, vy, good = nearest_one_warm((vpref[r, 0], vpref[r, 1]), (c0[r, 0], c0[r, 1]), vmax[r],
+                                                Lines(n, b, cap, lines, cnt), (order, dist), (wx, wy))
                 solved[r] = good
                 if not good:
                     vx, vy = 0.0, 0.0

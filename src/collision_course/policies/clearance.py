@@ -64,8 +64,8 @@ def pair_closest_gap(pos: np.ndarray, a: np.ndarray, b: np.ndarray, dv: np.ndarr
         return closest_gap(pair_difference(pos, a, b), dv, R, horizon)
     from ._clearance_kernel import pair_gap_kernel  # numba: imported on first use only
     f = np.ascontiguousarray
-    return pair_gap_kernel(f(pos[:, 0]), f(pos[:, 1]), f(a, dtype=np.int64), f(b, dtype=np.int64),
-                           f(dv[:, 0]), f(dv[:, 1]), f(R, dtype=float), float(horizon), np.empty(len(a)))
+    return pair_gap_kernel(f(pos[:, 0]), f(pos[:, 1]), (f(a, dtype=np.int64), f(b, dtype=np.int64)),
+                           (f(dv[:, 0]), f(dv[:, 1])), f(R, dtype=float), float(horizon), np.empty(len(a)))
 
 
 def _reduce_rows(score: np.ndarray, rows: np.ndarray, value: np.ndarray) -> None:

@@ -103,8 +103,10 @@ class Clustering(NamedTuple):
 
 
 @njit(cache=True)
-def ray_circle(ox: float, oy: float, c: float, s: float, cx: float, cy: float, r: float) -> float:
-    """Distance along the unit ray (c, s) from (ox, oy) to the circle; inf on a miss; 0 from inside."""
+def ray_circle(ray: tuple[float, float, float, float], cx: float, cy: float, r: float) -> float:
+    """Distance along ray = (ox, oy, c, s), from (ox, oy) in the unit direction (c, s), to the
+    circle; inf on a miss; 0 from inside."""
+    ox, oy, c, s = ray
     dx = cx - ox
     dy = cy - oy
     tca = dx * c + dy * s
@@ -121,8 +123,9 @@ def ray_circle(ox: float, oy: float, c: float, s: float, cx: float, cy: float, r
 
 
 @njit(cache=True)
-def ray_segment(ox: float, oy: float, c: float, s: float, ax: float, ay: float, bx: float, by: float) -> float:
-    """Distance along the unit ray to the segment a-b; inf on a miss (or when parallel)."""
+def ray_segment(ray: tuple[float, float, float, float], ax: float, ay: float, bx: float, by: float) -> float:
+    """Distance along the ray (ray_circle's) to the segment a-b; inf on a miss (or when parallel)."""
+    ox, oy, c, s = ray
     ex = bx - ax
     ey = by - ay
     den = c * ey - s * ex
@@ -138,22 +141,24 @@ def ray_segment(ox: float, oy: float, c: float, s: float, ax: float, ay: float, 
 
 
 @njit(cache=True)
-def ray_capsule(ox: float, oy: float, c: float, s: float, ax: float, ay: float, bx: float, by: float,
+def ray_capsule(ray: tuple[float, float, float, float], ax: float, ay: float, bx: float, by: float,
                 r: float) -> float:
-    """Distance along the unit ray to the capsule (segment a-b swept by radius r); 0 from inside."""
+    """Distance along the ray (ray_circle's) to the capsule (segment a-b swept by radius r); 0
+    from inside."""
+    ox, oy = ray[0], ray[1]
     if r <= 0.0:
-        return ray_segment(ox, oy, c, s, ax, ay, bx, by)
+        return ray_segment(ray, ax, ay, bx, by)
     if point_segment_distance(ox, oy, ax, ay, bx, by) <= r:
         return 0.0
-    best = min(ray_circle(ox, oy, c, s, ax, ay, r), ray_circle(ox, oy, c, s, bx, by, r))
+    best = min(ray_circle(ray, ax, ay, r), ray_circle(ray, bx, by, r))
     ex = bx - ax
     ey = by - ay
     L = math.sqrt(ex * ex + ey * ey)
     if L > 0.0:
         nx = -ey / L * r
         ny = ex / L * r
-        best = min(best, ray_segment(ox, oy, c, s, ax + nx, ay + ny, bx + nx, by + ny))
-        best = min(best, ray_segment(ox, oy, c, s, ax - nx, ay - ny, bx - nx, by - ny))
+        best = min(best, ray_segment(ray, ax + nx, ay + ny, bx + nx, by + ny))
+        best = min(best, ray_segment(ray, ax - nx, ay - ny, bx - nx, by - ny))
     return best
 
 
@@ -196,12 +201,13 @@ def build_grid(x: np.ndarray, y: np.ndarray, cell: float) -> tuple[np.ndarray, n
     return count, items, x0, y0, nx, ny, cell
 
 
-@njit(cache=True)
+@njit(inline="always")
 def _cover(scan: tuple[np.ndarray, np.ndarray, np.ndarray], row: int, code: int,
            pose: tuple[float, float, float, float], fan: Fan, centre: float, half: float, shape: Shape) -> None:
     """Test the beams within `half` of direction `centre` (plus one each side) against a shape,
     keeping the nearest hit per beam in scan = (ranges, hits, maps) of `row` (hit code `code`).
-    pose = (ox, oy, ch, sh): the ray origin and the heading's rotation (cos, sin)."""
+    pose = (ox, oy, ch, sh): the ray origin and the heading's rotation (cos, sin). Inlined
+    into cast (numba IR), so its grouped arguments cost no reference counts per shape."""
     ranges, hits, maps = scan
     ox, oy, ch, sh = pose
     cb, sb, start, step, B, full = fan
@@ -229,9 +235,9 @@ def _cover(scan: tuple[np.ndarray, np.ndarray, np.ndarray], row: int, code: int,
             c = ch * cb[k] - sh * sb[k]
             s = sh * cb[k] + ch * sb[k]
             if kind == 0:
-                t = ray_circle(ox, oy, c, s, cx, cy, r)
+                t = ray_circle((ox, oy, c, s), cx, cy, r)
             else:
-                t = ray_capsule(ox, oy, c, s, ax, ay, bx, by, r)
+                t = ray_capsule((ox, oy, c, s), ax, ay, bx, by, r)
             if t < ranges[row, k]:
                 ranges[row, k] = t
                 hits[row, k] = code
@@ -390,10 +396,10 @@ def beam_units(B: int, fov: float) -> tuple[np.ndarray, np.ndarray, float, float
 
 
 @njit(cache=True)
-def _fit_circle(px: np.ndarray, py: np.ndarray, m: int, ox: float, oy: float, step: float, noise: float, out: np.ndarray,
-                q: int) -> None:
-    """Fit a circle to the m points of one cluster seen from (ox, oy); write (cx, cy, rho,
-    sigma_centre, sigma_rho) to out[q].
+def _fit_circle(cluster: tuple[np.ndarray, np.ndarray, int], origin: tuple[float, float], step: float, noise: float,
+                out: np.ndarray, q: int) -> None:
+    """Fit a circle to the points of one cluster = (px, py, m), px[:m] and py[:m], seen from
+    origin = (ox, oy); write (cx, cy, rho, sigma_centre, sigma_rho) to out[q].
 
     Start from the geometry of the cluster's angular width w and nearest range r_min (a circle
     of radius rho at distance D subtends 2 asin(rho / D), and r_min = D - rho), then refine by
@@ -402,6 +408,8 @@ def _fit_circle(px: np.ndarray, py: np.ndarray, m: int, ox: float, oy: float, st
     variance (at least the range noise) times the inverse normal matrix, plus the beam's
     angular quantisation at that distance.
     """
+    px, py, m = cluster
+    ox, oy = origin
     rmin = np.inf
     for k in range(m):
         rmin = min(rmin, math.sqrt((px[k] - ox) ** 2 + (py[k] - oy) ** 2))
@@ -546,7 +554,7 @@ def detect(ox: np.ndarray, oy: np.ndarray, heading: np.ndarray, ranges: np.ndarr
                 x = ox[row] + r * c
                 y = oy[row] + r * s
                 if m > 0 and (x - lastx) ** 2 + (y - lasty) ** 2 > gap * gap:
-                    _fit_circle(px, py, m, ox[row], oy[row], step, noise, fit, q)
+                    _fit_circle((px, py, m), (ox[row], oy[row]), step, noise, fit, q)
                     robot[q] = row
                     npts[q] = m
                     q += 1
@@ -557,7 +565,7 @@ def detect(ox: np.ndarray, oy: np.ndarray, heading: np.ndarray, ranges: np.ndarr
                 lastx = x
                 lasty = y
             elif m > 0:
-                _fit_circle(px, py, m, ox[row], oy[row], step, noise, fit, q)
+                _fit_circle((px, py, m), (ox[row], oy[row]), step, noise, fit, q)
                 robot[q] = row
                 npts[q] = m
                 q += 1
