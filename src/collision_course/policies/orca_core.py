@@ -24,13 +24,13 @@ from .tolerances import DIV_GUARD
 __all__ = ["HalfPlanes", "Horizon", "OrcaPairs", "OrcaRobots", "clipped", "solve_waves", "wall_halfplanes"]
 
 
-def wall_halfplanes(gap: np.ndarray, normal: np.ndarray, tau_obst: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
+def wall_halfplanes(gap, normal, tau_obst: float, dt: float):
     """A locally flat wall: approach it no faster than gap / tau_obst (leave it at -gap / dt if inside)."""
     b = np.where(gap > 0, -gap / tau_obst, -gap / dt)
     return normal, b
 
 
-def clipped(vpref: np.ndarray, vmax: np.ndarray) -> np.ndarray:
+def clipped(vpref, vmax):
     """The preferred velocity clipped to the speed disc: candidate 0 of every program."""
     speed = np.hypot(vpref[:, 0], vpref[:, 1])
     return vpref * np.minimum(1.0, vmax / np.maximum(speed, DIV_GUARD))[:, None]
