@@ -2,7 +2,7 @@
 
 Why: in dense traffic a turning robot checks ~20 candidate velocities against ~30 nearby
 bodies; as numpy that is a dozen (pairs x candidates) temporaries and a sort to reduce them
-by row, most of the priority policy's step. Here each pair's candidates are evaluated in
+by row (docs/performance.md has what that cost). Here each pair's candidates are evaluated in
 registers and folded straight into the row's minimum; the exact distance (hypot) is taken
 only where the squared one says the pair might lower that minimum. The arithmetic is the numpy version's,
 operation for operation (no fastmath), and a minimum does not depend on order, so margins are
@@ -13,11 +13,13 @@ reference: tests/reference/clearance.py:body_margin (and clearance.closest_gap f
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from ..sim._sort_kernel import sort_by_key
+from ..sim.kernel_types import Bodies
 from ..sim.liveness import MOVING_SPEED  # a global: numba freezes it into the kernel
 from .tolerances import DIV_GUARD, ROUNDING  # globals too
 
@@ -26,10 +28,24 @@ from .tolerances import DIV_GUARD, ROUNDING  # globals too
 SCREEN_SLACK = 1e-6
 
 
+class Check(NamedTuple):
+    """What a candidate velocity must keep: a gap of `clearance` (m) over `horizon` (s), over
+    `static_horizon` against a body standing still (the same as `horizon`: no such rule), a
+    body already nearer than clearance held at its gap now less `eps` (clearance.GAP_TOL)."""
+
+    horizon: float
+    static_horizon: float
+    clearance: float
+    eps: float
+
+
 @njit(cache=True)
-def body_margin_kernel(x, y, vx, vy, radius, me, rows, other, V, horizon, static_horizon,
-                       use_static, clearance, eps, score):
+def body_margin_kernel(bodies: Bodies, me: np.ndarray, rows: np.ndarray, other: np.ndarray, V: np.ndarray,
+                       check: Check, score: np.ndarray) -> np.ndarray:
     """score[rows[k], c] = min(score, margin of candidate c of robot me[rows[k]] against other[k])."""
+    x, y, vx, vy, radius = bodies
+    horizon, static_horizon, clearance, eps = check
+    use_static = static_horizon != horizon   # else a still body's horizon is the same
     C = V.shape[1]
     for k in range(len(rows)):
         row = rows[k]
@@ -60,7 +76,7 @@ def body_margin_kernel(x, y, vx, vy, radius, me, rows, other, V, horizon, static
 
 
 @njit(cache=True)
-def _closest(dpx, dpy, ovx, ovy, h, Vx, Vy):
+def _closest(dpx: float, dpy: float, ovx: float, ovy: float, h: float, Vx: float, Vy: float) -> tuple[float, float]:
     """The offset at closest approach within h of a body at dp moving at ov, from a robot
     moving at V: body_margin_kernel's arithmetic, operation for operation."""
     dvx = ovx - Vx
@@ -73,9 +89,12 @@ def _closest(dpx, dpy, ovx, ovy, h, Vx, Vy):
 
 
 @njit(cache=True)
-def _fails(bpx, bpy, bvx, bvy, bR, bacc, bh, k, Vx, Vy, below):
+def _fails(bpx: np.ndarray, bpy: np.ndarray, bvx: np.ndarray, bvy: np.ndarray, bR: np.ndarray, bacc: np.ndarray,
+           bh: np.ndarray, k: int, Vx: float, Vy: float, below: float) -> float:
     """Margin of candidate (Vx, Vy) against body k if it is below `below`, else `below`:
-    the squared-distance screen of body_margin_kernel, then its exact arithmetic."""
+    the squared-distance screen of body_margin_kernel, then its exact arithmetic. The near
+    bodies' columns come flat, not as a tuple: this runs per (candidate, body), where
+    unpacking a tuple of arrays costs reference counts (docs/performance.md)."""
     ex, ey = _closest(bpx[k], bpy[k], bvx[k], bvy[k], bh[k], Vx, Vy)
     bound = below + bacc[k] + bR[k]
     if bound > 0.0 and ex * ex + ey * ey > bound * bound * (1.0 + ROUNDING):
@@ -85,11 +104,13 @@ def _fails(bpx, bpy, bvx, bvy, bR, bacc, bh, k, Vx, Vy, below):
 
 
 @njit(cache=True)
-def first_clear_kernel(x, y, vx, vy, radius, me, start, nbr, reach2, V, horizon, static_horizon,
-                       clearance, eps, wall, pick, blocked):
+def first_clear_kernel(bodies: Bodies, me: np.ndarray, adjacency: tuple[np.ndarray, np.ndarray], reach2: float,
+                       V: np.ndarray, check: Check, wall: np.ndarray,
+                       result: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     """Per robot me[row]: the first candidate V[row, c] that keeps clear of every body within
-    sqrt(reach2) (read from the CSR list start/nbr) and of the walls (wall: (m, C) margins,
-    +inf where none), else the one with the largest margin; blocked[row] when none clears.
+    sqrt(reach2) (read from the CSR list adjacency = (start, nbr)) and of the walls (wall:
+    (m, C) margins, +inf where none), else the one with the largest margin, written to
+    result = (pick, blocked): blocked[row] when none clears.
 
     The same choice as first_clear(min(body_margin(...), wall)) over every body within
     reach, without computing every margin. Candidates are tried in order, and each fails at
@@ -100,6 +121,10 @@ def first_clear_kernel(x, y, vx, vy, radius, me, start, nbr, reach2, V, horizon,
     be the first of the largest), the others are computed exactly as body_margin_kernel
     does. A minimum does not depend on order, so the pick is the same.
     """
+    x, y, vx, vy, radius = bodies
+    start, nbr = adjacency
+    horizon, static_horizon, clearance, eps = check
+    pick, blocked = result
     m, C = V.shape[0], V.shape[1]
     deg = 0
     for row in range(m):
@@ -201,9 +226,13 @@ def first_clear_kernel(x, y, vx, vy, radius, me, start, nbr, reach2, V, horizon,
 
 
 @njit(cache=True)
-def pair_gap_kernel(x, y, a, b, dvx, dvy, R, horizon, out):
-    """out[k] = clearance.closest_gap of pair (a[k], b[k]) at relative velocity dv[k], with
-    the positions gathered inside: the numpy version's operations, in its order, per pair."""
+def pair_gap_kernel(x: np.ndarray, y: np.ndarray, pairs: tuple[np.ndarray, np.ndarray],
+                    dv: tuple[np.ndarray, np.ndarray], R: np.ndarray, horizon: float, out: np.ndarray) -> np.ndarray:
+    """out[k] = clearance.closest_gap of pair (a[k], b[k]) = pairs at relative velocity
+    (dvx[k], dvy[k]) = dv, with the positions (x, y) gathered inside: the numpy version's
+    operations, in its order, per pair."""
+    a, b = pairs
+    dvx, dvy = dv
     for k in range(len(a)):
         dpx, dpy = x[b[k]] - x[a[k]], y[b[k]] - y[a[k]]
         ux, uy = dvx[k], dvy[k]

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..sim.geometry import pair_difference
+from ..sim.kernel_types import Bodies
 from ..sim.walls import Walls
 from .tolerances import DIV_GUARD
 
@@ -57,14 +58,14 @@ def pair_closest_gap(pos: np.ndarray, a: np.ndarray, b: np.ndarray, dv: np.ndarr
     """closest_gap(pair_difference(pos, a, b), dv, R, horizon), bit for bit.
 
     The latched conflicts' release check runs it over a few hundred pairs every step in dense
-    traffic, where numpy's dozen calls over (k,) arrays cost ten times the arithmetic; from
+    traffic, where numpy's dozen calls over (k,) arrays cost more than their arithmetic; from
     PAIRS_COMPILED_FROM pairs one compiled pass does it (tests/test_clearance_kernel.py)."""
     if len(a) < PAIRS_COMPILED_FROM:
         return closest_gap(pair_difference(pos, a, b), dv, R, horizon)
     from ._clearance_kernel import pair_gap_kernel  # numba: imported on first use only
     f = np.ascontiguousarray
-    return pair_gap_kernel(f(pos[:, 0]), f(pos[:, 1]), f(a, dtype=np.int64), f(b, dtype=np.int64),
-                           f(dv[:, 0]), f(dv[:, 1]), f(R, dtype=float), float(horizon), np.empty(len(a)))
+    return pair_gap_kernel(f(pos[:, 0]), f(pos[:, 1]), (f(a, dtype=np.int64), f(b, dtype=np.int64)),
+                           (f(dv[:, 0]), f(dv[:, 1])), f(R, dtype=float), float(horizon), np.empty(len(a)))
 
 
 def _reduce_rows(score: np.ndarray, rows: np.ndarray, value: np.ndarray) -> None:
@@ -88,13 +89,12 @@ def body_margin(pos: np.ndarray, vel: np.ndarray, radius: np.ndarray, me: np.nda
     score = np.full((m, V.shape[1]), np.inf)
     if len(rows) == 0:
         return score
-    from ._clearance_kernel import body_margin_kernel  # numba: imported on first use only
+    from ._clearance_kernel import Check, body_margin_kernel  # numba: imported on first use only
     f = np.ascontiguousarray
-    return body_margin_kernel(f(pos[:, 0]), f(pos[:, 1]), f(vel[:, 0]), f(vel[:, 1]), f(radius, dtype=float),
-                              f(me, dtype=np.int64), f(rows, dtype=np.int64), f(other, dtype=np.int64),
-                              f(V, dtype=float), float(horizon),
-                              float(horizon if static_horizon is None else static_horizon),
-                              static_horizon is not None, float(clearance), GAP_TOL, score)
+    check = Check(float(horizon), float(horizon if static_horizon is None else static_horizon), float(clearance),
+                  GAP_TOL)
+    return body_margin_kernel(Bodies.of(pos, vel, radius), f(me, dtype=np.int64), f(rows, dtype=np.int64),
+                              f(other, dtype=np.int64), f(V, dtype=float), check, score)
 
 
 def first_clear_against(pos: np.ndarray, vel: np.ndarray, radius: np.ndarray, me: np.ndarray,
@@ -114,13 +114,12 @@ def first_clear_against(pos: np.ndarray, vel: np.ndarray, radius: np.ndarray, me
     pick, blocked = np.zeros(m, np.int64), np.zeros(m, bool)
     if m == 0:
         return pick, blocked
-    from ._clearance_kernel import first_clear_kernel  # numba: imported on first use only
+    from ._clearance_kernel import Check, first_clear_kernel  # numba: imported on first use only
     f = np.ascontiguousarray
-    start, nbr = adjacency
-    return first_clear_kernel(f(pos[:, 0]), f(pos[:, 1]), f(vel[:, 0]), f(vel[:, 1]), f(radius, dtype=float),
-                              f(me, dtype=np.int64), start, nbr, float(reach) * float(reach),
-                              f(V, dtype=float), float(horizon), float(static_horizon), float(clearance),
-                              GAP_TOL, f(wall, dtype=float), pick, blocked)
+    check = Check(float(horizon), float(static_horizon), float(clearance), GAP_TOL)
+    return first_clear_kernel(Bodies.of(pos, vel, radius), f(me, dtype=np.int64), adjacency,
+                              float(reach) * float(reach), f(V, dtype=float), check, f(wall, dtype=float),
+                              (pick, blocked))
 
 
 def wall_margin(walls: Walls, pos: np.ndarray, radius: np.ndarray, V: np.ndarray, horizon: float,

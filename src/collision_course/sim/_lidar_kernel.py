@@ -18,19 +18,95 @@ reference: tests/reference/lidar.py:ranges (brute-force first hit over every sha
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from ._sort_kernel import group
+from .kernel_types import Capsules, Circles
+from .tolerances import DIV_GUARD  # a global: numba freezes it into the kernel
 
 TWO_PI = 2.0 * math.pi
 NO_HIT = -1
+# rad: a field of view this close below 2 pi is a full circle (its beams are spaced 2 pi / B
+# and the last meets the first), so that fov = radians(360) counts whatever its rounding
+FULL_CIRCLE_TOL = 1e-12
+# the circle fit (_fit_circle): its least starting radius (m), least residual variance (m^2),
+# the floor of a point's distance from the centre it divides by (m), and the step (m,
+# summed over centre and radius) below which Gauss-Newton has converged
+FIT_LEAST_RADIUS = 1e-3
+FIT_LEAST_VARIANCE = 1e-8
+FIT_LEAST_DISTANCE = 1e-12
+FIT_CONVERGED = 1e-7
+
+
+class Rays(NamedTuple):
+    """The scanning robots (R,): each casts its beams from (x, y) around `heading` (rad) and
+    never hits its own body `self_index`."""
+
+    x: np.ndarray
+    y: np.ndarray
+    heading: np.ndarray
+    self_index: np.ndarray   # int64
+
+
+class Beams(NamedTuple):
+    """`n_beams` beams over `fov` (rad; a full circle from 2 pi), no return beyond `max_range` (m)."""
+
+    n_beams: int
+    fov: float
+    max_range: float
+
+
+class Fan(NamedTuple):
+    """The beams relative to the heading (beam_units) and whether they close a full circle."""
+
+    cb: np.ndarray
+    sb: np.ndarray
+    start: float
+    step: float
+    n_beams: int
+    full: bool
+
+
+class Shape(NamedTuple):
+    """One shape a beam may meet: a circle (kind 0: centre cx, cy) or a capsule (kind 1:
+    segment a-b), of radius r, whose nearest point is `near` (m) from the robot."""
+
+    kind: int
+    cx: float
+    cy: float
+    r: float
+    ax: float
+    ay: float
+    bx: float
+    by: float
+    near: float
+
+
+class Gate(NamedTuple):
+    """Association gate: within max(least, sigmas x the pair's std), never beyond most (m)."""
+
+    sigmas: float
+    least: float
+    most: float
+
+
+class Clustering(NamedTuple):
+    """Scan segmentation: an object return falls short of the map by more than wall_tol (m);
+    returns of one cluster are within gap (m); noise is the range std (m) the fits assume."""
+
+    wall_tol: float
+    gap: float
+    noise: float
 
 
 @njit(cache=True)
-def ray_circle(ox, oy, c, s, cx, cy, r):
-    """Distance along the unit ray (c, s) from (ox, oy) to the circle; inf on a miss; 0 from inside."""
+def ray_circle(ray: tuple[float, float, float, float], cx: float, cy: float, r: float) -> float:
+    """Distance along ray = (ox, oy, c, s), from (ox, oy) in the unit direction (c, s), to the
+    circle; inf on a miss; 0 from inside."""
+    ox, oy, c, s = ray
     dx = cx - ox
     dy = cy - oy
     tca = dx * c + dy * s
@@ -47,8 +123,9 @@ def ray_circle(ox, oy, c, s, cx, cy, r):
 
 
 @njit(cache=True)
-def ray_segment(ox, oy, c, s, ax, ay, bx, by):
-    """Distance along the unit ray to the segment a-b; inf on a miss (or when parallel)."""
+def ray_segment(ray: tuple[float, float, float, float], ax: float, ay: float, bx: float, by: float) -> float:
+    """Distance along the ray (ray_circle's) to the segment a-b; inf on a miss (or when parallel)."""
+    ox, oy, c, s = ray
     ex = bx - ax
     ey = by - ay
     den = c * ey - s * ex
@@ -64,26 +141,30 @@ def ray_segment(ox, oy, c, s, ax, ay, bx, by):
 
 
 @njit(cache=True)
-def ray_capsule(ox, oy, c, s, ax, ay, bx, by, r):
-    """Distance along the unit ray to the capsule (segment a-b swept by radius r); 0 from inside."""
+def ray_capsule(ray: tuple[float, float, float, float], ax: float, ay: float, bx: float, by: float,
+                r: float) -> float:
+    """Distance along the ray (ray_circle's) to the capsule (segment a-b swept by radius r); 0
+    from inside."""
+    ox, oy = ray[0], ray[1]
     if r <= 0.0:
-        return ray_segment(ox, oy, c, s, ax, ay, bx, by)
+        return ray_segment(ray, ax, ay, bx, by)
     if point_segment_distance(ox, oy, ax, ay, bx, by) <= r:
         return 0.0
-    best = min(ray_circle(ox, oy, c, s, ax, ay, r), ray_circle(ox, oy, c, s, bx, by, r))
+    best = min(ray_circle(ray, ax, ay, r), ray_circle(ray, bx, by, r))
     ex = bx - ax
     ey = by - ay
     L = math.sqrt(ex * ex + ey * ey)
     if L > 0.0:
         nx = -ey / L * r
         ny = ex / L * r
-        best = min(best, ray_segment(ox, oy, c, s, ax + nx, ay + ny, bx + nx, by + ny))
-        best = min(best, ray_segment(ox, oy, c, s, ax - nx, ay - ny, bx - nx, by - ny))
+        best = min(best, ray_segment(ray, ax + nx, ay + ny, bx + nx, by + ny))
+        best = min(best, ray_segment(ray, ax - nx, ay - ny, bx - nx, by - ny))
     return best
 
 
 @njit(cache=True)
-def point_segment_distance(px, py, ax, ay, bx, by):
+def point_segment_distance(px: float, py: float, ax: float, ay: float, bx: float, by: float) -> float:
+    """Distance from (px, py) to the segment a-b (a point where a == b)."""
     ex = bx - ax
     ey = by - ay
     L2 = ex * ex + ey * ey
@@ -96,12 +177,13 @@ def point_segment_distance(px, py, ax, ay, bx, by):
 
 
 @njit(cache=True)
-def _wrap_pi(a):
+def _wrap_pi(a: float) -> float:
+    """a wrapped into [-pi, pi)."""
     return a - TWO_PI * math.floor((a + math.pi) / TWO_PI)
 
 
 @njit(cache=True)
-def build_grid(x, y, cell):
+def build_grid(x: np.ndarray, y: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray, float, float, int, int, float]:
     """Bodies bucketed in a uniform grid: (start, items, x0, y0, nx, ny, cell), CSR by cell.
 
     The cell is the one asked for, coarsened so neither side has more than 2,048 cells (a
@@ -119,10 +201,17 @@ def build_grid(x, y, cell):
     return count, items, x0, y0, nx, ny, cell
 
 
-@njit(cache=True)
-def _cover(ranges, hits, maps, row, code, ox, oy, cb, sb, ch, sh, centre, half, full, start, step, B,
-           shape, cx, cy, r, ax, ay, bx, by, near):
-    """Test the beams within `half` of direction `centre` (plus one each side) against a shape."""
+@njit(inline="always")
+def _cover(scan: tuple[np.ndarray, np.ndarray, np.ndarray], row: int, code: int,
+           pose: tuple[float, float, float, float], fan: Fan, centre: float, half: float, shape: Shape) -> None:
+    """Test the beams within `half` of direction `centre` (plus one each side) against a shape,
+    keeping the nearest hit per beam in scan = (ranges, hits, maps) of `row` (hit code `code`).
+    pose = (ox, oy, ch, sh): the ray origin and the heading's rotation (cos, sin). Inlined
+    into cast (numba IR), so its grouped arguments cost no reference counts per shape."""
+    ranges, hits, maps = scan
+    ox, oy, ch, sh = pose
+    cb, sb, start, step, B, full = fan
+    kind, cx, cy, r, ax, ay, bx, by, near = shape
     if full:
         rel = centre - start
         k_lo = int(math.floor((rel - half) / step)) - 1
@@ -145,20 +234,21 @@ def _cover(ranges, hits, maps, row, code, ox, oy, cb, sb, ch, sh, centre, half, 
             # beam direction: heading rotation (ch, sh) applied to the beam's unit (cb, sb)
             c = ch * cb[k] - sh * sb[k]
             s = sh * cb[k] + ch * sb[k]
-            if shape == 0:
-                t = ray_circle(ox, oy, c, s, cx, cy, r)
+            if kind == 0:
+                t = ray_circle((ox, oy, c, s), cx, cy, r)
             else:
-                t = ray_capsule(ox, oy, c, s, ax, ay, bx, by, r)
+                t = ray_capsule((ox, oy, c, s), ax, ay, bx, by, r)
             if t < ranges[row, k]:
                 ranges[row, k] = t
                 hits[row, k] = code
-            if shape == 1 and t < maps[row, k]:
+            if kind == 1 and t < maps[row, k]:
                 maps[row, k] = t
 
 
 @njit(cache=True)
-def cast(ox, oy, heading, self_index, B, fov, max_range, cx, cy, cr, seg_a, seg_b, seg_r, cell):
-    """Ranges (R, B), hit codes (R, B) and the map's ranges (R, B) for robots at (ox, oy) with headings (rad).
+def cast(rays: Rays, beams: Beams, bodies: Circles, walls: Capsules,
+         cell: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Ranges (R, B), hit codes (R, B) and the map's ranges (R, B) of the robots' beams.
 
     Beam k points at heading + k 2pi/B for a full circle (fov >= 2pi), else at
     heading - fov/2 + k fov/(B-1) (B = 1: the heading). `self_index[r]` is the robot's own
@@ -167,12 +257,17 @@ def cast(ox, oy, heading, self_index, B, fov, max_range, cx, cy, cr, seg_a, seg_
     front of that hit, and inf where one does (bodies are cast first, and a wall behind a
     nearer return is never tested): all that telling wall returns from objects needs.
     """
+    ox, oy, heading, self_index = rays
+    B, fov, max_range = beams
+    cx, cy, cr = bodies
+    seg_a, seg_b, seg_r = walls
     R = len(ox)
-    full = fov >= TWO_PI - 1e-12
     cb, sb, start, step = beam_units(B, fov)
+    fan = Fan(cb, sb, start, step, B, full_circle(fov))
     ranges = np.full((R, B), np.inf)
     maps = np.full((R, B), np.inf)
     hits = np.full((R, B), NO_HIT, np.int64)
+    scan = (ranges, hits, maps)
     n = len(cx)
     rmax = 0.0
     for k in range(n):
@@ -240,8 +335,8 @@ def cast(ox, oy, heading, self_index, B, fov, max_range, cx, cy, cr, seg_a, seg_
                             half = math.pi
                         else:
                             half = math.asin(cr[j] / d)
-                        _cover(ranges, hits, maps, row, j, px, py, cb, sb, ch, sh, math.atan2(dy, dx) - heading[row],
-                               half, full, start, step, B, 0, cx[j], cy[j], cr[j], 0.0, 0.0, 0.0, 0.0, d - cr[j])
+                        _cover(scan, row, j, (px, py, ch, sh), fan, math.atan2(dy, dx) - heading[row], half,
+                               Shape(0, cx[j], cy[j], cr[j], 0.0, 0.0, 0.0, 0.0, d - cr[j]))
         for sg in range(S):
             ax = seg_a[sg, 0]
             ay = seg_a[sg, 1]
@@ -261,8 +356,8 @@ def cast(ox, oy, heading, self_index, B, fov, max_range, cx, cy, cr, seg_a, seg_
                 half = 0.5 * abs(diff) + math.asin(min(1.0, r / dmin))
                 if half >= math.pi:
                     half = math.pi
-            _cover(ranges, hits, maps, row, -2 - sg, px, py, cb, sb, ch, sh, centre - heading[row], half, full,
-                   start, step, B, 1, 0.0, 0.0, r, ax, ay, bx, by, dmin - r)
+            _cover(scan, row, -2 - sg, (px, py, ch, sh), fan, centre - heading[row], half,
+                   Shape(1, 0.0, 0.0, r, ax, ay, bx, by, dmin - r))
         for k in range(B):
             if ranges[row, k] > max_range:
                 ranges[row, k] = np.inf
@@ -273,9 +368,15 @@ def cast(ox, oy, heading, self_index, B, fov, max_range, cx, cy, cr, seg_a, seg_
 
 
 @njit(cache=True)
-def beam_units(B, fov):
+def full_circle(fov: float) -> bool:
+    """Whether a field of view (rad) closes the circle: 2 pi up to FULL_CIRCLE_TOL."""
+    return fov >= TWO_PI - FULL_CIRCLE_TOL
+
+
+@njit(cache=True)
+def beam_units(B: int, fov: float) -> tuple[np.ndarray, np.ndarray, float, float]:
     """(cos, sin, start, step) of the beams relative to the heading (see cast)."""
-    full = fov >= TWO_PI - 1e-12
+    full = full_circle(fov)
     if full:
         step = TWO_PI / B
         start = 0.0
@@ -295,9 +396,10 @@ def beam_units(B, fov):
 
 
 @njit(cache=True)
-def _fit_circle(px, py, m, ox, oy, step, noise, out, q):
-    """Fit a circle to the m points of one cluster seen from (ox, oy); write (cx, cy, rho,
-    sigma_centre, sigma_rho) to out[q].
+def _fit_circle(cluster: tuple[np.ndarray, np.ndarray, int], origin: tuple[float, float], step: float, noise: float,
+                out: np.ndarray, q: int) -> None:
+    """Fit a circle to the points of one cluster = (px, py, m), px[:m] and py[:m], seen from
+    origin = (ox, oy); write (cx, cy, rho, sigma_centre, sigma_rho) to out[q].
 
     Start from the geometry of the cluster's angular width w and nearest range r_min (a circle
     of radius rho at distance D subtends 2 asin(rho / D), and r_min = D - rho), then refine by
@@ -306,6 +408,8 @@ def _fit_circle(px, py, m, ox, oy, step, noise, out, q):
     variance (at least the range noise) times the inverse normal matrix, plus the beam's
     angular quantisation at that distance.
     """
+    px, py, m = cluster
+    ox, oy = origin
     rmin = np.inf
     for k in range(m):
         rmin = min(rmin, math.sqrt((px[k] - ox) ** 2 + (py[k] - oy) ** 2))
@@ -314,12 +418,12 @@ def _fit_circle(px, py, m, ox, oy, step, noise, out, q):
     width = abs(_wrap_pi(a1 - a0)) + step          # each beam stands for one step of angle
     sh = min(math.sin(0.5 * width), 0.9)
     D = rmin / (1.0 - sh)
-    rho0 = max(D * sh, 1e-3)
+    rho0 = max(D * sh, FIT_LEAST_RADIUS)
     mid = a0 + 0.5 * _wrap_pi(a1 - a0)
     cx = ox + D * math.cos(mid)
     cy = oy + D * math.sin(mid)
     rho = rho0
-    sig2 = max(noise * noise, 1e-8)
+    sig2 = max(noise * noise, FIT_LEAST_VARIANCE)
     wprior = sig2 / (rho0 * rho0)                  # prior std on rho: rho0 itself
     ok = m >= 3
     ok = m >= 3
@@ -332,7 +436,7 @@ def _fit_circle(px, py, m, ox, oy, step, noise, out, q):
             for k in range(m):
                 dx = px[k] - cx
                 dy = py[k] - cy
-                d = max(math.sqrt(dx * dx + dy * dy), 1e-12)
+                d = max(math.sqrt(dx * dx + dy * dy), FIT_LEAST_DISTANCE)
                 e = d - rho
                 j0 = -dx / d
                 j1 = -dy / d
@@ -352,7 +456,7 @@ def _fit_circle(px, py, m, ox, oy, step, noise, out, q):
             m01 = a01 * a22 - a12 * a02
             m02 = a01 * a12 - a11 * a02
             det = a00 * m00 - a01 * m01 + a02 * m02
-            if not (abs(det) > 1e-300):
+            if not (abs(det) > DIV_GUARD):
                 ok = False
                 break
             b0, b1, b2 = -g0, -g1, -g2
@@ -362,7 +466,7 @@ def _fit_circle(px, py, m, ox, oy, step, noise, out, q):
             cx += d0
             cy += d1
             rho += d2
-            if abs(d0) + abs(d1) + abs(d2) < 1e-7:
+            if abs(d0) + abs(d1) + abs(d2) < FIT_CONVERGED:
                 break
         dc = math.sqrt((cx - ox) ** 2 + (cy - oy) ** 2)
         if not (0.0 < rho < 4.0 * rho0 + 0.5) or dc < rmin or not math.isfinite(cx + cy + rho):
@@ -396,7 +500,8 @@ def _fit_circle(px, py, m, ox, oy, step, noise, out, q):
 
 
 @njit(cache=True)
-def detect(ox, oy, heading, ranges, map_ranges, fov, wall_tol, gap, noise):
+def detect(ox: np.ndarray, oy: np.ndarray, heading: np.ndarray, ranges: np.ndarray, map_ranges: np.ndarray,
+           fov: float, clustering: Clustering) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Clusters of each scan fitted with circles.
 
     A beam is an object return when it came back short of the map's own range for it (the
@@ -404,9 +509,10 @@ def detect(ox, oy, heading, ranges, map_ranges, fov, wall_tol, gap, noise):
     returns closer than `gap` to each other form a cluster (a full circle joins across beam
     0). Returns (robot (M,), fit (M, 5): cx, cy, rho, sigma_centre, sigma_rho, points (M,)).
     """
+    wall_tol, gap, noise = clustering
     R, B = ranges.shape
     cb, sb, start, step = beam_units(B, fov)
-    full = fov >= TWO_PI - 1e-12
+    full = full_circle(fov)
     cap = R * (B // 2 + 1)
     robot = np.empty(cap, np.int64)
     fit = np.empty((cap, 5))
@@ -448,7 +554,7 @@ def detect(ox, oy, heading, ranges, map_ranges, fov, wall_tol, gap, noise):
                 x = ox[row] + r * c
                 y = oy[row] + r * s
                 if m > 0 and (x - lastx) ** 2 + (y - lasty) ** 2 > gap * gap:
-                    _fit_circle(px, py, m, ox[row], oy[row], step, noise, fit, q)
+                    _fit_circle((px, py, m), (ox[row], oy[row]), step, noise, fit, q)
                     robot[q] = row
                     npts[q] = m
                     q += 1
@@ -459,7 +565,7 @@ def detect(ox, oy, heading, ranges, map_ranges, fov, wall_tol, gap, noise):
                 lastx = x
                 lasty = y
             elif m > 0:
-                _fit_circle(px, py, m, ox[row], oy[row], step, noise, fit, q)
+                _fit_circle((px, py, m), (ox[row], oy[row]), step, noise, fit, q)
                 robot[q] = row
                 npts[q] = m
                 q += 1
@@ -468,16 +574,21 @@ def detect(ox, oy, heading, ranges, map_ranges, fov, wall_tol, gap, noise):
 
 
 @njit(cache=True)
-def associate(det_robot, det_xy, det_sigma, keys, n, pred_xy, pred_sigma, gate_sigmas, gate_min, gate_max):
+def associate(detections: tuple[np.ndarray, np.ndarray, np.ndarray],
+              tracks: tuple[np.ndarray, int, np.ndarray, np.ndarray], gate: Gate) -> np.ndarray:
     """Gated nearest-neighbour association of each robot's detections with its own tracks.
 
-    Detections are sorted by robot; `keys` (sorted r * n + b) are the (robot, body) tracks,
-    each body predicted at pred_xy with std pred_sigma. A (detection, track) pair is a
-    candidate within max(gate_min, gate_sigmas * sqrt(var sum)), at most gate_max; per robot
+    detections = (robot, xy, sigma), sorted by robot; tracks = (keys, n, pred_xy, pred_sigma):
+    `keys` (sorted r * n + b) are the (robot, body) tracks, each body predicted at pred_xy
+    with std pred_sigma. A (detection, track) pair is a candidate within
+    max(gate.least, gate.sigmas * sqrt(var sum)), at most gate.most; per robot
     the closest candidates are taken first, each detection and each track once. A robot has
     a few dozen tracks and detections, so its candidates come from one tight double loop over
     its own tracks, gathered first. Returns the body of each detection (-1: unmatched).
     """
+    det_robot, det_xy, det_sigma = detections
+    keys, n, pred_xy, pred_sigma = tracks
+    gate_sigmas, gate_min, gate_max = gate
     M = len(det_robot)
     out = np.full(M, -1, np.int64)
     if M == 0 or len(keys) == 0:
@@ -546,7 +657,7 @@ def associate(det_robot, det_xy, det_sigma, keys, n, pred_xy, pred_sigma, gate_s
 
 
 @njit(cache=True)
-def hit_keys(hits, n):
+def hit_keys(hits: np.ndarray, n: int) -> np.ndarray:
     """Sorted distinct keys robot * n + body of the bodies each robot's beams hit."""
     R, B = hits.shape
     out = np.empty(R * B, np.int64)
@@ -569,7 +680,7 @@ def hit_keys(hits, n):
 
 
 @njit(cache=True)
-def settle(robot, body, sigma, n):
+def settle(robot: np.ndarray, body: np.ndarray, sigma: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     """One detection per (robot, body): where a robot's scan claims a body twice (a cluster
     split by an occluder), the sharper detection keeps it and the others are dropped (-1).
     Returns the settled bodies and the sorted distinct keys robot * n + body that remain.

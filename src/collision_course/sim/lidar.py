@@ -35,14 +35,19 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.spatial import cKDTree
 
+from .kernel_types import Capsules, Circles
 from .keysets import member
 from .state import Observation, Tracks, Visible
+from .tolerances import DIV_GUARD, TIME_SLACK, WHOLE_SLACK
+from .tracking import FLOOR
 from .walls import Walls
 
 GATE_SIGMAS = 3.0
 GATE_MIN = 0.3          # m: a track is never gated tighter than this
 GATE_MAX = 1.0          # m: nor wider (a detection farther off is recognised afresh)
 ID_REACH = 1.0          # m beyond the fitted radius within which a new detection is recognised
+NOISE_STREAM = 0x11DA2  # "lidar": the range noise's own stream, apart from every other draw of the run
+LEAST_CELL = 1e-3       # m: the ray-casting grid is never finer than this, whatever the bodies
 
 
 @dataclass(frozen=True)
@@ -95,23 +100,24 @@ class Lidar:
         self.radius = np.ascontiguousarray(radius, np.float64)
         self.n_robots = n_robots
         # its own stream: switching the lidar on changes no other random draw of the run
-        self.rng = np.random.default_rng([seed, 0x11DA2])
+        self.rng = np.random.default_rng([seed, NOISE_STREAM])
         # grid cell: a quarter of the range (rings of cells outward give a near-first order),
         # never finer than the bodies
-        self.cell = max(self.max_range / 4.0, 2.0 * float(self.radius.max(initial=0.1)), 1e-3)
+        self.cell = max(self.max_range / 4.0, 2.0 * float(self.radius.max(initial=0.1)), LEAST_CELL)
 
     def scan(self, t: float, pos: np.ndarray, heading: np.ndarray, robots: np.ndarray | None = None) -> Scan:
         """Every robot's scan (or those of `robots`, indices), from the bodies at `pos`."""
-        from ._lidar_kernel import cast
+        from ._lidar_kernel import Beams, Rays, cast
         c = np.ascontiguousarray
         who = np.arange(self.n_robots, dtype=np.int64) if robots is None else np.asarray(robots, np.int64)
         pos = c(pos, np.float64)
         origin = pos[who].copy()
         head = c(np.asarray(heading, np.float64)[who])
-        ranges, hits, maps = cast(c(origin[:, 0]), c(origin[:, 1]), head, who,
-                                  self.beams, self.fov, self.max_range, c(pos[:, 0]), c(pos[:, 1]), self.radius,
-                                  c(self.walls.a, np.float64).reshape(-1, 2), c(self.walls.b, np.float64).reshape(-1, 2),
-                                  c(self.walls.radius, np.float64), self.cell)
+        walls = Capsules(c(self.walls.a, np.float64).reshape(-1, 2), c(self.walls.b, np.float64).reshape(-1, 2),
+                         c(self.walls.radius, np.float64))
+        ranges, hits, maps = cast(Rays(c(origin[:, 0]), c(origin[:, 1]), head, who),
+                                  Beams(self.beams, self.fov, self.max_range),
+                                  Circles(c(pos[:, 0]), c(pos[:, 1]), self.radius), walls, self.cell)
         if self.noise > 0:
             hit = np.isfinite(ranges)
             noisy = ranges[hit] + self.rng.normal(0.0, self.noise, int(hit.sum()))
@@ -174,7 +180,7 @@ class Perception:
                        tracks=tracks, visible=visible, _tree=None), events
 
     def due(self, t: float) -> bool:
-        return math.floor(t * self.rate + 1e-9) > self._scan_index
+        return math.floor(t * self.rate + WHOLE_SLACK) > self._scan_index
 
     def update(self, t: float, pos: np.ndarray, vel: np.ndarray, true_pos: np.ndarray, heading: np.ndarray,
                top_speed: float, ids) -> tuple[np.ndarray, np.ndarray, Tracks, Visible, list[dict]]:
@@ -183,12 +189,12 @@ class Perception:
         self._t = t
         before = self.keys
         if self.due(t):
-            self._scan_index = math.floor(t * self.rate + 1e-9)
+            self._scan_index = math.floor(t * self.rate + WHOLE_SLACK)
             self._scan_step(t, true_pos, heading, top_speed)
-        alive = (t - self.last) <= self.coast + 1e-9
+        alive = (t - self.last) <= self.coast + TIME_SLACK
         if not alive.all():
             self.keys, self.last = self.keys[alive], self.last[alive]
-        self.kvalid &= (t - self.kseen) <= self.coast + 1e-9
+        self.kvalid &= (t - self.kseen) <= self.coast + TIME_SLACK
         # a body is in the picture while some robot tracks it
         self.kvalid &= np.bincount(self.keys % self.n, minlength=self.n) > 0
         v = self.kvalid
@@ -249,7 +255,7 @@ class Perception:
 
     # --- one scan ------------------------------------------------------------------------
     def _scan_step(self, t: float, true_pos: np.ndarray, heading: np.ndarray, top_speed: float) -> None:
-        from ._lidar_kernel import associate, detect, hit_keys, settle
+        from ._lidar_kernel import Clustering, Gate, associate, detect, hit_keys, settle
         scan = self.lidar.scan(t, true_pos, heading)
         self.scan, self.scans = scan, self.scans + 1
         n = self.n
@@ -263,12 +269,12 @@ class Perception:
             self.seen_keys, self.seen_first = keys[order], first[order]
         c = np.ascontiguousarray
         robot, fit, npts = detect(c(scan.origin[:, 0]), c(scan.origin[:, 1]), scan.heading, scan.ranges,
-                                  scan.map_ranges, self.lidar.fov, self.wall_tol, self.gap, self.lidar.noise)
+                                  scan.map_ranges, self.lidar.fov, Clustering(self.wall_tol, self.gap, self.lidar.noise))
         centre, sigma = fit[:, :2], fit[:, 3]
         # association with each robot's tracks, on the picture predicted to now
         pred_sigma = np.sqrt(np.maximum(self.P[:, 0, 0], 0.0))
-        body = associate(robot, c(centre), c(sigma), self.keys, n, c(self.kpos), c(pred_sigma),
-                         GATE_SIGMAS, GATE_MIN, GATE_MAX)
+        body = associate((robot, c(centre), c(sigma)), (self.keys, n, c(self.kpos), c(pred_sigma)),
+                         Gate(GATE_SIGMAS, GATE_MIN, GATE_MAX))
         free = np.flatnonzero(body < 0)
         if len(free):
             body[free] = self._recognise(robot[free], centre[free], fit[free, 2], true_pos)
@@ -280,14 +286,14 @@ class Perception:
         b_ok = body[ok]
         self._touch(claimed, t)
         # fuse all robots' detections of a body: inverse-variance mean
-        w = 1.0 / np.maximum(sigma[ok], 1e-6) ** 2
+        w = 1.0 / np.maximum(sigma[ok], FLOOR) ** 2
         W = np.bincount(b_ok, w, n)
         seen = W > 0
         zx = np.bincount(b_ok, w * centre[ok, 0], n)
         zy = np.bincount(b_ok, w * centre[ok, 1], n)
         z = np.zeros((n, 2))
         z[seen, 0], z[seen, 1] = zx[seen] / W[seen], zy[seen] / W[seen]
-        var = np.where(seen, 1.0 / np.maximum(W, 1e-300), np.inf)
+        var = np.where(seen, 1.0 / np.maximum(W, DIV_GUARD), np.inf)
         self._measure(t, seen, z, var, top_speed)
 
     def _recognise(self, robot: np.ndarray, centre: np.ndarray, radius: np.ndarray, true_pos: np.ndarray) -> np.ndarray:
