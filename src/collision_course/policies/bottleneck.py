@@ -291,6 +291,7 @@ class PassageQueue:
         self.request_distance, self.queue_distance, self.batch = request_distance, queue_distance, batch
         self.capacity = capacity
         self.release = release
+        self.entry_yields = True
         self.out_since = np.full(n, -1, np.int64)      # the step a robot let in came out of it
         self.hops = max(1, int(round(lookahead / pmap.cell)))
         self.grant = np.full(n, NONE, np.int64)        # the passage a robot was let into
@@ -455,7 +456,12 @@ class PassageQueue:
                     managed[r] = False
                     continue
                 out[r:r + 1] = self._toward(pos[r:r + 1], target, speed[r:r + 1])
+        # the right of way starts at the passage: a robot let in but still on its side gives
+        # way as before to those coming out (else the two groups box each other in at the mouth)
         rights = self.grant >= 0
+        if self.entry_yields:
+            entry = self.flow[:, 0]
+            rights &= ~((node < nw) & (node == entry))
         remaining = np.zeros(n)
         for r in np.flatnonzero(rights):
             ps = m.passages[int(self.grant[r])]
