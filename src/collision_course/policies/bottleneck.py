@@ -279,6 +279,7 @@ class Directive:
     remaining: np.ndarray      # m: a robot let in, how far it still has to its passage's exit
     queued: np.ndarray         # robots in a queue, not let in yet
     to_gap: np.ndarray         # m: a robot in a queue, how far it is from its passage
+    approaching: np.ndarray    # robots let in, still on their side of the passage
 
 
 class PassageQueue:
@@ -291,7 +292,6 @@ class PassageQueue:
         self.request_distance, self.queue_distance, self.batch = request_distance, queue_distance, batch
         self.capacity = capacity
         self.release = release
-        self.entry_yields = True
         self.out_since = np.full(n, -1, np.int64)      # the step a robot let in came out of it
         self.hops = max(1, int(round(lookahead / pmap.cell)))
         self.grant = np.full(n, NONE, np.int64)        # the passage a robot was let into
@@ -456,12 +456,11 @@ class PassageQueue:
                     managed[r] = False
                     continue
                 out[r:r + 1] = self._toward(pos[r:r + 1], target, speed[r:r + 1])
-        # the right of way starts at the passage: a robot let in but still on its side gives
-        # way as before to those coming out (else the two groups box each other in at the mouth)
         rights = self.grant >= 0
-        if self.entry_yields:
-            entry = self.flow[:, 0]
-            rights &= ~((node < nw) & (node == entry))
+        # the right of way over everyone starts at the passage: a robot let in but still on its
+        # side gives way to the robots that are not in a queue, those coming out among them
+        # (else the two groups box each other in at the mouth)
+        approaching = rights & (node < nw) & (node == self.flow[:, 0])
         remaining = np.zeros(n)
         for r in np.flatnonzero(rights):
             ps = m.passages[int(self.grant[r])]
@@ -477,7 +476,7 @@ class PassageQueue:
             rows = np.flatnonzero(queued & (self.queue == p))
             to_gap[rows] = ps.to_passage[cells[rows]]
         to_gap = np.where(np.isfinite(to_gap), to_gap, 0.0)
-        return Directive(managed, out, waiting, rights, remaining, queued, to_gap)
+        return Directive(managed, out, waiting, rights, remaining, queued, to_gap, approaching)
 
     @staticmethod
     def _toward(pos: np.ndarray, aim: np.ndarray, speed: np.ndarray) -> np.ndarray:

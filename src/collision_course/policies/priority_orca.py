@@ -630,20 +630,29 @@ class PriorityORCA(Policy, name="priority_orca"):
     def _queue_priorities(self, prio: np.ndarray, queue: Directive) -> np.ndarray:
         """The robots' priorities in the programs with the passages' turns (policies/bottleneck.py).
 
-        Robots let into a passage go before every robot that is not, and among them the one
-        nearer its exit first (a priority level counting as `queue_lead` m nearer). Robots
-        waiting in a queue give way to every robot that moves (those coming out must not be
-        boxed in by them), and a queue does not pack: the one behind gives way to the one
-        ahead of it.
+        From the highest tier down:
+        - robots let into a passage and past its entry: before every other robot, and among
+          them the one nearer its exit first (a priority level counting as `queue_lead` m
+          nearer), so a single file is not held back by those pushing behind;
+        - every robot not in a queue, with its own priority (those coming out of a passage
+          among them);
+        - robots let in but still on their side: they give way to those coming out, and among
+          themselves the one nearer its exit goes first, as above;
+        - robots waiting in a queue: they give way to every robot that moves, and the one
+          behind to the one ahead (a queue does not pack).
         """
         out = prio.copy()
         finite = np.isfinite(prio)
         lo, hi = prio[finite].min(initial=0.0), prio[finite].max(initial=0.0)
         row = queue.right_of_way
-        ahead = queue.remaining[row] - self.options.queue_lead * (np.where(finite, prio, lo)[row] - lo)
-        out[row] = hi + 1.0 + (RANK_SPAN - np.clip(ahead, -RANK_SPAN, RANK_SPAN))
+        ahead = queue.remaining - self.options.queue_lead * (np.where(finite, prio, lo) - lo)
+        rank = RANK_SPAN - np.clip(ahead, -RANK_SPAN, RANK_SPAN)          # in [0, 2 RANK_SPAN]
+        past = row & ~queue.approaching
+        out[past] = hi + 1.0 + rank[past]
+        near = queue.approaching
+        out[near] = lo - 1.0 - 2.0 * RANK_SPAN + rank[near]
         q = queue.queued
-        out[q] = lo - 1.0 - np.clip(queue.to_gap[q], 0.0, RANK_SPAN)
+        out[q] = lo - 2.0 - 3.0 * RANK_SPAN - np.clip(queue.to_gap[q], 0.0, RANK_SPAN)
         return out
 
     def _neighbours(self, obs: Observation, done: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
