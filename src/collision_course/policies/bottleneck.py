@@ -379,7 +379,10 @@ class PassageQueue:
                 if done[r] and len(ps.sides) == 1:
                     s = ps.sides[0]
                     depth = ps.to_side[s]
-                    blocks = bool(np.any(depth[cells[r]] < depth[gcell[wanting]] + radius[r] + radius[wanting]))
+                    # by where their homes are, not where they stand: the one whose goal is
+                    # nearer the mouth is in the way of the deeper one's, and never the reverse,
+                    # so two parked robots never turn each other out in turn
+                    blocks = bool(np.any(depth[gcell[r]] < depth[gcell[wanting]]))
                 if blocks:
                     self.grant[r] = p
                     self.flow[r] = (INTERIOR, side)
