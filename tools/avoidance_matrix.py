@@ -97,10 +97,13 @@ def families(quick: bool) -> list[dict]:
 
 
 def with_drive(doc: dict, model: str) -> dict:
-    """The family with every robot on `model` (DRIVES' limits); omni leaves it as it is."""
+    """The family with every robot on `model` (DRIVES' limits), standing at t = 0 (`start: rest`,
+    as a real deployment starts: the families place robots 0.3 m apart, and one placed at full
+    speed inside its braking distance of another could not be saved by any policy); omni leaves
+    it as it is."""
     if model == "omni":
         return doc
-    return dict(doc, world=dict(doc["world"], drive=dict(DRIVES[model])))
+    return dict(doc, world=dict(doc["world"], drive=dict(DRIVES[model], start="rest")))
 
 
 def noisy(doc: dict) -> dict:

@@ -86,6 +86,7 @@ from . import orca_core
 from .base import Options, Policy
 from .deadlock import StuckDetector, rotate
 from .detour import DetourPlanner
+from .drive_guard import brake_guard
 from .flags import deviation_flags
 
 # m: the nearest a pair with a driven robot is held apart at (rather than pushed out beyond it
@@ -521,8 +522,12 @@ class PriorityORCA(Policy, name="priority_orca"):
             drv = reach.driven[i] | driven_j
             R = np.where(drv, np.minimum(grown, held), R)
             vel_j = np.where((parked & driven_j)[:, None], reach.halt[jr], vel_j)
-            wo, wn, wb = (np.concatenate((wo, reach.owner)), np.concatenate((wn, reach.n)),
-                          np.concatenate((wb, reach.b)))
+            # a driven robot that takes none of a pair keeps out of its braking distance of
+            # where the other would stop (drive_guard.py)
+            go, gn, gb = brake_guard(i, jr, robot_j & ~free & (alpha0 == 0.0), reach.driven, rel_pos, R, vel_i,
+                                     np.where(robot_j[:, None], reach.halt[jr], 0.0), reach.stop_time, dt)
+            wo, wn, wb = (np.concatenate((wo, reach.owner, go)), np.concatenate((wn, reach.n, gn)),
+                          np.concatenate((wb, reach.b, gb)))
             order = np.argsort(wo, kind="stable")
             wo, wn, wb = wo[order], wn[order], wb[order]
             halt = reach.halt

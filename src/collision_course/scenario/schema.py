@@ -36,6 +36,11 @@ class Strict(BaseModel):
 
 # --- drives (sim/kinematics.py carries them out; docs/kinematics.md) ---------------------------
 Deg = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=89.0)]
+# how a driven robot is at t = 0: `moving` at its nominal speed along its heading (as the
+# scenario places it, the thesis's setup), or `rest`, standing, as a real robot is switched on
+Start = Literal["moving", "rest"]
+START_DOC = ("how the robot is at t = 0: `moving` at its nominal speed along its heading, or `rest` "
+             "(standing, as a real robot starts; it speeds up within its drive's limits)")
 
 
 class OmniDrive(Strict):
@@ -51,6 +56,7 @@ class UnicycleDrive(Strict):
     model: Literal["unicycle"]
     max_turn_rate: Optional[Pos] = Field(None, description="deg/s")
     max_accel: Optional[Pos] = Field(None, description="m/s^2, speeding up and braking")
+    start: Start = Field("moving", description=START_DOC)
 
 
 class DiffDrive(Strict):
@@ -63,6 +69,7 @@ class DiffDrive(Strict):
     max_wheel_speed: Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=1e5)] = Field(
         description="m/s at the rim of each wheel")
     max_wheel_accel: Pos = Field(description="m/s^2 of each wheel")
+    start: Start = Field("moving", description=START_DOC)
 
 
 class AckermannDrive(Strict):
@@ -76,6 +83,7 @@ class AckermannDrive(Strict):
     max_steer_rate: Pos = Field(description="deg/s")
     max_accel: Pos = Field(description="m/s^2, speeding up and braking")
     reverse: Annotated[bool, Field(strict=True)] = Field(False, description="the car may back up (only when asked for)")
+    start: Start = Field("moving", description=START_DOC)
 
 
 Drive = Annotated[Union[OmniDrive, UnicycleDrive, DiffDrive, AckermannDrive], Field(discriminator="model")]

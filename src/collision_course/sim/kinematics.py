@@ -102,9 +102,11 @@ class Kinematics:
         self.a_max = np.where(uni, per("unicycle", "max_accel"), np.inf)
         self.top = np.array([r.top_speed for r in robots], float)
         self.active = bool(self.driven.any())
-        # the robot starts as the scenario places it: its own heading and nominal speed
+        # the robot starts as the scenario places it: its own heading and nominal speed, or
+        # standing where its drive says `start: rest`
         self.heading = np.radians([r.heading for r in robots]).astype(float)
-        self.speed = np.array([r.speed for r in robots], float)
+        rest = np.array([getattr(d, "start", "moving") == "rest" for d in drives], bool)
+        self.speed = np.where(rest, 0.0, np.array([r.speed for r in robots], float))
         self.turn = np.zeros(n)                                # rad/s now (diff drive, car)
         self.diff = np.flatnonzero(self.model == 2)
         self.car = np.flatnonzero(self.model == 3)
@@ -141,7 +143,8 @@ class Kinematics:
     # --- what the world starts with ---------------------------------------------------------
     def initial_velocity(self, preferred: np.ndarray) -> np.ndarray:
         """The robots' velocities at t = 0: a driven robot moves as it is placed (its heading,
-        its nominal speed); an omni one already on its preferred velocity, as always."""
+        its nominal speed, or standing with `start: rest`); an omni one already on its preferred
+        velocity, as always."""
         if not self.active:
             return preferred
         out = preferred.copy()
