@@ -199,3 +199,36 @@ def test_the_cli_says_the_drive_warning_in_one_line(tmp_path):
     lines = [line for line in done.stderr.splitlines() if "plans as if robots were omni" in line]
     assert len(lines) == 1 and lines[0].startswith("collision-course: warning: avoidance priority")
     assert "base.py" not in done.stderr
+
+
+def test_a_drive_may_start_at_rest():
+    """`start: rest`: the body stands at t = 0 and speeds up within the drive's limit."""
+    uni = {"model": "unicycle", "max_turn_rate": 90.0, "max_accel": 1.0}
+    robots = _robots(dict(uni, start="rest"), 1) + [dict(_robots(uni, 2)[1], id="m")]
+    sim = Simulation(make(scenario_dict(robots=robots, world={"bounds": [-10, -10, 10, 10], "dt": 0.1,
+                                                              "duration": 1.0})))
+    v0 = np.hypot(*sim.world.state()[1].T)
+    assert v0[0] == 0.0 and v0[1] == pytest.approx(1.0)
+    record = sim.step()
+    assert 0.0 < np.hypot(*record.command.velocity[0]) <= 1.0 * 0.1 + 1e-9
+
+
+@pytest.mark.parametrize("guard", [False, True])
+def test_a_driven_robot_does_not_rely_on_a_parked_robot_that_cannot_clear_in_time(guard):
+    """A parked unicycle facing an oncoming higher-priority one must turn before it can step
+    aside. Without the brake guard the oncoming robot counts on it until it has no room, then
+    brakes too late (contact at t = 3.1 s); with it, it keeps out of its braking distance of
+    where the parked one would stop, and both are home (policies/drive_guard.py)."""
+    uni = {"model": "unicycle", "max_turn_rate": 90.0, "max_accel": 1.0}
+    robots = [{"id": "a", "position": [-4.0, 0.0], "heading": 0.0, "speed": 1.2, "radius": 0.25,
+               "goal": [4.0, 0.0], "priority": 2.0, "drive": uni},
+              {"id": "b", "position": [0.0, 0.0], "heading": 180.0, "speed": 0.5, "radius": 0.25,
+               "goal": [0.0, 0.0], "priority": 1.0, "drive": dict(uni, start="rest")}]
+    doc = scenario_dict(world={"bounds": [-6, -6, 6, 6], "dt": 0.1, "duration": 12.0}, robots=robots,
+                        avoidance={"kind": "priority_orca", "brake_guard": guard})
+    sim = Simulation(make(doc)).run()
+    contacts = [e for e in sim.events if e["type"] == "contact"]
+    if guard:
+        assert not contacts and sim.done.all()
+    else:
+        assert contacts                        # the old rule: the case the guard is for

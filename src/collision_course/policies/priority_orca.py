@@ -145,6 +145,8 @@ class PriorityORCAOptions(Options):
     drive_margin: float = Field(0.1, ge=0, description="m: the tracking error a driven robot may have "
                                 "against its planned velocity (NH-ORCA's epsilon); it bounds the "
                                 "velocities planned (`track`) and grows the robot's radius")
+    brake_guard: bool = Field(True, description="a driven robot that takes none of a pair keeps out of "
+                              "its braking distance of where the other would stop (drive_guard.py)")
     tracking: TrackingOptions = Field(default_factory=lambda: TrackingOptions.model_validate({}), description="the filter of velocity: tracked")
 
 
@@ -524,7 +526,8 @@ class PriorityORCA(Policy, name="priority_orca"):
             vel_j = np.where((parked & driven_j)[:, None], reach.halt[jr], vel_j)
             # a driven robot that takes none of a pair keeps out of its braking distance of
             # where the other would stop (drive_guard.py)
-            go, gn, gb = brake_guard(i, jr, robot_j & ~free & (alpha0 == 0.0), reach.driven, rel_pos, R, vel_i,
+            relies = robot_j & ~free & (alpha0 == 0.0) & o.brake_guard
+            go, gn, gb = brake_guard(i, jr, relies, reach.driven, rel_pos, R, vel_i,
                                      np.where(robot_j[:, None], reach.halt[jr], 0.0), reach.stop_time, dt)
             wo, wn, wb = (np.concatenate((wo, reach.owner, go)), np.concatenate((wn, reach.n, gn)),
                           np.concatenate((wb, reach.b, gb)))
