@@ -232,3 +232,26 @@ def test_a_driven_robot_does_not_rely_on_a_parked_robot_that_cannot_clear_in_tim
         assert not contacts and sim.done.all()
     else:
         assert contacts                        # the old rule: the case the guard is for
+
+
+@pytest.mark.parametrize("old", [True, False])
+def test_a_held_pair_plans_within_the_next_steps_reach(old, monkeypatch):
+    """Two unicycles standing 0.05 m apart (a dense room's start), the one with the higher
+    priority facing 55 deg off where it is told to go. Held at the gap it has, the pair has no
+    room for a tracking error: planning within the trackable set (the old rule), it speeds up
+    along its heading and touches at t = 0.3 s; within the next step's reach, it keeps the gap
+    (priority_orca.ReachSet.rows)."""
+    from collision_course.policies import priority_orca as po
+    if old:
+        monkeypatch.setattr(po.ReachSet, "rows", lambda self, tight: (self.owner, self.n, self.b, self.speed_hi))
+    uni = {"model": "unicycle", "max_turn_rate": 90.0, "max_accel": 1.0, "start": "rest"}
+    robots = [{"id": "a", "position": [0.45, 0.31], "heading": 142.0, "speed": 1.0, "radius": 0.25,
+               "goal": [5.2, 3.5], "priority": 2.0, "drive": uni},
+              {"id": "b", "position": [0.0, 0.0], "heading": 36.0, "speed": 0.9, "radius": 0.25,
+               "goal": [6.4, 11.3], "priority": 1.0, "drive": uni}]
+    doc = scenario_dict(world={"bounds": [-8, -8, 8, 14], "dt": 0.1, "duration": 16.0}, robots=robots,
+                        avoidance={"kind": "priority_orca"})
+    sim = Simulation(make(doc)).run()
+    contacts = [e for e in sim.events if e["type"] == "contact"]
+    assert bool(contacts) == old
+    assert sim.done.all()

@@ -66,6 +66,7 @@ worse: it runs out of room far more often), `drive: ignore` as if robots were om
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Literal
@@ -163,6 +164,26 @@ class ReachSet:
     speed_hi: np.ndarray
     halt: np.ndarray
     stop_time: np.ndarray
+    # the next step's reach (Kinematics.reach) as the same program, where these rows are the
+    # trackable set: what a robot in a held pair plans within (PriorityORCA._solve)
+    step: ReachSet | None = None
+
+    def rows(self, tight: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(owner, n, b, speed cap): these rows, but the next step's reach for `tight` robots.
+
+        A pair already nearer than its eps-grown radius is held at the gap it has, which
+        leaves no room for a tracking error: a unicycle standing at 0.05 m from another, told
+        to move 55 deg off its heading, speeds up along its heading first, and the held pair
+        touched (random_1per4m2, robots started at rest). Velocities within the next step's
+        reach are what the robot really flies, so a held pair then keeps its gap."""
+        if self.step is None or not tight.any():
+            return self.owner, self.n, self.b, self.speed_hi
+        keep = ~tight[self.owner]
+        take = tight[self.step.owner]
+        return (np.concatenate((self.owner[keep], self.step.owner[take])),
+                np.concatenate((self.n[keep], self.step.n[take])).reshape(-1, 2),
+                np.concatenate((self.b[keep], self.step.b[take])),
+                np.where(tight, np.minimum(self.speed_hi, self.step.speed_hi), self.speed_hi))
 
 
 # where the parabola of trackable velocities (Kinematics.trackable) is cut by tangents: at
@@ -322,7 +343,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         if reach is not None:
             vmax = np.where(reach.driven, np.minimum(vmax, reach.speed_hi), vmax)
         velocity, self.stopped, self.tau = self._solve(step, vpref, vmax, reach)
-        return self._command(step, velocity, preferred)
+        return self._command(step, velocity, preferred, self._standing_face(reach, velocity, vpref, preferred))
 
     def _begin(self, obs: Observation, ctx: Context) -> Step:
         """The step's context: who is arrived and how, the margins, the neighbour pairs."""
@@ -377,13 +398,30 @@ class PriorityORCA(Policy, name="priority_orca"):
         drive = getattr(ctx, "drive", None)
         if o.drive == "ignore" or drive is None or not drive.active:
             return None
-        r = drive.reach(ctx.dt) if o.drive == "reach" else drive.trackable(ctx.dt, o.drive_margin)
-        return reach_set(r, vpref, self._brake)
+        if o.drive == "reach":
+            return reach_set(drive.reach(ctx.dt), vpref, self._brake)
+        return dataclasses.replace(reach_set(drive.trackable(ctx.dt, o.drive_margin), vpref, self._brake),
+                                   step=reach_set(drive.reach(ctx.dt), vpref, self._brake))
 
-    def _command(self, step: Step, velocity: np.ndarray, preferred: Command) -> tuple[Command, np.ndarray]:
+    def _standing_face(self, reach: ReachSet | None, velocity: np.ndarray, vpref: np.ndarray,
+                       preferred: Command) -> np.ndarray:
+        """Where a robot told to stand (or all but) faces: its goal, but a driven robot the way
+        its preferred velocity now leads (the keep-right turn, the deadlock break, the
+        detour). A unicycle or a diff drive turns before it moves; facing the goal through the
+        body that holds it, it would never find the room the break turned it toward (seen:
+        two stopped unicycles face to face in a dense room for the rest of the run)."""
+        if reach is None:
+            return preferred.heading
+        slow = reach.driven & (np.hypot(velocity[:, 0], velocity[:, 1]) < MOVING_SPEED) \
+            & (np.hypot(vpref[:, 0], vpref[:, 1]) > 0)
+        return np.where(slow, np.arctan2(vpref[:, 1], vpref[:, 0]), preferred.heading)
+
+    def _command(self, step: Step, velocity: np.ndarray, preferred: Command,
+                 face: np.ndarray | None = None) -> tuple[Command, np.ndarray]:
         """The commands and flags: a robot that stands keeps its heading; one still on its way
-        faces its goal; braked arrived robots stop."""
-        cmd = Command.from_velocity(velocity, np.where(step.done, self._last_heading, preferred.heading))
+        faces its goal (or `face`); braked arrived robots stop."""
+        face = preferred.heading if face is None else face
+        cmd = Command.from_velocity(velocity, np.where(step.done, self._last_heading, face))
         cmd.speed[step.frozen] = 0.0
         cmd.heading[step.frozen] = preferred.heading[step.frozen]
         self._last_heading = cmd.heading.copy()
@@ -523,14 +561,18 @@ class PriorityORCA(Policy, name="priority_orca"):
                               np.hypot(rel_pos[:, 0], rel_pos[:, 1]) - HOLD_SLACK)
             drv = reach.driven[i] | driven_j
             R = np.where(drv, np.minimum(grown, held), R)
+            tight = np.zeros(nr, bool)
+            tight[i[drv & (held < grown)]] = True
+            ro, rn, rb, cap = reach.rows(tight & reach.driven[:nr])
+            vmax = np.where(reach.driven, np.minimum(vmax, cap), vmax)
             vel_j = np.where((parked & driven_j)[:, None], reach.halt[jr], vel_j)
             # a driven robot that takes none of a pair keeps out of its braking distance of
             # where the other would stop (drive_guard.py)
             relies = robot_j & ~free & (alpha0 == 0.0) & o.brake_guard
             go, gn, gb = brake_guard(i, jr, relies, reach.driven, rel_pos, R, vel_i,
                                      np.where(robot_j[:, None], reach.halt[jr], 0.0), reach.stop_time, dt)
-            wo, wn, wb = (np.concatenate((wo, reach.owner, go)), np.concatenate((wn, reach.n, gn)),
-                          np.concatenate((wb, reach.b, gb)))
+            wo, wn, wb = (np.concatenate((wo, ro, go)), np.concatenate((wn, rn, gn)),
+                          np.concatenate((wb, rb, gb)))
             order = np.argsort(wo, kind="stable")
             wo, wn, wb = wo[order], wn[order], wb[order]
             halt = reach.halt
