@@ -339,6 +339,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         breaking = breaking & self._held_by_peers(step)
         vpref = self._break_turn(step, vpref, breaking)
         vmax = self._speed_caps(preferred)
+        vpref = self._arc_speed(step, ctx, vpref)
         reach = self._drive_limits(ctx, vpref)
         if reach is not None:
             vmax = np.where(reach.driven, np.minimum(vmax, reach.speed_hi), vmax)
@@ -391,6 +392,26 @@ class PriorityORCA(Policy, name="priority_orca"):
             other = self._wall_safe_turn(step, vpref, np.where(blocked, self._angle, 0.0), -1.0)
             turned[blocked] = other[blocked]
         return turned
+
+    def _arc_speed(self, step: Step, ctx: Context, vpref: np.ndarray) -> np.ndarray:
+        """Preferred velocities of driven robots no faster than they can turn onto their goal:
+        the circle tangent to the heading through the goal has radius d / (2 |sin e|) (d the
+        distance, e the bearing off the heading), and a drive that turns no faster than its
+        limit follows it only below `Kinematics.arc_speed`. Faster, a unicycle orbits a goal
+        inside its turning circle for the rest of the run (seen: crossing2, 0.5 m from its goal
+        at 1 m/s, 90 deg/s)."""
+        drive = getattr(ctx, "drive", None)
+        if self.options.drive == "ignore" or drive is None or not drive.active:
+            return vpref
+        nr = self.table.n_robots
+        to_goal = self.goal - step.obs.pos[:nr]
+        dist = np.hypot(to_goal[:, 0], to_goal[:, 1])
+        err = np.arctan2(to_goal[:, 1], to_goal[:, 0]) - drive.heading
+        rho = dist / np.maximum(2.0 * np.abs(np.sin(err)), 1e-9)
+        cap = np.where(self.has_goal & ~step.done, drive.arc_speed(rho), np.inf)
+        speed = np.hypot(vpref[:, 0], vpref[:, 1])
+        scale = np.where(speed > cap, cap / np.maximum(speed, 1e-300), 1.0)
+        return vpref * scale[:, None]
 
     def _drive_limits(self, ctx: Context, vpref: np.ndarray) -> ReachSet | None:
         """This step's drive limits as a convex program (option `drive`), or None without drives."""

@@ -257,6 +257,20 @@ class Kinematics:
         turn_rate[c] = w
 
     # --- what a policy may plan with ----------------------------------------------------------
+    def arc_speed(self, rho: np.ndarray) -> np.ndarray:
+        """m/s: the fastest each robot can drive round a circle of radius `rho` (inf where any
+        speed can: omni robots, and cars, whose turn rate grows with their speed). A unicycle
+        turns at max_turn_rate, so rho max_turn_rate; a diff drive turns with what its wheels
+        have left beside its speed, 2 (max_wheel_speed - v) / track_width, so
+        2 max_wheel_speed rho / (track_width + 2 rho)."""
+        out = np.full(len(self.heading), np.inf)
+        uni = self.model == 1
+        out[uni] = self.w_max[uni] * rho[uni]
+        d = self.diff
+        if len(d):
+            out[d] = 2.0 * self.wheel_max * rho[d] / (self.track + 2.0 * rho[d])
+        return out
+
     def reach(self, dt: float) -> Reach:
         """The velocities each drive can take next step (see `Reach`), from the present state."""
         n = len(self.heading)
