@@ -251,6 +251,12 @@ def reach_set(r: Reach, vpref: np.ndarray, brake: np.ndarray | None = None) -> R
     return ReachSet(r.limited.copy(), owner.astype(np.int64), nv, b, cap, halt.reshape(n, 2), stop_time)
 
 
+def _sorted_rows(rows: tuple[np.ndarray, np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(owner, n, b) half-plane rows in owner order (stable), as the solver groups them."""
+    order = np.argsort(rows[0], kind="stable")
+    return rows[0][order], rows[1][order], rows[2][order]
+
+
 def responsibility(pi: np.ndarray, pj: np.ndarray, j_free: np.ndarray, split: str) -> np.ndarray:
     """Share of the pair's avoidance that robot i takes; j_free marks neighbours that never yield."""
     if split == "equal":
@@ -321,6 +327,8 @@ class PriorityORCA(Policy, name="priority_orca"):
         # the last step's outcome, for callers that inspect it: who was stopped, each robot's horizon
         self.stopped = np.zeros(table.n_robots, bool)
         self.tau = np.full(table.n_robots, options.time_horizon)
+        # with drives: the velocities the programs give without the drive's rows (_room)
+        self.room: np.ndarray | None = None
 
     def adjust(self, obs: Observation, preferred: Command, forecast: Forecast,
                ctx: Context) -> tuple[Command, np.ndarray]:
@@ -426,16 +434,22 @@ class PriorityORCA(Policy, name="priority_orca"):
 
     def _standing_face(self, reach: ReachSet | None, velocity: np.ndarray, vpref: np.ndarray,
                        preferred: Command) -> np.ndarray:
-        """Where a robot told to stand (or all but) faces: its goal, but a driven robot the way
-        its preferred velocity now leads (the keep-right turn, the deadlock break, the
-        detour). A unicycle or a diff drive turns before it moves; facing the goal through the
-        body that holds it, it would never find the room the break turned it toward (seen:
-        two stopped unicycles face to face in a dense room for the rest of the run)."""
+        """Where a robot told to stand (or all but) faces: its goal, but a driven robot where it
+        has room (`self.room`, the programs' answer without its drive's rows), else the way its
+        preferred velocity now leads (the keep-right turn, the deadlock break, the detour). A
+        unicycle or a diff drive turns before it moves, and within its reach it can only move
+        about the way it faces: facing its goal through the body that holds it, it never finds
+        the room beside it (seen: two stopped unicycles face to face in a dense room for the
+        rest of the run; a diff drive next to a parked robot on the way to its goal, turning
+        to and fro for 15 s)."""
         if reach is None:
             return preferred.heading
-        slow = reach.driven & (np.hypot(velocity[:, 0], velocity[:, 1]) < MOVING_SPEED) \
-            & (np.hypot(vpref[:, 0], vpref[:, 1]) > 0)
-        return np.where(slow, np.arctan2(vpref[:, 1], vpref[:, 0]), preferred.heading)
+        slow = reach.driven & (np.hypot(velocity[:, 0], velocity[:, 1]) < MOVING_SPEED)
+        room = self.room if self.room is not None else np.zeros_like(vpref)
+        has_room = np.hypot(room[:, 0], room[:, 1]) >= MOVING_SPEED
+        face = np.where(has_room, np.arctan2(room[:, 1], room[:, 0]), np.arctan2(vpref[:, 1], vpref[:, 0]))
+        turn = slow & (has_room | (np.hypot(vpref[:, 0], vpref[:, 1]) > 0))
+        return np.where(turn, face, preferred.heading)
 
     def _command(self, step: Step, velocity: np.ndarray, preferred: Command,
                  face: np.ndarray | None = None) -> tuple[Command, np.ndarray]:
@@ -592,10 +606,11 @@ class PriorityORCA(Policy, name="priority_orca"):
             relies = robot_j & ~free & (alpha0 == 0.0) & o.brake_guard
             go, gn, gb = brake_guard(i, jr, relies, reach.driven, rel_pos, R, vel_i,
                                      np.where(robot_j[:, None], reach.halt[jr], 0.0), reach.stop_time, dt)
-            wo, wn, wb = (np.concatenate((wo, ro, go)), np.concatenate((wn, rn, gn)),
-                          np.concatenate((wb, rb, gb)))
-            order = np.argsort(wo, kind="stable")
-            wo, wn, wb = wo[order], wn[order], wb[order]
+            # without the drive's own rows: where the robot would find room if it could turn
+            # at once, which is where a standing driven robot turns to (_standing_face)
+            unturned = _sorted_rows((np.concatenate((wo, go)), np.concatenate((wn, gn)), np.concatenate((wb, gb))))
+            wo, wn, wb = _sorted_rows((np.concatenate((wo, ro, go)), np.concatenate((wn, rn, gn)),
+                                       np.concatenate((wb, rb, gb))))
             halt = reach.halt
             # a driven robot's horizon never shrinks below the time it needs to brake to a stop
             tau_min = np.minimum(np.maximum(dt, reach.stop_time), o.time_horizon)
@@ -604,7 +619,18 @@ class PriorityORCA(Policy, name="priority_orca"):
         velocity, stopped, tau = orca_core.solve_waves(
             i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j, (wo, wn, wb), vpref, vmax, done,
             o.time_horizon, tau_min, dt, halt)
+        if reach is not None:
+            self.room = self._room(step, (i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j),
+                                   unturned, vpref, vmax, tau_min, halt)
         return velocity, stopped, tau
+
+    def _room(self, step: Step, pairs: tuple, rows: tuple, vpref: np.ndarray, vmax: np.ndarray,
+              tau_min: np.ndarray, halt: np.ndarray) -> np.ndarray:
+        """The velocities the same programs give without the drive's own rows: where each
+        robot has room if it could turn at once (drive-specific: only robots with a drive)."""
+        velocity, _, _ = orca_core.solve_waves(*pairs, rows, vpref, vmax, step.frozen, self.options.time_horizon,
+                                               tau_min, step.dt, halt)
+        return velocity
 
     def _neighbours(self, obs: Observation, done: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(i, j) for each active robot i and its nearest bodies within neighbor_dist, made

@@ -329,7 +329,14 @@ class Kinematics:
         w[uni] = self.w_max[uni]
         d, c = self.diff, self.car
         if len(d):
-            w[d] = 2.0 * np.maximum(self.wheel_max - v[d], 0.0) / self.track
+            # what the wheels have left beside the present speed, but no more than the mean
+            # rate of a quarter turn from rest at the wheels' acceleration (bang-bang, 2 sqrt
+            # (phi / alpha) for phi = pi / 2): a standing diff drive's 2 max_wheel_speed /
+            # track_width is a peak it takes most of a second to reach, and counting on it
+            # planned it onto headings behind it it then spent that second turning to
+            alpha = 2.0 * self.wheel_acc / self.track
+            w[d] = np.minimum(2.0 * np.maximum(self.wheel_max - v[d], 0.0) / self.track,
+                              np.sqrt(alpha * np.pi / 2.0) / 2.0)
         drift = np.where(np.isfinite(w) & (self.model != 3), eps * w / 2.0, np.inf)
         lo, hi = r.turn_lo.copy(), r.turn_hi.copy()
         if len(c):
