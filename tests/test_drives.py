@@ -255,3 +255,23 @@ def test_a_held_pair_plans_within_the_next_steps_reach(old, monkeypatch):
     contacts = [e for e in sim.events if e["type"] == "contact"]
     assert bool(contacts) == old
     assert sim.done.all()
+
+
+@pytest.mark.parametrize("drive", [{"model": "unicycle", "max_turn_rate": 90.0, "max_accel": 1.0}, DIFF])
+@pytest.mark.parametrize("rho", [0.3, 0.6, 1.0])
+def test_arc_speed_is_the_fastest_a_drive_follows_a_circle(drive, rho):
+    """Kinematics.arc_speed(rho): at that speed the drive's turn keeps up with a circle of
+    radius rho; 10 % faster it cannot (priority_orca caps preferred speeds with it so that a
+    robot never orbits a goal inside its turning circle)."""
+    for scale, keeps_up in ((1.0, True), (1.1, False)):
+        robots = [dict(_robots(drive, 1)[0], heading=0.0, speed=1.0)]
+        kin = Kinematics(make(scenario_dict(robots=robots)))
+        v = float(kin.arc_speed(np.array([rho]))[0]) * scale
+        ahead = np.pi / 6                        # told to turn 30 deg: full speed, full turn
+        for _ in range(40):                      # reach speed and steady turning first
+            out = kin.limit(Command(kin.heading + ahead, np.array([v])), np.zeros(1, bool), 0.1)
+        before = kin.heading.copy()
+        out = kin.limit(Command(kin.heading + ahead, np.array([v])), np.zeros(1, bool), 0.1)
+        turned = float((out.heading - before)[0])
+        assert out.speed[0] == pytest.approx(v, rel=1e-6)
+        assert (turned >= v / rho * 0.1 * (1 - 1e-6)) == keeps_up
