@@ -59,8 +59,14 @@ it. A driven robot cannot stop at once, so two things change in the argument abo
 horizon is never halved below the time it needs to brake to a stop (so a pair that runs out
 of room still has that long before contact), and a robot that stops is counted by everyone
 else at what it really does, braking as hard as its drive can, not at zero (case (b) with
-that known velocity). `drive: reach` plans within the next step's reach instead (measured
-worse: it runs out of room far more often), `drive: ignore` as if robots were omni.
+that known velocity). Three more hold with drives: a driven robot that takes none of a pair
+keeps out of its braking distance of where the other would stop (`brake_guard`,
+drive_guard.py); the robots of a pair held at the gap it has plan within the exact next-step
+reach, since a held pair has no room for a tracking error; and a driven robot's preferred
+speed is no faster than it can turn onto its goal. A driven robot told to stand turns to
+where it has room (it must turn before it moves). `drive: reach` plans within the next step's
+reach instead (measured worse: it runs out of room far more often), `drive: ignore` as if
+robots were omni.
 
 `split: equal` gives plain ORCA on the same solver, which is how the tests compare the two.
 """
@@ -75,7 +81,7 @@ import numpy as np
 from pydantic import Field
 
 from ..scenario.schema import Scenario
-from ..sim.kinematics import Reach, brake_decel
+from ..sim.kinematics import Reach, brake_decel, wrap
 from ..sim.liveness import MOVING_SPEED
 from ..sim.state import BodyTable, Observation
 from ..sim.steering import Steering
@@ -99,6 +105,10 @@ HOLD_SLACK = 1e-6
 # m the detour's grid keeps from still bodies and walls beyond safety_margin: a path that
 # grazes its margin would put the robot straight back into ORCA's push-out
 DETOUR_MARGIN = 0.05
+# rad within which a standing driven robot has made the turn it began (_standing_face), and
+# s it holds on to a turn at most
+TURN_DONE = np.radians(10.0)
+TURN_HOLD = 2.0
 # the stream of the deadlock breaks' jitter draws (numpy SeedSequence [seed, stream]): apart
 # from the simulation's noise draws (seeded by the seed alone) and the generators' (STREAM)
 BREAK_STREAM = 11
@@ -327,8 +337,11 @@ class PriorityORCA(Policy, name="priority_orca"):
         # the last step's outcome, for callers that inspect it: who was stopped, each robot's horizon
         self.stopped = np.zeros(table.n_robots, bool)
         self.tau = np.full(table.n_robots, options.time_horizon)
-        # with drives: the velocities the programs give without the drive's rows (_room)
+        # with drives: the velocities the programs give without the drive's rows (_room), and
+        # the turn a standing driven robot is making (its heading, seconds left of it)
         self.room: np.ndarray | None = None
+        self._face = np.full(table.n_robots, np.nan)
+        self._face_left = np.zeros(table.n_robots)
 
     def adjust(self, obs: Observation, preferred: Command, forecast: Forecast,
                ctx: Context) -> tuple[Command, np.ndarray]:
@@ -352,7 +365,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         if reach is not None:
             vmax = np.where(reach.driven, np.minimum(vmax, reach.speed_hi), vmax)
         velocity, self.stopped, self.tau = self._solve(step, vpref, vmax, reach)
-        return self._command(step, velocity, preferred, self._standing_face(reach, velocity, vpref, preferred))
+        return self._command(step, velocity, preferred, self._standing_face(step, ctx, reach, velocity, vpref, preferred))
 
     def _begin(self, obs: Observation, ctx: Context) -> Step:
         """The step's context: who is arrived and how, the margins, the neighbour pairs."""
@@ -432,8 +445,8 @@ class PriorityORCA(Policy, name="priority_orca"):
         return dataclasses.replace(reach_set(drive.trackable(ctx.dt, o.drive_margin), vpref, self._brake),
                                    step=reach_set(drive.reach(ctx.dt), vpref, self._brake))
 
-    def _standing_face(self, reach: ReachSet | None, velocity: np.ndarray, vpref: np.ndarray,
-                       preferred: Command) -> np.ndarray:
+    def _standing_face(self, step: Step, ctx: Context, reach: ReachSet | None, velocity: np.ndarray,
+                       vpref: np.ndarray, preferred: Command) -> np.ndarray:
         """Where a robot told to stand (or all but) faces: its goal, but a driven robot where it
         has room (`self.room`, the programs' answer without its drive's rows), else the way its
         preferred velocity now leads (the keep-right turn, the deadlock break, the detour). A
@@ -449,6 +462,16 @@ class PriorityORCA(Policy, name="priority_orca"):
         has_room = np.hypot(room[:, 0], room[:, 1]) >= MOVING_SPEED
         face = np.where(has_room, np.arctan2(room[:, 1], room[:, 0]), np.arctan2(vpref[:, 1], vpref[:, 0]))
         turn = slow & (has_room | (np.hypot(vpref[:, 0], vpref[:, 1]) > 0))
+        # a turn once begun is kept until the robot faces it (or for twice the time a quarter
+        # turn takes): the room and the breaks move from step to step, and a diff drive that
+        # chased every new direction spun on the spot for 20 s (crossing2, dd dev seed 4)
+        heading = ctx.drive.heading
+        keep = turn & (self._face_left > 0)
+        face = np.where(keep, self._face, face)
+        err = np.abs(wrap(face - heading))
+        done = ~turn | (err < TURN_DONE)
+        self._face_left = np.where(done, 0.0, np.where(keep, self._face_left - step.dt, TURN_HOLD))
+        self._face = np.where(done, np.nan, face)
         return np.where(turn, face, preferred.heading)
 
     def _command(self, step: Step, velocity: np.ndarray, preferred: Command,
