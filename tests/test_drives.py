@@ -275,3 +275,53 @@ def test_arc_speed_is_the_fastest_a_drive_follows_a_circle(drive, rho):
         turned = float((out.heading - before)[0])
         assert out.speed[0] == pytest.approx(v, rel=1e-6)
         assert (turned >= v / rho * 0.1 * (1 - 1e-6)) == keeps_up
+
+
+@pytest.mark.parametrize("phi", [45.0, 90.0, 135.0, 180.0])
+def test_a_standing_diff_drive_tracks_its_trackable_set_within_eps(phi):
+    """The fastest velocity phi deg off a standing diff drive's heading that its trackable set
+    (eps 0.1 m) admits is flown within eps. Counting on the wheels' peak turn rate (2
+    max_wheel_speed / track_width) from standing, the set admitted 0.15 m/s at 135 deg, which
+    the robot, turning on the spot first, missed by 0.12 m (Kinematics.trackable)."""
+    from collision_course.policies.priority_orca import reach_set
+    robots = [dict(_robots(dict(DIFF, start="rest"), 1)[0], heading=0.0)]
+    kin = Kinematics(make(scenario_dict(robots=robots)))
+    u = np.array([math.cos(math.radians(phi)), math.sin(math.radians(phi))])
+    rows = reach_set(kin.trackable(0.1, 0.1), u[None, :])
+    speed = rows.speed_hi[0]
+    for n, b in zip(rows.n, rows.b):
+        if n @ u < 0:
+            speed = min(speed, b / (n @ u))
+    pos, worst = np.zeros(2), 0.0
+    for k in range(30):
+        out = kin.limit(Command(np.array([math.radians(phi)]), np.array([speed])), np.zeros(1, bool), 0.1)
+        pos = pos + out.velocity[0] * 0.1
+        worst = max(worst, float(np.hypot(*(pos - speed * u * 0.1 * (k + 1)))))
+    assert worst <= 0.1
+
+
+def test_a_standing_driven_robot_keeps_the_turn_it_began():
+    """Where a standing diff drive finds room changes from step to step; it keeps turning to
+    the first direction until it faces it (or TURN_HOLD has passed), instead of chasing each
+    new one on the spot (PriorityORCA._standing_face)."""
+    from types import SimpleNamespace
+
+    from collision_course.policies import priority_orca as po
+    sim = Simulation(make(scenario_dict(robots=_robots(dict(DIFF, start="rest"), 1),
+                                        avoidance={"kind": "priority_orca"})))
+    pol = sim._policy
+    drive = SimpleNamespace(heading=np.zeros(1))
+    ctx, step = SimpleNamespace(drive=drive), SimpleNamespace(dt=0.1)
+    reach = SimpleNamespace(driven=np.ones(1, bool))
+    pref = Command(np.zeros(1), np.ones(1))
+    faces = []
+    for k in range(int(po.TURN_HOLD / 0.1) + 2):
+        pol.room = np.array([[0.0, 0.3 if k % 2 == 0 else -0.3]])     # left, right, left, ...
+        faces.append(float(pol._standing_face(step, ctx, reach, np.zeros((1, 2)), np.ones((1, 2)), pref)[0]))
+    hold = int(po.TURN_HOLD / 0.1)
+    assert faces[:hold] == pytest.approx([math.pi / 2] * hold)
+    assert faces[hold + 1] == pytest.approx(-math.pi / 2)          # the hold has run out
+    drive.heading = np.array([-math.pi / 2 + 0.05])                  # faces it: the turn is made
+    pol.room = np.array([[0.0, 0.3]])
+    again = [float(pol._standing_face(step, ctx, reach, np.zeros((1, 2)), np.ones((1, 2)), pref)[0]) for _ in range(2)]
+    assert again == pytest.approx([-math.pi / 2, math.pi / 2])        # then it takes the new room

@@ -105,6 +105,8 @@ HOLD_SLACK = 1e-6
 # m the detour's grid keeps from still bodies and walls beyond safety_margin: a path that
 # grazes its margin would put the robot straight back into ORCA's push-out
 DETOUR_MARGIN = 0.05
+# a driven robot's horizon is never halved below this many times its braking time (_solve)
+BRAKE_HORIZON = 2.0
 # rad within which a standing driven robot has made the turn it began (_standing_face), and
 # s it holds on to a turn at most
 TURN_DONE = np.radians(10.0)
@@ -636,7 +638,7 @@ class PriorityORCA(Policy, name="priority_orca"):
                                        np.concatenate((wb, rb, gb))))
             halt = reach.halt
             # a driven robot's horizon never shrinks below the time it needs to brake to a stop
-            tau_min = np.minimum(np.maximum(dt, reach.stop_time), o.time_horizon)
+            tau_min = np.minimum(np.maximum(dt, BRAKE_HORIZON * reach.stop_time), o.time_horizon)
         else:
             tau_min = min(dt, o.time_horizon)
         velocity, stopped, tau = orca_core.solve_waves(
@@ -647,12 +649,15 @@ class PriorityORCA(Policy, name="priority_orca"):
                                    unturned, vpref, vmax, tau_min, halt)
         return velocity, stopped, tau
 
-    def _room(self, step: Step, pairs: tuple, rows: tuple, vpref: np.ndarray, vmax: np.ndarray,
-              tau_min: np.ndarray, halt: np.ndarray) -> np.ndarray:
+    def _room(self, step: Step, pairs: tuple[np.ndarray, ...], rows: tuple[np.ndarray, np.ndarray, np.ndarray],
+              vpref: np.ndarray, vmax: np.ndarray, tau_min: float | np.ndarray,
+              halt: np.ndarray | None) -> np.ndarray:
         """The velocities the same programs give without the drive's own rows: where each
         robot has room if it could turn at once (drive-specific: only robots with a drive)."""
-        velocity, _, _ = orca_core.solve_waves(*pairs, rows, vpref, vmax, step.frozen, self.options.time_horizon,
-                                               tau_min, step.dt, halt)
+        i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j = pairs
+        velocity, _, _ = orca_core.solve_waves(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j, rows,
+                                               vpref, vmax, step.frozen, self.options.time_horizon, tau_min,
+                                               step.dt, halt)
         return velocity
 
     def _neighbours(self, obs: Observation, done: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -143,7 +143,8 @@ def robot_drive(robot: Robot, world: World):
     if robot.drive is not None:
         return robot.drive
     if robot.max_turn_rate is not None or robot.max_accel is not None:
-        return UnicycleDrive(model="unicycle", max_turn_rate=robot.max_turn_rate, max_accel=robot.max_accel)
+        return UnicycleDrive(model="unicycle", max_turn_rate=robot.max_turn_rate, max_accel=robot.max_accel,
+                             start="moving")
     return world.drive
 
 
