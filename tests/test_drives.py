@@ -325,3 +325,20 @@ def test_a_standing_driven_robot_keeps_the_turn_it_began():
     pol.room = np.array([[0.0, 0.3]])
     again = [float(pol._standing_face(step, ctx, reach, np.zeros((1, 2)), np.ones((1, 2)), pref)[0]) for _ in range(2)]
     assert again == pytest.approx([-math.pi / 2, math.pi / 2])        # then it takes the new room
+
+
+def test_a_driven_robots_horizon_stays_above_twice_its_braking_time():
+    """The halving retries never take a driven robot's horizon below BRAKE_HORIZON times the
+    time it needs to brake to a stop: a robot that runs out of room and brakes must not do so
+    with a horizon that only held for constant velocities (PriorityORCA._solve)."""
+    from collision_course.policies import priority_orca as po
+    sim = Simulation(make(_swap(DIFF, n=8, ring=1.6, duration=6.0)))
+    pol, kin, seen = sim._policy, sim.kinematics, 0
+    for _ in range(40):
+        speed = np.abs(kin.speed).copy()
+        sim.step()
+        floor = np.minimum(np.maximum(0.1, po.BRAKE_HORIZON * np.minimum(speed + 0.15, 1.2) / 1.5), 3.0)
+        going = ~pol.stopped & ~sim.done
+        seen += int((going & (pol.tau < 3.0)).sum())
+        assert np.all(pol.tau[going] >= floor[going] - 1e-9)
+    assert seen                                  # horizons were halved: the floor was tested
