@@ -56,7 +56,7 @@ Alonso-Mora et al. 2010: headings it turns onto with at most eps/2 of drift, spe
 to with at most eps/2 of lag; `Kinematics.trackable`), as half-planes of its own program that
 no retry relaxes, and every pair's combined radius grows by the eps of each driven robot in
 it. A driven robot cannot stop at once, so two things change in the argument above: its
-horizon is never halved below the time it needs to brake to a stop (so a pair that runs out
+horizon is never halved below twice the time it needs to brake to a stop (so a pair that runs out
 of room still has that long before contact), and a robot that stops is counted by everyone
 else at what it really does, braking as hard as its drive can, not at zero (case (b) with
 that known velocity). Three more hold with drives: a driven robot that takes none of a pair
@@ -637,7 +637,7 @@ class PriorityORCA(Policy, name="priority_orca"):
             wo, wn, wb = _sorted_rows((np.concatenate((wo, ro, go)), np.concatenate((wn, rn, gn)),
                                        np.concatenate((wb, rb, gb))))
             halt = reach.halt
-            # a driven robot's horizon never shrinks below the time it needs to brake to a stop
+            # a driven robot's horizon never shrinks below twice the time it needs to brake to a stop
             tau_min = np.minimum(np.maximum(dt, BRAKE_HORIZON * reach.stop_time), o.time_horizon)
         else:
             tau_min = min(dt, o.time_horizon)
