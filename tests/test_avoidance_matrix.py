@@ -59,7 +59,7 @@ def test_combine_merges_runs_of_one_seed_set_and_puts_sets_side_by_side(tmp_path
 def test_drive_gives_every_family_that_drive(tmp_path):
     tool = _tool()
     doc = tool.with_drive(tool.families(True)[0], "diff_drive")
-    assert doc["world"]["drive"] == tool.DRIVES["diff_drive"]
+    assert doc["world"]["drive"] == dict(tool.DRIVES["diff_drive"], start="rest")   # robots start standing
     assert tool.with_drive(tool.families(True)[0], "omni") == tool.families(True)[0]
     out = tmp_path / "m.md"
     assert tool.main(["--quick", "--seeds", "0", "--no-noise", "--policies", "priority_orca", "--drive", "unicycle",
