@@ -464,8 +464,8 @@ class PriorityORCA(Policy, name="priority_orca"):
         has_room = np.hypot(room[:, 0], room[:, 1]) >= MOVING_SPEED
         face = np.where(has_room, np.arctan2(room[:, 1], room[:, 0]), np.arctan2(vpref[:, 1], vpref[:, 0]))
         turn = slow & (has_room | (np.hypot(vpref[:, 0], vpref[:, 1]) > 0))
-        # a turn once begun is kept until the robot faces it (or for twice the time a quarter
-        # turn takes): the room and the breaks move from step to step, and a diff drive that
+        # a turn once begun is kept until the robot faces it (within TURN_DONE), for at most
+        # TURN_HOLD: the room and the breaks move from step to step, and a diff drive that
         # chased every new direction spun on the spot for 20 s (crossing2, dd dev seed 4)
         heading = ctx.drive.heading
         keep = turn & (self._face_left > 0)
