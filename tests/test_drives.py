@@ -213,12 +213,17 @@ def test_a_drive_may_start_at_rest():
     assert 0.0 < np.hypot(*record.command.velocity[0]) <= 1.0 * 0.1 + 1e-9
 
 
-@pytest.mark.parametrize("guard", [False, True])
-def test_a_driven_robot_does_not_rely_on_a_parked_robot_that_cannot_clear_in_time(guard):
+@pytest.mark.parametrize("guard, floor", [(False, 1.0), (True, 1.0), (True, None)])
+def test_a_driven_robot_does_not_rely_on_a_parked_robot_that_cannot_clear_in_time(guard, floor, monkeypatch):
     """A parked unicycle facing an oncoming higher-priority one must turn before it can step
-    aside. Without the brake guard the oncoming robot counts on it until it has no room, then
-    brakes too late (contact at t = 3.1 s); with it, it keeps out of its braking distance of
-    where the parked one would stop, and both are home (policies/drive_guard.py)."""
+    aside. Without the brake guard (and with the last round's horizon floor of one braking
+    time) the oncoming robot counts on it until it has no room, then brakes too late (contact
+    at t = 3.1 s); with the guard, it keeps out of its braking distance of where the parked one
+    would stop, and both are home (policies/drive_guard.py). The default floor, twice the
+    braking time, also saves this scene on its own; the guard is what covers the rooms."""
+    from collision_course.policies import priority_orca as po
+    if floor is not None:
+        monkeypatch.setattr(po, "BRAKE_HORIZON", floor)
     uni = {"model": "unicycle", "max_turn_rate": 90.0, "max_accel": 1.0}
     robots = [{"id": "a", "position": [-4.0, 0.0], "heading": 0.0, "speed": 1.2, "radius": 0.25,
                "goal": [4.0, 0.0], "priority": 2.0, "drive": uni},
