@@ -199,3 +199,151 @@ def test_the_cli_says_the_drive_warning_in_one_line(tmp_path):
     lines = [line for line in done.stderr.splitlines() if "plans as if robots were omni" in line]
     assert len(lines) == 1 and lines[0].startswith("collision-course: warning: avoidance priority")
     assert "base.py" not in done.stderr
+
+
+def test_a_drive_may_start_at_rest():
+    """`start: rest`: the body stands at t = 0 and speeds up within the drive's limit."""
+    uni = {"model": "unicycle", "max_turn_rate": 90.0, "max_accel": 1.0}
+    robots = _robots(dict(uni, start="rest"), 1) + [dict(_robots(uni, 2)[1], id="m")]
+    sim = Simulation(make(scenario_dict(robots=robots, world={"bounds": [-10, -10, 10, 10], "dt": 0.1,
+                                                              "duration": 1.0})))
+    v0 = np.hypot(*sim.world.state()[1].T)
+    assert v0[0] == 0.0 and v0[1] == pytest.approx(1.0)
+    record = sim.step()
+    assert 0.0 < np.hypot(*record.command.velocity[0]) <= 1.0 * 0.1 + 1e-9
+
+
+@pytest.mark.parametrize("guard, floor", [(False, 1.0), (True, 1.0), (True, None)])
+def test_a_driven_robot_does_not_rely_on_a_parked_robot_that_cannot_clear_in_time(guard, floor, monkeypatch):
+    """A parked unicycle facing an oncoming higher-priority one must turn before it can step
+    aside. Without the brake guard (and with the last round's horizon floor of one braking
+    time) the oncoming robot counts on it until it has no room, then brakes too late (contact
+    at t = 3.1 s); with the guard, it keeps out of its braking distance of where the parked one
+    would stop, and both are home (policies/drive_guard.py). The default floor, twice the
+    braking time, also saves this scene on its own; the guard is what covers the rooms."""
+    from collision_course.policies import priority_orca as po
+    if floor is not None:
+        monkeypatch.setattr(po, "BRAKE_HORIZON", floor)
+    uni = {"model": "unicycle", "max_turn_rate": 90.0, "max_accel": 1.0}
+    robots = [{"id": "a", "position": [-4.0, 0.0], "heading": 0.0, "speed": 1.2, "radius": 0.25,
+               "goal": [4.0, 0.0], "priority": 2.0, "drive": uni},
+              {"id": "b", "position": [0.0, 0.0], "heading": 180.0, "speed": 0.5, "radius": 0.25,
+               "goal": [0.0, 0.0], "priority": 1.0, "drive": dict(uni, start="rest")}]
+    doc = scenario_dict(world={"bounds": [-6, -6, 6, 6], "dt": 0.1, "duration": 12.0}, robots=robots,
+                        avoidance={"kind": "priority_orca", "brake_guard": guard})
+    sim = Simulation(make(doc)).run()
+    contacts = [e for e in sim.events if e["type"] == "contact"]
+    if guard:
+        assert not contacts and sim.done.all()
+    else:
+        assert contacts                        # the old rule: the case the guard is for
+
+
+@pytest.mark.parametrize("old", [True, False])
+def test_a_held_pair_plans_within_the_next_steps_reach(old, monkeypatch):
+    """Two unicycles standing 0.05 m apart (a dense room's start), the one with the higher
+    priority facing 55 deg off where it is told to go. Held at the gap it has, the pair has no
+    room for a tracking error: planning within the trackable set (the old rule), it speeds up
+    along its heading and touches at t = 0.3 s; within the next step's reach, it keeps the gap
+    (priority_orca.ReachSet.rows)."""
+    from collision_course.policies import priority_orca as po
+    if old:
+        monkeypatch.setattr(po.ReachSet, "rows", lambda self, tight: (self.owner, self.n, self.b, self.speed_hi))
+    uni = {"model": "unicycle", "max_turn_rate": 90.0, "max_accel": 1.0, "start": "rest"}
+    robots = [{"id": "a", "position": [0.45, 0.31], "heading": 142.0, "speed": 1.0, "radius": 0.25,
+               "goal": [5.2, 3.5], "priority": 2.0, "drive": uni},
+              {"id": "b", "position": [0.0, 0.0], "heading": 36.0, "speed": 0.9, "radius": 0.25,
+               "goal": [6.4, 11.3], "priority": 1.0, "drive": uni}]
+    doc = scenario_dict(world={"bounds": [-8, -8, 8, 14], "dt": 0.1, "duration": 16.0}, robots=robots,
+                        avoidance={"kind": "priority_orca"})
+    sim = Simulation(make(doc)).run()
+    contacts = [e for e in sim.events if e["type"] == "contact"]
+    assert bool(contacts) == old
+    assert sim.done.all()
+
+
+@pytest.mark.parametrize("drive", [{"model": "unicycle", "max_turn_rate": 90.0, "max_accel": 1.0}, DIFF])
+@pytest.mark.parametrize("rho", [0.3, 0.6, 1.0])
+def test_arc_speed_is_the_fastest_a_drive_follows_a_circle(drive, rho):
+    """Kinematics.arc_speed(rho): at that speed the drive's turn keeps up with a circle of
+    radius rho; 10 % faster it cannot (priority_orca caps preferred speeds with it so that a
+    robot never orbits a goal inside its turning circle)."""
+    for scale, keeps_up in ((1.0, True), (1.1, False)):
+        robots = [dict(_robots(drive, 1)[0], heading=0.0, speed=1.0)]
+        kin = Kinematics(make(scenario_dict(robots=robots)))
+        v = float(kin.arc_speed(np.array([rho]))[0]) * scale
+        ahead = np.pi / 6                        # told to turn 30 deg: full speed, full turn
+        for _ in range(40):                      # reach speed and steady turning first
+            out = kin.limit(Command(kin.heading + ahead, np.array([v])), np.zeros(1, bool), 0.1)
+        before = kin.heading.copy()
+        out = kin.limit(Command(kin.heading + ahead, np.array([v])), np.zeros(1, bool), 0.1)
+        turned = float((out.heading - before)[0])
+        assert out.speed[0] == pytest.approx(v, rel=1e-6)
+        assert (turned >= v / rho * 0.1 * (1 - 1e-6)) == keeps_up
+
+
+@pytest.mark.parametrize("phi", [45.0, 90.0, 135.0, 180.0])
+def test_a_standing_diff_drive_tracks_its_trackable_set_within_eps(phi):
+    """The fastest velocity phi deg off a standing diff drive's heading that its trackable set
+    (eps 0.1 m) admits is flown within eps. Counting on the wheels' peak turn rate (2
+    max_wheel_speed / track_width) from standing, the set admitted 0.15 m/s at 135 deg, which
+    the robot, turning on the spot first, missed by 0.12 m (Kinematics.trackable)."""
+    from collision_course.policies.priority_orca import reach_set
+    robots = [dict(_robots(dict(DIFF, start="rest"), 1)[0], heading=0.0)]
+    kin = Kinematics(make(scenario_dict(robots=robots)))
+    u = np.array([math.cos(math.radians(phi)), math.sin(math.radians(phi))])
+    rows = reach_set(kin.trackable(0.1, 0.1), u[None, :])
+    speed = rows.speed_hi[0]
+    for n, b in zip(rows.n, rows.b):
+        if n @ u < 0:
+            speed = min(speed, b / (n @ u))
+    pos, worst = np.zeros(2), 0.0
+    for k in range(30):
+        out = kin.limit(Command(np.array([math.radians(phi)]), np.array([speed])), np.zeros(1, bool), 0.1)
+        pos = pos + out.velocity[0] * 0.1
+        worst = max(worst, float(np.hypot(*(pos - speed * u * 0.1 * (k + 1)))))
+    assert worst <= 0.1
+
+
+def test_a_standing_driven_robot_keeps_the_turn_it_began():
+    """Where a standing diff drive finds room changes from step to step; it keeps turning to
+    the first direction until it faces it (or TURN_HOLD has passed), instead of chasing each
+    new one on the spot (PriorityORCA._standing_face)."""
+    from types import SimpleNamespace
+
+    from collision_course.policies import priority_orca as po
+    sim = Simulation(make(scenario_dict(robots=_robots(dict(DIFF, start="rest"), 1),
+                                        avoidance={"kind": "priority_orca"})))
+    pol = sim._policy
+    drive = SimpleNamespace(heading=np.zeros(1))
+    ctx, step = SimpleNamespace(drive=drive), SimpleNamespace(dt=0.1)
+    reach = SimpleNamespace(driven=np.ones(1, bool))
+    pref = Command(np.zeros(1), np.ones(1))
+    faces = []
+    for k in range(int(po.TURN_HOLD / 0.1) + 2):
+        pol.room = np.array([[0.0, 0.3 if k % 2 == 0 else -0.3]])     # left, right, left, ...
+        faces.append(float(pol._standing_face(step, ctx, reach, np.zeros((1, 2)), np.ones((1, 2)), pref)[0]))
+    hold = int(po.TURN_HOLD / 0.1)
+    assert faces[:hold] == pytest.approx([math.pi / 2] * hold)
+    assert faces[hold + 1] == pytest.approx(-math.pi / 2)          # the hold has run out
+    drive.heading = np.array([-math.pi / 2 + 0.05])                  # faces it: the turn is made
+    pol.room = np.array([[0.0, 0.3]])
+    again = [float(pol._standing_face(step, ctx, reach, np.zeros((1, 2)), np.ones((1, 2)), pref)[0]) for _ in range(2)]
+    assert again == pytest.approx([-math.pi / 2, math.pi / 2])        # then it takes the new room
+
+
+def test_a_driven_robots_horizon_stays_above_twice_its_braking_time():
+    """The halving retries never take a driven robot's horizon below BRAKE_HORIZON times the
+    time it needs to brake to a stop: a robot that runs out of room and brakes must not do so
+    with a horizon that only held for constant velocities (PriorityORCA._solve)."""
+    from collision_course.policies import priority_orca as po
+    sim = Simulation(make(_swap(DIFF, n=8, ring=1.6, duration=6.0)))
+    pol, kin, seen = sim._policy, sim.kinematics, 0
+    for _ in range(40):
+        speed = np.abs(kin.speed).copy()
+        sim.step()
+        floor = np.minimum(np.maximum(0.1, po.BRAKE_HORIZON * np.minimum(speed + 0.15, 1.2) / 1.5), 3.0)
+        going = ~pol.stopped & ~sim.done
+        seen += int((going & (pol.tau < 3.0)).sum())
+        assert np.all(pol.tau[going] >= floor[going] - 1e-9)
+    assert seen                                  # horizons were halved: the floor was tested

@@ -56,16 +56,23 @@ Alonso-Mora et al. 2010: headings it turns onto with at most eps/2 of drift, spe
 to with at most eps/2 of lag; `Kinematics.trackable`), as half-planes of its own program that
 no retry relaxes, and every pair's combined radius grows by the eps of each driven robot in
 it. A driven robot cannot stop at once, so two things change in the argument above: its
-horizon is never halved below the time it needs to brake to a stop (so a pair that runs out
+horizon is never halved below twice the time it needs to brake to a stop (so a pair that runs out
 of room still has that long before contact), and a robot that stops is counted by everyone
 else at what it really does, braking as hard as its drive can, not at zero (case (b) with
-that known velocity). `drive: reach` plans within the next step's reach instead (measured
-worse: it runs out of room far more often), `drive: ignore` as if robots were omni.
+that known velocity). Three more hold with drives: a driven robot that takes none of a pair
+keeps out of its braking distance of where the other would stop (`brake_guard`,
+drive_guard.py); the robots of a pair held at the gap it has plan within the exact next-step
+reach, since a held pair has no room for a tracking error; and a driven robot's preferred
+speed is no faster than it can turn onto its goal. A driven robot told to stand turns to
+where it has room (it must turn before it moves). `drive: reach` plans within the next step's
+reach instead (measured worse: it runs out of room far more often), `drive: ignore` as if
+robots were omni.
 
 `split: equal` gives plain ORCA on the same solver, which is how the tests compare the two.
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Literal
@@ -74,7 +81,7 @@ import numpy as np
 from pydantic import Field
 
 from ..scenario.schema import Scenario
-from ..sim.kinematics import Reach, brake_decel
+from ..sim.kinematics import Reach, brake_decel, wrap
 from ..sim.liveness import MOVING_SPEED
 from ..sim.state import BodyTable, Observation
 from ..sim.steering import Steering
@@ -87,6 +94,7 @@ from .base import Options, Policy
 from .bottleneck import Directive, PassageMap, PassageQueue
 from .deadlock import StuckDetector, rotate
 from .detour import DetourPlanner
+from .drive_guard import brake_guard
 from .flags import deviation_flags
 
 # m: the nearest a pair with a driven robot is held apart at (rather than pushed out beyond it
@@ -104,6 +112,12 @@ CORNER_TOL = 1e-9
 GOAL_BLOCK_REACH = 2.0
 # m: the span of distances to a passage's exit that rank the robots let into it
 RANK_SPAN = 1e4
+# a driven robot's horizon is never halved below this many times its braking time (_solve)
+BRAKE_HORIZON = 2.0
+# rad within which a standing driven robot has made the turn it began (_standing_face), and
+# s it holds on to a turn at most
+TURN_DONE = np.radians(10.0)
+TURN_HOLD = 2.0
 # the stream of the deadlock breaks' jitter draws (numpy SeedSequence [seed, stream]): apart
 # from the simulation's noise draws (seeded by the seed alone) and the generators' (STREAM)
 BREAK_STREAM = 11
@@ -172,6 +186,8 @@ class PriorityORCAOptions(Options):
     wall_ends: Literal["cone", "flat"] = Field(
         "cone", description="a wall's end or convex corner as the point it is (ORCA's cone of a still "
         "point, as RVO2's obstacles) or as a flat wall through it (slows robots passing a door's jamb)")
+    brake_guard: bool = Field(True, description="a driven robot that takes none of a pair keeps out of "
+                              "its braking distance of where the other would stop (drive_guard.py)")
     tracking: TrackingOptions = Field(default_factory=lambda: TrackingOptions.model_validate({}), description="the filter of velocity: tracked")
 
 
@@ -188,6 +204,26 @@ class ReachSet:
     speed_hi: np.ndarray
     halt: np.ndarray
     stop_time: np.ndarray
+    # the next step's reach (Kinematics.reach) as the same program, where these rows are the
+    # trackable set: what a robot in a held pair plans within (PriorityORCA._solve)
+    step: ReachSet | None = None
+
+    def rows(self, tight: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(owner, n, b, speed cap): these rows, but the next step's reach for `tight` robots.
+
+        A pair already nearer than its eps-grown radius is held at the gap it has, which
+        leaves no room for a tracking error: a unicycle standing at 0.05 m from another, told
+        to move 55 deg off its heading, speeds up along its heading first, and the held pair
+        touched (random_1per4m2, robots started at rest). Velocities within the next step's
+        reach are what the robot really flies, so a held pair then keeps its gap."""
+        if self.step is None or not tight.any():
+            return self.owner, self.n, self.b, self.speed_hi
+        keep = ~tight[self.owner]
+        take = tight[self.step.owner]
+        return (np.concatenate((self.owner[keep], self.step.owner[take])),
+                np.concatenate((self.n[keep], self.step.n[take])).reshape(-1, 2),
+                np.concatenate((self.b[keep], self.step.b[take])),
+                np.where(tight, np.minimum(self.speed_hi, self.step.speed_hi), self.speed_hi))
 
 
 # where the parabola of trackable velocities (Kinematics.trackable) is cut by tangents: at
@@ -253,6 +289,12 @@ def reach_set(r: Reach, vpref: np.ndarray, brake: np.ndarray | None = None) -> R
     speed = np.maximum(np.abs(r.speed_lo), np.abs(r.speed_hi))      # the fastest it may be going
     stop_time = np.zeros(n) if brake is None else np.where(np.isfinite(brake), speed / brake, 0.0)
     return ReachSet(r.limited.copy(), owner.astype(np.int64), nv, b, cap, halt.reshape(n, 2), stop_time)
+
+
+def _sorted_rows(rows: tuple[np.ndarray, np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(owner, n, b) half-plane rows in owner order (stable), as the solver groups them."""
+    order = np.argsort(rows[0], kind="stable")
+    return rows[0][order], rows[1][order], rows[2][order]
 
 
 def responsibility(pi: np.ndarray, pj: np.ndarray, j_free: np.ndarray, split: str) -> np.ndarray:
@@ -325,6 +367,11 @@ class PriorityORCA(Policy, name="priority_orca"):
         # the last step's outcome, for callers that inspect it: who was stopped, each robot's horizon
         self.stopped = np.zeros(table.n_robots, bool)
         self.tau = np.full(table.n_robots, options.time_horizon)
+        # with drives: the velocities the programs give without the drive's rows (_room), and
+        # the turn a standing driven robot is making (its heading, seconds left of it)
+        self.room: np.ndarray | None = None
+        self._face = np.full(table.n_robots, np.nan)
+        self._face_left = np.zeros(table.n_robots)
         self.queue = self._passages(options, scenario)
 
     def _passages(self, options: PriorityORCAOptions, scenario: Scenario) -> PassageQueue | None:
@@ -365,11 +412,12 @@ class PriorityORCA(Policy, name="priority_orca"):
         breaking = breaking & self._held_by_peers(step)
         vpref = self._break_turn(step, vpref, breaking)
         vmax = self._speed_caps(preferred)
+        vpref = self._arc_speed(step, ctx, vpref)
         reach = self._drive_limits(ctx, vpref)
         if reach is not None:
             vmax = np.where(reach.driven, np.minimum(vmax, reach.speed_hi), vmax)
         velocity, self.stopped, self.tau = self._solve(step, vpref, vmax, reach, queue)
-        return self._command(step, velocity, preferred)
+        return self._command(step, velocity, preferred, self._standing_face(step, ctx, reach, velocity, vpref, preferred))
 
     def _queue(self, step: Step, preferred: Command) -> Directive | None:
         """This step's turns at the passages (policies/bottleneck.py), or None without any."""
@@ -428,19 +476,72 @@ class PriorityORCA(Policy, name="priority_orca"):
             turned[blocked] = other[blocked]
         return turned
 
+    def _arc_speed(self, step: Step, ctx: Context, vpref: np.ndarray) -> np.ndarray:
+        """Preferred velocities of driven robots no faster than they can turn onto their goal:
+        the circle tangent to the heading through the goal has radius d / (2 |sin e|) (d the
+        distance, e the bearing off the heading), and a drive that turns no faster than its
+        limit follows it only below `Kinematics.arc_speed`. Faster, a unicycle orbits a goal
+        inside its turning circle for the rest of the run (seen: crossing2, 0.5 m from its goal
+        at 1 m/s, 90 deg/s)."""
+        drive = getattr(ctx, "drive", None)
+        if self.options.drive == "ignore" or drive is None or not drive.active:
+            return vpref
+        nr = self.table.n_robots
+        to_goal = self.goal - step.obs.pos[:nr]
+        dist = np.hypot(to_goal[:, 0], to_goal[:, 1])
+        err = np.arctan2(to_goal[:, 1], to_goal[:, 0]) - drive.heading
+        rho = dist / np.maximum(2.0 * np.abs(np.sin(err)), 1e-9)
+        cap = np.where(self.has_goal & ~step.done, drive.arc_speed(rho), np.inf)
+        speed = np.hypot(vpref[:, 0], vpref[:, 1])
+        scale = np.where(speed > cap, cap / np.maximum(speed, 1e-300), 1.0)
+        return vpref * scale[:, None]
+
     def _drive_limits(self, ctx: Context, vpref: np.ndarray) -> ReachSet | None:
         """This step's drive limits as a convex program (option `drive`), or None without drives."""
         o = self.options
         drive = getattr(ctx, "drive", None)
         if o.drive == "ignore" or drive is None or not drive.active:
             return None
-        r = drive.reach(ctx.dt) if o.drive == "reach" else drive.trackable(ctx.dt, o.drive_margin)
-        return reach_set(r, vpref, self._brake)
+        if o.drive == "reach":
+            return reach_set(drive.reach(ctx.dt), vpref, self._brake)
+        return dataclasses.replace(reach_set(drive.trackable(ctx.dt, o.drive_margin), vpref, self._brake),
+                                   step=reach_set(drive.reach(ctx.dt), vpref, self._brake))
 
-    def _command(self, step: Step, velocity: np.ndarray, preferred: Command) -> tuple[Command, np.ndarray]:
+    def _standing_face(self, step: Step, ctx: Context, reach: ReachSet | None, velocity: np.ndarray,
+                       vpref: np.ndarray, preferred: Command) -> np.ndarray:
+        """Where a robot told to stand (or all but) faces: its goal, but a driven robot where it
+        has room (`self.room`, the programs' answer without its drive's rows), else the way its
+        preferred velocity now leads (the keep-right turn, the deadlock break, the detour). A
+        unicycle or a diff drive turns before it moves, and within its reach it can only move
+        about the way it faces: facing its goal through the body that holds it, it never finds
+        the room beside it (seen: two stopped unicycles face to face in a dense room for the
+        rest of the run; a diff drive next to a parked robot on the way to its goal, turning
+        to and fro for 15 s)."""
+        if reach is None:
+            return preferred.heading
+        slow = reach.driven & (np.hypot(velocity[:, 0], velocity[:, 1]) < MOVING_SPEED)
+        room = self.room if self.room is not None else np.zeros_like(vpref)
+        has_room = np.hypot(room[:, 0], room[:, 1]) >= MOVING_SPEED
+        face = np.where(has_room, np.arctan2(room[:, 1], room[:, 0]), np.arctan2(vpref[:, 1], vpref[:, 0]))
+        turn = slow & (has_room | (np.hypot(vpref[:, 0], vpref[:, 1]) > 0))
+        # a turn once begun is kept until the robot faces it (within TURN_DONE), for at most
+        # TURN_HOLD: the room and the breaks move from step to step, and a diff drive that
+        # chased every new direction spun on the spot for 20 s (crossing2, dd dev seed 4)
+        heading = ctx.drive.heading
+        keep = turn & (self._face_left > 0)
+        face = np.where(keep, self._face, face)
+        err = np.abs(wrap(face - heading))
+        done = ~turn | (err < TURN_DONE)
+        self._face_left = np.where(done, 0.0, np.where(keep, self._face_left - step.dt, TURN_HOLD))
+        self._face = np.where(done, np.nan, face)
+        return np.where(turn, face, preferred.heading)
+
+    def _command(self, step: Step, velocity: np.ndarray, preferred: Command,
+                 face: np.ndarray | None = None) -> tuple[Command, np.ndarray]:
         """The commands and flags: a robot that stands keeps its heading; one still on its way
-        faces its goal; braked arrived robots stop."""
-        cmd = Command.from_velocity(velocity, np.where(step.done, self._last_heading, preferred.heading))
+        faces its goal (or `face`); braked arrived robots stop."""
+        face = preferred.heading if face is None else face
+        cmd = Command.from_velocity(velocity, np.where(step.done, self._last_heading, face))
         cmd.speed[step.frozen] = 0.0
         cmd.heading[step.frozen] = preferred.heading[step.frozen]
         self._last_heading = cmd.heading.copy()
@@ -585,21 +686,44 @@ class PriorityORCA(Policy, name="priority_orca"):
                               np.hypot(rel_pos[:, 0], rel_pos[:, 1]) - HOLD_SLACK)
             drv = reach.driven[i] | driven_j
             R = np.where(drv, np.minimum(grown, held), R)
+            tight = np.zeros(nr, bool)
+            tight[i[drv & (held < grown)]] = True
+            ro, rn, rb, cap = reach.rows(tight & reach.driven[:nr])
+            vmax = np.where(reach.driven, np.minimum(vmax, cap), vmax)
             vel_j = np.where((parked & driven_j)[:, None], reach.halt[jr], vel_j)
-            wo, wn, wb = (np.concatenate((wo, reach.owner)), np.concatenate((wn, reach.n)),
-                          np.concatenate((wb, reach.b)))
-            order = np.argsort(wo, kind="stable")
-            wo, wn, wb = wo[order], wn[order], wb[order]
+            # a driven robot that takes none of a pair keeps out of its braking distance of
+            # where the other would stop (drive_guard.py)
+            relies = robot_j & ~free & (alpha0 == 0.0) & o.brake_guard
+            go, gn, gb = brake_guard(i, jr, relies, reach.driven, rel_pos, R, vel_i,
+                                     np.where(robot_j[:, None], reach.halt[jr], 0.0), reach.stop_time, dt)
+            # without the drive's own rows: where the robot would find room if it could turn
+            # at once, which is where a standing driven robot turns to (_standing_face)
+            unturned = _sorted_rows((np.concatenate((wo, go)), np.concatenate((wn, gn)), np.concatenate((wb, gb))))
+            wo, wn, wb = _sorted_rows((np.concatenate((wo, ro, go)), np.concatenate((wn, rn, gn)),
+                                       np.concatenate((wb, rb, gb))))
             halt = reach.halt
-            # a driven robot's horizon never shrinks below the time it needs to brake to a stop
-            tau_min = np.minimum(np.maximum(dt, reach.stop_time), o.time_horizon)
+            # a driven robot's horizon never shrinks below twice the time it needs to brake to a stop
+            tau_min = np.minimum(np.maximum(dt, BRAKE_HORIZON * reach.stop_time), o.time_horizon)
         else:
             tau_min = min(dt, o.time_horizon)
         velocity, stopped, tau = orca_core.solve_waves(
             orca_core.OrcaPairs(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j),
             orca_core.HalfPlanes(wo, wn, wb), orca_core.OrcaRobots.of(vpref, vmax, done, tau_min, halt),
             orca_core.Horizon(o.time_horizon, dt))
+        if reach is not None:
+            self.room = self._room(step, orca_core.OrcaPairs(i, jr, robot_j, free, higher, alpha0, rel_pos, R,
+                                                             vel_i, vel_j),
+                                   orca_core.HalfPlanes(*unturned), vpref, vmax, tau_min, halt)
         return velocity, stopped, tau
+
+    def _room(self, step: Step, pairs: orca_core.OrcaPairs, rows: orca_core.HalfPlanes,
+              vpref: np.ndarray, vmax: np.ndarray, tau_min: float | np.ndarray,
+              halt: np.ndarray | None) -> np.ndarray:
+        """The velocities the same programs give without the drive's own rows: where each
+        robot has room if it could turn at once (drive-specific: only robots with a drive)."""
+        velocity, _, _ = orca_core.solve_waves(pairs, rows, orca_core.OrcaRobots.of(vpref, vmax, step.frozen, tau_min, halt),
+                                               orca_core.Horizon(self.options.time_horizon, step.dt))
+        return velocity
 
     def _goal_blockers(self, step: Step, prio: np.ndarray) -> np.ndarray:
         """Priorities for a robot deadlocked near its goal (within GOAL_BLOCK_REACH m) with a

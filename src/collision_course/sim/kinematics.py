@@ -108,9 +108,11 @@ class Kinematics:
         self.a_max = np.where(uni, per("unicycle", "max_accel"), np.inf)
         self.top = np.array([r.top_speed for r in robots], float)
         self.active = bool(self.driven.any())
-        # the robot starts as the scenario places it: its own heading and nominal speed
+        # the robot starts as the scenario places it: its own heading and nominal speed, or
+        # standing where its drive says `start: rest`
         self.heading = np.radians([r.heading for r in robots]).astype(float)
-        self.speed = np.array([r.speed for r in robots], float)
+        rest = np.array([getattr(d, "start", "moving") == "rest" for d in drives], bool)
+        self.speed = np.where(rest, 0.0, np.array([r.speed for r in robots], float))
         self.turn = np.zeros(n)                                # rad/s now (diff drive, car)
         self.diff = np.flatnonzero(self.model == 2)
         self.car = np.flatnonzero(self.model == 3)
@@ -147,7 +149,8 @@ class Kinematics:
     # --- what the world starts with ---------------------------------------------------------
     def initial_velocity(self, preferred: np.ndarray) -> np.ndarray:
         """The robots' velocities at t = 0: a driven robot moves as it is placed (its heading,
-        its nominal speed); an omni one already on its preferred velocity, as always."""
+        its nominal speed, or standing with `start: rest`); an omni one already on its preferred
+        velocity, as always."""
         if not self.active:
             return preferred
         out = preferred.copy()
@@ -260,6 +263,20 @@ class Kinematics:
         turn_rate[c] = w
 
     # --- what a policy may plan with ----------------------------------------------------------
+    def arc_speed(self, rho: np.ndarray) -> np.ndarray:
+        """m/s: the fastest each robot can drive round a circle of radius `rho` (inf where any
+        speed can: omni robots, and cars, whose turn rate grows with their speed). A unicycle
+        turns at max_turn_rate, so rho max_turn_rate; a diff drive turns with what its wheels
+        have left beside its speed, 2 (max_wheel_speed - v) / track_width, so
+        2 max_wheel_speed rho / (track_width + 2 rho)."""
+        out = np.full(len(self.heading), np.inf)
+        uni = self.model == 1
+        out[uni] = self.w_max[uni] * rho[uni]
+        d = self.diff
+        if len(d):
+            out[d] = 2.0 * self.wheel_max * rho[d] / (self.track + 2.0 * rho[d])
+        return out
+
     def reach(self, dt: float) -> Reach:
         """The velocities each drive can take next step (see `Reach`), from the present state."""
         n = len(self.heading)
@@ -318,7 +335,14 @@ class Kinematics:
         w[uni] = self.w_max[uni]
         d, c = self.diff, self.car
         if len(d):
-            w[d] = 2.0 * np.maximum(self.wheel_max - v[d], 0.0) / self.track
+            # what the wheels have left beside the present speed, but no more than the mean
+            # rate of a quarter turn from rest at the wheels' acceleration (bang-bang, 2 sqrt
+            # (phi / alpha) for phi = pi / 2): a standing diff drive's 2 max_wheel_speed /
+            # track_width is a peak it takes most of a second to reach, and counting on it
+            # planned it onto headings behind it it then spent that second turning to
+            alpha = 2.0 * self.wheel_acc / self.track
+            w[d] = np.minimum(2.0 * np.maximum(self.wheel_max - v[d], 0.0) / self.track,
+                              np.sqrt(alpha * np.pi / 2.0) / 2.0)
         drift = np.where(np.isfinite(w) & (self.model != 3), eps * w / 2.0, np.inf)
         lo, hi = r.turn_lo.copy(), r.turn_hi.copy()
         if len(c):
