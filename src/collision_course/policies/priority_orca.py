@@ -405,7 +405,12 @@ class PriorityORCA(Policy, name="priority_orca"):
             vpref, breaking = self._detours(step, vpref, preferred.speed, breaking,
                                             None if queue is None else queue.managed)
         if self.options.keep_right > 0:
-            vpref = self._wall_safe_turn(step, vpref, self._keep_right(step, vpref))
+            turn = self._keep_right(step, vpref)
+            if queue is not None:
+                # a passage's flows never meet head on (the queue's rule), and its field is the
+                # way through: turning off it steers a robot into the jambs
+                turn = np.where(queue.managed, 0.0, turn)
+            vpref = self._wall_safe_turn(step, vpref, turn)
         # the break is for jams among peers (reciprocal avoidance that holds both still, or a
         # body that will not make way): a robot held back only by moving higher-priority ones
         # has only to wait until they have passed
