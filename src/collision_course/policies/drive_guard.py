@@ -18,44 +18,14 @@ braking distance of where j would stop, and nothing more is asked of the higher 
 lower one is not in its way. The half-planes are rows of i's own program (as walls are), never
 relaxed: a robot whose program then has no room brakes, which is what it must do.
 
-reference: the half-plane is tests/reference/orca.py:pair_halfplanes (RVO2's geometry),
-the same formulas over arrays.
+The half-plane is orca_core.avoid_all (RVO2's geometry, the formulas of
+tests/reference/orca.py:pair_halfplanes over arrays).
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .tolerances import DIV_GUARD
-
-
-def halfplanes(rel_pos: np.ndarray, rel_vel: np.ndarray, R: np.ndarray, v_self: np.ndarray,
-               tau: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """ORCA half-planes n . v >= b of robots at v_self taking all of each pair (alpha 1),
-    horizon `tau` per pair; rel_pos = p_other - p_self, rel_vel = v_self - v_other. Overlapping
-    pairs use the control step, to separate now (as the solver's own pairs do)."""
-    dist_sq = (rel_pos * rel_pos).sum(-1)
-    R_sq = R * R
-    apart = dist_sq > R_sq
-    inv = np.where(apart, 1.0 / tau, 1.0 / dt)[:, None]
-    w = rel_vel - inv * rel_pos
-    w_len_sq = (w * w).sum(-1)
-    dot1 = (w * rel_pos).sum(-1)
-    on_circle = ~apart | ((dot1 < 0) & (dot1 * dot1 > R_sq * w_len_sq))
-    w_len = np.sqrt(np.maximum(w_len_sq, DIV_GUARD))
-    unit_w = w / w_len[:, None]
-    u_circle = ((R * inv[:, 0] - w_len)[:, None]) * unit_w
-    leg = np.sqrt(np.maximum(dist_sq - R_sq, 0.0))
-    px, py = rel_pos[:, 0], rel_pos[:, 1]
-    left = px * w[:, 1] - py * w[:, 0] > 0
-    d_left = np.column_stack((px * leg - py * R, px * R + py * leg))
-    d_right = -np.column_stack((px * leg + py * R, -px * R + py * leg))
-    direction = np.where(left[:, None], d_left, d_right) / np.maximum(dist_sq, DIV_GUARD)[:, None]
-    u_leg = (rel_vel * direction).sum(-1)[:, None] * direction - rel_vel
-    n_leg = np.column_stack((-direction[:, 1], direction[:, 0]))
-    u = np.where(on_circle[:, None], u_circle, u_leg)
-    n = np.where(on_circle[:, None], unit_w, n_leg)
-    point = v_self + u
-    return n, (n * point).sum(-1)
+from .orca_core import avoid_all
 
 
 def brake_guard(i: np.ndarray, j: np.ndarray, relies: np.ndarray, driven: np.ndarray,
@@ -71,5 +41,5 @@ def brake_guard(i: np.ndarray, j: np.ndarray, relies: np.ndarray, driven: np.nda
     k = np.flatnonzero(relies & driven[i] & (gap < closing))
     if not len(k):
         return np.empty(0, np.int64), np.empty((0, 2)), np.empty(0)
-    n, b = halfplanes(rel_pos[k], vel_i[k] - halt_j[k], R[k], vel_i[k], horizon[k], dt)
+    n, b = avoid_all(rel_pos[k], vel_i[k] - halt_j[k], R[k], vel_i[k], horizon[k], dt)
     return i[k].astype(np.int64), n, b

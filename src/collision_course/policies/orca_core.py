@@ -21,13 +21,45 @@ import numpy as np
 from .orca_inputs import HalfPlanes, Horizon, OrcaPairs, OrcaRobots
 from .tolerances import DIV_GUARD
 
-__all__ = ["HalfPlanes", "Horizon", "OrcaPairs", "OrcaRobots", "clipped", "solve_waves", "wall_halfplanes"]
+__all__ = ["HalfPlanes", "Horizon", "OrcaPairs", "OrcaRobots", "avoid_all", "clipped", "corner_halfplanes",
+           "solve_waves", "wall_halfplanes"]
 
 
 def wall_halfplanes(gap, normal, tau_obst: float, dt: float):
     """A locally flat wall: approach it no faster than gap / tau_obst (leave it at -gap / dt if inside)."""
     b = np.where(gap > 0, -gap / tau_obst, -gap / dt)
     return normal, b
+
+
+def avoid_all(rel_pos: np.ndarray, rel_vel: np.ndarray, R: np.ndarray, v_self: np.ndarray,
+               tau: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """ORCA half-planes n . v >= b of robots at v_self taking all of each pair (alpha 1),
+    against a body at relative velocity -rel_vel (a still point, a braking robot),
+    horizon `tau` per pair; rel_pos = p_other - p_self, rel_vel = v_self - v_other. Overlapping
+    pairs use the control step, to separate now (as the solver's own pairs do)."""
+    dist_sq = (rel_pos * rel_pos).sum(-1)
+    R_sq = R * R
+    apart = dist_sq > R_sq
+    inv = np.where(apart, 1.0 / tau, 1.0 / dt)[:, None]
+    w = rel_vel - inv * rel_pos
+    w_len_sq = (w * w).sum(-1)
+    dot1 = (w * rel_pos).sum(-1)
+    on_circle = ~apart | ((dot1 < 0) & (dot1 * dot1 > R_sq * w_len_sq))
+    w_len = np.sqrt(np.maximum(w_len_sq, DIV_GUARD))
+    unit_w = w / w_len[:, None]
+    u_circle = ((R * inv[:, 0] - w_len)[:, None]) * unit_w
+    leg = np.sqrt(np.maximum(dist_sq - R_sq, 0.0))
+    px, py = rel_pos[:, 0], rel_pos[:, 1]
+    left = px * w[:, 1] - py * w[:, 0] > 0
+    d_left = np.column_stack((px * leg - py * R, px * R + py * leg))
+    d_right = -np.column_stack((px * leg + py * R, -px * R + py * leg))
+    direction = np.where(left[:, None], d_left, d_right) / np.maximum(dist_sq, DIV_GUARD)[:, None]
+    u_leg = (rel_vel * direction).sum(-1)[:, None] * direction - rel_vel
+    n_leg = np.column_stack((-direction[:, 1], direction[:, 0]))
+    u = np.where(on_circle[:, None], u_circle, u_leg)
+    n = np.where(on_circle[:, None], unit_w, n_leg)
+    point = v_self + u
+    return n, (n * point).sum(-1)
 
 
 def corner_halfplanes(rel, R, vel, tau_obst: float, dt: float):
@@ -37,40 +69,14 @@ def corner_halfplanes(rel, R, vel, tau_obst: float, dt: float):
     margin; vel: the robot's current velocity. A flat half-plane through the corner would
     forbid every velocity with a component toward it, so a robot passing a door's jamb slows
     as if the wall went on; the truncated cone of the point (van den Berg et al. 2011, with the
-    obstacle still and alpha = 1) forbids only what reaches it within tau_obst. Returns
-    (n, b, ok): the half-planes n . v >= b, and where they apply. A robot already inside the
-    corner's disc (within the margin of a door's jamb) is pushed out of it within one step
-    along the line from the corner, as RVO2 does, so it may still slide past; where it sits
-    on the corner itself (no direction), the caller keeps the flat wall.
+    obstacle still and alpha = 1) forbids only what reaches it within tau_obst. A robot already
+    inside the corner's disc (within the margin of a jamb) is pushed out of it within one step
+    along the line from the corner, as RVO2 does, so it may still slide past. Returns
+    (n, b, ok): the half-planes n . v >= b, and where they apply; where the robot sits on the
+    corner itself (no direction) the caller keeps the flat wall.
     """
-    dist2 = (rel * rel).sum(1)
-    R2 = R * R
-    ok = dist2 > R2
-    w = vel - rel / tau_obst
-    w2 = (w * w).sum(1)
-    dot1 = (w * rel).sum(1)
-    cut = (dot1 < 0.0) & (dot1 * dot1 > R2 * w2)
-    wl = np.sqrt(np.maximum(w2, DIV_GUARD))
-    unit_w = w / wl[:, None]
-    u_cut = (R / tau_obst - wl)[:, None] * unit_w
-    leg = np.sqrt(np.maximum(dist2 - R2, 0.0))
-    left = rel[:, 0] * w[:, 1] - rel[:, 1] * w[:, 0] > 0.0
-    d2 = np.maximum(dist2, DIV_GUARD)
-    dl = np.column_stack((rel[:, 0] * leg - rel[:, 1] * R, rel[:, 0] * R + rel[:, 1] * leg)) / d2[:, None]
-    dr = -np.column_stack((rel[:, 0] * leg + rel[:, 1] * R, -rel[:, 0] * R + rel[:, 1] * leg)) / d2[:, None]
-    direction = np.where(left[:, None], dl, dr)
-    u_leg = (vel * direction).sum(1)[:, None] * direction - vel
-    n_leg = np.column_stack((-direction[:, 1], direction[:, 0]))
-    n = np.where(cut[:, None], unit_w, n_leg)
-    u = np.where(cut[:, None], u_cut, u_leg)
-    # inside the disc: out of it within one step (w from the corner's position one step on)
-    wi = vel - rel / dt
-    wil = np.sqrt(np.maximum((wi * wi).sum(1), DIV_GUARD))
-    unit_i = wi / wil[:, None]
-    n = np.where(ok[:, None], n, unit_i)
-    u = np.where(ok[:, None], u, (R / dt - wil)[:, None] * unit_i)
-    b = (n * (vel + u)).sum(1)
-    return n, b, dist2 > DIV_GUARD
+    n, b = avoid_all(rel, vel, R, vel, np.full(len(R), tau_obst), dt)
+    return n, b, (rel * rel).sum(1) > DIV_GUARD
 
 
 def clipped(vpref, vmax):
