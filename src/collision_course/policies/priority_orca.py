@@ -409,7 +409,7 @@ class PriorityORCA(Policy, name="priority_orca"):
             if queue is not None:
                 # a passage's flows never meet head on (the queue's rule), and its field is the
                 # way through: turning off it steers a robot into the jambs
-                turn = np.where(queue.managed, 0.0, turn)
+                turn = np.where(queue.right_of_way, 0.0, turn)
             vpref = self._wall_safe_turn(step, vpref, turn)
         # the break is for jams among peers (reciprocal avoidance that holds both still, or a
         # body that will not make way): a robot held back only by moving higher-priority ones
