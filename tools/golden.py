@@ -56,8 +56,8 @@ CALM_TOLERANCE = 1.5e-6
 # Emulated other CPUs (direction, mantissa bit; see emulated_other_libm): ENSEMBLE decides
 # which scenarios are calm and the bounds of the others when the record is written; HELD_OUT
 # are other CPUs again, used only to check the record (tests/test_golden.py).
-ENSEMBLE = tuple((direction, bit) for bit in range(4) for direction in (1.0, -1.0))
-HELD_OUT = ((1.0, 4), (-1.0, 5))
+ENSEMBLE = tuple((direction, bit) for bit in range(6) for direction in (1.0, -1.0))
+HELD_OUT = ((1.0, 6), (-1.0, 7))
 # What a run that amplifies last bits until events move is held to: its outcomes, each within
 # the range the ensemble gave, widened on both sides by the larger of that range and a floor
 # (one for counts, none for the success flag, 5% of the value for the rest).
