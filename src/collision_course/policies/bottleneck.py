@@ -408,7 +408,9 @@ class PassageQueue:
             waits: list[tuple[int, int]] = []
             for r in order:
                 f = (int(flow[r, 0]), int(flow[r, 1]))
-                ok = len(active) < self.capacity and all(compatible(f, g) for g in active)
+                # metering is at the entrance: a robot already inside is never held there
+                metered = node[r] < nw and len(active) >= self.capacity
+                ok = not metered and all(compatible(f, g) for g in active)
                 for g in waits:
                     if not compatible(f, g) and self.served[p] >= self.batch:
                         ok = False

@@ -176,8 +176,9 @@ class PriorityORCAOptions(Options):
                                   "let in waits")
     queue_batch: int = Field(8, ge=1, le=1000, description="robots one direction lets in while the "
                              "other waits with equal priority, before it must give way")
-    queue_capacity: int = Field(100_000, ge=1, le=100_000, description="most robots a passage lets in at "
-                                "once (metering, as on a ramp); the rest wait in the queue's order")
+    queue_capacity: int = Field(6, ge=1, le=100_000, description="most robots a passage lets in from "
+                                "outside at once (metering at the entrance, as on a ramp: a crowd "
+                                "let in all together clogs an exit); the rest wait in the queue's order")
     queue_lead: float = Field(0.5, ge=0, description="m: among robots let into a passage the one "
                               "nearer its exit goes first; each priority level counts as this much nearer")
     queue_release: float = Field(2.0, gt=0, description="diameters beyond a passage, in its exit region, at "
