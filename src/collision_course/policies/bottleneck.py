@@ -107,11 +107,11 @@ class PassageMap:
         free = free & np.isin(comp, reached[reached > 0])
         self.free = free
         # the cores of the wide regions: cells round which a disc of the passage's centre-space
-        # radius fits in the free space. Each free cell belongs to the core whose discs cover it;
-        # cells that no core covers (a corridor), or that two cores cover (a door in a thin
-        # wall, seen from both rooms), are narrow
-        # A reachable space narrower than the width everywhere (a corridor with a dead end off
-        # it) is measured against its own widest part instead: CORE_SHARE of its clearance.
+        # radius fits in the free space (in a reachable space narrower than the width everywhere,
+        # as a corridor with a dead end off it, CORE_SHARE of its own widest clearance). Each
+        # free cell belongs to the core whose discs cover it; cells that no core covers (a
+        # corridor), or that two cores cover (a door in a thin wall, seen from both rooms), are
+        # narrow
         rho = max(width / 2.0 - radius, 0.0) / self.cell
         edt = ndimage.distance_transform_edt(free)
         comp = np.where(free, comp, 0)
@@ -269,6 +269,19 @@ def compatible(f: tuple[int, int], g: tuple[int, int]) -> bool:
 
 
 @dataclass(frozen=True)
+class Where:
+    """Each robot's place this step, as the queue's stages read it (rows: robots)."""
+
+    cells: np.ndarray          # the free cell it stands in
+    node: np.ndarray           # its region-graph node (NONE: none)
+    gcell: np.ndarray          # its goal's cell and node
+    gnode: np.ndarray
+    want: np.ndarray           # the passage it heads for (NONE: none)
+    flow: np.ndarray           # (n, 2): its (entry, exit) there
+    inside: np.ndarray         # it stands in a passage
+
+
+@dataclass(frozen=True)
 class Directive:
     """What the queue asks of each robot this step (rows: robots)."""
 
@@ -302,50 +315,55 @@ class PassageQueue:
         self.direction: list[tuple[int, int] | None] = [None] * len(pmap.passages)
         self.step = 0
 
-    @property
-    def active(self) -> bool:
-        return bool(self.map.passages)
-
     def update(self, pos: np.ndarray, vpref: np.ndarray, goal: np.ndarray, has_goal: np.ndarray,
-               done: np.ndarray, priority: np.ndarray, radius: np.ndarray, nominal: np.ndarray) -> Directive:
+               done: np.ndarray, priority: np.ndarray, nominal: np.ndarray) -> Directive:
         """This step's queue: routes, who is let in, who waits, who steps out."""
-        m, n = self.map, self.n
         self.step += 1
+        at = self._routes(pos, goal, has_goal)
+        self._release(at, done)
+        self._step_out(at, done)
+        self._grant(at, done, priority)
+        speed = np.hypot(vpref[:, 0], vpref[:, 1])
+        speed = np.where(speed > 0, speed, nominal[: self.n])     # parked robots that step out
+        out, managed, waiting = self._steer(at, pos, vpref, speed, has_goal, done)
+        return self._ranking(at, out, managed, waiting)
+
+    def _routes(self, pos: np.ndarray, goal: np.ndarray, has_goal: np.ndarray) -> Where:
+        """Where each robot is on the region graph, the passage it heads for and its flow there."""
+        m, n, nw = self.map, self.n, self.map.n_wide
         cells = m.cell_of(pos[:n])
         node = m.node_of(cells)
         gcell = m.cell_of(goal)
         gnode = m.node_of(gcell)
         routed = has_goal & (node >= 0) & (gnode >= 0)
-        out = vpref.copy()
-        managed = np.zeros(n, bool)
-        waiting = np.zeros(n, bool)
-        nw = m.n_wide
-        # the passage each robot heads for, and its flow there: (entry, exit)
         want = np.full(n, NONE, np.int64)
         flow = np.full((n, 2), NONE, np.int64)
         nxt = np.where(routed, m.hop[np.maximum(node, 0), np.maximum(gnode, 0)], NONE)
-        in_wide = routed & (node < nw) & (node != gnode)
-        k = np.flatnonzero(in_wide & (nxt >= nw))
+        k = np.flatnonzero(routed & (node < nw) & (node != gnode) & (nxt >= nw))
         want[k] = nxt[k] - nw
-        after = m.hop[nxt[k], gnode[k]]
         flow[k, 0] = node[k]
-        flow[k, 1] = np.where(nxt[k] == gnode[k], INTERIOR, after)
+        flow[k, 1] = np.where(nxt[k] == gnode[k], INTERIOR, m.hop[nxt[k], gnode[k]])
         inside = routed & (node >= nw)
         k = np.flatnonzero(inside)
         want[k] = node[k] - nw
-        after = m.hop[node[k], gnode[k]]
-        flow[k, 1] = np.where(node[k] == gnode[k], INTERIOR, after)
+        flow[k, 1] = np.where(node[k] == gnode[k], INTERIOR, m.hop[node[k], gnode[k]])
         for r in k:
             # entry: the nearest side that is not its exit; none (the inside) where the exit is
             # the only side, as for a robot leaving a dead end
             ps = m.passages[want[r]]
             sides = [s for s in ps.sides if s != flow[r, 1]]
             flow[r, 0] = min(sides, key=lambda s: ps.to_side[s][cells[r]]) if sides else INTERIOR
-        # release: robots let in that are through (beyond half the request distance, in their
-        # exit region), home inside a dead end, or no longer on a route through it
+        return Where(cells, node, gcell, gnode, want, flow, inside)
+
+    def _release(self, at: Where, done: np.ndarray) -> None:
+        """Robots let in give up their turn: through (`release` beyond the passage in their exit
+        region, or out of it for RELEASE_TIME), home inside a dead end, or no longer on a route
+        through it."""
+        nw = self.map.n_wide
+        node, cells, want = at.node, at.cells, at.want
         for r in np.flatnonzero(self.grant >= 0):
             p = int(self.grant[r])
-            ps = m.passages[p]
+            ps = self.map.passages[p]
             ex = int(self.flow[r, 1])
             if ex == INTERIOR:
                 gone = bool(done[r]) and node[r] == nw + p or node[r] < nw and want[r] != p
@@ -355,131 +373,133 @@ class PassageQueue:
                     self.out_since[r] = -1
                 elif self.out_since[r] < 0:
                     self.out_since[r] = self.step
-                # through: far enough beyond the passage, or out of it for RELEASE_TIME (a robot
-                # boxed in by the queue on its exit side must not hold the passage for good)
+                # a robot boxed in by the queue on its exit side must not hold the passage for good
                 gone = beyond and (ps.to_passage[cells[r]] > self.release
-                                or (self.step - self.out_since[r]) * self.dt >= RELEASE_TIME)
+                                   or (self.step - self.out_since[r]) * self.dt >= RELEASE_TIME)
                 gone = gone or (node[r] < nw and node[r] != ex and want[r] != p)
             if gone:
                 self.out_since[r] = -1
                 self.grant[r] = NONE
                 self.flow[r] = NONE
-        # robots nobody let in that stand in a passage somebody wants: step out (parked ones
-        # only where they block a goal deeper in a dead end; moving ones always)
-        for p, ps in enumerate(m.passages):
-            wanting = np.flatnonzero((want == p) & (self.grant != p) & ~(done & inside))
-            held = np.flatnonzero(inside & (node == nw + p) & (self.grant != p))
+
+    def _step_out(self, at: Where, done: np.ndarray) -> None:
+        """Robots nobody let in that stand in a passage somebody wants leave it first: moving
+        ones always, parked ones in a dead end where their home is nearer its mouth than the
+        goal of one who wants in (by homes, not positions, so two parked robots never turn each
+        other out in turn)."""
+        nw = self.map.n_wide
+        for p, ps in enumerate(self.map.passages):
+            wanting = np.flatnonzero((at.want == p) & (self.grant != p) & ~(done & at.inside))
+            held = np.flatnonzero(at.inside & (at.node == nw + p) & (self.grant != p))
             if not len(wanting) or not len(held):
                 continue
             for r in held:
-                if not done[r] and want[r] == p:
-                    continue                       # in the queue like any other (below)
-                side = self._escape(ps, cells[r], flow, wanting)
+                if not done[r] and at.want[r] == p:
+                    continue                       # in the queue like any other
                 blocks = True
                 if done[r] and len(ps.sides) == 1:
-                    s = ps.sides[0]
-                    depth = ps.to_side[s]
-                    # by where their homes are, not where they stand: the one whose goal is
-                    # nearer the mouth is in the way of the deeper one's, and never the reverse,
-                    # so two parked robots never turn each other out in turn
-                    blocks = bool(np.any(depth[gcell[r]] < depth[gcell[wanting]]))
+                    depth = ps.to_side[ps.sides[0]]
+                    blocks = bool(np.any(depth[at.gcell[r]] < depth[at.gcell[wanting]]))
                 if blocks:
                     self.grant[r] = p
-                    self.flow[r] = (INTERIOR, side)
-        # queue stamps: arrival when a robot comes within the request distance of its passage
+                    self.flow[r] = (INTERIOR, self._escape(ps, at.cells[r], at.flow, wanting))
+
+    def _grant(self, at: Where, done: np.ndarray, priority: np.ndarray) -> None:
+        """Stamp arrivals in the queues and let robots in, passage by passage, in each queue's
+        order (module doc, "Who goes first")."""
+        n, nw = self.n, self.map.n_wide
         near = np.zeros(n, bool)
-        for p, ps in enumerate(m.passages):
-            rows = np.flatnonzero(want == p)
-            near[rows] = ps.to_passage[cells[rows]] <= self.request_distance
-        joined = near & (self.grant < 0) & (self.queue != want)
+        for p, ps in enumerate(self.map.passages):
+            rows = np.flatnonzero(at.want == p)
+            near[rows] = ps.to_passage[at.cells[rows]] <= self.request_distance
+        joined = near & (self.grant < 0) & (self.queue != at.want)
         self.arrival[joined] = self.step
-        self.queue = np.where(near & (self.grant < 0), want, NONE)
-        # grants, passage by passage, in the queue's order
-        prio = np.where(np.isfinite(priority[:n]), priority[:n], -1e18)
-        prio = np.where(done, -1e18, prio)
-        for p in range(len(m.passages)):
+        self.queue = np.where(near & (self.grant < 0), at.want, NONE)
+        prio = np.where(np.isfinite(priority[:n]) & ~done, priority[:n], -1e18)
+        for p in range(len(self.map.passages)):
             active = [tuple(f) for f in self.flow[self.grant == p]]
             if not active:
                 self.direction[p] = None
             rows = np.flatnonzero(self.queue == p)
-            if not len(rows):
-                continue
             order = rows[np.lexsort((rows, self.arrival[rows], -prio[rows]))]
             waits: list[tuple[int, int]] = []
             for r in order:
-                f = (int(flow[r, 0]), int(flow[r, 1]))
+                f = (int(at.flow[r, 0]), int(at.flow[r, 1]))
                 # metering is at the entrance: a robot already inside is never held there
-                metered = node[r] < nw and len(active) >= self.capacity
-                ok = not metered and all(compatible(f, g) for g in active)
-                for g in waits:
-                    if not compatible(f, g) and self.served[p] >= self.batch:
-                        ok = False
-                        break
-                if ok:
-                    self.grant[r] = p
-                    self.flow[r] = f
-                    if self.direction[p] != f:
-                        self.direction[p] = f
-                        self.served[p] = 0
-                    self.served[p] += 1
-                    active.append(f)
-                    self.queue[r] = NONE
-                else:
+                metered = at.node[r] < nw and len(active) >= self.capacity
+                ok = (not metered and all(compatible(f, g) for g in active)
+                      and not (self.served[p] >= self.batch and any(not compatible(f, g) for g in waits)))
+                if not ok:
                     waits.append(f)
-        # preferred velocities
-        speed = np.hypot(vpref[:, 0], vpref[:, 1])
-        speed = np.where(speed > 0, speed, nominal[:n])     # parked robots that step out
+                    continue
+                self.grant[r] = p
+                self.flow[r] = f
+                if self.direction[p] != f:
+                    self.direction[p] = f
+                    self.served[p] = 0
+                self.served[p] += 1
+                active.append(f)
+                self.queue[r] = NONE
+
+    def _steer(self, at: Where, pos: np.ndarray, vpref: np.ndarray, speed: np.ndarray, has_goal: np.ndarray,
+               done: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Preferred velocities: down the passage's field toward it, standing `queue_distance`
+        short of it while not let in; once let in, into it and on to the exit side (a dead end:
+        the goal as given), and away from it until released. Returns (velocity, managed, waiting)."""
+        m, n, nw = self.map, self.n, self.map.n_wide
+        node, cells = at.node, at.cells
+        out = vpref.copy()
+        managed = np.zeros(n, bool)
+        waiting = np.zeros(n, bool)
+        ent, ex = self.flow[:, 0], self.flow[:, 1]
         for p, ps in enumerate(m.passages):
-            # on the way to the passage (waiting or not yet let in): down its field, standing
-            # `queue_distance` short of it while not let in
-            rows = np.flatnonzero((want == p) & (node < nw) & (self.grant != p))
+            rows = np.flatnonzero((at.want == p) & (node < nw) & (self.grant != p))
             if len(rows):
-                aim = m.aim(ps.next_to_passage, cells[rows], self.hops)
-                out[rows] = self._toward(pos[rows], aim, speed[rows])
+                out[rows] = self._toward(pos[rows], m.aim(ps.next_to_passage, cells[rows], self.hops), speed[rows])
                 hold = ps.to_passage[cells[rows]] <= self.queue_distance
                 out[rows[hold]] = 0.0
                 waiting[rows[hold]] = True
                 managed[rows] = True
-            # let in: into the passage, then to its exit side (dead end: to the goal)
-            rows = np.flatnonzero(self.grant == p)
-            for r in rows:
-                ent, ex = int(self.flow[r, 0]), int(self.flow[r, 1])
-                managed[r] = True
-                if node[r] < nw and node[r] != ex and ent != INTERIOR:
-                    target = m.aim(ps.next_to_passage, cells[r:r + 1], self.hops)
-                elif node[r] >= nw and ex != INTERIOR:
-                    target = m.aim(ps.next_to_side[ex], cells[r:r + 1], self.hops)
-                elif node[r] == ex:
-                    # through: away from the passage until released
-                    if not has_goal[r] or gnode[r] != node[r] or done[r]:
-                        back = m.aim(ps.next_to_passage, cells[r:r + 1], self.hops)
-                        target = 2 * pos[r:r + 1] - back
-                    else:
-                        managed[r] = False
-                        continue
-                else:
-                    managed[r] = False
-                    continue
-                out[r:r + 1] = self._toward(pos[r:r + 1], target, speed[r:r + 1])
+            mine = self.grant == p
+            entering = mine & (node < nw) & (node != ex) & (ent != INTERIOR)
+            through = mine & (node >= nw) & (ex != INTERIOR)
+            leaving = mine & ~entering & ~through & (node == ex) & (~has_goal | (at.gnode != node) | done)
+            rows = np.flatnonzero(entering)
+            out[rows] = self._toward(pos[rows], m.aim(ps.next_to_passage, cells[rows], self.hops), speed[rows])
+            for s in ps.sides:
+                rows = np.flatnonzero(through & (ex == s))
+                out[rows] = self._toward(pos[rows], m.aim(ps.next_to_side[s], cells[rows], self.hops), speed[rows])
+            rows = np.flatnonzero(leaving)
+            back = m.aim(ps.next_to_passage, cells[rows], self.hops)
+            out[rows] = self._toward(pos[rows], 2 * pos[rows] - back, speed[rows])
+            steered = entering | through | leaving
+            managed[mine & ~steered] = False     # let in, but going on its own way (to its goal)
+            managed |= steered
+        return out, managed, waiting
+
+    def _ranking(self, at: Where, out: np.ndarray, managed: np.ndarray, waiting: np.ndarray) -> Directive:
+        """The directive, with what the policy ranks robots by: the way left to the exit of
+        those let in, the distance to the passage of those queued."""
+        n, nw = self.n, self.map.n_wide
         rights = self.grant >= 0
         # the right of way over everyone starts at the passage: a robot let in but still on its
         # side gives way to the robots that are not in a queue, those coming out among them
         # (else the two groups box each other in at the mouth)
-        approaching = rights & (node < nw) & (node == self.flow[:, 0])
+        approaching = rights & (at.node < nw) & (at.node == self.flow[:, 0])
         remaining = np.zeros(n)
-        for r in np.flatnonzero(rights):
-            ps = m.passages[int(self.grant[r])]
-            ent, ex = int(self.flow[r, 0]), int(self.flow[r, 1])
-            if ex != INTERIOR:
-                remaining[r] = ps.to_side[ex][cells[r]]
-            elif ent != INTERIOR:       # into a dead end: the deeper, the nearer it is done
-                remaining[r] = -ps.to_side[ent][cells[r]]
-        remaining = np.where(np.isfinite(remaining), remaining, 0.0)
         queued = (self.queue >= 0) & ~rights
         to_gap = np.zeros(n)
-        for p, ps in enumerate(m.passages):
+        for p, ps in enumerate(self.map.passages):
+            mine = rights & (self.grant == p)
+            for s in ps.sides:
+                rows = np.flatnonzero(mine & (self.flow[:, 1] == s))
+                remaining[rows] = ps.to_side[s][at.cells[rows]]
+                # into a dead end: the deeper, the nearer it is done
+                rows = np.flatnonzero(mine & (self.flow[:, 1] == INTERIOR) & (self.flow[:, 0] == s))
+                remaining[rows] = -ps.to_side[s][at.cells[rows]]
             rows = np.flatnonzero(queued & (self.queue == p))
-            to_gap[rows] = ps.to_passage[cells[rows]]
+            to_gap[rows] = ps.to_passage[at.cells[rows]]
+        remaining = np.where(np.isfinite(remaining), remaining, 0.0)
         to_gap = np.where(np.isfinite(to_gap), to_gap, 0.0)
         return Directive(managed, out, waiting, rights, remaining, queued, to_gap, approaching)
 

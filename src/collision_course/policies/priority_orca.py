@@ -431,7 +431,7 @@ class PriorityORCA(Policy, name="priority_orca"):
             return None
         t = self.table
         return self.queue.update(step.obs.pos, preferred.velocity, self.goal, self.has_goal, step.done,
-                                 t.priority, t.radius, t.nominal_speed)
+                                 t.priority, t.nominal_speed)
 
     def _begin(self, obs: Observation, ctx: Context) -> Step:
         """The step's context: who is arrived and how, the margins, the neighbour pairs."""
