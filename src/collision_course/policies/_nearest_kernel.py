@@ -11,6 +11,10 @@ import numpy as np
 from numba import njit
 
 from ..sim._sort_kernel import group, insert_sorted
+from .tolerances import ROUNDING
+
+# m: the smallest cell of the search grid (bodies all in one place)
+LEAST_CELL = 1e-6
 
 
 @njit(cache=True)
@@ -33,7 +37,7 @@ def nearest_within(pos: np.ndarray, nr: int, k: int, reach: float) -> tuple[np.n
         xmin, xmax = min(xmin, pos[b, 0]), max(xmax, pos[b, 0])
         ymin, ymax = min(ymin, pos[b, 1]), max(ymax, pos[b, 1])
     w, hgt = xmax - xmin, ymax - ymin
-    h = max(math.sqrt(w * hgt / n), max(w, hgt) / n, 1e-6)
+    h = max(math.sqrt(w * hgt / n), max(w, hgt) / n, LEAST_CELL)
     gx, gy = int(w / h) + 1, int(hgt / h) + 1
     while gx * gy > 4 * n + 16:
         h *= 2.0
@@ -76,9 +80,9 @@ def nearest_within(pos: np.ndarray, nr: int, k: int, reach: float) -> tuple[np.n
                     xx += step
             # nothing unvisited is nearer than the edge of the (2 rho + 1)^2 block of cells
             reach_out = rho * h + min(fx, h - fx, fy, h - fy)
-            if m == k + 1 and reach_out > math.sqrt(bd[k]) * (1 + 1e-9) + 1e-9:
+            if m == k + 1 and reach_out > math.sqrt(bd[k]) * (1 + ROUNDING) + ROUNDING:
                 break
-            if reach_out > reach * (1 + 1e-9) + 1e-9:
+            if reach_out > reach * (1 + ROUNDING) + ROUNDING:
                 break
             if cx - rho <= 0 and cy - rho <= 0 and cx + rho >= gx - 1 and cy + rho >= gy - 1:
                 break

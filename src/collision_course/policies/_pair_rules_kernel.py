@@ -16,6 +16,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from ..sim.tolerances import NO_DIRECTION
+
 
 class PairBodies(NamedTuple):
     """The (robot, neighbour) pairs of one step and the bodies they join, as both rules read
@@ -52,7 +54,7 @@ def keep_right_angles(bodies: PairBodies, vpref: np.ndarray, margin: float, rule
     for r in range(nr):
         s = np.hypot(vpref[r, 0], vpref[r, 1])
         speed[r] = s
-        d = max(s, 1e-12)
+        d = max(s, NO_DIRECTION)
         ux[r] = vpref[r, 0] / d
         uy[r] = vpref[r, 1] / d
     for p in range(len(i)):

@@ -57,6 +57,8 @@ WALL_SOFT = 0.5        # m of clearance beyond the robot's radius over which the
 DEAD_END_DEPTH = 0.5
 MERGE_CELLS = 3
 CORE_SHARE = 0.75
+# the queue rank of arrived robots and those without a finite priority: behind every other
+LAST = -1e18
 RELEASE_TIME = 3.0     # s a robot let in keeps its right of way once out of the passage, at most
 
 
@@ -415,7 +417,7 @@ class PassageQueue:
         joined = near & (self.grant < 0) & (self.queue != at.want)
         self.arrival[joined] = self.step
         self.queue = np.where(near & (self.grant < 0), at.want, NONE)
-        prio = np.where(np.isfinite(priority[:n]) & ~done, priority[:n], -1e18)
+        prio = np.where(np.isfinite(priority[:n]) & ~done, priority[:n], LAST)
         for p in range(len(self.map.passages)):
             active = [tuple(f) for f in self.flow[self.grant == p]]
             if not active:

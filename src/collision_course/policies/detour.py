@@ -19,6 +19,7 @@ import numpy as np
 
 from ..sim.kernel_types import Circles
 from ..sim.liveness import MOVING_SPEED
+from ..sim.tolerances import NO_DIRECTION
 from ..sim.walls import Walls
 
 MAX_CELLS = 200_000
@@ -156,7 +157,7 @@ class DetourPlanner:
             aim = path[left[0]] - pos[k]
             if out is vpref:
                 out = vpref.copy()
-            out[k] = aim / max(float(np.hypot(*aim)), 1e-12) * speed[k]
+            out[k] = aim / max(float(np.hypot(*aim)), NO_DIRECTION) * speed[k]
         return out
 
 

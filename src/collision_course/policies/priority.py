@@ -44,6 +44,7 @@ from pydantic import Field
 
 from ..scenario.schema import Scenario
 from ..sim.state import BodyTable, NeighbourCache, Observation
+from ..sim.tolerances import NO_DIRECTION
 from ..sim.tracking import TrackingOptions, VelocitySource
 from ..sim.types import SLOW, SPEED_UP, TURN, Command, Context, Forecast
 from ..sim.variant import ThesisVariant
@@ -218,7 +219,7 @@ class PriorityAvoidance(Policy, name="priority"):
                                                o.clearance, o.wall_horizon, wall)
         k = np.arange(len(me))
         cmd.heading[me] = H[k, pick]
-        slower = S[k, pick] < cmd.speed[me] - 1e-12
+        slower = S[k, pick] < cmd.speed[me] - NO_DIRECTION
         cmd.speed[me] = S[k, pick]
         flags[me[slower]] = (flags[me[slower]] | SLOW) & ~np.int8(SPEED_UP)
         blocked = np.zeros(t.n_robots, bool)

@@ -96,6 +96,7 @@ from .deadlock import StuckDetector, rotate
 from .detour import DetourPlanner
 from .drive_guard import brake_guard
 from .flags import deviation_flags
+from .tolerances import DIV_GUARD
 
 # m: the nearest a pair with a driven robot is held apart at (rather than pushed out beyond it
 # within one step); below it the usual push-out applies (see _solve)
@@ -106,6 +107,8 @@ HOLD_SLACK = 1e-6
 # m the detour's grid keeps from still bodies and walls beyond safety_margin: a path that
 # grazes its margin would put the robot straight back into ORCA's push-out
 DETOUR_MARGIN = 0.05
+# |2 sin(heading error)| below which the goal counts as straight ahead (an arc of no bend)
+STRAIGHT_AHEAD = 1e-9
 # m: a wall's closest point this near a segment's end is that end (a corner)
 CORNER_TOL = 1e-9
 # m from its goal within which a deadlocked robot makes those on its goal yield (_goal_blockers)
@@ -496,10 +499,10 @@ class PriorityORCA(Policy, name="priority_orca"):
         to_goal = self.goal - step.obs.pos[:nr]
         dist = np.hypot(to_goal[:, 0], to_goal[:, 1])
         err = np.arctan2(to_goal[:, 1], to_goal[:, 0]) - drive.heading
-        rho = dist / np.maximum(2.0 * np.abs(np.sin(err)), 1e-9)
+        rho = dist / np.maximum(2.0 * np.abs(np.sin(err)), STRAIGHT_AHEAD)
         cap = np.where(self.has_goal & ~step.done, drive.arc_speed(rho), np.inf)
         speed = np.hypot(vpref[:, 0], vpref[:, 1])
-        scale = np.where(speed > cap, cap / np.maximum(speed, 1e-300), 1.0)
+        scale = np.where(speed > cap, cap / np.maximum(speed, DIV_GUARD), 1.0)
         return vpref * scale[:, None]
 
     def _drive_limits(self, ctx: Context, vpref: np.ndarray) -> ReachSet | None:
