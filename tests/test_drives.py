@@ -347,3 +347,19 @@ def test_a_driven_robots_horizon_stays_above_twice_its_braking_time():
         seen += int((going & (pol.tau < 3.0)).sum())
         assert np.all(pol.tau[going] >= floor[going] - 1e-9)
     assert seen                                  # horizons were halved: the floor was tested
+
+
+def test_the_arc_speed_cap_divides_only_where_it_binds():
+    """A standing driven robot (preferred speed 0) with a finite arc cap made priority_orca
+    divide by the 1e-300 floor and overflow (a RuntimeWarning on the CLI, a unicycle queue at a
+    door at 3.8 s); the suite turns such warnings into errors."""
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
+    import avoidance_matrix as am
+    from collision_course import Simulation
+    from conftest import make
+    doc = next(d for d in am.bottleneck_families() if d["name"] == "door_2d")
+    doc = am.with_drive(dict(doc, seed=200, avoidance={"kind": "priority_orca"}), "unicycle")
+    doc["world"] = dict(doc["world"], duration=4.0)
+    Simulation(make(doc)).run()

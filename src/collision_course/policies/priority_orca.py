@@ -96,7 +96,6 @@ from .deadlock import StuckDetector, rotate
 from .detour import DetourPlanner
 from .drive_guard import brake_guard
 from .flags import deviation_flags
-from .tolerances import DIV_GUARD
 
 # m: the nearest a pair with a driven robot is held apart at (rather than pushed out beyond it
 # within one step); below it the usual push-out applies (see _solve)
@@ -502,7 +501,8 @@ class PriorityORCA(Policy, name="priority_orca"):
         rho = dist / np.maximum(2.0 * np.abs(np.sin(err)), STRAIGHT_AHEAD)
         cap = np.where(self.has_goal & ~step.done, drive.arc_speed(rho), np.inf)
         speed = np.hypot(vpref[:, 0], vpref[:, 1])
-        scale = np.where(speed > cap, cap / np.maximum(speed, DIV_GUARD), 1.0)
+        over = speed > cap                  # a speed above a cap is never zero: divide there only
+        scale = np.divide(cap, speed, out=np.ones_like(speed), where=over)
         return vpref * scale[:, None]
 
     def _drive_limits(self, ctx: Context, vpref: np.ndarray) -> ReachSet | None:
