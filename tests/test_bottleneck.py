@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from collision_course import Simulation
-from collision_course.policies.bottleneck import INTERIOR, PassageMap, compatible
+from collision_course.policies.bottleneck import INTERIOR, NONE, PassageMap, PassageQueue, compatible
 from collision_course.sim.walls import Walls
 from conftest import make, scenario_dict
 
@@ -136,6 +136,64 @@ class FlowLog:
 
     def on_finish(self, sim, complete):
         pass
+
+
+# --- who goes first (PassageQueue on its own) --------------------------------------------
+
+
+def door_queue(batch=8, capacity=6, n=3):
+    m = passage_map(two_rooms(1.0), goals=((3.0, 0.0), (-3.0, 0.0)))
+    return m, PassageQueue(m, n, 0.1, request_distance=3.0, queue_distance=0.0, batch=batch, capacity=capacity,
+                           lookahead=1.0, release=0.5)
+
+
+def ask(q, pos, goal, prio, done=None):
+    n = len(pos)
+    pos, goal = np.array(pos, float), np.array(goal, float)
+    return q.update(pos, np.zeros((n, 2)), goal, np.ones(n, bool), np.zeros(n, bool) if done is None else done,
+                    np.array(prio, float), np.ones(n))
+
+
+def test_the_front_of_the_queue_goes_first_not_the_first_listed():
+    """Capacity for one: of three robots of one priority bound through the door, the one nearest
+    it is let in, though it is listed last (a crowd at an exit is served from the front; served
+    in index order, evacuation_80 got 174 of 400 robots home, from the front 397)."""
+    m, q = door_queue(capacity=1)
+    ask(q, [(-2.8, 0.0), (-2.0, 1.0), (-0.8, -0.3)], [(3.0, 0.0)] * 3, [1, 1, 1])
+    assert q.grant.tolist() == [NONE, NONE, 0]
+
+
+def test_a_higher_priority_robot_waiting_across_the_door_goes_before_a_nearer_one():
+    m, q = door_queue()
+    ask(q, [(-0.8, 0.0), (2.8, 0.0), (-1.5, 1.0)], [(3.0, 0.0), (-3.0, 0.0), (3.0, 1.0)], [1, 2, 1])
+    assert q.grant.tolist() == [NONE, 0, NONE]
+    assert tuple(q.flow[1]) == (1, 0)
+
+
+def test_a_robot_inside_when_its_batch_ran_out_is_let_on_through():
+    """Batch of one: a is let in; b, pushed into the doorway behind it, must not be held there
+    for the robot waiting on the far side (it would block that robot's way in for good)."""
+    m, q = door_queue(batch=1)
+    ask(q, [(-0.8, 0.0), (-2.5, 1.0), (2.5, 0.0)], [(3.0, 0.0), (3.0, 1.0), (-3.0, 0.0)], [1, 1, 1])
+    assert q.grant.tolist() == [0, NONE, NONE]
+    ask(q, [(0.9, 0.0), (0.0, 0.0), (2.5, 0.0)], [(3.0, 0.0), (3.0, 1.0), (-3.0, 0.0)], [1, 1, 1])
+    assert q.grant[1] == 0
+    assert q.grant[2] == NONE                            # head on with those inside: it waits
+
+
+def test_an_arrived_robot_in_its_dead_end_does_not_hold_it_shut():
+    """The dead end's home robot, back on its goal inside, is the front of the queue (it stands in
+    the passage): let in again every step, it held the dead end shut, and the robot bound for the
+    goal behind it waited for good (the dead_end family, once the front went first)."""
+    stub = [seg("s", (-4, -2), (2, -2)), seg("n", (-4, 2), (2, 2)), seg("w", (-4, -2), (-4, 2)),
+            seg("e1", (2, -2), (2, -0.45)), seg("e2", (2, 0.45), (2, 2)),
+            seg("ss", (2, -0.45), (4, -0.45)), seg("sn", (2, 0.45), (4, 0.45)), seg("se", (4, -0.45), (4, 0.45))]
+    m = passage_map(stub, goals=((3.5, 0.0), (2.6, 0.0)), bounds=(-4.5, -2.5, 4.5, 2.5))
+    q = PassageQueue(m, 2, 0.1, request_distance=3.0, queue_distance=0.0, batch=8, capacity=6,
+                     lookahead=1.0, release=0.5)
+    for _ in range(3):
+        ask(q, [(3.5, 0.0), (1.0, 0.0)], [(3.5, 0.0), (2.6, 0.0)], [1, 1], done=np.array([True, False]))
+    assert q.grant.tolist() == [NONE, 0]
 
 
 def test_a_two_way_door_of_two_diameters_lets_one_direction_through_at_a_time():

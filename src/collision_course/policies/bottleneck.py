@@ -19,12 +19,15 @@ into both mouths. Traffic engineers solve that with a rule everyone shares, and 
   own. Two flows may share a passage unless one's entry is the other's exit (they would meet
   head on) or both end inside (a dead end fills from the back, one robot at a time).
 - **Who goes first**: the robots that want a passage (those within `request_distance` of it
-  on their route) are ordered by priority (highest first), then by when they arrived at
-  the queue (first come, first served), then by index. Walking that order, a robot is let
-  in when its flow is compatible with every flow inside, and it overtakes no waiting robot
-  of a conflicting flow with a higher priority; one of equal priority it overtakes only while
-  its direction has let in fewer than `batch` robots since it last changed (batches, as at
-  road works). A robot let in has the right of way over every robot that is not (the policy
+  on their route) are served from the front: nearest the passage first, then by when they
+  arrived at the queue, then by index. Walking that order, a robot is let in when its flow is
+  compatible with every flow inside, fewer than `capacity` robots from outside are in, and it
+  overtakes no waiting robot of a conflicting flow with a higher priority, wherever that one
+  stands; one of equal priority it overtakes only while its direction has let in fewer than
+  `batch` robots since it last changed (batches, as at road works). Priority decides which
+  direction goes; within a direction the front goes first, since a robot let in from the back
+  of a crowd must wade through it (an exit served by priority clogged). A robot already inside
+  is never held by the capacity or the batch. A robot let in has the right of way over every robot that is not (the policy
   raises its priority above theirs), until it is `request_distance / 2` beyond the passage;
   a robot that waits stands `queue_distance` short of the passage.
 - **A robot that blocks another's goal steps out**: a robot inside a passage that nobody let
@@ -414,6 +417,9 @@ class PassageQueue:
         for p, ps in enumerate(self.map.passages):
             rows = np.flatnonzero(at.want == p)
             near[rows] = ps.to_passage[at.cells[rows]] <= self.request_distance
+        # an arrived robot inside the passage its goal is in is home: it wants no turn (let in
+        # again, it would hold a dead end shut for good)
+        near &= ~(done & at.inside & (at.node == at.gnode))
         joined = near & (self.grant < 0) & (self.queue != at.want)
         self.arrival[joined] = self.step
         self.queue = np.where(near & (self.grant < 0), at.want, NONE)
@@ -423,16 +429,25 @@ class PassageQueue:
             if not active:
                 self.direction[p] = None
             rows = np.flatnonzero(self.queue == p)
-            order = rows[np.lexsort((rows, self.arrival[rows], -prio[rows]))]
-            waits: list[tuple[int, int]] = []
-            for r in order:
-                f = (int(at.flow[r, 0]), int(at.flow[r, 1]))
-                # metering is at the entrance: a robot already inside is never held there
-                metered = at.node[r] < nw and len(active) >= self.capacity
-                ok = (not metered and all(compatible(f, g) for g in active)
-                      and not (self.served[p] >= self.batch and any(not compatible(f, g) for g in waits)))
-                if not ok:
-                    waits.append(f)
+            # the front of the queue first, as at any queue: nearest the passage, then first come
+            order = rows[np.lexsort((rows, self.arrival[rows], self.map.passages[p].to_passage[at.cells[rows]]))]
+            f0, f1 = at.flow[order, 0], at.flow[order, 1]
+            wait_prio = prio[order].copy()          # -inf once let in: it no longer waits
+            for k, r in enumerate(order):
+                f = (int(f0[k]), int(f1[k]))
+                # the waiting robots whose flow would meet this one's head on (compatible, negated)
+                against = (f1 == f[0]) | (f0 == f[1]) | ((f1 == INTERIOR) & (f[1] == INTERIOR))
+                rival = float(wait_prio[against].max(initial=-np.inf))
+                # metering and batches are at the entrance: a robot already inside (pushed in, or
+                # in when its direction's batch ran out) is never held there, where it blocks the
+                # way out of the robots let in behind it
+                outside = at.node[r] < nw
+                metered = outside and len(active) >= self.capacity
+                # it overtakes no waiting robot of a conflicting flow with a higher priority, and
+                # one of equal priority only while its direction's batch lasts
+                overtakes = outside and (rival > prio[r] or (rival == prio[r] and self.direction[p] == f
+                                                             and self.served[p] >= self.batch))
+                if metered or overtakes or not all(compatible(f, g) for g in active):
                     continue
                 self.grant[r] = p
                 self.flow[r] = f
@@ -442,6 +457,7 @@ class PassageQueue:
                 self.served[p] += 1
                 active.append(f)
                 self.queue[r] = NONE
+                wait_prio[k] = -np.inf
 
     def _steer(self, at: Where, pos: np.ndarray, vpref: np.ndarray, speed: np.ndarray, has_goal: np.ndarray,
                done: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
