@@ -267,3 +267,24 @@ def test_a_parked_robot_pushed_onto_anothers_goal_goes_home_first():
     contacts, home = outcome(sim)
     assert not contacts
     assert len(home) == 16
+
+
+def test_a_higher_priority_robot_gets_past_a_lower_one_in_a_passage_wide_enough():
+    """A corridor 1.6 m wide (3.2 diameters: a passage, with room for two abreast) between two
+    rooms; a low-priority robot goes in just ahead of a high-priority one, both bound for the
+    far room. The one ahead keeps right and slows, and the one behind comes out first (in a
+    file it came out behind it: the T-junction's order)."""
+    half = 0.8
+    walls = [seg("s", (-7, -3), (7, -3)), seg("n", (-7, 3), (7, 3)), seg("w", (-7, -3), (-7, 3)),
+             seg("e", (7, -3), (7, 3))]
+    for x in (-3.0, 3.0):
+        walls += [seg(f"a{x}", (x, -3), (x, -half)), seg(f"b{x}", (x, half), (x, 3))]
+    walls += [seg("cs", (-3, -half), (3, -half)), seg("cn", (-3, half), (3, half))]
+    robots = [robot("low", (-3.6, 0.0), (5.5, 0.0), prio=1), robot("high", (-4.8, 0.0), (5.5, 0.3), prio=3)]
+    doc = scenario_dict(robots=robots, walls=walls, world={"bounds": [-7.5, -3.5, 7.5, 3.5], "dt": 0.1, "duration": 30},
+                        avoidance={"kind": "priority_orca"})
+    sim = Simulation(make(doc)).run()
+    contacts, home = outcome(sim)
+    assert not contacts and home == {"low", "high"}
+    t = {e["robot"]: e["t"] for e in sim.events if e["type"] == "goal_reached"}
+    assert t["high"] < t["low"]

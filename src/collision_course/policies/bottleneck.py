@@ -62,6 +62,11 @@ MERGE_CELLS = 3
 CORE_SHARE = 0.75
 # the queue rank of arrived robots and those without a finite priority: behind every other
 LAST = -1e18
+# m within which a robot in a file makes way for a higher priority behind it, and the share of
+# its speed it keeps meanwhile (PassageQueue._let_pass)
+PASS_DISTANCE = 2.0
+PASS_SLOW = 0.5
+PASS_SIDE = 0.5        # how far left the one behind aims to pass (tangent of the angle)
 RELEASE_TIME = 3.0     # s a robot let in keeps its right of way once out of the passage, at most
 
 
@@ -174,6 +179,12 @@ class PassageMap:
             to_passage = self._field(cells)
             self.passages.append(Passage(cells, sides, to_passage, to_side, self._descent(to_passage), next_side))
             self.passage_of[cells] = pid
+        # where two robots fit abreast in a passage: its widest clearance within a robot's
+        # diameter and margins of the cell (the passage's half width, wherever across it the
+        # robot stands), counting passage cells only (not the room beyond a door's mouth)
+        span = max(1, int(np.ceil(2.0 * radius / self.cell)))
+        inner = np.where((self.passage_of >= 0).reshape(self.ny, self.nx), self.clearance, 0.0)
+        self.two_abreast = (ndimage.maximum_filter(inner, size=2 * span + 1) >= 2.0 * radius).ravel()
         # the region graph: node ids 0..n_wide-1 wide regions, n_wide + p passage p
         n_nodes = self.n_wide + len(self.passages)
         hop = np.full((n_nodes, n_nodes), NONE, np.int64)
@@ -330,7 +341,8 @@ class PassageQueue:
         self._grant(at, done, priority)
         speed = np.hypot(vpref[:, 0], vpref[:, 1])
         speed = np.where(speed > 0, speed, nominal[: self.n])     # parked robots that step out
-        out, managed, waiting = self._steer(at, pos, vpref, speed, has_goal, done)
+        prio = np.where(np.isfinite(priority[: self.n]) & ~done, priority[: self.n], LAST)
+        out, managed, waiting = self._steer(at, pos, vpref, speed, has_goal, done, prio)
         return self._ranking(at, out, managed, waiting)
 
     def _routes(self, pos: np.ndarray, goal: np.ndarray, has_goal: np.ndarray) -> Where:
@@ -460,7 +472,7 @@ class PassageQueue:
                 wait_prio[k] = -np.inf
 
     def _steer(self, at: Where, pos: np.ndarray, vpref: np.ndarray, speed: np.ndarray, has_goal: np.ndarray,
-               done: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+               done: np.ndarray, priority: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Preferred velocities: down the passage's field toward it, standing `queue_distance`
         short of it while not let in; once let in, into it and on to the exit side (a dead end:
         the goal as given), and away from it until released. Returns (velocity, managed, waiting)."""
@@ -487,6 +499,8 @@ class PassageQueue:
             for s in ps.sides:
                 rows = np.flatnonzero(through & (ex == s))
                 out[rows] = self._toward(pos[rows], m.aim(ps.next_to_side[s], cells[rows], self.hops), speed[rows])
+                out[rows] = self._let_pass(ps.to_side[s][cells[rows]], pos[rows], out[rows], cells[rows],
+                                           priority[rows])
             rows = np.flatnonzero(leaving)
             back = m.aim(ps.next_to_passage, cells[rows], self.hops)
             out[rows] = self._toward(pos[rows], 2 * pos[rows] - back, speed[rows])
@@ -520,6 +534,30 @@ class PassageQueue:
         remaining = np.where(np.isfinite(remaining), remaining, 0.0)
         to_gap = np.where(np.isfinite(to_gap), to_gap, 0.0)
         return Directive(managed, out, waiting, rights, remaining, queued, to_gap, approaching)
+
+    def _let_pass(self, remaining: np.ndarray, pos: np.ndarray, vel: np.ndarray, cells: np.ndarray,
+                  priority: np.ndarray) -> np.ndarray:
+        """Preferred velocities of robots in one flow through a passage, where one with a higher
+        priority close behind (within PASS_DISTANCE, on the way to the same exit) gets past: the
+        one ahead keeps right and slows to PASS_SLOW, as the thesis's lower priority slows down,
+        where the passage leaves room for two abreast (its clearance there is at least two
+        robots' radii and margins). In a file one behind is otherwise held behind every lower
+        one ahead of it, and a T-junction's higher priority came through later on the mean."""
+        if len(pos) < 2:
+            return vel
+        ahead = remaining[None, :] - remaining[:, None]          # [a, b]: how far b is behind a
+        near = np.hypot(*(pos[None, :, :] - pos[:, None, :]).transpose(2, 0, 1)) <= PASS_DISTANCE
+        behind = (ahead > 0) & (ahead <= PASS_DISTANCE) & near & (priority[None, :] > priority[:, None])
+        room = self.map.two_abreast[cells]
+        slow = behind.any(axis=1) & room            # keeps right and slows
+        past = behind.any(axis=0) & room & ~slow    # keeps left and goes on
+        if not (slow.any() or past.any()):
+            return vel
+        out = vel.copy()
+        right = np.column_stack((vel[:, 1], -vel[:, 0]))
+        out[slow] = (vel[slow] + right[slow]) / np.sqrt(2.0) * PASS_SLOW
+        out[past] = (vel[past] - PASS_SIDE * right[past]) / np.sqrt(1.0 + PASS_SIDE ** 2)
+        return out
 
     @staticmethod
     def _toward(pos: np.ndarray, aim: np.ndarray, speed: np.ndarray) -> np.ndarray:
