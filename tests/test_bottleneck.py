@@ -288,3 +288,22 @@ def test_a_higher_priority_robot_gets_past_a_lower_one_in_a_passage_wide_enough(
     assert not contacts and home == {"low", "high"}
     t = {e["robot"]: e["t"] for e in sim.events if e["type"] == "goal_reached"}
     assert t["high"] < t["low"]
+
+
+def test_parked_robots_step_off_the_way_to_a_goal_they_ring():
+    """The T-junction of the matrix, dev seed 2: the last arrival's goal in the small lobby lay
+    behind robots parked on theirs, each held by its parked neighbours; it never got there (14
+    of 16 home). Parked robots in the way of a robot deadlocked near its goal now step off that
+    way for a moment (priority_orca._make_way)."""
+    doc = {"name": "t_junction", "seed": 2, "world": {"bounds": [-9, -6, 9, 6], "dt": 0.1, "duration": 45},
+           "generate": {"kind": "t_junction", "per_arm": [4, 8], "width": 1.6, "stem_width": 1.2, "arm_length": 8.5,
+                        "spacing": 0.9, "distance": 1.5, "jitter": 0.2, "robot_radius": 0.25,
+                        "priority": "levels", "levels": 2},
+           "predictor": {"kind": "cpa", "horizon": 3.0}, "avoidance": {"kind": "priority_orca"}}
+    log = FlowLog()
+    sim = Simulation(make(doc), listeners=[log]).run()
+    contacts, home = outcome(sim)
+    assert not contacts
+    assert len(home) == 16
+    goals = np.array([r.goal for r in sim.scenario.robots])
+    assert np.all(np.hypot(*(log.pos[:16] - goals).T) < 0.3)        # and every one is on its goal at the end

@@ -112,6 +112,10 @@ STRAIGHT_AHEAD = 1e-9
 CORNER_TOL = 1e-9
 # m from its goal within which a deadlocked robot makes those on its goal yield (_goal_blockers)
 GOAL_BLOCK_REACH = 2.0
+# s a parked robot in a deadlocked robot's way to its goal steps off it, and the share of its
+# nominal speed it steps at (_make_way)
+ASIDE_TIME = 1.5
+ASIDE_SPEED = 0.5
 # m: the span of distances to a passage's exit that rank the robots let into it
 RANK_SPAN = 1e4
 # a driven robot's horizon is never halved below this many times its braking time (_solve)
@@ -376,6 +380,10 @@ class PriorityORCA(Policy, name="priority_orca"):
         self._face = np.full(table.n_robots, np.nan)
         self._face_left = np.zeros(table.n_robots)
         self.queue = self._passages(options, scenario)
+        # parked robots stepping off a deadlocked robot's way to its goal (_make_way): which way,
+        # and for how many seconds more
+        self._aside = np.zeros((table.n_robots, 2))
+        self._aside_left = np.zeros(table.n_robots)
 
     def _passages(self, options: PriorityORCAOptions, scenario: Scenario) -> PassageQueue | None:
         """The queue of the arena's passages (option `bottlenecks`), or None where it has none."""
@@ -399,7 +407,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         breaking = self._deadlocked(step, preferred, None if queue is None else queue.waiting)
         vpref = preferred.velocity
         if step.yielding.any():
-            vpref = self._home(step, vpref)
+            vpref = self._make_way(step, self._home(step, vpref))
         if queue is not None:
             # robots on a route through a passage follow it; their turn is the queue's business
             vpref = np.where(queue.managed[:, None], queue.velocity, vpref)
@@ -569,6 +577,40 @@ class PriorityORCA(Policy, name="priority_orca"):
         speed = np.minimum(self.table.nominal_speed[:nr], (dist - 0.5 * self.tolerance) / step.dt)
         out[y] = 0.0
         out[away] = to_goal[away] / dist[away, None] * speed[away, None]
+        return out
+
+    def _make_way(self, step: Step, vpref: np.ndarray) -> np.ndarray:
+        """Preferred velocities with every parked robot that stands in the way of a robot
+        deadlocked near its goal (within GOAL_BLOCK_REACH m, its body within the combined radius
+        of the straight way there) stepping off that way, for ASIDE_TIME, before it heads home
+        again. Parked robots yield already, but only as far as the programs push them: a goal
+        ringed by parked robots, each held by its parked neighbours, stays out of reach (the
+        last arrivals in a small goal area: evacuation_80, the T-junction's lobby)."""
+        nr, t = self.table.n_robots, self.table
+        pos = step.obs.pos[:nr]
+        self._aside_left = np.maximum(self._aside_left - step.dt, 0.0)
+        dist = np.hypot(*(self.goal - pos).T)
+        stuck = np.flatnonzero(self.has_goal & ~step.done & self.stuck.stuck & (dist < GOAL_BLOCK_REACH))
+        for j in stuck:
+            way = self.goal[j] - pos[j]
+            length2 = float(way @ way)
+            if length2 <= 0.0:
+                continue
+            along = np.clip(((pos - pos[j]) @ way) / length2, 0.0, 1.0)
+            off = pos - (pos[j] + along[:, None] * way)
+            gap = np.hypot(off[:, 0], off[:, 1])
+            reach = t.radius[:nr] + t.radius[j] + step.margin
+            block = step.yielding & (along > 0.0) & (gap < reach) & (self._aside_left <= 0.0)
+            block[j] = False
+            for k in np.flatnonzero(block):
+                side = off[k] if gap[k] > STRAIGHT_AHEAD else np.array([way[1], -way[0]])
+                self._aside[k] = side / float(np.hypot(side[0], side[1]))
+                self._aside_left[k] = ASIDE_TIME
+        going = step.yielding & (self._aside_left > 0.0)
+        if not going.any():
+            return vpref
+        out = vpref.copy()
+        out[going] = self._aside[going] * (ASIDE_SPEED * t.nominal_speed[:nr][going])[:, None]
         return out
 
     def _detours(self, step: Step, vpref: np.ndarray, speed: np.ndarray, breaking: np.ndarray,
