@@ -220,10 +220,16 @@ def test_a_driven_robot_does_not_rely_on_a_parked_robot_that_cannot_clear_in_tim
     time) the oncoming robot counts on it until it has no room, then brakes too late (contact
     at t = 3.1 s); with the guard, it keeps out of its braking distance of where the parked one
     would stop, and both are home (policies/drive_guard.py). The default floor, twice the
-    braking time, also saves this scene on its own; the guard is what covers the rooms."""
+    braking time, also saves this scene on its own, and so does a parked robot's turn to where
+    it has room (PriorityORCA._command), which the old rules are run without; the guard is what
+    covers the rooms."""
     from collision_course.policies import priority_orca as po
     if floor is not None:
         monkeypatch.setattr(po, "BRAKE_HORIZON", floor)
+    if not guard:
+        command = po.PriorityORCA._command
+        monkeypatch.setattr(po.PriorityORCA, "_command",
+                            lambda self, step, v, pref, face=None, turn=None, drive=None: command(self, step, v, pref, face))
     uni = {"model": "unicycle", "max_turn_rate": 90.0, "max_accel": 1.0}
     robots = [{"id": "a", "position": [-4.0, 0.0], "heading": 0.0, "speed": 1.2, "radius": 0.25,
                "goal": [4.0, 0.0], "priority": 2.0, "drive": uni},
@@ -322,13 +328,14 @@ def test_a_standing_driven_robot_keeps_the_turn_it_began():
     faces = []
     for k in range(int(po.TURN_HOLD / 0.1) + 2):
         pol.room = np.array([[0.0, 0.3 if k % 2 == 0 else -0.3]])     # left, right, left, ...
-        faces.append(float(pol._standing_face(step, ctx, reach, np.zeros((1, 2)), np.ones((1, 2)), pref)[0]))
+        faces.append(float(pol._standing_face(step, ctx, reach, np.zeros((1, 2)), np.ones((1, 2)), pref)[0][0]))
     hold = int(po.TURN_HOLD / 0.1)
     assert faces[:hold] == pytest.approx([math.pi / 2] * hold)
     assert faces[hold + 1] == pytest.approx(-math.pi / 2)          # the hold has run out
     drive.heading = np.array([-math.pi / 2 + 0.05])                  # faces it: the turn is made
     pol.room = np.array([[0.0, 0.3]])
-    again = [float(pol._standing_face(step, ctx, reach, np.zeros((1, 2)), np.ones((1, 2)), pref)[0]) for _ in range(2)]
+    again = [float(pol._standing_face(step, ctx, reach, np.zeros((1, 2)), np.ones((1, 2)), pref)[0][0])
+             for _ in range(2)]
     assert again == pytest.approx([-math.pi / 2, math.pi / 2])        # then it takes the new room
 
 
@@ -363,3 +370,53 @@ def test_the_arc_speed_cap_divides_only_where_it_binds():
     doc = am.with_drive(dict(doc, seed=200, avoidance={"kind": "priority_orca"}), "unicycle")
     doc["world"] = dict(doc["world"], duration=4.0)
     Simulation(make(doc)).run()
+
+
+UNI = {"model": "unicycle", "max_turn_rate": 90.0, "max_accel": 1.0}
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.floats(-math.pi, math.pi), st.floats(0.0, 1.2)), min_size=1, max_size=10),
+       st.floats(-math.pi, math.pi), st.floats(0.01, 1.2))
+def test_a_unicycle_never_flies_away_from_the_velocity_it_is_told(cmds, phi, speed):
+    """priority_orca's unicycle speed is the told velocity's share along the heading it will
+    have after this step's turn (PriorityORCA._drive_speed): it never flies away from the
+    velocity it was told but while it brakes (at the full told speed, a unicycle told a velocity
+    behind it drove away from it at every step: a parked robot pushed past its goal,
+    crossing4), and a velocity within the next step's reach it flies exactly."""
+    from types import SimpleNamespace
+
+    from collision_course.policies.priority_orca import PriorityORCA
+    kin = Kinematics(make(scenario_dict(robots=_robots(UNI, 1))))
+    for heading, s in cmds:
+        kin.limit(Command(np.array([heading]), np.array([s])), np.zeros(1, bool), 0.1)
+    h = kin.heading[0] + phi
+    told = speed * np.array([[math.cos(h), math.sin(h)]])
+    cmd = Command.from_velocity(told, kin.heading.copy())
+    cmd.speed = PriorityORCA._drive_speed(SimpleNamespace(dt=0.1), kin, told, cmd)
+    before = float(kin.speed[0])
+    inside = abs(phi) <= math.radians(9.0) and abs(speed - before) <= 0.1
+    flown = kin.limit(cmd, np.zeros(1, bool), 0.1).velocity[0]
+    # away from it only while braking as hard as it can (a unicycle stops within its max_accel)
+    assert flown @ told[0] >= -1e-12 or np.hypot(*flown) == pytest.approx(max(before - 0.1, 0.0))
+    if inside:
+        assert flown == pytest.approx(told[0], abs=1e-9)
+
+
+def test_a_parked_unicycle_turns_to_where_it_has_room(monkeypatch):
+    """The scene of the brake guard's test without the guard (and at the last round's horizon
+    floor): a parked unicycle facing an oncoming higher-priority robot is told a velocity to
+    its side, which it must turn to before it can fly it. It used to keep its heading as every
+    parked robot did, fly the told speed along it, and be hit at t = 3.1 s; now a parked driven
+    robot turns to where it has room as one on its way does (PriorityORCA._command), and both
+    are home with no contact."""
+    from collision_course.policies import priority_orca as po
+    monkeypatch.setattr(po, "BRAKE_HORIZON", 1.0)
+    robots = [{"id": "a", "position": [-4.0, 0.0], "heading": 0.0, "speed": 1.2, "radius": 0.25,
+               "goal": [4.0, 0.0], "priority": 2.0, "drive": UNI},
+              {"id": "b", "position": [0.0, 0.0], "heading": 180.0, "speed": 0.5, "radius": 0.25,
+               "goal": [0.0, 0.0], "priority": 1.0, "drive": dict(UNI, start="rest")}]
+    doc = scenario_dict(world={"bounds": [-6, -6, 6, 6], "dt": 0.1, "duration": 12.0}, robots=robots,
+                        avoidance={"kind": "priority_orca", "brake_guard": False})
+    sim = Simulation(make(doc)).run()
+    assert not [e for e in sim.events if e["type"] == "contact"] and sim.done.all()

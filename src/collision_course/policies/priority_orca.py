@@ -81,7 +81,7 @@ import numpy as np
 from pydantic import Field
 
 from ..scenario.schema import Scenario
-from ..sim.kinematics import Reach, brake_decel, wrap
+from ..sim.kinematics import Kinematics, Reach, brake_decel, wrap
 from ..sim.liveness import MOVING_SPEED
 from ..sim.state import BodyTable, Observation
 from ..sim.steering import Steering
@@ -207,6 +207,7 @@ class ReachSet:
     speed_hi: np.ndarray
     halt: np.ndarray
     stop_time: np.ndarray
+    heading: np.ndarray              # rad: each robot's heading now
     # the next step's reach (Kinematics.reach) as the same program, where these rows are the
     # trackable set: what a robot in a held pair plans within (PriorityORCA._solve)
     step: ReachSet | None = None
@@ -291,7 +292,8 @@ def reach_set(r: Reach, vpref: np.ndarray, brake: np.ndarray | None = None) -> R
     cap = np.where(r.limited, np.maximum(s_hi, 0.0), np.inf)
     speed = np.maximum(np.abs(r.speed_lo), np.abs(r.speed_hi))      # the fastest it may be going
     stop_time = np.zeros(n) if brake is None else np.where(np.isfinite(brake), speed / brake, 0.0)
-    return ReachSet(r.limited.copy(), owner.astype(np.int64), nv, b, cap, halt.reshape(n, 2), stop_time)
+    return ReachSet(r.limited.copy(), owner.astype(np.int64), nv, b, cap, halt.reshape(n, 2), stop_time,
+                    r.heading.copy())
 
 
 def _sorted_rows(rows: tuple[np.ndarray, np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -425,7 +427,8 @@ class PriorityORCA(Policy, name="priority_orca"):
         if reach is not None:
             vmax = np.where(reach.driven, np.minimum(vmax, reach.speed_hi), vmax)
         velocity, self.stopped, self.tau = self._solve(step, vpref, vmax, reach, queue)
-        return self._command(step, velocity, preferred, self._standing_face(step, ctx, reach, velocity, vpref, preferred))
+        face, turn = self._standing_face(step, ctx, reach, velocity, vpref, preferred)
+        return self._command(step, velocity, preferred, face, turn, None if reach is None else ctx.drive)
 
     def _queue(self, step: Step, preferred: Command) -> Directive | None:
         """This step's turns at the passages (policies/bottleneck.py), or None without any."""
@@ -517,17 +520,19 @@ class PriorityORCA(Policy, name="priority_orca"):
                                    step=reach_set(drive.reach(ctx.dt), vpref, self._brake))
 
     def _standing_face(self, step: Step, ctx: Context, reach: ReachSet | None, velocity: np.ndarray,
-                       vpref: np.ndarray, preferred: Command) -> np.ndarray:
-        """Where a robot told to stand (or all but) faces: its goal, but a driven robot where it
-        has room (`self.room`, the programs' answer without its drive's rows), else the way its
-        preferred velocity now leads (the keep-right turn, the deadlock break, the detour). A
-        unicycle or a diff drive turns before it moves, and within its reach it can only move
-        about the way it faces: facing its goal through the body that holds it, it never finds
-        the room beside it (seen: two stopped unicycles face to face in a dense room for the
-        rest of the run; a diff drive next to a parked robot on the way to its goal, turning
-        to and fro for 15 s)."""
+                       vpref: np.ndarray, preferred: Command) -> tuple[np.ndarray, np.ndarray]:
+        """Where a robot told to stand (or all but) faces, and which robots turn to it: its
+        goal, but a driven robot where it has room (`self.room`, the programs' answer without
+        its drive's rows), else the way its preferred velocity now leads (the keep-right turn,
+        the deadlock break, the detour, a parked robot's way home). A unicycle or a diff drive
+        turns before it moves, and within its reach it can only move about the way it faces:
+        facing its goal through the body that holds it, it never finds the room beside it (seen:
+        two stopped unicycles face to face in a dense room for the rest of the run; a diff
+        drive next to a parked robot on the way to its goal, turning to and fro for 15 s).
+        Parked robots are no exception: one pushed off its goal with the goal behind it is told
+        a velocity near the trackable set's vertex, behind it, and must turn round to go back."""
         if reach is None:
-            return preferred.heading
+            return preferred.heading, np.zeros(self.table.n_robots, bool)
         slow = reach.driven & (np.hypot(velocity[:, 0], velocity[:, 1]) < MOVING_SPEED)
         room = self.room if self.room is not None else np.zeros_like(vpref)
         has_room = np.hypot(room[:, 0], room[:, 1]) >= MOVING_SPEED
@@ -543,19 +548,48 @@ class PriorityORCA(Policy, name="priority_orca"):
         done = ~turn | (err < TURN_DONE)
         self._face_left = np.where(done, 0.0, np.where(keep, self._face_left - step.dt, TURN_HOLD))
         self._face = np.where(done, np.nan, face)
-        return np.where(turn, face, preferred.heading)
+        return np.where(turn, face, preferred.heading), turn
 
     def _command(self, step: Step, velocity: np.ndarray, preferred: Command,
-                 face: np.ndarray | None = None) -> tuple[Command, np.ndarray]:
+                 face: np.ndarray | None = None, turn: np.ndarray | None = None,
+                 drive: Kinematics | None = None) -> tuple[Command, np.ndarray]:
         """The commands and flags: a robot that stands keeps its heading; one still on its way
-        faces its goal (or `face`); braked arrived robots stop."""
+        faces its goal (or `face`); braked arrived robots stop. A driven robot that turns
+        (`turn`, _standing_face) and is told no velocity ahead of it faces `face`, parked or
+        not, and a unicycle's speed is the told velocity's share along the heading it will have
+        after this step's turn (`_drive_speed`)."""
         face = preferred.heading if face is None else face
         cmd = Command.from_velocity(velocity, np.where(step.done, self._last_heading, face))
+        if drive is not None and turn is not None:
+            ahead = np.column_stack((np.cos(drive.heading), np.sin(drive.heading)))
+            behind = (velocity * ahead).sum(1) <= 0.0     # standing, or told a velocity behind it
+            over = turn & behind & step.done
+            cmd.heading[over] = face[over]
+            cmd.speed = np.where(step.done, self._drive_speed(step, drive, velocity, cmd), cmd.speed)
         cmd.speed[step.frozen] = 0.0
         cmd.heading[step.frozen] = preferred.heading[step.frozen]
         self._last_heading = cmd.heading.copy()
         self._flags = deviation_flags(cmd, preferred, self._flags, step.done)
         return cmd, self._flags
+
+    @staticmethod
+    def _drive_speed(step: Step, drive: Kinematics, velocity: np.ndarray, cmd: Command) -> np.ndarray:
+        """m/s: each unicycle's speed, the share of its told velocity along the heading it will
+        have after this step's turn (max_turn_rate dt toward the commanded heading), never
+        negative: it cannot back up. That is the speed that flies nearest the told velocity. At
+        the full told speed, a unicycle told a velocity it must turn to flies it along its
+        present heading, and one told a velocity behind it (a parked robot pushed past its
+        goal, whose way back is behind it) drives away from it, at every step, while it turns
+        to and fro (unicycle crossing4 dev seed 0: 1.3 m off its goal at the end, creeping
+        away at 0.05 m/s). Within the next step's reach the share is the whole speed. Other
+        drives keep the told speed (a diff drive slows for its turn itself, sim/kinematics.py)."""
+        uni = (drive.model == 1) & np.isfinite(drive.w_max)
+        if not uni.any():
+            return cmd.speed
+        turn = np.clip(wrap(cmd.heading - drive.heading), -drive.w_max * step.dt, drive.w_max * step.dt)
+        after = drive.heading + np.where(uni, turn, 0.0)
+        share = velocity[:, 0] * np.cos(after) + velocity[:, 1] * np.sin(after)
+        return np.where(uni, np.maximum(share, 0.0), cmd.speed)
 
     def _home(self, step: Step, vpref: np.ndarray) -> np.ndarray:
         """Preferred velocities with every yielding arrived robot headed back to its goal: still
