@@ -420,3 +420,52 @@ def test_a_parked_unicycle_turns_to_where_it_has_room(monkeypatch):
                         avoidance={"kind": "priority_orca", "brake_guard": False})
     sim = Simulation(make(doc)).run()
     assert not [e for e in sim.events if e["type"] == "contact"] and sim.done.all()
+
+
+def test_a_driven_robot_that_runs_out_of_room_does_not_brake_in_a_carts_street():
+    """Diff drives crossing the intersection in front of a cart (dev seed 0): one ran out of
+    room 0.4 m short of the cart's path, braked as hard as it could onto it and was hit 0.1 s
+    after it stood (t = 6.5 s). A driven robot that stops now takes the velocity nearest its
+    braking that keeps clear of the carts within its next step's reach (PriorityORCA._escape)."""
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
+    import avoidance_matrix as am
+    doc = next(d for d in am.families(False) if d["name"] == "intersection")
+    doc = am.with_drive(dict(doc, seed=0, avoidance={"kind": "priority_orca"}), "diff_drive")
+    doc["world"] = dict(doc["world"], duration=9.0)
+    sim = Simulation(make(doc)).run()
+    carts = set(sim.table.ids[sim.nr:])
+    assert not [e for e in sim.events if e["type"] == "contact" and e["b"] in carts | {"wall"} and e["a"] not in carts]
+
+
+def test_a_driven_robot_heading_toward_a_wall_keeps_its_eps_from_it():
+    """A driven robot may drift eps (drive_margin) off the velocity it planned, to the side its
+    heading is on, so the walls' half-planes of one heading toward a wall grow by eps as its
+    pairs do (PriorityORCA._wall_constraints; with unicycles, held-out corridor seed 100 had a
+    robot pushed into the corridor's end wall). One heading along or away from it drifts away
+    from it, and keeps the plain margin; one already nearer than the grown margin is held at
+    the gap it has, not pushed out within a step."""
+    from types import SimpleNamespace
+    robots = [{"id": f"r{k}", "position": [-3.0 + 3.0 * k, y], "heading": h, "speed": 0.5, "radius": 0.25,
+               "goal": [-3.0 + 3.0 * k, 4.0], "drive": dict(UNI, start="rest")}
+              for k, (y, h) in enumerate([(1.0, -30.0), (1.0, 30.0), (0.37, -30.0)])]
+    doc = scenario_dict(world={"bounds": [-5, -1, 5, 5], "dt": 0.1, "duration": 1.0}, robots=robots,
+                        walls=[{"id": "floor", "kind": "segment", "points": [[-5.0, 0.0], [5.0, 0.0]]}],
+                        avoidance={"kind": "priority_orca"})
+    sim = Simulation(make(doc))
+    pol = sim._policy
+    pos = np.array([r["position"] for r in robots], float)
+    step = SimpleNamespace(margin=0.05, dt=0.1, obs=SimpleNamespace(vel=np.zeros((3, 2))))
+    heading = np.radians([r["heading"] for r in robots])
+    eps = np.full(3, pol.options.drive_margin)
+
+    def floor_b(grow):
+        owner, n, b = pol._wall_constraints(step, pos, grow, heading)
+        return {int(o): float(bb) for o, nn, bb in zip(owner, n, b) if nn[1] > 0.99}   # the floor's row
+    plain, grown = floor_b(None), floor_b(eps)
+    tau = pol.options.time_horizon_obst
+    assert plain[0] == pytest.approx(-(1.0 - 0.25 - 0.05) / tau)
+    assert grown[0] == pytest.approx(-(1.0 - 0.25 - 0.05 - 0.1) / tau)      # toward it: grown by eps
+    assert grown[1] == pytest.approx(plain[1])                               # away from it: as before
+    assert grown[2] == pytest.approx(0.0)                                    # nearer: held at its gap

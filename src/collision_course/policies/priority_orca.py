@@ -714,7 +714,8 @@ class PriorityORCA(Policy, name="priority_orca"):
         R = t.radius[i] + t.radius[j] + step.margin
         vel_i = obs.vel[i]
         vel_j = np.where(parked[:, None], 0.0, obs.vel[j])  # parked robots are braked to zero
-        wo, wn, wb = self._wall_constraints(step, pos)
+        wo, wn, wb = (self._wall_constraints(step, pos) if reach is None else
+                      self._wall_constraints(step, pos, np.where(reach.driven, o.drive_margin, 0.0), reach.heading))
         halt = None
         tau_min: float | np.ndarray
         if reach is not None:
@@ -741,12 +742,14 @@ class PriorityORCA(Policy, name="priority_orca"):
                                      np.where(robot_j[:, None], reach.halt[jr], 0.0), reach.stop_time, dt)
             # without the drive's own rows: where the robot would find room if it could turn
             # at once, which is where a standing driven robot turns to (_standing_face)
+            walls = (wo, wn, wb)
             unturned = _sorted_rows((np.concatenate((wo, go)), np.concatenate((wn, gn)), np.concatenate((wb, gb))))
             wo, wn, wb = _sorted_rows((np.concatenate((wo, ro, go)), np.concatenate((wn, rn, gn)),
                                        np.concatenate((wb, rb, gb))))
-            halt = reach.halt
             # a driven robot's horizon never shrinks below twice the time it needs to brake to a stop
             tau_min = np.minimum(np.maximum(dt, BRAKE_HORIZON * reach.stop_time), o.time_horizon)
+            halt = self._escape(step, orca_core.OrcaPairs(i, jr, robot_j, free, higher, alpha0, rel_pos, R,
+                                                          vel_i, vel_j), walls, reach, vmax)
         else:
             tau_min = min(dt, o.time_horizon)
         velocity, stopped, tau = orca_core.solve_waves(
@@ -758,6 +761,38 @@ class PriorityORCA(Policy, name="priority_orca"):
                                                              vel_i, vel_j),
                                    orca_core.HalfPlanes(*unturned), vpref, vmax, tau_min, halt)
         return velocity, stopped, tau
+
+    def _escape(self, step: Step, pairs: orca_core.OrcaPairs, walls: tuple[np.ndarray, np.ndarray, np.ndarray],
+                reach: ReachSet, vmax: np.ndarray) -> np.ndarray:
+        """What each driven robot does when its program has no room and it stops (the solver's
+        `halt`): it brakes as hard as its drive can, unless braking leaves it in the way of a
+        moving body that never yields (a cart). Then it takes the velocity nearest that braking
+        which keeps clear of those bodies and the walls, within the next step's reach (exactly
+        what it will fly): the same program with only those pairs, whose horizon is halved down
+        to the control step (the velocity that stays clear of the cart longest: braking, which
+        stays in its street, is no better). A driven robot does not stop
+        where it runs out of room, and braking in a cart's street is where the cart hits it
+        (diff drive, intersection dev seed 0: a robot crossing in front of a cart ran out of
+        room 0.4 m short of the cart's path, braked onto it and was hit 0.1 s after it stood).
+        Everyone else counts a stopped robot at this velocity, as at its braking (case (b))."""
+        nr, o = self.table.n_robots, self.options
+        moving = np.hypot(step.obs.vel[:, 0], step.obs.vel[:, 1]) > MOVING_SPEED
+        # pairs.j is clipped to robot indices; the obstacle itself is step.j
+        k = np.flatnonzero(~pairs.robot_j & moving[step.j] & reach.driven[pairs.i] & ~step.frozen[pairs.i])
+        if not len(k):
+            return reach.halt
+        ro, rn, rb, cap = reach.rows(reach.driven[:nr])
+        wo, wn, wb = _sorted_rows((np.concatenate((walls[0], ro)), np.concatenate((walls[1], rn)),
+                                   np.concatenate((walls[2], rb))))
+        sub = orca_core.OrcaPairs(*(np.asarray(a)[k] for a in pairs))
+        vel, stopped, _ = orca_core.solve_waves(
+            sub, orca_core.HalfPlanes(wo, wn, wb),
+            orca_core.OrcaRobots.of(reach.halt, np.where(reach.driven, np.minimum(vmax, cap), vmax), step.frozen,
+                                    min(step.dt, o.time_horizon), reach.halt),
+            orca_core.Horizon(o.time_horizon, step.dt))
+        near = np.zeros(nr, bool)
+        near[pairs.i[k]] = True
+        return np.where((near & ~stopped)[:, None], vel, reach.halt)
 
     def _room(self, step: Step, pairs: orca_core.OrcaPairs, rows: orca_core.HalfPlanes,
               vpref: np.ndarray, vmax: np.ndarray, tau_min: float | np.ndarray,
@@ -846,12 +881,29 @@ class PriorityORCA(Policy, name="priority_orca"):
         return obs.seen_by(*symmetric_pairs(np.ascontiguousarray(idx, np.int64).reshape(nr, k), self.table.n,
                                             np.ascontiguousarray(done, np.bool_)))   # lidar: tracked only
 
-    def _wall_constraints(self, step: Step, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Each robot's half-planes (owner, n, b) of the walls near it, at the step's margin."""
+    def _wall_constraints(self, step: Step, pos: np.ndarray,
+                          grow: np.ndarray | None = None,
+                          heading: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Each robot's half-planes (owner, n, b) of the walls near it, at the step's margin,
+        grown by `grow` m per robot (a driven robot's eps, as its pairs are: it may drift that
+        far off the velocity it planned, into a wall it was planned to graze; held-out corridor
+        seed 100 with unicycles, a robot pushed into the corner where the corridor ends). A
+        robot already nearer than the grown margin is held at the gap it has, as the driven
+        pairs are: pushing it out within a step is what its drive cannot do."""
         o, nr = self.options, self.table.n_robots
-        reach = float(self.table.top_speed[:nr].max()) * o.time_horizon_obst + step.margin
+        extra = 0.0 if grow is None else float(grow.max(initial=0.0))
+        reach = float(self.table.top_speed[:nr].max()) * o.time_horizon_obst + step.margin + extra
         i, seg, gap, normal, point = self.walls.nearest(pos, self.table.radius, reach, nr)
-        n, b = orca_core.wall_halfplanes(gap - step.margin, normal, o.time_horizon_obst, step.dt)
+        free = gap - step.margin
+        if grow is not None:
+            g = grow[i]
+            if heading is not None:
+                # a driven robot drifts to the side its heading is on, behind its turn: only a
+                # robot heading toward the wall can drift (or, slowing, lead) into it
+                toward = (normal[:, 0] * np.cos(heading[i]) + normal[:, 1] * np.sin(heading[i])) < 0
+                g = np.where(toward, g, 0.0)
+            free = np.where(free >= g, free - g, np.where(free > 0, 0.0, free))
+        n, b = orca_core.wall_halfplanes(free, normal, o.time_horizon_obst, step.dt)
         if o.wall_ends == "cone" and len(i):
             # where the closest point is a segment's end, the wall stops there: a point's cone
             # (orca_core.corner_halfplanes), not a flat wall through it
@@ -860,8 +912,15 @@ class PriorityORCA(Policy, name="priority_orca"):
                    | np.all(np.abs(point - w.b[seg]) <= CORNER_TOL, axis=1))
             k = np.flatnonzero(end)
             if len(k):
+                rel = point[k] - pos[i[k]]
                 R = self.table.radius[i[k]] + w.radius[seg[k]] + step.margin
-                nc, bc, ok = orca_core.corner_halfplanes(point[k] - pos[i[k]], R, step.obs.vel[i[k]],
+                if grow is not None:
+                    gk = grow[i[k]]
+                    if heading is not None:
+                        toward = (rel[:, 0] * np.cos(heading[i[k]]) + rel[:, 1] * np.sin(heading[i[k]])) > 0
+                        gk = np.where(toward, gk, 0.0)
+                    R = np.minimum(R + gk, np.maximum(R, np.hypot(rel[:, 0], rel[:, 1]) - HOLD_SLACK))
+                nc, bc, ok = orca_core.corner_halfplanes(rel, R, step.obs.vel[i[k]],
                                                          o.time_horizon_obst, step.dt)
                 k, nc, bc = k[ok], nc[ok], bc[ok]
                 n = n.copy()
