@@ -469,3 +469,20 @@ def test_a_driven_robot_heading_toward_a_wall_keeps_its_eps_from_it():
     assert grown[0] == pytest.approx(-(1.0 - 0.25 - 0.05 - 0.1) / tau)      # toward it: grown by eps
     assert grown[1] == pytest.approx(plain[1])                               # away from it: as before
     assert grown[2] == pytest.approx(0.0)                                    # nearer: held at its gap
+
+
+@pytest.mark.parametrize("speed, heading, start", [(1.2, 0.0, [0.0, 0.2]), (1.2, 45.0, [0.1, 0.2]),
+                                                  (1.2, 90.0, [0.24, 0.0])])
+def test_a_parked_unicycle_rolled_off_its_goal_comes_back_into_it(speed, heading, start):
+    """A unicycle arriving at 1.2 m/s rolls past its goal as it brakes, and parked, heads back
+    (PriorityORCA._home). At nominal speed it could neither turn onto a goal 0.3 m away nor
+    brake in that far: it stopped at the edge of its tolerance, and the slightest push then
+    sent it round and round its goal (crossing2 dev seed 1, for the last 5 s). No faster than
+    its arc speed and its brakes allow, it comes back to where it aims, half its tolerance."""
+    robots = [{"id": "b", "position": start, "heading": heading, "speed": speed, "radius": 0.25,
+               "goal": [0.0, 0.0], "drive": UNI}]
+    doc = scenario_dict(world={"bounds": [-4, -4, 4, 4], "dt": 0.1, "duration": 10.0}, robots=robots,
+                        avoidance={"kind": "priority_orca"})
+    sim = Simulation(make(doc)).run()
+    pos, vel = sim.world.state()
+    assert np.hypot(*pos[0]) <= 0.6 * 0.25 and np.hypot(*vel[0]) < 0.01

@@ -502,7 +502,10 @@ class PriorityORCA(Policy, name="priority_orca"):
         dist = np.hypot(to_goal[:, 0], to_goal[:, 1])
         err = np.arctan2(to_goal[:, 1], to_goal[:, 0]) - drive.heading
         rho = dist / np.maximum(2.0 * np.abs(np.sin(err)), STRAIGHT_AHEAD)
-        cap = np.where(self.has_goal & ~step.done, drive.arc_speed(rho), np.inf)
+        # parked robots too: one pushed off its goal heads back at up to nominal speed, and a
+        # unicycle 0.3 m from its goal at 0.6 m/s orbits it (crossing2 dev seed 1: round and
+        # round its goal at 0.26-0.33 m for the last 5 s)
+        cap = np.where(self.has_goal & ~step.frozen, drive.arc_speed(rho), np.inf)
         speed = np.hypot(vpref[:, 0], vpref[:, 1])
         over = speed > cap                  # a speed above a cap is never zero: divide there only
         scale = np.divide(cap, speed, out=np.ones_like(speed), where=over)
@@ -594,13 +597,19 @@ class PriorityORCA(Policy, name="priority_orca"):
     def _home(self, step: Step, vpref: np.ndarray) -> np.ndarray:
         """Preferred velocities with every yielding arrived robot headed back to its goal: still
         while it is within its goal tolerance (where it arrived), else back to half of it at
-        nominal speed, at most the rest of the way in one step."""
+        nominal speed, at most the rest of the way in one step, and a driven one no faster than
+        it brakes in on that way."""
         nr, y = self.table.n_robots, step.yielding
         out = vpref.copy()
         to_goal = self.goal - step.obs.pos[:nr]
         dist = np.hypot(to_goal[:, 0], to_goal[:, 1])
         away = y & self.has_goal & (dist > self.tolerance)
-        speed = np.minimum(self.table.nominal_speed[:nr], (dist - 0.5 * self.tolerance) / step.dt)
+        left = np.maximum(dist - 0.5 * self.tolerance, 0.0)
+        # a driven robot no faster than it can brake in on the way left (as steering slows one
+        # on its way ahead of its goal): faster, it rolls past and comes back, round and round
+        brake = np.where(np.isfinite(self._brake), np.sqrt(2.0 * np.where(np.isfinite(self._brake), self._brake, 0.0) * left),
+                         np.inf)
+        speed = np.minimum(np.minimum(self.table.nominal_speed[:nr], left / step.dt), brake)
         out[y] = 0.0
         out[away] = to_goal[away] / dist[away, None] * speed[away, None]
         return out
