@@ -422,18 +422,22 @@ def test_a_parked_unicycle_turns_to_where_it_has_room(monkeypatch):
     assert not [e for e in sim.events if e["type"] == "contact"] and sim.done.all()
 
 
-def test_a_driven_robot_that_runs_out_of_room_does_not_brake_in_a_carts_street():
+@pytest.mark.parametrize("seed, duration", [(0, 9.0), (1, 18.0)])
+def test_a_driven_robot_that_runs_out_of_room_does_not_brake_in_a_carts_street(seed, duration):
     """Diff drives crossing the intersection in front of a cart (dev seed 0): one ran out of
     room 0.4 m short of the cart's path, braked as hard as it could onto it and was hit 0.1 s
     after it stood (t = 6.5 s). A driven robot that stops now takes the velocity nearest its
-    braking that keeps clear of the carts within its next step's reach (PriorityORCA._escape)."""
+    braking that keeps clear of the carts within its next step's reach (PriorityORCA._escape).
+    With that alone, on dev seed 1 a robot passing 0.4 m beside a cart's path found no such
+    velocity once it had to stop (hit at t = 17.3 s): a driven robot also keeps its braking
+    path clear of the carts while it moves (drive_guard.cart_guard)."""
     import sys
     from pathlib import Path
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
     import avoidance_matrix as am
     doc = next(d for d in am.families(False) if d["name"] == "intersection")
-    doc = am.with_drive(dict(doc, seed=0, avoidance={"kind": "priority_orca"}), "diff_drive")
-    doc["world"] = dict(doc["world"], duration=9.0)
+    doc = am.with_drive(dict(doc, seed=seed, avoidance={"kind": "priority_orca"}), "diff_drive")
+    doc["world"] = dict(doc["world"], duration=duration)
     sim = Simulation(make(doc)).run()
     carts = set(sim.table.ids[sim.nr:])
     assert not [e for e in sim.events if e["type"] == "contact" and e["b"] in carts | {"wall"} and e["a"] not in carts]

@@ -27,6 +27,9 @@ import numpy as np
 
 from .orca_core import avoid_all
 
+# m: how far inside its present distance a pair may be held (rounding must not make it infeasible)
+HOLD_SLACK = 1e-6
+
 
 def brake_guard(i: np.ndarray, j: np.ndarray, relies: np.ndarray, driven: np.ndarray,
                 rel_pos: np.ndarray, R: np.ndarray, vel_i: np.ndarray, halt_j: np.ndarray,
@@ -43,3 +46,44 @@ def brake_guard(i: np.ndarray, j: np.ndarray, relies: np.ndarray, driven: np.nda
         return np.empty(0, np.int64), np.empty((0, 2)), np.empty(0)
     n, b = avoid_all(rel_pos[k], vel_i[k] - halt_j[k], R[k], vel_i[k], horizon[k], dt)
     return i[k].astype(np.int64), n, b
+
+
+def cart_guard(i: np.ndarray, j: np.ndarray, moving_obstacle: np.ndarray, driven: np.ndarray,
+               rel_pos: np.ndarray, R: np.ndarray, vel_i: np.ndarray, vel_j: np.ndarray,
+               speed: np.ndarray, brake: np.ndarray, stop_time: np.ndarray,
+               dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rows (owner, n, b) that keep each driven robot's braking path clear of the moving bodies
+    that never yield (carts), over its stopping time plus a step.
+
+    A driven robot whose program runs out of room brakes, and a cart does not stop for it: a
+    robot crossing a cart's street that brakes there is hit (diff drive, intersection dev seed 0
+    and 1). Braking from velocity v at a, the robot comes x(t) = |v| t - a t^2 / 2 along v; over
+    the horizon T that is within (s - m)^2 / (2 a) of the chord at velocity m v / s
+    (m its mean speed over T, s = |v|; x is concave, so it runs ahead of the chord by at most
+    that, where its speed has come down to m). So ORCA's half-plane of the whole
+    avoidance against the cart, for the chord velocity f v (f = m / s at the robot's speed now)
+    and the radius grown by that stray, is n . (f v) >= b: a half-plane in v. While it holds,
+    the robot may brake at any step and not meet the cart while it brakes. Where it then
+    stands is not checked: over the whole horizon (3 s) the rows left the robots no room
+    among each other, and they braked into each other (robot-robot contacts in all five dev
+    runs of the diff drive's intersection). A pair already nearer than the grown
+    radius is held at the gap it has. Pairs farther apart than both can close in that time give
+    no row."""
+    horizon = stop_time[i] + dt
+    s = speed[i]
+    a = brake[i]
+    stands = s <= a * horizon
+    dist_brake = np.where(stands, s * s / (2.0 * a), s * horizon - a * horizon ** 2 / 2.0)
+    m = np.clip(dist_brake / horizon, 0.0, s)
+    stray = (s - m) ** 2 / (2.0 * a)
+    f = np.where(s > 0, m / np.maximum(s, 1e-300), 1.0)
+    f = np.maximum(f, 1e-3)
+    dist = np.hypot(rel_pos[:, 0], rel_pos[:, 1])
+    closing = (np.hypot(vel_i[:, 0], vel_i[:, 1]) + np.hypot(vel_j[:, 0], vel_j[:, 1])) * horizon + stray
+    k = np.flatnonzero(moving_obstacle & driven[i] & np.isfinite(a) & (dist - R < closing))
+    if not len(k):
+        return np.empty(0, np.int64), np.empty((0, 2)), np.empty(0)
+    Rk = np.minimum(R[k] + stray[k], np.maximum(R[k], dist[k] - HOLD_SLACK))
+    chord = vel_i[k] * f[k, None]
+    n, b = avoid_all(rel_pos[k], chord - vel_j[k], Rk, chord, horizon[k], dt)
+    return i[k].astype(np.int64), n, b / f[k]

@@ -94,7 +94,7 @@ from .base import Options, Policy
 from .bottleneck import Directive, PassageMap, PassageQueue
 from .deadlock import StuckDetector, rotate
 from .detour import DetourPlanner
-from .drive_guard import brake_guard
+from .drive_guard import brake_guard, cart_guard
 from .flags import deviation_flags
 
 # m: the nearest a pair with a driven robot is held apart at (rather than pushed out beyond it
@@ -749,6 +749,11 @@ class PriorityORCA(Policy, name="priority_orca"):
             relies = robot_j & ~free & (alpha0 == 0.0) & o.brake_guard
             go, gn, gb = brake_guard(i, jr, relies, reach.driven, rel_pos, R, vel_i,
                                      np.where(robot_j[:, None], reach.halt[jr], 0.0), reach.stop_time, dt)
+            # and keeps its braking path clear of the carts (drive_guard.cart_guard)
+            moving = np.hypot(obs.vel[:, 0], obs.vel[:, 1]) > MOVING_SPEED
+            co, cn, cb = cart_guard(i, jr, ~robot_j & moving[j], reach.driven, rel_pos, R, vel_i, obs.vel[j],
+                                    np.hypot(obs.vel[:nr, 0], obs.vel[:nr, 1]), self._brake, reach.stop_time, dt)
+            go, gn, gb = np.concatenate((go, co)), np.concatenate((gn, cn)), np.concatenate((gb, cb))
             # without the drive's own rows: where the robot would find room if it could turn
             # at once, which is where a standing driven robot turns to (_standing_face)
             walls = (wo, wn, wb)
