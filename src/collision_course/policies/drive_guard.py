@@ -1,5 +1,5 @@
-"""priority_orca's brake guard: a driven robot never relies on a lower one clearing its path
-further than its own brakes reach.
+"""priority_orca's brake guards: a driven robot never relies on a lower one clearing its path
+further than its own brakes reach, nor brakes where a cart would run into it.
 
 With omni robots, a robot that takes none of a pair (it has the higher priority, or the other
 is a parked robot that yields) can count on the other: should that one run out of room, it
@@ -20,6 +20,10 @@ relaxed: a robot whose program then has no room brakes, which is what it must do
 
 The half-plane is orca_core.avoid_all (RVO2's geometry, the formulas of
 tests/reference/orca.py:pair_halfplanes over arrays).
+
+`cart_guard` is the same idea against the bodies that never yield (carts): they do not stop
+for a driven robot that brakes in their street, so each driven robot keeps its own braking
+path clear of them over its stopping time.
 """
 from __future__ import annotations
 

@@ -64,7 +64,12 @@ keeps out of its braking distance of where the other would stop (`brake_guard`,
 drive_guard.py); the robots of a pair held at the gap it has plan within the exact next-step
 reach, since a held pair has no room for a tracking error; and a driven robot's preferred
 speed is no faster than it can turn onto its goal. A driven robot told to stand turns to
-where it has room (it must turn before it moves). `drive: reach` plans within the next step's
+where it has room (it must turn before it moves), parked or not, and a unicycle's speed is the
+told velocity's share along the heading it will have after the step's turn. Against the
+bodies that never yield: a driven robot keeps its braking path clear of the carts
+(`drive_guard.cart_guard`), and one that stops takes the velocity nearest its braking that
+keeps clear of them (`_escape`); a driven robot heading toward a wall keeps its eps from it.
+`drive: reach` plans within the next step's
 reach instead (measured worse: it runs out of room far more often), `drive: ignore` as if
 robots were omni.
 
@@ -781,8 +786,9 @@ class PriorityORCA(Policy, name="priority_orca"):
         """What each driven robot does when its program has no room and it stops (the solver's
         `halt`): it brakes as hard as its drive can, unless braking leaves it in the way of a
         moving body that never yields (a cart). Then it takes the velocity nearest that braking
-        which keeps clear of those bodies and the walls, within the next step's reach (exactly
-        what it will fly): the same program with only those pairs, whose horizon is halved down
+        which keeps clear of those bodies and the walls, within the next step's reach (what it
+        will fly; a diff drive's reach counts its wheel budget twice, so it may fly up to about
+        0.1 m/s off it): the same program with only those pairs, whose horizon is halved down
         to the control step (the velocity that stays clear of the cart longest: braking, which
         stays in its street, is no better). A driven robot does not stop
         where it runs out of room, and braking in a cart's street is where the cart hits it
