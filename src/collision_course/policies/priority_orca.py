@@ -64,7 +64,12 @@ keeps out of its braking distance of where the other would stop (`brake_guard`,
 drive_guard.py); the robots of a pair held at the gap it has plan within the exact next-step
 reach, since a held pair has no room for a tracking error; and a driven robot's preferred
 speed is no faster than it can turn onto its goal. A driven robot told to stand turns to
-where it has room (it must turn before it moves). `drive: reach` plans within the next step's
+where it has room (it must turn before it moves), parked or not, and a unicycle's speed is the
+told velocity's share along the heading it will have after the step's turn. Against the
+bodies that never yield: a driven robot keeps its braking path clear of the carts
+(`drive_guard.cart_guard`), and one that stops takes the velocity nearest its braking that
+keeps clear of them (`_escape`); a driven robot heading toward a wall keeps its eps from it.
+`drive: reach` plans within the next step's
 reach instead (measured worse: it runs out of room far more often), `drive: ignore` as if
 robots were omni.
 
@@ -81,7 +86,7 @@ import numpy as np
 from pydantic import Field
 
 from ..scenario.schema import Scenario
-from ..sim.kinematics import Reach, brake_decel, wrap
+from ..sim.kinematics import Kinematics, Reach, brake_decel, wrap
 from ..sim.liveness import MOVING_SPEED
 from ..sim.state import BodyTable, Observation
 from ..sim.steering import Steering
@@ -94,7 +99,7 @@ from .base import Options, Policy
 from .bottleneck import Directive, PassageMap, PassageQueue
 from .deadlock import StuckDetector, rotate
 from .detour import DetourPlanner
-from .drive_guard import brake_guard
+from .drive_guard import brake_guard, cart_guard
 from .flags import deviation_flags
 
 # m: the nearest a pair with a driven robot is held apart at (rather than pushed out beyond it
@@ -211,6 +216,7 @@ class ReachSet:
     speed_hi: np.ndarray
     halt: np.ndarray
     stop_time: np.ndarray
+    heading: np.ndarray              # rad: each robot's heading now
     # the next step's reach (Kinematics.reach) as the same program, where these rows are the
     # trackable set: what a robot in a held pair plans within (PriorityORCA._solve)
     step: ReachSet | None = None
@@ -295,7 +301,8 @@ def reach_set(r: Reach, vpref: np.ndarray, brake: np.ndarray | None = None) -> R
     cap = np.where(r.limited, np.maximum(s_hi, 0.0), np.inf)
     speed = np.maximum(np.abs(r.speed_lo), np.abs(r.speed_hi))      # the fastest it may be going
     stop_time = np.zeros(n) if brake is None else np.where(np.isfinite(brake), speed / brake, 0.0)
-    return ReachSet(r.limited.copy(), owner.astype(np.int64), nv, b, cap, halt.reshape(n, 2), stop_time)
+    return ReachSet(r.limited.copy(), owner.astype(np.int64), nv, b, cap, halt.reshape(n, 2), stop_time,
+                    r.heading.copy())
 
 
 def _sorted_rows(rows: tuple[np.ndarray, np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -433,7 +440,8 @@ class PriorityORCA(Policy, name="priority_orca"):
         if reach is not None:
             vmax = np.where(reach.driven, np.minimum(vmax, reach.speed_hi), vmax)
         velocity, self.stopped, self.tau = self._solve(step, vpref, vmax, reach, queue)
-        return self._command(step, velocity, preferred, self._standing_face(step, ctx, reach, velocity, vpref, preferred))
+        face, turn = self._standing_face(step, ctx, reach, velocity, vpref, preferred)
+        return self._command(step, velocity, preferred, face, turn, None if reach is None else ctx.drive)
 
     def _queue(self, step: Step, preferred: Command) -> Directive | None:
         """This step's turns at the passages (policies/bottleneck.py), or None without any."""
@@ -507,7 +515,10 @@ class PriorityORCA(Policy, name="priority_orca"):
         dist = np.hypot(to_goal[:, 0], to_goal[:, 1])
         err = np.arctan2(to_goal[:, 1], to_goal[:, 0]) - drive.heading
         rho = dist / np.maximum(2.0 * np.abs(np.sin(err)), STRAIGHT_AHEAD)
-        cap = np.where(self.has_goal & ~step.done, drive.arc_speed(rho), np.inf)
+        # parked robots too: one pushed off its goal heads back at up to nominal speed, and a
+        # unicycle 0.3 m from its goal at 0.6 m/s orbits it (crossing2 dev seed 1: round and
+        # round its goal at 0.26-0.33 m for the last 5 s)
+        cap = np.where(self.has_goal & ~step.frozen, drive.arc_speed(rho), np.inf)
         speed = np.hypot(vpref[:, 0], vpref[:, 1])
         over = speed > cap                  # a speed above a cap is never zero: divide there only
         scale = np.divide(cap, speed, out=np.ones_like(speed), where=over)
@@ -525,17 +536,19 @@ class PriorityORCA(Policy, name="priority_orca"):
                                    step=reach_set(drive.reach(ctx.dt), vpref, self._brake))
 
     def _standing_face(self, step: Step, ctx: Context, reach: ReachSet | None, velocity: np.ndarray,
-                       vpref: np.ndarray, preferred: Command) -> np.ndarray:
-        """Where a robot told to stand (or all but) faces: its goal, but a driven robot where it
-        has room (`self.room`, the programs' answer without its drive's rows), else the way its
-        preferred velocity now leads (the keep-right turn, the deadlock break, the detour). A
-        unicycle or a diff drive turns before it moves, and within its reach it can only move
-        about the way it faces: facing its goal through the body that holds it, it never finds
-        the room beside it (seen: two stopped unicycles face to face in a dense room for the
-        rest of the run; a diff drive next to a parked robot on the way to its goal, turning
-        to and fro for 15 s)."""
+                       vpref: np.ndarray, preferred: Command) -> tuple[np.ndarray, np.ndarray]:
+        """Where a robot told to stand (or all but) faces, and which robots turn to it: its
+        goal, but a driven robot where it has room (`self.room`, the programs' answer without
+        its drive's rows), else the way its preferred velocity now leads (the keep-right turn,
+        the deadlock break, the detour, a parked robot's way home). A unicycle or a diff drive
+        turns before it moves, and within its reach it can only move about the way it faces:
+        facing its goal through the body that holds it, it never finds the room beside it (seen:
+        two stopped unicycles face to face in a dense room for the rest of the run; a diff
+        drive next to a parked robot on the way to its goal, turning to and fro for 15 s).
+        Parked robots are no exception: one pushed off its goal with the goal behind it is told
+        a velocity near the trackable set's vertex, behind it, and must turn round to go back."""
         if reach is None:
-            return preferred.heading
+            return preferred.heading, np.zeros(self.table.n_robots, bool)
         slow = reach.driven & (np.hypot(velocity[:, 0], velocity[:, 1]) < MOVING_SPEED)
         room = self.room if self.room is not None else np.zeros_like(vpref)
         has_room = np.hypot(room[:, 0], room[:, 1]) >= MOVING_SPEED
@@ -551,30 +564,65 @@ class PriorityORCA(Policy, name="priority_orca"):
         done = ~turn | (err < TURN_DONE)
         self._face_left = np.where(done, 0.0, np.where(keep, self._face_left - step.dt, TURN_HOLD))
         self._face = np.where(done, np.nan, face)
-        return np.where(turn, face, preferred.heading)
+        return np.where(turn, face, preferred.heading), turn
 
     def _command(self, step: Step, velocity: np.ndarray, preferred: Command,
-                 face: np.ndarray | None = None) -> tuple[Command, np.ndarray]:
+                 face: np.ndarray | None = None, turn: np.ndarray | None = None,
+                 drive: Kinematics | None = None) -> tuple[Command, np.ndarray]:
         """The commands and flags: a robot that stands keeps its heading; one still on its way
-        faces its goal (or `face`); braked arrived robots stop."""
+        faces its goal (or `face`); braked arrived robots stop. A driven robot that turns
+        (`turn`, _standing_face) and is told no velocity ahead of it faces `face`, parked or
+        not, and a unicycle's speed is the told velocity's share along the heading it will have
+        after this step's turn (`_drive_speed`)."""
         face = preferred.heading if face is None else face
         cmd = Command.from_velocity(velocity, np.where(step.done, self._last_heading, face))
+        if drive is not None and turn is not None:
+            ahead = np.column_stack((np.cos(drive.heading), np.sin(drive.heading)))
+            behind = (velocity * ahead).sum(1) <= 0.0     # standing, or told a velocity behind it
+            over = turn & behind & step.done
+            cmd.heading[over] = face[over]
+            cmd.speed = np.where(step.done, self._drive_speed(step, drive, velocity, cmd), cmd.speed)
         cmd.speed[step.frozen] = 0.0
         cmd.heading[step.frozen] = preferred.heading[step.frozen]
         self._last_heading = cmd.heading.copy()
         self._flags = deviation_flags(cmd, preferred, self._flags, step.done)
         return cmd, self._flags
 
+    @staticmethod
+    def _drive_speed(step: Step, drive: Kinematics, velocity: np.ndarray, cmd: Command) -> np.ndarray:
+        """m/s: each unicycle's speed, the share of its told velocity along the heading it will
+        have after this step's turn (max_turn_rate dt toward the commanded heading), never
+        negative: it cannot back up. That is the speed that flies nearest the told velocity. At
+        the full told speed, a unicycle told a velocity it must turn to flies it along its
+        present heading, and one told a velocity behind it (a parked robot pushed past its
+        goal, whose way back is behind it) drives away from it, at every step, while it turns
+        to and fro (unicycle crossing4 dev seed 0: 1.3 m off its goal at the end, creeping
+        away at 0.05 m/s). Within the next step's reach the share is the whole speed. Other
+        drives keep the told speed (a diff drive slows for its turn itself, sim/kinematics.py)."""
+        uni = (drive.model == 1) & np.isfinite(drive.w_max)
+        if not uni.any():
+            return cmd.speed
+        turn = np.clip(wrap(cmd.heading - drive.heading), -drive.w_max * step.dt, drive.w_max * step.dt)
+        after = drive.heading + np.where(uni, turn, 0.0)
+        share = velocity[:, 0] * np.cos(after) + velocity[:, 1] * np.sin(after)
+        return np.where(uni, np.maximum(share, 0.0), cmd.speed)
+
     def _home(self, step: Step, vpref: np.ndarray) -> np.ndarray:
         """Preferred velocities with every yielding arrived robot headed back to its goal: still
         while it is within its goal tolerance (where it arrived), else back to half of it at
-        nominal speed, at most the rest of the way in one step."""
+        nominal speed, at most the rest of the way in one step, and a driven one no faster than
+        it brakes in on that way."""
         nr, y = self.table.n_robots, step.yielding
         out = vpref.copy()
         to_goal = self.goal - step.obs.pos[:nr]
         dist = np.hypot(to_goal[:, 0], to_goal[:, 1])
         away = y & self.has_goal & (dist > self.tolerance)
-        speed = np.minimum(self.table.nominal_speed[:nr], (dist - 0.5 * self.tolerance) / step.dt)
+        left = np.maximum(dist - 0.5 * self.tolerance, 0.0)
+        # a driven robot no faster than it can brake in on the way left (as steering slows one
+        # on its way ahead of its goal): faster, it rolls past and comes back, round and round
+        brake = np.where(np.isfinite(self._brake), np.sqrt(2.0 * np.where(np.isfinite(self._brake), self._brake, 0.0) * left),
+                         np.inf)
+        speed = np.minimum(np.minimum(self.table.nominal_speed[:nr], left / step.dt), brake)
         out[y] = 0.0
         out[away] = to_goal[away] / dist[away, None] * speed[away, None]
         return out
@@ -722,7 +770,8 @@ class PriorityORCA(Policy, name="priority_orca"):
         R = t.radius[i] + t.radius[j] + step.margin
         vel_i = obs.vel[i]
         vel_j = np.where(parked[:, None], 0.0, obs.vel[j])  # parked robots are braked to zero
-        wo, wn, wb = self._wall_constraints(step, pos)
+        wo, wn, wb = (self._wall_constraints(step, pos) if reach is None else
+                      self._wall_constraints(step, pos, np.where(reach.driven, o.drive_margin, 0.0), reach.heading))
         halt = None
         tau_min: float | np.ndarray
         if reach is not None:
@@ -747,14 +796,21 @@ class PriorityORCA(Policy, name="priority_orca"):
             relies = robot_j & ~free & (alpha0 == 0.0) & o.brake_guard
             go, gn, gb = brake_guard(i, jr, relies, reach.driven, rel_pos, R, vel_i,
                                      np.where(robot_j[:, None], reach.halt[jr], 0.0), reach.stop_time, dt)
+            # and keeps its braking path clear of the carts (drive_guard.cart_guard)
+            moving = np.hypot(obs.vel[:, 0], obs.vel[:, 1]) > MOVING_SPEED
+            co, cn, cb = cart_guard(i, jr, ~robot_j & moving[j], reach.driven, rel_pos, R, vel_i, obs.vel[j],
+                                    np.hypot(obs.vel[:nr, 0], obs.vel[:nr, 1]), self._brake, reach.stop_time, dt)
+            go, gn, gb = np.concatenate((go, co)), np.concatenate((gn, cn)), np.concatenate((gb, cb))
             # without the drive's own rows: where the robot would find room if it could turn
             # at once, which is where a standing driven robot turns to (_standing_face)
+            walls = (wo, wn, wb)
             unturned = _sorted_rows((np.concatenate((wo, go)), np.concatenate((wn, gn)), np.concatenate((wb, gb))))
             wo, wn, wb = _sorted_rows((np.concatenate((wo, ro, go)), np.concatenate((wn, rn, gn)),
                                        np.concatenate((wb, rb, gb))))
-            halt = reach.halt
             # a driven robot's horizon never shrinks below twice the time it needs to brake to a stop
             tau_min = np.minimum(np.maximum(dt, BRAKE_HORIZON * reach.stop_time), o.time_horizon)
+            halt = self._escape(step, orca_core.OrcaPairs(i, jr, robot_j, free, higher, alpha0, rel_pos, R,
+                                                          vel_i, vel_j), walls, reach, vmax)
         else:
             tau_min = min(dt, o.time_horizon)
         velocity, stopped, tau = orca_core.solve_waves(
@@ -766,6 +822,39 @@ class PriorityORCA(Policy, name="priority_orca"):
                                                              vel_i, vel_j),
                                    orca_core.HalfPlanes(*unturned), vpref, vmax, tau_min, halt)
         return velocity, stopped, tau
+
+    def _escape(self, step: Step, pairs: orca_core.OrcaPairs, walls: tuple[np.ndarray, np.ndarray, np.ndarray],
+                reach: ReachSet, vmax: np.ndarray) -> np.ndarray:
+        """What each driven robot does when its program has no room and it stops (the solver's
+        `halt`): it brakes as hard as its drive can, unless braking leaves it in the way of a
+        moving body that never yields (a cart). Then it takes the velocity nearest that braking
+        which keeps clear of those bodies and the walls, within the next step's reach (what it
+        will fly; a diff drive's reach counts its wheel budget twice, so it may fly up to about
+        0.1 m/s off it): the same program with only those pairs, whose horizon is halved down
+        to the control step (the velocity that stays clear of the cart longest: braking, which
+        stays in its street, is no better). A driven robot does not stop
+        where it runs out of room, and braking in a cart's street is where the cart hits it
+        (diff drive, intersection dev seed 0: a robot crossing in front of a cart ran out of
+        room 0.4 m short of the cart's path, braked onto it and was hit 0.1 s after it stood).
+        Everyone else counts a stopped robot at this velocity, as at its braking (case (b))."""
+        nr, o = self.table.n_robots, self.options
+        moving = np.hypot(step.obs.vel[:, 0], step.obs.vel[:, 1]) > MOVING_SPEED
+        # pairs.j is clipped to robot indices; the obstacle itself is step.j
+        k = np.flatnonzero(~pairs.robot_j & moving[step.j] & reach.driven[pairs.i] & ~step.frozen[pairs.i])
+        if not len(k):
+            return reach.halt
+        ro, rn, rb, cap = reach.rows(reach.driven[:nr])
+        wo, wn, wb = _sorted_rows((np.concatenate((walls[0], ro)), np.concatenate((walls[1], rn)),
+                                   np.concatenate((walls[2], rb))))
+        sub = orca_core.OrcaPairs(*(np.asarray(a)[k] for a in pairs))
+        vel, stopped, _ = orca_core.solve_waves(
+            sub, orca_core.HalfPlanes(wo, wn, wb),
+            orca_core.OrcaRobots.of(reach.halt, np.where(reach.driven, np.minimum(vmax, cap), vmax), step.frozen,
+                                    min(step.dt, o.time_horizon), reach.halt),
+            orca_core.Horizon(o.time_horizon, step.dt))
+        near = np.zeros(nr, bool)
+        near[pairs.i[k]] = True
+        return np.where((near & ~stopped)[:, None], vel, reach.halt)
 
     def _room(self, step: Step, pairs: orca_core.OrcaPairs, rows: orca_core.HalfPlanes,
               vpref: np.ndarray, vmax: np.ndarray, tau_min: float | np.ndarray,
@@ -854,12 +943,29 @@ class PriorityORCA(Policy, name="priority_orca"):
         return obs.seen_by(*symmetric_pairs(np.ascontiguousarray(idx, np.int64).reshape(nr, k), self.table.n,
                                             np.ascontiguousarray(done, np.bool_)))   # lidar: tracked only
 
-    def _wall_constraints(self, step: Step, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Each robot's half-planes (owner, n, b) of the walls near it, at the step's margin."""
+    def _wall_constraints(self, step: Step, pos: np.ndarray,
+                          grow: np.ndarray | None = None,
+                          heading: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Each robot's half-planes (owner, n, b) of the walls near it, at the step's margin,
+        grown by `grow` m per robot (a driven robot's eps, as its pairs are: it may drift that
+        far off the velocity it planned, into a wall it was planned to graze; held-out corridor
+        seed 100 with unicycles, a robot pushed into the corner where the corridor ends). A
+        robot already nearer than the grown margin is held at the gap it has, as the driven
+        pairs are: pushing it out within a step is what its drive cannot do."""
         o, nr = self.options, self.table.n_robots
-        reach = float(self.table.top_speed[:nr].max()) * o.time_horizon_obst + step.margin
+        extra = 0.0 if grow is None else float(grow.max(initial=0.0))
+        reach = float(self.table.top_speed[:nr].max()) * o.time_horizon_obst + step.margin + extra
         i, seg, gap, normal, point = self.walls.nearest(pos, self.table.radius, reach, nr)
-        n, b = orca_core.wall_halfplanes(gap - step.margin, normal, o.time_horizon_obst, step.dt)
+        free = gap - step.margin
+        if grow is not None:
+            g = grow[i]
+            if heading is not None:
+                # a driven robot drifts to the side its heading is on, behind its turn: only a
+                # robot heading toward the wall can drift (or, slowing, lead) into it
+                toward = (normal[:, 0] * np.cos(heading[i]) + normal[:, 1] * np.sin(heading[i])) < 0
+                g = np.where(toward, g, 0.0)
+            free = np.where(free >= g, free - g, np.where(free > 0, 0.0, free))
+        n, b = orca_core.wall_halfplanes(free, normal, o.time_horizon_obst, step.dt)
         if o.wall_ends == "cone" and len(i):
             # where the closest point is a segment's end, the wall stops there: a point's cone
             # (orca_core.corner_halfplanes), not a flat wall through it
@@ -868,8 +974,15 @@ class PriorityORCA(Policy, name="priority_orca"):
                    | np.all(np.abs(point - w.b[seg]) <= CORNER_TOL, axis=1))
             k = np.flatnonzero(end)
             if len(k):
+                rel = point[k] - pos[i[k]]
                 R = self.table.radius[i[k]] + w.radius[seg[k]] + step.margin
-                nc, bc, ok = orca_core.corner_halfplanes(point[k] - pos[i[k]], R, step.obs.vel[i[k]],
+                if grow is not None:
+                    gk = grow[i[k]]
+                    if heading is not None:
+                        toward = (rel[:, 0] * np.cos(heading[i[k]]) + rel[:, 1] * np.sin(heading[i[k]])) > 0
+                        gk = np.where(toward, gk, 0.0)
+                    R = np.minimum(R + gk, np.maximum(R, np.hypot(rel[:, 0], rel[:, 1]) - HOLD_SLACK))
+                nc, bc, ok = orca_core.corner_halfplanes(rel, R, step.obs.vel[i[k]],
                                                          o.time_horizon_obst, step.dt)
                 k, nc, bc = k[ok], nc[ok], bc[ok]
                 n = n.copy()
