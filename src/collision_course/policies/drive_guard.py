@@ -30,9 +30,13 @@ from __future__ import annotations
 import numpy as np
 
 from .orca_core import avoid_all
+from .tolerances import DIV_GUARD
 
-# m: how far inside its present distance a pair may be held (rounding must not make it infeasible)
+# m: how far inside its present distance a pair (a robot and a body or a wall) may be held, in
+# priority_orca and here: the rounding of that distance must not make its program infeasible
 HOLD_SLACK = 1e-6
+# the least share of its speed that the braking chord is taken at (cart_guard divides by it)
+LEAST_CHORD = 1e-3
 
 
 def brake_guard(i: np.ndarray, j: np.ndarray, relies: np.ndarray, driven: np.ndarray,
@@ -80,8 +84,8 @@ def cart_guard(i: np.ndarray, j: np.ndarray, moving_obstacle: np.ndarray, driven
     dist_brake = np.where(stands, s * s / (2.0 * a), s * horizon - a * horizon ** 2 / 2.0)
     m = np.clip(dist_brake / horizon, 0.0, s)
     stray = (s - m) ** 2 / (2.0 * a)
-    f = np.where(s > 0, m / np.maximum(s, 1e-300), 1.0)
-    f = np.maximum(f, 1e-3)
+    f = np.where(s > 0, m / np.maximum(s, DIV_GUARD), 1.0)
+    f = np.maximum(f, LEAST_CHORD)
     dist = np.hypot(rel_pos[:, 0], rel_pos[:, 1])
     closing = (np.hypot(vel_i[:, 0], vel_i[:, 1]) + np.hypot(vel_j[:, 0], vel_j[:, 1])) * horizon + stray
     k = np.flatnonzero(moving_obstacle & driven[i] & np.isfinite(a) & (dist - R < closing))

@@ -99,15 +99,12 @@ from .base import Options, Policy
 from .bottleneck import Directive, PassageMap, PassageQueue
 from .deadlock import StuckDetector, rotate
 from .detour import DetourPlanner
-from .drive_guard import brake_guard, cart_guard
+from .drive_guard import HOLD_SLACK, brake_guard, cart_guard
 from .flags import deviation_flags
 
 # m: the nearest a pair with a driven robot is held apart at (rather than pushed out beyond it
 # within one step); below it the usual push-out applies (see _solve)
 HOLD_GAP = 0.02
-# m: how far inside its present distance such a pair may be held (the rounding of that
-# distance must not make the held pair's program infeasible)
-HOLD_SLACK = 1e-6
 # m the detour's grid keeps from still bodies and walls beyond safety_margin: a path that
 # grazes its margin would put the robot straight back into ORCA's push-out
 DETOUR_MARGIN = 0.05
