@@ -213,6 +213,18 @@ def test_a_drive_may_start_at_rest():
     assert 0.0 < np.hypot(*record.command.velocity[0]) <= 1.0 * 0.1 + 1e-9
 
 
+def parked_in_the_way(brake_guard: bool) -> dict:
+    """A unicycle at 1.2 m/s, priority 2, bound through the goal of a unicycle parked on it
+    (priority 1, at rest, facing it)."""
+    uni = {"model": "unicycle", "max_turn_rate": 90.0, "max_accel": 1.0}
+    robots = [{"id": "a", "position": [-4.0, 0.0], "heading": 0.0, "speed": 1.2, "radius": 0.25,
+               "goal": [4.0, 0.0], "priority": 2.0, "drive": uni},
+              {"id": "b", "position": [0.0, 0.0], "heading": 180.0, "speed": 0.5, "radius": 0.25,
+               "goal": [0.0, 0.0], "priority": 1.0, "drive": dict(uni, start="rest")}]
+    return scenario_dict(world={"bounds": [-6, -6, 6, 6], "dt": 0.1, "duration": 12.0}, robots=robots,
+                         avoidance={"kind": "priority_orca", "brake_guard": brake_guard})
+
+
 @pytest.mark.parametrize("guard, floor", [(False, 1.0), (True, 1.0), (True, None)])
 def test_a_driven_robot_does_not_rely_on_a_parked_robot_that_cannot_clear_in_time(guard, floor, monkeypatch):
     """A parked unicycle facing an oncoming higher-priority one must turn before it can step
@@ -230,14 +242,7 @@ def test_a_driven_robot_does_not_rely_on_a_parked_robot_that_cannot_clear_in_tim
         command = po.PriorityORCA._command
         monkeypatch.setattr(po.PriorityORCA, "_command",
                             lambda self, step, v, pref, face=None, turn=None, drive=None: command(self, step, v, pref, face))
-    uni = {"model": "unicycle", "max_turn_rate": 90.0, "max_accel": 1.0}
-    robots = [{"id": "a", "position": [-4.0, 0.0], "heading": 0.0, "speed": 1.2, "radius": 0.25,
-               "goal": [4.0, 0.0], "priority": 2.0, "drive": uni},
-              {"id": "b", "position": [0.0, 0.0], "heading": 180.0, "speed": 0.5, "radius": 0.25,
-               "goal": [0.0, 0.0], "priority": 1.0, "drive": dict(uni, start="rest")}]
-    doc = scenario_dict(world={"bounds": [-6, -6, 6, 6], "dt": 0.1, "duration": 12.0}, robots=robots,
-                        avoidance={"kind": "priority_orca", "brake_guard": guard})
-    sim = Simulation(make(doc)).run()
+    sim = Simulation(make(parked_in_the_way(guard))).run()
     contacts = [e for e in sim.events if e["type"] == "contact"]
     if guard:
         assert not contacts and sim.done.all()
@@ -412,13 +417,7 @@ def test_a_parked_unicycle_turns_to_where_it_has_room(monkeypatch):
     are home with no contact."""
     from collision_course.policies import priority_orca as po
     monkeypatch.setattr(po, "BRAKE_HORIZON", 1.0)
-    robots = [{"id": "a", "position": [-4.0, 0.0], "heading": 0.0, "speed": 1.2, "radius": 0.25,
-               "goal": [4.0, 0.0], "priority": 2.0, "drive": UNI},
-              {"id": "b", "position": [0.0, 0.0], "heading": 180.0, "speed": 0.5, "radius": 0.25,
-               "goal": [0.0, 0.0], "priority": 1.0, "drive": dict(UNI, start="rest")}]
-    doc = scenario_dict(world={"bounds": [-6, -6, 6, 6], "dt": 0.1, "duration": 12.0}, robots=robots,
-                        avoidance={"kind": "priority_orca", "brake_guard": False})
-    sim = Simulation(make(doc)).run()
+    sim = Simulation(make(parked_in_the_way(False))).run()
     assert not [e for e in sim.events if e["type"] == "contact"] and sim.done.all()
 
 
