@@ -338,10 +338,11 @@ class PassageQueue:
         at = self._routes(pos, goal, has_goal)
         self._release(at, done)
         self._step_out(at, done)
-        self._grant(at, done, priority)
+        # the queue's priorities: arrived robots and those without a finite priority last
+        prio = np.where(np.isfinite(priority[: self.n]) & ~done, priority[: self.n], LAST)
+        self._grant(at, done, prio)
         speed = np.hypot(vpref[:, 0], vpref[:, 1])
         speed = np.where(speed > 0, speed, nominal[: self.n])     # parked robots that step out
-        prio = np.where(np.isfinite(priority[: self.n]) & ~done, priority[: self.n], LAST)
         out, managed, waiting = self._steer(at, pos, vpref, speed, has_goal, done, prio)
         return self._ranking(at, out, managed, waiting)
 
@@ -421,9 +422,9 @@ class PassageQueue:
                     self.grant[r] = p
                     self.flow[r] = (INTERIOR, self._escape(ps, at.cells[r], at.flow, wanting))
 
-    def _grant(self, at: Where, done: np.ndarray, priority: np.ndarray) -> None:
+    def _grant(self, at: Where, done: np.ndarray, prio: np.ndarray) -> None:
         """Stamp arrivals in the queues and let robots in, passage by passage, in each queue's
-        order (module doc, "Who goes first")."""
+        order (module doc, "Who goes first"); `prio` is the queue's priority (update)."""
         n, nw = self.n, self.map.n_wide
         near = np.zeros(n, bool)
         for p, ps in enumerate(self.map.passages):
@@ -435,7 +436,6 @@ class PassageQueue:
         joined = near & (self.grant < 0) & (self.queue != at.want)
         self.arrival[joined] = self.step
         self.queue = np.where(near & (self.grant < 0), at.want, NONE)
-        prio = np.where(np.isfinite(priority[:n]) & ~done, priority[:n], LAST)
         for p in range(len(self.map.passages)):
             active = [tuple(f) for f in self.flow[self.grant == p]]
             if not active:
