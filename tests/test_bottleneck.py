@@ -227,14 +227,20 @@ def test_the_higher_priority_side_goes_first():
     assert np.mean([t[f"b{k}"] for k in range(3)]) < np.mean([t[f"a{k}"] for k in range(3)])
 
 
-def test_a_parked_robot_that_blocks_a_dead_end_steps_out_and_comes_back():
+@pytest.mark.parametrize("drive", [None, "unicycle"])
+def test_a_parked_robot_that_blocks_a_dead_end_steps_out_and_comes_back(drive):
+    """Omni, and a unicycle: told by the queue to leave, a parked unicycle is not held to the
+    speed at which it could turn onto the goal it stands on (PriorityORCA._arc_speed, which
+    is zero there; it stood still and the deep robot waited for good)."""
     stub = [seg("s", (-4, -2), (2, -2)), seg("n", (-4, 2), (2, 2)), seg("w", (-4, -2), (-4, 2)),
             seg("e1", (2, -2), (2, -0.42)), seg("e2", (2, 0.42), (2, 2)),
             seg("ss", (2, -0.42), (4.5, -0.42)), seg("sn", (2, 0.42), (4.5, 0.42)),
             seg("se", (4.5, -0.42), (4.5, 0.42))]
     robots = [robot("parked", (2.8, 0.0), (2.8, 0.0)), robot("deep", (-2.0, 0.5), (4.1, 0.0))]
-    doc = scenario_dict(robots=robots, walls=stub, world={"bounds": [-4.5, -2.5, 5.0, 2.5], "dt": 0.1, "duration": 25},
-                        avoidance={"kind": "priority_orca"})
+    world = {"bounds": [-4.5, -2.5, 5.0, 2.5], "dt": 0.1, "duration": 25}
+    if drive:
+        world["drive"] = {"model": drive, "max_turn_rate": 90.0, "max_accel": 1.0, "start": "rest"}
+    doc = scenario_dict(robots=robots, walls=stub, world=world, avoidance={"kind": "priority_orca"})
     log = FlowLog()
     sim = Simulation(make(doc), listeners=[log]).run()
     contacts, home = outcome(sim)

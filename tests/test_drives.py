@@ -471,7 +471,7 @@ def test_a_driven_robot_heading_toward_a_wall_keeps_its_eps_from_it():
     assert plain[0] == pytest.approx(-(1.0 - 0.25 - 0.05) / tau)
     assert grown[0] == pytest.approx(-(1.0 - 0.25 - 0.05 - 0.1) / tau)      # toward it: grown by eps
     assert grown[1] == pytest.approx(plain[1])                               # away from it: as before
-    assert grown[2] == pytest.approx(0.0)                                    # nearer: held at its gap
+    assert grown[2] == pytest.approx(0.0, abs=1e-5)                          # nearer: held at its gap
 
 
 @pytest.mark.parametrize("speed, heading, start", [(1.2, 0.0, [0.0, 0.2]), (1.2, 45.0, [0.1, 0.2]),
@@ -489,3 +489,32 @@ def test_a_parked_unicycle_rolled_off_its_goal_comes_back_into_it(speed, heading
     sim = Simulation(make(doc)).run()
     pos, vel = sim.world.state()
     assert np.hypot(*pos[0]) <= 0.6 * 0.25 and np.hypot(*vel[0]) < 0.01
+
+
+def test_a_driven_robot_inside_a_walls_margin_is_pushed_out_only_below_the_hold_gap():
+    """A driven robot nearer a wall than the safety margin is held at the gap it has down to
+    HOLD_GAP, as its pairs are, and pushed out only below it: told to leave the whole margin
+    within one step, a unicycle standing 0.015 m from a door's wall was asked 0.35 m/s away
+    from it, more than it reaches from rest, and stood there for the rest of the run (door_4d
+    dev seed 0). An omni robot is still pushed out of the whole margin."""
+    from types import SimpleNamespace
+
+    from collision_course.policies.priority_orca import HOLD_GAP
+    gap = 0.015
+    robots = [{"id": "r0", "position": [0.0, 0.25 + gap], "heading": 0.0, "speed": 1.0, "radius": 0.25,
+               "goal": [3.0, 0.25 + gap], "drive": dict(UNI, start="rest")}]
+    doc = scenario_dict(world={"bounds": [-1, -1, 5, 3], "dt": 0.1, "duration": 8.0}, robots=robots,
+                        walls=[{"id": "floor", "kind": "segment", "points": [[-1.0, 0.0], [5.0, 0.0]]}],
+                        avoidance={"kind": "priority_orca"})
+    sim = Simulation(make(doc))
+    pol = sim._policy
+    pos = np.array([robots[0]["position"]], float)
+    step = SimpleNamespace(margin=0.05, dt=0.1, obs=SimpleNamespace(vel=np.zeros((1, 2))))
+    _, n, b = pol._wall_constraints(step, pos, np.full(1, pol.options.drive_margin), np.zeros(1))
+    floor = float(b[n[:, 1] > 0.99].max())      # the floor's row (the arena's edge is further)
+    assert floor == pytest.approx((HOLD_GAP - gap) / 0.1)          # 0.05 m/s away, not 0.35
+    _, n, b = pol._wall_constraints(step, pos)
+    assert float(b[n[:, 1] > 0.99].max()) == pytest.approx((0.05 - gap) / 0.1)    # omni: the whole margin
+    sim.run()
+    assert [e for e in sim.events if e["type"] == "goal_reached"]
+    assert not [e for e in sim.events if e["type"] == "contact"]

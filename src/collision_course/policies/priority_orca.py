@@ -432,7 +432,11 @@ class PriorityORCA(Policy, name="priority_orca"):
         breaking = breaking & self._held_by_peers(step)
         vpref = self._break_turn(step, vpref, breaking)
         vmax = self._speed_caps(preferred)
-        vpref = self._arc_speed(step, ctx, vpref)
+        # a robot the queue steers, or one stepping aside, is not on its way to its goal
+        elsewhere = step.yielding & (self._aside_left > 0.0)
+        if queue is not None:
+            elsewhere = elsewhere | queue.managed
+        vpref = self._arc_speed(step, ctx, vpref, elsewhere)
         reach = self._drive_limits(ctx, vpref)
         if reach is not None:
             vmax = np.where(reach.driven, np.minimum(vmax, reach.speed_hi), vmax)
@@ -497,13 +501,16 @@ class PriorityORCA(Policy, name="priority_orca"):
             turned[blocked] = other[blocked]
         return turned
 
-    def _arc_speed(self, step: Step, ctx: Context, vpref: np.ndarray) -> np.ndarray:
+    def _arc_speed(self, step: Step, ctx: Context, vpref: np.ndarray, elsewhere: np.ndarray) -> np.ndarray:
         """Preferred velocities of driven robots no faster than they can turn onto their goal:
         the circle tangent to the heading through the goal has radius d / (2 |sin e|) (d the
         distance, e the bearing off the heading), and a drive that turns no faster than its
         limit follows it only below `Kinematics.arc_speed`. Faster, a unicycle orbits a goal
         inside its turning circle for the rest of the run (seen: crossing2, 0.5 m from its goal
-        at 1 m/s, 90 deg/s)."""
+        at 1 m/s, 90 deg/s). Robots headed `elsewhere` (a passage's queue, a step aside) keep
+        their speed: capped by the turn onto a goal it stands on, a parked unicycle told to leave
+        a dead end for one whose goal lies behind it stood still for good (dead_end, every dev
+        seed)."""
         drive = getattr(ctx, "drive", None)
         if self.options.drive == "ignore" or drive is None or not drive.active:
             return vpref
@@ -515,7 +522,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         # parked robots too: one pushed off its goal heads back at up to nominal speed, and a
         # unicycle 0.3 m from its goal at 0.6 m/s orbits it (crossing2 dev seed 1: round and
         # round its goal at 0.26-0.33 m for the last 5 s)
-        cap = np.where(self.has_goal & ~step.frozen, drive.arc_speed(rho), np.inf)
+        cap = np.where(self.has_goal & ~step.frozen & ~elsewhere, drive.arc_speed(rho), np.inf)
         speed = np.hypot(vpref[:, 0], vpref[:, 1])
         over = speed > cap                  # a speed above a cap is never zero: divide there only
         scale = np.divide(cap, speed, out=np.ones_like(speed), where=over)
@@ -947,8 +954,9 @@ class PriorityORCA(Policy, name="priority_orca"):
         grown by `grow` m per robot (a driven robot's eps, as its pairs are: it may drift that
         far off the velocity it planned, into a wall it was planned to graze; held-out corridor
         seed 100 with unicycles, a robot pushed into the corner where the corridor ends). A
-        robot already nearer than the grown margin is held at the gap it has, as the driven
-        pairs are: pushing it out within a step is what its drive cannot do."""
+        driven robot already nearer than the grown margin is held at the gap it has, as the
+        driven pairs are, and pushed out only below HOLD_GAP: pushing it out of the whole margin
+        within a step is what its drive cannot do."""
         o, nr = self.options, self.table.n_robots
         extra = 0.0 if grow is None else float(grow.max(initial=0.0))
         reach = float(self.table.top_speed[:nr].max()) * o.time_horizon_obst + step.margin + extra
@@ -956,12 +964,18 @@ class PriorityORCA(Policy, name="priority_orca"):
         free = gap - step.margin
         if grow is not None:
             g = grow[i]
+            driven = g > 0
             if heading is not None:
                 # a driven robot drifts to the side its heading is on, behind its turn: only a
                 # robot heading toward the wall can drift (or, slowing, lead) into it
                 toward = (normal[:, 0] * np.cos(heading[i]) + normal[:, 1] * np.sin(heading[i])) < 0
                 g = np.where(toward, g, 0.0)
-            free = np.where(free >= g, free - g, np.where(free > 0, 0.0, free))
+            # held as a driven pair is: at the gap it has down to HOLD_GAP, pushed out only
+            # below it; pushed out of the whole margin within a step, a unicycle 0.015 m from a
+            # door's wall was told 0.35 m/s away from it, beyond its speed, and stood there for
+            # good (door_4d dev seed 0)
+            held = np.maximum(HOLD_GAP, gap - HOLD_SLACK)
+            free = np.where(driven, gap - np.minimum(step.margin + g, held), free)
         n, b = orca_core.wall_halfplanes(free, normal, o.time_horizon_obst, step.dt)
         if o.wall_ends == "cone" and len(i):
             # where the closest point is a segment's end, the wall stops there: a point's cone
@@ -972,13 +986,16 @@ class PriorityORCA(Policy, name="priority_orca"):
             k = np.flatnonzero(end)
             if len(k):
                 rel = point[k] - pos[i[k]]
-                R = self.table.radius[i[k]] + w.radius[seg[k]] + step.margin
+                touch = self.table.radius[i[k]] + w.radius[seg[k]]
+                R = touch + step.margin
                 if grow is not None:
                     gk = grow[i[k]]
+                    driven_k = gk > 0
                     if heading is not None:
                         toward = (rel[:, 0] * np.cos(heading[i[k]]) + rel[:, 1] * np.sin(heading[i[k]])) > 0
                         gk = np.where(toward, gk, 0.0)
-                    R = np.minimum(R + gk, np.maximum(R, np.hypot(rel[:, 0], rel[:, 1]) - HOLD_SLACK))
+                    held_k = np.maximum(touch + HOLD_GAP, np.hypot(rel[:, 0], rel[:, 1]) - HOLD_SLACK)
+                    R = np.where(driven_k, np.minimum(R + gk, held_k), R)
                 nc, bc, ok = orca_core.corner_halfplanes(rel, R, step.obs.vel[i[k]],
                                                          o.time_horizon_obst, step.dt)
                 k, nc, bc = k[ok], nc[ok], bc[ok]
