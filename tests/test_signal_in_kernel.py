@@ -53,3 +53,21 @@ def test_an_interrupt_further_down_the_chain_is_found():
     outer = SystemError("returned a result with an exception set")
     outer.__cause__ = middle
     assert raised_by_signal(outer) is inner
+
+
+def test_measures_watchers_let_the_interrupt_through():
+    """`measure` runs each predictor as a watcher of one passive run; a signal landing in a
+    watcher's kernel is the user stopping the run (exit 130 / 143), not that watcher failing
+    (seen under load: SIGTERM during measure reported as "plug-in 'cpa (horizon 1 s)' failed",
+    exit 1)."""
+    from types import SimpleNamespace
+
+    from collision_course.study.measure import FanOut
+    watcher = SimpleNamespace(sensing=None, entry=SimpleNamespace(label="cpa"), horizon=1.0,
+                              watch=_kernel_interrupted_by(KeyboardInterrupt()))
+    obs = SimpleNamespace(visible=None, step=3, t=0.3)
+    with pytest.raises(KeyboardInterrupt):
+        FanOut([watcher]).predict(obs)  # type: ignore[list-item]
+    watcher.watch = lambda _: 1 / 0
+    with pytest.raises(PluginError, match="cpa"):
+        FanOut([watcher]).predict(obs)  # type: ignore[list-item]

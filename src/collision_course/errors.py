@@ -4,6 +4,8 @@ The CLI turns a `UserError` into one line on stderr and exit status 2, never a t
 """
 from __future__ import annotations
 
+from typing import NoReturn
+
 
 class UserError(Exception):
     """Bad input from the user: exit status 2, message only."""
@@ -63,4 +65,16 @@ def raised_by_signal(exc: BaseException) -> BaseException | None:
             return link
         link = link.__cause__ or link.__context__
     return None
+
+
+def raise_plugin_failure(plugin: str, step: int, t: float, exc: Exception) -> NoReturn:
+    """Raise what a plug-in's exception means: the interrupt hidden in it (raised_by_signal),
+    or a PluginError naming the plug-in and the step. Every place that runs plug-ins calls
+    this, so a signal that lands inside any of them stops the run as the user asked (seen:
+    SIGTERM during `measure` landing in a watcher's compiled kernel was reported as that
+    watcher failing, exit 1 instead of 143)."""
+    interrupt = raised_by_signal(exc)
+    if interrupt is not None:
+        raise interrupt from None
+    raise PluginError(plugin, step, t, exc) from exc
 

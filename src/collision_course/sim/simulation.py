@@ -16,7 +16,7 @@ from typing import Any, Protocol, Union
 import numpy as np
 from pydantic import BaseModel
 
-from ..errors import PluginError, raised_by_signal
+from ..errors import raise_plugin_failure
 from ..registry import POLICIES, PREDICTORS, Registry
 from ..scenario.schema import PluginSpec, Scenario
 from .hysteresis import WarningHysteresis
@@ -266,10 +266,7 @@ class Simulation:
         try:
             return fn(*args)
         except Exception as exc:  # a plug-in bug must name itself and the step
-            interrupt = raised_by_signal(exc)
-            if interrupt is not None:
-                raise interrupt from None
-            raise PluginError(plugin, k, t, exc) from exc
+            raise_plugin_failure(plugin, k, t, exc)
 
     def _with_walls(self, obs: Observation, fc: Forecast) -> Forecast:
         """Robot-wall warnings (constant-velocity time to contact, walls.py) within the horizon.

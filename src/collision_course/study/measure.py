@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import PluginError, ScenarioError, UserError
+from ..errors import PluginError, ScenarioError, UserError, raise_plugin_failure
 from ..registry import PREDICTORS, UnknownName
 from ..scenario.loader import read_yaml, scenario_from_data, validate_model
 from ..scenario.schema import PluginSpec
@@ -211,7 +211,7 @@ class FanOut:
             try:
                 w.watch(views[w.sensing])
             except Exception as exc:  # name the watcher, not the fan-out's "none"
-                raise PluginError(f"{w.entry.label} (horizon {w.horizon:g} s)", obs.step, obs.t, exc) from exc
+                raise_plugin_failure(f"{w.entry.label} (horizon {w.horizon:g} s)", obs.step, obs.t, exc)
         return Forecast.empty(self.name)
 
 
