@@ -81,6 +81,48 @@ def test_a_door_narrower_than_the_width_is_one_passage_between_two_rooms(door, t
     assert m.hop[m.n_wide, right] == right
 
 
+def test_robots_let_through_where_two_fit_abreast_keep_their_lanes():
+    """In a corridor two robots wide (1.3 m, its centre-space clearance above two radii and
+    margins), the plain field a robot let through follows runs along the corridor from either
+    side of it, where the penalised one bends it toward the middle: two abreast steered into
+    each other there (a T's stem, PassageQueue._steer)."""
+    half, length = 0.65, 3.0
+    walls = [seg("s", (-4, -2.5), (4, -2.5)), seg("n", (-4, 2.5), (4, 2.5)), seg("w", (-4, -2.5), (-4, 2.5)),
+             seg("e", (4, -2.5), (4, 2.5))]
+    for x in (-length / 2, length / 2):      # the wall between the rooms, but for the corridor
+        walls += [seg(f"a{x}", (x, -2.5), (x, -half)), seg(f"b{x}", (x, half), (x, 2.5))]
+    walls += [seg("cs", (-length / 2, -half), (length / 2, -half)), seg("cn", (-length / 2, half), (length / 2, half))]
+    m = passage_map(walls)
+    assert len(m.passages) == 1
+    p = m.passages[0]
+    east = int(m.node_of(m.cell_of(np.array([[3.0, 0.0]])))[0])
+    assert east in p.sides
+    starts = np.array([[-0.8, 0.2], [-0.8, -0.2]])      # two abreast in the corridor's west half
+    cells = m.cell_of(starts)
+    assert m.two_abreast[cells].all()
+    hops = int(round(1.0 / m.cell))                      # a metre on, as PassageQueue aims
+    plain = m.aim(p.next_to_side_plain[east], cells, hops)
+    bent = m.aim(p.next_to_side[east], cells, hops)
+    assert np.all(plain[:, 0] > starts[:, 0] + 0.9)                            # along the corridor
+    assert abs(plain[0, 1] - plain[1, 1]) >= 0.25                              # each in its lane
+    assert abs(bent[0, 1] - bent[1, 1]) < 0.1                                  # both to the middle
+
+
+def test_a_t_junctions_stem_does_not_lock_two_abreast():
+    """t_junction, seed 101: robots let through the stem two abreast, each steered to its
+    middle by the penalised field, locked at its foot (one stopped, the one beside it held
+    between it and the wall, the file behind them), 5 of 16 home; keeping right along the
+    plain field they come down in one file."""
+    doc = {"name": "t_junction", "seed": 101, "world": {"bounds": [-9, -6, 9, 6], "dt": 0.1, "duration": 45},
+           "generate": {"kind": "t_junction", "per_arm": [4, 8], "width": 1.6, "stem_width": 1.2, "arm_length": 8.5,
+                        "spacing": 0.9, "distance": 1.5, "jitter": 0.2, "robot_radius": R, "priority": "levels",
+                        "levels": 2},
+           "predictor": {"kind": "cpa", "horizon": 3.0}, "avoidance": {"kind": "priority_orca"}}
+    sc = make(doc)
+    contacts, home = outcome(Simulation(sc).run())
+    assert not contacts and len(home) == len(sc.robots) == 16
+
+
 def test_a_door_wider_than_the_width_is_no_passage():
     assert passage_map(two_rooms(3.0)).passages == []
 
@@ -211,11 +253,23 @@ def test_a_two_way_door_of_two_diameters_lets_one_direction_through_at_a_time():
     assert len(directions) >= 2                      # both directions got their turn
 
 
-def test_without_the_queue_the_same_door_jams():
-    """The mechanism is what gets them through, not the scene being easy."""
-    sim = Simulation(door_scene(door=2 * 2 * R, per_side=3, bottlenecks=False)).run()
-    _, home = outcome(sim)
-    assert len(home) < 6
+def test_without_the_queue_a_crowded_door_jams():
+    """The mechanism is what gets them through, not the scene being easy: the matrix's
+    two-diameter door, seed 0 (13 robots a side), gets everyone home with the queue and not
+    without it. (Three or even six a side, as above, now get through without the queue too:
+    the robots with room step off a stopped robot's way, PriorityORCA._clear_way.)"""
+    def run(bottlenecks):
+        doc = {"name": "door", "seed": 0, "world": {"bounds": [-7, -4, 7, 4], "dt": 0.1, "duration": 60},
+               "generate": {"kind": "door", "door_width": 4 * R, "per_side": [5, 15], "room_length": 6.0,
+                            "room_width": 6.0, "robot_radius": R, "priority": "levels", "levels": 2},
+               "predictor": {"kind": "cpa", "horizon": 3.0},
+               "avoidance": {"kind": "priority_orca", "bottlenecks": bottlenecks}}
+        sc = make(doc)
+        contacts, home = outcome(Simulation(sc).run())
+        return len(contacts), len(home), len(sc.robots)
+    assert run(True) == (0, 26, 26)
+    contacts, home, n = run(False)
+    assert home < n
 
 
 def test_the_higher_priority_side_goes_first():
@@ -313,3 +367,40 @@ def test_parked_robots_step_off_the_way_to_a_goal_they_ring():
     assert len(home) == 16
     goals = np.array([r.goal for r in sim.scenario.robots])
     assert np.all(np.hypot(*(log.pos[:16] - goals).T) < 0.3)        # and every one is on its goal at the end
+
+
+def test_robots_with_room_step_off_a_stopped_robots_way():
+    """A robot whose program had no room stops and counts as still for everyone; the robots
+    with room standing in its way ahead step off it (PriorityORCA._clear_way), parked ones
+    and those the queue steers excepted."""
+    from types import SimpleNamespace
+    robots = [robot("stuck", (0.0, 0.0), (5.0, 0.0)), robot("ahead", (0.6, 0.05), (-5.0, 0.0)),
+              robot("beside", (0.0, 1.5), (5.0, 1.5)), robot("behind", (-0.6, 0.0), (5.0, 0.0))]
+    doc = scenario_dict(robots=robots, world={"bounds": [-6, -3, 6, 3], "dt": 0.1, "duration": 1},
+                        avoidance={"kind": "priority_orca"})
+    pol = Simulation(make(doc))._policy
+    pol.stopped = np.array([True, False, False, False])
+    pol._planned = np.array([[1.0, 0.0], [-1.0, 0.0], [1.0, 0.0], [1.0, 0.0]])
+    step = SimpleNamespace(obs=SimpleNamespace(pos=np.array([r["position"] for r in robots], float)),
+                           done=np.zeros(4, bool), margin=0.05)
+    vpref = pol._planned.copy()
+    out = pol._clear_way(step, vpref, np.zeros(4, bool))
+    assert out[1] @ np.array([0.0, 1.0]) > 0.4 and abs(out[1][0]) < 1e-9     # off the way, to its side
+    assert np.array_equal(out[[0, 2, 3]], vpref[[0, 2, 3]])                   # nobody else moves
+    managed = np.array([False, True, False, False])
+    pol._aside_left[:] = 0.0
+    assert np.array_equal(pol._clear_way(step, vpref, managed), vpref)       # the queue's robots keep theirs
+
+
+def test_a_robot_let_in_but_boxed_in_a_corner_gets_out():
+    """single_file, seed 102: a robot let into the corridor stands boxed in the far room's
+    corner by robots parked round another's goal, and by that robot coming back to it head
+    on; it had no room and stopped, the other waited in front of it, and both stood to the
+    end (10 of 12 home). The one in front steps off the stopped robot's way."""
+    doc = {"name": "single_file", "seed": 102, "world": {"bounds": [-9, -3, 9, 3], "dt": 0.1, "duration": 60},
+           "generate": {"kind": "single_file", "width": 1.8 * 2 * R, "length": 6.0, "per_side": [3, 6],
+                        "side_rooms": False, "robot_radius": R, "priority": "levels", "levels": 2},
+           "predictor": {"kind": "cpa", "horizon": 3.0}, "avoidance": {"kind": "priority_orca"}}
+    sc = make(doc)
+    contacts, home = outcome(Simulation(sc).run())
+    assert not contacts and len(home) == len(sc.robots) == 12

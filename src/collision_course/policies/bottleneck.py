@@ -67,6 +67,10 @@ LAST = -1e18
 PASS_DISTANCE = 2.0
 PASS_SLOW = 0.5
 PASS_SIDE = 0.5        # how far left the one behind aims to pass (tangent of the angle)
+# where two fit abreast, how far right of its way a robot let through keeps (tangent of the
+# angle): one file on the right, the left lane free for getting past (PassageQueue._steer)
+KEEP_RIGHT = 0.3
+TIE = 1e-9             # of a cell: distances nearer than this are equal (PassageMap._descent)
 RELEASE_TIME = 3.0     # s a robot let in keeps its right of way once out of the passage, at most
 
 
@@ -78,6 +82,9 @@ class Passage:
     to_side: dict[int, np.ndarray]   # m: per side, distance to that side's cells at its mouth
     next_to_passage: np.ndarray      # the next cell on the descent of to_passage
     next_to_side: dict[int, np.ndarray]
+    # per side, the descent of the plain distance to that side's mouth (no wall penalty): where
+    # two fit abreast, the robots let through keep their lanes along it (PassageQueue._steer)
+    next_to_side_plain: dict[int, np.ndarray]
 
 
 class PassageMap:
@@ -152,6 +159,7 @@ class PassageMap:
         _, idx = ndimage.distance_transform_edt(~free, return_indices=True)
         self.nearest_free = (idx[0] * self.nx + idx[1]).ravel()
         self._graph = self._grid_graph(free, radius)
+        self._plain = self._grid_graph(free, radius, penalty=0.0)
         anchor_cells = self.cell_of(anchors) if len(anchors) else np.empty(0, np.int64)
         self.passages: list[Passage] = []
         self.passage_of = np.full(self.ny * self.nx, NONE, np.int64)
@@ -171,13 +179,15 @@ class PassageMap:
                     self.region[cells] = sides[0]      # a corner of that region, no passage
                     continue
             pid = len(self.passages)
-            to_side, next_side = {}, {}
+            to_side, next_side, plain = {}, {}, {}
             for s in sides:
                 mouth = np.flatnonzero((ring & (wide_lab == s + 1)).ravel())
                 to_side[s] = self._field(mouth)
                 next_side[s] = self._descent(to_side[s])
+                plain[s] = self._descent(self._field(mouth, self._plain), straight_first=True)
             to_passage = self._field(cells)
-            self.passages.append(Passage(cells, sides, to_passage, to_side, self._descent(to_passage), next_side))
+            self.passages.append(Passage(cells, sides, to_passage, to_side, self._descent(to_passage), next_side,
+                                         plain))
             self.passage_of[cells] = pid
         # where two robots fit abreast in a passage: its widest clearance within a robot's
         # diameter and margins of the cell (the passage's half width, wherever across it the
@@ -206,13 +216,14 @@ class PassageMap:
                 frontier = nxt
         self.hop = hop
 
-    def _grid_graph(self, free: np.ndarray, radius: float):
+    def _grid_graph(self, free: np.ndarray, radius: float, penalty: float = WALL_PENALTY):
         """Sparse 8-neighbour graph of the free cells (no corner cutting), each step's cost its
-        length times a penalty that grows near walls."""
+        length times a penalty that grows near walls (`penalty` at a wall, none for the plain
+        distance)."""
         from scipy.sparse import csr_matrix
         ny, nx = free.shape
         idx = np.arange(ny * nx).reshape(ny, nx)
-        soft = 1.0 + WALL_PENALTY * np.clip(1.0 - (self.clearance - radius) / WALL_SOFT, 0.0, 1.0)
+        soft = 1.0 + penalty * np.clip(1.0 - (self.clearance - radius) / WALL_SOFT, 0.0, 1.0)
         rows, cols, w = [], [], []
         flat = free.ravel()
         for dy, dx in ((0, 1), (1, 0), (1, 1), (1, -1)):
@@ -231,30 +242,36 @@ class PassageMap:
         n = ny * nx
         return csr_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
 
-    def _field(self, sources: np.ndarray) -> np.ndarray:
-        """m: geodesic distance of every cell to the nearest of `sources` (inf: unreachable)."""
+    def _field(self, sources: np.ndarray, graph=None) -> np.ndarray:
+        """m: geodesic distance of every cell to the nearest of `sources` (inf: unreachable),
+        over the penalised grid or `graph`."""
         from scipy.sparse.csgraph import dijkstra
         if not len(sources):
             return np.full(self.ny * self.nx, np.inf)
-        return np.asarray(dijkstra(self._graph, indices=sources, min_only=True))
+        return np.asarray(dijkstra(self._graph if graph is None else graph, indices=sources, min_only=True))
 
-    def _descent(self, field: np.ndarray) -> np.ndarray:
-        """Per cell, its neighbour with the least distance (itself where none is less)."""
+    def _descent(self, field: np.ndarray, straight_first: bool = False) -> np.ndarray:
+        """Per cell, its neighbour with the least distance (itself where none is less); ties go
+        to the first neighbour looked at, the straight ones first if `straight_first`. Along an
+        axis-aligned corridor the plain distance to its mouth is the same at three neighbours
+        ahead, and the first diagonal taken bent every robot toward one wall."""
         ny, nx = self.ny, self.nx
         f = field.reshape(ny, nx)
         best = f.copy()
         nxt = np.arange(ny * nx).reshape(ny, nx)
         pad = np.pad(f, 1, constant_values=np.inf)
         pidx = np.pad(nxt, 1, constant_values=0)
-        for dy in (-1, 0, 1):
-            for dx in (-1, 0, 1):
-                if not (dy or dx):
-                    continue
-                cand = pad[1 + dy: 1 + dy + ny, 1 + dx: 1 + dx + nx]
-                ci = pidx[1 + dy: 1 + dy + ny, 1 + dx: 1 + dx + nx]
-                better = cand < best
-                best = np.where(better, cand, best)
-                nxt = np.where(better, ci, nxt)
+        order = [(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or dx]
+        # distances summed along different paths differ in their last bits: a tie is a tie
+        tie = TIE * self.cell if straight_first else 0.0
+        if straight_first:
+            order.sort(key=lambda d: abs(d[0]) + abs(d[1]))      # stable: diagonals keep their order
+        for dy, dx in order:
+            cand = pad[1 + dy: 1 + dy + ny, 1 + dx: 1 + dx + nx]
+            ci = pidx[1 + dy: 1 + dy + ny, 1 + dx: 1 + dx + nx]
+            better = cand < best - tie
+            best = np.where(better, cand, best)
+            nxt = np.where(better, ci, nxt)
         return nxt.ravel()
 
     def cell_of(self, pos: np.ndarray) -> np.ndarray:
@@ -498,7 +515,16 @@ class PassageQueue:
             out[rows] = self._toward(pos[rows], m.aim(ps.next_to_passage, cells[rows], self.hops), speed[rows])
             for s in ps.sides:
                 rows = np.flatnonzero(through & (ex == s))
-                out[rows] = self._toward(pos[rows], m.aim(ps.next_to_side[s], cells[rows], self.hops), speed[rows])
+                # where two fit abreast, keep right: along the plain field (the penalised one
+                # bends every robot toward the passage's middle, and two abreast steered into
+                # each other there: a T's stem, one stopped at the stem's foot and held the file
+                # behind it) and KEEP_RIGHT off it, into one file on the right
+                abreast = m.two_abreast[cells[rows]][:, None]
+                aim = np.where(abreast, m.aim(ps.next_to_side_plain[s], cells[rows], self.hops),
+                               m.aim(ps.next_to_side[s], cells[rows], self.hops))
+                v = self._toward(pos[rows], aim, speed[rows])
+                right = np.column_stack((v[:, 1], -v[:, 0]))
+                out[rows] = np.where(abreast, (v + KEEP_RIGHT * right) / np.sqrt(1.0 + KEEP_RIGHT ** 2), v)
                 out[rows] = self._let_pass(ps.to_side[s][cells[rows]], pos[rows], out[rows], cells[rows],
                                            priority[rows])
             rows = np.flatnonzero(leaving)
