@@ -29,7 +29,8 @@ into both mouths. Traffic engineers solve that with a rule everyone shares, and 
   of a crowd must wade through it (an exit served by priority clogged). A robot already inside
   is never held by the capacity or the batch. A robot let in has the right of way over every robot that is not (the policy
   raises its priority above theirs), until it is `request_distance / 2` beyond the passage;
-  a robot that waits stands `queue_distance` short of the passage.
+  a robot that waits stands `queue_distance` short of the passage. Where two fit abreast, the
+  robots let through keep right (one file, the left lane free for getting past).
 - **A robot that blocks another's goal steps out**: a robot inside a passage that nobody let
   in (parked on its goal there, or pushed in) and that stands between a robot let in or
   first in the queue and that robot's goal, leaves through the nearest other side first and

@@ -48,7 +48,10 @@ safety argument above is untouched:
   into. Otherwise it turns its preferred velocity by `deadlock_angle`, plus a seeded draw
   within +-`deadlock_jitter` (robots that jam in lockstep, as in an exactly symmetric swap,
   would otherwise break in lockstep), for a while. A robot held back only by moving robots of
-  higher priority takes no break: they pass, and it then goes on.
+  higher priority takes no break: they pass, and it then goes on;
+- robots step aside for a while: parked ones off the way of a robot deadlocked near its goal
+  (`_make_way`), and moving omni ones off the way ahead of a robot that stopped for lack of
+  room (`_clear_way`), which counts as still for everyone and may have nowhere else to go.
 
 Drives (docs/kinematics.md, docs/avoidance.md "Drives"): with `drive: track`, the default, a
 driven robot plans only velocities its drive tracks within `drive_margin` = eps (NH-ORCA,
@@ -394,6 +397,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         self._aside = np.zeros((table.n_robots, 2))
         self._aside_left = np.zeros(table.n_robots)
         self._planned = np.zeros((table.n_robots, 2))
+        self._held_off = np.zeros(table.n_robots)      # s a parked robot has stood off its goal
 
     def _passages(self, options: PriorityORCAOptions, scenario: Scenario) -> PassageQueue | None:
         """The queue of the arena's passages (option `bottlenecks`), or None where it has none."""
@@ -646,13 +650,24 @@ class PriorityORCA(Policy, name="priority_orca"):
         of the straight way there) stepping off that way, for ASIDE_TIME, before it heads home
         again. Parked robots yield already, but only as far as the programs push them: a goal
         ringed by parked robots, each held by its parked neighbours, stays out of reach (the
-        last arrivals in a small goal area: evacuation_80, the T-junction's lobby)."""
+        last arrivals in a small goal area: evacuation_80, the T-junction's lobby). The same for
+        a parked robot pushed off its goal that has stood there `deadlock_window` s: parked pairs
+        are reciprocal, and two parked neighbours at their margins, both at home, hold a third
+        off its goal for good (evacuation_30 dev seed 4: 0.75 m off for the last 30 s)."""
         nr = self.table.n_robots
         pos = step.obs.pos[:nr]
         dist = np.hypot(*(self.goal - pos).T)
         stuck = np.flatnonzero(self.has_goal & ~step.done & self.stuck.stuck & (dist < GOAL_BLOCK_REACH))
         for j in stuck:
             self._off_way(step, int(j), self.goal[j] - pos[j], step.yielding)
+        # a parked robot pushed off its goal and standing there for `deadlock_window`: the
+        # parked robots on its way home step off it
+        speed = np.hypot(step.obs.vel[:nr, 0], step.obs.vel[:nr, 1])
+        off = step.yielding & self.has_goal & (dist > self.tolerance) & (speed < MOVING_SPEED)
+        self._held_off = np.where(off, self._held_off + step.dt, 0.0)
+        for j in np.flatnonzero(self._held_off >= self.options.deadlock_window):
+            self._off_way(step, int(j), self.goal[j] - pos[j], step.yielding)
+            self._held_off[j] = 0.0
         return self._step_aside(step, vpref, step.yielding)
 
     def _keeps_way(self, ctx: Context, queue: Directive | None) -> np.ndarray:
