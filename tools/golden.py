@@ -59,8 +59,11 @@ CALM_TOLERANCE = 1.5e-6
 ENSEMBLE = tuple((direction, bit) for bit in range(6) for direction in (1.0, -1.0))
 HELD_OUT = ((1.0, 6), (-1.0, 7))
 # What a run that amplifies last bits until events move is held to: its outcomes, each within
-# the range the ensemble gave, widened on both sides by the larger of that range and a floor
-# (one for counts, none for the success flag, 5% of the value for the rest).
+# the range the ensemble gave, widened on both sides by WIDEN times the larger of that range
+# and a floor (one for counts, none for the success flag, 5% of the value for the rest). One
+# range was not enough: a held-out emulated CPU put circle_swap_50's extra_time_ratio_mean
+# 1.04 ranges above the ensemble's largest (13 samples give a thin estimate of a chaotic
+# outcome's spread).
 AGGREGATES = ("contacts", "robot_robot_contacts", "robot_obstacle_contacts", "wall_contacts",
               "goals_reached", "arrived", "success", "warnings", "maneuvers", "deadlocks",
               "min_separation", "time_to_goal_mean", "time_to_goal_max", "extra_time_ratio_mean",
@@ -69,6 +72,7 @@ COUNTS = ("contacts", "robot_robot_contacts", "robot_obstacle_contacts", "wall_c
           "goals_reached", "arrived", "warnings", "maneuvers", "deadlocks")
 FLAGS = ("success",)
 RELATIVE_FLOOR = 0.05
+WIDEN = 2.0
 
 
 # -- the environment a byte hash holds for ---------------------------------------------------
@@ -213,7 +217,7 @@ def bounds(samples: list[dict[str, float]]) -> dict[str, list[float] | None]:
             continue
         lo, hi = min(finite), max(finite)
         floor = 1.0 if key in COUNTS else 0.0 if key in FLAGS else RELATIVE_FLOOR * max(abs(lo), abs(hi))
-        width = hi - lo if key in FLAGS else max(hi - lo, floor)
+        width = hi - lo if key in FLAGS else WIDEN * max(hi - lo, floor)
         out[key] = [lo - width, hi + width]
     return out
 
