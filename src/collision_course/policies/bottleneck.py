@@ -333,8 +333,13 @@ class PassageQueue:
     """Per passage, who is inside in which flow and who waits, from step to step (module doc)."""
 
     def __init__(self, pmap: PassageMap, n: int, dt: float, request_distance: float, queue_distance: float,
-                 batch: int, capacity: int, lookahead: float, release: float) -> None:
+                 batch: int, capacity: int, lookahead: float, release: float,
+                 keep_right: np.ndarray | None = None) -> None:
         self.map = pmap
+        # robots that keep right where two fit abreast (driven ones follow the penalised field:
+        # a unicycle tilted toward a wall meets its eps-grown margin, and at the T-junction
+        # 21 of 66 came home keeping right, 40 following the field)
+        self.keep_right = np.ones(n, bool) if keep_right is None else np.asarray(keep_right, bool)
         self.n, self.dt = n, dt
         self.request_distance, self.queue_distance, self.batch = request_distance, queue_distance, batch
         self.capacity = capacity
@@ -520,7 +525,7 @@ class PassageQueue:
                 # bends every robot toward the passage's middle, and two abreast steered into
                 # each other there: a T's stem, one stopped at the stem's foot and held the file
                 # behind it) and KEEP_RIGHT off it, into one file on the right
-                abreast = m.two_abreast[cells[rows]][:, None]
+                abreast = (m.two_abreast[cells[rows]] & self.keep_right[rows])[:, None]
                 aim = np.where(abreast, m.aim(ps.next_to_side_plain[s], cells[rows], self.hops),
                                m.aim(ps.next_to_side[s], cells[rows], self.hops))
                 v = self._toward(pos[rows], aim, speed[rows])

@@ -89,7 +89,7 @@ import numpy as np
 from pydantic import Field
 
 from ..scenario.schema import Scenario
-from ..sim.kinematics import Kinematics, Reach, brake_decel, wrap
+from ..sim.kinematics import Kinematics, Reach, brake_decel, drives_of, wrap
 from ..sim.liveness import MOVING_SPEED
 from ..sim.state import BodyTable, Observation
 from ..sim.steering import Steering
@@ -390,6 +390,9 @@ class PriorityORCA(Policy, name="priority_orca"):
         self.room: np.ndarray | None = None
         self._face = np.full(table.n_robots, np.nan)
         self._face_left = np.zeros(table.n_robots)
+        # robots with a drive: they turn before they can step aside or keep right (_keeps_way,
+        # the queue's keep right)
+        self._driven = np.array([d.model != "omni" for d in drives_of(scenario)], bool)[: table.n_robots]
         self.queue = self._passages(options, scenario)
         # robots stepping off a way they block (_make_way, _clear_way): which way, and for how
         # many seconds more; and the preferred velocities the last step planned (a stopped
@@ -412,7 +415,7 @@ class PriorityORCA(Policy, name="priority_orca"):
             return None
         return PassageQueue(pmap, nr, scenario.world.dt, options.queue_request, options.queue_distance,
                             options.queue_batch, options.queue_capacity, lookahead=1.0,
-                            release=options.queue_release * 2 * radius)
+                            release=options.queue_release * 2 * radius, keep_right=~self._driven)
 
     def adjust(self, obs: Observation, preferred: Command, forecast: Forecast,
                ctx: Context) -> tuple[Command, np.ndarray]:
@@ -442,7 +445,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         # has only to wait until they have passed
         breaking = breaking & self._held_by_peers(step)
         vpref = self._break_turn(step, vpref, breaking)
-        vpref = self._clear_way(step, vpref, self._keeps_way(ctx, queue))
+        vpref = self._clear_way(step, vpref, self._keeps_way(queue))
         self._planned = vpref.copy()
         vmax = self._speed_caps(preferred)
         # a robot the queue steers, or one stepping aside, is not on its way to its goal
@@ -670,16 +673,14 @@ class PriorityORCA(Policy, name="priority_orca"):
             self._held_off[j] = 0.0
         return self._step_aside(step, vpref, step.yielding)
 
-    def _keeps_way(self, ctx: Context, queue: Directive | None) -> np.ndarray:
+    def _keeps_way(self, queue: Directive | None) -> np.ndarray:
         """Robots that never step off a stopped robot's way (_clear_way): those the queue
         steers, and driven ones, which turn before they can step aside (with the rule for them
         too, the unicycles of the 14 families without passages lost 20 robots on the dev seeds,
         the ones in the bottlenecks gained 35)."""
-        nr = self.table.n_robots
-        keeps = np.zeros(nr, bool) if queue is None else queue.managed.copy()
-        drive = getattr(ctx, "drive", None)
-        if drive is not None and drive.active:
-            keeps |= drive.driven[:nr]
+        keeps = self._driven.copy()
+        if queue is not None:
+            keeps |= queue.managed
         return keeps
 
     def _clear_way(self, step: Step, vpref: np.ndarray, keeps: np.ndarray) -> np.ndarray:
