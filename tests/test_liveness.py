@@ -108,16 +108,16 @@ def test_delays_are_ordered_by_priority_in_a_four_way_crossing():
 
 def test_parked_robots_make_way_for_the_last_of_opposing_corridor_flows():
     """Opposing flows in a walled corridor: the last robots meet the first ones, arrived on
-    their goals; those step aside (the lowest priority of all) where, parked for good, they
-    held one robot short of its goal to the end."""
+    their goals; those step aside (the lowest priority of all). Parked for good, they once
+    held one robot short of its goal to the end; since robots with room step off the way of a
+    stopped one (PriorityORCA._clear_way) that robot gets round them, so the yield's own test
+    is the door below, where the parked robot stands in the only way through."""
     doc = {"name": "corridor", "seed": 1, "world": {"bounds": [-10, -1.6, 10, 1.6], "dt": 0.1, "duration": 45},
            "generate": {"kind": "corridor", "per_side": 8, "lanes": 2, "spacing": 1.2, "margin": 0.5,
                         "jitter": 0.1, "robot_radius": 0.25, "side_walls": True},
            "predictor": {"kind": "cpa", "horizon": 3.0}, "avoidance": {"kind": "priority_orca"}}
     sim, contacts, m = _run(doc)
     assert contacts == [] and m["success"] is True          # no wall contact either
-    _, _, still = _run(doc, parked="still")
-    assert still["arrived"] < 16
 
 
 DOOR = {"name": "door", "seed": 0, "world": {"bounds": [-5, -4, 5, 4], "dt": 0.1, "duration": 20},

@@ -697,8 +697,10 @@ class PriorityORCA(Policy, name="priority_orca"):
         can = ~step.done & ~keeps
         want = self._planned
         speed = np.hypot(want[:, 0], want[:, 1])
+        prio = self.table.priority[:nr]
         for j in np.flatnonzero(self.stopped & ~step.done & (speed > MOVING_SPEED)):
-            self._off_way(step, int(j), want[j] / speed[j] * CLEAR_AHEAD, can & ~self.stopped)
+            # never a robot of a higher priority: it would give up its turn to a lower one
+            self._off_way(step, int(j), want[j] / speed[j] * CLEAR_AHEAD, can & ~self.stopped & (prio <= prio[j]))
         return self._step_aside(step, vpref, can[:nr])
 
     def _off_way(self, step: Step, j: int, way: np.ndarray, candidates: np.ndarray) -> None:
