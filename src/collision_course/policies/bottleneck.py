@@ -525,12 +525,13 @@ class PassageQueue:
                 # bends every robot toward the passage's middle, and two abreast steered into
                 # each other there: a T's stem, one stopped at the stem's foot and held the file
                 # behind it) and KEEP_RIGHT off it, into one file on the right
-                abreast = (m.two_abreast[cells[rows]] & self.keep_right[rows])[:, None]
-                aim = np.where(abreast, m.aim(ps.next_to_side_plain[s], cells[rows], self.hops),
-                               m.aim(ps.next_to_side[s], cells[rows], self.hops))
+                abreast = m.two_abreast[cells[rows]] & self.keep_right[rows]
+                aim = m.aim(ps.next_to_side[s], cells[rows], self.hops)
+                aim[abreast] = m.aim(ps.next_to_side_plain[s], cells[rows[abreast]], self.hops)
                 v = self._toward(pos[rows], aim, speed[rows])
                 right = np.column_stack((v[:, 1], -v[:, 0]))
-                out[rows] = np.where(abreast, (v + KEEP_RIGHT * right) / np.sqrt(1.0 + KEEP_RIGHT ** 2), v)
+                v[abreast] = (v[abreast] + KEEP_RIGHT * right[abreast]) / np.sqrt(1.0 + KEEP_RIGHT ** 2)
+                out[rows] = v
                 out[rows] = self._let_pass(ps.to_side[s][cells[rows]], pos[rows], out[rows], cells[rows],
                                            priority[rows])
             rows = np.flatnonzero(leaving)

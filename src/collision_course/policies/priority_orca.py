@@ -698,10 +698,11 @@ class PriorityORCA(Policy, name="priority_orca"):
         want = self._planned
         speed = np.hypot(want[:, 0], want[:, 1])
         prio = self.table.priority[:nr]
+        roomy = can & ~self.stopped
         for j in np.flatnonzero(self.stopped & ~step.done & (speed > MOVING_SPEED)):
             # never a robot of a higher priority: it would give up its turn to a lower one
-            self._off_way(step, int(j), want[j] / speed[j] * CLEAR_AHEAD, can & ~self.stopped & (prio <= prio[j]))
-        return self._step_aside(step, vpref, can[:nr])
+            self._off_way(step, int(j), want[j] / speed[j] * CLEAR_AHEAD, roomy & (prio <= prio[j]))
+        return self._step_aside(step, vpref, can)
 
     def _off_way(self, step: Step, j: int, way: np.ndarray, candidates: np.ndarray) -> None:
         """Start a step aside for every robot of `candidates` not stepping aside already whose
