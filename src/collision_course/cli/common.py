@@ -33,14 +33,64 @@ class Interrupted(BaseException):
         return 128 + self.signum
 
 
+# The signals our handlers have seen in this command, oldest first. A handler's exception can
+# be lost on its way up: raised inside a C callback (llvmlite's object-cache hook while numba
+# compiles: ctypes prints it and goes on), or wrapped by the library it landed in (pydantic-core
+# builds a model's validator: SchemaError). The record is what no library can swallow.
+_seen: list[int] = []
+
+
+def signal_seen() -> int | None:
+    """The first SIGINT/SIGTERM our handlers took during this command, if any."""
+    return _seen[0] if _seen else None
+
+
+def start_command(own_process: bool) -> None:
+    """A command begins: forget earlier commands' signals (main() called again in one
+    process), and, for a process of our own, keep what Python would lose.
+
+    - Ctrl-C during start-up (the subcommand's imports, before `interruptible`) is recorded
+      as well as raised, so that one swallowed on the way still stops the command.
+    - An interrupt a C callback swallowed is already recorded; Python's "Exception ignored"
+      report of it is left out (the command says "interrupted" in one line when it stops).
+    """
+    _seen.clear()
+    if not own_process:
+        return
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:   # not ignored (nohup)
+        def early(signum, frame):
+            _seen.append(signum)
+            raise KeyboardInterrupt
+        signal.signal(signal.SIGINT, early)
+    python_hook = sys.unraisablehook
+
+    def unraisable(info) -> None:
+        if not (_seen and isinstance(info.exc_value, (KeyboardInterrupt, Interrupted))):
+            python_hook(info)
+    sys.unraisablehook = unraisable
+
+
+def _interrupt_taken() -> Interrupted | None:
+    """The interrupt to raise for a signal our handlers took, or None."""
+    signum = signal_seen()
+    return None if signum is None else Interrupted(signum)
+
+
 @contextmanager
 def interruptible():
-    """Turn SIGINT/SIGTERM into an `Interrupted` exception raised in the main loop."""
+    """Turn SIGINT/SIGTERM into an `Interrupted` exception raised in the main loop.
+
+    A signal that came during start-up and was lost on its way stops the command here, before
+    any work."""
     def handler(signum, frame):
+        _seen.append(signum)
         raise Interrupted(signum)
 
     old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
+        early = signal_seen()
+        if early is not None:
+            raise Interrupted(early)
         yield
     finally:
         for s, h in old.items():
@@ -56,12 +106,16 @@ def guarded(fn, args) -> int:
     """Run a subcommand; known failures become one line on stderr and an exit status."""
     try:
         try:
-            return int(fn(args) or 0)
-        except SystemError as exc:      # an interrupt that landed in compiled code
-            interrupt = raised_by_signal(exc)
+            code = int(fn(args) or 0)
+        except Exception as exc:        # an interrupt hidden in compiled code or a library's error
+            interrupt = raised_by_signal(exc) or _interrupt_taken()
             if interrupt is None:
                 raise
             raise interrupt from None
+        interrupt = _interrupt_taken()  # swallowed after the last place that looks
+        if interrupt is not None:
+            raise interrupt
+        return code
     except UserError as exc:
         return fail(str(exc), exc.exit_code)
     except PluginError as exc:
@@ -80,6 +134,8 @@ def guarded(fn, args) -> int:
         if exc.filename is None:
             raise
         return fail(f"{exc.filename}: {exc.strerror or exc}", 2)
+    finally:
+        _seen.clear()                   # this command's: a test's next in-process call starts clean
 
 
 SIGPIPE_STATUS = 128 + 13
@@ -160,6 +216,19 @@ class Bar:
     def stop(self) -> None:
         if self.task is not None:
             self.progress.stop()
+
+
+class SignalCheck:
+    """A simulation listener that stops the run at the end of the step in which a signal was
+    taken but its exception lost (swallowed by a C callback, see `_seen`)."""
+
+    def on_step(self, sim, record) -> None:
+        interrupt = _interrupt_taken()
+        if interrupt is not None:
+            raise interrupt
+
+    def on_finish(self, sim, complete: bool) -> None:
+        pass
 
 
 class StepBar:

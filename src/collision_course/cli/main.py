@@ -9,7 +9,7 @@ import signal
 import sys
 import warnings
 
-from .common import closed_stdout, guarded, with_examples
+from .common import closed_stdout, guarded, signal_seen, start_command, with_examples
 
 # One module per subcommand, each with add_parser(subparsers), in the order of --help.
 COMMANDS = ["run", "validate", "view", "plot", "measure", "compare", "sweep", "scenarios", "schema"]
@@ -102,8 +102,14 @@ def main(argv: list[str] | None = None) -> int:
     for a process of our own, after the work is done while the interpreter shuts down (joining
     worker pools, flushing), where Python would print a traceback of its internals.
     """
+    start_command(own_process=argv is None)
     try:
-        code = _main(argv)
+        try:
+            code = _main(argv)
+        except Exception:               # the start-up's imports: pydantic-core wraps an interrupt
+            if signal_seen() is None:   # that lands while it builds a validator in SchemaError
+                raise
+            raise KeyboardInterrupt from None
     except KeyboardInterrupt:
         print("collision-course: interrupted", file=sys.stderr, flush=True)
         code = 130

@@ -7,7 +7,7 @@ from ..errors import UserError
 from ..registry import UnknownName
 from ..scenario import read_yaml, scenario_from_data
 from ..study.runner import run_to_folder
-from .common import Bar, StepBar, interruptible, progress_wanted, with_examples
+from .common import Bar, SignalCheck, StepBar, interruptible, progress_wanted, with_examples
 
 
 def add_parser(sub) -> None:
@@ -125,7 +125,7 @@ def main(args) -> int:
     warn_long_run(sc)
     warn_big_step(sc)
     warn_big_outputs(sc, args.trajectory_every, args.trajectory_format)
-    listeners = render_listeners(args)
+    listeners = [*render_listeners(args), SignalCheck()]
     steps = n_steps(sc.world.duration, sc.world.dt)
     bar = Bar("run", "steps") if progress_wanted() else None
     if bar is not None:
