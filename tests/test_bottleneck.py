@@ -425,3 +425,23 @@ def test_a_parked_robot_held_off_its_goal_gets_back():
     off = np.hypot(*(pos[: len(goals)] - goals).T)
     assert not contacts
     assert np.all(off <= R), off.max()          # the tolerance is the radius
+
+
+def test_robots_let_in_side_by_side_at_an_exit_one_file_wide_take_turns():
+    """evacuation_30, seed 202: two robots let in side by side at an exit one file wide both
+    aimed at its middle and held each other; the one ranked first, counting the other as still,
+    had no room, and 14 robots stayed penned in until the end. The one ranked first is cleared
+    as a stopped robot's way is (PriorityORCA._clear_way): those let in after it step off it,
+    stopped or not."""
+    doc = {"name": "evacuation_30", "seed": 202, "world": {"bounds": [-7, -5, 7, 5], "dt": 0.1, "duration": 60},
+           "generate": {"kind": "evacuation", "count": 30, "room_length": 7.0, "room_width": 7.0,
+                        "outside_length": 5.0, "exit_width": 4 * R, "robot_radius": R, "priority": "levels",
+                        "levels": 3},
+           "predictor": {"kind": "cpa", "horizon": 3.0}, "avoidance": {"kind": "priority_orca"}}
+    sc = make(doc)
+    sim = Simulation(sc).run()
+    contacts, _ = outcome(sim)
+    pos, _ = sim.world.state()
+    goals = np.array([r.goal for r in sc.robots], float)
+    assert not contacts
+    assert np.all(np.hypot(*(pos[: len(goals)] - goals).T) <= R)
