@@ -464,7 +464,7 @@ def test_a_driven_robot_heading_toward_a_wall_keeps_its_eps_from_it():
     eps = np.full(3, pol.options.drive_margin)
 
     def floor_b(grow):
-        owner, n, b = pol._wall_constraints(step, pos, grow, heading)
+        owner, n, b, _ = pol._wall_constraints(step, pos, grow, heading)
         return {int(o): float(bb) for o, nn, bb in zip(owner, n, b) if nn[1] > 0.99}   # the floor's row
     plain, grown = floor_b(None), floor_b(eps)
     tau = pol.options.time_horizon_obst
@@ -510,11 +510,71 @@ def test_a_driven_robot_inside_a_walls_margin_is_pushed_out_only_below_the_hold_
     pol = sim._policy
     pos = np.array([robots[0]["position"]], float)
     step = SimpleNamespace(margin=0.05, dt=0.1, obs=SimpleNamespace(vel=np.zeros((1, 2))))
-    _, n, b = pol._wall_constraints(step, pos, np.full(1, pol.options.drive_margin), np.zeros(1))
+    _, n, b, _ = pol._wall_constraints(step, pos, np.full(1, pol.options.drive_margin), np.zeros(1))
     floor = float(b[n[:, 1] > 0.99].max())      # the floor's row (the arena's edge is further)
     assert floor == pytest.approx((HOLD_GAP - gap) / 0.1)          # 0.05 m/s away, not 0.35
-    _, n, b = pol._wall_constraints(step, pos)
+    _, n, b, _ = pol._wall_constraints(step, pos)
     assert float(b[n[:, 1] > 0.99].max()) == pytest.approx((0.05 - gap) / 0.1)    # omni: the whole margin
     sim.run()
     assert [e for e in sim.events if e["type"] == "goal_reached"]
     assert not [e for e in sim.events if e["type"] == "contact"]
+
+
+def test_a_unicycle_passes_between_standing_robots_that_leave_it_room():
+    """Only a moving driven robot drifts off its planned velocity: a standing one holds still,
+    so its eps is not in the pair's radius (PriorityORCA._solve). With every driven robot's eps
+    counted, two unicycles standing 1.45 m apart (0.95 m between them) walled off a third,
+    0.5 m wide: at an evacuation's mouth, two stopped at the jambs penned the room in (unicycle
+    evacuation_30 dev seed 1, 2 of 30 out). A pair that comes nearer than its grown radius
+    once both move is held at its gap, as before."""
+    robots = [{"id": "a", "position": [-3.0, 0.0], "heading": 0.0, "speed": 0.8, "radius": 0.25,
+               "goal": [3.0, 0.0], "drive": dict(UNI, start="rest")}]
+    robots += [{"id": f"s{k}", "position": [0.0, y], "heading": 90.0, "speed": 0.8, "radius": 0.25,
+                "goal": [0.0, y], "drive": UNI} for k, y in enumerate((-0.725, 0.725))]
+    doc = scenario_dict(world={"bounds": [-5, -3, 5, 3], "dt": 0.1, "duration": 12.0}, robots=robots,
+                        avoidance={"kind": "priority_orca", "parked": "still"})
+    sim = Simulation(make(doc)).run()
+    pos, _ = sim.world.state()
+    assert np.hypot(*(pos[0] - [3.0, 0.0])) < 0.25
+    assert not [e for e in sim.events if e["type"] == "contact"]
+
+
+@pytest.mark.parametrize("gap, heading", [(0.05, 180.0), (0.07, 150.0), (0.03, -170.0)])
+def test_a_unicycle_facing_a_wall_it_stands_near_turns_along_it_without_touching(gap, heading):
+    """A driven robot held at its gap from a wall plans within its next step's reach, as a
+    held pair's robots do (PriorityORCA._wall_constraints): told a velocity along the wall
+    within its trackable set, a unicycle facing the wall drifts toward it while it turns, each
+    step's plan drifting afresh (door_3d unicycle dev seed 1: 0.074 m into a door's wall from
+    0.073 m away; here 12 of 40 such starts touched)."""
+    x = 0.05 + 0.25 + gap
+    robots = [{"id": "a", "position": [x, 2.0], "heading": heading, "speed": 0.5, "radius": 0.25,
+               "goal": [x, -2.0], "drive": dict(UNI, start="rest")}]
+    doc = scenario_dict(world={"bounds": [-1, -3, 3, 3], "dt": 0.1, "duration": 10.0}, robots=robots,
+                        walls=[{"id": "w", "kind": "segment", "points": [[0.0, -3.0], [0.0, 3.0]]}],
+                        avoidance={"kind": "priority_orca"})
+    sim = Simulation(make(doc)).run()
+    pos, _ = sim.world.state()
+    assert not [e for e in sim.events if e["type"] == "contact"]
+    assert np.hypot(*(pos[0] - [x, -2.0])) < 0.3
+
+
+def test_a_driven_robot_told_to_all_but_stand_faces_where_it_turns():
+    """A velocity of numerical noise (1e-9 m/s along its heading, the programs' answer for a
+    robot with no room) is no direction: a driven robot that turns (_standing_face) faces
+    where it turns to, at the share of that velocity it keeps along its heading. Taken for a
+    direction, it kept the unicycle facing the way it was, and the evacuations' crowds stood
+    still for good (unicycle evacuation_30 dev, 18 of 150 out)."""
+    from types import SimpleNamespace
+    robots = [{"id": "a", "position": [0.0, 0.0], "heading": 30.0, "speed": 1.0, "radius": 0.25,
+               "goal": [3.0, 0.0], "drive": dict(UNI, start="rest")}]
+    doc = scenario_dict(world={"bounds": [-4, -4, 4, 4], "dt": 0.1, "duration": 1.0}, robots=robots,
+                        avoidance={"kind": "priority_orca"})
+    sim = Simulation(make(doc))
+    pol, h = sim._policy, math.radians(30.0)
+    step = SimpleNamespace(done=np.zeros(1, bool), frozen=np.zeros(1, bool), dt=0.1)
+    noise = 1e-9 * np.array([[math.cos(h), math.sin(h)]])
+    face = np.array([h - 1.5])
+    cmd, _ = pol._command(step, noise, Command(np.array([0.0]), np.array([1.0])), face, np.array([True]),
+                          sim.kinematics)
+    assert cmd.heading[0] == pytest.approx(face[0])
+    assert 0.0 <= cmd.speed[0] <= 1e-9

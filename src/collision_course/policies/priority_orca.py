@@ -57,16 +57,17 @@ Drives (docs/kinematics.md, docs/avoidance.md "Drives"): with `drive: track`, th
 driven robot plans only velocities its drive tracks within `drive_margin` = eps (NH-ORCA,
 Alonso-Mora et al. 2010: headings it turns onto with at most eps/2 of drift, speeds it changes
 to with at most eps/2 of lag; `Kinematics.trackable`), as half-planes of its own program that
-no retry relaxes, and every pair's combined radius grows by the eps of each driven robot in
+no retry relaxes, and every pair's combined radius grows by the eps of each moving driven robot in
 it. A driven robot cannot stop at once, so two things change in the argument above: its
 horizon is never halved below twice the time it needs to brake to a stop (so a pair that runs out
 of room still has that long before contact), and a robot that stops is counted by everyone
 else at what it really does, braking as hard as its drive can, not at zero (case (b) with
 that known velocity). Three more hold with drives: a driven robot that takes none of a pair
 keeps out of its braking distance of where the other would stop (`brake_guard`,
-drive_guard.py); the robots of a pair held at the gap it has plan within the exact next-step
-reach, since a held pair has no room for a tracking error; and a driven robot's preferred
-speed is no faster than it can turn onto its goal. A driven robot told to stand turns to
+drive_guard.py); the robots of a pair held at the gap it has, and a driven robot held at its
+gap from a wall, plan within the exact next-step reach, since a held robot has no room for a
+tracking error; and a driven robot's preferred speed is no faster than it can turn onto its
+goal. A driven robot told to stand turns to
 where it has room (it must turn before it moves), parked or not, and a unicycle's speed is the
 told velocity's share along the heading it will have after the step's turn. Against the
 bodies that never yield: a driven robot keeps its braking path clear of the carts
@@ -599,9 +600,15 @@ class PriorityORCA(Policy, name="priority_orca"):
         if drive is not None and turn is not None:
             ahead = np.column_stack((np.cos(drive.heading), np.sin(drive.heading)))
             behind = (velocity * ahead).sum(1) <= 0.0     # standing, or told a velocity behind it
-            over = turn & behind & step.done
+            # a unicycle that turns faces where it turns to, whatever the direction of the
+            # velocity it is told, which is all but zero (numerical noise: 1e-9 m/s along its
+            # heading kept it facing the way it was, and the evacuations' crowds of unicycles
+            # stood for good: evacuation_30 dev 18 of 150 out, 56 with this). A diff drive
+            # measured no better with it (door_4d, single_file, evacuation_30 dev: 102 -> 89)
+            uni = (drive.model == 1) & np.isfinite(drive.w_max)
+            over = turn & ((behind & step.done) | (uni & ~step.done))
             cmd.heading[over] = face[over]
-            cmd.speed = np.where(step.done, self._drive_speed(step, drive, velocity, cmd), cmd.speed)
+            cmd.speed = np.where(step.done | over, self._drive_speed(step, drive, velocity, cmd), cmd.speed)
         cmd.speed[step.frozen] = 0.0
         cmd.heading[step.frozen] = preferred.heading[step.frozen]
         self._last_heading = cmd.heading.copy()
@@ -873,8 +880,9 @@ class PriorityORCA(Policy, name="priority_orca"):
         R = t.radius[i] + t.radius[j] + step.margin
         vel_i = obs.vel[i]
         vel_j = np.where(parked[:, None], 0.0, obs.vel[j])  # parked robots are braked to zero
-        wo, wn, wb = (self._wall_constraints(step, pos) if reach is None else
-                      self._wall_constraints(step, pos, np.where(reach.driven, o.drive_margin, 0.0), reach.heading))
+        wo, wn, wb, wall_held = (self._wall_constraints(step, pos) if reach is None else
+                                 self._wall_constraints(step, pos, np.where(reach.driven, o.drive_margin, 0.0),
+                                                        reach.heading))
         halt = None
         tau_min: float | np.ndarray
         if reach is not None:
@@ -884,12 +892,17 @@ class PriorityORCA(Policy, name="priority_orca"):
             # each driven robot may drift eps; a pair already nearer than its margins (robots
             # that stood or met slowly) is held at the gap it has instead of being pushed out
             # within one step, which a drive cannot do from standing (only true overlap is)
-            grown = R + o.drive_margin * (reach.driven[i].astype(float) + driven_j)
+            # only a moving robot drifts: a standing one holds still, and its eps in the pair
+            # walled off the gaps between standing robots (two unicycles stopped at an
+            # exit's jambs penned the room in). A pair that comes nearer than its grown radius
+            # once both move is held at its gap, as above
+            going = np.hypot(obs.vel[:, 0], obs.vel[:, 1]) > MOVING_SPEED
+            grown = R + o.drive_margin * ((reach.driven[i] & going[i]).astype(float) + (driven_j & going[j]))
             held = np.maximum(t.radius[i] + t.radius[j] + HOLD_GAP,
                               np.hypot(rel_pos[:, 0], rel_pos[:, 1]) - HOLD_SLACK)
             drv = reach.driven[i] | driven_j
             R = np.where(drv, np.minimum(grown, held), R)
-            tight = np.zeros(nr, bool)
+            tight = wall_held.copy()
             tight[i[drv & (held < grown)]] = True
             ro, rn, rb, cap = reach.rows(tight & reach.driven[:nr])
             vmax = np.where(reach.driven, np.minimum(vmax, cap), vmax)
@@ -1048,19 +1061,21 @@ class PriorityORCA(Policy, name="priority_orca"):
 
     def _wall_constraints(self, step: Step, pos: np.ndarray,
                           grow: np.ndarray | None = None,
-                          heading: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                          heading: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Each robot's half-planes (owner, n, b) of the walls near it, at the step's margin,
         grown by `grow` m per robot (a driven robot's eps, as its pairs are: it may drift that
         far off the velocity it planned, into a wall it was planned to graze; held-out corridor
         seed 100 with unicycles, a robot pushed into the corner where the corridor ends). A
         driven robot already nearer than the grown margin is held at the gap it has, as the
         driven pairs are, and pushed out only below HOLD_GAP: pushing it out of the whole margin
-        within a step is what its drive cannot do."""
+        within a step is what its drive cannot do. The fourth array marks the robots held so
+        (n_robots,): they plan within their next step's reach (ReachSet.rows)."""
         o, nr = self.options, self.table.n_robots
         extra = 0.0 if grow is None else float(grow.max(initial=0.0))
         reach = float(self.table.top_speed[:nr].max()) * o.time_horizon_obst + step.margin + extra
         i, seg, gap, normal, point = self.walls.nearest(pos, self.table.radius, reach, nr)
         free = gap - step.margin
+        wall_held = np.zeros(nr, bool)
         if grow is not None:
             g = grow[i]
             driven = g > 0
@@ -1075,6 +1090,11 @@ class PriorityORCA(Policy, name="priority_orca"):
             # good (door_4d dev seed 0)
             held = np.maximum(HOLD_GAP, gap - HOLD_SLACK)
             free = np.where(driven, gap - np.minimum(step.margin + g, held), free)
+            # a robot held so plans within its next step's reach (ReachSet.rows), as a held
+            # pair's robots do: each plan's drift is fresh, and a unicycle turning from facing a
+            # wall to along it, told a little more speed each step, drifted 0.074 m into a
+            # door's wall with 0.073 m of gap (door_3d unicycle dev seed 1)
+            wall_held[i[driven & (held < step.margin + g)]] = True
         n, b = orca_core.wall_halfplanes(free, normal, o.time_horizon_obst, step.dt)
         if o.wall_ends == "cone" and len(i):
             # where the closest point is a segment's end, the wall stops there: a point's cone
@@ -1098,4 +1118,4 @@ class PriorityORCA(Policy, name="priority_orca"):
                 n = n.copy()
                 b = b.copy()
                 n[k], b[k] = nc, bc
-        return i, n, b
+        return i, n, b, wall_held
