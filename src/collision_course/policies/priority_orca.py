@@ -393,7 +393,10 @@ class PriorityORCA(Policy, name="priority_orca"):
         self._face_left = np.zeros(table.n_robots)
         # robots with a drive: they turn before they can step aside or keep right (_keeps_way,
         # the queue's keep right)
-        self._driven = np.array([d.model != "omni" for d in drives_of(scenario)], bool)[: table.n_robots]
+        drives = drives_of(scenario)[: table.n_robots]
+        self._driven = np.array([d.model != "omni" for d in drives], bool)
+        # unicycles: a standing one's eps is left out of its pairs' radius (_solve)
+        self._unicycle = np.array([d.model == "unicycle" for d in drives], bool)
         self.queue = self._passages(options, scenario)
         # robots stepping off a way they block (_make_way, _clear_way): which way, and for how
         # many seconds more; and the preferred velocities the last step planned (a stopped
@@ -892,12 +895,16 @@ class PriorityORCA(Policy, name="priority_orca"):
             # each driven robot may drift eps; a pair already nearer than its margins (robots
             # that stood or met slowly) is held at the gap it has instead of being pushed out
             # within one step, which a drive cannot do from standing (only true overlap is)
-            # only a moving robot drifts: a standing one holds still, and its eps in the pair
-            # walled off the gaps between standing robots (two unicycles stopped at an
-            # exit's jambs penned the room in). A pair that comes nearer than its grown radius
-            # once both move is held at its gap, as above
-            going = np.hypot(obs.vel[:, 0], obs.vel[:, 1]) > MOVING_SPEED
-            grown = R + o.drive_margin * ((reach.driven[i] & going[i]).astype(float) + (driven_j & going[j]))
+            # only a moving robot drifts: a standing unicycle holds still, and its eps in the
+            # pair walled off the gaps between standing robots (two stopped at an exit's jambs
+            # penned the room in: bottleneck families 193 -> 441 of 1078 robots home on dev,
+            # 216 -> 429 held out, 0 contacts). A pair that comes nearer than its grown radius
+            # once both move is held at its gap, as above. Diff drives keep their eps standing:
+            # without it they lost robots and touched (held out 217 -> 158, 3 contacts)
+            going = self._going(obs)
+            eps_i = reach.driven[i] & going[i]
+            eps_j = driven_j & np.where(robot_j, going[jr], False)
+            grown = R + o.drive_margin * (eps_i.astype(float) + eps_j)
             held = np.maximum(t.radius[i] + t.radius[j] + HOLD_GAP,
                               np.hypot(rel_pos[:, 0], rel_pos[:, 1]) - HOLD_SLACK)
             drv = reach.driven[i] | driven_j
@@ -938,6 +945,13 @@ class PriorityORCA(Policy, name="priority_orca"):
                                                              vel_i, vel_j),
                                    orca_core.HalfPlanes(*unturned), vpref, vmax, tau_min, halt)
         return velocity, stopped, tau
+
+    def _going(self, obs: Observation) -> np.ndarray:
+        """Driven robots whose eps counts in their pairs (_solve): every one but a standing
+        unicycle."""
+        nr = self.table.n_robots
+        moving = np.hypot(obs.vel[:nr, 0], obs.vel[:nr, 1]) > MOVING_SPEED
+        return moving | ~self._unicycle
 
     def _escape(self, step: Step, pairs: orca_core.OrcaPairs, walls: tuple[np.ndarray, np.ndarray, np.ndarray],
                 reach: ReachSet, vmax: np.ndarray) -> np.ndarray:
