@@ -57,15 +57,15 @@ Drives (docs/kinematics.md, docs/avoidance.md "Drives"): with `drive: track`, th
 driven robot plans only velocities its drive tracks within `drive_margin` = eps (NH-ORCA,
 Alonso-Mora et al. 2010: headings it turns onto with at most eps/2 of drift, speeds it changes
 to with at most eps/2 of lag; `Kinematics.trackable`), as half-planes of its own program that
-no retry relaxes, and every pair's combined radius grows by the eps of each moving driven robot in
-it. A driven robot cannot stop at once, so two things change in the argument above: its
+no retry relaxes, and every pair's combined radius grows by the eps of each driven robot in
+it (but a standing unicycle's: it holds still). A driven robot cannot stop at once, so two things change in the argument above: its
 horizon is never halved below twice the time it needs to brake to a stop (so a pair that runs out
 of room still has that long before contact), and a robot that stops is counted by everyone
 else at what it really does, braking as hard as its drive can, not at zero (case (b) with
 that known velocity). Three more hold with drives: a driven robot that takes none of a pair
 keeps out of its braking distance of where the other would stop (`brake_guard`,
-drive_guard.py); the robots of a pair held at the gap it has, and a driven robot held at its
-gap from a wall, plan within the exact next-step reach, since a held robot has no room for a
+drive_guard.py); the robots of a pair held at the gap it has, and a unicycle held at its gap
+from a wall, plan within the exact next-step reach, since a held robot has no room for a
 tracking error; and a driven robot's preferred speed is no faster than it can turn onto its
 goal. A driven robot told to stand turns to
 where it has room (it must turn before it moves), parked or not, and a unicycle's speed is the
@@ -395,7 +395,8 @@ class PriorityORCA(Policy, name="priority_orca"):
         # the queue's keep right)
         drives = drives_of(scenario)[: table.n_robots]
         self._driven = np.array([d.model != "omni" for d in drives], bool)
-        # unicycles: a standing one's eps is left out of its pairs' radius (_solve)
+        # unicycles: a standing one's eps is left out of its pairs' radius (_solve), one held at
+        # its gap from a wall plans within its next step's reach (_wall_constraints)
         self._unicycle = np.array([d.model == "unicycle" for d in drives], bool)
         self.queue = self._passages(options, scenario)
         # robots stepping off a way they block (_make_way, _clear_way): which way, and for how
@@ -1104,11 +1105,13 @@ class PriorityORCA(Policy, name="priority_orca"):
             # good (door_4d dev seed 0)
             held = np.maximum(HOLD_GAP, gap - HOLD_SLACK)
             free = np.where(driven, gap - np.minimum(step.margin + g, held), free)
-            # a robot held so plans within its next step's reach (ReachSet.rows), as a held
-            # pair's robots do: each plan's drift is fresh, and a unicycle turning from facing a
-            # wall to along it, told a little more speed each step, drifted 0.074 m into a
-            # door's wall with 0.073 m of gap (door_3d unicycle dev seed 1)
-            wall_held[i[driven & (held < step.margin + g)]] = True
+            # a unicycle held so plans within its next step's reach (ReachSet.rows), as a held
+            # pair's robots do: each plan's drift is fresh, and one turning from facing a wall
+            # to along it, told a little more speed each step, drifted 0.074 m into a door's
+            # wall with 0.073 m of gap (door_3d unicycle dev seed 1). Diff drives, which never
+            # touched a wall so, lost robots at the jambs with it (bottleneck families 236 ->
+            # 154 of 1078 home on dev, 217 -> 163 held out)
+            wall_held[i[driven & self._unicycle[i] & (held < step.margin + g)]] = True
         n, b = orca_core.wall_halfplanes(free, normal, o.time_horizon_obst, step.dt)
         if o.wall_ends == "cone" and len(i):
             # where the closest point is a segment's end, the wall stops there: a point's cone
