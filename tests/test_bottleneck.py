@@ -406,13 +406,9 @@ def test_a_robot_let_in_but_boxed_in_a_corner_gets_out():
     assert not contacts and len(home) == len(sc.robots) == 12
 
 
-def test_a_parked_robot_held_off_its_goal_gets_back():
-    """evacuation_30, seed 4: in the dense area outside the exit, a parked robot pushed 0.75 m
-    off its goal stood there for the last 30 s, held by two parked neighbours at home (parked
-    pairs are reciprocal, and neither had a reason to move). Once it has stood off its goal for
-    the deadlock window, the parked robots on its way home step off it
-    (PriorityORCA._make_way): every robot ends on its goal."""
-    doc = {"name": "evacuation_30", "seed": 4, "world": {"bounds": [-7, -5, 7, 5], "dt": 0.1, "duration": 60},
+def _evacuation_30(seed: int):
+    """evacuation_30 of the matrix at `seed`, run: (contacts, each robot's distance to its goal)."""
+    doc = {"name": "evacuation_30", "seed": seed, "world": {"bounds": [-7, -5, 7, 5], "dt": 0.1, "duration": 60},
            "generate": {"kind": "evacuation", "count": 30, "room_length": 7.0, "room_width": 7.0,
                         "outside_length": 5.0, "exit_width": 4 * R, "robot_radius": R, "priority": "levels",
                         "levels": 3},
@@ -422,7 +418,16 @@ def test_a_parked_robot_held_off_its_goal_gets_back():
     contacts, _ = outcome(sim)
     pos, _ = sim.world.state()
     goals = np.array([r.goal for r in sc.robots], float)
-    off = np.hypot(*(pos[: len(goals)] - goals).T)
+    return contacts, np.hypot(*(pos[: len(goals)] - goals).T)
+
+
+def test_a_parked_robot_held_off_its_goal_gets_back():
+    """evacuation_30, seed 4: in the dense area outside the exit, a parked robot pushed 0.75 m
+    off its goal stood there for the last 30 s, held by two parked neighbours at home (parked
+    pairs are reciprocal, and neither had a reason to move). Once it has stood off its goal for
+    the deadlock window, the parked robots on its way home step off it
+    (PriorityORCA._make_way): every robot ends on its goal."""
+    contacts, off = _evacuation_30(4)
     assert not contacts
     assert np.all(off <= R), off.max()          # the tolerance is the radius
 
@@ -433,15 +438,6 @@ def test_robots_let_in_side_by_side_at_an_exit_one_file_wide_take_turns():
     had no room, and 14 robots stayed penned in until the end. The one ranked first is cleared
     as a stopped robot's way is (PriorityORCA._clear_way): those let in after it step off it,
     stopped or not."""
-    doc = {"name": "evacuation_30", "seed": 202, "world": {"bounds": [-7, -5, 7, 5], "dt": 0.1, "duration": 60},
-           "generate": {"kind": "evacuation", "count": 30, "room_length": 7.0, "room_width": 7.0,
-                        "outside_length": 5.0, "exit_width": 4 * R, "robot_radius": R, "priority": "levels",
-                        "levels": 3},
-           "predictor": {"kind": "cpa", "horizon": 3.0}, "avoidance": {"kind": "priority_orca"}}
-    sc = make(doc)
-    sim = Simulation(sc).run()
-    contacts, _ = outcome(sim)
-    pos, _ = sim.world.state()
-    goals = np.array([r.goal for r in sc.robots], float)
+    contacts, off = _evacuation_30(202)
     assert not contacts
-    assert np.all(np.hypot(*(pos[: len(goals)] - goals).T) <= R)
+    assert np.all(off <= R), off.max()
