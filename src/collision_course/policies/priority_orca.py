@@ -725,7 +725,7 @@ class PriorityORCA(Policy, name="priority_orca"):
             let_in, rank = np.zeros(nr, bool), prio
         else:
             let_in = queue.right_of_way & ~step.done & ~self._driven
-            rank = self._queue_priorities(self.table.priority.astype(float), queue)[:nr]
+            rank = self._queue_priorities(prio.astype(float), queue)
         for j in np.flatnonzero(self.stopped & ~step.done & (speed > MOVING_SPEED)):
             # never a robot of a higher priority: it would give up its turn to a lower one; of
             # those let in, the ones it outranks in the programs (coming out of a passage)
