@@ -58,9 +58,9 @@ driven robot plans only velocities its drive tracks within `drive_margin` = eps 
 Alonso-Mora et al. 2010: headings it turns onto with at most eps/2 of drift, speeds it changes
 to with at most eps/2 of lag; `Kinematics.trackable`), as half-planes of its own program that
 no retry relaxes, and every pair's combined radius grows by the eps of each driven robot in
-it (but a standing unicycle's: it holds still). A driven robot cannot stop at once, so two things change in the argument above: its
-horizon is never halved below twice the time it needs to brake to a stop (so a pair that runs out
-of room still has that long before contact), and a robot that stops is counted by everyone
+it (but a standing unicycle's: it holds still). A driven robot cannot stop at once, so two
+things change in the argument above: its horizon is never halved below twice the time it needs
+to brake to a stop (so a pair that runs out of room still has that long before contact), and a robot that stops is counted by everyone
 else at what it really does, braking as hard as its drive can, not at zero (case (b) with
 that known velocity). Three more hold with drives: a driven robot that takes none of a pair
 keeps out of its braking distance of where the other would stop (`brake_guard`,
@@ -314,6 +314,12 @@ def _sorted_rows(rows: tuple[np.ndarray, np.ndarray, np.ndarray]) -> tuple[np.nd
     """(owner, n, b) half-plane rows in owner order (stable), as the solver groups them."""
     order = np.argsort(rows[0], kind="stable")
     return rows[0][order], rows[1][order], rows[2][order]
+
+
+def _turning_unicycles(drive: Kinematics) -> np.ndarray:
+    """Unicycles with a finite turn rate: they fly their speed along the heading they have
+    turned to by the end of the step (PriorityORCA._drive_speed)."""
+    return (drive.model == 1) & np.isfinite(drive.w_max)
 
 
 def responsibility(pi: np.ndarray, pj: np.ndarray, j_free: np.ndarray, split: str) -> np.ndarray:
@@ -609,8 +615,7 @@ class PriorityORCA(Policy, name="priority_orca"):
             # heading kept it facing the way it was, and the evacuations' crowds of unicycles
             # stood for good: evacuation_30 dev 18 of 150 out, 56 with this). A diff drive
             # measured no better with it (door_4d, single_file, evacuation_30 dev: 102 -> 89)
-            uni = (drive.model == 1) & np.isfinite(drive.w_max)
-            over = turn & ((behind & step.done) | (uni & ~step.done))
+            over = turn & ((behind & step.done) | (_turning_unicycles(drive) & ~step.done))
             cmd.heading[over] = face[over]
             cmd.speed = np.where(step.done | over, self._drive_speed(step, drive, velocity, cmd), cmd.speed)
         cmd.speed[step.frozen] = 0.0
@@ -630,7 +635,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         to and fro (unicycle crossing4 dev seed 0: 1.3 m off its goal at the end, creeping
         away at 0.05 m/s). Within the next step's reach the share is the whole speed. Other
         drives keep the told speed (a diff drive slows for its turn itself, sim/kinematics.py)."""
-        uni = (drive.model == 1) & np.isfinite(drive.w_max)
+        uni = _turning_unicycles(drive)
         if not uni.any():
             return cmd.speed
         turn = np.clip(wrap(cmd.heading - drive.heading), -drive.w_max * step.dt, drive.w_max * step.dt)
