@@ -526,14 +526,13 @@ class PassageQueue:
                 # each other there: a T's stem, one stopped at the stem's foot and held the file
                 # behind it) and KEEP_RIGHT off it, into one file on the right
                 abreast = m.two_abreast[cells[rows]] & self.keep_right[rows]
-                aim = m.aim(ps.next_to_side[s], cells[rows], self.hops)
+                aim = np.empty((len(rows), 2))
+                aim[~abreast] = m.aim(ps.next_to_side[s], cells[rows[~abreast]], self.hops)
                 aim[abreast] = m.aim(ps.next_to_side_plain[s], cells[rows[abreast]], self.hops)
                 v = self._toward(pos[rows], aim, speed[rows])
                 right = np.column_stack((v[:, 1], -v[:, 0]))
                 v[abreast] = (v[abreast] + KEEP_RIGHT * right[abreast]) / np.sqrt(1.0 + KEEP_RIGHT ** 2)
-                out[rows] = v
-                out[rows] = self._let_pass(ps.to_side[s][cells[rows]], pos[rows], out[rows], cells[rows],
-                                           priority[rows])
+                out[rows] = self._let_pass(ps.to_side[s][cells[rows]], pos[rows], v, cells[rows], priority[rows])
             rows = np.flatnonzero(leaving)
             back = m.aim(ps.next_to_passage, cells[rows], self.hops)
             out[rows] = self._toward(pos[rows], 2 * pos[rows] - back, speed[rows])

@@ -60,22 +60,20 @@ to with at most eps/2 of lag; `Kinematics.trackable`), as half-planes of its own
 no retry relaxes, and every pair's combined radius grows by the eps of each driven robot in
 it (but a standing unicycle's: it holds still). A driven robot cannot stop at once, so two
 things change in the argument above: its horizon is never halved below twice the time it needs
-to brake to a stop (so a pair that runs out of room still has that long before contact), and a robot that stops is counted by everyone
-else at what it really does, braking as hard as its drive can, not at zero (case (b) with
-that known velocity). Three more hold with drives: a driven robot that takes none of a pair
-keeps out of its braking distance of where the other would stop (`brake_guard`,
-drive_guard.py); the robots of a pair held at the gap it has, and a unicycle held at its gap
-from a wall, plan within the exact next-step reach, since a held robot has no room for a
-tracking error; and a driven robot's preferred speed is no faster than it can turn onto its
-goal. A driven robot told to stand turns to
-where it has room (it must turn before it moves), parked or not, and a unicycle's speed is the
-told velocity's share along the heading it will have after the step's turn. Against the
-bodies that never yield: a driven robot keeps its braking path clear of the carts
-(`drive_guard.cart_guard`), and one that stops takes the velocity nearest its braking that
-keeps clear of them (`_escape`); a driven robot heading toward a wall keeps its eps from it.
-`drive: reach` plans within the next step's
-reach instead (measured worse: it runs out of room far more often), `drive: ignore` as if
-robots were omni.
+to brake to a stop (so a pair that runs out of room still has that long before contact), and a
+robot that stops is counted by everyone else at what it really does, braking as hard as its
+drive can, not at zero (case (b) with that known velocity). Three more hold with drives: a
+driven robot that takes none of a pair keeps out of its braking distance of where the other
+would stop (`brake_guard`, drive_guard.py); the robots of a pair held at the gap it has, and a
+unicycle held at its gap from a wall, plan within the exact next-step reach, since a held robot
+has no room for a tracking error; and a driven robot's preferred speed is no faster than it can
+turn onto its goal. A driven robot told to stand turns to where it has room (it must turn before
+it moves), parked or not, and a unicycle's speed is the told velocity's share along the heading
+it will have after the step's turn. Against the bodies that never yield: a driven robot keeps
+its braking path clear of the carts (`drive_guard.cart_guard`), and one that stops takes the
+velocity nearest its braking that keeps clear of them (`_escape`); a driven robot heading toward
+a wall keeps its eps from it. `drive: reach` plans within the next step's reach instead
+(measured worse: it runs out of room far more often), `drive: ignore` as if robots were omni.
 
 `split: equal` gives plain ORCA on the same solver, which is how the tests compare the two.
 """
@@ -353,6 +351,11 @@ class Step:
     walls: Walls
     radius: np.ndarray      # m: every body's radius
     turn_reach: float       # m from its surface within which a wall can stop a robot's turn
+
+    @cached_property
+    def speed(self) -> np.ndarray:
+        """m/s: every body's sensed speed, which the stages compare with MOVING_SPEED."""
+        return np.hypot(self.obs.vel[:, 0], self.obs.vel[:, 1])
 
     @cached_property
     def walls_near(self) -> WallsNear:
@@ -681,8 +684,7 @@ class PriorityORCA(Policy, name="priority_orca"):
             self._off_way(step, int(j), self.goal[j] - pos[j], step.yielding)
         # a parked robot pushed off its goal and standing there for `deadlock_window`: the
         # parked robots on its way home step off it
-        speed = np.hypot(step.obs.vel[:nr, 0], step.obs.vel[:nr, 1])
-        off = step.yielding & self.has_goal & (dist > self.tolerance) & (speed < MOVING_SPEED)
+        off = step.yielding & self.has_goal & (dist > self.tolerance) & (step.speed[:nr] < MOVING_SPEED)
         self._held_off = np.where(off, self._held_off + step.dt, 0.0)
         for j in np.flatnonzero(self._held_off >= self.options.deadlock_window):
             self._off_way(step, int(j), self.goal[j] - pos[j], step.yielding)
@@ -740,7 +742,7 @@ class PriorityORCA(Policy, name="priority_orca"):
             return self._step_aside(step, vpref, can)
         # the one let in ranked first, held still with a way to go, and a parked robot stopped
         # off its goal: the robots let in on their way step off it, stopped or not
-        still = np.hypot(step.obs.vel[:nr, 0], step.obs.vel[:nr, 1]) < MOVING_SPEED
+        still = step.speed[:nr] < MOVING_SPEED
         for j in np.flatnonzero(still & ~self.stopped & let_in & (speed > MOVING_SPEED)):
             self._off_way(step, int(j), want[j] / speed[j] * CLEAR_AHEAD, let_in & (rank < rank[j]))
         home = self.goal - step.obs.pos[:nr]
@@ -789,8 +791,8 @@ class PriorityORCA(Policy, name="priority_orca"):
         if queued is not None:
             for k in np.flatnonzero(queued):
                 self.planner.paths.pop(int(k), None)
+        moving = step.speed > MOVING_SPEED
         for k in np.flatnonzero(self.stuck.started & self.has_goal & (True if queued is None else ~queued)):
-            moving = np.hypot(*obs.vel.T) > MOVING_SPEED
             still = np.flatnonzero(np.r_[done, np.zeros(t.n - nr, bool)] | ((np.arange(t.n) >= nr) & ~moving))
             self.planner.plan(int(k), obs.pos, np.vstack([self.goal, obs.pos[nr:]]), t.radius, still)
         vpref = self.planner.steer(obs.pos, vpref, speed, done)
@@ -907,7 +909,7 @@ class PriorityORCA(Policy, name="priority_orca"):
             # 216 -> 429 held out, 0 contacts). A pair that comes nearer than its grown radius
             # once both move is held at its gap, as above. Diff drives keep their eps standing:
             # without it they lost robots and touched (held out 217 -> 158, 3 contacts)
-            going = self._going(obs)
+            going = self._going(step)
             eps_i = reach.driven[i] & going[i]
             eps_j = driven_j & np.where(robot_j, going[jr], False)
             grown = R + o.drive_margin * (eps_i.astype(float) + eps_j)
@@ -926,7 +928,7 @@ class PriorityORCA(Policy, name="priority_orca"):
             go, gn, gb = brake_guard(i, jr, relies, reach.driven, rel_pos, R, vel_i,
                                      np.where(robot_j[:, None], reach.halt[jr], 0.0), reach.stop_time, dt)
             # and keeps its braking path clear of the carts (drive_guard.cart_guard)
-            moving = np.hypot(obs.vel[:, 0], obs.vel[:, 1]) > MOVING_SPEED
+            moving = step.speed > MOVING_SPEED
             co, cn, cb = cart_guard(i, jr, ~robot_j & moving[j], reach.driven, rel_pos, R, vel_i, obs.vel[j],
                                     np.hypot(obs.vel[:nr, 0], obs.vel[:nr, 1]), self._brake, reach.stop_time, dt)
             go, gn, gb = np.concatenate((go, co)), np.concatenate((gn, cn)), np.concatenate((gb, cb))
@@ -952,12 +954,10 @@ class PriorityORCA(Policy, name="priority_orca"):
                                    orca_core.HalfPlanes(*unturned), vpref, vmax, tau_min, halt)
         return velocity, stopped, tau
 
-    def _going(self, obs: Observation) -> np.ndarray:
+    def _going(self, step: Step) -> np.ndarray:
         """Driven robots whose eps counts in their pairs (_solve): every one but a standing
         unicycle."""
-        nr = self.table.n_robots
-        moving = np.hypot(obs.vel[:nr, 0], obs.vel[:nr, 1]) > MOVING_SPEED
-        return moving | ~self._unicycle
+        return (step.speed[: self.table.n_robots] > MOVING_SPEED) | ~self._unicycle
 
     def _escape(self, step: Step, pairs: orca_core.OrcaPairs, walls: tuple[np.ndarray, np.ndarray, np.ndarray],
                 reach: ReachSet, vmax: np.ndarray) -> np.ndarray:
@@ -974,7 +974,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         room 0.4 m short of the cart's path, braked onto it and was hit 0.1 s after it stood).
         Everyone else counts a stopped robot at this velocity, as at its braking (case (b))."""
         nr, o = self.table.n_robots, self.options
-        moving = np.hypot(step.obs.vel[:, 0], step.obs.vel[:, 1]) > MOVING_SPEED
+        moving = step.speed > MOVING_SPEED
         # pairs.j is clipped to robot indices; the obstacle itself is step.j
         k = np.flatnonzero(~pairs.robot_j & moving[step.j] & reach.driven[pairs.i] & ~step.frozen[pairs.i])
         if not len(k):
