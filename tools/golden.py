@@ -456,8 +456,17 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--against compares one scenario: name it")
     if args.write and (args.emulate_ulp or args.against):
         parser.error("--write stores this machine's own runs: drop --emulate-ulp / --against")
-    store = {} if args.write or not STORE.exists() else load_store()
     env = environment()
+    # a partial --write (names given) updates those records only, and only where the others
+    # were written on this environment: one store holds one environment's bytes
+    kept: dict[str, Any] = {}
+    if args.write and args.names and STORE.exists():
+        old = load_store()
+        if environment_mismatch(old.get("environment", {}), env):
+            parser.error(f"the stored records come from another environment "
+                         f"({environment_mismatch(old['environment'], env)}): rewrite them all (--write, no names)")
+        kept = {k: v for k, v in old.get("scenarios", {}).items() if k not in names}
+    store = {} if args.write or not STORE.exists() else load_store()
     same_env = not environment_mismatch(store.get("environment", {}), env) if store else False
     if store and not same_env:
         print(f"environment differs from the record ({environment_mismatch(store['environment'], env)}): "
@@ -485,8 +494,10 @@ def main(argv: list[str] | None = None) -> int:
             print("\n".join(lines) if lines else f"{name}: same")
     if args.write:
         STORE.parent.mkdir(parents=True, exist_ok=True)
-        STORE.write_text(json.dumps({"environment": env, "scenarios": records}, sort_keys=True,
-                                    separators=(",", ":")) + "\n")
+        tmp_store = STORE.with_suffix(".tmp")
+        tmp_store.write_text(json.dumps({"environment": env, "scenarios": {**kept, **records}}, sort_keys=True,
+                                        separators=(",", ":")) + "\n")
+        tmp_store.replace(STORE)
         print(f"wrote {STORE}")
         return 0
     return 1 if problems else 0
