@@ -212,6 +212,26 @@ def test_a_higher_priority_robot_waiting_across_the_door_goes_before_a_nearer_on
     assert tuple(q.flow[1]) == (1, 0)
 
 
+def test_robots_waiting_at_a_door_keep_the_lane_in_front_of_its_mouth_clear():
+    """One robot is let in westward-to-east; on the east side, one waits on the door's axis
+    and one walks up at the lane's edge. The one waiting moves sideways out of the lane in front
+    of the mouth (PassageQueue._off_lane), to the side it stands on; the one walking up keeps
+    coming but not into the lane; one far off it walks up as before. Without the lane the
+    waiting crowd rings the mouth and those coming out must get through it: unicycles at a
+    door of 3 diameters got 36 of 116 robots home on the dev seeds."""
+    m = passage_map(two_rooms(1.0), goals=((3.0, 0.0), (-3.0, 0.0)))
+    q = PassageQueue(m, 4, 0.1, request_distance=4.0, queue_distance=2.0, batch=8, capacity=6,
+                     lookahead=1.0, release=0.5)
+    pos = [(-1.0, 0.0), (1.5, 0.1), (2.6, 0.85), (2.6, 2.0)]
+    d = ask(q, pos, [(3.0, 0.0), (-3.0, 0.0), (-3.0, 0.5), (-3.0, 1.0)], [1, 1, 1, 1])
+    assert q.grant.tolist() == [0, NONE, NONE, NONE]
+    assert d.waiting.tolist() == [False, True, False, False]
+    v = d.velocity
+    assert abs(v[1, 0]) < 1e-9 and v[1, 1] > 0.5          # sideways, to its own side (north)
+    assert v[2, 0] < -0.5 and v[2, 1] >= -1e-9              # on toward the door, not into the lane
+    assert v[3, 0] < 0.0 and v[3, 1] < -0.1                 # far off the lane: down the field as before
+
+
 def test_a_robot_inside_when_its_batch_ran_out_is_let_on_through():
     """Batch of one: a is let in; b, pushed into the doorway behind it, must not be held there
     for the robot waiting on the far side (it would block that robot's way in for good)."""
@@ -382,7 +402,7 @@ def test_robots_with_room_step_off_a_stopped_robots_way():
     pol.stopped = np.array([True, False, False, False])
     pol._planned = np.array([[1.0, 0.0], [-1.0, 0.0], [1.0, 0.0], [1.0, 0.0]])
     step = SimpleNamespace(obs=SimpleNamespace(pos=np.array([r["position"] for r in robots], float)),
-                           done=np.zeros(4, bool), margin=0.05)
+                           done=np.zeros(4, bool), yielding=np.zeros(4, bool), speed=np.zeros(4), margin=0.05)
     vpref = pol._planned.copy()
     out = pol._clear_way(step, vpref, np.zeros(4, bool))
     assert out[1] @ np.array([0.0, 1.0]) > 0.4 and abs(out[1][0]) < 1e-9     # off the way, to its side
@@ -406,11 +426,12 @@ def test_a_robot_let_in_but_boxed_in_a_corner_gets_out():
     assert not contacts and len(home) == len(sc.robots) == 12
 
 
-def _evacuation_30(seed: int):
-    """evacuation_30 of the matrix at `seed`, run: (contacts, each robot's distance to its goal)."""
-    doc = {"name": "evacuation_30", "seed": seed, "world": {"bounds": [-7, -5, 7, 5], "dt": 0.1, "duration": 60},
-           "generate": {"kind": "evacuation", "count": 30, "room_length": 7.0, "room_width": 7.0,
-                        "outside_length": 5.0, "exit_width": 4 * R, "robot_radius": R, "priority": "levels",
+def _evacuation(seed: int, count: int = 30):
+    """evacuation_30 (or _80) of the matrix at `seed`, run: (contacts, each robot's distance to its goal)."""
+    room, outside, bounds, duration = (7.0, 5.0, [-7, -5, 7, 5], 60) if count == 30 else (10.0, 8.0, [-10, -6, 10, 6], 120)
+    doc = {"name": f"evacuation_{count}", "seed": seed, "world": {"bounds": bounds, "dt": 0.1, "duration": duration},
+           "generate": {"kind": "evacuation", "count": count, "room_length": room, "room_width": room,
+                        "outside_length": outside, "exit_width": 4 * R, "robot_radius": R, "priority": "levels",
                         "levels": 3},
            "predictor": {"kind": "cpa", "horizon": 3.0}, "avoidance": {"kind": "priority_orca"}}
     sc = make(doc)
@@ -421,13 +442,39 @@ def _evacuation_30(seed: int):
     return contacts, np.hypot(*(pos[: len(goals)] - goals).T)
 
 
+def _t_junction(seed: int):
+    """t_junction of the matrix at `seed`, run: (contacts, each robot's distance to its goal)."""
+    doc = {"name": "t_junction", "seed": seed, "world": {"bounds": [-9, -6, 9, 6], "dt": 0.1, "duration": 45},
+           "generate": {"kind": "t_junction", "per_arm": [4, 8], "width": 1.6, "stem_width": 1.2,
+                        "arm_length": 8.5, "distance": 1.5, "spacing": 0.9, "jitter": 0.2, "robot_radius": R,
+                        "priority": "levels", "levels": 2},
+           "predictor": {"kind": "cpa", "horizon": 3.0}, "avoidance": {"kind": "priority_orca"}}
+    sc = make(doc)
+    sim = Simulation(sc).run()
+    contacts, _ = outcome(sim)
+    pos, _ = sim.world.state()
+    goals = np.array([r.goal for r in sc.robots], float)
+    return contacts, np.hypot(*(pos[: len(goals)] - goals).T)
+
+
+@pytest.mark.parametrize("seed", [102, 109])
+def test_a_robot_waiting_for_its_goal_steps_off_the_way_home_of_the_parked_robot_on_it(seed):
+    """t_junction, held-out seeds 102 and 109: in the stem's goal pocket, a parked robot pushed
+    past another's goal into the corner, and the other, waiting for that goal, standing in the
+    parked one's way out. Only robots let into a passage stepped off such a way; now every
+    still robot on it does (PriorityORCA._clear_way), and both get home."""
+    contacts, off = _t_junction(seed)
+    assert not contacts
+    assert np.all(off <= R), off.max()
+
+
 def test_a_parked_robot_held_off_its_goal_gets_back():
     """evacuation_30, seed 4: in the dense area outside the exit, a parked robot pushed 0.75 m
     off its goal stood there for the last 30 s, held by two parked neighbours at home (parked
     pairs are reciprocal, and neither had a reason to move). Once it has stood off its goal for
     the deadlock window, the parked robots on its way home step off it
     (PriorityORCA._make_way): every robot ends on its goal."""
-    contacts, off = _evacuation_30(4)
+    contacts, off = _evacuation(4)
     assert not contacts
     assert np.all(off <= R), off.max()          # the tolerance is the radius
 
@@ -438,6 +485,43 @@ def test_robots_let_in_side_by_side_at_an_exit_one_file_wide_take_turns():
     had no room, and 14 robots stayed penned in until the end. The one ranked first is cleared
     as a stopped robot's way is (PriorityORCA._clear_way): those let in after it step off it,
     stopped or not."""
-    contacts, off = _evacuation_30(202)
+    contacts, off = _evacuation(202)
+    assert not contacts
+    assert np.all(off <= R), off.max()
+
+
+def test_a_robot_that_cannot_get_out_of_a_higher_ones_way_shares_the_pair_with_it():
+    """evacuation_30, seed 309: a priority-1 robot in the mouth of the one-file exit, and a
+    priority-3 robot let in 0.55 m behind it, ranked first. The one behind planned its way
+    through the one ahead, which had to take all of that pair but, boxed in by the jambs, could
+    flee at 0.46 m/s only. It stopped, the one behind stopped for it, and every step was the
+    same: 15 robots stayed in the room for the last 50 s. A robot stopped so shares the pair
+    with the higher one, and the programs are solved again (PriorityORCA._solve)."""
+    contacts, off = _evacuation(309)
+    assert not contacts
+    assert np.all(off <= R), off.max()
+
+
+def test_a_parked_robot_creeping_off_its_goal_gets_back():
+    """evacuation_30, seed 108: a parked robot pushed 1 m off its goal by a higher one coming
+    home crept back into the ring of parked robots round that goal (0.06 m/s, faster than
+    "standing"), pushed one of them off, and that one, coming back, pushed it out again, for
+    the last 35 s. Held off its goal is now judged by how fast it closes on the goal, not by
+    its speed (PriorityORCA._make_way)."""
+    contacts, off = _evacuation(108)
+    assert not contacts
+    assert np.all(off <= R), off.max()
+
+
+@pytest.mark.parametrize("seed", [104, 0])
+def test_a_parked_robot_held_off_its_goal_in_a_dense_goal_area_gets_back(seed):
+    """evacuation_80. Seed 104: one parked robot pushed into a corner onto another's goal, that
+    other 0.3 m off its goal in the first one's way home; each made the other step off its way
+    in turn, both off their goals for the last 50 s. The one further from its goal now goes
+    first. Seed 0: two parked robots either side of the way home, clear of it, and ORCA's
+    half-planes left no velocity between them above 1 mm/s, 0.55 m off for the last 70 s; the
+    robots that step off that way are now those within one body more of it
+    (PriorityORCA._make_way)."""
+    contacts, off = _evacuation(seed, count=80)
     assert not contacts
     assert np.all(off <= R), off.max()

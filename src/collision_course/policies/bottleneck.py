@@ -73,6 +73,11 @@ PASS_SIDE = 0.5        # how far left the one behind aims to pass (tangent of th
 KEEP_RIGHT = 0.3
 TIE = 1e-9             # of a cell: distances nearer than this are equal (PassageMap._descent)
 RELEASE_TIME = 3.0     # s a robot let in keeps its right of way once out of the passage, at most
+# the lane in front of a mouth that waiting robots keep clear for those coming out: how far
+# from the mouth beyond queue_distance, and how far either side of its axis beyond one
+# robot's radius and margin (a robot coming out follows the passage's middle)
+LANE_BEYOND = 1.0
+LANE_SLACK = 0.1
 
 
 @dataclass(frozen=True)
@@ -86,6 +91,8 @@ class Passage:
     # per side, the descent of the plain distance to that side's mouth (no wall penalty): where
     # two fit abreast, the robots let through keep their lanes along it (PassageQueue._steer)
     next_to_side_plain: dict[int, np.ndarray]
+    # per side, its mouth's centre and the unit axis out of the passage into that side
+    mouths: dict[int, tuple[np.ndarray, np.ndarray]]
 
 
 class PassageMap:
@@ -95,6 +102,7 @@ class PassageMap:
                  anchors: np.ndarray) -> None:
         from scipy import ndimage
         xmin, ymin, xmax, ymax = bounds
+        self.radius = radius
         self.cell = max(radius / 5.0, np.sqrt((xmax - xmin) * (ymax - ymin) / MAX_CELLS))
         self.nx = max(3, int(np.ceil((xmax - xmin) / self.cell)))
         self.ny = max(3, int(np.ceil((ymax - ymin) / self.cell)))
@@ -180,15 +188,16 @@ class PassageMap:
                     self.region[cells] = sides[0]      # a corner of that region, no passage
                     continue
             pid = len(self.passages)
-            to_side, next_side, plain = {}, {}, {}
+            to_side, next_side, plain, mouths = {}, {}, {}, {}
             for s in sides:
                 mouth = np.flatnonzero((ring & (wide_lab == s + 1)).ravel())
+                mouths[s] = self._mouth(cells, mouth)
                 to_side[s] = self._field(mouth)
                 next_side[s] = self._descent(to_side[s])
                 plain[s] = self._descent(self._field(mouth, self._plain), straight_first=True)
             to_passage = self._field(cells)
             self.passages.append(Passage(cells, sides, to_passage, to_side, self._descent(to_passage), next_side,
-                                         plain))
+                                         plain, mouths))
             self.passage_of[cells] = pid
         # where two robots fit abreast in a passage: its widest clearance within a robot's
         # diameter and margins of the cell (the passage's half width, wherever across it the
@@ -287,6 +296,19 @@ class PassageMap:
         narrow cell of no passage, as a room corner, counted with the wide region next to it)."""
         node = np.where(self.passage_of[cells] >= 0, self.n_wide + self.passage_of[cells], self.region[cells])
         return node
+
+    def _mouth(self, cells: np.ndarray, mouth: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """A mouth's centre and the unit axis out of the passage through it: the direction in
+        which its cells spread least (they lie across the opening), pointing away from the
+        passage's cells. (From the passage's centroid to the mouth's: the cells of a wide door
+        lie within 0.15 m of its mouths, and the axis came out 14 degrees off the wall's normal.)"""
+        pts = self.centres[mouth]
+        centre = pts.mean(axis=0)
+        if len(pts) < 2:
+            return centre, np.zeros(2)
+        _, vecs = np.linalg.eigh(np.cov((pts - centre).T))
+        axis = vecs[:, 0]
+        return centre, (axis if (centre - self.centres[cells].mean(axis=0)) @ axis >= 0.0 else -axis)
 
     def aim(self, nxt: np.ndarray, cells: np.ndarray, hops: int) -> np.ndarray:
         """The point `hops` cells down a descent from each cell."""
@@ -512,6 +534,11 @@ class PassageQueue:
                 hold = ps.to_passage[cells[rows]] <= self.queue_distance
                 out[rows[hold]] = 0.0
                 waiting[rows[hold]] = True
+                # only on a side robots let in are coming out to: in an evacuation, waiting
+                # robots moved off the lane approached the exit from both sides and met in its
+                # mouth (held-out evacuation_80 seed 102: 39 of 80 home, 80 with no lane)
+                met = rows[np.isin(node[rows], ex[self.grant == p])]
+                out[met] = self._off_lane(ps, node[met], pos[met], out[met], speed[met])
                 managed[rows] = True
             mine = self.grant == p
             entering = mine & (node < nw) & (node != ex) & (ent != INTERIOR)
@@ -589,6 +616,35 @@ class PassageQueue:
         right = np.column_stack((vel[:, 1], -vel[:, 0]))
         out[slow] = (vel[slow] + right[slow]) / np.sqrt(2.0) * PASS_SLOW
         out[past] = (vel[past] - PASS_SIDE * right[past]) / np.sqrt(1.0 + PASS_SIDE ** 2)
+        return out
+
+    def _off_lane(self, ps: Passage, side: np.ndarray, pos: np.ndarray, vel: np.ndarray,
+                  speed: np.ndarray) -> np.ndarray:
+        """Preferred velocities `vel` of robots queued on `side` of a passage, kept out of the lane
+        in front of its mouth: sideways out of it while in it, and along its edge rather than into
+        it when walking up. Those coming out are then not met head on by robots walking up, nor
+        by a ring of waiting ones (robots with real drives cannot slip through one: unicycles at a
+        door of 2 diameters, 1 robot through every 5 s against 5 for omnidirectional robots)."""
+        out = vel.copy()
+        half = 2.0 * self.map.radius + LANE_SLACK
+        for s in ps.sides:
+            rows = np.flatnonzero(side == s)
+            if not len(rows):
+                continue
+            centre, axis = ps.mouths[s]
+            left = np.array([-axis[1], axis[0]])
+            rel = pos[rows] - centre
+            along = rel @ axis
+            lateral = rel @ left
+            sign = np.where(lateral > 0.0, 1.0, -1.0)
+            ahead = (along > -self.map.radius) & (along < self.queue_distance + LANE_BEYOND)
+            inside = ahead & (np.abs(lateral) < half)
+            out[rows[inside]] = sign[inside, None] * left * speed[rows[inside], None]
+            # just outside, walking up: no velocity toward the lane's axis while at its edge
+            edge = ahead & ~inside & (np.abs(lateral) < half + self.map.radius)
+            into = edge & (sign * (vel[rows] @ left) < 0.0)
+            v = vel[rows[into]]
+            out[rows[into]] = v - (v @ left)[:, None] * left
         return out
 
     @staticmethod

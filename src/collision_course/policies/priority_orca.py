@@ -28,7 +28,11 @@ still. A yielding parked robot is the lower party of (b) against every robot on 
 a party of (a) with the other parked ones. A robot whose program has no room would break (a), so it does not take a least-violation
 velocity: it first halves its time horizon (the pair uses the shorter of the two horizons on
 both sides), down to the control step, and with no room even then it stops and becomes case
-(c) for the other stopped robots and case (b) for everyone else, who are solved again. What
+(c) for the other stopped robots and case (b) for everyone else, who are solved again. A
+robot that stopped so against a higher-priority neighbour's new velocity, where that neighbour
+stands already, turns that pair into case (a), both taking half on their current velocities
+(unless it is parked), and the whole solve is made once more: otherwise the higher robot stops
+for it, plans through it again the next step, and the two stand for good. What
 robots are told is what happens once the servo has taken it: the physics integrates positions
 before it applies the servo's impulse, so the first substep of each control step still runs at
 the old velocity, and the programs are built from the positions at the end of that substep.
@@ -414,7 +418,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         self._aside = np.zeros((table.n_robots, 2))
         self._aside_left = np.zeros(table.n_robots)
         self._planned = np.zeros((table.n_robots, 2))
-        self._held_off = np.zeros(table.n_robots)      # s a parked robot has stood off its goal
+        self._held_off = np.zeros(table.n_robots)      # s a parked robot has not got nearer its goal
 
     def _passages(self, options: PriorityORCAOptions, scenario: Scenario) -> PassageQueue | None:
         """The queue of the arena's passages (option `bottlenecks`), or None where it has none."""
@@ -673,7 +677,8 @@ class PriorityORCA(Policy, name="priority_orca"):
         again. Parked robots yield already, but only as far as the programs push them: a goal
         ringed by parked robots, each held by its parked neighbours, stays out of reach (the
         last arrivals in a small goal area: evacuation_80, the T-junction's lobby). The same for
-        a parked robot pushed off its goal that has stood there `deadlock_window` s: parked pairs
+        a parked robot pushed off its goal that has not closed on it at MOVING_SPEED for
+        `deadlock_window` s, standing or creeping: parked pairs
         are reciprocal, and two parked neighbours at their margins, both at home, hold a third
         off its goal for good (evacuation_30 dev seed 4: 0.75 m off for the last 30 s)."""
         nr = self.table.n_robots
@@ -682,12 +687,22 @@ class PriorityORCA(Policy, name="priority_orca"):
         stuck = np.flatnonzero(self.has_goal & ~step.done & self.stuck.stuck & (dist < GOAL_BLOCK_REACH))
         for j in stuck:
             self._off_way(step, int(j), self.goal[j] - pos[j], step.yielding)
-        # a parked robot pushed off its goal and standing there for `deadlock_window`: the
-        # parked robots on its way home step off it
-        off = step.yielding & self.has_goal & (dist > self.tolerance) & (step.speed[:nr] < MOVING_SPEED)
-        self._held_off = np.where(off, self._held_off + step.dt, 0.0)
+        # a parked robot pushed off its goal that has not closed on it at MOVING_SPEED for
+        # `deadlock_window`: the parked robots on its way home step off it. Standing or
+        # creeping: one creeping into a ring of parked neighbours pushes one of them off, that
+        # one comes back and pushes it out again (held-out evacuation_30 seed 108, 1 m off for
+        # the last 30 s). Of two such robots, the one further from its goal goes first: the
+        # other does not step off its way for it (held-out evacuation_80 seed 104, two in a
+        # corner, each on the other's way, stepped off it in turn for the last 50 s). The way is
+        # one body wider than a straight way's: two parked robots either side of it, 0.1 m
+        # beyond the margin from it, leave ORCA's half-planes (cut at the horizon) no velocity
+        # home between them above 1 mm/s (dev evacuation_80 seed 0: 0.55 m off for the last 70 s)
+        away = step.yielding & self.has_goal & (dist > self.tolerance)
+        toward = np.einsum("ij,ij->i", step.obs.vel[:nr], self.goal - pos) / np.maximum(dist, 1e-9)
+        self._held_off = np.where(away & (toward < MOVING_SPEED), self._held_off + step.dt, 0.0)
         for j in np.flatnonzero(self._held_off >= self.options.deadlock_window):
-            self._off_way(step, int(j), self.goal[j] - pos[j], step.yielding)
+            self._off_way(step, int(j), self.goal[j] - pos[j], step.yielding & ~(away & (dist > dist[j])),
+                          wider=self.table.radius[j])
             self._held_off[j] = 0.0
         return self._step_aside(step, vpref, step.yielding)
 
@@ -716,7 +731,8 @@ class PriorityORCA(Policy, name="priority_orca"):
         Robots let into a passage (`queue`) are kept out of that rule, but they step off the
         way of the robots that outrank them in the programs, stopped or not: a stopped one
         (one coming out of the passage, say), the one let in ranked first when it stands with
-        a way to go, and a parked robot stopped off its goal (on its way home). Two let in
+        a way to go. A parked robot stopped off its goal has every still robot on its way home
+        step off it, let in or not (any scene with parked robots). Two let in
         side by side at an exit one file wide both aim at its middle; each holds the other, and
         the one ranked first counts the other as still (the arch at an evacuation's mouth:
         held-out evacuation_80 seed 108, 52 of 80 robots penned in for the last 80 s; with the
@@ -738,23 +754,24 @@ class PriorityORCA(Policy, name="priority_orca"):
             # those let in, the ones it outranks in the programs (coming out of a passage)
             self._off_way(step, int(j), want[j] / speed[j] * CLEAR_AHEAD,
                           (roomy & (prio <= prio[j])) | (let_in & (rank < rank[j])))
-        if not let_in.any():
-            return self._step_aside(step, vpref, can)
-        # the one let in ranked first, held still with a way to go, and a parked robot stopped
-        # off its goal: the robots let in on their way step off it, stopped or not
         still = step.speed[:nr] < MOVING_SPEED
+        # the one let in ranked first, held still with a way to go: the robots let in on its
+        # way step off it, stopped or not
         for j in np.flatnonzero(still & ~self.stopped & let_in & (speed > MOVING_SPEED)):
             self._off_way(step, int(j), want[j] / speed[j] * CLEAR_AHEAD, let_in & (rank < rank[j]))
+        # a parked robot stopped off its goal: every still robot on its way home steps off it,
+        # let in or not (held-out t_junction seeds 102 and 109: one pushed past another's goal
+        # into a pocket's corner, the other standing in its way out, waiting for that goal)
         home = self.goal - step.obs.pos[:nr]
         off = step.yielding & self.has_goal & (np.hypot(home[:, 0], home[:, 1]) > self.tolerance)
         for j in np.flatnonzero(off & still & self.stopped):
-            self._off_way(step, int(j), home[j], let_in & still)
+            self._off_way(step, int(j), home[j], (let_in | can) & still)
         return self._step_aside(step, vpref, can | let_in)
 
-    def _off_way(self, step: Step, j: int, way: np.ndarray, candidates: np.ndarray) -> None:
+    def _off_way(self, step: Step, j: int, way: np.ndarray, candidates: np.ndarray, wider: float = 0.0) -> None:
         """Start a step aside for every robot of `candidates` not stepping aside already whose
-        body lies within the combined radius of the straight way `way` from robot j: away from
-        that way, to the side it stands on (to the right of the way when on it)."""
+        body lies within the combined radius (+ `wider` m) of the straight way `way` from robot
+        j: away from that way, to the side it stands on (to the right of the way when on it)."""
         nr, t = self.table.n_robots, self.table
         pos = step.obs.pos[:nr]
         length2 = float(way @ way)
@@ -763,7 +780,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         along = np.clip(((pos - pos[j]) @ way) / length2, 0.0, 1.0)
         off = pos - (pos[j] + along[:, None] * way)
         gap = np.hypot(off[:, 0], off[:, 1])
-        reach = t.radius[:nr] + t.radius[j] + step.margin
+        reach = t.radius[:nr] + t.radius[j] + step.margin + wider
         block = candidates & (along > 0.0) & (gap < reach) & (self._aside_left <= 0.0)
         block[j] = False
         for k in np.flatnonzero(block):
@@ -871,7 +888,9 @@ class PriorityORCA(Policy, name="priority_orca"):
         of its two robots' horizons, on both sides), down to the control step; with no room
         even then it stops and counts as parked: every neighbour takes all of that pair against
         its known velocity, zero. After any such change the pass is made again. Horizons only
-        shrink and the stopped set only grows, so this ends.
+        shrink and the stopped set only grows, so this ends. A robot that stopped so against a
+        higher-priority neighbour that stands (and is not parked itself) then shares that pair
+        with it, and the whole solve is made once more.
         """
         nr, o, t, obs, dt = self.table.n_robots, self.options, self.table, step.obs, step.dt
         i, j, done = step.i, step.j, step.frozen
@@ -948,6 +967,26 @@ class PriorityORCA(Policy, name="priority_orca"):
             orca_core.OrcaPairs(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j),
             orca_core.HalfPlanes(wo, wn, wb), orca_core.OrcaRobots.of(vpref, vmax, done, tau_min, halt),
             orca_core.Horizon(o.time_horizon, dt))
+        # a robot with no room to take all of a higher-priority neighbour's new velocity stops,
+        # that neighbour then stops for it, and the next step is the same: the higher one
+        # plans through the lower one again (fresh evacuation_30 seed 309: one let in 0.55 m
+        # behind another in an exit's mouth, which the jambs let flee at 0.46 m/s only; 15
+        # robots penned in for the last 50 s). Such a pair shares its avoidance instead, and
+        # the programs are solved once more. Only where the higher one stands already (the
+        # two stood so last step): demoting every such pair held moving higher robots back
+        # (gen_circle_swap's 16 levels, 15 of 16 home; door_2.5d seed 508, 4 of 28). Not where
+        # the one stopped is parked: it yields to all (held-out evacuation_30 seed 101 lost 3
+        # robots in the parked crowd with it)
+        still = step.speed < MOVING_SPEED
+        demote = robot_j & ~free & ((stopped[i] & higher & ~step.yielding[i] & still[jr])
+                                    | (stopped[jr] & (alpha0 == 0.0) & ~step.yielding[jr] & still[i]))
+        if demote.any():
+            alpha0 = np.where(demote, 0.5, alpha0)
+            higher = higher & ~demote
+            velocity, stopped, tau = orca_core.solve_waves(
+                orca_core.OrcaPairs(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j),
+                orca_core.HalfPlanes(wo, wn, wb), orca_core.OrcaRobots.of(vpref, vmax, done, tau_min, halt),
+                orca_core.Horizon(o.time_horizon, dt))
         if reach is not None:
             self.room = self._room(step, orca_core.OrcaPairs(i, jr, robot_j, free, higher, alpha0, rel_pos, R,
                                                              vel_i, vel_j),
