@@ -426,30 +426,17 @@ def test_a_robot_let_in_but_boxed_in_a_corner_gets_out():
     assert not contacts and len(home) == len(sc.robots) == 12
 
 
-def _evacuation(seed: int, count: int = 30):
-    """evacuation_30 (or _80) of the matrix at `seed`, run: (contacts, each robot's distance to its goal)."""
-    room, outside, bounds, duration = (7.0, 5.0, [-7, -5, 7, 5], 60) if count == 30 else (10.0, 8.0, [-10, -6, 10, 6], 120)
-    doc = {"name": f"evacuation_{count}", "seed": seed, "world": {"bounds": bounds, "dt": 0.1, "duration": duration},
-           "generate": {"kind": "evacuation", "count": count, "room_length": room, "room_width": room,
-                        "outside_length": outside, "exit_width": 4 * R, "robot_radius": R, "priority": "levels",
-                        "levels": 3},
-           "predictor": {"kind": "cpa", "horizon": 3.0}, "avoidance": {"kind": "priority_orca"}}
-    sc = make(doc)
-    sim = Simulation(sc).run()
-    contacts, _ = outcome(sim)
-    pos, _ = sim.world.state()
-    goals = np.array([r.goal for r in sc.robots], float)
-    return contacts, np.hypot(*(pos[: len(goals)] - goals).T)
+def _family(name: str, seed: int):
+    """The matrix's family `name` (tools/avoidance_matrix.py, so the runs are the matrix's own)
+    at `seed` with priority_orca, run: (contacts, each robot's distance to its goal)."""
+    import importlib.util
 
-
-def _t_junction(seed: int):
-    """t_junction of the matrix at `seed`, run: (contacts, each robot's distance to its goal)."""
-    doc = {"name": "t_junction", "seed": seed, "world": {"bounds": [-9, -6, 9, 6], "dt": 0.1, "duration": 45},
-           "generate": {"kind": "t_junction", "per_arm": [4, 8], "width": 1.6, "stem_width": 1.2,
-                        "arm_length": 8.5, "distance": 1.5, "spacing": 0.9, "jitter": 0.2, "robot_radius": R,
-                        "priority": "levels", "levels": 2},
-           "predictor": {"kind": "cpa", "horizon": 3.0}, "avoidance": {"kind": "priority_orca"}}
-    sc = make(doc)
+    from conftest import ROOT
+    spec = importlib.util.spec_from_file_location("avoidance_matrix", ROOT / "tools" / "avoidance_matrix.py")
+    matrix = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(matrix)
+    doc = next(d for d in matrix.bottleneck_families() if d["name"] == name)
+    sc = make(dict(doc, seed=seed, avoidance={"kind": "priority_orca"}))
     sim = Simulation(sc).run()
     contacts, _ = outcome(sim)
     pos, _ = sim.world.state()
@@ -463,7 +450,7 @@ def test_a_robot_waiting_for_its_goal_steps_off_the_way_home_of_the_parked_robot
     past another's goal into the corner, and the other, waiting for that goal, standing in the
     parked one's way out. Only robots let into a passage stepped off such a way; now every
     still robot on it does (PriorityORCA._clear_way), and both get home."""
-    contacts, off = _t_junction(seed)
+    contacts, off = _family("t_junction", seed)
     assert not contacts
     assert np.all(off <= R), off.max()
 
@@ -474,7 +461,7 @@ def test_a_parked_robot_held_off_its_goal_gets_back():
     pairs are reciprocal, and neither had a reason to move). Once it has stood off its goal for
     the deadlock window, the parked robots on its way home step off it
     (PriorityORCA._make_way): every robot ends on its goal."""
-    contacts, off = _evacuation(4)
+    contacts, off = _family("evacuation_30", 4)
     assert not contacts
     assert np.all(off <= R), off.max()          # the tolerance is the radius
 
@@ -485,7 +472,7 @@ def test_robots_let_in_side_by_side_at_an_exit_one_file_wide_take_turns():
     had no room, and 14 robots stayed penned in until the end. The one ranked first is cleared
     as a stopped robot's way is (PriorityORCA._clear_way): those let in after it step off it,
     stopped or not."""
-    contacts, off = _evacuation(202)
+    contacts, off = _family("evacuation_30", 202)
     assert not contacts
     assert np.all(off <= R), off.max()
 
@@ -497,7 +484,7 @@ def test_a_robot_that_cannot_get_out_of_a_higher_ones_way_shares_the_pair_with_i
     flee at 0.46 m/s only. It stopped, the one behind stopped for it, and every step was the
     same: 15 robots stayed in the room for the last 50 s. A robot stopped so shares the pair
     with the higher one, and the programs are solved again (PriorityORCA._solve)."""
-    contacts, off = _evacuation(309)
+    contacts, off = _family("evacuation_30", 309)
     assert not contacts
     assert np.all(off <= R), off.max()
 
@@ -508,7 +495,7 @@ def test_a_parked_robot_creeping_off_its_goal_gets_back():
     "standing"), pushed one of them off, and that one, coming back, pushed it out again, for
     the last 35 s. Held off its goal is now judged by how fast it closes on the goal, not by
     its speed (PriorityORCA._make_way)."""
-    contacts, off = _evacuation(108)
+    contacts, off = _family("evacuation_30", 108)
     assert not contacts
     assert np.all(off <= R), off.max()
 
@@ -522,6 +509,6 @@ def test_a_parked_robot_held_off_its_goal_in_a_dense_goal_area_gets_back(seed):
     half-planes left no velocity between them above 1 mm/s, 0.55 m off for the last 70 s; the
     robots that step off that way are now those within one body more of it
     (PriorityORCA._make_way)."""
-    contacts, off = _evacuation(seed, count=80)
+    contacts, off = _family("evacuation_80", seed)
     assert not contacts
     assert np.all(off <= R), off.max()
