@@ -31,7 +31,8 @@ both sides), down to the control step, and with no room even then it stops and b
 (c) for the other stopped robots and case (b) for everyone else, who are solved again. A
 robot that stopped so against a higher-priority neighbour's new velocity, where that neighbour
 stands already, turns that pair into case (a), both taking half on their current velocities
-(unless it is parked), and the whole solve is made once more: otherwise the higher robot stops
+(unless it is parked, or the pair is a driven one held at its gap), and the whole solve is made
+once more: otherwise the higher robot stops
 for it, plans through it again the next step, and the two stand for good. What
 robots are told is what happens once the servo has taken it: the physics integrates positions
 before it applies the servo's impulse, so the first substep of each control step still runs at
@@ -915,6 +916,7 @@ class PriorityORCA(Policy, name="priority_orca"):
                                                         reach.heading))
         halt = None
         tau_min: float | np.ndarray
+        at_gap = np.zeros(len(i), bool)                 # driven pairs held at the gap they have
         if reach is not None:
             # the drive's reachable set as half-planes of the robot's own, which no retry relaxes;
             # a robot that stops brakes as hard as its drive can, and that is what others avoid
@@ -936,8 +938,9 @@ class PriorityORCA(Policy, name="priority_orca"):
                               np.hypot(rel_pos[:, 0], rel_pos[:, 1]) - HOLD_SLACK)
             drv = reach.driven[i] | driven_j
             R = np.where(drv, np.minimum(grown, held), R)
+            at_gap = drv & (held < grown)
             tight = wall_held.copy()
-            tight[i[drv & (held < grown)]] = True
+            tight[i[at_gap]] = True
             ro, rn, rb, cap = reach.rows(tight & reach.driven[:nr])
             vmax = np.where(reach.driven, np.minimum(vmax, cap), vmax)
             vel_j = np.where((parked & driven_j)[:, None], reach.halt[jr], vel_j)
@@ -976,9 +979,11 @@ class PriorityORCA(Policy, name="priority_orca"):
         # two stood so last step): demoting every such pair held moving higher robots back
         # (gen_circle_swap's 16 levels, 15 of 16 home; door_2.5d seed 508, 4 of 28). Not where
         # the one stopped is parked: it yields to all (held-out evacuation_30 seed 101 lost 3
-        # robots in the parked crowd with it)
+        # robots in the parked crowd with it). Nor a driven pair held at the gap it has (diff
+        # drives keep their eps standing): shared, it left neither robot room, and diff drives
+        # in the bottleneck families got 156 of 1078 robots home on dev seeds 0-4 (236 without)
         still = step.speed < MOVING_SPEED
-        demote = robot_j & ~free & ((stopped[i] & higher & ~step.yielding[i] & still[jr])
+        demote = robot_j & ~free & ~at_gap & ((stopped[i] & higher & ~step.yielding[i] & still[jr])
                                     | (stopped[jr] & (alpha0 == 0.0) & ~step.yielding[jr] & still[i]))
         if demote.any():
             alpha0 = np.where(demote, 0.5, alpha0)
