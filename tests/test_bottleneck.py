@@ -426,16 +426,21 @@ def test_a_robot_let_in_but_boxed_in_a_corner_gets_out():
     assert not contacts and len(home) == len(sc.robots) == 12
 
 
-def _family(name: str, seed: int):
-    """The matrix's family `name` (tools/avoidance_matrix.py, so the runs are the matrix's own)
-    at `seed` with priority_orca, run: (contacts, each robot's distance to its goal)."""
+def _matrix_doc(name: str) -> dict:
+    """The matrix's family document `name` (tools/avoidance_matrix.py): the runs are the matrix's own."""
     import importlib.util
 
     from conftest import ROOT
     spec = importlib.util.spec_from_file_location("avoidance_matrix", ROOT / "tools" / "avoidance_matrix.py")
     matrix = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(matrix)
-    doc = next(d for d in matrix.bottleneck_families() if d["name"] == name)
+    return next(d for d in matrix.families(False) if d["name"] == name)
+
+
+def _family(name: str, seed: int):
+    """The matrix's family `name` at `seed` with priority_orca, run: (contacts, each robot's
+    distance to its goal)."""
+    doc = _matrix_doc(name)
     sc = make(dict(doc, seed=seed, avoidance={"kind": "priority_orca"}))
     sim = Simulation(sc).run()
     contacts, _ = outcome(sim)
@@ -512,3 +517,15 @@ def test_a_parked_robot_held_off_its_goal_in_a_dense_goal_area_gets_back(seed):
     contacts, off = _family("evacuation_80", seed)
     assert not contacts
     assert np.all(off <= R), off.max()
+
+
+def test_a_robot_does_not_keep_right_for_a_pillar_beyond_its_goal():
+    """pillar_forest (tools/avoidance_matrix.py), dev seed 1: r03 (priority 3, a 4 s trip) has
+    its goal 0.8 m short of a pillar. It turned right for the pillar as for any body ahead (the
+    keep-right rule) and circled its goal, arriving at 30.9 s: its level's mean extra time rose
+    above the lower levels'. A body beyond the goal is not on the way
+    (_pair_rules_kernel.keep_right_angles)."""
+    sim = Simulation(make(dict(_matrix_doc("pillar_forest"), seed=1, avoidance={"kind": "priority_orca"})), keep_events=True).run()
+    assert not [e for e in sim.events if e["type"] == "contact"]
+    reached = {e["robot"]: e["t"] for e in sim.events if e["type"] == "goal_reached"}
+    assert len(reached) == 24 and reached["r03"] < 8.0, reached.get("r03")

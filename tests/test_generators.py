@@ -85,6 +85,23 @@ def test_circle_swap_geometry():
     assert [r.id for r in sc.robots] == [f"r{k:02d}" for k in range(1, 9)]
 
 
+def test_circle_swap_radius_range_draws_each_robots_radius_and_leaves_the_ring_as_it_was():
+    """Mixed bodies on one ring (radius_range): radii within the range, new per seed, never
+    overlapping; the positions, speeds and goals are the ring's without the option (the radii
+    are drawn last)."""
+    opts = {"count": 20, "radius": 6.0, "speed_jitter": 0.5, "random_phase": True, "robot_radius": 0.5}
+    plain = scenario_from_data(doc("circle_swap", seed=3, **opts))
+    mixed = scenario_from_data(doc("circle_swap", seed=3, radius_range=[0.15, 0.5], **opts))
+    radii = np.array([r.radius for r in mixed.robots])
+    assert np.all((radii >= 0.15) & (radii <= 0.5)) and len(set(radii.tolist())) == 20
+    assert [(r.position, r.speed, r.goal) for r in mixed.robots] == [(r.position, r.speed, r.goal) for r in plain.robots]
+    assert_valid_layout(mixed)
+    other = scenario_from_data(doc("circle_swap", seed=4, radius_range=[0.15, 0.5], **opts))
+    assert [r.radius for r in other.robots] != radii.tolist()
+    with pytest.raises(ScenarioError, match="generate.count"):
+        scenario_from_data(doc("circle_swap", count=40, radius=3.0, radius_range=[0.2, 0.5]))
+
+
 def test_crossing_streams_and_corridor_flows():
     sc = scenario_from_data(doc("crossing", streams=2, per_stream=3))
     assert sorted({r.heading for r in sc.robots}) == [0.0, 90.0]

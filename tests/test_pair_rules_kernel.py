@@ -30,10 +30,12 @@ def test_pair_rules_are_the_numpy_ones(seed, nr, obstacles, head_on, dist, turn)
     keep = i != j
     i, j = np.ascontiguousarray(i[keep]), np.ascontiguousarray(j[keep])
     margin = float(rng.choice([0.0, 0.05, 0.1]))
-    want = reference.keep_right(i, j, nr, pos, vel, vpref, radius, priority, done, margin, head_on, dist, turn)
+    goal = np.where(rng.random((nr, 1)) < 0.8, rng.uniform(-side, side, (nr, 2)), np.nan)   # some have none
+    want = reference.keep_right(i, j, nr, pos, vel, vpref, radius, priority, done, margin, head_on, dist, turn, goal)
     bodies = PairBodies(i, j, pos, vel, radius, priority, done)
     got = keep_right_angles(bodies, vpref, margin,
-                            KeepRight(float(-np.cos(np.radians(head_on))), dist, float(np.radians(turn))), MOVING_SPEED)
+                            KeepRight(float(-np.cos(np.radians(head_on))), dist, float(np.radians(turn))), MOVING_SPEED,
+                            goal)
     assert np.array_equal(got, want)
     assert np.array_equal(held_by_peers(bodies, margin, MOVING_SPEED),
                           reference.held(i, j, nr, pos, vel, radius, priority, done, margin))

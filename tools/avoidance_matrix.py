@@ -90,6 +90,21 @@ def families(quick: bool) -> list[dict]:
         room["walls"] = [{"id": f"side{k}", "kind": "segment", "points": [corners[k], corners[(k + 1) % 4]]}
                          for k in range(4)]
         out.append(room)
+    # mixed bodies: 36 robots of radii 0.15-0.5 m, speeds 0.5-1.8 m/s and three levels on one ring
+    out.append(_doc("swap36_mixed_bodies", [-10, -10, 10, 10], 60,
+                    {"kind": "circle_swap", "count": 36, "radius": 8.0, "robot_radius": 0.5,
+                     "radius_range": [0.15, 0.5], "speed": 1.15, "speed_jitter": 0.65, "random_phase": True,
+                     "priority": "levels", "levels": 3}))
+    # a pillar forest: a 5 x 5 grid of pillars (0.3 m, 3 m apart) in the walled 16 m room, 24
+    # robots crossing it between random starts and goals
+    forest = _doc("pillar_forest", [-8, -8, 8, 8], 40,
+                  {"kind": "random", "count": 24, "robot_radius": 0.25, "speed_range": [0.8, 1.2],
+                   "margin": 0.3, "priority": "levels", "spread_goals": True})
+    forest["walls"] = [{"id": f"side{k}", "kind": "segment", "points": [corners[k], corners[(k + 1) % 4]]}
+                       for k in range(4)]
+    forest["obstacles"] = [{"id": f"pillar{a}{b}", "position": [3.0 * (a - 2), 3.0 * (b - 2)], "heading": 0.0,
+                            "speed": 0.0, "radius": 0.3} for a in range(5) for b in range(5)]
+    out.append(forest)
     out.append(_doc("corridor", [-10, -1.6, 10, 1.6], 45,
                     {"kind": "corridor", "per_side": 8, "lanes": 2, "spacing": 1.2, "margin": 0.5,
                      "jitter": 0.1, "robot_radius": 0.25, "speed": 1.0, "side_walls": True}))

@@ -7,8 +7,8 @@ import numpy as np
 from collision_course.sim.liveness import MOVING_SPEED
 
 
-def keep_right(i, j, nr, pos, vel, vpref, radius, priority, done, margin, head_on, dist, turn):
-    """_keep_right as it was, in numpy over all pairs."""
+def keep_right(i, j, nr, pos, vel, vpref, radius, priority, done, margin, head_on, dist, turn, goal):
+    """_keep_right, in numpy over all pairs (goal: NaN rows for robots without one)."""
     angle = np.zeros(nr)
     speed = np.hypot(vpref[:, 0], vpref[:, 1])
     u = vpref / np.maximum(speed, 1e-12)[:, None]
@@ -23,8 +23,10 @@ def keep_right(i, j, nr, pos, vel, vpref, radius, priority, done, margin, head_o
     oncoming = ((v_j * u[i]).sum(-1) < -np.cos(np.radians(head_on)) * s_j) | (s_j <= MOVING_SPEED)
     closing = ((v_j - vpref[i]) * rel).sum(-1) < 0
     counts = (priority[j] >= priority[i]) & ((j >= nr) | ~done[jr])
+    to_goal = ((goal[i] - pos[i]) * u[i]).sum(-1)
+    beyond = (along > to_goal) & (np.hypot(*(pos[j] - goal[i]).T) >= R)     # False for NaN
     hit = ((along > 0) & (lateral < 2 * R) & oncoming & closing & counts
-           & (gap < dist) & (speed[i] > MOVING_SPEED))
+           & (gap < dist) & (speed[i] > MOVING_SPEED) & ~beyond)
     strength = np.clip(1.0 - gap / dist, 0.0, 1.0)
     np.maximum.at(angle, i[hit], strength[hit] * np.radians(turn))
     return angle

@@ -42,8 +42,13 @@ class KeepRight(NamedTuple):
 
 @njit(cache=True)
 def keep_right_angles(bodies: PairBodies, vpref: np.ndarray, margin: float, rule: KeepRight,
-                      moving: float) -> np.ndarray:
-    """Angle (rad, >= 0) each robot turns its preferred velocity for an oncoming body ahead."""
+                      moving: float, goal: np.ndarray) -> np.ndarray:
+    """Angle (rad, >= 0) each robot turns its preferred velocity for an oncoming body ahead.
+
+    `goal` (n_robots, 2), NaN for a robot without one: a body beyond a robot's goal (its centre
+    further along the way than the goal, and clear of a robot standing on it) is not on its
+    way, and the robot does not turn for it: turning for a pillar just past its goal, a robot
+    circled its goal for 25 s (pillar_forest dev seed 1)."""
     i, j, pos, vel, radius, priority, done = bodies
     cos_term, reach, max_turn = rule
     nr = len(done)
@@ -77,6 +82,9 @@ def keep_right_angles(bodies: PairBodies, vpref: np.ndarray, margin: float, rule
         gap = np.hypot(rx, ry) - R
         if not gap < reach:
             continue
+        gx, gy = goal[a, 0] - pos[a, 0], goal[a, 1] - pos[a, 1]
+        if along > gx * ux[a] + gy * uy[a] and np.hypot(pos[b, 0] - goal[a, 0], pos[b, 1] - goal[a, 1]) >= R:
+            continue                      # beyond the goal (False for NaN: no goal)
         vx, vy = vel[b, 0], vel[b, 1]
         s_j = np.hypot(vx, vy)
         if not ((vx * ux[a] + vy * uy[a]) < cos_term * s_j or s_j <= moving):

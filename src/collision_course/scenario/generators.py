@@ -65,6 +65,7 @@ class Layout:
     goal: Optional[np.ndarray]  # (N, 2) or None
     walls: tuple[Wall, ...] = ()      # wall documents the generator adds (`walls:` entries)
     obstacles: tuple[Body, ...] = ()  # obstacle documents the generator adds (`obstacles:` entries)
+    radius: Optional[np.ndarray] = None  # (N,) each robot's radius, m (default: every one `robot_radius`)
 
 
 def _centre(bounds: Bounds, centre: Optional[Vec2]) -> np.ndarray:
@@ -108,6 +109,9 @@ class CircleSwapOptions(Cruise):
     jitter: NonNeg = Field(0.0, description="random displacement of each start, m")
     random_phase: bool = Field(False, description="turn the whole ring by a seeded random angle: "
                                "each seed is a new layout, and with no jitter still perfectly symmetric")
+    radius_range: Optional[tuple[Len, Len]] = Field(
+        None, description="robot radii drawn uniform in [lo, hi], m (default: every robot robot_radius); "
+                          "the spacing checks use hi")
 
 
 class CircleSwap(Generator, name="circle_swap"):
@@ -125,7 +129,13 @@ class CircleSwap(Generator, name="circle_swap"):
         pos = c + o.radius * _unit(ang) + rng.uniform(-o.jitter, o.jitter, (o.count, 2))
         goal = 2 * c - pos
         to_goal = goal - pos
-        return Layout(pos, np.degrees(np.arctan2(to_goal[:, 1], to_goal[:, 0])), _speeds(o, rng, o.count), goal)
+        speed = _speeds(o, rng, o.count)
+        # drawn last, so a ring without radius_range is the same layout as before the option
+        radius = None
+        if o.radius_range is not None:
+            lo, hi = sorted(o.radius_range)
+            radius = rng.uniform(lo, hi, o.count)
+        return Layout(pos, np.degrees(np.arctan2(to_goal[:, 1], to_goal[:, 0])), speed, goal, radius=radius)
 
 
 class CrossingOptions(Cruise):
@@ -832,7 +842,7 @@ def _clear_of(p: np.ndarray, r: float, gap: float, avoid: Optional[tuple[np.ndar
 
 def _check(lay: Layout, o: Common, bounds: Bounds) -> None:
     xmin, ymin, xmax, ymax = bounds
-    r = o.robot_radius
+    r = o.robot_radius if lay.radius is None else float(lay.radius.max())
     for name, pts in (("start", lay.pos), ("goal", lay.goal)):
         if pts is None:
             continue
@@ -898,7 +908,8 @@ def _robots(lay: Layout, o: Common, rng: Rng) -> list[Body]:
     for k in range(n):
         robot: Body = {"id": _id(o, k, n), "position": _pt(lay.pos[k]),
                  "heading": round(float(lay.heading[k]) % 360.0, 6), "speed": round(float(lay.speed[k]), 6),
-                 "radius": float(o.robot_radius), "priority": float(prio[k])}
+                 "radius": float(o.robot_radius) if lay.radius is None else round(float(lay.radius[k]), 6),
+                 "priority": float(prio[k])}
         if lay.goal is not None:
             robot["goal"] = _pt(lay.goal[k])
         if o.max_accel is not None:
@@ -914,7 +925,7 @@ def _pt(p: Sequence[float] | np.ndarray) -> list[float]:
 def _rounded(lay: Layout) -> Layout:
     """Micrometres in the document; the checks then judge exactly what the schema will see."""
     return Layout(np.round(lay.pos, 6), lay.heading, lay.speed, None if lay.goal is None else np.round(lay.goal, 6),
-                  lay.walls, lay.obstacles)
+                  lay.walls, lay.obstacles, None if lay.radius is None else np.round(lay.radius, 6))
 
 
 class _Seed(BaseModel):
