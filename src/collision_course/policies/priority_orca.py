@@ -838,10 +838,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         with a body on a head-on course ahead of it (in front, within `head_on` deg of
         opposite or standing still, its centre line within two combined radii of the robot's
         path, closing, of equal or higher priority: lower ones clear its path themselves) turns
-        right, more the nearer it is; not for a body beyond its goal, and not a parked robot on
-        its way home (the lowest priority, a short way: ORCA slides it round what stands there,
-        and keeping right for a pillar between it and its goal turned it to one side every other
-        step, held-out pillar_forest seed 102, 1.2 m off for the last 16 s). Two robots head-on both turn right and pass left side to
+        right, more the nearer it is; not for a body beyond its goal. Two robots head-on both turn right and pass left side to
         left side; a circle swap turns into a roundabout. Crossing traffic does not trigger it
         (ORCA solves crossings well). Deterministic: the rule depends only on the state.
         """
@@ -849,11 +846,11 @@ class PriorityORCA(Policy, name="priority_orca"):
         o, t = self.options, self.table
         if not len(step.i):
             return np.zeros(t.n_robots)
-        return np.where(step.done, 0.0, keep_right_angles(PairBodies(step.i, step.j, *self._pair_arrays(step)),
+        return keep_right_angles(PairBodies(step.i, step.j, *self._pair_arrays(step)),
                                  np.ascontiguousarray(vpref, np.float64), float(o.safety_margin),
                                  KeepRight(float(-np.cos(np.radians(o.head_on))), float(o.keep_right_dist),
                                            float(np.radians(o.keep_right))), MOVING_SPEED,
-                                 np.where(self.has_goal[:, None], self.goal, np.nan)))
+                                 np.where(self.has_goal[:, None], self.goal, np.nan))
 
     def _wall_safe_turn(self, step: Step, vpref: np.ndarray, angle: np.ndarray, side: float = 1.0) -> np.ndarray:
         """vpref turned by `angle` to `turn_direction`, or by half of it, or not at all: the
