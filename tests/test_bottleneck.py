@@ -529,3 +529,13 @@ def test_a_robot_does_not_keep_right_for_a_pillar_beyond_its_goal():
     assert not [e for e in sim.events if e["type"] == "contact"]
     reached = {e["robot"]: e["t"] for e in sim.events if e["type"] == "goal_reached"}
     assert len(reached) == 24 and reached["r03"] < 8.0, reached.get("r03")
+
+
+def test_a_parked_robot_pushed_behind_a_pillar_gets_home():
+    """pillar_forest, held-out seed 102: a parked robot pushed 1.2 m off its goal, a pillar
+    between it and the goal. It kept right for the pillar every other step and slid to and fro
+    along it for the last 16 s. A parked robot on its way home does not keep right for an
+    obstacle (_pair_rules_kernel.keep_right_angles): ORCA slides it round the pillar."""
+    contacts, off = _family("pillar_forest", 102)
+    assert not contacts
+    assert np.all(off <= R), off.max()

@@ -22,7 +22,7 @@ def keep_right(i, j, nr, pos, vel, vpref, radius, priority, done, margin, head_o
     s_j = np.hypot(v_j[:, 0], v_j[:, 1])
     oncoming = ((v_j * u[i]).sum(-1) < -np.cos(np.radians(head_on)) * s_j) | (s_j <= MOVING_SPEED)
     closing = ((v_j - vpref[i]) * rel).sum(-1) < 0
-    counts = (priority[j] >= priority[i]) & ((j >= nr) | ~done[jr])
+    counts = (priority[j] >= priority[i]) & ((j >= nr) | ~done[jr]) & ~((j >= nr) & done[i])
     to_goal = ((goal[i] - pos[i]) * u[i]).sum(-1)
     beyond = (along > to_goal) & (np.hypot(*(pos[j] - goal[i]).T) >= R)     # False for NaN
     hit = ((along > 0) & (lateral < 2 * R) & oncoming & closing & counts

@@ -48,7 +48,11 @@ def keep_right_angles(bodies: PairBodies, vpref: np.ndarray, margin: float, rule
     `goal` (n_robots, 2), NaN for a robot without one: a body beyond a robot's goal (its centre
     further along the way than the goal, and clear of a robot standing on it) is not on its
     way, and the robot does not turn for it: turning for a pillar just past its goal, a robot
-    circled its goal for 25 s (pillar_forest dev seed 1)."""
+    circled its goal for 25 s (pillar_forest dev seed 1). A parked robot on its way home does
+    not turn for an obstacle: ORCA slides it round one that stands, and turning for a pillar
+    between it and its goal every other step, one slid to and fro along it (held-out
+    pillar_forest seed 102). Robots still count for it: exempt from keeping right for them
+    too, parked robots jammed doors (held-out door_3d, fresh door_2d)."""
     i, j, pos, vel, radius, priority, done = bodies
     cos_term, reach, max_turn = rule
     nr = len(done)
@@ -68,6 +72,8 @@ def keep_right_angles(bodies: PairBodies, vpref: np.ndarray, margin: float, rule
             continue
         if b < nr and done[b]:
             continue                      # an arrived robot does not count
+        if b >= nr and done[a]:
+            continue                      # nor an obstacle for a parked robot going home
         if not priority[b] >= priority[a]:
             continue                      # lower priorities clear the path themselves
         rx = pos[b, 0] - pos[a, 0]
