@@ -953,7 +953,7 @@ class PriorityORCA(Policy, name="priority_orca"):
             # and keeps its braking path clear of the carts (drive_guard.cart_guard)
             moving = step.speed > MOVING_SPEED
             co, cn, cb = cart_guard(i, jr, ~robot_j & moving[j], reach.driven, rel_pos, R, vel_i, obs.vel[j],
-                                    np.hypot(obs.vel[:nr, 0], obs.vel[:nr, 1]), self._brake, reach.stop_time, dt)
+                                    step.speed[:nr], self._brake, reach.stop_time, dt)
             go, gn, gb = np.concatenate((go, co)), np.concatenate((gn, cn)), np.concatenate((gb, cb))
             # without the drive's own rows: where the robot would find room if it could turn
             # at once, which is where a standing driven robot turns to (_standing_face)
@@ -967,10 +967,11 @@ class PriorityORCA(Policy, name="priority_orca"):
                                                           vel_i, vel_j), walls, reach, vmax)
         else:
             tau_min = min(dt, o.time_horizon)
-        velocity, stopped, tau = orca_core.solve_waves(
-            orca_core.OrcaPairs(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j),
-            orca_core.HalfPlanes(wo, wn, wb), orca_core.OrcaRobots.of(vpref, vmax, done, tau_min, halt),
-            orca_core.Horizon(o.time_horizon, dt))
+        pairs = orca_core.OrcaPairs(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j)
+        planes = orca_core.HalfPlanes(wo, wn, wb)
+        robots = orca_core.OrcaRobots.of(vpref, vmax, done, tau_min, halt)
+        horizon = orca_core.Horizon(o.time_horizon, dt)
+        velocity, stopped, tau = orca_core.solve_waves(pairs, planes, robots, horizon)
         # a robot with no room to take all of a higher-priority neighbour's new velocity stops,
         # that neighbour then stops for it, and the next step is the same: the higher one
         # plans through the lower one again (fresh evacuation_30 seed 309: one let in 0.55 m
@@ -987,16 +988,10 @@ class PriorityORCA(Policy, name="priority_orca"):
         demote = robot_j & ~free & ~at_gap & ((stopped[i] & higher & ~step.yielding[i] & still[jr])
                                     | (stopped[jr] & (alpha0 == 0.0) & ~step.yielding[jr] & still[i]))
         if demote.any():
-            alpha0 = np.where(demote, 0.5, alpha0)
-            higher = higher & ~demote
-            velocity, stopped, tau = orca_core.solve_waves(
-                orca_core.OrcaPairs(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j),
-                orca_core.HalfPlanes(wo, wn, wb), orca_core.OrcaRobots.of(vpref, vmax, done, tau_min, halt),
-                orca_core.Horizon(o.time_horizon, dt))
+            pairs = pairs._replace(higher=higher & ~demote, alpha0=np.where(demote, 0.5, alpha0))
+            velocity, stopped, tau = orca_core.solve_waves(pairs, planes, robots, horizon)
         if reach is not None:
-            self.room = self._room(step, orca_core.OrcaPairs(i, jr, robot_j, free, higher, alpha0, rel_pos, R,
-                                                             vel_i, vel_j),
-                                   orca_core.HalfPlanes(*unturned), vpref, vmax, tau_min, halt)
+            self.room = self._room(step, pairs, orca_core.HalfPlanes(*unturned), vpref, vmax, tau_min, halt)
         return velocity, stopped, tau
 
     def _going(self, step: Step) -> np.ndarray:
