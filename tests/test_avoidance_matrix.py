@@ -106,7 +106,7 @@ def test_bottleneck_families_are_in_the_matrix_and_load():
     tool = _tool()
     names = [d["name"] for d in tool.families(False)]
     for name in ("door_2d", "door_3d", "door_4d", "single_file", "single_file_bays", "evacuation_30",
-                 "evacuation_80", "t_junction", "dead_end"):
+                 "evacuation_80", "t_junction", "dead_end", "pillar_gate"):
         assert name in names
     for d in tool.bottleneck_families():
         sc = scenario_from_data(d, d["name"])
@@ -146,3 +146,20 @@ def test_a_robot_parked_at_its_goal_is_left_out_of_its_levels_extra_time():
     nominal = (math.dist(r01.position, r01.goal) - r01.radius) / r01.speed
     (extra,) = row["levels"].values()
     assert extra == pytest.approx(2.0 / nominal - 1.0, abs=0.06)
+
+
+def test_corridor_widths_run_only_the_single_file_corridor_and_say_where_it_holds(tmp_path):
+    tool = _tool()
+    out = tmp_path / "c.md"
+    assert tool.single_file(2.5, True)["generate"]["width"] == 1.25
+    assert tool.single_file(tool.CORRIDOR_WIDTH, False)["name"] == "single_file"
+    tool.DURATION["single_file"] = 1
+    assert tool.main(["--corridor-widths", "1.5", "--seeds", "0", "--no-noise", "--policies", "orca", "--quiet",
+                      "--out", str(out)]) == 0
+    md = out.read_text()
+    assert "| 1.5 | 0.75 | single_file_1.5d | orca | yes | no |" in md
+    assert "| 1.5 | 0.75 | single_file_bays_1.5d | orca | yes | no |" in md
+    rows = json.loads(out.with_suffix(".json").read_text())["rows"]
+    assert {r["family"] for r in rows} == {"single_file_1.5d", "single_file_bays_1.5d"}
+    with pytest.raises(SystemExit, match="--corridor-widths"):
+        tool.main(["--corridor-widths", "1,x", "--out", str(out)])

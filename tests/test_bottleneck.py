@@ -61,7 +61,64 @@ def passage_map(walls, goals=((3.0, 0.0),), bounds=(-4.5, -3.0, 4.5, 3.0), width
     return PassageMap(bounds, Walls.from_scenario(make(doc), bounds=True), R + 0.05, width, np.array(goals))
 
 
+def pillar_row(ys, r=0.3, half=2.5, depth=4.0):
+    """A room whose middle holds no wall but a row of pillars at x = 0 (rows x, y, radius)."""
+    walls = [seg("s", (-depth, -half), (depth, -half)), seg("n", (-depth, half), (depth, half)),
+             seg("w", (-depth, -half), (-depth, half)), seg("e", (depth, -half), (depth, half))]
+    return walls, np.array([[0.0, y, r] for y in ys])
+
+
 # --- finding passages -------------------------------------------------------------------
+
+
+def test_gaps_between_pillars_and_between_a_pillar_and_a_wall_are_passages():
+    # pillars (0.25 m) at y = -1.4, 0, 1.4 in a room 5 m wide: gaps of 0.9 m between them and
+    # 0.85 m between the outer ones and the walls, each narrower than the width
+    walls, discs = pillar_row([-1.4, 0.0, 1.4], r=0.25)
+    doc = scenario_dict(robots=[robot("x", (-3.0, 0.0), (3.0, 0.0))], walls=walls,
+                        world={"bounds": [-4.5, -3.0, 4.5, 3.0], "dt": 0.1, "duration": 1})
+    m = PassageMap((-4.5, -3.0, 4.5, 3.0), Walls.from_scenario(make(doc), bounds=True), R + 0.05, 4.5 * 2 * R,
+                   np.array([[3.0, 0.0]]), discs)
+    assert m.n_wide == 2 and len(m.passages) == 4
+    centres = sorted(float(m.centres[ps.cells].mean(axis=0)[1]) for ps in m.passages)
+    assert np.allclose(centres, [-2.07, -0.7, 0.7, 2.07], atol=0.1)
+    assert all(ps.sides == (0, 1) for ps in m.passages)
+    # the same room without the pillars has none
+    bare = PassageMap((-4.5, -3.0, 4.5, 3.0), Walls.from_scenario(make(doc), bounds=True), R + 0.05, 4.5 * 2 * R,
+                      np.array([[3.0, 0.0]]))
+    assert not bare.passages
+
+
+def test_a_robot_takes_the_gap_with_the_shortest_way_and_keeps_it_near_a_tie():
+    walls, discs = pillar_row([-1.4, 0.0, 1.4], r=0.25)
+    doc = scenario_dict(robots=[robot("x", (-3.0, 0.0), (3.0, 0.0))], walls=walls,
+                        world={"bounds": [-4.5, -3.0, 4.5, 3.0], "dt": 0.1, "duration": 1})
+    m = PassageMap((-4.5, -3.0, 4.5, 3.0), Walls.from_scenario(make(doc), bounds=True), R + 0.05, 4.5 * 2 * R,
+                   np.array([[3.0, 0.0]]), discs)
+    y_of = {p: float(m.centres[ps.cells].mean(axis=0)[1]) for p, ps in enumerate(m.passages)}
+    # from the lower left to the lower right: the lowest gap; upper left to upper right: the top one
+    pos = np.array([[-2.0, -2.0], [-2.0, 2.0], [-1.0, -0.7]])
+    goal = np.array([[2.0, -2.0], [2.0, 2.0], [1.0, -0.7]])
+    cells, gcells = m.cell_of(pos), m.cell_of(goal)
+    nxt = m.next_hop(cells, m.node_of(cells), gcells, m.node_of(gcells), np.full(3, NONE), 1.0)
+    assert np.allclose([y_of[int(k) - m.n_wide] for k in nxt], [-2.07, 2.07, -0.7], atol=0.1)
+    # the robot in line with the gap at -0.7 had chosen the one at +0.7 before: about 1.4 m more
+    # way, beyond the slack of 1 m, so it changes; with a slack of 2 m it keeps its choice
+    before = np.array([NONE, NONE, next(p for p, y in y_of.items() if y > 0 and y < 1)])
+    again = m.next_hop(cells, m.node_of(cells), gcells, m.node_of(gcells), before, 1.0)
+    assert y_of[int(again[2]) - m.n_wide] < 0
+    kept = m.next_hop(cells, m.node_of(cells), gcells, m.node_of(gcells), before, 2.0)
+    assert y_of[int(kept[2]) - m.n_wide] > 0
+
+
+def test_a_two_way_gate_of_pillars_is_shared_out_and_crossed():
+    # the matrix's pillar_gate: two pillars split a 5 m opening into three gaps of 2.5
+    # diameters; before passages were found from bodies too, robots stood off a jamb there
+    # (dev seed 3: 11 of 12 home, one swinging between the fields into and through a gap)
+    contacts, off = _family("pillar_gate", 3)
+    assert not contacts and off.max() < R
+
+
 
 
 @pytest.mark.parametrize("door", [1.0, 1.5, 2.0])

@@ -14,8 +14,10 @@ own layout (circle swaps turn the whole ring by a seeded angle and stay perfectl
 The bottleneck families (issue 23) make traffic take turns through a gap: a two-way door at 2, 3
 and 4 robot diameters (`--door-widths` runs it at 2, 2.5, 3, 3.5 and 4 and says at which
 widths there are no contacts, everyone gets home and priority order holds), a single-file
-corridor with and without bays, an evacuation of 30 and of 80 robots through one exit, two
-streams merging at a T, and a goal behind a robot parked in a dead end.
+corridor of 1.8 diameters with and without bays (`--corridor-widths` runs it at 1.5, 2 and 2.5
+and says the same), an evacuation of 30 and of 80 robots through one exit, two
+streams merging at a T, a goal behind a robot parked in a dead end, and a gate of two pillars
+(passages between bodies).
 Every family is also run with sensing noise (`--noise`), reported in its own table. Per
 (family, policy) over the seeds: robot-robot contacts, robot-obstacle contacts (carts never
 yield), robot-wall contacts, success (runs where every robot arrived), robots arrived, mean
@@ -103,7 +105,7 @@ def families(quick: bool) -> list[dict]:
     forest["walls"] = [{"id": f"side{k}", "kind": "segment", "points": [corners[k], corners[(k + 1) % 4]]}
                        for k in range(4)]
     forest["obstacles"] = [{"id": f"pillar{a}{b}", "position": [3.0 * (a - 2), 3.0 * (b - 2)], "heading": 0.0,
-                            "speed": 0.0, "radius": 0.3} for a in range(5) for b in range(5)]
+                            "speed": 0.0, "radius": PILLAR} for a in range(5) for b in range(5)]
     out.append(forest)
     out.append(_doc("corridor", [-10, -1.6, 10, 1.6], 45,
                     {"kind": "corridor", "per_side": 8, "lanes": 2, "spacing": 1.2, "margin": 0.5,
@@ -122,6 +124,8 @@ def families(quick: bool) -> list[dict]:
 DIAMETER = 0.5            # every family's robots have radius 0.25 m
 DOOR_WIDTHS = (2.0, 3.0, 4.0)                 # the door family's widths, in robot diameters
 DOOR_SWEEP = (2.0, 2.5, 3.0, 3.5, 4.0)        # --door-widths: where does it hold?
+CORRIDOR_WIDTH = 1.8                          # the single-file families' width, in robot diameters
+CORRIDOR_SWEEP = (1.5, 2.0, 2.5)              # --corridor-widths: where does it hold?
 
 
 def _width_name(d: float) -> str:
@@ -149,15 +153,23 @@ DURATION = {"door": 60, "single_file": 60, "evacuation_30": 60, "evacuation_80":
             "dead_end": 30}
 
 
+def single_file(diameters: float, bays: bool) -> dict:
+    """The single-file corridor of `diameters` robot diameters between two lobbies, 3-6 robots a
+    side, with bays along it or without; named with its width unless it is CORRIDOR_WIDTH."""
+    name = "single_file" + ("_bays" if bays else "")
+    if diameters != CORRIDOR_WIDTH:
+        name += f"_{_width_name(diameters)}"
+    return _doc(name, [-9, -3, 9, 3], DURATION["single_file"],
+                {"kind": "single_file", "width": diameters * DIAMETER, "length": 6.0, "per_side": [3, 6],
+                 "side_rooms": bays, "robot_radius": DIAMETER / 2, "priority": "levels", "levels": 2})
+
+
 def bottleneck_families(door_widths: tuple[float, ...] = DOOR_WIDTHS) -> list[dict]:
     """Where traffic must take turns through a gap (issue 23): a two-way door at several widths,
     a single-file corridor with and without bays, an evacuation through one exit at two sizes,
     two streams merging at a T, and a goal behind a robot parked in a dead end."""
     out = [door(d) for d in door_widths]
-    for bays in (False, True):
-        out.append(_doc("single_file" + ("_bays" if bays else ""), [-9, -3, 9, 3], DURATION["single_file"],
-                        {"kind": "single_file", "width": 1.8 * DIAMETER, "length": 6.0, "per_side": [3, 6],
-                         "side_rooms": bays, "robot_radius": DIAMETER / 2, "priority": "levels", "levels": 2}))
+    out += [single_file(CORRIDOR_WIDTH, bays) for bays in (False, True)]
     for n, room, outside, bounds in ((30, 7.0, 5.0, [-7, -5, 7, 5]), (80, 10.0, 8.0, [-10, -6, 10, 6])):
         out.append(_doc(f"evacuation_{n}", bounds, DURATION[f"evacuation_{n}"],
                         {"kind": "evacuation", "count": n, "room_length": room, "room_width": room,
@@ -169,7 +181,25 @@ def bottleneck_families(door_widths: tuple[float, ...] = DOOR_WIDTHS) -> list[di
                      "priority": "levels", "levels": 2}))
     out.append(_doc("dead_end", [-7, -3, 7, 3], DURATION["dead_end"],
                     {"kind": "dead_end", "stub_width": 1.8 * DIAMETER, "robot_radius": DIAMETER / 2}))
+    out.append(pillar_gate())
     return out
+
+
+def pillar_gate() -> dict:
+    """Passages between bodies: the two rooms of the door family with a 5 m opening, two pillars
+    (0.3 m) standing in it. The opening alone is no bottleneck; the pillars split it into three
+    gaps of 2.5 diameters, one between the pillars and one between each pillar and a jamb, and
+    the robots must find them from the pillars and share them out."""
+    doc = _doc("pillar_gate", [-7, -4, 7, 4], DURATION["door"],
+               {"kind": "door", "door_width": 5.0, "per_side": [5, 15], "room_length": 6.0, "room_width": 6.0,
+                "robot_radius": DIAMETER / 2, "priority": "levels", "levels": 2})
+    gap = (5.0 - 4 * PILLAR) / 3
+    doc["obstacles"] = [{"id": f"pillar{k}", "position": [0.0, side * (gap / 2 + PILLAR)], "heading": 0.0,
+                         "speed": 0.0, "radius": PILLAR} for k, side in enumerate((-1, 1))]
+    return doc
+
+
+PILLAR = 0.3              # m: the pillars' radius (pillar_forest, pillar_gate)
 
 
 def with_drive(doc: dict, model: str) -> dict:
@@ -326,31 +356,43 @@ def table(rows: list[dict], fams: list[str], seeds: list[int], sets: list[str] |
     return lines
 
 
-def parse_widths(text: str) -> list[float]:
+def parse_widths(text: str, flag: str = "--door-widths") -> list[float]:
     try:
         out = [float(x) for x in text.split(",") if x.strip()]
     except ValueError:
-        raise SystemExit(f"--door-widths: expected diameters like 2,2.5,3, got {text!r}") from None
+        raise SystemExit(f"{flag}: expected diameters like 2,2.5,3, got {text!r}") from None
     if not out or any(not np.isfinite(d) or d <= 1.0 for d in out):
-        raise SystemExit(f"--door-widths: every width must be more than 1 robot diameter, got {text!r}")
+        raise SystemExit(f"{flag}: every width must be more than 1 robot diameter, got {text!r}")
     return out
 
 
 def door_table(rows: list[dict], widths: list[float]) -> list[str]:
     """Per door width and policy over the seeds: no contact of any kind, every robot home, and
     priority order holding, each yes or no, and all three together."""
-    lines = ["| door width (diameters) | m | policy | 0 contacts | all home | order holds | all three |",
-             "|---|---|---|---|---|---|---|"]
-    for d in widths:
+    return width_table(rows, [(d, door(d)["name"]) for d in widths], "door width")
+
+
+def corridor_table(rows: list[dict], widths: list[float]) -> list[str]:
+    """door_table for the single-file corridor, with bays and without, per width."""
+    return width_table(rows, [(d, single_file(d, bays)["name"]) for d in widths for bays in (False, True)],
+                       "corridor width", with_family=True)
+
+
+def width_table(rows: list[dict], cases: list[tuple[float, str]], what: str, with_family: bool = False) -> list[str]:
+    fam = "family | " if with_family else ""
+    lines = [f"| {what} (diameters) | m | {fam}policy | 0 contacts | all home | order holds | all three |",
+             "|---|---|---|---|---|---|---|" + ("---|" if with_family else "")]
+    for d, name in cases:
         for p in POLICIES:
-            mine = [r for r in rows if r["family"] == door(d)["name"] and r["policy"] == p]
+            mine = [r for r in rows if r["family"] == name and r["policy"] == p]
             if not mine:
                 continue
             clean = all(r["rr"] == r["ro"] == r["rw"] == 0 for r in mine)
             home = all(r["success"] and r.get("home_end", r["robots"]) == r["robots"] for r in mine)
             order = order_holds(_by_level(mine))
             yes = {True: "yes", False: "no"}
-            lines.append(f"| {d:g} | {d * DIAMETER:g} | {p} | {yes[clean]} | {yes[home]} | {_order_cell(order)} | "
+            cell = f"{name} | " if with_family else ""
+            lines.append(f"| {d:g} | {d * DIAMETER:g} | {cell}{p} | {yes[clean]} | {yes[home]} | {_order_cell(order)} | "
                          f"{yes[clean and home and order is not False]} |")
     return lines
 
@@ -422,6 +464,10 @@ def main(argv=None) -> int:
     ap.add_argument("--door-widths", nargs="?", const=",".join(f"{d:g}" for d in DOOR_SWEEP), metavar="D,D,...",
                     help="run only the door family, at these widths in robot diameters (default "
                          f"{','.join(f'{d:g}' for d in DOOR_SWEEP)}), with a table of where it holds")
+    ap.add_argument("--corridor-widths", nargs="?", const=",".join(f"{d:g}" for d in CORRIDOR_SWEEP),
+                    metavar="D,D,...", help="run only the single-file corridor (with bays and without), at these "
+                    f"widths in robot diameters (default {','.join(f'{d:g}' for d in CORRIDOR_SWEEP)}), with a "
+                    "table of where it holds; with --door-widths, both")
     ap.add_argument("--policies", default=",".join(POLICIES))
     ap.add_argument("--drive", choices=sorted(DRIVES), default="omni",
                     help="every robot's drive, with typical limits (default omni)")
@@ -434,9 +480,11 @@ def main(argv=None) -> int:
         return 0
     seeds = parse_seeds(args.seeds)
     policies = [p for p in args.policies.split(",") if p]
-    if args.door_widths is not None:
-        widths = parse_widths(args.door_widths)
-        base = [door(d) for d in widths]
+    widths = parse_widths(args.door_widths) if args.door_widths is not None else []
+    corridors = (parse_widths(args.corridor_widths, "--corridor-widths") if args.corridor_widths is not None
+                 else [])
+    if widths or corridors:
+        base = [door(d) for d in widths] + [single_file(d, bays) for d in corridors for bays in (False, True)]
     else:
         base = families(args.quick) + (occlusion_families() if args.lidar else [])
     docs = [with_drive(d, args.drive) for d in base]
@@ -475,9 +523,12 @@ def main(argv=None) -> int:
     if args.lidar:
         md += ["", f"### Seen through a lidar ({LIDAR['beams']} beams, {LIDAR['range']:g} m, "
                f"{LIDAR['rate']:g} Hz, noise {LIDAR['noise']} m)", ""] + table(rows, [n + "+lidar" for n in names], seeds)
-    if args.door_widths is not None:
-        md += ["", "### Door widths: where it holds (no sensing noise)", ""] + door_table(
-            [r for r in rows if not r["family"].endswith("+noise")], widths)
+    plain = [r for r in rows if not r["family"].endswith("+noise")]
+    if widths:
+        md += ["", "### Door widths: where it holds (no sensing noise)", ""] + door_table(plain, widths)
+    if corridors:
+        md += ["", "### Single-file corridor widths: where it holds (no sensing noise)", ""] + corridor_table(
+            plain, corridors)
     miss = misses(rows)
     md += ["", "### priority_orca runs that missed the goal", ""] + (miss or ["- none"])
     out = Path(args.out)

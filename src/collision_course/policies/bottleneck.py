@@ -1,20 +1,26 @@
-"""Taking turns at bottlenecks: passages found from the walls, and a queue per passage.
+"""Taking turns at bottlenecks: passages found from the walls and still bodies, and a queue per passage.
 
 Local avoidance alone jams where traffic must take turns through a gap: robots from both sides
 meet in a door, each waits for the other, and no deadlock break untangles a crowd pressed
 into both mouths. Traffic engineers solve that with a rule everyone shares, and so does this:
 
 - **Passages are found, not named.** The free space of a robot's centre (the arena minus the
-  walls grown by the largest robot's radius) is rasterised once. A cell is *narrow* where no
-  disc of the passage width fits round it: the opening of the free space by a disc of
-  `width` (in real space: two walls or wall ends closer than `width`). Connected narrow cells
-  that join two or more wide regions are passages (doors, single-file corridors, junctions);
-  narrow cells joined to one wide region are dead ends, kept when a robot starts or has its
-  goal in one. Room corners are narrow too, but join one region and hold none, so they are
-  dropped.
+  walls and the obstacles that never move, grown by the largest robot's radius) is
+  rasterised once. A cell is *narrow* where no disc of the passage width fits round it: the
+  opening of the free space by a disc of `width` (in real space: two walls, wall ends or
+  pillars closer than `width`). Connected narrow cells that join two or more wide regions
+  are passages (doors, single-file corridors, junctions, the gaps in a row of pillars);
+  narrow cells joined to one wide region at one mouth are dead ends, kept when a robot
+  starts or has its goal in one. Room corners are narrow too, but join one region and hold
+  none, and a pinch between a pillar and a wall opens into its one region at two mouths:
+  both are dropped.
 - **A route is a walk on the region graph** (wide regions and passages): a robot whose goal
   lies beyond a passage follows the geodesic distance field of that passage (Dijkstra over
-  the free grid, penalised near walls), and inside it the field of its exit side.
+  the free grid, penalised near walls); inside it, and from then on, the field of its exit
+  side, which runs through that passage and the regions it joins only. Where several passages lie on a
+  shortest walk (a row of pillars, a room with two doors), it takes the one with the shortest
+  way (to the passage, then from its exit's mouth to the goal), and keeps it while that way is
+  within ROUTE_SLACK of the best.
 - **A flow** is a passage's (entry side, exit side); the inside of a dead end is a side of its
   own. Two flows may share a passage unless one's entry is the other's exit (they would meet
   head on) or both end inside (a dead end fills from the back, one robot at a time).
@@ -78,6 +84,9 @@ RELEASE_TIME = 3.0     # s a robot let in keeps its right of way once out of the
 # robot's radius and margin (a robot coming out follows the passage's middle)
 LANE_BEYOND = 1.0
 LANE_SLACK = 0.1
+# m: a robot keeps the passage it chose while the way through it is within this of the best
+# (PassageMap.next_hop)
+ROUTE_SLACK = 1.0
 
 
 @dataclass(frozen=True)
@@ -99,7 +108,7 @@ class PassageMap:
     """The arena's passages and wide regions, found once from the walls (module doc)."""
 
     def __init__(self, bounds: tuple[float, float, float, float], walls: Walls, radius: float, width: float,
-                 anchors: np.ndarray) -> None:
+                 anchors: np.ndarray, discs: np.ndarray | None = None) -> None:
         from scipy import ndimage
         xmin, ymin, xmax, ymax = bounds
         self.radius = radius
@@ -118,6 +127,16 @@ class PassageMap:
             reach = max(width, radius) + 2 * self.cell
             body, _, gap, _, _ = walls.nearest(self.centres, np.zeros(len(self.centres)), reach)
             np.minimum.at(clear, body, gap)
+        # still bodies (rows x, y, radius) bound the free space as walls do: a gap between two
+        # pillars, or between a pillar and a wall, is a passage like a door
+        reach = max(width, radius) + 2 * self.cell
+        for x, y, r in np.asarray(discs if discs is not None else np.empty((0, 3)), float).reshape(-1, 3):
+            far = r + reach
+            i0, i1 = (int(np.clip(np.floor((v - xmin) / self.cell), 0, self.nx - 1)) for v in (x - far, x + far))
+            j0, j1 = (int(np.clip(np.floor((v - ymin) / self.cell), 0, self.ny - 1)) for v in (y - far, y + far))
+            box = (np.arange(j0, j1 + 1)[:, None] * self.nx + np.arange(i0, i1 + 1)[None, :]).ravel()
+            gap = np.hypot(self.centres[box, 0] - x, self.centres[box, 1] - y) - r
+            clear[box] = np.minimum(clear[box], gap)
         self.clearance = clear.reshape(self.ny, self.nx)
         free = self.clearance > radius
         # only the free space some robot can reach counts (not the far side of a room's walls)
@@ -173,6 +192,7 @@ class PassageMap:
         self.passages: list[Passage] = []
         self.passage_of = np.full(self.ny * self.nx, NONE, np.int64)
         grown = ndimage.binary_dilation
+        found: list[tuple[np.ndarray, tuple[int, ...], np.ndarray]] = []
         for k in range(1, n_nar + 1):
             mask = nar_lab == k
             ring = grown(mask, structure=eight) & wide
@@ -184,21 +204,33 @@ class PassageMap:
                 holds_goal = np.isin(anchor_cells, cells).any()
                 mouth = np.flatnonzero((ring & (wide_lab == sides[0] + 1)).ravel())
                 depth = self._field(mouth)[cells].max() if len(mouth) else 0.0
-                if not holds_goal or depth < DEAD_END_DEPTH:
+                # a pinch with its one region on both sides (between a pillar and a wall, the
+                # region going round the pillar) opens at two mouths: it is no dead end
+                _, mouths_apart = ndimage.label(grown(ring, structure=eight), structure=eight)
+                if not holds_goal or depth < DEAD_END_DEPTH or mouths_apart > 1:
                     self.region[cells] = sides[0]      # a corner of that region, no passage
                     continue
-            pid = len(self.passages)
+            found.append((cells, sides, ring))
+            self.passage_of[cells] = len(found) - 1
+        # a passage's fields to its sides run through it and the regions it joins only, after
+        # every room corner has joined its region: one descent carries a robot let in from its
+        # side through the passage to its exit (the nearest passage cell, followed in turn, sent
+        # one back and forth between a jamb's corner and the gap beside it), and never through
+        # another gap in the same row
+        node_all = np.where(self.passage_of >= 0, self.n_wide + self.passage_of, self.region)
+        for pid, (cells, sides, ring) in enumerate(found):
+            keep = np.isin(node_all, [self.n_wide + pid, *sides])
+            graph, plain_graph = self._within(self._graph, keep), self._within(self._plain, keep)
             to_side, next_side, plain, mouths = {}, {}, {}, {}
             for s in sides:
                 mouth = np.flatnonzero((ring & (wide_lab == s + 1)).ravel())
                 mouths[s] = self._mouth(cells, mouth)
-                to_side[s] = self._field(mouth)
+                to_side[s] = self._field(mouth, graph)
                 next_side[s] = self._descent(to_side[s])
-                plain[s] = self._descent(self._field(mouth, self._plain), straight_first=True)
+                plain[s] = self._descent(self._field(mouth, plain_graph), straight_first=True)
             to_passage = self._field(cells)
             self.passages.append(Passage(cells, sides, to_passage, to_side, self._descent(to_passage), next_side,
                                          plain, mouths))
-            self.passage_of[cells] = pid
         # where two robots fit abreast in a passage: its widest clearance within a robot's
         # diameter and margins of the cell (the passage's half width, wherever across it the
         # robot stands), counting passage cells only (not the room beyond a door's mouth)
@@ -208,6 +240,7 @@ class PassageMap:
         # the region graph: node ids 0..n_wide-1 wide regions, n_wide + p passage p
         n_nodes = self.n_wide + len(self.passages)
         hop = np.full((n_nodes, n_nodes), NONE, np.int64)
+        hops = np.full((n_nodes, n_nodes), np.iinfo(np.int64).max // 2, np.int64)
         adj: list[list[int]] = [[] for _ in range(n_nodes)]
         for p, ps in enumerate(self.passages):
             for s in ps.sides:
@@ -215,6 +248,7 @@ class PassageMap:
                 adj[s].append(self.n_wide + p)
         for t in range(n_nodes):          # breadth first from every target: the first hop toward it
             hop[t, t] = t
+            hops[t, t] = 0
             frontier = [t]
             while frontier:
                 nxt = []
@@ -222,9 +256,47 @@ class PassageMap:
                     for w in adj[u]:
                         if hop[w, t] == NONE:
                             hop[w, t] = u
+                            hops[w, t] = hops[u, t] + 1
                             nxt.append(w)
                 frontier = nxt
         self.hop = hop
+        self.hops = hops      # how many nodes apart on the region graph
+
+    def next_hop(self, cells: np.ndarray, node: np.ndarray, gcell: np.ndarray, gnode: np.ndarray,
+                 prev: np.ndarray, slack: float) -> np.ndarray:
+        """The next region-graph node of each robot (node, gnode valid) on its way to its goal.
+        From a wide region with more than one passage on a shortest route (a row of pillars, a
+        room with two doors), the one with the shortest way: to the passage, then from its exit
+        mouth to the goal. The passage it chose before (`prev`) stays while its way is within
+        `slack` m of the best, so a robot near a tie does not swing between two."""
+        nw = self.n_wide
+        nxt = self.hop[node, gnode]
+        wide = (node < nw) & (node != gnode)
+        if not wide.any() or len(self.passages) < 2:
+            return nxt
+        cost = np.full((len(cells), len(self.passages)), np.inf)
+        for p, ps in enumerate(self.passages):
+            pn = nw + p
+            ok = wide & np.isin(node, ps.sides) & (self.hops[pn, gnode] == self.hops[node, gnode] - 1)
+            if not ok.any():
+                continue
+            rest = np.zeros(len(cells))
+            ex = self.hop[pn, gnode]
+            for s in ps.sides:
+                # the goal in the region beyond: the way on from the exit's mouth (a goal further
+                # on: the way to the passage decides)
+                k = ok & (ex == s) & (gnode == s)
+                rest[k] = ps.to_side[s][gcell[k]]
+            cost[ok, p] = ps.to_passage[cells[ok]] + rest[ok]
+        rows = np.flatnonzero(wide & np.isfinite(cost).any(axis=1))
+        best = np.argmin(cost[rows], axis=1)
+        was = prev[rows]
+        keep = (was >= 0) & (was < len(self.passages))
+        c_was = np.where(keep, cost[rows, np.clip(was, 0, len(self.passages) - 1)], np.inf)
+        keep &= c_was <= cost[rows, best] + slack
+        out = nxt.copy()
+        out[rows] = nw + np.where(keep, was, best)
+        return out
 
     def _grid_graph(self, free: np.ndarray, radius: float, penalty: float = WALL_PENALTY):
         """Sparse 8-neighbour graph of the free cells (no corner cutting), each step's cost its
@@ -251,6 +323,15 @@ class PassageMap:
             w += [cost, cost]
         n = ny * nx
         return csr_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
+
+    @staticmethod
+    def _within(graph, keep: np.ndarray):
+        """The graph's edges between cells that `keep` holds both ends of (no explicit zeros:
+        csgraph would take them for edges of no length)."""
+        from scipy.sparse import csr_matrix
+        coo = graph.tocoo()
+        ok = keep[coo.row] & keep[coo.col]
+        return csr_matrix((coo.data[ok], (coo.row[ok], coo.col[ok])), shape=graph.shape)
 
     def _field(self, sources: np.ndarray, graph=None) -> np.ndarray:
         """m: geodesic distance of every cell to the nearest of `sources` (inf: unreachable),
@@ -375,6 +456,8 @@ class PassageQueue:
         self.served = np.zeros(len(pmap.passages), np.int64)     # let in since the direction changed
         self.direction: list[tuple[int, int] | None] = [None] * len(pmap.passages)
         self.step = 0
+        self.route = np.full(n, NONE, np.int64)        # the passage it headed for last step
+        self.been_in = np.zeros(n, bool)               # a robot let in has been inside its passage
 
     def update(self, pos: np.ndarray, vpref: np.ndarray, goal: np.ndarray, has_goal: np.ndarray,
                done: np.ndarray, priority: np.ndarray, nominal: np.ndarray) -> Directive:
@@ -401,11 +484,14 @@ class PassageQueue:
         routed = has_goal & (node >= 0) & (gnode >= 0)
         want = np.full(n, NONE, np.int64)
         flow = np.full((n, 2), NONE, np.int64)
-        nxt = np.where(routed, m.hop[np.maximum(node, 0), np.maximum(gnode, 0)], NONE)
+        nxt = np.where(routed, m.next_hop(cells, np.maximum(node, 0), gcell, np.maximum(gnode, 0), self.route,
+                                          ROUTE_SLACK), NONE)
         k = np.flatnonzero(routed & (node < nw) & (node != gnode) & (nxt >= nw))
         want[k] = nxt[k] - nw
         flow[k, 0] = node[k]
         flow[k, 1] = np.where(nxt[k] == gnode[k], INTERIOR, m.hop[nxt[k], gnode[k]])
+        # the passage each robot heads for, kept for next step's choice (a robot let in keeps its own)
+        self.route = np.where(self.grant >= 0, self.grant, np.where(nxt >= nw, nxt - nw, NONE))
         inside = routed & (node >= nw)
         k = np.flatnonzero(inside)
         want[k] = node[k] - nw
@@ -441,6 +527,7 @@ class PassageQueue:
                                    or (self.step - self.out_since[r]) * self.dt >= RELEASE_TIME)
                 gone = gone or (node[r] < nw and node[r] != ex and want[r] != p)
             if gone:
+                self.been_in[r] = False
                 self.out_since[r] = -1
                 self.grant[r] = NONE
                 self.flow[r] = NONE
@@ -465,6 +552,7 @@ class PassageQueue:
                     blocks = bool(np.any(depth[at.gcell[r]] < depth[at.gcell[wanting]]))
                 if blocks:
                     self.grant[r] = p
+                    self.been_in[r] = False
                     self.flow[r] = (INTERIOR, self._escape(ps, at.cells[r], at.flow, wanting))
 
     def _grant(self, at: Where, done: np.ndarray, prio: np.ndarray) -> None:
@@ -507,6 +595,7 @@ class PassageQueue:
                 if metered or overtakes or not all(compatible(f, g) for g in active):
                     continue
                 self.grant[r] = p
+                self.been_in[r] = False
                 self.flow[r] = f
                 if self.direction[p] != f:
                     self.direction[p] = f
@@ -541,8 +630,13 @@ class PassageQueue:
                 out[met] = self._off_lane(ps, node[met], pos[met], out[met], speed[met])
                 managed[rows] = True
             mine = self.grant == p
-            entering = mine & (node < nw) & (node != ex) & (ent != INTERIOR)
-            through = mine & (node >= nw) & (ex != INTERIOR)
+            # once in, a robot goes on down its exit side's field (which runs through this
+            # passage only) even where that takes it over a cell of its entry side again: beside
+            # a jamb's corner, the nearest passage cell lay behind a robot, the exit's field led
+            # back out of it, and it swung between the two every step (pillar_gate dev seed 3)
+            self.been_in[mine & (node == nw + p)] = True
+            entering = mine & (node < nw) & (node != ex) & (ent != INTERIOR) & ~self.been_in
+            through = mine & ((node == nw + p) | (self.been_in & (node < nw) & (node != ex))) & (ex != INTERIOR)
             leaving = mine & ~entering & ~through & (node == ex) & (~has_goal | (at.gnode != node) | done)
             rows = np.flatnonzero(entering)
             out[rows] = self._toward(pos[rows], m.aim(ps.next_to_passage, cells[rows], self.hops), speed[rows])

@@ -424,12 +424,15 @@ class PriorityORCA(Policy, name="priority_orca"):
     def _passages(self, options: PriorityORCAOptions, scenario: Scenario) -> PassageQueue | None:
         """The queue of the arena's passages (option `bottlenecks`), or None where it has none."""
         nr = self.table.n_robots
-        if not options.bottlenecks or not self.walls.n_segments or nr == 0:
+        # obstacles that never move bound passages as walls do (a gap between two pillars)
+        still = np.array([[*o.position, o.radius] for o in scenario.obstacles if o.speed == 0 and o.turn_rate == 0],
+                         float).reshape(-1, 3)
+        if not options.bottlenecks or not (self.walls.n_segments or len(still)) or nr == 0:
             return None
         radius = float(self.table.radius[:nr].max())
         pmap = PassageMap(scenario.world.bounds, self.walls, radius + options.safety_margin,
                           options.bottleneck_width * 2 * radius,
-                          np.vstack([self.goal[self.has_goal], [r.position for r in scenario.robots]]))
+                          np.vstack([self.goal[self.has_goal], [r.position for r in scenario.robots]]), still)
         if not pmap.passages:
             return None
         return PassageQueue(pmap, nr, scenario.world.dt, options.queue_request, options.queue_distance,
