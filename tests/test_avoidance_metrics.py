@@ -102,3 +102,24 @@ def test_run_simulates_the_passive_twin_only_when_asked(tmp_path):
     assert asked["passive_twin_contacts"] == 1 and asked["risk_ratio"] == 0.0
     assert asked["risk_ratio_source"] == avoidance_metrics.TWIN_SOURCE
     assert json.loads((tmp_path / "asked" / "metrics.json").read_text())["risk_ratio_source"] == avoidance_metrics.TWIN_SOURCE
+
+
+def test_a_trip_shorter_than_one_control_step_has_no_extra_time():
+    # one robot 1.5 cm outside its goal's tolerance, one 2 m from its goal: arrival is checked
+    # once a step (0.1 s), so the first arrives at the first step whatever it does; its "extra
+    # time" would be 0.1 s over a 0.015 s trip. Only the second has a trip to time.
+    from collision_course import Simulation
+    from collision_course.study.metrics import MetricsCollector
+    robots = [{"id": "near", "position": [0.0, 0.0], "goal": [0.265, 0.0], "heading": 0.0, "speed": 1.0,
+               "radius": 0.25},
+              {"id": "far", "position": [0.0, 3.0], "goal": [2.25, 3.0], "heading": 0.0, "speed": 1.0,
+               "radius": 0.25}]
+    sc = make(scenario_dict(robots=robots, world={"bounds": [-5, -5, 5, 5], "dt": 0.1, "duration": 5},
+                            avoidance={"kind": "none"}))
+    collector = MetricsCollector()
+    sim = Simulation(sc, listeners=[collector]).run()
+    per = collector.summary(sim)["per_robot"]
+    assert per["near"]["time_to_goal"] == approx(0.1) and per["near"]["nominal_time"] == approx(0.015)
+    assert per["near"]["extra_time_ratio"] is None
+    assert per["far"]["nominal_time"] == approx(2.0) and per["far"]["extra_time_ratio"] is not None
+    assert per["far"]["extra_time_ratio"] == pytest.approx(0.0, abs=0.06)

@@ -15,7 +15,8 @@ Definitions (per robot with a goal unless said otherwise):
 - time_to_goal: the goal_reached time; straight = |goal - start| - goal tolerance (arrival
   is within the tolerance); nominal_time = straight / nominal speed; extra_time_ratio = time_to_goal /
   nominal_time - 1 (robots that never arrive are counted with the run's end as their time;
-  null for a robot that starts on its goal, as one parked in a dead end).
+  null for a robot that starts on its goal, as one parked in a dead end, or whose trip is
+  shorter than one control step at its nominal speed, since arrival is checked once a step).
 - path_length_ratio: distance travelled until arrival (or the end) / straight.
 - maneuvers_per_robot: maneuver events other than restore, over all robots.
 - deadlocks: episodes of the deadlock rule of sim/liveness.py (the one the policies break):
@@ -193,8 +194,12 @@ class AvoidanceMetrics:
     def _times(self, sim: Simulation):
         end = sim.t
         t = np.where(np.isnan(self.t_goal), end, self.t_goal)
-        # a robot that starts within its goal's tolerance has no trip to be late on: undefined
-        trip = self.nominal_time > 0
+        # a robot that starts within its goal's tolerance has no trip to be late on: undefined.
+        # Nor has one whose trip is shorter than a control step at its nominal speed: arrival
+        # is checked once a step, so the ratio is only the step over that trip (a robot placed
+        # 1.5 cm outside its tolerance arrived at the first step, "5.8 times late", and moved
+        # its level's mean in pillar_forest seed 501 by 0.7)
+        trip = self.nominal_time > sim.dt
         return t, np.where(trip, t / np.where(trip, self.nominal_time, 1.0) - 1.0, np.nan)
 
     def _summary(self, sim: Simulation) -> dict:
