@@ -596,3 +596,13 @@ def test_a_parked_robot_pushed_behind_a_pillar_gets_home():
     contacts, off = _family("pillar_forest", 102)
     assert not contacts
     assert np.all(off <= R), off.max()
+
+
+def test_a_robot_waiting_for_its_goal_lets_one_it_pressed_against_a_wall_get_room():
+    """t_junction seed 505: a parked robot 0.24 m off its own goal (home, within tolerance) sat
+    beside the goal of a late arrival, pressed against the lobby's wall by it; told to step
+    aside, its program had no room, and the late one stood 0.8 m from its goal for the last
+    25 s. A robot waiting for its goal yields too when one on it had no room
+    (PriorityORCA._goal_blockers)."""
+    contacts, off = _family("t_junction", 505)
+    assert not contacts and off.max() < R

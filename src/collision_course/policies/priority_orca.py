@@ -1068,6 +1068,12 @@ class PriorityORCA(Policy, name="priority_orca"):
             if pushed.any():
                 out[pushed] = t.priority[:nr][pushed]
                 out[j] = -np.inf
+            elif (on & self.stopped[:nr]).any():
+                # one on its goal that had no room last step: the waiting robot pressed it
+                # against a wall. It yields too, so the pair is shared and the one pressed gets
+                # room (t_junction seed 505: a parked robot under the lobby's wall, 0.24 m off
+                # its own goal, held the waiting one 0.8 m from its goal for the last 25 s)
+                out[j] = -np.inf
         return out
 
     def _queue_priorities(self, prio: np.ndarray, queue: Directive) -> np.ndarray:
