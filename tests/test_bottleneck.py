@@ -606,3 +606,20 @@ def test_a_robot_waiting_for_its_goal_lets_one_it_pressed_against_a_wall_get_roo
     (PriorityORCA._goal_blockers)."""
     contacts, off = _family("t_junction", 505)
     assert not contacts and off.max() < R
+
+
+def test_a_goal_beside_a_pillar_behind_it_is_reached_by_a_detour():
+    """pillar_forest seed 706: a goal 0.63 m from a pillar's centre, inside the detour grid's
+    margin of it, and the robot on the pillar's far side oscillating there for 30 s; the
+    detour now leads to the free cell nearest the goal (detour.py)."""
+    contacts, off = _family("pillar_forest", 706)
+    assert not contacts and off.max() < R
+
+
+def test_parked_robots_with_no_room_to_step_aside_get_it_from_their_parked_neighbours():
+    """evacuation_30 seed 702: a late arrival's way home ran between two parked robots 0.5 m
+    apart, each told to step off it and each with no room, its goal neighbours parked at their
+    margins; it stood 0.9 m from its goal for the last 30 s. The parked robots in the way of a
+    parked one stepping aside with no room step off its way in turn (PriorityORCA._make_way)."""
+    contacts, off = _family("evacuation_30", 702)
+    assert not contacts and off.max() < R

@@ -156,3 +156,20 @@ def test_one_rectangle():
     assert not _one_rectangle(grid)
     grid[2, 3], grid[5, 0] = True, True
     assert not _one_rectangle(grid)
+
+
+def test_a_goal_inside_a_still_bodys_margin_is_reached_by_the_free_cell_nearest_it():
+    """A pillar (0.3 m) between a robot and its goal, the goal 0.62 m from the pillar's centre:
+    inside the grid's clearance of it (0.25 + 0.1 + 0.3), so its own cell is blocked. The
+    planner goes round the pillar to the free cell nearest the goal, then the goal."""
+    empty = Walls(np.empty((0, 2)), np.empty((0, 2)), np.empty(0), np.empty(0, np.int64), (), ())
+    pos = np.array([[-1.0, 0.0], [0.0, 0.0]])          # the robot, the pillar
+    goal = np.array([[0.62, 0.0], [0.0, 0.0]])
+    radius = np.array([0.25, 0.3])
+    planner = DetourPlanner((-4, -4, 4, 4), empty, 0.1, 0.1, 2.0, 0.1)
+    assert planner.plan(0, pos, goal, radius, np.array([1]))
+    path = planner.paths[0]
+    assert np.allclose(path[-1], goal[0])
+    # the last grid cell is within the clearance of the goal, and the path keeps clear of the pillar
+    assert np.hypot(*(path[-2] - goal[0])) <= 0.35 + 1e-9
+    assert (np.hypot(path[:-1, 0], path[:-1, 1]) >= 0.3 + 0.35 - 0.1).all()

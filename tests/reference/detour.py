@@ -1,6 +1,7 @@
 """References of the detour planner's kernels (policies/_detour_kernel.py): scipy's Dijkstra
 over the 8-connected grid, and the planner as it was before the compiled search (KD-tree
-ball queries, scipy over every cell), frozen (tests/test_detour_kernel.py)."""
+ball queries, scipy over every cell), frozen (tests/test_detour_kernel.py) but for the goal
+inside a body's margin, which both now reach through the free cell nearest it."""
 from __future__ import annotations
 
 import numpy as np
@@ -48,7 +49,13 @@ class FormerPlanner(DetourPlanner):
         free = ~blocked
         g = self._cell_of(goal[k])
         if not free[g]:
-            return False
+            # the goal's cell blocked: the free cell nearest the goal within the clearance
+            # (over the whole grid; ties to the lower index), as the planner does since
+            off_goal = np.hypot(*(self.centres - goal[k]).T)
+            cand = np.flatnonzero(free & (off_goal <= clearance))
+            if not len(cand):
+                return False
+            g = int(cand[np.lexsort((cand, off_goal[cand]))[0]])
         dist, pred = scipy_search(free, self.nx, self.ny, self.cell, g)
         off = np.hypot(*(self.centres - pos[k]).T)
         near = np.flatnonzero(off <= 3 * self.cell + clearance)

@@ -437,12 +437,15 @@ class PassageQueue:
 
     def __init__(self, pmap: PassageMap, n: int, dt: float, request_distance: float, queue_distance: float,
                  batch: int, capacity: int, lookahead: float, release: float,
-                 keep_right: np.ndarray | None = None) -> None:
+                 keep_right: np.ndarray | None = None, convoy: np.ndarray | None = None) -> None:
         self.map = pmap
         # robots that keep right where two fit abreast (driven ones follow the penalised field:
         # a unicycle tilted toward a wall meets its eps-grown margin, and at the T-junction
         # 21 of 66 came home keeping right, 40 following the field)
         self.keep_right = np.ones(n, bool) if keep_right is None else np.asarray(keep_right, bool)
+        # robots that take the waiting robots ahead of them in their flow in with them once let
+        # in (driven ones: they cannot slip past them, _grant)
+        self.convoy = np.zeros(n, bool) if convoy is None else np.asarray(convoy, bool)
         self.n, self.dt = n, dt
         self.request_distance, self.queue_distance, self.batch = request_distance, queue_distance, batch
         self.capacity = capacity
@@ -468,7 +471,7 @@ class PassageQueue:
         self._step_out(at, done)
         # the queue's priorities: arrived robots and those without a finite priority last
         prio = np.where(np.isfinite(priority[: self.n]) & ~done, priority[: self.n], LAST)
-        self._grant(at, done, prio)
+        self._grant(at, done, prio, pos)
         speed = np.hypot(vpref[:, 0], vpref[:, 1])
         speed = np.where(speed > 0, speed, nominal[: self.n])     # parked robots that step out
         out, managed, waiting = self._steer(at, pos, vpref, speed, has_goal, done, prio)
@@ -555,7 +558,7 @@ class PassageQueue:
                     self.been_in[r] = False
                     self.flow[r] = (INTERIOR, self._escape(ps, at.cells[r], at.flow, wanting))
 
-    def _grant(self, at: Where, done: np.ndarray, prio: np.ndarray) -> None:
+    def _grant(self, at: Where, done: np.ndarray, prio: np.ndarray, pos: np.ndarray) -> None:
         """Stamp arrivals in the queues and let robots in, passage by passage, in each queue's
         order (module doc, "Who goes first"); `prio` is the queue's priority (update)."""
         n, nw = self.n, self.map.n_wide
@@ -577,6 +580,7 @@ class PassageQueue:
             # the front of the queue first, as at any queue: nearest the passage, then first come
             order = rows[np.lexsort((rows, self.arrival[rows], self.map.passages[p].to_passage[at.cells[rows]]))]
             f0, f1 = at.flow[order, 0], at.flow[order, 1]
+            to_p = self.map.passages[p].to_passage[at.cells]
             wait_prio = prio[order].copy()          # -inf once let in: it no longer waits
             for k, r in enumerate(order):
                 f = (int(f0[k]), int(f1[k]))
@@ -592,6 +596,13 @@ class PassageQueue:
                 # one of equal priority only while its direction's batch lasts
                 overtakes = outside and (rival > prio[r] or (rival == prio[r] and self.direction[p] == f
                                                              and self.served[p] >= self.batch))
+                # but a waiting robot ahead of a driven one let in behind it in its own flow goes
+                # in ahead of it: it stands in that one's way, and a driven robot cannot slip past
+                # a waiting one, nor can that one part for it without turning first (door_2d with
+                # unicycles, dev seed 2: two let in stood behind the waiting front for 20 s while
+                # the other side's higher priorities waited for the passage to clear)
+                if overtakes and self._in_convoy_way(p, f, int(r), at, to_p, pos):
+                    overtakes = False
                 if metered or overtakes or not all(compatible(f, g) for g in active):
                     continue
                 self.grant[r] = p
@@ -604,6 +615,24 @@ class PassageQueue:
                 active.append(f)
                 self.queue[r] = NONE
                 wait_prio[k] = -np.inf
+
+    def _in_convoy_way(self, p: int, f: tuple[int, int], r: int, at: Where, to_p: np.ndarray,
+                       pos: np.ndarray) -> bool:
+        """Whether waiting robot r (flow f) stands in the way of a driven robot let into passage
+        p in the same flow and still on its side (`convoy`, _grant): nearer the passage than it,
+        and within two bodies of the straight way from it to the passage's mouth on their side."""
+        nw = self.map.n_wide
+        behind = np.flatnonzero((self.grant == p) & self.convoy & (self.flow[:, 0] == f[0])
+                                & (self.flow[:, 1] == f[1]) & (at.node < nw) & ~self.been_in
+                                & (to_p > to_p[r]))
+        if not len(behind) or f[0] not in self.map.passages[p].mouths:
+            return False
+        mouth, _ = self.map.passages[p].mouths[f[0]]
+        way = mouth - pos[behind]
+        length2 = np.maximum(np.einsum("ij,ij->i", way, way), 1e-12)
+        along = np.clip(np.einsum("ij,ij->i", pos[r] - pos[behind], way) / length2, 0.0, 1.0)
+        off = np.hypot(*(pos[r] - (pos[behind] + along[:, None] * way)).T)
+        return bool((off < 4.0 * self.map.radius).any())
 
     def _steer(self, at: Where, pos: np.ndarray, vpref: np.ndarray, speed: np.ndarray, has_goal: np.ndarray,
                done: np.ndarray, priority: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

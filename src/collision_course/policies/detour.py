@@ -79,7 +79,17 @@ class DetourPlanner:
         free = ~blocked
         g = self._cell_of(goal[k])
         if not free[g]:
-            return False
+            # a goal within the grid's extra margin of a body (a pillar beside it): the path
+            # leads to the free cell nearest it, within the robot's radius and margin, and ORCA
+            # takes the robot the rest of the way (pillar_forest seed 706: a goal 0.63 m from a
+            # pillar's centre, the robot on the pillar's far side, oscillating there for 30 s)
+            window = self._window(goal[k], clearance)
+            window = window[free[window]]
+            off = np.hypot(*(self.centres[window] - goal[k]).T)
+            window, off = window[off <= clearance], off[off <= clearance]
+            if not len(window):
+                return False
+            g = int(window[np.lexsort((window, off))[0]])
         if _one_rectangle(free.reshape(self.ny, self.nx)):
             # the free cells are one full rectangle (an arena whose only obstacles are its
             # walls, as in a crowd whose arrived robots move aside): between two of its cells a

@@ -437,7 +437,8 @@ class PriorityORCA(Policy, name="priority_orca"):
             return None
         return PassageQueue(pmap, nr, scenario.world.dt, options.queue_request, options.queue_distance,
                             options.queue_batch, options.queue_capacity, lookahead=1.0,
-                            release=options.queue_release * 2 * radius, keep_right=~self._driven)
+                            release=options.queue_release * 2 * radius, keep_right=~self._driven,
+                            convoy=self._driven)
 
     def adjust(self, obs: Observation, preferred: Command, forecast: Forecast,
                ctx: Context) -> tuple[Command, np.ndarray]:
@@ -708,6 +709,13 @@ class PriorityORCA(Policy, name="priority_orca"):
             self._off_way(step, int(j), self.goal[j] - pos[j], step.yielding & ~(away & (dist > dist[j])),
                           wider=self.table.radius[j])
             self._held_off[j] = 0.0
+        # a parked robot stepping aside that had no room last step: the parked robots in its way
+        # step off it in turn, one ring further each step. Goals packed at their margins left
+        # the two parked robots either side of a late arrival's way no room to part, and it stood
+        # 0.9 m from its goal for the last 30 s (evacuation_30 seed 702)
+        pressed = np.flatnonzero(step.yielding & self.stopped[:nr] & (self._aside_left > 0.0))
+        for j in pressed:
+            self._off_way(step, int(j), self._aside[j] * CLEAR_AHEAD, step.yielding)
         return self._step_aside(step, vpref, step.yielding)
 
     def _keeps_way(self, queue: Directive | None) -> np.ndarray:
