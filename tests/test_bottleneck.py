@@ -623,3 +623,14 @@ def test_parked_robots_with_no_room_to_step_aside_get_it_from_their_parked_neigh
     parked one stepping aside with no room step off its way in turn (PriorityORCA._make_way)."""
     contacts, off = _family("evacuation_30", 702)
     assert not contacts and off.max() < R
+
+
+def test_a_robot_held_by_two_others_does_not_drive_on_into_a_carts_path():
+    """intersection seed 902: a robot between the one behind it and one crossing ahead found no
+    velocity for all its pairs at the full horizon; halving the horizon of every pair, the
+    cart's too, it kept 1 m/s into the cart's path (2 contacts). Pairs with a moving obstacle
+    are now relaxed last, after the robot's others are at their shortest
+    (_orca_waves_kernel.solve_waves)."""
+    contacts, off = _family("intersection", 902)
+    # the carts bounce off the arena's bounds at the end (cart-wall contacts): robots' only
+    assert not [c for c in contacts if not c["a"].startswith("cart")] and off.max() < R

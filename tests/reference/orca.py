@@ -161,6 +161,10 @@ def solve(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j, walls,
     robots) made again from scratch from zero velocities."""
     nr = len(vmax)
     tau = np.full(nr, tau0)
+    tau_obst = np.full(nr, tau0)
+    mover_pair = ~robot_j & (np.hypot(vel_j[:, 0], vel_j[:, 1]) > 0)
+    mover = np.zeros(nr, bool)
+    mover[i[mover_pair]] = True
     stopped = np.zeros(nr, bool)
     while True:
         velocity = np.zeros((nr, 2))
@@ -168,6 +172,8 @@ def solve(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j, walls,
         live = ~done & ~stopped
         wave = waves(i, jr, higher & ~halted & live[i], nr)
         pair_tau = np.where(robot_j & ~free & ~halted & ~higher, np.minimum(tau[i], tau[jr]), tau[i])
+        # a moving obstacle's pair has its own horizon, relaxed only once the robot's is at tau_min
+        pair_tau = np.where(mover_pair, tau_obst[i], pair_tau)
         bad = []
         for w in range(int(wave[live].max()) + 1 if live.any() else 0):
             rows = np.flatnonzero(live & (wave == w))
@@ -183,5 +189,7 @@ def solve(i, jr, robot_j, free, higher, alpha0, rel_pos, R, vel_i, vel_j, walls,
             break
         shrink = tau[bad] > tau_min * (1 + 1e-9)
         tau[bad[shrink]] = np.maximum(tau[bad[shrink]] / 2, tau_min)
-        stopped[bad[~shrink]] = True
+        relax = ~shrink & mover[bad] & (tau_obst[bad] > tau_min * (1 + 1e-9))
+        tau_obst[bad[relax]] = np.maximum(tau_obst[bad[relax]] / 2, tau_min)
+        stopped[bad[~shrink & ~relax]] = True
     return velocity, stopped, tau

@@ -139,8 +139,14 @@ def solve_waves(pairs: OrcaPairs, walls: HalfPlanes, robots: OrcaRobots, c0: np.
     dist = np.empty(cap)
 
     tau = np.empty(nr)
+    tau_obst = np.empty(nr)        # the horizon of the robot's pairs with moving obstacles
+    mover = np.zeros(nr, np.bool_)  # it has such a pair
     for r in range(nr):
         tau[r] = tau0
+        tau_obst[r] = tau0
+    for q in range(len(i)):
+        if not robot_j[q] and (vel_j[q, 0] != 0.0 or vel_j[q, 1] != 0.0):
+            mover[i[q]] = True
     stopped = np.zeros(nr, np.bool_)
     velocity = np.zeros((nr, 2))
     ok = np.ones(nr, np.bool_)
@@ -215,6 +221,8 @@ def solve_waves(pairs: OrcaPairs, walls: HalfPlanes, robots: OrcaRobots, c0: np.
                         ox, oy = vel_j[q, 0], vel_j[q, 1]
                     if robot_j[q] and not free[q] and not halted[q] and not higher[q]:
                         ptau = min(tau[r], tau[jr[q]])
+                    elif not robot_j[q] and (vel_j[q, 0] != 0.0 or vel_j[q, 1] != 0.0):
+                        ptau = tau_obst[r]
                     else:
                         ptau = tau[r]
                     n[cnt, 0], n[cnt, 1], b[cnt] = _halfplane(
@@ -254,8 +262,14 @@ def solve_waves(pairs: OrcaPairs, walls: HalfPlanes, robots: OrcaRobots, c0: np.
             if live[r] and not ok[r]:
                 any_bad = True
                 moved[r] = True
+                # the pairs with moving obstacles (they never yield) are relaxed last: first the
+                # robot's other pairs down to tau_min, then those (all halved together, a cart's
+                # constraint let a robot held by two others drive on into its path:
+                # intersection seed 902)
                 if tau[r] > tau_min[r] * (1 + ROUNDING):
                     tau[r] = max(tau[r] / 2, tau_min[r])
+                elif mover[r] and tau_obst[r] > tau_min[r] * (1 + ROUNDING):
+                    tau_obst[r] = max(tau_obst[r] / 2, tau_min[r])
                 else:
                     stopped[r] = True
                     velocity[r, 0], velocity[r, 1] = halt[r, 0], halt[r, 1]

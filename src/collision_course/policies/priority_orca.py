@@ -438,7 +438,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         return PassageQueue(pmap, nr, scenario.world.dt, options.queue_request, options.queue_distance,
                             options.queue_batch, options.queue_capacity, lookahead=1.0,
                             release=options.queue_release * 2 * radius, keep_right=~self._driven,
-                            convoy=self._driven)
+                            convoy=self._unicycle)
 
     def adjust(self, obs: Observation, preferred: Command, forecast: Forecast,
                ctx: Context) -> tuple[Command, np.ndarray]:
