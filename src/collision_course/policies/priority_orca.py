@@ -420,6 +420,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         self._aside_left = np.zeros(table.n_robots)
         self._planned = np.zeros((table.n_robots, 2))
         self._held_off = np.zeros(table.n_robots)      # s a parked robot has not got nearer its goal
+        self._for_arrival = np.zeros(table.n_robots, bool)  # stepping off a deadlocked arrival's way
 
     def _passages(self, options: PriorityORCAOptions, scenario: Scenario) -> PassageQueue | None:
         """The queue of the arena's passages (option `bottlenecks`), or None where it has none."""
@@ -690,8 +691,10 @@ class PriorityORCA(Policy, name="priority_orca"):
         pos = step.obs.pos[:nr]
         dist = np.hypot(*(self.goal - pos).T)
         stuck = np.flatnonzero(self.has_goal & ~step.done & self.stuck.stuck & (dist < GOAL_BLOCK_REACH))
+        before = self._aside_left > 0.0
         for j in stuck:
             self._off_way(step, int(j), self.goal[j] - pos[j], step.yielding)
+        self._for_arrival = np.where(self._aside_left > 0.0, self._for_arrival | ~before, False)
         # a parked robot pushed off its goal that has not closed on it at MOVING_SPEED for
         # `deadlock_window`: the parked robots on its way home step off it. Standing or
         # creeping: one creeping into a ring of parked neighbours pushes one of them off, that
@@ -709,11 +712,13 @@ class PriorityORCA(Policy, name="priority_orca"):
             self._off_way(step, int(j), self.goal[j] - pos[j], step.yielding & ~(away & (dist > dist[j])),
                           wider=self.table.radius[j])
             self._held_off[j] = 0.0
-        # a parked robot stepping aside that had no room last step: the parked robots in its way
-        # step off it in turn, one ring further each step. Goals packed at their margins left
-        # the two parked robots either side of a late arrival's way no room to part, and it stood
-        # 0.9 m from its goal for the last 30 s (evacuation_30 seed 702)
-        pressed = np.flatnonzero(step.yielding & self.stopped[:nr] & (self._aside_left > 0.0))
+        # a parked robot stepping off the way of a robot deadlocked near its goal that had no
+        # room last step: the parked robots in its way step off it in turn. Goals packed at their
+        # margins left the two parked robots either side of a late arrival's way no room to part,
+        # and it stood 0.9 m from its goal for the last 30 s (evacuation_30 seed 702). Only for
+        # an arrival's way (not one parked robot's way home): for those too it churned a dense
+        # goal area, and two robots of evacuation_80 seed 502 were not back on their goals at the end
+        pressed = np.flatnonzero(step.yielding & self.stopped[:nr] & (self._aside_left > 0.0) & self._for_arrival)
         for j in pressed:
             self._off_way(step, int(j), self._aside[j] * CLEAR_AHEAD, step.yielding)
         return self._step_aside(step, vpref, step.yielding)
