@@ -262,6 +262,20 @@ def test_the_front_of_the_queue_goes_first_not_the_first_listed():
     assert q.grant.tolist() == [NONE, NONE, 0]
 
 
+def test_a_driven_robot_is_let_in_only_while_fewer_than_its_capacity_are_in():
+    """Five robots at the door, all bound through it, one flow: with a capacity of 6 all are let
+    in; with 3 for the driven ones (the last two here), the three nearest are let in and the
+    driven ones behind them wait (with unicycles, six let into a 2-diameter exit at once arched
+    in its mouth: evacuation_80 dev 0-4, 61 of 400 home; 285 with 3)."""
+    m = passage_map(two_rooms(1.0), goals=((3.0, 0.0), (-3.0, 0.0)))
+    pos = [(-0.8, 0.0), (-1.2, 0.5), (-1.2, -0.5), (-1.8, 0.8), (-1.8, -0.8)]
+    for capacity_of, want in ((None, [0] * 5), ([6, 6, 6, 3, 3], [0, 0, 0, NONE, NONE])):
+        q = PassageQueue(m, 5, 0.1, request_distance=3.0, queue_distance=0.0, batch=8, capacity=6, lookahead=1.0,
+                         release=0.5, capacity_of=None if capacity_of is None else np.array(capacity_of))
+        ask(q, pos, [(3.0, 0.0)] * 5, [1] * 5)
+        assert q.grant.tolist() == want
+
+
 def test_a_higher_priority_robot_waiting_across_the_door_goes_before_a_nearer_one():
     m, q = door_queue()
     ask(q, [(-0.8, 0.0), (2.8, 0.0), (-1.5, 1.0)], [(3.0, 0.0), (-3.0, 0.0), (3.0, 1.0)], [1, 2, 1])

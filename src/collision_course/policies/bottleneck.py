@@ -437,7 +437,8 @@ class PassageQueue:
 
     def __init__(self, pmap: PassageMap, n: int, dt: float, request_distance: float, queue_distance: float,
                  batch: int, capacity: int, lookahead: float, release: float,
-                 keep_right: np.ndarray | None = None, convoy: np.ndarray | None = None) -> None:
+                 keep_right: np.ndarray | None = None, convoy: np.ndarray | None = None,
+                 capacity_of: np.ndarray | None = None) -> None:
         self.map = pmap
         # robots that keep right where two fit abreast (driven ones follow the penalised field:
         # a unicycle tilted toward a wall meets its eps-grown margin, and at the T-junction
@@ -449,6 +450,9 @@ class PassageQueue:
         self.n, self.dt = n, dt
         self.request_distance, self.queue_distance, self.batch = request_distance, queue_distance, batch
         self.capacity = capacity
+        # per robot, the most let in from outside at once while it is let in (driven robots
+        # fewer, _grant); `capacity` for every robot unless given
+        self.capacity_of = np.full(n, capacity, np.int64) if capacity_of is None else np.asarray(capacity_of, np.int64)
         self.release = release
         self.out_since = np.full(n, -1, np.int64)      # the step a robot let in came out of it
         self.hops = max(1, int(round(lookahead / pmap.cell)))
@@ -591,7 +595,7 @@ class PassageQueue:
                 # in when its direction's batch ran out) is never held there, where it blocks the
                 # way out of the robots let in behind it
                 outside = at.node[r] < nw
-                metered = outside and len(active) >= self.capacity
+                metered = outside and len(active) >= self.capacity_of[r]
                 # it overtakes no waiting robot of a conflicting flow with a higher priority, and
                 # one of equal priority only while its direction's batch lasts
                 overtakes = outside and (rival > prio[r] or (rival == prio[r] and self.direction[p] == f

@@ -198,6 +198,10 @@ class PriorityORCAOptions(Options):
     queue_capacity: int = Field(6, ge=1, le=100_000, description="most robots a passage lets in from "
                                 "outside at once (metering at the entrance, as on a ramp: a crowd "
                                 "let in all together clogs an exit); the rest wait in the queue's order")
+    queue_capacity_driven: int = Field(3, ge=1, le=100_000, description="the same for a robot with a "
+                                       "drive: it is let in from outside only while fewer are in (a "
+                                       "driven robot turns before it moves, and six let into a "
+                                       "2-diameter exit at once arched in its mouth)")
     queue_lead: float = Field(0.5, ge=0, description="m: among robots let into a passage the one "
                               "nearer its exit goes first; each priority level counts as this much nearer")
     queue_release: float = Field(2.0, gt=0, description="diameters beyond a passage, in its exit region, at "
@@ -439,7 +443,8 @@ class PriorityORCA(Policy, name="priority_orca"):
         return PassageQueue(pmap, nr, scenario.world.dt, options.queue_request, options.queue_distance,
                             options.queue_batch, options.queue_capacity, lookahead=1.0,
                             release=options.queue_release * 2 * radius, keep_right=~self._driven,
-                            convoy=self._unicycle)
+                            convoy=self._unicycle,
+                            capacity_of=np.where(self._driven, options.queue_capacity_driven, options.queue_capacity))
 
     def adjust(self, obs: Observation, preferred: Command, forecast: Forecast,
                ctx: Context) -> tuple[Command, np.ndarray]:
