@@ -55,10 +55,10 @@ def outcome(sim):
     return contacts, home
 
 
-def passage_map(walls, goals=((3.0, 0.0),), bounds=(-4.5, -3.0, 4.5, 3.0), width=4.5 * 2 * R):
+def passage_map(walls, goals=((3.0, 0.0),), bounds=(-4.5, -3.0, 4.5, 3.0), width=4.5 * 2 * R, discs=None):
     doc = scenario_dict(robots=[robot("x", (-3.0, 0.0), (3.0, 0.0))], walls=walls,
                         world={"bounds": list(bounds), "dt": 0.1, "duration": 1})
-    return PassageMap(bounds, Walls.from_scenario(make(doc), bounds=True), R + 0.05, width, np.array(goals))
+    return PassageMap(bounds, Walls.from_scenario(make(doc), bounds=True), R + 0.05, width, np.array(goals), discs)
 
 
 def pillar_row(ys, r=0.3, half=2.5, depth=4.0):
@@ -75,26 +75,18 @@ def test_gaps_between_pillars_and_between_a_pillar_and_a_wall_are_passages():
     # pillars (0.25 m) at y = -1.4, 0, 1.4 in a room 5 m wide: gaps of 0.9 m between them and
     # 0.85 m between the outer ones and the walls, each narrower than the width
     walls, discs = pillar_row([-1.4, 0.0, 1.4], r=0.25)
-    doc = scenario_dict(robots=[robot("x", (-3.0, 0.0), (3.0, 0.0))], walls=walls,
-                        world={"bounds": [-4.5, -3.0, 4.5, 3.0], "dt": 0.1, "duration": 1})
-    m = PassageMap((-4.5, -3.0, 4.5, 3.0), Walls.from_scenario(make(doc), bounds=True), R + 0.05, 4.5 * 2 * R,
-                   np.array([[3.0, 0.0]]), discs)
+    m = passage_map(walls, discs=discs)
     assert m.n_wide == 2 and len(m.passages) == 4
     centres = sorted(float(m.centres[ps.cells].mean(axis=0)[1]) for ps in m.passages)
     assert np.allclose(centres, [-2.07, -0.7, 0.7, 2.07], atol=0.1)
     assert all(ps.sides == (0, 1) for ps in m.passages)
     # the same room without the pillars has none
-    bare = PassageMap((-4.5, -3.0, 4.5, 3.0), Walls.from_scenario(make(doc), bounds=True), R + 0.05, 4.5 * 2 * R,
-                      np.array([[3.0, 0.0]]))
-    assert not bare.passages
+    assert not passage_map(walls).passages
 
 
 def test_a_robot_takes_the_gap_with_the_shortest_way_and_keeps_it_near_a_tie():
     walls, discs = pillar_row([-1.4, 0.0, 1.4], r=0.25)
-    doc = scenario_dict(robots=[robot("x", (-3.0, 0.0), (3.0, 0.0))], walls=walls,
-                        world={"bounds": [-4.5, -3.0, 4.5, 3.0], "dt": 0.1, "duration": 1})
-    m = PassageMap((-4.5, -3.0, 4.5, 3.0), Walls.from_scenario(make(doc), bounds=True), R + 0.05, 4.5 * 2 * R,
-                   np.array([[3.0, 0.0]]), discs)
+    m = passage_map(walls, discs=discs)
     y_of = {p: float(m.centres[ps.cells].mean(axis=0)[1]) for p, ps in enumerate(m.passages)}
     # from the lower left to the lower right: the lowest gap; upper left to upper right: the top one
     pos = np.array([[-2.0, -2.0], [-2.0, 2.0], [-1.0, -0.7]])

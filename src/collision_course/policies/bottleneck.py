@@ -449,7 +449,6 @@ class PassageQueue:
         self.convoy = np.zeros(n, bool) if convoy is None else np.asarray(convoy, bool)
         self.n, self.dt = n, dt
         self.request_distance, self.queue_distance, self.batch = request_distance, queue_distance, batch
-        self.capacity = capacity
         # per robot, the most let in from outside at once while it is let in (driven robots
         # fewer, _grant); `capacity` for every robot unless given
         self.capacity_of = np.full(n, capacity, np.int64) if capacity_of is None else np.asarray(capacity_of, np.int64)
