@@ -123,6 +123,7 @@ def test_every_drive_gets_home_on_an_open_floor(drive):
     ({"drive": dict(DIFF, max_wheel_speed=0.5)}, "robots[0].drive.max_wheel_speed", "more than its drive reaches"),
     ({"drive": DIFF, "max_turn_rate": 90.0}, "robots[0].max_turn_rate", "shorthand"),
     ({"drive": dict(CAR, reverse="yes")}, "robots[0].drive.reverse", "bool"),
+    ({"drive": dict(DIFF, reverse=1)}, "robots[0].drive.reverse", "bool"),
 ])
 def test_bad_drives_name_their_field(tmp_path, bad, path, words):
     from collision_course import load_scenario
@@ -160,17 +161,18 @@ def test_priority_orca_keeps_a_driven_swap_apart_and_gets_everyone_home(drive):
 
 
 @settings(max_examples=30, deadline=None)
-@given(st.lists(st.tuples(st.floats(-4.0, 4.0), st.floats(0.0, 2.0)), min_size=1, max_size=12),
+@given(st.lists(st.tuples(st.floats(-4.0, 4.0), st.floats(-2.0, 2.0)), min_size=1, max_size=12),
        st.sampled_from(["unicycle", "diff_drive", "ackermann"]))
 def test_a_velocity_planned_within_the_next_steps_reach_is_what_the_robot_flies(cmds, model):
-    """The reach's half-planes (priority_orca.reach_set) hold the velocity the drive then takes."""
+    """The reach's half-planes (priority_orca.reach_set) hold the velocity the drive then takes,
+    forward or, told a negative speed, backward (a diff drive backs up; the others stand)."""
     from collision_course.policies.priority_orca import reach_set
     drive = {"unicycle": {"model": "unicycle", "max_turn_rate": 90.0, "max_accel": 1.0},
              "diff_drive": DIFF, "ackermann": CAR}[model]
     kin = Kinematics(make(scenario_dict(robots=_robots(drive, 1))))
     for heading, speed in cmds:
         kin.limit(Command(np.array([heading]), np.array([speed])), np.zeros(1, bool), 0.1)
-    r = reach_set(kin.reach(0.1), np.array([[1.0, 0.0]]))
+    r = reach_set(kin.reach(0.1), np.array([[1.0, 0.0]]), None, np.array([speed < 0]))
     out = kin.limit(Command(np.array([heading]), np.array([speed])), np.zeros(1, bool), 0.1)
     v = out.velocity[0]
     assert np.all(r.n @ v >= r.b - 1e-9)
@@ -241,7 +243,7 @@ def test_a_driven_robot_does_not_rely_on_a_parked_robot_that_cannot_clear_in_tim
     if not guard:
         command = po.PriorityORCA._command
         monkeypatch.setattr(po.PriorityORCA, "_command",
-                            lambda self, step, v, pref, face=None, turn=None, drive=None: command(self, step, v, pref, face))
+                            lambda self, step, v, pref, face=None, turn=None, drive=None, back=None: command(self, step, v, pref, face))
     sim = Simulation(make(parked_in_the_way(guard))).run()
     contacts = [e for e in sim.events if e["type"] == "contact"]
     if guard:
@@ -256,7 +258,8 @@ def test_a_held_pair_plans_within_the_next_steps_reach(old, monkeypatch):
     priority facing 55 deg off where it is told to go. Held at the gap it has, the pair has no
     room for a tracking error: planning within the trackable set (the old rule), it speeds up
     along its heading and touches at t = 0.3 s; within the next step's reach, it keeps the gap
-    (priority_orca.ReachSet.rows)."""
+    (priority_orca.ReachSet.rows). At eps 0.1 m, where it was seen (the unicycle's default is
+    0.05 m now, whose smaller trackable set the old rule survives here)."""
     from collision_course.policies import priority_orca as po
     if old:
         monkeypatch.setattr(po.ReachSet, "rows", lambda self, tight: (self.owner, self.n, self.b, self.speed_hi))
@@ -266,7 +269,7 @@ def test_a_held_pair_plans_within_the_next_steps_reach(old, monkeypatch):
               {"id": "b", "position": [0.0, 0.0], "heading": 36.0, "speed": 0.9, "radius": 0.25,
                "goal": [6.4, 11.3], "priority": 1.0, "drive": uni}]
     doc = scenario_dict(world={"bounds": [-8, -8, 8, 14], "dt": 0.1, "duration": 16.0}, robots=robots,
-                        avoidance={"kind": "priority_orca"})
+                        avoidance={"kind": "priority_orca", "drive_margin": 0.1})
     sim = Simulation(make(doc)).run()
     contacts = [e for e in sim.events if e["type"] == "contact"]
     assert bool(contacts) == old
@@ -294,7 +297,7 @@ def test_arc_speed_is_the_fastest_a_drive_follows_a_circle(drive, rho):
 
 
 @pytest.mark.parametrize("phi", [45.0, 90.0, 135.0, 180.0])
-def test_a_standing_diff_drive_tracks_its_trackable_set_within_eps(phi):
+def test_a_standing_diff_drive_tracks_its_trackable_set_within_eps(phi, eps=0.1):
     """The fastest velocity phi deg off a standing diff drive's heading that its trackable set
     (eps 0.1 m) admits is flown within eps. Counting on the wheels' peak turn rate (2
     max_wheel_speed / track_width) from standing, the set admitted 0.15 m/s at 135 deg, which
@@ -303,7 +306,7 @@ def test_a_standing_diff_drive_tracks_its_trackable_set_within_eps(phi):
     robots = [dict(_robots(dict(DIFF, start="rest"), 1)[0], heading=0.0)]
     kin = Kinematics(make(scenario_dict(robots=robots)))
     u = np.array([math.cos(math.radians(phi)), math.sin(math.radians(phi))])
-    rows = reach_set(kin.trackable(0.1, 0.1), u[None, :])
+    rows = reach_set(kin.trackable(0.1, eps), u[None, :], None, np.zeros(1, bool))
     speed = rows.speed_hi[0]
     for n, b in zip(rows.n, rows.b):
         if n @ u < 0:
@@ -313,7 +316,7 @@ def test_a_standing_diff_drive_tracks_its_trackable_set_within_eps(phi):
         out = kin.limit(Command(np.array([math.radians(phi)]), np.array([speed])), np.zeros(1, bool), 0.1)
         pos = pos + out.velocity[0] * 0.1
         worst = max(worst, float(np.hypot(*(pos - speed * u * 0.1 * (k + 1)))))
-    assert worst <= 0.1
+    assert worst <= eps
 
 
 def test_a_standing_driven_robot_keeps_the_turn_it_began():
@@ -328,7 +331,7 @@ def test_a_standing_driven_robot_keeps_the_turn_it_began():
     pol = sim._policy
     drive = SimpleNamespace(heading=np.zeros(1))
     ctx, step = SimpleNamespace(drive=drive), SimpleNamespace(dt=0.1)
-    reach = SimpleNamespace(driven=np.ones(1, bool))
+    reach = SimpleNamespace(driven=np.ones(1, bool), back=np.zeros(1, bool))
     pref = Command(np.zeros(1), np.ones(1))
     faces = []
     for k in range(int(po.TURN_HOLD / 0.1) + 2):
@@ -455,13 +458,13 @@ def test_a_driven_robot_heading_toward_a_wall_keeps_its_eps_from_it():
               for k, (y, h) in enumerate([(1.0, -30.0), (1.0, 30.0), (0.37, -30.0)])]
     doc = scenario_dict(world={"bounds": [-5, -1, 5, 5], "dt": 0.1, "duration": 1.0}, robots=robots,
                         walls=[{"id": "floor", "kind": "segment", "points": [[-5.0, 0.0], [5.0, 0.0]]}],
-                        avoidance={"kind": "priority_orca"})
+                        avoidance={"kind": "priority_orca", "drive_margin": 0.1})
     sim = Simulation(make(doc))
     pol = sim._policy
     pos = np.array([r["position"] for r in robots], float)
     step = SimpleNamespace(margin=0.05, dt=0.1, obs=SimpleNamespace(vel=np.zeros((3, 2))))
     heading = np.radians([r["heading"] for r in robots])
-    eps = np.full(3, pol.options.drive_margin)
+    eps = pol._eps.copy()
 
     def floor_b(grow):
         owner, n, b, _ = pol._wall_constraints(step, pos, grow, heading)
@@ -469,7 +472,7 @@ def test_a_driven_robot_heading_toward_a_wall_keeps_its_eps_from_it():
     plain, grown = floor_b(None), floor_b(eps)
     tau = pol.options.time_horizon_obst
     assert plain[0] == pytest.approx(-(1.0 - 0.25 - 0.05) / tau)
-    assert grown[0] == pytest.approx(-(1.0 - 0.25 - 0.05 - 0.1) / tau)      # toward it: grown by eps
+    assert grown[0] == pytest.approx(-(1.0 - 0.25 - 0.05 - eps[0]) / tau)   # toward it: grown by eps
     assert grown[1] == pytest.approx(plain[1])                               # away from it: as before
     assert grown[2] == pytest.approx(0.0, abs=1e-5)                          # nearer: held at its gap
 
@@ -510,7 +513,7 @@ def test_a_driven_robot_inside_a_walls_margin_is_pushed_out_only_below_the_hold_
     pol = sim._policy
     pos = np.array([robots[0]["position"]], float)
     step = SimpleNamespace(margin=0.05, dt=0.1, obs=SimpleNamespace(vel=np.zeros((1, 2))))
-    _, n, b, _ = pol._wall_constraints(step, pos, np.full(1, pol.options.drive_margin), np.zeros(1))
+    _, n, b, _ = pol._wall_constraints(step, pos, pol._eps.copy(), np.zeros(1))
     floor = float(b[n[:, 1] > 0.99].max())      # the floor's row (the arena's edge is further)
     assert floor == pytest.approx((HOLD_GAP - gap) / 0.1)          # 0.05 m/s away, not 0.35
     _, n, b, _ = pol._wall_constraints(step, pos)
@@ -578,3 +581,135 @@ def test_a_driven_robot_told_to_all_but_stand_faces_where_it_turns():
                           sim.kinematics)
     assert cmd.heading[0] == pytest.approx(face[0])
     assert 0.0 <= cmd.speed[0] <= 1e-9
+
+
+@pytest.mark.parametrize("reverse", [True, False])
+def test_a_diff_drive_backs_up_when_told_a_negative_speed_unless_it_may_not(reverse):
+    """A negative speed backs a diff drive up with its body on the commanded heading (its
+    wheels turn either way); with `reverse: false` it stands instead (sim/kinematics.py)."""
+    robots = [dict(_robots(dict(DIFF, start="rest", reverse=reverse), 1)[0], heading=0.0)]
+    kin = Kinematics(make(scenario_dict(robots=robots)))
+    for _ in range(20):
+        out = kin.limit(Command(np.array([0.0]), np.array([-0.5])), np.zeros(1, bool), 0.1)
+    if reverse:
+        assert out.speed[0] == pytest.approx(-0.5)
+        assert out.velocity[0] == pytest.approx([-0.5, 0.0], abs=1e-9)
+    else:
+        assert out.speed[0] == 0.0
+    assert out.heading[0] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_diff_drive_driven_by_its_wheels_backs_up_only_if_it_may():
+    """A learning agent's wheel speeds (Kinematics.drive_directly) back the robot up as well,
+    but not with `reverse: false`: there both wheels backwards only stop it."""
+    for reverse, expect in ((True, -0.6), (False, 0.0)):
+        robots = [dict(_robots(dict(DIFF, start="rest", reverse=reverse), 1)[0], heading=0.0)]
+        kin = Kinematics(make(scenario_dict(robots=robots)))
+        for _ in range(20):
+            kin.drive_directly(np.array([0]), np.array([[-0.6, -0.6]]))
+            out = kin.limit(Command(np.array([0.0]), np.array([0.0])), np.zeros(1, bool), 0.1)
+        assert out.speed[0] == pytest.approx(expect)
+
+
+def test_a_diff_drive_plans_backward_only_where_the_programs_press_it_back():
+    """Forward and backward together are not convex, so each robot plans one way
+    (PriorityORCA._backward, priority_orca.reach_set). A diff drive plans backward only where
+    last step's room (the programs without its drive's rows) lay behind it and away from what
+    it preferred: pressed from ahead, it backs off. One whose goal is behind it on a free floor
+    turns round on the spot instead, and a car that may reverse backs whenever its preferred
+    velocity points behind it. The backward plan is flown backward (sim/kinematics.py)."""
+    from collision_course.policies.priority_orca import reach_set
+    robots = [dict(_robots(dict(DIFF, start="rest"), 1)[0], heading=0.0),
+              dict(_robots(dict(DIFF, start="rest", reverse=False), 1)[0], id="f", heading=0.0, position=[0.0, 3.0]),
+              dict(_robots(dict(CAR, start="rest", reverse=True), 1)[0], id="c", heading=0.0, position=[0.0, -3.0])]
+    sim = Simulation(make(scenario_dict(robots=robots, avoidance={"kind": "priority_orca"})))
+    pol, kin = sim._policy, sim.kinematics
+    behind = np.array([[-0.5, 0.0]] * 3)
+    pol.room = behind.copy()
+    # pressed: its room is behind it, and it preferred to stand
+    pressed = pol._backward(kin, np.zeros((3, 2)))
+    assert pressed.tolist() == [True, True, False]
+    # not pressed: the room is what it prefers (a free floor, its goal behind it); the car
+    # backs on its preference alone
+    assert pol._backward(kin, behind).tolist() == [False, False, True]
+    r = reach_set(kin.trackable(0.1, 0.05), np.zeros((3, 2)), None, pressed)
+    # only a drive that may back up plans backward: the diff drive without `reverse` cannot
+    assert r.back.tolist() == [True, False, False]
+    v = np.array([-0.1, 0.0])
+    rows = r.owner == 0
+    assert np.all(r.n[rows] @ v >= r.b[rows] - 1e-12)
+    out = kin.limit(Command(np.array([0.0, 0.0, 0.0]), np.array([-0.1, -0.1, 0.0])), np.zeros(3, bool), 0.1)
+    assert out.velocity[0] == pytest.approx(v, abs=1e-9)
+    assert out.speed[1] >= 0.0
+
+
+@pytest.mark.parametrize("eps", [0.05, 0.1])
+@pytest.mark.parametrize("phi", [20.0, 45.0, 90.0, 135.0])
+def test_a_standing_unicycle_tracks_its_trackable_set_within_eps(phi, eps):
+    """As for the diff drive above, for a unicycle (90 deg/s, 1 m/s^2) at rest, at its default
+    eps, 0.05 m, and at 0.1 m: the fastest velocity phi deg off its heading that the set admits
+    is flown within eps for 3 s. Known gap: within 10 deg of straight behind, a unicycle at rest
+    misses by up to 1.12 eps (0.056 m at 0.05: it crawls 0.02 m/s the wrong way for the 2 s of
+    its turn), which the pair's safety margin (0.05 m) covers."""
+    from collision_course.policies.priority_orca import reach_set
+    uni = {"model": "unicycle", "max_turn_rate": 90.0, "max_accel": 1.0, "start": "rest"}
+    robots = [dict(_robots(uni, 1)[0], heading=0.0)]
+    kin = Kinematics(make(scenario_dict(robots=robots)))
+    u = np.array([math.cos(math.radians(phi)), math.sin(math.radians(phi))])
+    rows = reach_set(kin.trackable(0.1, eps), u[None, :], None, np.zeros(1, bool))
+    speed = rows.speed_hi[0]
+    for n, b in zip(rows.n, rows.b):
+        if n @ u < 0:
+            speed = min(speed, b / (n @ u))
+    pos, worst = np.zeros(2), 0.0
+    for k in range(30):
+        out = kin.limit(Command(np.array([math.radians(phi)]), np.array([speed])), np.zeros(1, bool), 0.1)
+        pos = pos + out.velocity[0] * 0.1
+        worst = max(worst, float(np.hypot(*(pos - speed * u * 0.1 * (k + 1)))))
+    assert speed > 0.0 and worst <= eps
+
+
+def _fastest_along(rows, u, frac):
+    """The speed `frac` of the way from the slowest to the fastest the set admits along u, or
+    None where the ray misses the set."""
+    lo, hi = 0.0, float(rows.speed_hi[0])
+    for n, b in zip(rows.n, rows.b):
+        if n @ u < 0:
+            hi = min(hi, b / (n @ u))
+        elif n @ u > 0:
+            lo = max(lo, b / (n @ u))
+    if hi <= 1e-9 or lo > hi + 1e-9:
+        return None
+    return lo + frac * (hi - lo)
+
+
+@pytest.mark.parametrize("model", ["unicycle", "diff_drive"])
+@pytest.mark.parametrize("v0", [0.0, 0.3, 0.6, 1.0])
+def test_each_drive_flies_its_trackable_set_within_its_default_eps(model, v0):
+    """NH-ORCA's premise, checked: every velocity of the trackable set at the drive's default
+    eps (priority_orca.UNICYCLE_EPS, DIFF_EPS), held for 3 s from a robot moving at v0 along its
+    heading, is flown within eps: every 15 deg off the heading, at the fastest and the middle
+    speed the set admits that way. At the old 0.1 m, neither drive held it (a diff drive at
+    1 m/s told 1.15 m/s at 15 deg: 0.15 m off, its wheels having 0.05 m/s left to turn with,
+    before Reach.turn_speed; a unicycle at 0.3 m/s told 0.05 m/s straight behind: 0.13 m)."""
+    from collision_course.policies.priority_orca import DIFF_EPS, UNICYCLE_EPS, reach_set
+    drive, eps = ({"model": "unicycle", "max_turn_rate": 90.0, "max_accel": 1.0}, UNICYCLE_EPS) \
+        if model == "unicycle" else (DIFF, DIFF_EPS)
+    checked = 0
+    for phi in range(0, 181, 15):
+        u = np.array([math.cos(math.radians(phi)), math.sin(math.radians(phi))])
+        for frac in (1.0, 0.5):
+            robot = {"id": "r0", "position": [0.0, 0.0], "heading": 0.0, "speed": max(v0, 1e-3), "radius": 0.25,
+                     "goal": [6.0, 4.0], "drive": drive}
+            kin = Kinematics(make(scenario_dict(robots=[robot])))
+            speed = _fastest_along(reach_set(kin.trackable(0.1, eps), u[None, :], None, np.zeros(1, bool)), u, frac)
+            if speed is None:
+                continue
+            pos, worst = np.zeros(2), 0.0
+            for k in range(30):
+                out = kin.limit(Command(np.array([math.radians(phi)]), np.array([speed])), np.zeros(1, bool), 0.1)
+                pos = pos + out.velocity[0] * 0.1
+                worst = max(worst, float(np.hypot(*(pos - speed * u * 0.1 * (k + 1)))))
+            assert worst <= eps, (phi, frac, speed, worst)
+            checked += 1
+    assert checked >= 4

@@ -22,13 +22,16 @@ SPEED_FLOOR = 1e-9    # m/s: divides the speed ratio of a robot whose preferred 
 
 
 def deviation_flags(cmd: Command, pref: Command, previous: np.ndarray, done: np.ndarray) -> np.ndarray:
-    """Flags (n_robots,) int8 with hysteresis against the previous step's flags."""
-    ratio = cmd.speed / np.maximum(pref.speed, SPEED_FLOOR)
+    """Flags (n_robots,) int8 with hysteresis against the previous step's flags. A negative
+    speed (a robot backing up) is judged as the velocity it is: that speed, the other way."""
+    speed = np.abs(cmd.speed)
+    heading = np.where(cmd.speed < 0, cmd.heading + np.pi, cmd.heading)
+    ratio = speed / np.maximum(pref.speed, SPEED_FLOOR)
     had = previous.astype(np.int16)
     slow = np.where(had & SLOW, ratio < 1 - SPEED_OFF, ratio < 1 - SPEED_ON) & (pref.speed > MOVING)
     fast = np.where(had & SPEED_UP, ratio > 1 + SPEED_OFF, ratio > 1 + SPEED_ON) & (pref.speed > MOVING)
-    dh = np.abs((cmd.heading - pref.heading + np.pi) % (2 * np.pi) - np.pi)
-    moving = (cmd.speed > MOVING) & (pref.speed > MOVING)
+    dh = np.abs((heading - pref.heading + np.pi) % (2 * np.pi) - np.pi)
+    moving = (speed > MOVING) & (pref.speed > MOVING)
     turn = np.where(had & TURN, dh > TURN_OFF, dh > TURN_ON) & moving
     flags = slow * SLOW | fast * SPEED_UP | turn * TURN
     return np.where(done, 0, flags).astype(np.int8)

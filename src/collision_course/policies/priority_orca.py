@@ -87,7 +87,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Literal
+from typing import Literal, Optional
 
 import numpy as np
 from pydantic import Field
@@ -137,6 +137,14 @@ BRAKE_HORIZON = 2.0
 # s it holds on to a turn at most
 TURN_DONE = np.radians(10.0)
 TURN_HOLD = 2.0
+# m: a driven robot's default tracking error eps (option drive_margin): a unicycle's, a diff
+# drive's, a car's. The smallest the drive flies its trackable set within (tests/test_drives.py)
+UNICYCLE_EPS = 0.05
+DIFF_EPS = 0.06
+CAR_EPS = 0.1
+# m/s: how far the programs' room (without the drive's rows) must lie from a diff drive's
+# preferred velocity, behind it, for it to back up (PriorityORCA._backward)
+BACK_PRESS = 0.2
 # the stream of the deadlock breaks' jitter draws (numpy SeedSequence [seed, stream]): apart
 # from the simulation's noise draws (seeded by the seed alone) and the generators' (STREAM)
 BREAK_STREAM = 11
@@ -181,9 +189,10 @@ class PriorityORCAOptions(Options):
         "the drive tracks within drive_margin (NH-ORCA), `reach` only those it takes in the next "
         "step; both count a stopped robot as braking within its limits; `ignore` plans as if "
         "every robot were omni (the drive then clips the plan)")
-    drive_margin: float = Field(0.1, ge=0, description="m: the tracking error a driven robot may have "
-                                "against its planned velocity (NH-ORCA's epsilon); it bounds the "
-                                "velocities planned (`track`) and grows the robot's radius")
+    drive_margin: Optional[float] = Field(None, ge=0, description="m: the tracking error a driven robot may "
+                                          "have against its planned velocity (NH-ORCA's epsilon); it bounds "
+                                          "the velocities planned (`track`) and grows the robot's radius. "
+                                          "Default per drive: 0.05 for a unicycle, 0.06 for a diff drive, 0.1 for a car")
     bottlenecks: bool = Field(True, description="take turns at passages found from the walls "
                               "(policies/bottleneck.py): robots queue on their side of a door, a "
                               "single-file corridor or a dead end until it is their turn")
@@ -229,6 +238,7 @@ class ReachSet:
     halt: np.ndarray
     stop_time: np.ndarray
     heading: np.ndarray              # rad: each robot's heading now
+    back: np.ndarray                 # robots that plan backward this step (they back up)
     # the next step's reach (Kinematics.reach) as the same program, where these rows are the
     # trackable set: what a robot in a held pair plans within (PriorityORCA._solve)
     step: ReachSet | None = None
@@ -257,12 +267,14 @@ class ReachSet:
 _TANGENTS = np.array([0.5, 1.0, 2.0, 4.0, 8.0, 16.0])
 
 
-def reach_set(r: Reach, vpref: np.ndarray, brake: np.ndarray | None = None) -> ReachSet:
+def reach_set(r: Reach, vpref: np.ndarray, brake: np.ndarray | None = None,
+              backward: np.ndarray | None = None) -> ReachSet:
     """The velocities each driven robot may plan, as a convex program.
 
     Velocities lie along a heading in [h + turn_lo, h + turn_hi] at a speed in [s_lo, s_hi]
-    (negative speeds: a car backing up, along h + pi, chosen when the preferred velocity points
-    behind it). The arc of headings is the wedge between its two edge rays (when narrower than
+    (negative speeds: a robot backing up, along h + pi). Forward and backward together are not
+    convex, so each robot plans one way: backward where it is backing up already, or where it
+    may and `backward` asks it to (default: the preferred velocity points behind it). The arc of headings is the wedge between its two edge rays (when narrower than
     pi); where the Reach has a finite `drift` c, the parabola y^2 <= 2 c x + c^2 of the
     robot's frame instead, as the tangents at y = +-k c (a polygon round it: it admits a little
     more, which the eps-grown radius covers). The slowest speed is the chord under it, the
@@ -270,7 +282,8 @@ def reach_set(r: Reach, vpref: np.ndarray, brake: np.ndarray | None = None) -> R
     """
     n = len(r.heading)
     ahead = np.column_stack((np.cos(r.heading), np.sin(r.heading)))
-    back = (r.speed_lo < 0) & ((r.speed_hi <= 0) | ((vpref * ahead).sum(1) < 0))
+    wish = (vpref * ahead).sum(1) < 0 if backward is None else backward
+    back = (r.speed_lo < 0) & ((r.speed_hi <= 0) | wish)
     h = np.where(back, r.heading + np.pi, r.heading)
     s_lo = np.where(back, np.maximum(-r.speed_hi, 0.0), np.maximum(r.speed_lo, 0.0))
     s_hi = np.where(back, -r.speed_lo, r.speed_hi)
@@ -305,6 +318,19 @@ def reach_set(r: Reach, vpref: np.ndarray, brake: np.ndarray | None = None) -> R
         rows_o.append(slow)
         rows_n.append(np.column_stack((np.cos(h[slow]), np.sin(h[slow]))))
         rows_b.append(s_lo[slow] - drift[slow])
+        if r.turn_speed is not None:
+            # above turn_speed s0 the set narrows from the parabola's width there, y0, to straight
+            # ahead at the fastest speed s1: |y| (s1 - s0) + y0 x <= y0 s1 (Reach.turn_speed)
+            k = kp[r.turn_speed[kp] < s_hi[kp]]
+            s0, s1, ck = np.maximum(r.turn_speed[k], 0.0), s_hi[k], drift[k]
+            y0 = np.sqrt(2.0 * ck * s0 + ck * ck)
+            fx, fy = np.cos(h[k]), np.sin(h[k])
+            for side in (1.0, -1.0):
+                nx, ny = y0 * fx - side * (s1 - s0) * fy, y0 * fy + side * (s1 - s0) * fx
+                norm = np.hypot(nx, ny)
+                rows_o.append(k)
+                rows_n.append(np.column_stack((-nx / norm, -ny / norm)))
+                rows_b.append(-y0 * s1 / norm)
     owner = np.concatenate(rows_o)
     nv = np.concatenate(rows_n).reshape(-1, 2)
     b = np.concatenate(rows_b)
@@ -314,7 +340,7 @@ def reach_set(r: Reach, vpref: np.ndarray, brake: np.ndarray | None = None) -> R
     speed = np.maximum(np.abs(r.speed_lo), np.abs(r.speed_hi))      # the fastest it may be going
     stop_time = np.zeros(n) if brake is None else np.where(np.isfinite(brake), speed / brake, 0.0)
     return ReachSet(r.limited.copy(), owner.astype(np.int64), nv, b, cap, halt.reshape(n, 2), stop_time,
-                    r.heading.copy())
+                    r.heading.copy(), back & r.limited)
 
 
 def _sorted_rows(rows: tuple[np.ndarray, np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -416,6 +442,11 @@ class PriorityORCA(Policy, name="priority_orca"):
         # unicycles: a standing one's eps is left out of its pairs' radius (_solve), one held at
         # its gap from a wall plans within its next step's reach (_wall_constraints)
         self._unicycle = np.array([d.model == "unicycle" for d in drives], bool)
+        self._diff = np.array([d.model == "diff_drive" for d in drives], bool)
+        # eps per robot (option drive_margin, else per drive): the least each drive flies its
+        # trackable set within (docs/avoidance.md, "Drives")
+        self._eps = np.where(self._unicycle, UNICYCLE_EPS, np.where(self._diff, DIFF_EPS, CAR_EPS)) \
+            if options.drive_margin is None else np.full(table.n_robots, float(options.drive_margin))
         self.queue = self._passages(options, scenario)
         # robots stepping off a way they block (_make_way, _clear_way): which way, and for how
         # many seconds more; and the preferred velocities the last step planned (a stopped
@@ -487,7 +518,8 @@ class PriorityORCA(Policy, name="priority_orca"):
             vmax = np.where(reach.driven, np.minimum(vmax, reach.speed_hi), vmax)
         velocity, self.stopped, self.tau = self._solve(step, vpref, vmax, reach, queue)
         face, turn = self._standing_face(step, ctx, reach, velocity, vpref, preferred)
-        return self._command(step, velocity, preferred, face, turn, None if reach is None else ctx.drive)
+        return self._command(step, velocity, preferred, face, turn, None if reach is None else ctx.drive,
+                             None if reach is None else reach.back)
 
     def _queue(self, step: Step, preferred: Command) -> Directive | None:
         """This step's turns at the passages (policies/bottleneck.py), or None without any."""
@@ -579,10 +611,29 @@ class PriorityORCA(Policy, name="priority_orca"):
         drive = getattr(ctx, "drive", None)
         if o.drive == "ignore" or drive is None or not drive.active:
             return None
+        back = self._backward(drive, vpref)
         if o.drive == "reach":
-            return reach_set(drive.reach(ctx.dt), vpref, self._brake)
-        return dataclasses.replace(reach_set(drive.trackable(ctx.dt, o.drive_margin), vpref, self._brake),
-                                   step=reach_set(drive.reach(ctx.dt), vpref, self._brake))
+            return reach_set(drive.reach(ctx.dt), vpref, self._brake, back)
+        return dataclasses.replace(reach_set(drive.trackable(ctx.dt, self._eps), vpref, self._brake, back),
+                                   step=reach_set(drive.reach(ctx.dt), vpref, self._brake, back))
+
+    def _backward(self, drive: Kinematics, vpref: np.ndarray) -> np.ndarray:
+        """Robots that plan backward this step, where their drive lets them (reach_set): a car
+        whose preferred velocity points behind it; a diff drive only where the programs pressed
+        it back last step (its room, _room, lay behind it, at least BACK_PRESS off what it
+        preferred). A diff drive whose way is behind it turns round, which it does on the spot,
+        and drives forward: backing all the way home is slow and looks wrong. But one pressed
+        from ahead (a robot waiting at a door faces it, and those coming out press it back)
+        must otherwise turn its back to the one pressing it before it can give way, and stood
+        in its way meanwhile."""
+        ahead = np.column_stack((np.cos(drive.heading), np.sin(drive.heading)))
+        wish = (vpref * ahead).sum(1) < 0
+        if self.room is None:
+            return wish & ~self._diff
+        room = self.room
+        pressed = ((room * ahead).sum(1) < 0) & (np.hypot(room[:, 0], room[:, 1]) >= MOVING_SPEED) & (
+            np.hypot(*(room - vpref).T) >= BACK_PRESS)
+        return np.where(self._diff, pressed, wish)
 
     def _standing_face(self, step: Step, ctx: Context, reach: ReachSet | None, velocity: np.ndarray,
                        vpref: np.ndarray, preferred: Command) -> tuple[np.ndarray, np.ndarray]:
@@ -602,6 +653,8 @@ class PriorityORCA(Policy, name="priority_orca"):
         room = self.room if self.room is not None else np.zeros_like(vpref)
         has_room = np.hypot(room[:, 0], room[:, 1]) >= MOVING_SPEED
         face = np.where(has_room, np.arctan2(room[:, 1], room[:, 0]), np.arctan2(vpref[:, 1], vpref[:, 0]))
+        # one backing up keeps its back to where it goes
+        face = np.where(reach.back, face + np.pi, face)
         turn = slow & (has_room | (np.hypot(vpref[:, 0], vpref[:, 1]) > 0))
         # a turn once begun is kept until the robot faces it (within TURN_DONE), for at most
         # TURN_HOLD: the room and the breaks move from step to step, and a diff drive that
@@ -617,7 +670,7 @@ class PriorityORCA(Policy, name="priority_orca"):
 
     def _command(self, step: Step, velocity: np.ndarray, preferred: Command,
                  face: np.ndarray | None = None, turn: np.ndarray | None = None,
-                 drive: Kinematics | None = None) -> tuple[Command, np.ndarray]:
+                 drive: Kinematics | None = None, back: np.ndarray | None = None) -> tuple[Command, np.ndarray]:
         """The commands and flags: a robot that stands keeps its heading; one still on its way
         faces its goal (or `face`); braked arrived robots stop. A driven robot that turns
         (`turn`, _standing_face) and is told no velocity ahead of it faces `face`, parked or
@@ -626,6 +679,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         face = preferred.heading if face is None else face
         cmd = Command.from_velocity(velocity, np.where(step.done, self._last_heading, face))
         if drive is not None and turn is not None:
+            back = np.zeros(len(velocity), bool) if back is None else back
             ahead = np.column_stack((np.cos(drive.heading), np.sin(drive.heading)))
             behind = (velocity * ahead).sum(1) <= 0.0     # standing, or told a velocity behind it
             # a unicycle that turns faces where it turns to, whatever the direction of the
@@ -633,9 +687,14 @@ class PriorityORCA(Policy, name="priority_orca"):
             # heading kept it facing the way it was, and the evacuations' crowds of unicycles
             # stood for good: evacuation_30 dev 18 of 150 out, 56 with this). A diff drive
             # measured no better with it (door_4d, single_file, evacuation_30 dev: 102 -> 89)
-            over = turn & ((behind & step.done) | (_turning_unicycles(drive) & ~step.done))
+            over = turn & ((behind & step.done) | (_turning_unicycles(drive) & ~step.done)) & ~back
             cmd.heading[over] = face[over]
             cmd.speed = np.where(step.done | over, self._drive_speed(step, drive, velocity, cmd), cmd.speed)
+            # one that plans backward is told so: its body faces away from the velocity, and the
+            # speed is negative (sim/kinematics.py backs it up)
+            rev = back & behind & (cmd.speed > 0.0) & ~step.frozen
+            cmd.heading[rev] = wrap(cmd.heading[rev] + np.pi)
+            cmd.speed[rev] = -cmd.speed[rev]
         cmd.speed[step.frozen] = 0.0
         cmd.heading[step.frozen] = preferred.heading[step.frozen]
         self._last_heading = cmd.heading.copy()
@@ -934,8 +993,8 @@ class PriorityORCA(Policy, name="priority_orca"):
         vel_i = obs.vel[i]
         vel_j = np.where(parked[:, None], 0.0, obs.vel[j])  # parked robots are braked to zero
         wo, wn, wb, wall_held = (self._wall_constraints(step, pos) if reach is None else
-                                 self._wall_constraints(step, pos, np.where(reach.driven, o.drive_margin, 0.0),
-                                                        reach.heading))
+                                 self._wall_constraints(step, pos, np.where(reach.driven, self._eps, 0.0),
+                                                        np.where(reach.back, reach.heading + np.pi, reach.heading)))
         halt = None
         tau_min: float | np.ndarray
         at_gap = np.zeros(len(i), bool)                 # driven pairs held at the gap they have
@@ -955,7 +1014,7 @@ class PriorityORCA(Policy, name="priority_orca"):
             going = self._going(step)
             eps_i = reach.driven[i] & going[i]
             eps_j = driven_j & np.where(robot_j, going[jr], False)
-            grown = R + o.drive_margin * (eps_i.astype(float) + eps_j)
+            grown = R + np.where(eps_i, self._eps[i], 0.0) + np.where(eps_j, self._eps[jr], 0.0)
             held = np.maximum(t.radius[i] + t.radius[j] + HOLD_GAP,
                               np.hypot(rel_pos[:, 0], rel_pos[:, 1]) - HOLD_SLACK)
             drv = reach.driven[i] | driven_j

@@ -61,7 +61,8 @@ class UnicycleDrive(Strict):
 
 class DiffDrive(Strict):
     """Two driven wheels `track_width` apart: v = (vr + vl) / 2, W = (vr - vl) / track_width,
-    each wheel within +-max_wheel_speed and changing by at most max_wheel_accel."""
+    each wheel within +-max_wheel_speed and changing by at most max_wheel_accel; it backs up
+    when a command's speed is negative, unless `reverse` is false."""
 
     model: Literal["diff_drive"]
     track_width: Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=100)] = Field(
@@ -69,6 +70,9 @@ class DiffDrive(Strict):
     max_wheel_speed: Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=1e5)] = Field(
         description="m/s at the rim of each wheel")
     max_wheel_accel: Pos = Field(description="m/s^2 of each wheel")
+    reverse: Annotated[bool, Field(strict=True)] = Field(
+        True, description="the robot may back up when told to (its wheels turn either way); "
+        "false: forward only")
     start: Start = Field("moving", description=START_DOC)
 
 

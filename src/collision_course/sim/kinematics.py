@@ -8,7 +8,8 @@ docs/kinematics.md), each applied to all of its robots at once over arrays:
 - `unicycle`, the thesis's equation (1): x' = v cos(theta), y' = v sin(theta), theta' = W,
   |W| <= max_turn_rate, |v'| <= max_accel.
 - `diff_drive`: two wheels `track_width` apart, v = (vr + vl) / 2, W = (vr - vl) / track_width,
-  |vl|, |vr| <= max_wheel_speed, |vl'|, |vr'| <= max_wheel_accel. It turns on the spot.
+  |vl|, |vr| <= max_wheel_speed, |vl'|, |vr'| <= max_wheel_accel. It turns on the spot, and
+  backs up when told a negative speed (unless `reverse: false`).
 - `ackermann`, the kinematic bicycle: W = v tan(steer) / wheelbase, |steer| <= max_steer,
   |steer'| <= max_steer_rate, |v'| <= max_accel, v >= 0 unless `reverse`. It cannot turn
   standing.
@@ -38,6 +39,8 @@ MODELS = ("omni", "unicycle", "diff_drive", "ackermann")
 # and aiming to made it orbit goals it could reach (measured on a goal 3 m to the side: 0.3 and
 # 0.6 s orbit, 1 s arrives); closing in about a second follows an arc much as pure pursuit does
 CAR_HEADING_TIME = 1.0
+# rad: within this of its heading a diff drive gets up to speed before it turns (Kinematics._diff_drive)
+SPEED_FIRST = np.radians(30.0)
 # m/s: a car slower than this stands: it turns only as far as it moves, and which way it
 # drives is told from its heading error instead
 STANDING = 1e-9
@@ -55,7 +58,7 @@ def wrap(a: np.ndarray) -> np.ndarray:
 class Reach:
     """The velocities each robot's drive can take in the next step: headings in
     [heading + turn_lo, heading + turn_hi] (rad) and signed speeds in [speed_lo, speed_hi]
-    (m/s, negative only for a reversing car). Unlimited drives have an infinite span."""
+    (m/s, negative only for a robot that may back up: a car with `reverse`, a diff drive). Unlimited drives have an infinite span."""
 
     heading: np.ndarray
     turn_lo: np.ndarray
@@ -66,6 +69,9 @@ class Reach:
     # m/s, or inf: where finite, the headings are not an arc but the parabola of velocities
     # whose turn drifts at most eps/2 (Kinematics.trackable); turn_lo/hi are then unused
     drift: np.ndarray | None = None
+    # m/s, or inf: the speed up to which the drift bound holds; beyond it the turn narrows down
+    # to straight ahead at speed_hi (a diff drive: faster, its wheels have less left to turn)
+    turn_speed: np.ndarray | None = None
 
 
 def drives_of(scenario) -> list:
@@ -120,6 +126,7 @@ class Kinematics:
         self.track = per("diff_drive", "track_width", 1.0)[d]
         self.wheel_max = per("diff_drive", "max_wheel_speed")[d]
         self.wheel_acc = per("diff_drive", "max_wheel_accel")[d]
+        self.diff_reverse = np.array([getattr(x, "reverse", False) for x in drives], bool)[d]
         v = np.minimum(self.speed[d], self.wheel_max)
         self.wheels = np.column_stack((v, v))                  # (left, right) m/s
         c = self.car
@@ -189,8 +196,11 @@ class Kinematics:
     def _diff_drive(self, cmd, braked, dt, heading, speed, turn_rate) -> None:
         """Wheel speeds for the commanded heading and speed, within the wheels' limits: the
         forward speed first, the turn with what the wheels have left; each wheel then changes by
-        at most max_wheel_accel * dt."""
+        at most max_wheel_accel * dt. A negative speed backs the robot up with its body on the
+        commanded heading (forward only without `reverse`): told so, a robot pressed from ahead
+        gets away without first turning its back to the one pressing it."""
         d, L = self.diff, self.track
+        told = np.where(self.diff_reverse, cmd.speed[d], np.maximum(cmd.speed[d], 0.0))
         err = wrap(cmd.heading[d] - self.heading[d])
         err = np.where(braked[d], 0.0, err)
         alpha = 2.0 * self.wheel_acc / L                        # rad/s^2 the wheels can turn it up
@@ -199,22 +209,34 @@ class Kinematics:
         # does), slower beyond, on the spot beyond 90 deg; the turn takes what the wheels have
         # left beside that speed
         slow = np.clip(np.cos(err) / np.cos(np.pi / 6), 0.0, 1.0)
-        v_des = np.where(braked[d], 0.0, np.minimum(cmd.speed[d] * slow, np.minimum(self.wheel_max, self.top[d])))
+        v_des = np.where(braked[d], 0.0, np.sign(told) * np.minimum(np.abs(told) * slow,
+                                                                      np.minimum(self.wheel_max, self.top[d])))
         w_cap = 2.0 * (self.wheel_max - np.abs(v_des)) / L
         w_des = np.clip(w_des, -w_cap, w_cap)
         rows, wheels_in = self._direct_rows(d)
+        speed_first = np.abs(err) <= SPEED_FIRST
         if len(rows):
+            speed_first[rows] = False
             want = np.clip(wheels_in, -self.wheel_max[rows, None], self.wheel_max[rows, None])
-            v_des[rows] = np.where(braked[d[rows]], 0.0, (want[:, 0] + want[:, 1]) / 2)
+            mean = (want[:, 0] + want[:, 1]) / 2
+            v_des[rows] = np.where(braked[d[rows]], 0.0, np.where(self.diff_reverse[rows], mean, np.maximum(mean, 0.0)))
             w_des[rows] = np.where(braked[d[rows]], 0.0, (want[:, 1] - want[:, 0]) / L[rows])
         # each wheel changes by dv -+ dw L / 2, so |dv| + |dw| L / 2 <= max_wheel_accel dt: one
         # budget for both. Braking takes it first (a robot told to slow down must, and how fast
-        # it stops is what the policies count on), else the turn (it faces where it goes first)
+        # it stops is what the policies count on), and so does the speed within SPEED_FIRST of
+        # the heading; else the turn (it faces where it goes first). Turning first there too,
+        # a diff drive told 0.15 m/s at 20 deg from standing lagged 0.06 m behind that velocity
+        # for good, whatever its planning eps (tests/test_drives.py)
         budget = self.wheel_acc * dt
         v0 = (self.wheels[:, 0] + self.wheels[:, 1]) / 2
         w0 = (self.wheels[:, 1] - self.wheels[:, 0]) / L
         dv_des, dw_des = v_des - v0, w_des - w0
-        brake = np.abs(v_des) < np.abs(v0)
+        # speed first only while the turn is not braking: slowing a turn down is what stops the
+        # robot on its heading, and starved of it, one turning into a dead end at 0.8 m/s swung
+        # past its heading into the wall
+        speed_first &= ~((np.abs(w_des) < np.abs(w0)) | (w_des * w0 < 0))
+        # through zero (backing up to driving forward, or back) is braking first, too
+        brake = (np.abs(v_des) < np.abs(v0)) | (v_des * v0 < 0) | speed_first
         dv = np.where(brake, np.clip(dv_des, -budget, budget), 0.0)
         dw = np.clip(dw_des, -(budget - np.abs(dv)) * 2 / L, (budget - np.abs(dv)) * 2 / L)
         dv = np.where(brake, dv, np.clip(dv_des, -(budget - np.abs(dw) * L / 2), budget - np.abs(dw) * L / 2))
@@ -296,7 +318,7 @@ class Kinematics:
             v0 = (self.wheels[:, 0] + self.wheels[:, 1]) / 2
             lo[d] = np.clip(w0 - 2.0 * step / L, -w_max, w_max) * dt
             hi[d] = np.clip(w0 + 2.0 * step / L, -w_max, w_max) * dt
-            s_lo[d] = np.maximum(v0 - step, 0.0)
+            s_lo[d] = np.maximum(v0 - step, np.where(self.diff_reverse, -np.minimum(self.wheel_max, self.top[d]), 0.0))
             s_hi[d] = np.minimum(np.minimum(v0 + step, self.wheel_max), self.top[d])
         c = self.car
         if len(c):
@@ -311,7 +333,7 @@ class Kinematics:
             lo[c], hi[c] = corners.min(axis=0), corners.max(axis=0)
         return Reach(self.heading.copy(), lo, hi, s_lo, s_hi, self.driven.copy())
 
-    def trackable(self, dt: float, eps: float) -> Reach:
+    def trackable(self, dt: float, eps: float | np.ndarray) -> Reach:
         """The velocities each drive can track within `eps` metres (NH-ORCA, Alonso-Mora et al.
         2010), as a `Reach`: the headings whose turn drifts at most eps/2 and the speeds whose
         change lags at most eps/2 (a diff drive: the next step's reach of speeds).
@@ -346,7 +368,8 @@ class Kinematics:
         drift = np.where(np.isfinite(w) & (self.model != 3), eps * w / 2.0, np.inf)
         lo, hi = r.turn_lo.copy(), r.turn_hi.copy()
         if len(c):
-            theta = np.arccos(np.clip(1.0 - eps * np.tan(self.steer_max) / (2.0 * self.wheelbase), -1.0, 1.0))
+            e = np.broadcast_to(np.asarray(eps, float), (n,))[c]
+            theta = np.arccos(np.clip(1.0 - e * np.tan(self.steer_max) / (2.0 * self.wheelbase), -1.0, 1.0))
             standing = np.abs(self.speed[c]) < STANDING   # a car turns only as far as it moves
             lo[c] = np.where(standing, r.turn_lo[c], np.minimum(r.turn_lo[c], -theta))
             hi[c] = np.where(standing, r.turn_hi[c], np.maximum(r.turn_hi[c], theta))
@@ -364,8 +387,17 @@ class Kinematics:
         s_hi = np.where(finite, np.maximum(r.speed_hi, self.speed + dv), r.speed_hi)
         backs = np.zeros(n, bool)
         backs[c] = self.reverse
+        backs[d] = self.diff_reverse
         s_lo = np.where(backs, s_lo, np.maximum(s_lo, 0.0))
         s_hi = np.minimum(s_hi, self.top)
         if len(d):
             s_hi[d] = np.minimum(s_hi[d], self.wheel_max)
-        return Reach(r.heading, lo, hi, s_lo, s_hi, r.limited, drift)
+        # a diff drive speeding up beyond its present speed has less left to turn with
+        # (2 (max_wheel_speed - v) / track_width): above that speed, the parabola narrows to
+        # straight ahead at the fastest speed (priority_orca.reach_set). Turning at its present
+        # speed's rate, a robot at 1 m/s planned to 1.15 m/s at 10 deg off its heading missed
+        # that velocity by 0.07 m with eps 0.06 (its wheels had 0.05 m/s left to turn with)
+        turn_speed = np.full(n, np.inf)
+        if len(d):
+            turn_speed[d] = v[d]
+        return Reach(r.heading, lo, hi, s_lo, s_hi, r.limited, drift, turn_speed)
