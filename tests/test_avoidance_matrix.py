@@ -163,3 +163,30 @@ def test_corridor_widths_run_only_the_single_file_corridor_and_say_where_it_hold
     assert {r["family"] for r in rows} == {"single_file_1.5d", "single_file_bays_1.5d"}
     with pytest.raises(SystemExit, match="--corridor-widths"):
         tool.main(["--corridor-widths", "1,x", "--out", str(out)])
+
+
+def test_a_family_its_drive_cannot_run_is_listed_with_the_reason_not_run(tmp_path):
+    """The swap of mixed bodies generates robots up to 1.8 m/s, beyond the matrix's diff drive
+    (1.2 m/s wheels): the scenario refuses such a robot, so the family is left out and listed
+    with that reason, instead of failing the whole pool of runs."""
+    tool = _tool()
+    doc = tool.with_drive([d for d in tool.families(False) if d["name"] == "swap36_mixed_bodies"][0], "diff_drive")
+    why = tool.unfit(doc, [0, 1])
+    assert why is not None and "max_wheel_speed" in why and "more than its drive reaches" in why
+    assert tool.unfit(tool.with_drive(doc, "unicycle"), [0]) is None
+    out = tmp_path / "m.md"
+    assert tool.main(["--seeds", "0", "--no-noise", "--policies", "priority_orca", "--drive", "diff_drive",
+                      "--families", "swap36_mixed_bodies,crossing2", "--quiet", "--jobs", "2", "--out", str(out)]) == 0
+    md = out.read_text()
+    assert "### Families not run with diff_drive" in md and "- swap36_mixed_bodies: seed 0:" in md
+    assert "| crossing2 | priority_orca |" in md and "| swap36_mixed_bodies |" not in md
+
+
+def test_a_scenario_error_survives_a_trip_through_a_worker_process():
+    """A worker's ScenarioError is pickled back to the pool; unpicklable, it broke the pool."""
+    import pickle
+
+    from collision_course.errors import ScenarioError
+    e = pickle.loads(pickle.dumps(ScenarioError("a.yaml", "robots[0].speed", "too fast", 3)))
+    assert (e.source, e.path, e.message, e.line, str(e)) == ("a.yaml", "robots[0].speed", "too fast", 3,
+                                                            "a.yaml:3: robots[0].speed: too fast")

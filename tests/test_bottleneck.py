@@ -268,6 +268,24 @@ def test_a_driven_robot_is_let_in_only_while_fewer_than_its_capacity_are_in():
         assert q.grant.tolist() == want
 
 
+@pytest.mark.parametrize("convoy", [True, False])
+def test_a_waiting_robot_in_the_way_of_a_driven_one_let_in_takes_its_turn(convoy):
+    """Capacity for one: a driven robot is let in; then a waiting robot of its flow stands
+    nearer the door, on its way to the mouth. A driven robot cannot slip past it, and it
+    cannot part without turning, so it takes the turn and the driven one waits again
+    (PassageQueue._grant; diff drive door_4d dev seed 0: the three let in stood behind the
+    waiting front for the whole run). Robots that can slip past (no `convoy`) keep theirs."""
+    m = passage_map(two_rooms(1.0), goals=((3.0, 0.0), (-3.0, 0.0)))
+    q = PassageQueue(m, 2, 0.1, request_distance=3.0, queue_distance=0.0, batch=8, capacity=1, lookahead=1.0,
+                     release=0.5, convoy=np.array([convoy, convoy]))
+    goal = [(3.0, 0.0), (3.0, 0.5)]
+    ask(q, [(-1.5, 0.0), (-2.5, 0.2)], goal, [1, 1])
+    assert q.grant.tolist() == [0, NONE]
+    ask(q, [(-1.5, 0.0), (-0.9, 0.1)], goal, [1, 1])
+    assert q.grant.tolist() == ([NONE, 0] if convoy else [0, NONE])
+    assert q.queue[0] == (0 if convoy else NONE)
+
+
 def test_a_higher_priority_robot_waiting_across_the_door_goes_before_a_nearer_one():
     m, q = door_queue()
     ask(q, [(-0.8, 0.0), (2.8, 0.0), (-1.5, 1.0)], [(3.0, 0.0), (-3.0, 0.0), (3.0, 1.0)], [1, 2, 1])

@@ -212,6 +212,20 @@ def with_drive(doc: dict, model: str) -> dict:
     return dict(doc, world=dict(doc["world"], drive=dict(DRIVES[model], start="rest")))
 
 
+def unfit(doc: dict, seeds: list[int]) -> str | None:
+    """Why the family cannot run as it is generated with its drive, or None: the scenario's
+    own error for the first seed that fails (a robot faster than its drive reaches: the
+    swap of mixed bodies runs up to 1.8 m/s, the diff drive's wheels 1.2 m/s)."""
+    from collision_course.errors import ScenarioError
+    from collision_course.scenario import scenario_from_data
+    for s in seeds:
+        try:
+            scenario_from_data(dict(doc, seed=s), doc["name"])
+        except ScenarioError as e:
+            return f"seed {s}: {e.path}: {e.message}"
+    return None
+
+
 def noisy(doc: dict) -> dict:
     return dict(doc, name=doc["name"] + "+noise", sensing=dict(NOISE))
 
@@ -491,6 +505,8 @@ def main(argv=None) -> int:
     if args.families:
         keep = set(args.families.split(","))
         docs = [d for d in docs if d["name"] in keep]
+    skipped = [(d["name"], why) for d in docs if (why := unfit(d, seeds)) is not None]
+    docs = [d for d in docs if d["name"] not in dict(skipped)]
     variants = ([] if args.noise_only else docs) + ([] if args.no_noise else [noisy(d) for d in docs])
     variants += [lidar(d) for d in docs] if args.lidar else []
     tasks = [(d, p, s) for d in variants for s in seeds for p in policies]
@@ -529,6 +545,8 @@ def main(argv=None) -> int:
     if corridors:
         md += ["", "### Single-file corridor widths: where it holds (no sensing noise)", ""] + corridor_table(
             plain, corridors)
+    if skipped:
+        md += ["", f"### Families not run with {args.drive}", ""] + [f"- {n}: {why}" for n, why in skipped]
     miss = misses(rows)
     md += ["", "### priority_orca runs that missed the goal", ""] + (miss or ["- none"])
     out = Path(args.out)

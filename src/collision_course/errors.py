@@ -34,6 +34,11 @@ class ScenarioError(UserError):
         where = source if line is None else f"{source}:{line}"
         super().__init__(f"{where}: {path}: {message}" if path else f"{where}: {message}")
 
+    def __reduce__(self):
+        """Picklable, so a worker process can hand it back (a process pool that gets an
+        error it cannot rebuild breaks the whole pool); the other problems stay behind."""
+        return type(self), (self.source, self.path, self.message, self.line)
+
 
 class PluginError(Exception):
     """A predictor or policy raised mid-run: exit status 1, naming the plug-in and the step."""

@@ -604,8 +604,20 @@ class PassageQueue:
                 # a waiting one, nor can that one part for it without turning first (door_2d with
                 # unicycles, dev seed 2: two let in stood behind the waiting front for 20 s while
                 # the other side's higher priorities waited for the passage to clear)
-                if overtakes and self._in_convoy_way(p, f, int(r), at, to_p, pos):
+                blocked = self._convoy_behind(p, f, int(r), at, to_p, pos)
+                if overtakes and len(blocked):
                     overtakes = False
+                # and where the passage is full, it takes the turn of the one let in farthest
+                # behind it, which waits again: a driven robot cannot get past it, so the turn
+                # it holds is no use to it (diff drive door_4d dev seed 0: the three let in
+                # stood behind the waiting front for the whole run, nobody went through)
+                if metered and len(blocked):
+                    b = int(blocked[np.argmax(to_p[blocked])])
+                    active.remove(tuple(self.flow[b]))
+                    self.grant[b] = NONE
+                    self.flow[b] = NONE
+                    self.queue[b] = p
+                    metered = len(active) >= self.capacity_of[r]
                 if metered or overtakes or not all(compatible(f, g) for g in active):
                     continue
                 self.grant[r] = p
@@ -619,23 +631,23 @@ class PassageQueue:
                 self.queue[r] = NONE
                 wait_prio[k] = -np.inf
 
-    def _in_convoy_way(self, p: int, f: tuple[int, int], r: int, at: Where, to_p: np.ndarray,
-                       pos: np.ndarray) -> bool:
-        """Whether waiting robot r (flow f) stands in the way of a driven robot let into passage
-        p in the same flow and still on its side (`convoy`, _grant): nearer the passage than it,
-        and within two bodies of the straight way from it to the passage's mouth on their side."""
+    def _convoy_behind(self, p: int, f: tuple[int, int], r: int, at: Where, to_p: np.ndarray,
+                       pos: np.ndarray) -> np.ndarray:
+        """The driven robots let into passage p in waiting robot r's flow f, still on their side,
+        whose way r stands in (`convoy`, _grant): r is nearer the passage than each, and within
+        two bodies of the straight way from it to the passage's mouth on their side."""
         nw = self.map.n_wide
         behind = np.flatnonzero((self.grant == p) & self.convoy & (self.flow[:, 0] == f[0])
                                 & (self.flow[:, 1] == f[1]) & (at.node < nw) & ~self.been_in
                                 & (to_p > to_p[r]))
         if not len(behind) or f[0] not in self.map.passages[p].mouths:
-            return False
+            return behind[:0]
         mouth, _ = self.map.passages[p].mouths[f[0]]
         way = mouth - pos[behind]
         length2 = np.maximum(np.einsum("ij,ij->i", way, way), 1e-12)
         along = np.clip(np.einsum("ij,ij->i", pos[r] - pos[behind], way) / length2, 0.0, 1.0)
         off = np.hypot(*(pos[r] - (pos[behind] + along[:, None] * way)).T)
-        return bool((off < 4.0 * self.map.radius).any())
+        return behind[off < 4.0 * self.map.radius]
 
     def _steer(self, at: Where, pos: np.ndarray, vpref: np.ndarray, speed: np.ndarray, has_goal: np.ndarray,
                done: np.ndarray, priority: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

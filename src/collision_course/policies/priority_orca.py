@@ -142,6 +142,8 @@ TURN_HOLD = 2.0
 UNICYCLE_EPS = 0.05
 DIFF_EPS = 0.06
 CAR_EPS = 0.1
+# m/s: the speed at which a driven robot's eps has grown to CAR_EPS (PriorityORCA._step_eps)
+EPS_SPEED = 1.0
 # m/s: how far the programs' room (without the drive's rows) must lie from a diff drive's
 # preferred velocity, behind it, for it to back up (PriorityORCA._backward)
 BACK_PRESS = 0.2
@@ -192,7 +194,8 @@ class PriorityORCAOptions(Options):
     drive_margin: Optional[float] = Field(None, ge=0, description="m: the tracking error a driven robot may "
                                           "have against its planned velocity (NH-ORCA's epsilon); it bounds "
                                           "the velocities planned (`track`) and grows the robot's radius. "
-                                          "Default per drive: 0.05 for a unicycle, 0.06 for a diff drive, 0.1 for a car")
+                                          "Default per drive and speed: 0.05 for a unicycle and 0.06 for a diff drive standing, up "
+                                          "to 0.1 at 1 m/s; 0.1 for a car")
     bottlenecks: bool = Field(True, description="take turns at passages found from the walls "
                               "(policies/bottleneck.py): robots queue on their side of a door, a "
                               "single-file corridor or a dead end until it is their turn")
@@ -445,8 +448,10 @@ class PriorityORCA(Policy, name="priority_orca"):
         self._diff = np.array([d.model == "diff_drive" for d in drives], bool)
         # eps per robot (option drive_margin, else per drive): the least each drive flies its
         # trackable set within (docs/avoidance.md, "Drives")
-        self._eps = np.where(self._unicycle, UNICYCLE_EPS, np.where(self._diff, DIFF_EPS, CAR_EPS)) \
+        self._eps_lo = np.where(self._unicycle, UNICYCLE_EPS, np.where(self._diff, DIFF_EPS, CAR_EPS)) \
             if options.drive_margin is None else np.full(table.n_robots, float(options.drive_margin))
+        self._eps_hi = np.maximum(self._eps_lo, CAR_EPS) if options.drive_margin is None else self._eps_lo
+        self._eps = self._eps_lo.copy()                 # this step's (_step_eps)
         self.queue = self._passages(options, scenario)
         # robots stepping off a way they block (_make_way, _clear_way): which way, and for how
         # many seconds more; and the preferred velocities the last step planned (a stopped
@@ -474,12 +479,13 @@ class PriorityORCA(Policy, name="priority_orca"):
         return PassageQueue(pmap, nr, scenario.world.dt, options.queue_request, options.queue_distance,
                             options.queue_batch, options.queue_capacity, lookahead=1.0,
                             release=options.queue_release * 2 * radius, keep_right=~self._driven,
-                            convoy=self._unicycle,
+                            convoy=self._driven,
                             capacity_of=np.where(self._driven, options.queue_capacity_driven, options.queue_capacity))
 
     def adjust(self, obs: Observation, preferred: Command, forecast: Forecast,
                ctx: Context) -> tuple[Command, np.ndarray]:
         step = self._begin(self.velocity(obs), ctx)
+        self._eps = self._step_eps(step)
         queue = self._queue(step, preferred)
         breaking = self._deadlocked(step, preferred, None if queue is None else queue.waiting)
         vpref = preferred.velocity
@@ -520,6 +526,18 @@ class PriorityORCA(Policy, name="priority_orca"):
         face, turn = self._standing_face(step, ctx, reach, velocity, vpref, preferred)
         return self._command(step, velocity, preferred, face, turn, None if reach is None else ctx.drive,
                              None if reach is None else reach.back)
+
+    def _step_eps(self, step: Step) -> np.ndarray:
+        """Each driven robot's eps this step: its drive's least (the default `drive_margin`)
+        standing, growing with its speed to 0.1 m at EPS_SPEED. The trackable set of a small
+        eps is a narrow parabola, so a fast robot on it can swerve only a little and must brake
+        instead: at 0.05 m, two unicycles meeting head on at 1.9 and 0.9 m/s braked into each
+        other (swap36_mixed_bodies dev seed 2; 7 contacts in its five dev runs, 1 at 0.1 m).
+        Standing and slow, in a crowd at a door, the small eps is what leaves room between
+        the robots. Every eps is flown within (tests/test_drives.py), so which one a step
+        takes changes nothing in the argument."""
+        share = np.clip(step.speed[: self.table.n_robots] / EPS_SPEED, 0.0, 1.0)
+        return self._eps_lo + (self._eps_hi - self._eps_lo) * share
 
     def _queue(self, step: Step, preferred: Command) -> Directive | None:
         """This step's turns at the passages (policies/bottleneck.py), or None without any."""
