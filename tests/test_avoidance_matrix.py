@@ -176,7 +176,7 @@ def test_a_family_its_drive_cannot_run_is_listed_with_the_reason_not_run(tmp_pat
     assert tool.unfit(tool.with_drive(doc, "unicycle"), [0]) is None
     out = tmp_path / "m.md"
     assert tool.main(["--seeds", "0", "--no-noise", "--policies", "priority_orca", "--drive", "diff_drive",
-                      "--families", "swap36_mixed_bodies,crossing2", "--quiet", "--jobs", "2", "--out", str(out)]) == 0
+                      "--families", "swap36_mixed_bodies,crossing2", "--quiet", "--jobs", "1", "--out", str(out)]) == 0
     md = out.read_text()
     assert "### Families not run with diff_drive" in md and "- swap36_mixed_bodies: seed 0:" in md
     assert "| crossing2 | priority_orca |" in md and "| swap36_mixed_bodies |" not in md
