@@ -713,3 +713,18 @@ def test_each_drive_flies_its_trackable_set_within_its_default_eps(model, v0):
             assert worst <= eps, (phi, frac, speed, worst)
             checked += 1
     assert checked >= 4
+
+
+def test_a_waiting_unicycle_steps_off_a_stopped_robots_way_and_a_waiting_diff_drive_does_not():
+    """Robots the queue steers keep their way (PriorityORCA._keeps_way), and so do driven ones,
+    but a unicycle waiting in a queue is one of those that step off a stopped robot's way: the
+    crowd waiting at a door stands where those coming out must go (unicycle bottleneck families,
+    dev 948 -> 1092 of 1194 home, held out 887 -> 1045). A diff drive waiting keeps its place
+    (dev 780 -> 748 with it), as does every robot let in (queue-managed, not waiting)."""
+    from types import SimpleNamespace
+    uni = {"model": "unicycle", "max_turn_rate": 90.0, "max_accel": 1.0}
+    robots = [dict(r, drive=d) for r, d in zip(_robots(DIFF, 4), (uni, DIFF, uni, {"model": "omni"}))]
+    pol = Simulation(make(scenario_dict(robots=robots, avoidance={"kind": "priority_orca"})))._policy
+    queue = SimpleNamespace(managed=np.array([True, True, True, False]), queued=np.array([True, True, False, False]))
+    assert pol._keeps_way(queue).tolist() == [False, True, True, False]
+    assert pol._keeps_way(None).tolist() == [True, True, True, False]

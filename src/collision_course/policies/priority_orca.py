@@ -809,10 +809,16 @@ class PriorityORCA(Policy, name="priority_orca"):
         """Robots that never step off a stopped robot's way (_clear_way): those the queue
         steers, and driven ones, which turn before they can step aside (with the rule for them
         too, the unicycles of the 14 families without passages lost 20 robots on the dev seeds,
-        the ones in the bottlenecks gained 35)."""
+        the ones in the bottlenecks gained 35). But a unicycle waiting in a queue does step off
+        it: the crowd waiting at a door stands where those coming out must go, and with each
+        drive's own eps (0.05 m standing) it has the room to. Bottleneck families, robots home
+        at the end, 0 contacts: dev 948 -> 1092 of 1194, held out 887 -> 1045 of 1132, fresh
+        seeds 1300-1304 897 -> 989 of 1094. Not for diff drives (dev 780 -> 748: evacuation_80
+        281 -> 218 of 400)."""
         keeps = self._driven.copy()
         if queue is not None:
             keeps |= queue.managed
+            keeps &= ~(queue.queued & self._unicycle)
         return keeps
 
     def _clear_way(self, step: Step, vpref: np.ndarray, keeps: np.ndarray,
