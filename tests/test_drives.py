@@ -296,6 +296,32 @@ def test_arc_speed_is_the_fastest_a_drive_follows_a_circle(drive, rho):
         assert (turned >= v / rho * 0.1 * (1 - 1e-6)) == keeps_up
 
 
+def _fastest_along(rows, u, frac):
+    """The speed `frac` of the way from the slowest to the fastest the set admits along u, or
+    None where the ray misses the set."""
+    lo, hi = 0.0, float(rows.speed_hi[0])
+    for n, b in zip(rows.n, rows.b):
+        if n @ u < 0:
+            hi = min(hi, b / (n @ u))
+        elif n @ u > 0:
+            lo = max(lo, b / (n @ u))
+    if hi <= 1e-9 or lo > hi + 1e-9:
+        return None
+    return lo + frac * (hi - lo)
+
+
+def _worst_miss(kin, phi, speed, steps=30):
+    """How far (m) the robot of `kin` strays over `steps` control steps from the point that
+    flies `speed` at phi deg, when it is told that velocity at every step."""
+    u = np.array([math.cos(math.radians(phi)), math.sin(math.radians(phi))])
+    pos, worst = np.zeros(2), 0.0
+    for k in range(steps):
+        out = kin.limit(Command(np.array([math.radians(phi)]), np.array([speed])), np.zeros(1, bool), 0.1)
+        pos = pos + out.velocity[0] * 0.1
+        worst = max(worst, float(np.hypot(*(pos - speed * u * 0.1 * (k + 1)))))
+    return worst
+
+
 @pytest.mark.parametrize("phi", [45.0, 90.0, 135.0, 180.0])
 def test_a_standing_diff_drive_tracks_its_trackable_set_within_eps(phi, eps=0.1):
     """The fastest velocity phi deg off a standing diff drive's heading that its trackable set
@@ -307,15 +333,8 @@ def test_a_standing_diff_drive_tracks_its_trackable_set_within_eps(phi, eps=0.1)
     kin = Kinematics(make(scenario_dict(robots=robots)))
     u = np.array([math.cos(math.radians(phi)), math.sin(math.radians(phi))])
     rows = reach_set(kin.trackable(0.1, eps), u[None, :], None, np.zeros(1, bool))
-    speed = rows.speed_hi[0]
-    for n, b in zip(rows.n, rows.b):
-        if n @ u < 0:
-            speed = min(speed, b / (n @ u))
-    pos, worst = np.zeros(2), 0.0
-    for k in range(30):
-        out = kin.limit(Command(np.array([math.radians(phi)]), np.array([speed])), np.zeros(1, bool), 0.1)
-        pos = pos + out.velocity[0] * 0.1
-        worst = max(worst, float(np.hypot(*(pos - speed * u * 0.1 * (k + 1)))))
+    speed = _fastest_along(rows, u, 1.0)
+    worst = _worst_miss(kin, phi, speed)
     assert worst <= eps
 
 
@@ -657,30 +676,9 @@ def test_a_standing_unicycle_tracks_its_trackable_set_within_eps(phi, eps):
     kin = Kinematics(make(scenario_dict(robots=robots)))
     u = np.array([math.cos(math.radians(phi)), math.sin(math.radians(phi))])
     rows = reach_set(kin.trackable(0.1, eps), u[None, :], None, np.zeros(1, bool))
-    speed = rows.speed_hi[0]
-    for n, b in zip(rows.n, rows.b):
-        if n @ u < 0:
-            speed = min(speed, b / (n @ u))
-    pos, worst = np.zeros(2), 0.0
-    for k in range(30):
-        out = kin.limit(Command(np.array([math.radians(phi)]), np.array([speed])), np.zeros(1, bool), 0.1)
-        pos = pos + out.velocity[0] * 0.1
-        worst = max(worst, float(np.hypot(*(pos - speed * u * 0.1 * (k + 1)))))
+    speed = _fastest_along(rows, u, 1.0)
+    worst = _worst_miss(kin, phi, speed)
     assert speed > 0.0 and worst <= eps
-
-
-def _fastest_along(rows, u, frac):
-    """The speed `frac` of the way from the slowest to the fastest the set admits along u, or
-    None where the ray misses the set."""
-    lo, hi = 0.0, float(rows.speed_hi[0])
-    for n, b in zip(rows.n, rows.b):
-        if n @ u < 0:
-            hi = min(hi, b / (n @ u))
-        elif n @ u > 0:
-            lo = max(lo, b / (n @ u))
-    if hi <= 1e-9 or lo > hi + 1e-9:
-        return None
-    return lo + frac * (hi - lo)
 
 
 @pytest.mark.parametrize("model", ["unicycle", "diff_drive"])
@@ -705,11 +703,7 @@ def test_each_drive_flies_its_trackable_set_within_its_default_eps(model, v0):
             speed = _fastest_along(reach_set(kin.trackable(0.1, eps), u[None, :], None, np.zeros(1, bool)), u, frac)
             if speed is None:
                 continue
-            pos, worst = np.zeros(2), 0.0
-            for k in range(30):
-                out = kin.limit(Command(np.array([math.radians(phi)]), np.array([speed])), np.zeros(1, bool), 0.1)
-                pos = pos + out.velocity[0] * 0.1
-                worst = max(worst, float(np.hypot(*(pos - speed * u * 0.1 * (k + 1)))))
+            worst = _worst_miss(kin, phi, speed)
             assert worst <= eps, (phi, frac, speed, worst)
             checked += 1
     assert checked >= 4

@@ -142,7 +142,8 @@ TURN_HOLD = 2.0
 UNICYCLE_EPS = 0.05
 DIFF_EPS = 0.06
 CAR_EPS = 0.1
-# m/s: the speed at which a driven robot's eps has grown to CAR_EPS (PriorityORCA._step_eps)
+# m: the eps every drive grows to at speed, and the speed (m/s) at which it has (PriorityORCA._step_eps)
+FAST_EPS = 0.1
 EPS_SPEED = 1.0
 # m/s: how far the programs' room (without the drive's rows) must lie from a diff drive's
 # preferred velocity, behind it, for it to back up (PriorityORCA._backward)
@@ -277,7 +278,8 @@ def reach_set(r: Reach, vpref: np.ndarray, brake: np.ndarray | None = None,
     Velocities lie along a heading in [h + turn_lo, h + turn_hi] at a speed in [s_lo, s_hi]
     (negative speeds: a robot backing up, along h + pi). Forward and backward together are not
     convex, so each robot plans one way: backward where it is backing up already, or where it
-    may and `backward` asks it to (default: the preferred velocity points behind it). The arc of headings is the wedge between its two edge rays (when narrower than
+    may and `backward` asks it to (default: the preferred velocity points behind it). The arc
+    of headings is the wedge between its two edge rays (when narrower than
     pi); where the Reach has a finite `drift` c, the parabola y^2 <= 2 c x + c^2 of the
     robot's frame instead, as the tangents at y = +-k c (a polygon round it: it admits a little
     more, which the eps-grown radius covers). The slowest speed is the chord under it, the
@@ -450,7 +452,7 @@ class PriorityORCA(Policy, name="priority_orca"):
         # trackable set within (docs/avoidance.md, "Drives")
         self._eps_lo = np.where(self._unicycle, UNICYCLE_EPS, np.where(self._diff, DIFF_EPS, CAR_EPS)) \
             if options.drive_margin is None else np.full(table.n_robots, float(options.drive_margin))
-        self._eps_hi = np.maximum(self._eps_lo, CAR_EPS) if options.drive_margin is None else self._eps_lo
+        self._eps_hi = np.maximum(self._eps_lo, FAST_EPS) if options.drive_margin is None else self._eps_lo
         self._eps = self._eps_lo.copy()                 # this step's (_step_eps)
         self.queue = self._passages(options, scenario)
         # robots stepping off a way they block (_make_way, _clear_way): which way, and for how

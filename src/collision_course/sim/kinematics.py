@@ -58,7 +58,8 @@ def wrap(a: np.ndarray) -> np.ndarray:
 class Reach:
     """The velocities each robot's drive can take in the next step: headings in
     [heading + turn_lo, heading + turn_hi] (rad) and signed speeds in [speed_lo, speed_hi]
-    (m/s, negative only for a robot that may back up: a car with `reverse`, a diff drive). Unlimited drives have an infinite span."""
+    (m/s, negative only for a robot that may back up: a car with `reverse`, a diff drive).
+    Unlimited drives have an infinite span."""
 
     heading: np.ndarray
     turn_lo: np.ndarray
